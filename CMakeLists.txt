@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.20)
+project(foamjam VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(FOAMJAM_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(FOAMJAM_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(FOAMJAM_NATIVE "Tune for the build machine (-march=native)" ON)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+
+# Determinism: no FMA contraction, no fast-math (see docs/determinism.md).
+set(FOAMJAM_FP_FLAGS -ffp-contract=off -fno-fast-math)
+set(FOAMJAM_WARN -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
+
+add_library(foamjam_core STATIC
+  src/scene/scene_json.cpp
+  src/scene/scene.cpp
+  src/geometry/neighbours.cpp
+  src/forces/force_field.cpp
+  src/integrators/integrators.cpp
+  src/model/system.cpp
+  src/model/prepare.cpp
+  src/io/h5md.cpp
+  src/sim/run.cpp
+)
+target_include_directories(foamjam_core PUBLIC include PRIVATE src)
+target_compile_options(foamjam_core PRIVATE ${FOAMJAM_WARN})
+target_compile_options(foamjam_core PUBLIC ${FOAMJAM_FP_FLAGS})
+if(FOAMJAM_NATIVE)
+  target_compile_options(foamjam_core PUBLIC -march=native)
+endif()
+target_compile_definitions(foamjam_core PUBLIC EIGEN_DONT_PARALLELIZE
+  FOAMJAM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(foamjam_core
+  PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json HDF5::HDF5 PkgConfig::FFTW3)
+
+add_executable(foamjam src/apps/foamjam.cpp)
+target_compile_options(foamjam PRIVATE ${FOAMJAM_WARN})
+target_link_libraries(foamjam PRIVATE foamjam_core CLI11::CLI11)
+set_target_properties(foamjam PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(FOAMJAM_BENCH)
+  add_subdirectory(bench)
+endif()
+if(FOAMJAM_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,34 @@
+#pragma once
+// Bubbles as structure-of-arrays. Mobile bubbles occupy [0, n_mobile), fixed
+// ones (walls, obstacles) [n_mobile, size()). Memory order is a spatial
+// (cell) order that changes at neighbour-list rebuilds; `id` is the stable
+// identity and every file is written in id order.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace foamjam {
+
+struct Particles {
+  std::vector<double> x, y;     // position [<R>]
+  std::vector<double> vx, vy;   // velocity [<R>/tau]
+  std::vector<double> fx, fy;   // total force at the current state [F0]
+  std::vector<double> radius;   // [<R>]
+  std::vector<std::uint32_t> id;
+  std::size_t n_mobile = 0;
+
+  std::size_t size() const { return x.size(); }
+  bool is_fixed(std::size_t i) const { return i >= n_mobile; }
+
+  // The one list of per-bubble fields: resize and permutation use it, so a
+  // new field cannot be forgotten by one of them.
+  template <class F>
+  void for_each_field(F&& f) {
+    f(x); f(y); f(vx); f(vy); f(fx); f(fy); f(radius); f(id);
+  }
+  void resize(std::size_t n) {
+    for_each_field([n](auto& v) { v.resize(n); });
+  }
+};
+
+}  // namespace foamjam

@@ -1,0 +1,59 @@
+#pragma once
+// The force field of one scene: the enabled terms (a bit mask), their
+// parameters, and one evaluation entry point. The pair loop is compiled
+// once per term set (a template over the mask, src/forces/pair_loop.hpp), so
+// a term the scene does not name is not in the loop at all.
+#include <cstddef>
+#include <vector>
+
+#include "foamjam/core/particles.hpp"
+#include "foamjam/forces/terms.hpp"
+#include "foamjam/geometry/neighbours.hpp"
+
+namespace foamjam {
+
+// Pair-term totals of one evaluation (each pair counted once).
+struct PairSums {
+  double elastic = 0;      // sum 0.5 k_r delta^2 over overlapping pairs
+  double attractive = 0;   // sum of the attraction energy E over band pairs
+  double well = 0;         // sum of the well depth W over band pairs (U = E - W)
+  double dissipation = 0;  // sum g |v_i - v_j|^2: viscous power dissipated
+  long band_pairs = 0;     // pairs in the attraction band
+  long contacts = 0;       // overlapping pairs (delta > 0)
+  void add(const PairSums& o) {
+    elastic += o.elastic; attractive += o.attractive; well += o.well;
+    dissipation += o.dissipation; band_pairs += o.band_pairs; contacts += o.contacts;
+  }
+};
+
+struct EvalRequest {
+  unsigned mask;          // which pair terms (normally params.mask)
+  bool drive = true;      // add the drive on inlet bubbles
+  bool energy = false;    // also fill PairSums
+  bool fixed = false;     // also compute forces on fixed bubbles
+};
+
+class ForceField {
+ public:
+  ForceField() = default;
+  explicit ForceField(const ForceParams& p) : p_(p) {}
+  const ForceParams& params() const { return p_; }
+  ForceParams& params() { return p_; }
+
+  // Overwrites fx, fy of mobile bubbles (and of fixed ones if asked; fixed
+  // bubbles feel only mobile neighbours and no drive). Deterministic: the
+  // result does not depend on the number of threads.
+  PairSums evaluate(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq) const;
+
+  // Sum over mobile bubbles of F_p v_x for driven ones: the drive's power.
+  double drive_power(const Particles& p, const Box& box) const;
+  long driven_count(const Particles& p, const Box& box) const;
+
+  static constexpr std::size_t kBlock = 256;  // bubbles per block of partial sums
+
+ private:
+  ForceParams p_;
+  mutable std::vector<PairSums> partial_;
+};
+
+}  // namespace foamjam

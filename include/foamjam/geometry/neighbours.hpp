@@ -1,0 +1,71 @@
+#pragma once
+// Channel box, cell grid and Verlet neighbour list.
+//
+// Box: periodic in x with length Lx, open in y (walls are bubbles). The
+// minimum-image difference uses std::nearbyint, which is odd-symmetric, so
+// wrap(x_i - x_j) == -wrap(x_j - x_i) to the bit (Newton's third law holds
+// exactly for every pair).
+//
+// Neighbour list: full (each pair appears in both bubbles' lists), CSR
+// layout, built from a cell grid; a pair is listed when d < R_i + R_j +
+// range + skin. Each bubble's neighbours are in a fixed order (stencil order,
+// then memory order), which makes every force sum independent of threads.
+// The list stays valid while no bubble has moved more than skin/2 since the
+// build. Fixed-fixed pairs are never listed.
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "foamjam/core/particles.hpp"
+
+namespace foamjam {
+
+struct Box {
+  double Lx = 1, Ly = 1;
+  double inv_Lx = 1;
+  Box() = default;
+  Box(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx) {}
+  double wrap_dx(double dx) const { return dx - Lx * std::nearbyint(dx * inv_Lx); }
+  double wrap_x(double x) const { return x - Lx * std::floor(x * inv_Lx); }
+};
+
+class NeighbourList {
+ public:
+  // Cell-sort the bubbles (mobile among mobile, fixed among fixed), wrap
+  // mobile x into [0, Lx), and rebuild the list. Particle order changes.
+  void rebuild_sorted(Particles& p, const Box& box, double range, double skin);
+  // Rebuild without reordering (used mid-step, when a state must not move).
+  void rebuild(const Particles& p, const Box& box, double range, double skin);
+  // Largest squared displacement of a mobile bubble since the last build.
+  double max_displacement2(const Particles& p) const;
+  bool needs_rebuild(const Particles& p) const {
+    return !built_ || max_displacement2(p) > 0.25 * skin_ * skin_;
+  }
+  bool built() const { return built_; }
+  double skin() const { return skin_; }
+  std::size_t pairs() const { return index_.size(); }
+  long builds() const { return builds_; }
+
+  const std::uint32_t* offsets() const { return offset_.data(); }
+  const std::uint32_t* indices() const { return index_.data(); }
+  std::size_t bytes() const;
+
+ private:
+  void build_grid(const Particles& p, const Box& box, double cell);
+  void fill(const Particles& p, const Box& box, double cutoff_extra);
+
+  std::vector<std::uint32_t> offset_, index_;
+  std::vector<double> x_ref_, y_ref_;
+  // Cell grid: cell_start_[c] .. cell_start_[c+1] index cell_items_.
+  std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;
+  std::vector<std::uint32_t> scratch_u32_;
+  std::vector<double> scratch_f64_;
+  int ncx_ = 1, ncy_ = 1;
+  bool x_fastest_ = true;
+  double y0_ = 0, cwx_ = 1, cwy_ = 1;
+  double skin_ = 0;
+  bool built_ = false;
+  long builds_ = 0;
+};
+
+}  // namespace foamjam

@@ -1,0 +1,38 @@
+#pragma once
+// Integrators are interchangeable pieces. Each declares the stability
+// conditions it relies on (checked on the prepared state before a run) and
+// advances the state by one step, leaving forces evaluated at the new state.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "foamjam/model/system.hpp"
+
+namespace foamjam {
+
+struct StabilityCheck {
+  std::string name;      // what is checked
+  double value = 0;      // the dimensionless number
+  double limit = 0;      // must stay below
+  std::string advice;    // what to change when it does not
+  bool ok() const { return value < limit; }
+};
+
+struct StepResult {
+  PairSums pair;         // sums at the new state (when energy was asked)
+  bool bad = false;      // a mobile bubble is non-finite, escaped or too fast
+};
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  virtual std::string name() const = 0;
+  virtual int force_evaluations_per_step() const = 0;
+  virtual std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const = 0;
+  // Precondition: sys.p.fx, fy hold the forces at the current state.
+  virtual StepResult step(System& sys, bool energy_at_end) = 0;
+};
+
+std::unique_ptr<Integrator> make_integrator(const Scene& s);
+
+}  // namespace foamjam

@@ -1,0 +1,53 @@
+#pragma once
+// H5MD 1.1 output (dimension 2) for one realisation. hdf5.h stays in
+// src/io/h5md.cpp. Layout:
+//   /h5md                      version, author, creator
+//   /particles/bubbles/box     dimension=2, boundary=[periodic, none], edges=[Lx, Ly]
+//   /particles/bubbles/{position,velocity,force}/{step,time,value[T][N][2]}
+//   /particles/bubbles/radius[N], fixed[N] (int8)
+//   /observables/<name>/{step,time,value[T]}
+//   /parameters/scene          the resolved scene JSON (string), attrs: derived values
+//   /run_info                  wall time, threads (varies run to run; not part of results)
+// Rows are bubble ids (files do not depend on memory order). The root
+// attribute foamjam_status is "running", "complete" or "failed" (with
+// foamjam_error); a reader trusts a file only when it is "complete".
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "foamjam/core/particles.hpp"
+
+namespace foamjam {
+
+class H5mdWriter {
+ public:
+  // Creates the file (truncating only when overwrite is true). Throws
+  // InputError when the file cannot be created.
+  H5mdWriter(const std::string& path, bool overwrite, double Lx, double Ly, const Particles& p,
+             const std::string& scene_json);
+  ~H5mdWriter();
+  H5mdWriter(const H5mdWriter&) = delete;
+  H5mdWriter& operator=(const H5mdWriter&) = delete;
+
+  void write_frame(long step, double time, const Particles& p);
+  // Observables: declare names once, then append rows of values.
+  void declare_observables(const std::vector<std::string>& names);
+  void append_observables(long step, double time, const std::vector<double>& values);
+  void set_parameter(const std::string& name, double value);
+  void set_parameter(const std::string& name, const std::string& value);
+  void set_run_info(const std::string& name, double value);
+  void flush();
+  void finish(const std::string& status, const std::string& error = "");
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Minimal reader used by tests and tools: a dataset as doubles (any numeric
+// type, flattened), a string dataset, a root attribute.
+std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset);
+std::string h5_read_string(const std::string& path, const std::string& dataset);
+std::string h5_read_root_attr(const std::string& path, const std::string& name);
+
+}  // namespace foamjam

@@ -1,0 +1,31 @@
+#pragma once
+// Preparation: triangular lattice with wall rows, then FIRE minimisation of
+// the conservative terms (no viscous forces, no drive).
+#include "foamjam/model/system.hpp"
+
+namespace foamjam {
+
+// Generated packing: N mobile bubbles on a triangular lattice filling the
+// channel, radii from the triangular distribution (seeded by the scene's
+// seed only), ids 0..N-1; wall rows get ids N.. .
+Particles make_packing(const Scene& s);
+
+// Rows of fixed bubbles of radius walls.radius at y = 0 and y = Ly, evenly
+// spaced at Lx/ceil(Lx/(2 radius)) <= 2 radius (touching or slightly
+// overlapping, no gaps), periodic in x. Ids continue after the last id.
+void append_walls(Particles& p, const Scene& s);
+
+struct MinimizeResult {
+  long iterations = 0;
+  bool converged = false;
+  double last_displacement = 0;  // max |dr| in the last iteration [<R>]
+  double max_force = 0;          // max |F| at the end [F0]
+};
+
+// FIRE (Bitzek et al. 2006) with semi-implicit Euler steps and unit mass.
+// Converged when, in an iteration without a FIRE restart, every displacement
+// is below `tol` and every force is below tol/dt_max (so a plain steepest-
+// descent step would also move less than tol). Velocities are zero after.
+MinimizeResult minimize_fire(System& sys, double tol, long max_iter);
+
+}  // namespace foamjam

@@ -1,0 +1,63 @@
+#pragma once
+// One realisation's state and the machinery that evaluates it: bubbles, box,
+// force field, neighbour list. Built from a scene once (build_system); the
+// step context (ForceParams) is derived here and never sees JSON.
+#include <cstdint>
+#include <string>
+
+#include "foamjam/core/particles.hpp"
+#include "foamjam/forces/force_field.hpp"
+#include "foamjam/geometry/neighbours.hpp"
+#include "foamjam/scene/scene.hpp"
+
+namespace foamjam {
+
+struct Energies {
+  double kinetic = 0;
+  PairSums pair;
+  double drive_power = 0;
+};
+
+class System {
+ public:
+  Particles p;
+  Box box;
+  ForceField ff;
+  NeighbourList nl;
+  double mass = 1;
+  double skin = 0.3;
+  long driven_initial = 0;   // N_d counted after preparation
+  double drive_total = 0;    // F_p N_d = F_d F0 Ly
+  bool drive_instantaneous = false;  // F_p = drive_total / N_d(t) each evaluation
+
+  // Rebuild the neighbour list when a bubble moved more than skin/2 (with
+  // re-sorting when `sort`), or when forced.
+  bool refresh_neighbours(bool sort, bool force = false);
+  // Forces at the current state with the scene's terms; energy if asked.
+  PairSums compute_forces(bool energy, bool fixed = false);
+  // Forces with a chosen term set and no drive (used by the minimiser).
+  PairSums compute_forces_masked(unsigned mask, bool drive, bool energy);
+  double kinetic_energy() const;
+  Energies energies();  // evaluates forces with energy sums (fixed included)
+
+  // Stability estimates at the current state:
+  //  largest eigenvalue of the viscous coupling matrix (power iteration),
+  //  Gershgorin bound of the stiffness matrix of the conservative terms.
+  double damping_lambda_max(int iterations = 200) const;
+  double stiffness_bound() const;
+
+  // Mobile bubble with the lowest id that is non-finite, escaped or too
+  // fast; -1 if none. Fills `what`.
+  long find_bad_bubble(double v_max, std::string& what) const;
+};
+
+// Bubbles of the scene (generated lattice and walls, or the explicit list),
+// the force field, and a neighbour list; no minimisation. Throws InputError
+// when the box is too small for the interaction range.
+System build_system(const Scene& s);
+
+// Set the drive's per-bubble force from the inlet count (scene's N_d rule).
+// Throws InputError when the inlet holds no mobile bubble.
+void set_drive_from_count(System& sys, const Scene& s);
+
+}  // namespace foamjam

@@ -1,0 +1,141 @@
+// foamjam command line. Exit status: 0 success, 2 bad input (nothing
+// written), 3 the run failed (what was written is kept and marked failed).
+#include <omp.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/sim/run.hpp"
+
+namespace fs = std::filesystem;
+using namespace foamjam;
+
+namespace {
+
+std::string terms_of(const Scene& s) {
+  std::string t;
+  auto add = [&](bool on, const char* n) { if (on) t += (t.empty() ? "" : ", ") + std::string(n); };
+  add(s.repulsion.on, "repulsion");
+  add(s.attraction.on, s.attraction.cutoff == Cutoff::hard ? "attraction (hard cutoff)" : "attraction (smooth cutoff)");
+  add(s.viscous.on, "viscous");
+  add(s.viscous_extended.on, "viscous_extended");
+  add(s.drive.on, "drive");
+  return t.empty() ? "none" : t;
+}
+
+void check_output_path(const std::string& out, bool force) {
+  if (out.empty()) throw InputError("-o/--output", "nothing", "an output file is required");
+  const fs::path p(out);
+  if (fs::exists(p) && !force)
+    throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --force to overwrite it");
+  if (fs::is_directory(p)) throw InputError("-o/--output", "\"" + out + "\"", "is a directory; expected a file path");
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir))
+    throw InputError("-o/--output", "\"" + out + "\"", "its directory " + dir.string() + " does not exist");
+  if (access(dir.c_str(), W_OK) != 0)
+    throw InputError("-o/--output", "\"" + out + "\"", "its directory " + dir.string() + " is not writable");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"foamjam: bubble-model simulations of wet foam flowing through a channel"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", FOAMJAM_VERSION);
+
+  int threads = 0;
+  long steps = -1;
+  std::string scene_path, output;
+  bool force = false, quiet = false, deep = false;
+  auto add_threads = [&](CLI::App* c) {
+    c->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
+        ->check(CLI::Range(1, 4096));
+  };
+
+  CLI::App* val = app.add_subcommand("validate", "Check a scene file and print what it describes");
+  val->add_option("scene", scene_path, "scene JSON file")->required();
+  val->add_flag("--prepare", deep, "also prepare the packing (minimise) and run the stability checks");
+  add_threads(val);
+
+  CLI::App* run = app.add_subcommand("run", "Run one realisation of a scene into an H5MD file");
+  run->add_option("scene", scene_path, "scene JSON file")->required();
+  run->add_option("-o,--output", output, "output H5MD file")->required();
+  run->add_flag("--force", force, "overwrite an existing output file");
+  run->add_option("--steps", steps, "number of steps, overriding the scene (0: prepare and evaluate forces only)")
+      ->check(CLI::Range(0L, 1000000000000L));
+  run->add_flag("-q,--quiet", quiet, "no progress line and no summary");
+  add_threads(run);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "foamjam: error: " << e.what() << "\n";
+    return 2;
+  }
+  if (threads > 0) omp_set_num_threads(threads);
+
+  try {
+    if (*val) {
+      Scene s = load_scene_file(scene_path);
+      System sys = build_system(s);
+      std::printf("%s: valid scene\n", scene_path.c_str());
+      std::printf("  bubbles: %zu mobile, %zu fixed; box %.6g x %.6g\n", sys.p.n_mobile,
+                  sys.p.size() - sys.p.n_mobile, sys.box.Lx, sys.box.Ly);
+      std::printf("  terms: %s\n", terms_of(s).c_str());
+      std::printf("  %s, dt = %g, mass = %g, %ld steps\n", s.dynamics.integrator.c_str(), s.dynamics.dt,
+                  s.dynamics.mass, s.total_steps());
+      if (deep) {
+        Prepared pr = prepare_scene(s);
+        std::printf("  prepared: %ld minimisation iterations, last displacement %.3g\n", pr.prepare.iterations,
+                    pr.prepare.last_displacement);
+        for (const auto& c : pr.checks)
+          std::printf("  stability: %s = %.4g < %.4g ok\n", c.name.c_str(), c.value, c.limit);
+      }
+      return 0;
+    }
+    if (*run) {
+      Scene s = load_scene_file(scene_path);
+      check_output_path(output, force);
+      RunOptions o;
+      o.output = output;
+      o.overwrite = force;
+      if (steps >= 0) o.steps = steps;
+      o.progress = !quiet && isatty(STDERR_FILENO);
+      RunSummary r = run_scene(s, o);
+      if (!quiet) {
+        std::printf("%s -> %s\n", scene_path.c_str(), output.c_str());
+        std::printf("  %ld mobile + %ld fixed bubbles, %ld steps, %d threads\n", r.n_mobile, r.n_fixed, r.steps,
+                    omp_get_max_threads());
+        if (s.prepare.minimize.value_or(false))
+          std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
+        if (s.drive.on) std::printf("  drive: N_d = %ld, F_p = %.6g\n", r.driven_initial, r.F_p);
+        const double rate = r.step_seconds > 0 ? double(r.steps) * double(r.n_mobile) / r.step_seconds : 0;
+        std::printf("  %.2f s (%.3g bubble-steps/s), %ld neighbour-list builds\n", r.wall_seconds, rate, r.rebuilds);
+        std::printf("  final: kinetic %.6g, elastic %.6g", r.final_energies.kinetic, r.final_energies.pair.elastic);
+        if (s.attraction.on) std::printf(", attractive %.6g", r.final_energies.pair.attractive);
+        std::printf("\n");
+      }
+      return 0;
+    }
+  } catch (const InputError& e) {
+    std::cerr << "foamjam: error: " << e.what() << "\n";
+    return 2;
+  } catch (const RunError& e) {
+    std::cerr << "foamjam: run failed: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "foamjam: internal error: " << e.what() << "\n";
+    return 4;
+  }
+  return 0;
+}

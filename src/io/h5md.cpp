@@ -1,0 +1,345 @@
+// H5MD writer and a small reader, on the HDF5 C API. Every HDF5 call is made
+// from the thread that owns the writer (the serial HDF5 library is not
+// thread-safe). Object modification times are not stored, so two runs of
+// the same scene produce the same data and metadata.
+#include "foamjam/io/h5md.hpp"
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+
+#include "foamjam/core/error.hpp"
+
+namespace foamjam {
+namespace {
+
+void check(herr_t r, const char* what) {
+  if (r < 0) throw RunError(std::string("HDF5 error: ") + what);
+}
+hid_t checked(hid_t id, const char* what) {
+  if (id < 0) throw RunError(std::string("HDF5 error: ") + what);
+  return id;
+}
+
+struct Quiet {
+  Quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+};
+const Quiet quiet_hdf5;
+
+hid_t group(hid_t parent, const char* name) {
+  return checked(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+}
+
+void attr_string(hid_t obj, const char* name, const std::string& v) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, std::max<size_t>(1, v.size()));
+  H5Tset_strpad(t, H5T_STR_NULLTERM);
+  hid_t sp = H5Screate(H5S_SCALAR);
+  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+  hid_t a = checked(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(a, t, v.c_str()), name);
+  H5Aclose(a); H5Sclose(sp); H5Tclose(t);
+}
+
+void attr_strings(hid_t obj, const char* name, const std::vector<std::string>& v) {
+  size_t len = 1;
+  for (auto& s : v) len = std::max(len, s.size() + 1);
+  std::vector<char> buf(len * v.size(), 0);
+  for (size_t i = 0; i < v.size(); ++i) std::memcpy(buf.data() + i * len, v[i].data(), v[i].size());
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, len);
+  hsize_t n = v.size();
+  hid_t sp = H5Screate_simple(1, &n, nullptr);
+  hid_t a = checked(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(a, t, buf.data()), name);
+  H5Aclose(a); H5Sclose(sp); H5Tclose(t);
+}
+
+void attr_ints(hid_t obj, const char* name, const std::vector<int>& v) {
+  hsize_t n = v.size();
+  hid_t sp = n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &n, nullptr);
+  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(a, H5T_NATIVE_INT, v.data()), name);
+  H5Aclose(a); H5Sclose(sp);
+}
+
+void attr_double(hid_t obj, const char* name, double v) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+  hid_t a = checked(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Awrite(a, H5T_NATIVE_DOUBLE, &v), name);
+  H5Aclose(a); H5Sclose(sp);
+}
+
+hid_t dcpl_chunked(int rank, const hsize_t* chunk) {
+  hid_t p = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(p, rank, chunk);
+  H5Pset_obj_track_times(p, false);
+  return p;
+}
+
+// A dataset growing along its first dimension.
+struct Series {
+  hid_t ds = -1;
+  hid_t type = -1;
+  int rank = 1;
+  hsize_t row[3] = {0, 0, 0};  // shape of one row: [1, N, 2] or [1]
+  hsize_t n = 0;
+
+  void create(hid_t parent, const char* name, hid_t t, int r, const hsize_t* row_shape, hsize_t chunk_rows) {
+    type = t;
+    rank = r;
+    hsize_t dims[3] = {0, 0, 0}, maxd[3] = {H5S_UNLIMITED, 0, 0}, chunk[3] = {chunk_rows, 0, 0};
+    for (int k = 1; k < r; ++k) dims[k] = maxd[k] = chunk[k] = row[k] = row_shape[k];
+    row[0] = 1;
+    hid_t sp = H5Screate_simple(r, dims, maxd);
+    hid_t p = dcpl_chunked(r, chunk);
+    ds = checked(H5Dcreate2(parent, name, t, sp, H5P_DEFAULT, p, H5P_DEFAULT), name);
+    H5Pclose(p);
+    H5Sclose(sp);
+  }
+  void append(const void* data, hsize_t rows) {
+    if (rows == 0) return;
+    hsize_t dims[3] = {n + rows, row[1], row[2]};
+    check(H5Dset_extent(ds, dims), "extend dataset");
+    hid_t fs = H5Dget_space(ds);
+    hsize_t start[3] = {n, 0, 0}, count[3] = {rows, row[1], row[2]};
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    hid_t ms = H5Screate_simple(rank, count, nullptr);
+    check(H5Dwrite(ds, type, ms, fs, H5P_DEFAULT, data), "write dataset");
+    H5Sclose(ms);
+    H5Sclose(fs);
+    n += rows;
+  }
+  void close() { if (ds >= 0) H5Dclose(ds); ds = -1; }
+};
+
+// An H5MD time-dependent element: step, time, value.
+struct Element {
+  hid_t g = -1;
+  Series step, time, value;
+  void create(hid_t parent, const char* name, int value_rank, const hsize_t* row_shape, hsize_t chunk_rows) {
+    g = group(parent, name);
+    hsize_t one[1] = {1};
+    step.create(g, "step", H5T_NATIVE_LLONG, 1, one, chunk_rows);
+    time.create(g, "time", H5T_NATIVE_DOUBLE, 1, one, chunk_rows);
+    value.create(g, "value", H5T_NATIVE_DOUBLE, value_rank, row_shape, chunk_rows);
+  }
+  void close() { step.close(); time.close(); value.close(); if (g >= 0) H5Gclose(g); g = -1; }
+};
+
+}  // namespace
+
+struct H5mdWriter::Impl {
+  hid_t file = -1, particles = -1, bubbles = -1, observables = -1, parameters = -1, run_info = -1;
+  std::size_t n = 0;
+  Element position, velocity, force;
+  std::vector<std::string> obs_names;
+  std::vector<Element> obs;
+  std::vector<long long> obs_step;
+  std::vector<double> obs_time;
+  std::vector<std::vector<double>> obs_values;
+  std::vector<double> buf;
+
+  void flush_observables() {
+    if (obs_step.empty()) return;
+    for (std::size_t k = 0; k < obs.size(); ++k) {
+      obs[k].step.append(obs_step.data(), obs_step.size());
+      obs[k].time.append(obs_time.data(), obs_time.size());
+      obs[k].value.append(obs_values[k].data(), obs_values[k].size());
+      obs_values[k].clear();
+    }
+    obs_step.clear();
+    obs_time.clear();
+  }
+};
+
+H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, double Ly, const Particles& p,
+                       const std::string& scene_json)
+    : impl_(std::make_unique<Impl>()) {
+  auto& m = *impl_;
+  hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  m.file = H5Fcreate(path.c_str(), overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL, fcpl, fapl);
+  H5Pclose(fcpl);
+  H5Pclose(fapl);
+  if (m.file < 0)
+    throw InputError("output", "\"" + path + "\"",
+                     "cannot be created (does the directory exist and is it writable? is the file open elsewhere?)");
+  attr_string(m.file, "foamjam_status", "running");
+  hid_t h5md = group(m.file, "h5md");
+  attr_ints(h5md, "version", {1, 1});
+  hid_t author = group(h5md, "author");
+  attr_string(author, "name", "foamjam user");
+  H5Gclose(author);
+  hid_t creator = group(h5md, "creator");
+  attr_string(creator, "name", "foamjam");
+  attr_string(creator, "version", FOAMJAM_VERSION);
+  H5Gclose(creator);
+  H5Gclose(h5md);
+
+  m.particles = group(m.file, "particles");
+  m.bubbles = group(m.particles, "bubbles");
+  hid_t box = group(m.bubbles, "box");
+  attr_ints(box, "dimension", {2});
+  attr_strings(box, "boundary", {"periodic", "none"});
+  attr_string(box, "walls", "y = 0 and y = Ly are lined with fixed bubbles (see fixed)");
+  {
+    hsize_t two = 2;
+    hid_t sp = H5Screate_simple(1, &two, nullptr);
+    hid_t ds = checked(H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "edges");
+    const double e[2] = {Lx, Ly};
+    check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, e), "edges");
+    H5Dclose(ds);
+    H5Sclose(sp);
+  }
+  H5Gclose(box);
+  m.n = p.size();
+  const hsize_t N = m.n;
+  {
+    std::vector<double> r(N);
+    std::vector<signed char> f(N);
+    for (std::size_t k = 0; k < N; ++k) { r[p.id[k]] = p.radius[k]; f[p.id[k]] = p.is_fixed(k) ? 1 : 0; }
+    hid_t sp = H5Screate_simple(1, &N, nullptr);
+    hid_t ds = checked(H5Dcreate2(m.bubbles, "radius", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "radius");
+    check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, r.data()), "radius");
+    H5Dclose(ds);
+    ds = checked(H5Dcreate2(m.bubbles, "fixed", H5T_NATIVE_SCHAR, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "fixed");
+    check(H5Dwrite(ds, H5T_NATIVE_SCHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.data()), "fixed");
+    H5Dclose(ds);
+    H5Sclose(sp);
+  }
+  const hsize_t row[3] = {1, N, 2};
+  m.position.create(m.bubbles, "position", 3, row, 1);
+  m.velocity.create(m.bubbles, "velocity", 3, row, 1);
+  m.force.create(m.bubbles, "force", 3, row, 1);
+  m.observables = group(m.file, "observables");
+  m.parameters = group(m.file, "parameters");
+  {
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, std::max<size_t>(1, scene_json.size()));
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t ds = checked(H5Dcreate2(m.parameters, "scene", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "scene");
+    check(H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, scene_json.c_str()), "scene");
+    H5Dclose(ds); H5Sclose(sp); H5Tclose(t);
+  }
+  m.run_info = group(m.file, "run_info");
+}
+
+H5mdWriter::~H5mdWriter() {
+  auto& m = *impl_;
+  if (m.file < 0) return;
+  try { m.flush_observables(); } catch (...) {}
+  m.position.close(); m.velocity.close(); m.force.close();
+  for (auto& e : m.obs) e.close();
+  for (hid_t g : {m.bubbles, m.particles, m.observables, m.parameters, m.run_info}) if (g >= 0) H5Gclose(g);
+  H5Fclose(m.file);
+}
+
+void H5mdWriter::write_frame(long step, double time, const Particles& p) {
+  auto& m = *impl_;
+  m.buf.assign(2 * m.n, 0.0);
+  const long long st = step;
+  auto put = [&](Element& e, const std::vector<double>& a, const std::vector<double>& b) {
+    for (std::size_t k = 0; k < m.n; ++k) { m.buf[2 * p.id[k]] = a[k]; m.buf[2 * p.id[k] + 1] = b[k]; }
+    e.step.append(&st, 1);
+    e.time.append(&time, 1);
+    e.value.append(m.buf.data(), 1);
+  };
+  put(m.position, p.x, p.y);
+  put(m.velocity, p.vx, p.vy);
+  put(m.force, p.fx, p.fy);
+}
+
+void H5mdWriter::declare_observables(const std::vector<std::string>& names) {
+  auto& m = *impl_;
+  m.obs_names = names;
+  m.obs.resize(names.size());
+  m.obs_values.assign(names.size(), {});
+  const hsize_t one[1] = {1};
+  for (std::size_t k = 0; k < names.size(); ++k) m.obs[k].create(m.observables, names[k].c_str(), 1, one, 4096);
+}
+
+void H5mdWriter::append_observables(long step, double time, const std::vector<double>& values) {
+  auto& m = *impl_;
+  m.obs_step.push_back(step);
+  m.obs_time.push_back(time);
+  for (std::size_t k = 0; k < m.obs.size(); ++k) m.obs_values[k].push_back(values[k]);
+  if (m.obs_step.size() >= 4096) m.flush_observables();
+}
+
+void H5mdWriter::set_parameter(const std::string& name, double value) { attr_double(impl_->parameters, name.c_str(), value); }
+void H5mdWriter::set_parameter(const std::string& name, const std::string& value) {
+  attr_string(impl_->parameters, name.c_str(), value);
+}
+void H5mdWriter::set_run_info(const std::string& name, double value) { attr_double(impl_->run_info, name.c_str(), value); }
+
+void H5mdWriter::flush() {
+  impl_->flush_observables();
+  check(H5Fflush(impl_->file, H5F_SCOPE_GLOBAL), "flush");
+}
+
+void H5mdWriter::finish(const std::string& status, const std::string& error) {
+  auto& m = *impl_;
+  m.flush_observables();
+  attr_string(m.file, "foamjam_status", status);
+  if (!error.empty()) attr_string(m.file, "foamjam_error", error);
+  check(H5Fflush(m.file, H5F_SCOPE_GLOBAL), "flush");
+}
+
+// ---- reader ----
+namespace {
+struct File {
+  hid_t id;
+  explicit File(const std::string& path) {
+    id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (id < 0) throw InputError("file", "\"" + path + "\"", "is not a readable HDF5 file");
+  }
+  ~File() { H5Fclose(id); }
+};
+}  // namespace
+
+std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset) {
+  File f(path);
+  hid_t ds = H5Dopen2(f.id, dataset.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw InputError("dataset", dataset, "not found in " + path);
+  hid_t sp = H5Dget_space(ds);
+  const hssize_t n = H5Sget_simple_extent_npoints(sp);
+  std::vector<double> out(std::size_t(std::max<hssize_t>(0, n)));
+  if (n > 0) H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
+  H5Sclose(sp);
+  H5Dclose(ds);
+  return out;
+}
+
+std::string h5_read_string(const std::string& path, const std::string& dataset) {
+  File f(path);
+  hid_t ds = H5Dopen2(f.id, dataset.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw InputError("dataset", dataset, "not found in " + path);
+  hid_t t = H5Dget_type(ds);
+  std::string s(H5Tget_size(t), '\0');
+  H5Dread(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.data());
+  H5Tclose(t);
+  H5Dclose(ds);
+  s.resize(std::strlen(s.c_str()));
+  return s;
+}
+
+std::string h5_read_root_attr(const std::string& path, const std::string& name) {
+  File f(path);
+  if (H5Aexists(f.id, name.c_str()) <= 0) return "";
+  hid_t a = H5Aopen(f.id, name.c_str(), H5P_DEFAULT);
+  hid_t t = H5Aget_type(a);
+  std::string s(H5Tget_size(t), '\0');
+  H5Aread(a, t, s.data());
+  H5Tclose(t);
+  H5Aclose(a);
+  s.resize(std::strlen(s.c_str()));
+  return s;
+}
+
+}  // namespace foamjam

@@ -1,0 +1,126 @@
+#include "foamjam/model/prepare.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "foamjam/core/rng.hpp"
+
+namespace foamjam {
+
+void append_walls(Particles& p, const Scene& s) {
+  const double Lx = s.Lx(), Ly = s.Ly(), r = s.walls.radius;
+  const std::size_t nw = std::max<std::size_t>(1, std::size_t(std::ceil(Lx / (2 * r) - 1e-12)));
+  const double spacing = Lx / double(nw);
+  std::uint32_t next_id = 0;
+  for (auto v : p.id) next_id = std::max(next_id, v + 1);
+  const std::size_t n0 = p.size();
+  p.resize(n0 + 2 * nw);
+  for (std::size_t row = 0; row < 2; ++row) {
+    for (std::size_t k = 0; k < nw; ++k) {
+      const std::size_t i = n0 + row * nw + k;
+      p.x[i] = (double(k) + 0.5) * spacing;
+      p.y[i] = row == 0 ? 0.0 : Ly;
+      p.radius[i] = r;
+      p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
+      p.id[i] = next_id++;
+    }
+  }
+}
+
+Particles make_packing(const Scene& s) {
+  const auto& g = s.geometry;
+  const std::size_t N = std::size_t(g.N);
+  Particles p;
+  p.resize(N);
+  p.n_mobile = N;
+  // Triangular lattice: rows spaced a sqrt(3)/2, alternate rows shifted by
+  // half a column; a chosen so the lattice fills the Lx x Ly channel.
+  const double a = std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(N)));
+  const std::size_t rows = std::max<std::size_t>(1, std::size_t(std::lround(g.Ly / (a * std::sqrt(3.0) / 2))));
+  const std::size_t cols = (N + rows - 1) / rows;
+  const double dx = g.Lx / double(cols), dy = g.Ly / double(rows);
+  Rng rng(s.seed);
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::size_t r = i / cols, c = i % cols;
+    double x = (double(c) + 0.5 + 0.5 * double(r % 2)) * dx;
+    if (x >= g.Lx) x -= g.Lx;
+    p.x[i] = x;
+    p.y[i] = (double(r) + 0.5) * dy;
+    p.radius[i] = rng.triangular(1.0, g.w);
+    p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
+    p.id[i] = std::uint32_t(i);
+  }
+  if (s.walls.on) append_walls(p, s);
+  return p;
+}
+
+MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
+  // FIRE parameters (Bitzek et al., PRL 97, 170201; Guenole et al. 2020).
+  const double dt_max = 0.2, dt_min = 1e-3, f_inc = 1.1, f_dec = 0.5, alpha0 = 0.1, f_alpha = 0.99;
+  const double max_step = 0.1;  // cap on one bubble's move per iteration [<R>]
+  const int n_min = 5;
+  auto& p = sys.p;
+  const unsigned mask = sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
+  MinimizeResult res;
+  for (std::size_t i = 0; i < p.n_mobile; ++i) p.vx[i] = p.vy[i] = 0;
+  double dt = 0.05, alpha = alpha0;
+  int n_pos = 0;
+  sys.refresh_neighbours(true, true);
+  sys.compute_forces_masked(mask, false, false);
+  for (long it = 1; it <= max_iter; ++it) {
+    const std::size_t nm = p.n_mobile;
+    // Serial sums in a fixed order (deterministic).
+    double P = 0, vn = 0, fn = 0, fmax2 = 0;
+    for (std::size_t i = 0; i < nm; ++i) {
+      P += p.fx[i] * p.vx[i] + p.fy[i] * p.vy[i];
+      vn += p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+      const double f2 = p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i];
+      fn += f2;
+      fmax2 = std::max(fmax2, f2);
+    }
+    res.max_force = std::sqrt(fmax2);
+    bool restart = false;
+    if (P > 0) {
+      if (++n_pos > n_min) { dt = std::min(dt * f_inc, dt_max); alpha *= f_alpha; }
+    } else {
+      n_pos = 0;
+      dt = std::max(dt * f_dec, dt_min);
+      alpha = alpha0;
+      for (std::size_t i = 0; i < nm; ++i) {  // FIRE 2.0: step back half a step
+        p.x[i] -= 0.5 * dt * p.vx[i];
+        p.y[i] -= 0.5 * dt * p.vy[i];
+        p.vx[i] = p.vy[i] = 0;
+      }
+      restart = true;
+      vn = 0;
+    }
+    // Semi-implicit Euler with FIRE mixing (unit mass).
+    double dmax2 = 0;
+    const double mix = (fn > 0 && P > 0) ? alpha * std::sqrt(vn / fn) : 0.0;
+    for (std::size_t i = 0; i < nm; ++i) {
+      double vx = p.vx[i] + dt * p.fx[i], vy = p.vy[i] + dt * p.fy[i];
+      if (P > 0) { vx = (1 - alpha) * vx + mix * p.fx[i]; vy = (1 - alpha) * vy + mix * p.fy[i]; }
+      double sx = dt * vx, sy = dt * vy;
+      const double s2 = sx * sx + sy * sy;
+      if (s2 > max_step * max_step) {
+        const double sc = max_step / std::sqrt(s2);
+        sx *= sc; sy *= sc; vx *= sc; vy *= sc;
+      }
+      p.x[i] += sx; p.y[i] += sy;
+      p.vx[i] = vx; p.vy[i] = vy;
+      dmax2 = std::max(dmax2, sx * sx + sy * sy);
+    }
+    res.iterations = it;
+    res.last_displacement = std::sqrt(dmax2);
+    sys.refresh_neighbours(true);
+    sys.compute_forces_masked(mask, false, false);
+    if (!restart && res.last_displacement < tol && res.max_force * dt_max < tol) {
+      res.converged = true;
+      break;
+    }
+  }
+  for (std::size_t i = 0; i < p.n_mobile; ++i) p.vx[i] = p.vy[i] = 0;
+  return res;
+}
+
+}  // namespace foamjam

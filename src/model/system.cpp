@@ -1,0 +1,212 @@
+#include "foamjam/model/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/core/rng.hpp"
+#include "foamjam/model/prepare.hpp"
+
+namespace foamjam {
+namespace {
+
+ForceParams force_params(const Scene& s) {
+  ForceParams fp;
+  if (s.repulsion.on) fp.mask |= kRepulsion;
+  if (s.attraction.on) fp.mask |= kAttraction | (s.attraction.cutoff == Cutoff::smooth ? kAttractionSmooth : 0u);
+  if (s.viscous.on) fp.mask |= kViscous;
+  if (s.viscous_extended.on) fp.mask |= kViscousExtended;
+  fp.repulsion.F0 = s.repulsion.F0;
+  fp.attraction.F0 = s.repulsion.F0;  // k_a = alpha k_r, k_r = F0/Rs
+  fp.attraction.alpha = s.attraction.alpha;
+  fp.attraction.eps = s.attraction.eps;
+  fp.viscous.b = s.viscous.b;
+  fp.viscous_extended.b = s.viscous_extended.b;
+  fp.viscous_extended.eta = s.viscous_extended.eta;
+  fp.viscous_extended.eps_v = s.viscous_extended.eps_v;
+  fp.range = 0;
+  if (s.attraction.on) fp.range = std::max(fp.range, s.attraction.eps);
+  if (s.viscous_extended.on) fp.range = std::max(fp.range, s.viscous_extended.eps_v);
+  fp.drive = s.drive.on;
+  fp.H = s.drive.H;
+  return fp;
+}
+
+Particles from_list(const BubbleList& b) {
+  Particles p;
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < b.x.size(); ++i) if (!b.fixed[i]) order.push_back(i);
+  p.n_mobile = order.size();
+  for (std::size_t i = 0; i < b.x.size(); ++i) if (b.fixed[i]) order.push_back(i);
+  p.resize(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::size_t i = order[k];
+    p.x[k] = b.x[i]; p.y[k] = b.y[i]; p.radius[k] = b.radius[i];
+    const bool mob = !b.fixed[i];
+    p.vx[k] = mob ? b.vx[i] : 0.0; p.vy[k] = mob ? b.vy[i] : 0.0;
+    p.fx[k] = p.fy[k] = 0;
+    p.id[k] = std::uint32_t(i);
+  }
+  return p;
+}
+
+// Pair geometry loop over mobile i's neighbours for the stability estimates.
+template <class F>
+void for_each_pair(const System& s, std::size_t i, F&& f) {
+  const auto& p = s.p;
+  const auto* off = s.nl.offsets();
+  const auto* nb = s.nl.indices();
+  for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
+    const std::uint32_t j = nb[k];
+    const double dx = s.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+    const double d = std::sqrt(dx * dx + dy * dy);
+    f(j, d, p.radius[i] + p.radius[j] - d, p.radius[i] + p.radius[j]);
+  }
+}
+
+double viscous_coefficient(const ForceParams& fp, double delta) {
+  if ((fp.mask & kViscous) && delta > 0) return fp.viscous.b;
+  if ((fp.mask & kViscousExtended) && fp.viscous_extended.active(delta))
+    return fp.viscous_extended.coefficient(delta);
+  return 0;
+}
+
+}  // namespace
+
+System build_system(const Scene& s) {
+  System sys;
+  sys.box = Box(s.Lx(), s.Ly());
+  sys.p = s.bubbles ? from_list(*s.bubbles) : make_packing(s);
+  if (s.bubbles && s.walls.on) append_walls(sys.p, s);  // asked for explicitly
+  sys.ff = ForceField(force_params(s));
+  sys.mass = s.dynamics.mass;
+  sys.skin = s.neighbours.skin;
+  double rmax = 0;
+  for (double r : sys.p.radius) rmax = std::max(rmax, r);
+  const double cutoff = 2 * rmax + sys.ff.params().range + sys.skin;
+  if (sys.box.Lx < 2 * cutoff) {
+    std::ostringstream a;
+    a << "the periodic length must be at least 2 (2 R_max + range + skin) = " << 2 * cutoff
+      << " for the minimum image (R_max = " << rmax << "); enlarge the box or lower neighbours.skin";
+    std::ostringstream v;
+    v << sys.box.Lx;
+    throw InputError(s.bubbles ? "box.Lx" : "geometry (Lx)", v.str(), a.str());
+  }
+  sys.nl.rebuild_sorted(sys.p, sys.box, sys.ff.params().range, sys.skin);
+  return sys;
+}
+
+void set_drive_from_count(System& sys, const Scene& s) {
+  auto& fp = sys.ff.params();
+  if (!fp.drive) return;
+  sys.driven_initial = sys.ff.driven_count(sys.p, sys.box);
+  if (sys.driven_initial == 0) {
+    std::ostringstream v;
+    v << s.drive.H;
+    throw InputError("forces.drive.H", v.str(), "the inlet 0 <= x < H holds no mobile bubble after preparation; enlarge H");
+  }
+  sys.drive_total = s.drive.F_d * s.repulsion.F0 * s.Ly();  // F_p N_d, from F_d = (F_p N_d / Ly)/(F0/<R>)
+  sys.drive_instantaneous = s.drive.N_d == "instantaneous";
+  fp.F_p = sys.drive_total / double(sys.driven_initial);
+}
+
+bool System::refresh_neighbours(bool sort, bool force) {
+  if (!force && !nl.needs_rebuild(p)) return false;
+  if (sort) nl.rebuild_sorted(p, box, ff.params().range, skin);
+  else nl.rebuild(p, box, ff.params().range, skin);
+  return true;
+}
+
+PairSums System::compute_forces(bool energy, bool fixed) {
+  if (drive_instantaneous) {
+    const long n = ff.driven_count(p, box);
+    ff.params().F_p = n > 0 ? drive_total / double(n) : 0.0;
+  }
+  return ff.evaluate(p, box, nl, EvalRequest{ff.params().mask, true, energy, fixed});
+}
+
+PairSums System::compute_forces_masked(unsigned mask, bool drive, bool energy) {
+  return ff.evaluate(p, box, nl, EvalRequest{mask, drive, energy, false});
+}
+
+double System::kinetic_energy() const {
+  double e = 0;  // serial: fixed order
+  for (std::size_t i = 0; i < p.n_mobile; ++i) e += p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+  return 0.5 * mass * e;
+}
+
+Energies System::energies() {
+  Energies e;
+  e.pair = compute_forces(true, true);
+  e.kinetic = kinetic_energy();
+  e.drive_power = ff.drive_power(p, box);
+  return e;
+}
+
+double System::damping_lambda_max(int iterations) const {
+  const std::size_t nm = p.n_mobile;
+  if (nm == 0) return 0;
+  const auto& fp = ff.params();
+  std::vector<double> v(nm), w(nm);
+  Rng rng(0x5eed);
+  for (auto& a : v) a = rng.uniform() - 0.5;
+  double lambda = 0;
+  for (int it = 0; it < iterations; ++it) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < nm; ++i) {
+      double acc = 0;
+      for_each_pair(*this, i, [&](std::uint32_t j, double, double delta, double) {
+        const double g = viscous_coefficient(fp, delta);
+        acc += g * (v[i] - (j < nm ? v[j] : 0.0));
+      });
+      w[i] = acc;
+    }
+    double nv = 0, nw = 0;
+    for (std::size_t i = 0; i < nm; ++i) { nv += v[i] * v[i]; nw += w[i] * w[i]; }
+    if (nw == 0) return 0;
+    lambda = std::sqrt(nw / nv);
+    const double inv = 1.0 / std::sqrt(nw);
+    for (std::size_t i = 0; i < nm; ++i) v[i] = w[i] * inv;
+  }
+  return lambda;
+}
+
+double System::stiffness_bound() const {
+  const auto& fp = ff.params();
+  double worst = 0;
+  for (std::size_t i = 0; i < p.n_mobile; ++i) {
+    double acc = 0;
+    for_each_pair(*this, i, [&](std::uint32_t, double d, double delta, double Rs) {
+      double k = 0, fn = 0;
+      if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
+      if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {
+        k += fp.attraction.alpha * fp.attraction.F0 / Rs;
+        fn += fp.attraction.normal_hard(delta, 1 / Rs);
+      }
+      acc += k + (d > 0 ? std::abs(fn) / d : 0.0);
+    });
+    worst = std::max(worst, acc);
+  }
+  return 2 * worst;  // Gershgorin: diagonal + off-diagonal row sum
+}
+
+long System::find_bad_bubble(double v_max, std::string& what) const {
+  long best = -1;
+  std::uint32_t best_id = 0;
+  for (std::size_t i = 0; i < p.n_mobile; ++i) {
+    std::string why;
+    const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(v2)) why = "its position or velocity is not finite";
+    else if (!(p.y[i] > 0 && p.y[i] < box.Ly)) why = "it escaped the channel (y = " + std::to_string(p.y[i]) + ", walls at 0 and " + std::to_string(box.Ly) + ")";
+    else if (!(v2 <= v_max * v_max)) why = "its speed " + std::to_string(std::sqrt(v2)) + " exceeds stability.v_max = " + std::to_string(v_max) + " (runaway)";
+    if (!why.empty() && (best < 0 || p.id[i] < best_id)) {
+      best = long(i);
+      best_id = p.id[i];
+      what = why;
+    }
+  }
+  return best < 0 ? -1 : long(best_id);
+}
+
+}  // namespace foamjam

@@ -1,0 +1,389 @@
+// The only file that includes nlohmann/json. Reads a scene strictly: every
+// key must be known, every value of the right type; the first problem found
+// becomes one InputError naming the field (as a JSON path), the value and
+// what is allowed.
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/scene/scene.hpp"
+
+namespace foamjam {
+namespace {
+
+using nlohmann::json;
+
+std::string show(const json& v) {
+  std::string s = v.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+// A JSON object being read: remembers which keys were consumed so that
+// finish() can reject the rest as unknown.
+class Obj {
+ public:
+  Obj(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j_.is_object())
+      throw InputError(path_.empty() ? "scene" : path_, show(j_), "expected a JSON object");
+  }
+  std::string field(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  bool has(const std::string& k) const { return j_.contains(k); }
+  const json& raw(const std::string& k) {
+    used_.insert(k);
+    return j_.at(k);
+  }
+  void num(const std::string& k, double& out) {
+    if (!has(k)) return;
+    const json& v = raw(k);
+    if (!v.is_number()) throw InputError(field(k), show(v), "expected a number");
+    out = v.get<double>();
+  }
+  void integer(const std::string& k, long& out) {
+    if (!has(k)) return;
+    const json& v = raw(k);
+    if (v.is_number_integer()) { out = v.get<long>(); return; }
+    if (v.is_number_float()) {
+      double d = v.get<double>();
+      if (d == static_cast<double>(static_cast<long>(d))) { out = static_cast<long>(d); return; }
+    }
+    throw InputError(field(k), show(v), "expected an integer");
+  }
+  void boolean(const std::string& k, bool& out) {
+    if (!has(k)) return;
+    const json& v = raw(k);
+    if (!v.is_boolean()) throw InputError(field(k), show(v), "expected true or false");
+    out = v.get<bool>();
+  }
+  void str(const std::string& k, std::string& out, const std::vector<std::string>& allowed) {
+    if (!has(k)) return;
+    const json& v = raw(k);
+    std::string list;
+    for (auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
+    if (!v.is_string()) throw InputError(field(k), show(v), "expected one of " + list);
+    out = v.get<std::string>();
+    for (auto& a : allowed) if (a == out) return;
+    throw InputError(field(k), show(v), "expected one of " + list);
+  }
+  void numbers(const std::string& k, std::vector<double>& out) {
+    const json& v = raw(k);
+    if (!v.is_array()) throw InputError(field(k), show(v), "expected an array of numbers");
+    out.clear();
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number())
+        throw InputError(field(k) + "[" + std::to_string(i) + "]", show(v[i]), "expected a number");
+      out.push_back(v[i].get<double>());
+    }
+  }
+  void finish() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      if (!used_.count(it.key())) {
+        std::string list;
+        for (auto& k : known_) list += (list.empty() ? "" : ", ") + k;
+        throw InputError(field(it.key()), show(it.value()),
+                         "unknown key; allowed keys here: " + list);
+      }
+    }
+  }
+  // Declare the keys this object may hold (for the unknown-key message).
+  Obj& keys(std::vector<std::string> k) { known_ = std::move(k); return *this; }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> used_;
+  std::vector<std::string> known_;
+};
+
+// A term's sub-object: absent = off, {} or an object = on, false = off.
+bool term_present(Obj& parent, const std::string& k) {
+  if (!parent.has(k)) return false;
+  const json& v = parent.raw(k);
+  if (v.is_boolean()) return v.get<bool>();
+  if (!v.is_object()) throw InputError(parent.field(k), show(v), "expected an object (term on) or false (off)");
+  return true;
+}
+
+void read_geometry(Obj o, Scene& s) {
+  o.keys({"N", "phi", "aspect", "Lx", "Ly", "w"});
+  auto& g = s.geometry;
+  const bool has_box = o.has("Lx") || o.has("Ly");
+  if (has_box) {
+    if (o.has("N"))
+      throw InputError(o.field("N"), show(o.raw("N")),
+                       "give either N (with phi, aspect) or Lx and Ly (with phi), not both");
+    if (o.has("aspect"))
+      throw InputError(o.field("aspect"), show(o.raw("aspect")),
+                       "aspect applies only when N is given; with Lx and Ly it is Lx/Ly");
+    if (!o.has("Lx") || !o.has("Ly"))
+      throw InputError(o.field(o.has("Lx") ? "Ly" : "Lx"), "nothing",
+                       "Lx and Ly must be given together");
+    g.size_from = "box_phi";
+    o.num("Lx", g.Lx);
+    o.num("Ly", g.Ly);
+  } else {
+    g.size_from = "N_phi";
+    o.integer("N", g.N);
+    o.num("aspect", g.aspect);
+  }
+  o.num("phi", g.phi);
+  o.num("w", g.w);
+  o.finish();
+}
+
+void read_bubbles(const json& box, const json& bub, Scene& s) {
+  BubbleList b;
+  Obj ob(box, "box");
+  ob.keys({"Lx", "Ly"});
+  if (!ob.has("Lx") || !ob.has("Ly"))
+    throw InputError("box", show(box), "explicit bubbles need box.Lx and box.Ly");
+  ob.num("Lx", b.Lx);
+  ob.num("Ly", b.Ly);
+  ob.finish();
+  Obj o(bub, "bubbles");
+  o.keys({"x", "y", "radius", "vx", "vy", "fixed"});
+  for (const char* k : {"x", "y", "radius"})
+    if (!o.has(k)) throw InputError(o.field(k), "nothing", "bubbles need columns x, y and radius");
+  o.numbers("x", b.x);
+  o.numbers("y", b.y);
+  o.numbers("radius", b.radius);
+  const std::size_t n = b.x.size();
+  auto check_len = [&](const std::string& k, std::size_t len) {
+    if (len != n)
+      throw InputError(o.field(k), std::to_string(len) + " values",
+                       "every column must have as many values as bubbles.x (" + std::to_string(n) + ")");
+  };
+  check_len("y", b.y.size());
+  check_len("radius", b.radius.size());
+  if (o.has("vx")) { o.numbers("vx", b.vx); check_len("vx", b.vx.size()); } else b.vx.assign(n, 0.0);
+  if (o.has("vy")) { o.numbers("vy", b.vy); check_len("vy", b.vy.size()); } else b.vy.assign(n, 0.0);
+  b.fixed.assign(n, false);
+  if (o.has("fixed")) {
+    const json& f = o.raw("fixed");
+    if (!f.is_array()) throw InputError(o.field("fixed"), show(f), "expected an array of booleans");
+    check_len("fixed", f.size());
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      if (f[i].is_boolean()) b.fixed[i] = f[i].get<bool>();
+      else if (f[i].is_number_integer() && (f[i] == 0 || f[i] == 1)) b.fixed[i] = f[i].get<int>() == 1;
+      else throw InputError(o.field("fixed") + "[" + std::to_string(i) + "]", show(f[i]), "expected true/false (or 0/1)");
+    }
+  }
+  o.finish();
+  s.bubbles = std::move(b);
+}
+
+Scene from_json(const json& j) {
+  Scene s;
+  Obj top(j, "");
+  top.keys({"schema", "seed", "geometry", "box", "bubbles", "walls", "forces", "dynamics",
+            "run", "output", "prepare", "neighbours", "stability", "analysis", "description",
+            "derived"});
+  // "derived" is what foamjam computed when it resolved a scene; it is
+  // recomputed from the inputs, so it is accepted and ignored.
+  if (top.has("derived")) top.raw("derived");
+  if (top.has("schema")) {
+    long v = 0;
+    top.integer("schema", v);
+    if (v != kSceneSchema)
+      throw InputError("schema", std::to_string(v), "this foamjam reads scene schema " + std::to_string(kSceneSchema));
+  }
+  if (top.has("description")) {
+    const json& d = top.raw("description");
+    if (!d.is_string()) throw InputError("description", show(d), "expected a string");
+  }
+  if (top.has("seed")) {
+    const json& v = top.raw("seed");
+    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long long>() >= 0))
+      throw InputError("seed", show(v), "expected a non-negative integer");
+    s.seed = v.get<std::uint64_t>();
+  }
+  const bool explicit_bubbles = top.has("bubbles") || top.has("box");
+  if (explicit_bubbles) {
+    if (top.has("geometry"))
+      throw InputError("geometry", show(top.raw("geometry")),
+                       "a scene gives either geometry (generated packing) or box + bubbles, not both");
+    if (!top.has("bubbles") || !top.has("box"))
+      throw InputError(top.has("box") ? "bubbles" : "box", "nothing", "explicit bubbles need both box and bubbles");
+    const json& box = top.raw("box");
+    read_bubbles(box, top.raw("bubbles"), s);
+    s.walls.on = false;  // no wall rows unless asked
+  } else if (top.has("geometry")) {
+    read_geometry(Obj(top.raw("geometry"), "geometry"), s);
+  }
+  if (top.has("walls")) {
+    const json& w = top.raw("walls");
+    if (w.is_boolean()) {
+      s.walls.on = w.get<bool>();
+    } else {
+      Obj o(w, "walls");
+      o.keys({"radius"});
+      s.walls.on = true;
+      o.num("radius", s.walls.radius);
+      o.finish();
+    }
+  }
+  if (top.has("forces")) {
+    Obj f(top.raw("forces"), "forces");
+    f.keys({"repulsion", "attraction", "viscous", "viscous_extended", "drive"});
+    if ((s.repulsion.on = term_present(f, "repulsion")) && f.raw("repulsion").is_object()) {
+      Obj o(f.raw("repulsion"), "forces.repulsion");
+      o.keys({"F0"}); o.num("F0", s.repulsion.F0); o.finish();
+    }
+    if ((s.attraction.on = term_present(f, "attraction")) && f.raw("attraction").is_object()) {
+      Obj o(f.raw("attraction"), "forces.attraction");
+      o.keys({"alpha", "eps", "cutoff"});
+      o.num("alpha", s.attraction.alpha);
+      o.num("eps", s.attraction.eps);
+      std::string c = "hard";
+      o.str("cutoff", c, {"hard", "smooth"});
+      s.attraction.cutoff = c == "hard" ? Cutoff::hard : Cutoff::smooth;
+      o.finish();
+    }
+    if ((s.viscous.on = term_present(f, "viscous")) && f.raw("viscous").is_object()) {
+      Obj o(f.raw("viscous"), "forces.viscous");
+      o.keys({"b"}); o.num("b", s.viscous.b); o.finish();
+    }
+    if ((s.viscous_extended.on = term_present(f, "viscous_extended")) && f.raw("viscous_extended").is_object()) {
+      Obj o(f.raw("viscous_extended"), "forces.viscous_extended");
+      o.keys({"b", "eta", "eps_v"});
+      o.num("b", s.viscous_extended.b);
+      o.num("eta", s.viscous_extended.eta);
+      o.num("eps_v", s.viscous_extended.eps_v);
+      o.finish();
+    }
+    if ((s.drive.on = term_present(f, "drive")) && f.raw("drive").is_object()) {
+      Obj o(f.raw("drive"), "forces.drive");
+      o.keys({"F_d", "H", "N_d"});
+      o.num("F_d", s.drive.F_d);
+      if (o.has("H")) {
+        o.num("H", s.drive.H);
+        if (!(s.drive.H > 0)) throw InputError(o.field("H"), show(o.raw("H")), "expected H > 0 (inlet length in <R>)");
+      }
+      o.str("N_d", s.drive.N_d, {"initial", "instantaneous"});
+      o.finish();
+    }
+    f.finish();
+  }
+  if (top.has("dynamics")) {
+    Obj o(top.raw("dynamics"), "dynamics");
+    o.keys({"integrator", "dt", "mass"});
+    o.str("integrator", s.dynamics.integrator, {"crank_nicolson_pc"});
+    o.num("dt", s.dynamics.dt);
+    o.num("mass", s.dynamics.mass);
+    o.finish();
+  }
+  if (top.has("run")) {
+    Obj o(top.raw("run"), "run");
+    o.keys({"transient", "measure"});
+    o.num("transient", s.run.transient);
+    o.num("measure", s.run.measure);
+    o.finish();
+  }
+  if (top.has("output")) {
+    Obj o(top.raw("output"), "output");
+    o.keys({"frames_every", "observables_every"});
+    o.integer("frames_every", s.output.frames_every);
+    o.integer("observables_every", s.output.observables_every);
+    o.finish();
+  }
+  if (top.has("prepare")) {
+    Obj o(top.raw("prepare"), "prepare");
+    o.keys({"minimize", "tolerance", "max_iterations"});
+    if (o.has("minimize")) { bool m = true; o.boolean("minimize", m); s.prepare.minimize = m; }
+    o.num("tolerance", s.prepare.tolerance);
+    o.integer("max_iterations", s.prepare.max_iterations);
+    o.finish();
+  }
+  if (top.has("neighbours")) {
+    Obj o(top.raw("neighbours"), "neighbours");
+    o.keys({"skin"}); o.num("skin", s.neighbours.skin); o.finish();
+  }
+  if (top.has("stability")) {
+    Obj o(top.raw("stability"), "stability");
+    o.keys({"v_max", "margin"});
+    o.num("v_max", s.stability.v_max);
+    o.num("margin", s.stability.margin);
+    o.finish();
+  }
+  if (top.has("analysis")) {
+    const json& a = top.raw("analysis");
+    if (!a.is_object()) throw InputError("analysis", show(a), "expected an object");
+    if (!a.empty())
+      throw InputError("analysis." + a.begin().key(), show(a.begin().value()),
+                       "no analyses are available in this version of foamjam (the analysis section must be empty)");
+  }
+  top.finish();
+  validate_scene(s);
+  return s;
+}
+
+}  // namespace
+
+Scene parse_scene_text(const std::string& text, const std::string& origin) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    throw InputError(origin + ": not valid JSON (" + what.substr(what.find(']') + 2) + ")");
+  }
+  return from_json(j);
+}
+
+Scene load_scene_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("scene file", "\"" + path + "\"", "cannot be opened for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_scene_text(ss.str(), path);
+}
+
+std::string scene_to_json(const Scene& s) {
+  json j;
+  j["schema"] = s.schema;
+  j["seed"] = s.seed;
+  if (s.bubbles) {
+    const auto& b = *s.bubbles;
+    j["box"] = {{"Lx", b.Lx}, {"Ly", b.Ly}};
+    j["bubbles"] = {{"x", b.x}, {"y", b.y}, {"radius", b.radius}, {"vx", b.vx}, {"vy", b.vy},
+                    {"fixed", b.fixed}};
+  } else {
+    const auto& g = s.geometry;
+    // The inputs of the sizing mode, so the resolved scene reads back as the
+    // same scene; what was derived from them goes under "derived".
+    if (g.size_from == "N_phi") {
+      j["geometry"] = {{"N", g.N}, {"phi", g.phi}, {"aspect", g.aspect}, {"w", g.w}};
+      j["derived"] = {{"Lx", g.Lx}, {"Ly", g.Ly}};
+    } else {
+      j["geometry"] = {{"Lx", g.Lx}, {"Ly", g.Ly}, {"phi", g.phi}, {"w", g.w}};
+      j["derived"] = {{"N", g.N}};
+    }
+  }
+  if (s.walls.on) j["walls"] = {{"radius", s.walls.radius}};
+  else j["walls"] = false;
+  json f = json::object();
+  if (s.repulsion.on) f["repulsion"] = {{"F0", s.repulsion.F0}};
+  if (s.attraction.on)
+    f["attraction"] = {{"alpha", s.attraction.alpha}, {"eps", s.attraction.eps},
+                       {"cutoff", s.attraction.cutoff == Cutoff::hard ? "hard" : "smooth"}};
+  if (s.viscous.on) f["viscous"] = {{"b", s.viscous.b}};
+  if (s.viscous_extended.on)
+    f["viscous_extended"] = {{"b", s.viscous_extended.b}, {"eta", s.viscous_extended.eta},
+                             {"eps_v", s.viscous_extended.eps_v}};
+  if (s.drive.on) f["drive"] = {{"F_d", s.drive.F_d}, {"H", s.drive.H}, {"N_d", s.drive.N_d}};
+  j["forces"] = f;
+  j["dynamics"] = {{"integrator", s.dynamics.integrator}, {"dt", s.dynamics.dt}, {"mass", s.dynamics.mass}};
+  j["run"] = {{"transient", s.run.transient}, {"measure", s.run.measure}};
+  j["output"] = {{"frames_every", s.output.frames_every}, {"observables_every", s.output.observables_every}};
+  j["prepare"] = {{"minimize", s.prepare.minimize.value_or(true)}, {"tolerance", s.prepare.tolerance},
+                  {"max_iterations", s.prepare.max_iterations}};
+  j["neighbours"] = {{"skin", s.neighbours.skin}};
+  j["stability"] = {{"v_max", s.stability.v_max}, {"margin", s.stability.margin}};
+  j["analysis"] = json::object();
+  return j.dump(2);
+}
+
+}  // namespace foamjam
