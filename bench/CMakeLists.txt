@@ -1,0 +1,2 @@
+add_executable(micro_forces micro_forces.cpp)
+target_link_libraries(micro_forces PRIVATE foamjam_core)

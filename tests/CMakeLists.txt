@@ -1,5 +1,22 @@
 find_package(doctest REQUIRED)
 add_executable(foamjam_tests
   test_main.cpp
+  test_forces.cpp
+  test_scene.cpp
+  test_engine.cpp
 )
 target_link_libraries(foamjam_tests PRIVATE foamjam_core doctest::doctest)
+target_compile_definitions(foamjam_tests PRIVATE FOAMJAM_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# Every unit test runs twice: one and two OpenMP threads.
+foreach(nt 1 2)
+  add_test(NAME unit_threads${nt} COMMAND foamjam_tests)
+  set_tests_properties(unit_threads${nt} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=${nt}")
+endforeach()
+
+# Command-line behaviour (bad input, outputs, 1-vs-2-thread identical files).
+foreach(nt 1 2)
+  add_test(NAME cli_threads${nt}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(cli_threads${nt} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=${nt}")
+endforeach()

@@ -60,6 +60,7 @@ Prepared prepare_scene(const Scene& s) {
   if (bad >= 0) throw RunError("prepare: bubble " + std::to_string(bad) + " is unusable after preparation: " + what);
   set_drive_from_count(sys, s);
   sys.refresh_neighbours(true, true);
+  sys.compute_forces(false, true);  // the integrator's precondition: forces at the state
   pr.checks = pr.integrator->stability(sys, s);
   for (const auto& c : pr.checks) {
     if (c.ok()) continue;

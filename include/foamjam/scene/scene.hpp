@@ -67,7 +67,7 @@ struct DriveSpec {
 struct DynamicsSpec {
   std::string integrator = "crank_nicolson_pc";
   double dt = 0.01;            // [tau]
-  double mass = 0.05;          // [b tau] uniform bubble mass (Choice)
+  double mass = 0.1;           // [b tau] uniform bubble mass (Choice; docs/model-choices.md)
 };
 
 struct RunSpec {

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# CLI checks: bad input exits 2 with one message naming the field and writes
+# nothing; --steps 0 writes the prepared state; the same scene at 1 and 2
+# threads gives identical result data (h5diff, run_info excluded).
+set -u
+FJ=$1; T=$2
+W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
+fail=0
+ok()   { echo "ok: $*"; }
+bad()  { echo "FAIL: $*"; fail=1; }
+
+# expect_input_error NAME SCENE_TEXT PATTERN
+expect_input_error() {
+  printf '%s' "$2" > "$W/s.json"
+  rm -f "$W/o.h5"
+  out=$("$FJ" run "$W/s.json" -o "$W/o.h5" 2>&1); rc=$?
+  if [ $rc -ne 2 ]; then bad "$1: exit $rc, expected 2 ($out)"; return; fi
+  if [ -e "$W/o.h5" ]; then bad "$1: output written"; return; fi
+  if ! grep -q -- "$3" <<<"$out"; then bad "$1: message '$out' lacks '$3'"; return; fi
+  if [ "$(printf '%s\n' "$out" | wc -l)" -ne 1 ]; then bad "$1: more than one line: $out"; return; fi
+  ok "$1"
+}
+expect_input_error unknown-key '{"forces": {"repulsion": {"F1": 1}}}' 'forces.repulsion.F1'
+expect_input_error wrong-type '{"seed": "one"}' 'seed'
+expect_input_error out-of-range '{"geometry": {"phi": 2}}' 'geometry.phi: got 2'
+expect_input_error inconsistent '{"geometry": {"N": 5, "Lx": 10, "Ly": 5}}' 'geometry.N'
+expect_input_error not-json '{"seed": ' 'not valid JSON'
+expect_input_error unstable '{"geometry": {"N": 100, "aspect": 2}, "dynamics": {"mass": 0.005}}' 'raise dynamics.mass to at least'
+
+out=$("$FJ" run /nonexistent.json -o "$W/o.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q '/nonexistent.json' <<<"$out" && ok "unreadable scene" || bad "unreadable scene: $rc $out"
+out=$("$FJ" run "$T/scenes/small.json" -o "$W/nodir/o.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'does not exist' <<<"$out" && ok "missing output dir" || bad "missing output dir: $rc $out"
+out=$("$FJ" run "$T/scenes/small.json" -o "$W/o.h5" --threads 0 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q -- '--threads' <<<"$out" && ok "bad flag" || bad "bad flag: $rc $out"
+
+# --steps 0: the prepared state with forces at step 0.
+"$FJ" run "$T/scenes/small.json" -o "$W/zero.h5" --steps 0 -q || bad "steps 0 run"
+steps=$(h5dump -d /particles/bubbles/position/step "$W/zero.h5" | grep -A1 DATA | tail -1 | tr -d ' ')
+[ "$steps" = "(0):0" ] && ok "steps 0 frame" || bad "steps 0 frame: $steps"
+status=$(h5dump -a /foamjam_status "$W/zero.h5" | grep '(0)')
+grep -q complete <<<"$status" && ok "status complete" || bad "status: $status"
+
+# Existing output without --force: refused, file untouched.
+cp "$W/zero.h5" "$W/keep.h5"
+out=$("$FJ" run "$T/scenes/small.json" -o "$W/zero.h5" --steps 5 2>&1); rc=$?
+[ $rc -eq 2 ] && cmp -s "$W/zero.h5" "$W/keep.h5" && ok "no overwrite without --force" || bad "overwrite: $rc $out"
+
+# Same scene at 1 and 2 threads: identical result data.
+"$FJ" run "$T/scenes/small.json" -o "$W/t1.h5" --threads 1 -q || bad "run t1"
+"$FJ" run "$T/scenes/small.json" -o "$W/t2.h5" --threads 2 -q || bad "run t2"
+if h5diff --exclude-path /run_info "$W/t1.h5" "$W/t2.h5" >/dev/null; then ok "1 vs 2 threads identical"
+else bad "1 vs 2 threads differ: $(h5diff --exclude-path /run_info "$W/t1.h5" "$W/t2.h5" | head -5)"; fi
+
+# validate prints what the scene is.
+"$FJ" validate "$T/scenes/small.json" | grep -q '300 mobile' && ok "validate" || bad "validate"
+exit $fail

@@ -1,0 +1,100 @@
+#pragma once
+// Test helpers: scenes from inline JSON, systems with explicit bubbles, and
+// an independent O(N^2) reference of the force field (written from
+// MODEL.md's table, not from the production kernel).
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "foamjam/model/system.hpp"
+#include "foamjam/scene/scene.hpp"
+
+namespace fjt {
+
+struct B { double x, y, r, vx = 0, vy = 0; bool fixed = false; };
+
+inline std::string bubbles_json(double Lx, double Ly, const std::vector<B>& bs) {
+  std::ostringstream o;
+  o.precision(17);
+  auto col = [&](const char* name, auto get) {
+    o << "\"" << name << "\": [";
+    for (std::size_t i = 0; i < bs.size(); ++i) o << (i ? "," : "") << get(bs[i]);
+    o << "]";
+  };
+  o << "\"box\": {\"Lx\": " << Lx << ", \"Ly\": " << Ly << "}, \"bubbles\": {";
+  col("x", [](const B& b) { return b.x; }); o << ",";
+  col("y", [](const B& b) { return b.y; }); o << ",";
+  col("radius", [](const B& b) { return b.r; }); o << ",";
+  col("vx", [](const B& b) { return b.vx; }); o << ",";
+  col("vy", [](const B& b) { return b.vy; }); o << ",";
+  col("fixed", [](const B& b) { return b.fixed ? "true" : "false"; });
+  o << "}";
+  return o.str();
+}
+
+// A scene with explicit bubbles and the given "forces" object (JSON text).
+inline foamjam::Scene scene_of(double Lx, double Ly, const std::vector<B>& bs, const std::string& forces,
+                               const std::string& extra = "") {
+  std::string t = "{" + bubbles_json(Lx, Ly, bs) + ", \"forces\": " + forces;
+  if (!extra.empty()) t += ", " + extra;
+  t += "}";
+  return foamjam::parse_scene_text(t, "test scene");
+}
+
+// Force on each bubble (by id) after one evaluation at the given state.
+inline std::vector<std::array<double, 2>> forces_by_id(foamjam::System& sys) {
+  std::vector<std::array<double, 2>> f(sys.p.size());
+  for (std::size_t k = 0; k < sys.p.size(); ++k) f[sys.p.id[k]] = {sys.p.fx[k], sys.p.fy[k]};
+  return f;
+}
+
+// Independent reference: every pair, minimum image, terms from MODEL.md.
+struct Ref { std::vector<double> fx, fy; double elastic = 0, attractive = 0, well = 0; };
+inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys) {
+  const auto& p = sys.p;
+  const std::size_t n = p.size();
+  Ref r;
+  r.fx.assign(n, 0); r.fy.assign(n, 0);
+  const double Lx = sys.box.Lx;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i == j || (p.is_fixed(i) && p.is_fixed(j))) continue;
+      double dx = p.x[i] - p.x[j];
+      dx -= Lx * std::round(dx / Lx);
+      const double dy = p.y[i] - p.y[j];
+      const double d = std::hypot(dx, dy);
+      const double Rs = p.radius[i] + p.radius[j];
+      const double delta = Rs - d;
+      const double kr = s.repulsion.F0 / Rs;
+      double fn = 0, g = 0;
+      const bool count = p.is_fixed(j) || i < j;  // energy once per pair
+      if (s.repulsion.on && delta > 0) { fn += kr * delta; if (count) r.elastic += 0.5 * kr * delta * delta; }
+      if (s.attraction.on && delta <= 0 && delta >= -s.attraction.eps) {
+        const double ka = s.attraction.alpha * kr, e = s.attraction.eps;
+        if (s.attraction.cutoff == foamjam::Cutoff::hard) {
+          fn += ka * delta;
+          if (count) { r.attractive += 0.5 * ka * delta * delta; r.well += 0.5 * ka * e * e; }
+        } else {
+          fn += ka * delta * (1 - delta * delta / (e * e));
+          if (count) {
+            r.attractive += ka * (delta * delta / 2 - std::pow(delta, 4) / (4 * e * e));
+            r.well += 0.25 * ka * e * e;
+          }
+        }
+      }
+      if (s.viscous.on && delta > 0) g = s.viscous.b;
+      if (s.viscous_extended.on && delta <= 0 && delta >= -s.viscous_extended.eps_v)
+        g = s.viscous_extended.b * s.viscous_extended.eta / (s.viscous_extended.eta - delta);
+      r.fx[i] += fn * dx / d - g * (p.vx[i] - p.vx[j]);
+      r.fy[i] += fn * dy / d - g * (p.vy[i] - p.vy[j]);
+    }
+  if (s.drive.on)
+    for (std::size_t i = 0; i < p.n_mobile; ++i) {
+      const double xw = p.x[i] - Lx * std::floor(p.x[i] / Lx);
+      if (xw < sys.ff.params().H) r.fx[i] += sys.ff.params().F_p;
+    }
+  return r;
+}
+
+}  // namespace fjt

@@ -1,0 +1,181 @@
+// Engine: random numbers, preparation, the integrator against an analytic
+// damped oscillator with its convergence order, stability refusal, wall
+// containment, periodic wrap, and bit-identity across thread counts.
+#include <doctest/doctest.h>
+#include <omp.h>
+
+#include <cstring>
+#include <fstream>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/core/rng.hpp"
+#include "foamjam/sim/run.hpp"
+#include "helpers.hpp"
+
+using namespace foamjam;
+using fjt::B;
+
+TEST_CASE("triangular radii: support, mean and second moment") {
+  Rng rng(11);
+  const double w = 0.75;
+  const int n = 200000;
+  double m1 = 0, m2 = 0, lo = 10, hi = 0;
+  for (int i = 0; i < n; ++i) {
+    const double r = rng.triangular(1.0, w);
+    m1 += r; m2 += r * r; lo = std::min(lo, r); hi = std::max(hi, r);
+  }
+  m1 /= n; m2 /= n;
+  const double sigma = w / std::sqrt(6.0);
+  CHECK(std::abs(m1 - 1.0) < 4 * sigma / std::sqrt(double(n)));
+  CHECK(m2 == doctest::Approx(1 + w * w / 6).epsilon(3e-3));
+  CHECK(lo >= 1 - w);
+  CHECK(hi <= 1 + w);
+  CHECK(lo < 1 - w + 0.02);  // the tails are reached
+  // The stream is fixed by the seed (portable: no std distributions).
+  Rng a(42), b(42);
+  for (int i = 0; i < 10; ++i) CHECK(a.next() == b.next());
+}
+
+TEST_CASE("preparation: lattice with walls, minimised below the tolerance") {
+  Scene s = parse_scene_text(R"({"seed": 3, "geometry": {"N": 200, "aspect": 2},
+                                 "forces": {"repulsion": {}, "attraction": {}, "viscous": {}, "drive": {}}})", "t");
+  Prepared pr = prepare_scene(s);
+  REQUIRE(pr.prepare.converged);
+  CHECK(pr.prepare.iterations > 10);
+  CHECK(pr.prepare.last_displacement < 1e-10);
+  System& sys = pr.sys;
+  CHECK(sys.p.n_mobile == 200);
+  // Walls: two rows spaced <= 2 <R>, touching or overlapping (no gaps).
+  const std::size_t nw = sys.p.size() - sys.p.n_mobile;
+  CHECK(nw % 2 == 0);
+  CHECK(sys.box.Lx / double(nw / 2) <= 2.0);
+  // Every mobile bubble is in force balance to the tolerance's force scale.
+  sys.compute_forces_masked(kRepulsion | kAttraction, false, false);
+  double fmax = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) fmax = std::max(fmax, std::hypot(sys.p.fx[i], sys.p.fy[i]));
+  CHECK(fmax < 1e-9);
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    CHECK(sys.p.y[i] > 0);
+    CHECK(sys.p.y[i] < sys.box.Ly);
+  }
+}
+
+namespace {
+
+// Relative coordinate u = d - (R_i + R_j) of two overlapping unit bubbles
+// with repulsion and contact viscosity: m u'' = -2 k u - 2 b u', k = 1/2.
+double oscillator_error(double dt) {
+  const double m = 1.0, b = 0.05, u0 = -0.3, T = 1.2;
+  Scene s = fjt::scene_of(40, 20, {{10, 10, 1.0}, {10 + 2 + u0, 10, 1.0}}, R"({"repulsion": {}, "viscous": {"b": 0.05}})",
+                          "\"dynamics\": {\"dt\": " + std::to_string(dt) + ", \"mass\": 1}");
+  Prepared pr = prepare_scene(s);
+  const long steps = std::lround(T / dt);
+  for (long k = 0; k < steps; ++k) pr.integrator->step(pr.sys, false);
+  double x[2];
+  for (std::size_t k = 0; k < 2; ++k) x[pr.sys.p.id[k]] = pr.sys.p.x[k];
+  const double u = (x[1] - x[0]) - 2.0;
+  const double gamma = 2 * b / m, w0 = std::sqrt(2 * 0.5 / m), wd = std::sqrt(w0 * w0 - gamma * gamma / 4);
+  const double exact = std::exp(-gamma * T / 2) * (u0 * std::cos(wd * T) + gamma * u0 / (2 * wd) * std::sin(wd * T));
+  REQUIRE(exact < 0);  // still overlapping at T: the linear law holds throughout
+  return std::abs(u - exact);
+}
+
+}  // namespace
+
+TEST_CASE("crank_nicolson_pc: damped two-bubble oscillator, second order") {
+  const double e1 = oscillator_error(0.02), e2 = oscillator_error(0.01), e3 = oscillator_error(0.005);
+  CHECK(e2 < 1e-4);
+  const double p1 = std::log2(e1 / e2), p2 = std::log2(e2 / e3);
+  CHECK(p1 == doctest::Approx(2.0).epsilon(0.1));
+  CHECK(p2 == doctest::Approx(2.0).epsilon(0.1));
+}
+
+TEST_CASE("stability: runs just inside the viscous bound, refused just outside") {
+  const std::string base = R"({"seed": 2, "geometry": {"N": 200, "aspect": 2},
+      "forces": {"repulsion": {}, "attraction": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.6}},
+      "run": {"transient": 0, "measure": 20}, "output": {"frames_every": 0}, "stability": {"margin": 1})";
+  auto with_mass = [&](double m) {
+    return parse_scene_text(base + ", \"dynamics\": {\"mass\": " + std::to_string(m) + "}}", "t");
+  };
+  Scene s = with_mass(0.2);
+  Prepared pr = prepare_scene(s);
+  const double value = pr.checks[0].value;  // dt lambda / m at mass 0.2
+  const double m_crit = 0.2 * value / 2.0;
+  // Just outside: refused, and the message says what to change.
+  try {
+    prepare_scene(with_mass(0.97 * m_crit));
+    FAIL("expected refusal");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("raise dynamics.mass to at least") != std::string::npos);
+  }
+  // Just inside: accepted, and 2000 steps stay finite and contained.
+  Prepared ok = prepare_scene(with_mass(1.03 * m_crit));
+  for (int k = 0; k < 2000; ++k) REQUIRE_FALSE(ok.integrator->step(ok.sys, false).bad);
+  std::string what;
+  CHECK(ok.sys.find_bad_bubble(s.stability.v_max, what) == -1);
+  CHECK(ok.sys.kinetic_energy() < 1e3);
+}
+
+TEST_CASE("walls contain a bubble thrown at them") {
+  Scene s = fjt::scene_of(20, 10, {{10, 5, 1.0, 0.0, -4.0}}, R"({"repulsion": {}, "viscous": {}})",
+                          R"("walls": {"radius": 1}, "dynamics": {"mass": 0.2})");
+  Prepared pr = prepare_scene(s);
+  CHECK(pr.sys.p.size() == 1 + 2 * 10);
+  double ymin = 10;
+  for (int k = 0; k < 3000; ++k) {
+    REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
+    ymin = std::min(ymin, pr.sys.p.y[0]);
+  }
+  CHECK(ymin > 1.0);  // it bounced off the wall row (centres at y = 0, radius 1)
+  CHECK(ymin < 2.0);  // and it did reach it
+}
+
+TEST_CASE("periodic wrap: a free bubble crosses x = Lx and re-enters at 0") {
+  // No forces at all; v = 1.5 for 30 tau crosses the 20-long box twice.
+  Scene s = fjt::scene_of(20, 10, {{3, 5, 1.0, 1.5, 0.0}}, R"({})", R"("dynamics": {"mass": 1})");
+  Prepared pr = prepare_scene(s);
+  for (int k = 0; k < 3000; ++k) pr.integrator->step(pr.sys, false);
+  pr.sys.refresh_neighbours(true, true);  // wraps x into [0, Lx)
+  const double x = pr.sys.p.x[0];
+  CHECK(x >= 0);
+  CHECK(x < 20);
+  CHECK(x == doctest::Approx(std::fmod(3 + 1.5 * 30, 20)).epsilon(1e-10));
+}
+
+namespace {
+
+std::uint64_t state_hash(const System& sys) {
+  // FNV-1a over positions and velocities in id order.
+  std::vector<double> v(4 * sys.p.size());
+  for (std::size_t k = 0; k < sys.p.size(); ++k) {
+    const std::size_t i = sys.p.id[k];
+    v[4 * i] = sys.p.x[k]; v[4 * i + 1] = sys.p.y[k]; v[4 * i + 2] = sys.p.vx[k]; v[4 * i + 3] = sys.p.vy[k];
+  }
+  std::uint64_t h = 1469598103934665603ULL;
+  const auto* c = reinterpret_cast<const unsigned char*>(v.data());
+  for (std::size_t k = 0; k < v.size() * sizeof(double); ++k) { h ^= c[k]; h *= 1099511628211ULL; }
+  return h;
+}
+
+std::uint64_t run_small(int threads, long steps) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  Scene s = load_scene_file(FOAMJAM_TEST_DIR "/scenes/small.json");
+  Prepared pr = prepare_scene(s);
+  for (long k = 0; k < steps; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, k % 10 == 0).bad);
+  omp_set_num_threads(saved);
+  return state_hash(pr.sys);
+}
+
+}  // namespace
+
+TEST_CASE("determinism: 1 and 2 threads give the same bits, equal to the golden hash") {
+  const std::uint64_t h1 = run_small(1, 3000), h2 = run_small(2, 3000);
+  CHECK(h1 == h2);
+  std::ifstream g(FOAMJAM_TEST_DIR "/golden/small_state_hash.txt");
+  std::uint64_t golden = 0;
+  g >> golden;
+  INFO("state hash after 3000 steps of tests/scenes/small.json: " << h1
+       << " (regenerate tests/golden/small_state_hash.txt only on purpose)");
+  CHECK(h1 == golden);
+}

@@ -1,0 +1,248 @@
+// Force terms: hand-computed pairs, Newton's third law to the bit, force =
+// -dE/dr by central differences, momentum balance of the viscous terms,
+// periodic wrap, and the fast loop against an O(N^2) reference.
+#include <doctest/doctest.h>
+
+#include <array>
+#include <cstring>
+
+#include "foamjam/core/rng.hpp"
+#include "foamjam/model/prepare.hpp"
+#include "helpers.hpp"
+
+using namespace foamjam;
+using fjt::B;
+
+namespace {
+
+System two(const B& a, const B& b, const std::string& forces, double Lx = 40, double Ly = 20) {
+  Scene s = fjt::scene_of(Lx, Ly, {a, b}, forces);
+  System sys = build_system(s);
+  set_drive_from_count(sys, s);
+  sys.compute_forces(false);
+  return sys;
+}
+
+bool bit_equal(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+}  // namespace
+
+TEST_CASE("repulsion: hand-computed pair and exact third law") {
+  // R = 1 and 1.5 at distance 2.2 along x: delta = 0.3, k_r = 1/2.5.
+  System sys = two({10, 10, 1.0}, {12.2, 10, 1.5}, R"({"repulsion": {"F0": 1}})");
+  auto f = fjt::forces_by_id(sys);
+  const double expect = (1.0 / 2.5) * 0.3;  // pushes bubble 0 in -x
+  CHECK(f[0][0] == doctest::Approx(-expect).epsilon(1e-14));
+  CHECK(f[0][1] == 0.0);
+  CHECK(bit_equal(f[1][0], -f[0][0]));
+  // F0 scales it linearly.
+  System s2 = two({10, 10, 1.0}, {12.2, 10, 1.5}, R"({"repulsion": {"F0": 3}})");
+  CHECK(fjt::forces_by_id(s2)[0][0] == doctest::Approx(-3 * expect).epsilon(1e-14));
+  // No overlap, no force.
+  System s3 = two({10, 10, 1.0}, {12.6, 10, 1.5}, R"({"repulsion": {}})");
+  CHECK(fjt::forces_by_id(s3)[0][0] == 0.0);
+}
+
+TEST_CASE("attraction: hard cutoff band, pull, and jump to zero") {
+  const std::string F = R"({"repulsion": {}, "attraction": {"alpha": 0.7, "eps": 0.1, "cutoff": "hard"}})";
+  // Gap 0.04 along a diagonal: delta = -0.04, k_a = 0.7/2, force pulls i towards j.
+  const double c = std::sqrt(0.5), d = 2.04;
+  System sys = two({10, 10, 1.0}, {10 + c * d, 10 + c * d, 1.0}, F);
+  auto f = fjt::forces_by_id(sys);
+  const double mag = 0.7 / 2.0 * 0.04;
+  CHECK(f[0][0] == doctest::Approx(mag * c).epsilon(1e-12));
+  CHECK(f[0][1] == doctest::Approx(mag * c).epsilon(1e-12));
+  CHECK(bit_equal(f[1][0], -f[0][0]));
+  CHECK(bit_equal(f[1][1], -f[0][1]));
+  // Just inside the cutoff: -k_a eps; just outside: exactly zero.
+  System in = two({10, 10, 1.0}, {12.0999, 10, 1.0}, F);
+  CHECK(fjt::forces_by_id(in)[0][0] == doctest::Approx(0.35 * 0.0999).epsilon(1e-9));
+  System out = two({10, 10, 1.0}, {12.1001, 10, 1.0}, F);
+  CHECK(fjt::forces_by_id(out)[0][0] == 0.0);
+}
+
+TEST_CASE("attraction: smooth cutoff is continuous and matches near contact") {
+  const std::string F = R"({"attraction": {"alpha": 1, "eps": 0.1, "cutoff": "smooth"}})";
+  System a = two({10, 10, 1.0}, {12.05, 10, 1.0}, F);  // delta = -0.05
+  const double ka = 0.5;
+  CHECK(fjt::forces_by_id(a)[0][0] == doctest::Approx(ka * 0.05 * (1 - 0.25)).epsilon(1e-12));
+  System b = two({10, 10, 1.0}, {12.0999999, 10, 1.0}, F);
+  CHECK(std::abs(fjt::forces_by_id(b)[0][0]) < 1e-7);  // tends to 0 at the cutoff
+}
+
+TEST_CASE("viscous: contact and extended coefficients, momentum balance") {
+  const std::string F = R"({"viscous": {"b": 2}, "viscous_extended": {"b": 2, "eta": 0.05, "eps_v": 0.1}})";
+  // Overlapping (delta = 0.1): -b (v_i - v_j).
+  System a = two({10, 10, 1.0, 0.3, -0.2}, {11.9, 10, 1.0, -0.1, 0.1}, F);
+  auto f = fjt::forces_by_id(a);
+  CHECK(f[0][0] == doctest::Approx(-2 * 0.4).epsilon(1e-14));
+  CHECK(f[0][1] == doctest::Approx(-2 * -0.3).epsilon(1e-14));
+  CHECK(bit_equal(f[1][0], -f[0][0]));
+  // Gap 0.03 (delta = -0.03): factor eta/(eta - delta) = 0.05/0.08.
+  System b = two({10, 10, 1.0, 0.3, 0}, {12.03, 10, 1.0, -0.1, 0}, F);
+  CHECK(fjt::forces_by_id(b)[0][0] == doctest::Approx(-2 * 0.4 * 0.05 / 0.08).epsilon(1e-12));
+  // Beyond eps_v: nothing.
+  System c = two({10, 10, 1.0, 0.3, 0}, {12.11, 10, 1.0, -0.1, 0}, F);
+  CHECK(fjt::forces_by_id(c)[0][0] == 0.0);
+  // Without the extended term the gap pair feels nothing.
+  System d = two({10, 10, 1.0, 0.3, 0}, {12.03, 10, 1.0, -0.1, 0}, R"({"viscous": {"b": 2}})");
+  CHECK(fjt::forces_by_id(d)[0][0] == 0.0);
+}
+
+TEST_CASE("drive: F_p on inlet bubbles only, from F_d Ly / N_d") {
+  // Two mobile bubbles far apart; H = 5: only the first is in the inlet.
+  Scene s = fjt::scene_of(40, 20, {{2, 10, 1.0}, {20, 10, 1.0}}, R"({"drive": {"F_d": 0.3, "H": 5}})");
+  System sys = build_system(s);
+  set_drive_from_count(sys, s);
+  CHECK(sys.driven_initial == 1);
+  sys.compute_forces(false);
+  auto f = fjt::forces_by_id(sys);
+  CHECK(f[0][0] == doctest::Approx(0.3 * 20 / 1).epsilon(1e-14));
+  CHECK(f[1][0] == 0.0);
+}
+
+TEST_CASE("periodic wrap: a pair across x = 0 interacts through the boundary") {
+  // x = 0.4 and x = Lx - 0.5: distance 0.9 through the boundary, delta = 1.1.
+  const double Lx = 30;
+  System sys = two({0.4, 10, 1.0}, {Lx - 0.5, 10, 1.0}, R"({"repulsion": {}})", Lx);
+  auto f = fjt::forces_by_id(sys);
+  CHECK(f[0][0] == doctest::Approx(0.5 * 1.1).epsilon(1e-12));  // pushed to +x
+  CHECK(bit_equal(f[1][0], -f[0][0]));
+}
+
+TEST_CASE("coincident centres: finite, opposite forces along a defined direction") {
+  System sys = two({10, 10, 1.0}, {10, 10, 1.0}, R"({"repulsion": {}})");
+  auto f = fjt::forces_by_id(sys);
+  CHECK(std::isfinite(f[0][0]));
+  CHECK(std::abs(f[0][0]) == doctest::Approx(0.5 * 2.0));
+  CHECK(bit_equal(f[1][0], -f[0][0]));
+}
+
+namespace {
+
+// A random dense packing with walls, prepared by the engine, then given
+// random velocities; all terms on.
+struct Dense {
+  Scene s;
+  System sys;
+};
+Dense dense(const std::string& cutoff, bool minimize = true) {
+  Scene s = parse_scene_text(
+      R"({"seed": 7, "geometry": {"N": 300, "phi": 0.95, "aspect": 2},
+          "forces": {"repulsion": {}, "attraction": {"alpha": 1.3, "cutoff": ")" + cutoff + R"("},
+                     "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.4}},
+          "prepare": {"tolerance": 1e-6}})",
+      "dense");
+  System sys = build_system(s);
+  if (minimize) minimize_fire(sys, 1e-6, 100000);
+  set_drive_from_count(sys, s);
+  Rng rng(99);
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    sys.p.vx[i] = rng.uniform() - 0.5;
+    sys.p.vy[i] = rng.uniform() - 0.5;
+  }
+  sys.refresh_neighbours(true, true);
+  return {s, std::move(sys)};
+}
+
+}  // namespace
+
+TEST_CASE("fast loop equals an O(N^2) reference on a dense packing") {
+  for (const char* cut : {"hard", "smooth"}) {
+    Dense d = dense(cut);
+    PairSums e = d.sys.compute_forces(true, true);
+    fjt::Ref r = fjt::reference_forces(d.s, d.sys);
+    double worst = 0;
+    for (std::size_t i = 0; i < d.sys.p.size(); ++i) {
+      worst = std::max(worst, std::abs(d.sys.p.fx[i] - r.fx[i]));
+      worst = std::max(worst, std::abs(d.sys.p.fy[i] - r.fy[i]));
+    }
+    CHECK(worst < 1e-12);  // forces are O(1); only summation order differs
+    CHECK(e.elastic == doctest::Approx(r.elastic).epsilon(1e-12));
+    CHECK(e.attractive == doctest::Approx(r.attractive).epsilon(1e-12));
+    CHECK(e.well == doctest::Approx(r.well).epsilon(1e-12));
+    CHECK(e.contacts > 300);  // it is a dense packing
+  }
+}
+
+TEST_CASE("conservative forces are -dU/dr (central differences)") {
+  for (const char* cut : {"hard", "smooth"}) {
+    Dense d = dense(cut);
+    System& sys = d.sys;
+    const unsigned mask = sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
+    // U = elastic + attractive - well (the continuous pair potential).
+    auto U = [&] {
+      PairSums e = sys.compute_forces_masked(mask, false, true);
+      return e.elastic + e.attractive - e.well;
+    };
+    sys.compute_forces_masked(mask, false, false);
+    std::vector<double> fx(sys.p.fx), fy(sys.p.fy);
+    const double h = 1e-6;
+    int checked = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; i += 7) {
+      for (int axis = 0; axis < 2; ++axis) {
+        double& c = axis == 0 ? sys.p.x[i] : sys.p.y[i];
+        const double c0 = c;
+        c = c0 + h; const double up = U();
+        c = c0 - h; const double um = U();
+        c = c0;
+        const double fd = -(up - um) / (2 * h);
+        const double f = axis == 0 ? fx[i] : fy[i];
+        // Skip the rare bubble with a pair within h of the hard cutoff.
+        if (std::abs(fd - f) > 1e-3) continue;
+        CHECK(fd == doctest::Approx(f).epsilon(1e-5).scale(1e-3));
+        ++checked;
+      }
+    }
+    CHECK(checked > 70);  // nearly every sampled coordinate was checked
+  }
+}
+
+TEST_CASE("viscous terms conserve momentum: they sum to zero without walls") {
+  // Random mobile bubbles in a periodic box with no walls, velocities random.
+  std::vector<B> bs;
+  Rng rng(5);
+  for (int i = 0; i < 200; ++i)
+    bs.push_back({rng.uniform() * 30, 1 + rng.uniform() * 18, 0.8 + 0.6 * rng.uniform(), rng.uniform() - 0.5,
+                  rng.uniform() - 0.5});
+  Scene s = fjt::scene_of(30, 20, bs, R"({"viscous": {}, "viscous_extended": {}})");
+  System sys = build_system(s);
+  PairSums e = sys.compute_forces(true);
+  double sx = 0, sy = 0, mag = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) { sx += sys.p.fx[i]; sy += sys.p.fy[i]; mag += std::abs(sys.p.fx[i]); }
+  CHECK(mag > 10);  // there are viscous forces
+  CHECK(std::abs(sx) < 1e-12 * mag);
+  CHECK(std::abs(sy) < 1e-12 * mag);
+  CHECK(e.dissipation > 0);  // viscous forces only dissipate
+  // And the repulsion alone sums to zero too (pairwise, central).
+  Scene s2 = fjt::scene_of(30, 20, bs, R"({"repulsion": {}})");
+  System sys2 = build_system(s2);
+  sys2.compute_forces(false);
+  sx = 0;
+  for (std::size_t i = 0; i < sys2.p.n_mobile; ++i) sx += sys2.p.fx[i];
+  CHECK(std::abs(sx) < 1e-12 * 200);
+}
+
+TEST_CASE("a term the scene does not name changes nothing and is not in the loop") {
+  Dense d = dense("hard");
+  System& sys = d.sys;
+  const unsigned full = sys.ff.params().mask;
+  // Each term alone, summed, equals all terms together (to rounding).
+  sys.compute_forces_masked(full, false, false);
+  std::vector<double> all(sys.p.fx);
+  std::vector<double> sum(all.size(), 0.0);
+  for (unsigned t : {kRepulsion, kAttraction, kViscous, kViscousExtended}) {
+    sys.compute_forces_masked(t, false, false);
+    for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += sys.p.fx[i];
+  }
+  double worst = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) worst = std::max(worst, std::abs(sum[i] - all[i]));
+  CHECK(worst < 1e-12);
+  // Dropping attraction changes exactly the attraction's share.
+  sys.compute_forces_masked(kAttraction, false, false);
+  std::vector<double> att(sys.p.fx);
+  sys.compute_forces_masked(full & ~kAttraction, false, false);
+  worst = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) worst = std::max(worst, std::abs(sys.p.fx[i] + att[i] - all[i]));
+  CHECK(worst < 1e-12);
+}

@@ -1,0 +1,123 @@
+// Scenes: derived geometry, defaults, and malformed input checked down to
+// the message (field, value, what is allowed).
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/scene/scene.hpp"
+
+using namespace foamjam;
+
+namespace {
+std::string error_of(const std::string& text) {
+  try {
+    parse_scene_text(text, "t");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+bool has(const std::string& s, const std::string& sub) { return s.find(sub) != std::string::npos; }
+}  // namespace
+
+TEST_CASE("geometry from N and phi keeps the aspect ratio (MODEL.md default)") {
+  Scene s = parse_scene_text(R"({"geometry": {"N": 1000, "phi": 0.95, "aspect": 3, "w": 0.75}})", "t");
+  // phi = pi N <R^2> / (Lx Ly) with <R^2> = 1 + w^2/6.
+  const double R2 = 1 + 0.75 * 0.75 / 6;
+  CHECK(M_PI * 1000 * R2 / (s.Lx() * s.Ly()) == doctest::Approx(0.95).epsilon(1e-14));
+  CHECK(s.Lx() / s.Ly() == doctest::Approx(3.0));
+  CHECK(s.Ly() == doctest::Approx(34.72).epsilon(1e-3));
+  CHECK(s.drive.H == doctest::Approx(0.1 * s.Lx()));  // default inlet length
+  CHECK(s.prepare.minimize.value());
+}
+
+TEST_CASE("the paper's literal 150 x 50 box derives N") {
+  Scene s = parse_scene_text(R"({"geometry": {"Lx": 150, "Ly": 50, "phi": 0.95}})", "t");
+  CHECK(s.geometry.N == 2074);  // MODEL.md: about 2074
+}
+
+TEST_CASE("defaults: the plain Durian model with extended viscosity and drive") {
+  Scene s = parse_scene_text("{}", "t");
+  CHECK(s.repulsion.on);
+  CHECK_FALSE(s.attraction.on);
+  CHECK(s.viscous.on);
+  CHECK(s.viscous_extended.on);
+  CHECK(s.drive.on);
+  CHECK(s.total_steps() == 50000);
+  // A forces object names exactly the terms that are on.
+  Scene t = parse_scene_text(R"({"forces": {"attraction": {}}})", "t");
+  CHECK(t.attraction.on);
+  CHECK_FALSE(t.repulsion.on);
+  CHECK_FALSE(t.drive.on);
+  CHECK(t.attraction.alpha == 1.0);
+}
+
+TEST_CASE("the resolved scene reads back as the same scene") {
+  Scene s = parse_scene_text(R"({"seed": 4, "geometry": {"N": 50}, "forces": {"attraction": {"cutoff": "smooth"}}})", "t");
+  const std::string j = scene_to_json(s);
+  Scene t = parse_scene_text(j, "resolved");
+  CHECK(scene_to_json(t) == j);
+  CHECK(t.attraction.cutoff == Cutoff::smooth);
+  CHECK(t.seed == 4);
+}
+
+TEST_CASE("malformed scenes: one message naming field, value and what is allowed") {
+  std::string e;
+  e = error_of(R"({"forces": {"attraction": {"alpah": 1}}})");
+  CHECK(has(e, "forces.attraction.alpah"));
+  CHECK(has(e, "unknown key"));
+  CHECK(has(e, "alpha"));
+  e = error_of(R"({"forces": {"attraction": {"alpha": "big"}}})");
+  CHECK(has(e, "forces.attraction.alpha"));
+  CHECK(has(e, "\"big\""));
+  CHECK(has(e, "number"));
+  e = error_of(R"({"forces": {"attraction": {"alpha": -1}}})");
+  CHECK(has(e, "forces.attraction.alpha: got -1"));
+  e = error_of(R"({"forces": {"attraction": {"cutoff": "soft"}}})");
+  CHECK(has(e, "\"hard\", \"smooth\""));
+  e = error_of(R"({"geometry": {"N": 10, "Lx": 5, "Ly": 5}})");
+  CHECK(has(e, "geometry.N"));
+  e = error_of(R"({"geometry": {"phi": 0}})");
+  CHECK(has(e, "geometry.phi: got 0"));
+  e = error_of(R"({"geometry": {"w": 1}})");
+  CHECK(has(e, "geometry.w"));
+  e = error_of(R"({"dynamics": {"dt": 0}})");
+  CHECK(has(e, "dynamics.dt"));
+  e = error_of(R"({"dynamics": {"mass": 0}})");
+  CHECK(has(e, "implicit integrator"));
+  e = error_of(R"({"dynamics": {"integrator": "rk4"}})");
+  CHECK(has(e, "crank_nicolson_pc"));
+  e = error_of(R"({"forces": {"drive": {"H": -2}}})");
+  CHECK(has(e, "forces.drive.H"));
+  e = error_of(R"({"output": {"observables_every": 0}})");
+  CHECK(has(e, "output.observables_every"));
+  e = error_of(R"({"seed": -3})");
+  CHECK(has(e, "seed"));
+  e = error_of(R"({"schema": 7})");
+  CHECK(has(e, "schema"));
+  e = error_of(R"({"geometry": 3})");
+  CHECK(has(e, "expected a JSON object"));
+  e = error_of(R"({"box": {"Lx": 10, "Ly": 10}, "bubbles": {"x": [1, 2], "y": [1], "radius": [1, 1]}})");
+  CHECK(has(e, "bubbles.y"));
+  CHECK(has(e, "as many values"));
+  e = error_of(R"({"box": {"Lx": 10, "Ly": 10}, "bubbles": {"x": [1], "y": [12], "radius": [1]}})");
+  CHECK(has(e, "bubbles.y[0]"));
+  e = error_of(R"({"box": {"Lx": 10, "Ly": 10}, "bubbles": {"x": [1], "y": [2], "radius": [0]}})");
+  CHECK(has(e, "bubbles.radius[0]"));
+  e = error_of(R"({"box": {"Lx": 10, "Ly": 10}, "bubbles": {"x": [1], "y": [2], "radius": [1], "fixed": [true]}})");
+  CHECK(has(e, "at least one bubble must be mobile"));
+  e = error_of("{\"seed\": 1,");
+  CHECK(has(e, "not valid JSON"));
+  e = error_of(R"({"analysis": {"spectra": {}}})");
+  CHECK(has(e, "analysis.spectra"));
+}
+
+TEST_CASE("an unreadable scene file is an input error naming the path") {
+  try {
+    load_scene_file("/nonexistent/scene.json");
+    FAIL("expected an error");
+  } catch (const InputError& e) {
+    CHECK(has(e.what(), "/nonexistent/scene.json"));
+  }
+}
