@@ -21,7 +21,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
 # Determinism: no FMA contraction, no fast-math (see docs/determinism.md).
-set(FOAMJAM_FP_FLAGS -ffp-contract=off -fno-fast-math)
+set(FOAMJAM_FP_FLAGS -ffp-contract=off -fno-fast-math -fno-math-errno)
 set(FOAMJAM_WARN -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
 
 add_library(foamjam_core STATIC

@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
     return b;
   };
   const double tf = best([&] { sys.compute_forces(false); }, 200);
+  const double t0m = best([&] { sys.compute_forces_masked(0, false, false); }, 200);
+  const double trep = best([&] { sys.compute_forces_masked(kRepulsion, false, false); }, 200);
+  std::printf("no terms (loop overhead) %8.2f ns/bubble, repulsion only %8.2f ns/bubble\n", t0m / n * 1e9, trep / n * 1e9);
   const double te = best([&] { sys.compute_forces(true); }, 50);
   const double tr = best([&] { sys.refresh_neighbours(true, true); }, 20);
   const double tn = best([&] { sys.refresh_neighbours(false, true); }, 20);

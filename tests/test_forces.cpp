@@ -150,7 +150,7 @@ Dense dense(const std::string& cutoff, bool minimize = true) {
 TEST_CASE("fast loop equals an O(N^2) reference on a dense packing") {
   for (const char* cut : {"hard", "smooth"}) {
     Dense d = dense(cut);
-    PairSums e = d.sys.compute_forces(true, true);
+    PairSums e = d.sys.compute_forces(true);
     fjt::Ref r = fjt::reference_forces(d.s, d.sys);
     double worst = 0;
     for (std::size_t i = 0; i < d.sys.p.size(); ++i) {

@@ -1,6 +1,7 @@
-// Dispatch to the pair loop compiled for the scene's term set, over fixed
-// blocks of bubbles; per-block partial sums are added in block order, so
-// totals are independent of the thread count (no reduction(+) on floats).
+// Dispatch to the pair loop compiled for the scene's term set, over the
+// neighbour list's coloured strips; per-strip partial sums are added in
+// strip order, so totals are independent of the thread count (no
+// reduction(+) on floats).
 #include "foamjam/forces/force_field.hpp"
 
 #include <array>
@@ -29,41 +30,46 @@ constexpr auto kWithEnergy = make_table(std::make_index_sequence<kTermMaskCount>
 PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList& nl,
                               const EvalRequest& rq) const {
   detail::LoopCtx c{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.radius.data(), p.id.data(),
-                    nl.offsets(), nl.indices(), p.fx.data(), p.fy.data(), p.n_mobile, box, &p_};
+                    nl.pair_i(), nl.pair_j(), p.fx.data(), p.fy.data(), p.n_mobile, box, &p_};
   unsigned mask = rq.mask & (kTermMaskCount - 1);
   if (!(mask & kAttraction)) mask &= ~kAttractionSmooth;
   const BlockFn fn = rq.energy ? kWithEnergy[mask] : kPlain[mask];
-  const std::size_t nm = p.n_mobile;
-  const std::size_t nblocks = (nm + kBlock - 1) / kBlock;
-  if (rq.energy) partial_.assign(nblocks, PairSums{});
+  const std::size_t n = p.size(), nm = p.n_mobile;
+  const int ns = nl.strips();
+  if (rq.energy) partial_.assign(std::size_t(ns), PairSums{});
   PairSums* part = rq.energy ? partial_.data() : nullptr;
   const bool drive = rq.drive && p_.drive;
   const double Fp = p_.F_p, H = p_.H;
   double* fx = p.fx.data();
+  double* fy = p.fy.data();
   const double* x = p.x.data();
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nblocks; ++b) {
-    const std::size_t i0 = b * kBlock, i1 = std::min(nm, i0 + kBlock);
-    fn(c, i0, i1, part ? part + b : nullptr);
-    if (drive)
-      for (std::size_t i = i0; i < i1; ++i)
+  auto strip = [&](int s) {
+    fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr);
+  };
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) fx[i] = fy[i] = 0.0;
+    if (ns == 1) {
+#pragma omp single
+      strip(0);
+    } else {
+      // Even strips, then odd strips: within a colour no two strips write
+      // the same bubble (implicit barrier after each loop).
+      for (int colour = 0; colour < 2; ++colour) {
+#pragma omp for schedule(static)
+        for (int s = colour; s < ns; s += 2) strip(s);
+      }
+    }
+    if (drive) {
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < nm; ++i)
         if (box.wrap_x(x[i]) < H) fx[i] += Fp;
-  }
-  if (rq.fixed && p.size() > nm) {
-    const std::size_t nf = p.size() - nm;
-    const std::size_t fb = (nf + kBlock - 1) / kBlock;
-#pragma omp parallel for schedule(static)
-    for (std::size_t b = 0; b < fb; ++b) {
-      const std::size_t i0 = nm + b * kBlock, i1 = std::min(p.size(), i0 + kBlock);
-      kPlain[mask](c, i0, i1, nullptr);
     }
   }
   PairSums total;
-  if (rq.energy) {
-    for (const auto& s : partial_) total.add(s);
-    total.contacts /= 2;
-    total.band_pairs /= 2;
-  }
+  if (rq.energy)
+    for (const auto& s : partial_) total.add(s);  // strip order: fixed
   return total;
 }
 

@@ -1,16 +1,15 @@
 #pragma once
-// Private: the one neighbour loop. For each bubble i of a block it walks i's
-// neighbour list in order, evaluates the enabled terms (template mask M) and
-// writes only fx[i], fy[i].
+// Private: the one neighbour loop. It walks a strip's pairs in order,
+// evaluates the enabled terms (template mask M) and applies each pair's
+// force to both bubbles.
 //
-// Why it is exact: each pair is evaluated from both sides from differences
-// with an odd-symmetric wrap, so the two evaluations are exact negations
-// (Newton's third law to the bit). Why it is deterministic: the per-pair
-// force is one branch-free formula (pair_force) used by every path; the
-// compiler may evaluate it for several pairs at once in SIMD lanes (IEEE
-// add, mul, div, sqrt, round give the same bits in any lane, and FMA
-// contraction is off), and the contributions are then added to f_i one by
-// one in list order. The sum order never depends on vector width or threads.
+// Why it is exact: each pair is evaluated once and applied as +f and -f
+// (Newton's third law to the bit); the difference uses an odd-symmetric
+// wrap, so the formula is the same whichever bubble lists the pair. Why it
+// is deterministic: the per-pair force is one formula (pair_force) used by
+// the plain and the energy path alike, and each bubble's contributions
+// arrive in an order fixed by the strips and the list (neighbours.hpp),
+// independent of the thread count.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -22,7 +21,7 @@ namespace foamjam::detail {
 struct LoopCtx {
   const double *x, *y, *vx, *vy, *R;
   const std::uint32_t* id;
-  const std::uint32_t *off, *nb;
+  const std::uint32_t *pi, *pj;
   double *fx, *fy;
   std::size_t n_mobile;
   Box box;
@@ -44,7 +43,8 @@ struct PairConsts {
   }
 };
 
-// Pair geometry and force on i from j, branch-free. `sgn` gives the
+// Pair force on i from j given the difference r_i - r_j (wrapped here),
+// branch-free. `sgn` gives the
 // direction for coincident centres (d = 0): +1 or -1, antisymmetric in (i, j).
 struct PairOut {
   double fx, fy;        // force on i
@@ -75,7 +75,7 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
   double fn = 0;
   if constexpr (kRep) fn += delta > 0 ? k.F0 * o.inv_Rs * delta : 0.0;
   if constexpr (kAtt) {
-    const bool band = delta <= 0 && delta >= -k.eps;
+    const bool band = (delta <= 0) & (delta >= -k.eps);
     double fa = k.ka0 * o.inv_Rs * delta;
     if constexpr (kSmooth) fa *= 1.0 - delta * delta * k.inv_eps2;
     fn += band ? fa : 0.0;
@@ -83,7 +83,7 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
   double g = 0;
   if constexpr (kVis) g = delta > 0 ? k.bc : 0.0;
   if constexpr (kExt) {
-    const bool band = delta <= 0 && delta >= -k.eps_v;
+    const bool band = (delta <= 0) & (delta >= -k.eps_v);
     const double ge = k.be * k.eta / (k.eta - std::min(delta, 0.0));
     g = band ? ge : g;
   }
@@ -95,67 +95,87 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
   return o;
 }
 
+// Phase 1 of a chunk: pair differences into contiguous arrays (plain
+// scalar loads; a vector gather is slower here than the loads it replaces).
+struct Chunk {
+  static constexpr std::size_t kSize = 64;
+  alignas(64) double dx[kSize], dy[kSize], Rs[kSize], dvx[kSize], dvy[kSize], sgn[kSize];
+  alignas(64) double fx[kSize], fy[kSize];
+  alignas(64) double delta[kSize], inv_Rs[kSize], g[kSize], in[kSize];
+};
+
+template <bool kVel>
+__attribute__((optimize("no-tree-vectorize"))) inline void load_chunk(const LoopCtx& c, std::size_t a, std::size_t n,
+                                                                       Chunk& ch) {
+  for (std::size_t t = 0; t < n; ++t) {
+    const std::uint32_t i = c.pi[a + t], j = c.pj[a + t];
+    ch.dx[t] = c.x[i] - c.x[j];
+    ch.dy[t] = c.y[i] - c.y[j];
+    ch.Rs[t] = c.R[i] + c.R[j];
+    ch.dvx[t] = kVel ? c.vx[i] - c.vx[j] : 0.0;
+    ch.dvy[t] = kVel ? c.vy[i] - c.vy[j] : 0.0;
+    ch.sgn[t] = i < j ? 1.0 : -1.0;
+  }
+}
+
 template <unsigned M, bool E>
-void pair_block(const LoopCtx& c, std::size_t i0, std::size_t i1, PairSums* acc) {
+void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc) {
+  // Pairs q0..q1 of one strip, grouped by i, in chunks: (1) differences
+  // loaded, (2) the branch-free pair formula over the chunk in SIMD lanes,
+  // (3) in pair order, +f summed for i in registers and added to f[i] when
+  // its group ends, -f added to f[j]. The plain and the energy path share
+  // all three phases, so forces have the same bits whether or not energies
+  // are sampled. Strips of one colour never share a bubble (neighbours.hpp).
+  if (q0 >= q1) return;
   constexpr bool kAtt = M & kAttraction, kSmooth = M & kAttractionSmooth;
   constexpr bool kVel = (M & kViscous) || (M & kViscousExtended);
   const PairConsts k(c);
   const double w_att = kSmooth ? 0.25 : 0.5;
-  constexpr std::uint32_t kChunk = 16;
+  double* fx = c.fx;
+  double* fy = c.fy;
   PairSums s;
-  for (std::size_t i = i0; i < i1; ++i) {
-    const double xi = c.x[i], yi = c.y[i], Ri = c.R[i];
-    double vxi = 0, vyi = 0;
-    if constexpr (kVel) { vxi = c.vx[i]; vyi = c.vy[i]; }
-    double fxi = 0, fyi = 0;
-    const std::uint32_t kb = c.off[i], ke = c.off[i + 1];
-    if constexpr (false) {
-      // Chunks of pair forces (vectorisable), then an in-order sum.
-      alignas(64) double px[kChunk], py[kChunk];
-      for (std::uint32_t k0 = kb; k0 < ke; k0 += kChunk) {
-        const std::uint32_t n = std::min(kChunk, ke - k0);
-        const std::uint32_t* nb = c.nb + k0;
-#pragma GCC ivdep
-        for (std::uint32_t t = 0; t < n; ++t) {
-          const std::uint32_t j = nb[t];
-          const double dvx = kVel ? vxi - c.vx[j] : 0.0, dvy = kVel ? vyi - c.vy[j] : 0.0;
-          const PairOut o = pair_force<M>(k, xi - c.x[j], yi - c.y[j], Ri + c.R[j], dvx, dvy,
-                                          i < j ? 1.0 : -1.0);
-          px[t] = o.fx;
-          py[t] = o.fy;
-        }
-        for (std::uint32_t t = 0; t < n; ++t) { fxi += px[t]; fyi += py[t]; }
-      }
-    } else {
-      for (std::uint32_t kk = kb; kk < ke; ++kk) {
-        const std::uint32_t j = c.nb[kk];
-        const double dvx = kVel ? vxi - c.vx[j] : 0.0, dvy = kVel ? vyi - c.vy[j] : 0.0;
-        const PairOut o = pair_force<M>(k, xi - c.x[j], yi - c.y[j], Ri + c.R[j], dvx, dvy, i < j ? 1.0 : -1.0);
-        fxi += o.fx;
-        fyi += o.fy;
-        if (!o.in) continue;
-        // Each pair is met twice when both are mobile: count half each time
-        // (contacts and band pairs in half-pairs; evaluate() halves them).
-        const bool fixed_j = j >= c.n_mobile;
-        const double half = fixed_j ? 1.0 : 0.5;
-        const long cnt = fixed_j ? 2 : 1;
-        const double delta = o.delta;
-        if ((M & kRepulsion) && delta > 0) {
-          s.elastic += half * 0.5 * k.F0 * o.inv_Rs * delta * delta;
-          s.contacts += cnt;
-        }
-        if (kAtt && delta <= 0 && delta >= -k.eps) {
-          const double ka = k.ka0 * o.inv_Rs, d2 = delta * delta;
-          s.attractive += half * (kSmooth ? ka * (0.5 * d2 - 0.25 * d2 * d2 * k.inv_eps2) : 0.5 * ka * d2);
-          s.well += half * w_att * ka * k.eps * k.eps;
-          s.band_pairs += cnt;
-        }
-        if (kVel) s.dissipation += half * o.g * (o.dvx * o.dvx + o.dvy * o.dvy);
+  Chunk ch;
+  std::uint32_t ci = c.pi[q0];
+  double sx = 0, sy = 0;
+  for (std::size_t a = q0; a < q1; a += Chunk::kSize) {
+    const std::size_t n = std::min(Chunk::kSize, q1 - a);
+    load_chunk<kVel>(c, a, n, ch);
+#pragma omp simd
+    for (std::size_t t = 0; t < n; ++t) {
+      const PairOut o = pair_force<M>(k, ch.dx[t], ch.dy[t], ch.Rs[t], ch.dvx[t], ch.dvy[t], ch.sgn[t]);
+      ch.fx[t] = o.fx;
+      ch.fy[t] = o.fy;
+      if constexpr (E) {
+        ch.delta[t] = o.delta; ch.inv_Rs[t] = o.inv_Rs; ch.g[t] = o.g; ch.in[t] = o.in ? 1.0 : 0.0;
       }
     }
-    c.fx[i] = fxi;
-    c.fy[i] = fyi;
+    for (std::size_t t = 0; t < n; ++t) {
+      const std::uint32_t i = c.pi[a + t], j = c.pj[a + t];
+      if (i != ci) {
+        fx[ci] += sx; fy[ci] += sy;
+        sx = sy = 0;
+        ci = i;
+      }
+      sx += ch.fx[t]; sy += ch.fy[t];
+      fx[j] -= ch.fx[t]; fy[j] -= ch.fy[t];
+      if constexpr (E) {
+        if (ch.in[t] == 0.0) continue;
+        const double delta = ch.delta[t], inv_Rs = ch.inv_Rs[t];
+        if ((M & kRepulsion) && delta > 0) {
+          s.elastic += 0.5 * k.F0 * inv_Rs * delta * delta;
+          ++s.contacts;
+        }
+        if (kAtt && delta <= 0 && delta >= -k.eps) {
+          const double ka = k.ka0 * inv_Rs, d2 = delta * delta;
+          s.attractive += kSmooth ? ka * (0.5 * d2 - 0.25 * d2 * d2 * k.inv_eps2) : 0.5 * ka * d2;
+          s.well += w_att * ka * k.eps * k.eps;
+          ++s.band_pairs;
+        }
+        if (kVel) s.dissipation += ch.g[t] * (ch.dvx[t] * ch.dvx[t] + ch.dvy[t] * ch.dvy[t]);
+      }
+    }
   }
+  fx[ci] += sx; fy[ci] += sy;
   if constexpr (E) acc->add(s);
 }
 

@@ -1,8 +1,8 @@
-// Cell grid and Verlet list. Why sorted: bubbles that are close in space
+// Cell grid, strips and half Verlet list. Why sorted: bubbles close in space
 // are close in memory after a rebuild, so the pair loop streams neighbours
-// from cache. Why a full list: each bubble sums its own force in a fixed
-// order (a gather), so no two threads ever write the same bubble and the sum
-// does not depend on the thread count (docs/determinism.md).
+// from cache. Why a half list in coloured strips: each pair is evaluated
+// once and applied to both bubbles (Newton's third law exactly), while no
+// two threads ever write the same bubble and every sum has a fixed order.
 #include "foamjam/geometry/neighbours.hpp"
 
 #include <algorithm>
@@ -21,13 +21,14 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
   ncy_ = std::max(1, static_cast<int>((ymax - ymin) / cell));
   // Bubbles far apart in y (a sparse scene) must not make a huge grid.
   while (static_cast<double>(ncx_) * ncy_ > 4.0 * double(n) + 64) {
-    ncx_ = std::max(1, ncx_ / 2);
-    ncy_ = std::max(1, ncy_ / 2);
+    if (ncy_ > 1) ncy_ = std::max(1, ncy_ / 2);
+    else ncx_ = std::max(1, ncx_ / 2);
   }
   cwx_ = box.Lx / ncx_;
   y0_ = ymin;
   cwy_ = ymax > ymin ? (ymax - ymin) / ncy_ : cell;
-  x_fastest_ = ncx_ <= ncy_;  // the shorter side runs fastest in memory
+  // Cells in x-major order (cx slowest), so a strip of columns is one
+  // contiguous range of cells.
   const std::size_t ncell = std::size_t(ncx_) * ncy_;
   cell_of_.resize(n);
   cell_start_.assign(ncell + 1, 0);
@@ -36,7 +37,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
     int cy = static_cast<int>((p.y[i] - y0_) / cwy_);
     cx = std::clamp(cx, 0, ncx_ - 1);
     cy = std::clamp(cy, 0, ncy_ - 1);
-    const std::uint32_t c = x_fastest_ ? std::uint32_t(cy * ncx_ + cx) : std::uint32_t(cx * ncy_ + cy);
+    const std::uint32_t c = std::uint32_t(cx * ncy_ + cy);
     cell_of_[i] = c;
     ++cell_start_[c + 1];
   }
@@ -44,6 +45,13 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
   cell_items_.resize(n);
   scratch_u32_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) cell_items_[scratch_u32_[cell_of_[i]]++] = std::uint32_t(i);
+  // Strips: an even number of column groups (one strip below 4 columns).
+  nstrips_ = ncx_ >= 4 ? (ncx_ & ~1) : 1;
+  strip_items_.resize(std::size_t(nstrips_) + 1);
+  for (int s = 0; s <= nstrips_; ++s) {
+    const int cx = int((long(s) * ncx_) / nstrips_);
+    strip_items_[std::size_t(s)] = cell_start_[std::size_t(cx) * ncy_];
+  }
 }
 
 void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, double skin) {
@@ -53,15 +61,21 @@ void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, d
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);
   // New order: mobile bubbles in cell order, then fixed ones in cell order.
-  std::vector<std::uint32_t> perm;
-  perm.reserve(n);
+  std::vector<std::uint32_t>& perm = scratch_u32_;
+  perm.clear();
   for (std::uint32_t k : cell_items_) if (k < p.n_mobile) perm.push_back(k);
   for (std::uint32_t k : cell_items_) if (k >= p.n_mobile) perm.push_back(k);
   p.for_each_field([&](auto& field) {
     using T = typename std::decay_t<decltype(field)>::value_type;
-    std::vector<T> tmp(n);
-    for (std::size_t k = 0; k < n; ++k) tmp[k] = field[perm[k]];
-    field.swap(tmp);
+    if constexpr (sizeof(T) == 8) {
+      scratch_f64_.resize(n);
+      for (std::size_t k = 0; k < n; ++k) scratch_f64_[k] = static_cast<double>(field[perm[k]]);
+      for (std::size_t k = 0; k < n; ++k) field[k] = static_cast<T>(scratch_f64_[k]);
+    } else {
+      std::vector<T> tmp(n);
+      for (std::size_t k = 0; k < n; ++k) tmp[k] = field[perm[k]];
+      field.swap(tmp);
+    }
   });
   rebuild(p, box, range, skin);
 }
@@ -80,31 +94,21 @@ void NeighbourList::rebuild(const Particles& p, const Box& box, double range, do
 
 void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   const std::size_t n = p.size();
-  offset_.assign(n + 1, 0);
   const int ncx = ncx_, ncy = ncy_;
-  const bool xf = x_fastest_;
-  auto cell_xy = [&](std::uint32_t c, int& cx, int& cy) {
-    if (xf) { cy = int(c) / ncx; cx = int(c) % ncx; }
-    else { cx = int(c) / ncy; cy = int(c) % ncy; }
-  };
-  auto cell_id = [&](int cx, int cy) {
-    return xf ? std::uint32_t(cy * ncx + cx) : std::uint32_t(cx * ncy + cy);
-  };
-  // Stencil of cell c in a fixed order, periodic in x, without duplicates
-  // (a grid only 1 or 2 cells wide would otherwise list a cell twice).
-  auto stencil = [&](std::uint32_t c, std::array<std::uint32_t, 9>& out) {
-    int cx, cy;
-    cell_xy(c, cx, cy);
+  // Forward stencil of cell (cx, cy): the cell itself (later items only),
+  // (cx, cy+1), and (cx+1, cy-1..cy+1) with periodic cx. A grid of one or
+  // two columns must not meet the same column pair twice.
+  auto stencil = [&](std::uint32_t c, std::array<std::uint32_t, 5>& out) {
+    const int cx = int(c) / ncy, cy = int(c) % ncy;
     int m = 0;
-    for (int dy = -1; dy <= 1; ++dy) {
-      const int y = cy + dy;
-      if (y < 0 || y >= ncy) continue;
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int x = ((cx + dx) % ncx + ncx) % ncx;
-        const std::uint32_t id = cell_id(x, y);
-        bool dup = false;
-        for (int k = 0; k < m; ++k) dup |= out[k] == id;
-        if (!dup) out[m++] = id;
+    out[m++] = c;
+    if (cy + 1 < ncy) out[m++] = std::uint32_t(cx * ncy + cy + 1);
+    const bool next_col = ncx >= 3 || (ncx == 2 && cx == 0);
+    if (next_col) {
+      const int nx = (cx + 1) % ncx;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = cy + dy;
+        if (y >= 0 && y < ncy) out[m++] = std::uint32_t(nx * ncy + y);
       }
     }
     return m;
@@ -113,15 +117,23 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   const double* y = p.y.data();
   const double* R = p.radius.data();
   const std::size_t nm = p.n_mobile;
-  // visit(i, f): calls f(j) for each listed neighbour j of i, in list order.
+  // visit(k, f): for the bubble at items position k, calls f(j) for each
+  // listed half-neighbour j in list order.
   auto visit = [&](std::size_t i, auto&& f) {
-    std::array<std::uint32_t, 9> st;
-    const int m = stencil(cell_of_[i], st);
+    std::array<std::uint32_t, 5> st;
+    const std::uint32_t c = cell_of_[i];
+    const int m = stencil(c, st);
     const bool fi = i >= nm;
     for (int s = 0; s < m; ++s) {
-      for (std::uint32_t k = cell_start_[st[s]]; k < cell_start_[st[s] + 1]; ++k) {
+      std::uint32_t k = cell_start_[st[s]];
+      const std::uint32_t ke = cell_start_[st[s] + 1];
+      if (s == 0) {  // own cell: only items after i
+        while (cell_items_[k] != i) ++k;
+        ++k;
+      }
+      for (; k < ke; ++k) {
         const std::uint32_t j = cell_items_[k];
-        if (j == i || (fi && j >= nm)) continue;
+        if (fi && j >= nm) continue;
         const double dx = box.wrap_dx(x[i] - x[j]);
         const double dy = y[i] - y[j];
         const double cut = R[i] + R[j] + extra;
@@ -129,18 +141,33 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
       }
     }
   };
+  // Count each bubble's half-neighbours, lay the pairs out strip by strip
+  // (in cell-item order), then fill.
+  pos_.resize(n + 1);
 #pragma omp parallel for schedule(static, 256)
   for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t c = 0;
-    visit(i, [&](std::uint32_t) { ++c; });
-    offset_[i + 1] = c;
+    std::uint32_t cnt = 0;
+    visit(i, [&](std::uint32_t) { ++cnt; });
+    pos_[i] = cnt;
   }
-  for (std::size_t i = 0; i < n; ++i) offset_[i + 1] += offset_[i];
-  index_.resize(offset_[n]);
+  strip_pairs_.assign(std::size_t(nstrips_) + 1, 0);
+  std::uint32_t total = 0;
+  for (int st = 0; st < nstrips_; ++st) {
+    strip_pairs_[std::size_t(st)] = total;
+    for (std::uint32_t k = strip_items_[std::size_t(st)]; k < strip_items_[std::size_t(st) + 1]; ++k) {
+      const std::uint32_t i = cell_items_[k];
+      const std::uint32_t c = pos_[i];
+      pos_[i] = total;
+      total += c;
+    }
+  }
+  strip_pairs_[std::size_t(nstrips_)] = total;
+  pi_.resize(total);
+  pj_.resize(total);
 #pragma omp parallel for schedule(static, 256)
   for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t k = offset_[i];
-    visit(i, [&](std::uint32_t j) { index_[k++] = j; });
+    std::uint32_t q = pos_[i];
+    visit(i, [&](std::uint32_t j) { pi_[q] = std::uint32_t(i); pj_[q] = j; ++q; });
   }
 }
 
@@ -161,8 +188,8 @@ double NeighbourList::max_displacement2(const Particles& p) const {
 }
 
 std::size_t NeighbourList::bytes() const {
-  return 4 * (offset_.capacity() + index_.capacity() + cell_start_.capacity() + cell_items_.capacity() +
-              cell_of_.capacity() + scratch_u32_.capacity()) +
+  return 4 * (pi_.capacity() + pj_.capacity() + pos_.capacity() + cell_start_.capacity() + cell_items_.capacity() +
+              cell_of_.capacity() + scratch_u32_.capacity() + strip_pairs_.capacity() + strip_items_.capacity()) +
          8 * (x_ref_.capacity() + y_ref_.capacity() + scratch_f64_.capacity());
 }
 

@@ -51,17 +51,18 @@ Particles from_list(const BubbleList& b) {
   return p;
 }
 
-// Pair geometry loop over mobile i's neighbours for the stability estimates.
+// Every listed pair (i, j) once, serially in a fixed order, with its
+// geometry: f(i, j, d, delta, Rs). Used by the stability estimates.
 template <class F>
-void for_each_pair(const System& s, std::size_t i, F&& f) {
+void for_each_pair(const System& s, F&& f) {
   const auto& p = s.p;
-  const auto* off = s.nl.offsets();
-  const auto* nb = s.nl.indices();
-  for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
-    const std::uint32_t j = nb[k];
+  const auto* pi = s.nl.pair_i();
+  const auto* pj = s.nl.pair_j();
+  for (std::size_t q = 0; q < s.nl.pairs(); ++q) {
+    const std::uint32_t i = pi[q], j = pj[q];
     const double dx = s.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
     const double d = std::sqrt(dx * dx + dy * dy);
-    f(j, d, p.radius[i] + p.radius[j] - d, p.radius[i] + p.radius[j]);
+    f(i, j, d, p.radius[i] + p.radius[j] - d, p.radius[i] + p.radius[j]);
   }
 }
 
@@ -118,16 +119,16 @@ bool System::refresh_neighbours(bool sort, bool force) {
   return true;
 }
 
-PairSums System::compute_forces(bool energy, bool fixed) {
+PairSums System::compute_forces(bool energy) {
   if (drive_instantaneous) {
     const long n = ff.driven_count(p, box);
     ff.params().F_p = n > 0 ? drive_total / double(n) : 0.0;
   }
-  return ff.evaluate(p, box, nl, EvalRequest{ff.params().mask, true, energy, fixed});
+  return ff.evaluate(p, box, nl, EvalRequest{ff.params().mask, true, energy});
 }
 
 PairSums System::compute_forces_masked(unsigned mask, bool drive, bool energy) {
-  return ff.evaluate(p, box, nl, EvalRequest{mask, drive, energy, false});
+  return ff.evaluate(p, box, nl, EvalRequest{mask, drive, energy});
 }
 
 double System::kinetic_energy() const {
@@ -138,29 +139,35 @@ double System::kinetic_energy() const {
 
 Energies System::energies() {
   Energies e;
-  e.pair = compute_forces(true, true);
+  e.pair = compute_forces(true);
   e.kinetic = kinetic_energy();
   e.drive_power = ff.drive_power(p, box);
   return e;
 }
 
 double System::damping_lambda_max(int iterations) const {
+  // Power iteration on the viscous coupling matrix D of the mobile bubbles:
+  // (D v)_i = sum_j g_ij (v_i - v_j), v_j = 0 for fixed j. The coupling
+  // (pair, g) list is gathered once.
   const std::size_t nm = p.n_mobile;
   if (nm == 0) return 0;
   const auto& fp = ff.params();
+  struct Link { std::uint32_t i, j; double g; };
+  std::vector<Link> links;
+  for_each_pair(*this, [&](std::uint32_t i, std::uint32_t j, double, double delta, double) {
+    const double g = viscous_coefficient(fp, delta);
+    if (g > 0) links.push_back({i, j, g});
+  });
   std::vector<double> v(nm), w(nm);
   Rng rng(0x5eed);
   for (auto& a : v) a = rng.uniform() - 0.5;
   double lambda = 0;
   for (int it = 0; it < iterations; ++it) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < nm; ++i) {
-      double acc = 0;
-      for_each_pair(*this, i, [&](std::uint32_t j, double, double delta, double) {
-        const double g = viscous_coefficient(fp, delta);
-        acc += g * (v[i] - (j < nm ? v[j] : 0.0));
-      });
-      w[i] = acc;
+    std::fill(w.begin(), w.end(), 0.0);
+    for (const Link& l : links) {
+      const double vi = l.i < nm ? v[l.i] : 0.0, vj = l.j < nm ? v[l.j] : 0.0;
+      if (l.i < nm) w[l.i] += l.g * (vi - vj);
+      if (l.j < nm) w[l.j] += l.g * (vj - vi);
     }
     double nv = 0, nw = 0;
     for (std::size_t i = 0; i < nm; ++i) { nv += v[i] * v[i]; nw += w[i] * w[i]; }
@@ -174,20 +181,20 @@ double System::damping_lambda_max(int iterations) const {
 
 double System::stiffness_bound() const {
   const auto& fp = ff.params();
+  std::vector<double> acc(p.size(), 0.0);
+  for_each_pair(*this, [&](std::uint32_t i, std::uint32_t j, double d, double delta, double Rs) {
+    double k = 0, fn = 0;
+    if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
+    if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {
+      k += fp.attraction.alpha * fp.attraction.F0 / Rs;
+      fn += fp.attraction.normal_hard(delta, 1 / Rs);
+    }
+    const double a = k + (d > 0 ? std::abs(fn) / d : 0.0);
+    acc[i] += a;
+    acc[j] += a;
+  });
   double worst = 0;
-  for (std::size_t i = 0; i < p.n_mobile; ++i) {
-    double acc = 0;
-    for_each_pair(*this, i, [&](std::uint32_t, double d, double delta, double Rs) {
-      double k = 0, fn = 0;
-      if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
-      if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {
-        k += fp.attraction.alpha * fp.attraction.F0 / Rs;
-        fn += fp.attraction.normal_hard(delta, 1 / Rs);
-      }
-      acc += k + (d > 0 ? std::abs(fn) / d : 0.0);
-    });
-    worst = std::max(worst, acc);
-  }
+  for (std::size_t i = 0; i < p.n_mobile; ++i) worst = std::max(worst, acc[i]);
   return 2 * worst;  // Gershgorin: diagonal + off-diagonal row sum
 }
 

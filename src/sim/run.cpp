@@ -60,7 +60,7 @@ Prepared prepare_scene(const Scene& s) {
   if (bad >= 0) throw RunError("prepare: bubble " + std::to_string(bad) + " is unusable after preparation: " + what);
   set_drive_from_count(sys, s);
   sys.refresh_neighbours(true, true);
-  sys.compute_forces(false, true);  // the integrator's precondition: forces at the state
+  sys.compute_forces(false);  // the integrator's precondition: forces at the state
   pr.checks = pr.integrator->stability(sys, s);
   for (const auto& c : pr.checks) {
     if (c.ok()) continue;
@@ -129,7 +129,6 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       w.append_observables(step, step * dt, obs.row(e));
     }
     if (frame) {
-      sys.compute_forces(false, true);  // forces on fixed bubbles too
       w.write_frame(step, step * dt, sys.p);
       w.flush();
     }

@@ -30,7 +30,6 @@ struct EvalRequest {
   unsigned mask;          // which pair terms (normally params.mask)
   bool drive = true;      // add the drive on inlet bubbles
   bool energy = false;    // also fill PairSums
-  bool fixed = false;     // also compute forces on fixed bubbles
 };
 
 class ForceField {
@@ -40,16 +39,15 @@ class ForceField {
   const ForceParams& params() const { return p_; }
   ForceParams& params() { return p_; }
 
-  // Overwrites fx, fy of mobile bubbles (and of fixed ones if asked; fixed
-  // bubbles feel only mobile neighbours and no drive). Deterministic: the
-  // result does not depend on the number of threads.
+  // Overwrites fx, fy of every bubble (fixed ones feel only mobile
+  // neighbours and no drive). Deterministic: the result does not depend on
+  // the number of threads.
   PairSums evaluate(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq) const;
 
   // Sum over mobile bubbles of F_p v_x for driven ones: the drive's power.
   double drive_power(const Particles& p, const Box& box) const;
   long driven_count(const Particles& p, const Box& box) const;
 
-  static constexpr std::size_t kBlock = 256;  // bubbles per block of partial sums
 
  private:
   ForceParams p_;

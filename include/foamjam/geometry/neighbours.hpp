@@ -6,12 +6,18 @@
 // wrap(x_i - x_j) == -wrap(x_j - x_i) to the bit (Newton's third law holds
 // exactly for every pair).
 //
-// Neighbour list: full (each pair appears in both bubbles' lists), CSR
-// layout, built from a cell grid; a pair is listed when d < R_i + R_j +
-// range + skin. Each bubble's neighbours are in a fixed order (stencil order,
-// then memory order), which makes every force sum independent of threads.
-// The list stays valid while no bubble has moved more than skin/2 since the
-// build. Fixed-fixed pairs are never listed.
+// Neighbour list: a half list (each pair once, at the bubble whose cell
+// comes first in the forward stencil), CSR layout, built from a cell grid; a
+// pair is listed when d < R_i + R_j + range + skin. Fixed-fixed pairs are
+// never listed. The list stays valid while no bubble has moved more than
+// skin/2 since the build.
+//
+// Strips: the grid's columns are grouped into an even number of x-strips.
+// A pair listed at a bubble of strip s involves only strips s and s+1
+// (mod nstrips), so strips of one colour (s even, or s odd) never write the
+// same bubble and can run concurrently. Every bubble's force is then summed
+// in an order fixed by the strips and the list, never by the thread count
+// (docs/determinism.md). Grids narrower than 4 columns form one strip.
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -43,25 +49,32 @@ class NeighbourList {
   }
   bool built() const { return built_; }
   double skin() const { return skin_; }
-  std::size_t pairs() const { return index_.size(); }
+  std::size_t pairs() const { return pj_.size(); }
   long builds() const { return builds_; }
 
-  const std::uint32_t* offsets() const { return offset_.data(); }
-  const std::uint32_t* indices() const { return index_.data(); }
+  // Pairs (pi[q], pj[q]) grouped by strip: strip s owns q in
+  // [strip_begin(s), strip_begin(s+1)), in the order of its cells, their
+  // bubbles and the forward stencil.
+  const std::uint32_t* pair_i() const { return pi_.data(); }
+  const std::uint32_t* pair_j() const { return pj_.data(); }
+  int strips() const { return nstrips_; }
+  std::uint32_t strip_begin(int s) const { return strip_pairs_[std::size_t(s)]; }
   std::size_t bytes() const;
 
  private:
   void build_grid(const Particles& p, const Box& box, double cell);
   void fill(const Particles& p, const Box& box, double cutoff_extra);
 
-  std::vector<std::uint32_t> offset_, index_;
+  std::vector<std::uint32_t> pi_, pj_, strip_pairs_;
+  std::vector<std::uint32_t> pos_;        // per bubble: first pair slot (build scratch)
+  std::vector<std::uint32_t> strip_items_; // per strip: first position in cell_items_
+  int nstrips_ = 1;
   std::vector<double> x_ref_, y_ref_;
   // Cell grid: cell_start_[c] .. cell_start_[c+1] index cell_items_.
   std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;
   std::vector<std::uint32_t> scratch_u32_;
   std::vector<double> scratch_f64_;
   int ncx_ = 1, ncy_ = 1;
-  bool x_fastest_ = true;
   double y0_ = 0, cwx_ = 1, cwy_ = 1;
   double skin_ = 0;
   bool built_ = false;

@@ -33,12 +33,13 @@ class System {
   // Rebuild the neighbour list when a bubble moved more than skin/2 (with
   // re-sorting when `sort`), or when forced.
   bool refresh_neighbours(bool sort, bool force = false);
-  // Forces at the current state with the scene's terms; energy if asked.
-  PairSums compute_forces(bool energy, bool fixed = false);
+  // Forces on every bubble at the current state with the scene's terms;
+  // pair energy sums if asked.
+  PairSums compute_forces(bool energy);
   // Forces with a chosen term set and no drive (used by the minimiser).
   PairSums compute_forces_masked(unsigned mask, bool drive, bool energy);
   double kinetic_energy() const;
-  Energies energies();  // evaluates forces with energy sums (fixed included)
+  Energies energies();  // evaluates forces with energy sums
 
   // Stability estimates at the current state:
   //  largest eigenvalue of the viscous coupling matrix (power iteration),
