@@ -7,6 +7,7 @@
 #include <array>
 #include <utility>
 
+#include "foamjam/core/parallel.hpp"
 #include "forces/pair_loop.hpp"
 
 namespace foamjam {
@@ -46,20 +47,29 @@ PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList&
   auto strip = [&](int s) {
     fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr);
   };
+  if (ns == 1 || one_thread()) {
+    // Serial: the same strips in the same colour order as below.
+    std::fill(fx, fx + n, 0.0);
+    std::fill(fy, fy + n, 0.0);
+    for (int colour = 0; colour < std::min(ns, 2); ++colour)
+      for (int s = colour; s < ns; s += (ns == 1 ? 1 : 2)) strip(s);
+    if (drive)
+      for (std::size_t i = 0; i < nm; ++i)
+        if (box.wrap_x(x[i]) < H) fx[i] += Fp;
+    PairSums total;
+    if (rq.energy)
+      for (const auto& s : partial_) total.add(s);
+    return total;
+  }
 #pragma omp parallel
   {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) fx[i] = fy[i] = 0.0;
-    if (ns == 1) {
-#pragma omp single
-      strip(0);
-    } else {
-      // Even strips, then odd strips: within a colour no two strips write
-      // the same bubble (implicit barrier after each loop).
-      for (int colour = 0; colour < 2; ++colour) {
+    // Even strips, then odd strips: within a colour no two strips write
+    // the same bubble (implicit barrier after each loop).
+    for (int colour = 0; colour < 2; ++colour) {
 #pragma omp for schedule(static)
-        for (int s = colour; s < ns; s += 2) strip(s);
-      }
+      for (int s = colour; s < ns; s += 2) strip(s);
     }
     if (drive) {
 #pragma omp for schedule(static)

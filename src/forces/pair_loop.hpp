@@ -44,17 +44,17 @@ struct PairConsts {
 };
 
 // Pair force on i from j given the difference r_i - r_j (wrapped here),
-// branch-free. `sgn` gives the
-// direction for coincident centres (d = 0): +1 or -1, antisymmetric in (i, j).
+// branch-free. Coincident centres (d = 0) get the direction +x for the
+// listed bubble i (each pair is evaluated once, so -x for j).
 struct PairOut {
   double fx, fy;        // force on i
   double delta, inv_Rs; // for the energy path
-  double g, dvx, dvy;   // viscous coefficient and relative velocity
+  double g;             // viscous coefficient
   bool in;              // within reach (delta >= -range)
 };
 
 template <unsigned M>
-inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, double dvx, double dvy, double sgn) {
+inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, double dvx, double dvy) {
   constexpr bool kRep = M & kRepulsion, kAtt = M & kAttraction, kSmooth = M & kAttractionSmooth;
   constexpr bool kVis = M & kViscous, kExt = M & kViscousExtended;
   PairOut o;
@@ -65,12 +65,13 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
   const double d = std::sqrt(r2);
   const bool pos = d > 0;
   const double ds = pos ? d : 1.0;
-  const double q = 1.0 / (Rs * ds);   // one division gives both reciprocals
-  const double inv_d = Rs * q;
-  o.inv_Rs = ds * q;
   const double delta = Rs - d;
   o.delta = delta;
-  const double nx = pos ? dx * inv_d : sgn;
+  // One division gives 1/d and 1/Rs.
+  const double q = 1.0 / (Rs * ds);
+  const double inv_d = Rs * q;
+  o.inv_Rs = ds * q;
+  const double nx = pos ? dx * inv_d : 1.0;
   const double ny = pos ? dy * inv_d : 0.0;
   double fn = 0;
   if constexpr (kRep) fn += delta > 0 ? k.F0 * o.inv_Rs * delta : 0.0;
@@ -87,7 +88,7 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
     const double ge = k.be * k.eta / (k.eta - std::min(delta, 0.0));
     g = band ? ge : g;
   }
-  o.g = g; o.dvx = dvx; o.dvy = dvy;
+  o.g = g;
   const double fx = fn * nx - g * dvx;
   const double fy = fn * ny - g * dvy;
   o.fx = o.in ? fx : 0.0;
@@ -99,7 +100,7 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
 // scalar loads; a vector gather is slower here than the loads it replaces).
 struct Chunk {
   static constexpr std::size_t kSize = 64;
-  alignas(64) double dx[kSize], dy[kSize], Rs[kSize], dvx[kSize], dvy[kSize], sgn[kSize];
+  alignas(64) double dx[kSize], dy[kSize], Rs[kSize], dvx[kSize], dvy[kSize];
   alignas(64) double fx[kSize], fy[kSize];
   alignas(64) double delta[kSize], inv_Rs[kSize], g[kSize], in[kSize];
 };
@@ -114,7 +115,6 @@ __attribute__((optimize("no-tree-vectorize"))) inline void load_chunk(const Loop
     ch.Rs[t] = c.R[i] + c.R[j];
     ch.dvx[t] = kVel ? c.vx[i] - c.vx[j] : 0.0;
     ch.dvy[t] = kVel ? c.vy[i] - c.vy[j] : 0.0;
-    ch.sgn[t] = i < j ? 1.0 : -1.0;
   }
 }
 
@@ -142,7 +142,7 @@ void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc)
     load_chunk<kVel>(c, a, n, ch);
 #pragma omp simd
     for (std::size_t t = 0; t < n; ++t) {
-      const PairOut o = pair_force<M>(k, ch.dx[t], ch.dy[t], ch.Rs[t], ch.dvx[t], ch.dvy[t], ch.sgn[t]);
+      const PairOut o = pair_force<M>(k, ch.dx[t], ch.dy[t], ch.Rs[t], ch.dvx[t], ch.dvy[t]);
       ch.fx[t] = o.fx;
       ch.fy[t] = o.fy;
       if constexpr (E) {

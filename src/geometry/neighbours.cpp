@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <array>
 
+#include "foamjam/core/parallel.hpp"
+
 namespace foamjam {
 
 void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) {
@@ -117,13 +119,19 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   const double* y = p.y.data();
   const double* R = p.radius.data();
   const std::size_t nm = p.n_mobile;
-  // visit(k, f): for the bubble at items position k, calls f(j) for each
-  // listed half-neighbour j in list order.
-  auto visit = [&](std::size_t i, auto&& f) {
+  std::size_t max_cell = 1;
+  for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
+    max_cell = std::max<std::size_t>(max_cell, cell_start_[c + 1] - cell_start_[c]);
+  // collect(i, buf): i's half-neighbours into buf in list order; returns the
+  // count. Branch-free: every candidate is written, the cursor advances
+  // only for those within the cutoff.
+  auto collect = [&](std::size_t i, std::uint32_t* buf) {
     std::array<std::uint32_t, 5> st;
     const std::uint32_t c = cell_of_[i];
     const int m = stencil(c, st);
     const bool fi = i >= nm;
+    const double xi = x[i], yi = y[i], ri = R[i] + extra;
+    std::uint32_t cnt = 0;
     for (int s = 0; s < m; ++s) {
       std::uint32_t k = cell_start_[st[s]];
       const std::uint32_t ke = cell_start_[st[s] + 1];
@@ -133,22 +141,49 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
       }
       for (; k < ke; ++k) {
         const std::uint32_t j = cell_items_[k];
-        if (fi && j >= nm) continue;
-        const double dx = box.wrap_dx(x[i] - x[j]);
-        const double dy = y[i] - y[j];
-        const double cut = R[i] + R[j] + extra;
-        if (dx * dx + dy * dy < cut * cut) f(j);
+        const double dx = box.wrap_dx(xi - x[j]);
+        const double dy = yi - y[j];
+        const double cut = ri + R[j];
+        buf[cnt] = j;
+        cnt += (dx * dx + dy * dy < cut * cut) & !(fi & (j >= nm));
       }
     }
+    return cnt;
   };
-  // Count each bubble's half-neighbours, lay the pairs out strip by strip
-  // (in cell-item order), then fill.
-  pos_.resize(n + 1);
-#pragma omp parallel for schedule(static, 256)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t cnt = 0;
-    visit(i, [&](std::uint32_t) { ++cnt; });
-    pos_[i] = cnt;
+  // One distance pass: each thread collects the half-neighbours of a fixed
+  // contiguous range of bubbles into its own buffer, in bubble order. Then
+  // the pairs are laid out strip by strip (in cell-item order) and copied.
+  // The layout depends only on the counts, never on the thread count.
+  count_.resize(n);
+  pos_.resize(n);
+  const int nt = one_thread() ? 1 : omp_get_max_threads();
+  if (int(thread_pairs_.size()) < nt) thread_pairs_.resize(std::size_t(nt));
+  auto range_of = [&](int t) { return std::pair<std::size_t, std::size_t>(n * std::size_t(t) / std::size_t(nt), n * std::size_t(t + 1) / std::size_t(nt)); };
+  auto collect_range = [&](int t) {
+    std::vector<std::uint32_t> buf(5 * max_cell + 1);
+    auto& out = thread_pairs_[std::size_t(t)];
+    out.clear();
+    const auto [a, b] = range_of(t);
+    for (std::size_t i = a; i < b; ++i) {
+      const std::uint32_t cnt = collect(i, buf.data());
+      count_[i] = cnt;
+      out.insert(out.end(), buf.begin(), buf.begin() + cnt);
+    }
+  };
+  auto copy_range = [&](int t) {
+    const auto& in = thread_pairs_[std::size_t(t)];
+    const auto [a, b] = range_of(t);
+    std::size_t lo = 0;
+    for (std::size_t i = a; i < b; ++i) {
+      const std::uint32_t q = pos_[i], cnt = count_[i];
+      for (std::uint32_t u = 0; u < cnt; ++u) { pi_[q + u] = std::uint32_t(i); pj_[q + u] = in[lo + u]; }
+      lo += cnt;
+    }
+  };
+  if (nt == 1) collect_range(0);
+  else {
+#pragma omp parallel num_threads(nt)
+    collect_range(omp_get_thread_num());
   }
   strip_pairs_.assign(std::size_t(nstrips_) + 1, 0);
   std::uint32_t total = 0;
@@ -156,39 +191,35 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
     strip_pairs_[std::size_t(st)] = total;
     for (std::uint32_t k = strip_items_[std::size_t(st)]; k < strip_items_[std::size_t(st) + 1]; ++k) {
       const std::uint32_t i = cell_items_[k];
-      const std::uint32_t c = pos_[i];
       pos_[i] = total;
-      total += c;
+      total += count_[i];
     }
   }
   strip_pairs_[std::size_t(nstrips_)] = total;
   pi_.resize(total);
   pj_.resize(total);
-#pragma omp parallel for schedule(static, 256)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t q = pos_[i];
-    visit(i, [&](std::uint32_t j) { pi_[q] = std::uint32_t(i); pj_[q] = j; ++q; });
+  if (nt == 1) copy_range(0);
+  else {
+#pragma omp parallel num_threads(nt)
+    copy_range(omp_get_thread_num());
   }
 }
 
 double NeighbourList::max_displacement2(const Particles& p) const {
-  double m = 0;
-  const std::size_t nm = p.n_mobile;
   const double* x = p.x.data();
   const double* y = p.y.data();
   const double* xr = x_ref_.data();
   const double* yr = y_ref_.data();
-  // max is exact in any order, so this reduction is deterministic.
-#pragma omp parallel for reduction(max : m) schedule(static)
-  for (std::size_t i = 0; i < nm; ++i) {
+  return parallel_max(p.n_mobile, [&](std::size_t i) {
     const double dx = x[i] - xr[i], dy = y[i] - yr[i];
-    m = std::max(m, dx * dx + dy * dy);
-  }
-  return m;
+    return dx * dx + dy * dy;
+  });
 }
 
 std::size_t NeighbourList::bytes() const {
-  return 4 * (pi_.capacity() + pj_.capacity() + pos_.capacity() + cell_start_.capacity() + cell_items_.capacity() +
+  std::size_t tp = 0;
+  for (const auto& v : thread_pairs_) tp += v.capacity();
+  return 4 * (pi_.capacity() + pj_.capacity() + pos_.capacity() + count_.capacity() + tp + cell_start_.capacity() + cell_items_.capacity() +
               cell_of_.capacity() + scratch_u32_.capacity() + strip_pairs_.capacity() + strip_items_.capacity()) +
          8 * (x_ref_.capacity() + y_ref_.capacity() + scratch_f64_.capacity());
 }

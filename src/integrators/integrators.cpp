@@ -10,9 +10,11 @@
 // Storage: only a = v + dt/(2m) F(r, v) per mobile bubble within a step;
 // r' = r* + dt/2 (v' - v*), so the old position need not be kept.
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/core/parallel.hpp"
 #include "foamjam/integrators/integrator.hpp"
 
 namespace foamjam {
@@ -66,9 +68,10 @@ class CrankNicolsonPC final : public Integrator {
     double* vx = p.vx.data(); double* vy = p.vy.data();
     double* fx = p.fx.data(); double* fy = p.fy.data();
     double* ax = ax_.data(); double* ay = ay_.data();
-    // Predictor.
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < nm; ++i) {
+    // Predictor, tracking the displacement since the last list build.
+    const double* xr = sys.nl.ref_x();
+    const double* yr = sys.nl.ref_y();
+    const double disp_pred = parallel_max(nm, [&](std::size_t i) {
       ax[i] = vx[i] + hh * fx[i];
       ay[i] = vy[i] + hh * fy[i];
       const double vsx = vx[i] + h * fx[i], vsy = vy[i] + h * fy[i];
@@ -76,27 +79,32 @@ class CrankNicolsonPC final : public Integrator {
       y[i] += hdt * (vy[i] + vsy);
       vx[i] = vsx;
       vy[i] = vsy;
-    }
+      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+      return ddx * ddx + ddy * ddy;
+    });
     // The list must cover r* too: rebuild in place (no reordering) if not.
-    sys.refresh_neighbours(false);
+    if (sys.refresh_neighbours_known(false, disp_pred)) { xr = sys.nl.ref_x(); yr = sys.nl.ref_y(); }
     sys.compute_forces(false);
     // Corrector, with the state checks fused in.
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
-    int bad = 0;
-#pragma omp parallel for schedule(static) reduction(| : bad)
-    for (std::size_t i = 0; i < nm; ++i) {
+    // A bad bubble reports an infinite displacement (max is exact, so the
+    // flag survives any reduction order).
+    constexpr double kBad = std::numeric_limits<double>::infinity();
+    const double disp = parallel_max(nm, [&](std::size_t i) {
       const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
       x[i] += hdt * (vnx - vx[i]);
       y[i] += hdt * (vny - vy[i]);
       vx[i] = vnx;
       vy[i] = vny;
       const double v2 = vnx * vnx + vny * vny;
-      bad |= !(v2 <= vmax2) | !(y[i] > 0 && y[i] < Ly) | !std::isfinite(x[i]);
-    }
+      const bool bad = !(v2 <= vmax2) | !(y[i] > 0 && y[i] < Ly) | !std::isfinite(x[i]);
+      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+      return bad ? kBad : ddx * ddx + ddy * ddy;
+    });
     StepResult r;
-    r.bad = bad != 0;
+    r.bad = disp == kBad;
     if (r.bad) return r;
-    sys.refresh_neighbours(true);
+    sys.refresh_neighbours_known(true, disp);
     r.pair = sys.compute_forces(energy_at_end);
     return r;
   }

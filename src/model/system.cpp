@@ -119,6 +119,11 @@ bool System::refresh_neighbours(bool sort, bool force) {
   return true;
 }
 
+bool System::refresh_neighbours_known(bool sort, double max_disp2) {
+  if (nl.built() && !(max_disp2 > nl.rebuild_displacement2())) return false;
+  return refresh_neighbours(sort, true);
+}
+
 PairSums System::compute_forces(bool energy) {
   if (drive_instantaneous) {
     const long n = ff.driven_count(p, box);

@@ -48,6 +48,11 @@ class NeighbourList {
     return !built_ || max_displacement2(p) > 0.25 * skin_ * skin_;
   }
   bool built() const { return built_; }
+  // Positions at the last build and the squared displacement that triggers
+  // a rebuild, for loops that track displacement themselves.
+  const double* ref_x() const { return x_ref_.data(); }
+  const double* ref_y() const { return y_ref_.data(); }
+  double rebuild_displacement2() const { return 0.25 * skin_ * skin_; }
   double skin() const { return skin_; }
   std::size_t pairs() const { return pj_.size(); }
   long builds() const { return builds_; }
@@ -66,7 +71,8 @@ class NeighbourList {
   void fill(const Particles& p, const Box& box, double cutoff_extra);
 
   std::vector<std::uint32_t> pi_, pj_, strip_pairs_;
-  std::vector<std::uint32_t> pos_;        // per bubble: first pair slot (build scratch)
+  std::vector<std::uint32_t> pos_, count_; // per bubble: first pair slot, count (build scratch)
+  std::vector<std::vector<std::uint32_t>> thread_pairs_;  // per-thread collected pairs (build scratch)
   std::vector<std::uint32_t> strip_items_; // per strip: first position in cell_items_
   int nstrips_ = 1;
   std::vector<double> x_ref_, y_ref_;
