@@ -1,2 +1,5 @@
-add_executable(micro_forces micro_forces.cpp)
-target_link_libraries(micro_forces PRIVATE foamjam_core)
+foreach(b bench_engine micro_forces)
+  add_executable(${b} ${b}.cpp)
+  target_link_libraries(${b} PRIVATE foamjam_core)
+  set_target_properties(${b} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endforeach()

@@ -14,11 +14,9 @@ namespace foamjam {
 
 void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) {
   const std::size_t n = p.size();
-  double ymin = p.y[0], ymax = p.y[0];
-  for (std::size_t i = 1; i < n; ++i) {
-    ymin = std::min(ymin, p.y[i]);
-    ymax = std::max(ymax, p.y[i]);
-  }
+  const double* py = p.y.data();
+  const double ymax = py[0] + parallel_max(n, [&](std::size_t i) { return py[i] - py[0]; });
+  const double ymin = py[0] - parallel_max(n, [&](std::size_t i) { return py[0] - py[i]; });
   ncx_ = std::max(1, static_cast<int>(box.Lx / cell));
   ncy_ = std::max(1, static_cast<int>((ymax - ymin) / cell));
   // Bubbles far apart in y (a sparse scene) must not make a huge grid.
@@ -34,15 +32,14 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
   const std::size_t ncell = std::size_t(ncx_) * ncy_;
   cell_of_.resize(n);
   cell_start_.assign(ncell + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(n, [&](std::size_t i) {
     int cx = static_cast<int>(box.wrap_x(p.x[i]) / cwx_);
     int cy = static_cast<int>((p.y[i] - y0_) / cwy_);
     cx = std::clamp(cx, 0, ncx_ - 1);
     cy = std::clamp(cy, 0, ncy_ - 1);
-    const std::uint32_t c = std::uint32_t(cx * ncy_ + cy);
-    cell_of_[i] = c;
-    ++cell_start_[c + 1];
-  }
+    cell_of_[i] = std::uint32_t(cx * ncy_ + cy);
+  });
+  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   cell_items_.resize(n);
   scratch_u32_.assign(cell_start_.begin(), cell_start_.end() - 1);
@@ -58,7 +55,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
 
 void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, double skin) {
   const std::size_t n = p.size();
-  for (std::size_t i = 0; i < p.n_mobile; ++i) p.x[i] = box.wrap_x(p.x[i]);
+  parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); });
   double rmax = 0;
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);
@@ -71,8 +68,9 @@ void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, d
     using T = typename std::decay_t<decltype(field)>::value_type;
     if constexpr (sizeof(T) == 8) {
       scratch_f64_.resize(n);
-      for (std::size_t k = 0; k < n; ++k) scratch_f64_[k] = static_cast<double>(field[perm[k]]);
-      for (std::size_t k = 0; k < n; ++k) field[k] = static_cast<T>(scratch_f64_[k]);
+      double* tmp = scratch_f64_.data();
+      parallel_for(n, [&](std::size_t k) { tmp[k] = static_cast<double>(field[perm[k]]); });
+      parallel_for(n, [&](std::size_t k) { field[k] = static_cast<T>(tmp[k]); });
     } else {
       std::vector<T> tmp(n);
       for (std::size_t k = 0; k < n; ++k) tmp[k] = field[perm[k]];

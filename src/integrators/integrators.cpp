@@ -32,6 +32,7 @@ class CrankNicolsonPC final : public Integrator {
   CrankNicolsonPC(double dt, double v_max) : dt_(dt), v_max_(v_max) {}
   std::string name() const override { return "crank_nicolson_pc"; }
   int force_evaluations_per_step() const override { return 2; }
+  std::size_t bytes() const override { return 8 * (ax_.capacity() + ay_.capacity()); }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     std::vector<StabilityCheck> out;

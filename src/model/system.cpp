@@ -136,6 +136,13 @@ PairSums System::compute_forces_masked(unsigned mask, bool drive, bool energy) {
   return ff.evaluate(p, box, nl, EvalRequest{mask, drive, energy});
 }
 
+std::size_t System::bytes() const {
+  std::size_t b = 0;
+  Particles& q = const_cast<Particles&>(p);
+  q.for_each_field([&](auto& f) { b += f.capacity() * sizeof(f[0]); });
+  return b + nl.bytes();
+}
+
 double System::kinetic_energy() const {
   double e = 0;  // serial: fixed order
   for (std::size_t i = 0; i < p.n_mobile; ++i) e += p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];

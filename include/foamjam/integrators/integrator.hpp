@@ -28,6 +28,7 @@ class Integrator {
   virtual ~Integrator() = default;
   virtual std::string name() const = 0;
   virtual int force_evaluations_per_step() const = 0;
+  virtual std::size_t bytes() const = 0;  // scratch memory
   virtual std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const = 0;
   // Precondition: sys.p.fx, fy hold the forces at the current state.
   virtual StepResult step(System& sys, bool energy_at_end) = 0;

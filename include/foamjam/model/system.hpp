@@ -48,6 +48,8 @@ class System {
   //  largest eigenvalue of the viscous coupling matrix (power iteration),
   //  Gershgorin bound of the stiffness matrix of the conservative terms.
   double damping_lambda_max(int iterations = 200) const;
+  // Bytes held by the state, force field and neighbour list.
+  std::size_t bytes() const;
   double stiffness_bound() const;
 
   // Mobile bubble with the lowest id that is non-finite, escaped or too

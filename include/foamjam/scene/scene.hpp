@@ -86,7 +86,7 @@ struct PrepareSpec {
   long max_iterations = 2000000;
 };
 
-struct NeighbourSpec { double skin = 0.3; };  // [<R>] Verlet skin
+struct NeighbourSpec { double skin = 0.5; };  // [<R>] Verlet skin (docs/performance.md)
 
 struct StabilitySpec {
   double v_max = 100.0;        // [<R>/tau] any faster bubble stops the run (runaway)

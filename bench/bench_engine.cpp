@@ -1,0 +1,163 @@
+// Engine throughput: bubble-steps per second and bytes per bubble for the
+// paper's model (all terms, alpha = 1, F_d = 0.5, crank_nicolson_pc, two
+// force evaluations per step) at N = 1e3 .. 1e6 and 1, 2 threads; then the
+// cost of each physics term at N = 1e4. Prints tables with the final state
+// hash (equal across thread counts) and writes CSV and JSON.
+//
+// Method: the packing is prepared once per N (FIRE to 1e-4 <R>, looser than
+// a run's 1e-10: this measures stepping, not preparation), driven for a
+// warm-up so the flow and the neighbour-list rebuild rate are those of a
+// flowing foam, then timed over a fixed number of steps, best of 3. No
+// output or observables are written in the timed loop.
+//
+// Usage: bench_engine [--quick] [--out DIR]   (--quick: N <= 1e5)
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "foamjam/sim/run.hpp"
+
+using namespace foamjam;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::string scene_text(long N, const std::string& forces) {
+  return R"({"seed": 1, "geometry": {"N": )" + std::to_string(N) +
+         R"(, "phi": 0.95, "aspect": 3, "w": 0.75}, "forces": )" + forces +
+         R"(, "dynamics": {"dt": 0.01, "mass": 0.1}, "prepare": {"tolerance": 1e-4}})";
+}
+const char* kPaper =
+    R"({"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}})";
+
+std::uint64_t state_hash(const System& sys) {
+  std::uint64_t h = 1469598103934665603ULL;
+  std::vector<double> v(2 * sys.p.size());
+  for (std::size_t k = 0; k < sys.p.size(); ++k) { v[2 * sys.p.id[k]] = sys.p.x[k]; v[2 * sys.p.id[k] + 1] = sys.p.y[k]; }
+  const auto* c = reinterpret_cast<const unsigned char*>(v.data());
+  for (std::size_t k = 0; k < v.size() * 8; ++k) { h ^= c[k]; h *= 1099511628211ULL; }
+  return h;
+}
+
+struct Timing { double seconds; long steps; std::uint64_t hash; long rebuilds; std::size_t bytes; };
+
+// Time `steps` steps from a copy of the prepared state, best of `reps`.
+Timing time_steps(const Scene& s, const System& prepared, long steps, int threads, int reps) {
+  omp_set_num_threads(threads);
+  Timing best{1e300, steps, 0, 0, 0};
+  for (int r = 0; r < reps; ++r) {
+    System sys = prepared;
+    auto integ = make_integrator(s);
+    sys.compute_forces(false);
+    const long b0 = sys.nl.builds();
+    const auto t0 = Clock::now();
+    for (long k = 0; k < steps; ++k)
+      if (integ->step(sys, false).bad) { std::fprintf(stderr, "unstable\n"); std::exit(3); }
+    const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (t < best.seconds) {
+      best.seconds = t;
+      best.hash = state_hash(sys);
+      best.rebuilds = sys.nl.builds() - b0;
+      best.bytes = sys.bytes() + integ->bytes();
+    }
+  }
+  return best;
+}
+
+long rss_kib() {
+  std::ifstream f("/proc/self/status");
+  std::string k;
+  while (f >> k) {
+    if (k == "VmRSS:") { long v; f >> v; return v; }
+  }
+  return -1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  std::string out = "bench/results";
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR]\n"); return 2; }
+  }
+  std::vector<long> sizes = {1000, 10000, 100000, 1000000};
+  if (quick) sizes.pop_back();
+  std::FILE* csv = std::fopen((out + "/engine.csv").c_str(), "w");
+  std::FILE* js = std::fopen((out + "/engine.json").c_str(), "w");
+  if (!csv || !js) { std::fprintf(stderr, "bench_engine: cannot write to %s (does it exist?)\n", out.c_str()); return 2; }
+  std::fprintf(csv, "N,threads,steps,seconds,bubble_steps_per_s,ns_per_bubble_step,speedup_vs_1,bytes_per_bubble,rss_bytes_per_bubble,rebuild_every,state_hash\n");
+  std::fprintf(js, "{\n  \"model\": \"paper (alpha=1, F_d=0.5, all terms), crank_nicolson_pc, dt=0.01, m=0.1, skin=0.3\",\n  \"rows\": [\n");
+  std::printf("%9s %3s %8s %14s %10s %8s %9s %9s %8s  %s\n", "N", "thr", "steps", "bubble-steps/s", "ns/b-step",
+              "speedup", "B/bubble", "RSS B/b", "rebuild", "state hash");
+  bool first_row = true;
+  for (long N : sizes) {
+    const long rss0 = rss_kib();
+    Scene s = parse_scene_text(scene_text(N, kPaper), "bench");
+    omp_set_num_threads(2);
+    Prepared pr = prepare_scene(s);
+    const long warm = N >= 1000000 ? 100 : N >= 100000 ? 300 : 1000;
+    for (long k = 0; k < warm; ++k) pr.integrator->step(pr.sys, false);
+    const long steps = N >= 1000000 ? 40 : N >= 100000 ? 200 : N >= 10000 ? 1000 : 5000;
+    double t1 = 0;
+    for (int threads : {1, 2}) {
+      Timing t = time_steps(s, pr.sys, steps, threads, 3);
+      const long rss = rss_kib();
+      const double rate = double(N) * double(steps) / t.seconds;
+      if (threads == 1) t1 = t.seconds;
+      const double speedup = t1 / t.seconds;
+      const double bpb = double(t.bytes) / double(N);
+      const double rss_bpb = double(rss - rss0) * 1024.0 / double(N);
+      const double every = t.rebuilds > 0 ? double(steps) / double(t.rebuilds) : 0.0;
+      std::printf("%9ld %3d %8ld %14.4g %10.2f %8.2f %9.1f %9.1f %8.1f  %016llx\n", N, threads, steps, rate,
+                  1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash);
+      std::fflush(stdout);
+      std::fprintf(csv, "%ld,%d,%ld,%.6g,%.6g,%.4g,%.4g,%.1f,%.1f,%.2f,%016llx\n", N, threads, steps, t.seconds, rate,
+                   1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash);
+      std::fprintf(js, "%s    {\"N\": %ld, \"threads\": %d, \"bubble_steps_per_s\": %.6g, \"speedup_vs_1\": %.4g, "
+                   "\"bytes_per_bubble\": %.1f, \"state_hash\": \"%016llx\"}", first_row ? "" : ",\n", N, threads, rate,
+                   speedup, bpb, (unsigned long long)t.hash);
+      first_row = false;
+    }
+  }
+  std::fprintf(js, "\n  ],\n  \"terms\": [\n");
+  // Cost of each term, N = 1e4, one thread, same prepared packing geometry.
+  struct Set { const char* name; const char* forces; };
+  const Set sets[] = {
+      {"repulsion + viscous (Durian)", R"({"repulsion": {}, "viscous": {}, "drive": {"F_d": 0.5}})"},
+      {"+viscous_extended", R"({"repulsion": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}})"},
+      {"+attraction (hard): paper", kPaper},
+      {"paper with smooth cutoff", R"({"repulsion": {}, "attraction": {"alpha": 1.0, "cutoff": "smooth"}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}})"},
+  };
+  std::printf("\nterm cost, N = 10000, 1 thread, %s\n", "ns per bubble-step (2 force evaluations)");
+  std::FILE* tcsv = std::fopen((out + "/terms.csv").c_str(), "w");
+  std::fprintf(tcsv, "terms,ns_per_bubble_step,list_pairs_per_bubble\n");
+  const long NT = 10000;
+  bool first = true;
+  for (const Set& set : sets) {
+    Scene s = parse_scene_text(scene_text(NT, set.forces), "bench");
+    omp_set_num_threads(2);
+    Prepared pr = prepare_scene(s);
+    for (int k = 0; k < 500; ++k) pr.integrator->step(pr.sys, false);
+    Timing t = time_steps(s, pr.sys, 1000, 1, 3);
+    const double ns = t.seconds / double(t.steps) / double(NT) * 1e9;
+    const double ppb = double(pr.sys.nl.pairs()) / double(NT);
+    std::printf("  %-28s %8.2f ns   (%.2f listed pairs per bubble)\n", set.name, ns, ppb);
+    std::fprintf(tcsv, "\"%s\",%.4g,%.3g\n", set.name, ns, ppb);
+    std::fprintf(js, "%s    {\"terms\": \"%s\", \"ns_per_bubble_step\": %.4g}", first ? "" : ",\n", set.name, ns);
+    first = false;
+  }
+  std::fprintf(js, "\n  ]\n}\n");
+  std::fclose(csv);
+  std::fclose(js);
+  std::fclose(tcsv);
+  std::printf("\nwrote %s/engine.csv, engine.json, terms.csv\n", out.c_str());
+  return 0;
+}
