@@ -118,7 +118,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       const long id = sys.find_bad_bubble(s.stability.v_max, what);
       std::ostringstream m;
       m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
-        << "; the run stopped, the file keeps everything written before (try a smaller dynamics.dt or a larger dynamics.mass)";
+        << "; the run stopped and the file keeps everything written before it (a numerical instability: try a smaller dynamics.dt or a larger dynamics.mass; a scene without viscous terms has nothing that stops the drive)";
       w.finish("failed", m.str());
       throw RunError(m.str());
     }

@@ -52,6 +52,21 @@ out=$("$FJ" run "$T/scenes/small.json" -o "$W/zero.h5" --steps 5 2>&1); rc=$?
 if h5diff --exclude-path /run_info "$W/t1.h5" "$W/t2.h5" >/dev/null; then ok "1 vs 2 threads identical"
 else bad "1 vs 2 threads differ: $(h5diff --exclude-path /run_info "$W/t1.h5" "$W/t2.h5" | head -5)"; fi
 
+# A run that fails midway (no dissipation: the drive accelerates the foam
+# until the runaway check stops it) exits 3, names the step and bubble, and
+# keeps what it wrote, marked failed.
+cat > "$W/runaway.json" <<'JSON'
+{"geometry": {"N": 100, "aspect": 2}, "forces": {"repulsion": {}, "drive": {"F_d": 1}},
+ "stability": {"v_max": 5}, "run": {"transient": 0, "measure": 200}, "output": {"frames_every": 20}}
+JSON
+out=$("$FJ" run "$W/runaway.json" -o "$W/runaway.h5" 2>&1); rc=$?
+if [ $rc -eq 3 ] && grep -q 'step [0-9]* .*bubble [0-9]* .*exceeds stability.v_max' <<<"$out"; then
+  st=$(h5dump -a /foamjam_status "$W/runaway.h5" | grep '(0)')
+  frames=$(h5dump -H -d /particles/bubbles/position/value "$W/runaway.h5" | grep -o 'DATASPACE  SIMPLE { ( [0-9]*' | grep -o '[0-9]*$')
+  if grep -q failed <<<"$st" && [ "${frames:-0}" -ge 2 ]; then ok "runaway stops, keeps $frames frames, marked failed"
+  else bad "runaway file: status '$st' frames '$frames'"; fi
+else bad "runaway: exit $rc: $out"; fi
+
 # validate prints what the scene is.
 "$FJ" validate "$T/scenes/small.json" | grep -q '300 mobile' && ok "validate" || bad "validate"
 exit $fail
