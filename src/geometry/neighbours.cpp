@@ -69,8 +69,8 @@ void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, d
     if constexpr (sizeof(T) == 8) {
       scratch_f64_.resize(n);
       double* tmp = scratch_f64_.data();
-      parallel_for(n, [&](std::size_t k) { tmp[k] = static_cast<double>(field[perm[k]]); });
-      parallel_for(n, [&](std::size_t k) { field[k] = static_cast<T>(tmp[k]); });
+      parallel_for(n, [&](std::size_t k) { tmp[k] = field[perm[k]]; });
+      field.swap(scratch_f64_);
     } else {
       std::vector<T> tmp(n);
       for (std::size_t k = 0; k < n; ++k) tmp[k] = field[perm[k]];
@@ -159,7 +159,11 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   auto range_of = [&](int t) { return std::pair<std::size_t, std::size_t>(n * std::size_t(t) / std::size_t(nt), n * std::size_t(t + 1) / std::size_t(nt)); };
   auto collect_range = [&](int t) {
     std::vector<std::uint32_t> buf(5 * max_cell + 1);
-    auto& out = thread_pairs_[std::size_t(t)];
+    // A thread-local vector while filling: the vector headers of
+    // thread_pairs_ share a cache line, and writing them from two threads
+    // made this loop scale 1.4x instead of 2x.
+    std::vector<std::uint32_t> out;
+    out.swap(thread_pairs_[std::size_t(t)]);
     out.clear();
     const auto [a, b] = range_of(t);
     for (std::size_t i = a; i < b; ++i) {
@@ -167,6 +171,7 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
       count_[i] = cnt;
       out.insert(out.end(), buf.begin(), buf.begin() + cnt);
     }
+    out.swap(thread_pairs_[std::size_t(t)]);
   };
   auto copy_range = [&](int t) {
     const auto& in = thread_pairs_[std::size_t(t)];
