@@ -1,13 +1,13 @@
 // Engine throughput: bubble-steps per second and bytes per bubble for the
 // paper's model (all terms, alpha = 1, F_d = 0.5, crank_nicolson_pc, two
 // force evaluations per step) at N = 1e3 .. 1e6 and 1, 2 threads; then the
-// cost of each physics term at N = 1e4. Prints tables with the final state
+// cost of each physics term in one force evaluation at N = 1e4. Prints tables with the final state
 // hash (equal across thread counts) and writes CSV and JSON.
 //
 // Method: the packing is prepared once per N (FIRE to 1e-4 <R>, looser than
 // a run's 1e-10: this measures stepping, not preparation), driven for a
 // warm-up so the flow and the neighbour-list rebuild rate are those of a
-// flowing foam, then timed over a fixed number of steps, best of 3. No
+// flowing foam, then timed over a fixed number of steps, best of 5. No
 // output or observables are written in the timed loop.
 //
 // Usage: bench_engine [--quick] [--out DIR]   (--quick: N <= 1e5)
@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     const long steps = N >= 1000000 ? 40 : N >= 100000 ? 200 : N >= 10000 ? 1000 : 5000;
     double t1 = 0;
     for (int threads : {1, 2}) {
-      Timing t = time_steps(s, pr.sys, steps, threads, 3);
+      Timing t = time_steps(s, pr.sys, steps, threads, 5);
       const long rss = rss_kib();
       const double rate = double(N) * double(steps) / t.seconds;
       if (threads == 1) t1 = t.seconds;
@@ -128,30 +128,42 @@ int main(int argc, char** argv) {
     }
   }
   std::fprintf(js, "\n  ],\n  \"terms\": [\n");
-  // Cost of each term, N = 1e4, one thread, same prepared packing geometry.
-  struct Set { const char* name; const char* forces; };
+  // Cost of each term: one force evaluation of one prepared, flowing
+  // packing (N = 1e4, the paper's model) with a chosen term set, so every
+  // row sees the same geometry and neighbour list. Best of 15 x 100.
+  struct Set { const char* name; unsigned mask; bool drive; };
   const Set sets[] = {
-      {"repulsion + viscous (Durian)", R"({"repulsion": {}, "viscous": {}, "drive": {"F_d": 0.5}})"},
-      {"+viscous_extended", R"({"repulsion": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}})"},
-      {"+attraction (hard): paper", kPaper},
-      {"paper with smooth cutoff", R"({"repulsion": {}, "attraction": {"alpha": 1.0, "cutoff": "smooth"}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}})"},
+      {"none (loop, list, scatter)", 0u, false},
+      {"repulsion", kRepulsion, false},
+      {"viscous", kViscous, false},
+      {"viscous_extended", kViscousExtended, false},
+      {"attraction (hard)", kAttraction, false},
+      {"attraction (smooth)", kAttraction | kAttractionSmooth, false},
+      {"drive", 0u, true},
+      {"Durian: repulsion + viscous", kRepulsion | kViscous, false},
+      {"paper: all terms + drive", kRepulsion | kAttraction | kViscous | kViscousExtended, true},
   };
-  std::printf("\nterm cost, N = 10000, 1 thread, %s\n", "ns per bubble-step (2 force evaluations)");
-  std::FILE* tcsv = std::fopen((out + "/terms.csv").c_str(), "w");
-  std::fprintf(tcsv, "terms,ns_per_bubble_step,list_pairs_per_bubble\n");
   const long NT = 10000;
+  std::printf("\nterm cost: one force evaluation, N = %ld, 1 thread, same packing and list\n", NT);
+  std::FILE* tcsv = std::fopen((out + "/terms.csv").c_str(), "w");
+  std::fprintf(tcsv, "terms,ns_per_bubble_per_evaluation\n");
+  Scene ts = parse_scene_text(scene_text(NT, kPaper), "bench");
+  omp_set_num_threads(2);
+  Prepared tp = prepare_scene(ts);
+  for (int k = 0; k < 500; ++k) tp.integrator->step(tp.sys, false);
+  omp_set_num_threads(1);
   bool first = true;
   for (const Set& set : sets) {
-    Scene s = parse_scene_text(scene_text(NT, set.forces), "bench");
-    omp_set_num_threads(2);
-    Prepared pr = prepare_scene(s);
-    for (int k = 0; k < 500; ++k) pr.integrator->step(pr.sys, false);
-    Timing t = time_steps(s, pr.sys, 1000, 1, 3);
-    const double ns = t.seconds / double(t.steps) / double(NT) * 1e9;
-    const double ppb = double(pr.sys.nl.pairs()) / double(NT);
-    std::printf("  %-28s %8.2f ns   (%.2f listed pairs per bubble)\n", set.name, ns, ppb);
-    std::fprintf(tcsv, "\"%s\",%.4g,%.3g\n", set.name, ns, ppb);
-    std::fprintf(js, "%s    {\"terms\": \"%s\", \"ns_per_bubble_step\": %.4g}", first ? "" : ",\n", set.name, ns);
+    double bestt = 1e300;
+    for (int r = 0; r < 15; ++r) {
+      const auto t0 = Clock::now();
+      for (int k = 0; k < 100; ++k) tp.sys.compute_forces_masked(set.mask, set.drive, false);
+      bestt = std::min(bestt, std::chrono::duration<double>(Clock::now() - t0).count() / 100);
+    }
+    const double ns = bestt / double(NT) * 1e9;
+    std::printf("  %-30s %8.2f ns per bubble per evaluation\n", set.name, ns);
+    std::fprintf(tcsv, "\"%s\",%.4g\n", set.name, ns);
+    std::fprintf(js, "%s    {\"terms\": \"%s\", \"ns_per_bubble_per_evaluation\": %.4g}", first ? "" : ",\n", set.name, ns);
     first = false;
   }
   std::fprintf(js, "\n  ]\n}\n");

@@ -35,7 +35,7 @@ PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList&
   unsigned mask = rq.mask & (kTermMaskCount - 1);
   if (!(mask & kAttraction)) mask &= ~kAttractionSmooth;
   const BlockFn fn = rq.energy ? kWithEnergy[mask] : kPlain[mask];
-  const std::size_t n = p.size(), nm = p.n_mobile;
+  const std::size_t nm = p.n_mobile;
   const int ns = nl.strips();
   if (rq.energy) partial_.assign(std::size_t(ns), PairSums{});
   PairSums* part = rq.energy ? partial_.data() : nullptr;
@@ -44,37 +44,44 @@ PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList&
   double* fx = p.fx.data();
   double* fy = p.fy.data();
   const double* x = p.x.data();
-  auto strip = [&](int s) {
-    fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr);
+  const std::uint32_t* items = nl.items();
+  // Every force starts from the drive (or zero), then receives its pair
+  // contributions: first from the even strips, then from the odd ones.
+  auto init_strip = [&](int s) {
+    for (std::uint32_t k = nl.strip_items_begin(s); k < nl.strip_items_begin(s + 1); ++k) {
+      const std::uint32_t i = items[k];
+      fx[i] = (drive && i < nm && box.wrap_x(x[i]) < H) ? Fp : 0.0;
+      fy[i] = 0.0;
+    }
   };
+  auto strip = [&](int s) { fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr); };
   if (ns == 1 || one_thread()) {
-    // Serial: the same strips in the same colour order as below.
-    std::fill(fx, fx + n, 0.0);
-    std::fill(fy, fy + n, 0.0);
+    for (int s = 0; s < ns; ++s) init_strip(s);
     for (int colour = 0; colour < std::min(ns, 2); ++colour)
       for (int s = colour; s < ns; s += (ns == 1 ? 1 : 2)) strip(s);
-    if (drive)
-      for (std::size_t i = 0; i < nm; ++i)
-        if (box.wrap_x(x[i]) < H) fx[i] += Fp;
-    PairSums total;
-    if (rq.energy)
-      for (const auto& s : partial_) total.add(s);
-    return total;
-  }
+  } else {
+    // Units of two strips (2u, 2u+1); each thread takes a contiguous run of
+    // units holding about its share of the pairs. Even strip 2u writes only
+    // strips 2u and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread
+    // may initialise its own units and run their even strips without
+    // waiting; one barrier separates the colours. The partition changes
+    // with the thread count, the summation order of every force does not.
+    const int units = ns / 2;
+    const std::uint32_t total = nl.strip_begin(ns);
 #pragma omp parallel
-  {
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) fx[i] = fy[i] = 0.0;
-    // Even strips, then odd strips: within a colour no two strips write
-    // the same bubble (implicit barrier after each loop).
-    for (int colour = 0; colour < 2; ++colour) {
-#pragma omp for schedule(static)
-      for (int s = colour; s < ns; s += 2) strip(s);
-    }
-    if (drive) {
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < nm; ++i)
-        if (box.wrap_x(x[i]) < H) fx[i] += Fp;
+    {
+      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+      auto unit_of = [&](int tt) {
+        const double target = double(total) * double(tt) / double(nt);
+        int u = 0;
+        while (u < units && double(nl.strip_begin(2 * u)) < target) ++u;
+        return u;
+      };
+      const int u0 = unit_of(t), u1 = t + 1 == nt ? units : unit_of(t + 1);
+      for (int u = u0; u < u1; ++u) { init_strip(2 * u); init_strip(2 * u + 1); }
+      for (int u = u0; u < u1; ++u) strip(2 * u);
+#pragma omp barrier
+      for (int u = u0; u < u1; ++u) strip(2 * u + 1);
     }
   }
   PairSums total;

@@ -77,14 +77,28 @@ void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, d
       field.swap(tmp);
     }
   });
-  rebuild(p, box, range, skin);
+  // The grid of the new order is the same grid relabelled: within a cell
+  // the old items were ascending (mobile before fixed) and the permutation
+  // keeps that order, so item k becomes inv[item k]. Cells and strips are
+  // unchanged.
+  pos_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) pos_[perm[k]] = std::uint32_t(k);  // inverse permutation
+  count_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) count_[pos_[k]] = cell_of_[k];
+  cell_of_.swap(count_);
+  for (auto& it : cell_items_) it = pos_[it];
+  finish_build(p, box, range, skin);
 }
 
 void NeighbourList::rebuild(const Particles& p, const Box& box, double range, double skin) {
-  skin_ = skin;
   double rmax = 0;
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);
+  finish_build(p, box, range, skin);
+}
+
+void NeighbourList::finish_build(const Particles& p, const Box& box, double range, double skin) {
+  skin_ = skin;
   fill(p, box, range + skin);
   x_ref_.assign(p.x.begin(), p.x.begin() + p.n_mobile);
   y_ref_.assign(p.y.begin(), p.y.begin() + p.n_mobile);

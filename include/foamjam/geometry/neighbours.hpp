@@ -64,11 +64,15 @@ class NeighbourList {
   const std::uint32_t* pair_j() const { return pj_.data(); }
   int strips() const { return nstrips_; }
   std::uint32_t strip_begin(int s) const { return strip_pairs_[std::size_t(s)]; }
+  // Bubbles of strip s: items()[strip_items_begin(s) .. strip_items_begin(s+1)).
+  std::uint32_t strip_items_begin(int s) const { return strip_items_[std::size_t(s)]; }
+  const std::uint32_t* items() const { return cell_items_.data(); }
   std::size_t bytes() const;
 
  private:
   void build_grid(const Particles& p, const Box& box, double cell);
   void fill(const Particles& p, const Box& box, double cutoff_extra);
+  void finish_build(const Particles& p, const Box& box, double range, double skin);
 
   std::vector<std::uint32_t> pi_, pj_, strip_pairs_;
   std::vector<std::uint32_t> pos_, count_; // per bubble: first pair slot, count (build scratch)
