@@ -222,15 +222,21 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   }
 }
 
-double NeighbourList::max_displacement2(const Particles& p) const {
+Top2 NeighbourList::max_displacements(const Particles& p) const {
   const double* x = p.x.data();
   const double* y = p.y.data();
   const double* xr = x_ref_.data();
   const double* yr = y_ref_.data();
-  return parallel_max(p.n_mobile, [&](std::size_t i) {
+  return parallel_top2(p.n_mobile, [&](std::size_t i) {
     const double dx = x[i] - xr[i], dy = y[i] - yr[i];
-    return dx * dx + dy * dy;
+    return std::sqrt(dx * dx + dy * dy);
   });
+}
+
+bool NeighbourList::needs_rebuild(const Particles& p) const {
+  if (!built_) return true;
+  const Top2 t = max_displacements(p);
+  return !valid_for(t.a, t.b);
 }
 
 std::size_t NeighbourList::bytes() const {

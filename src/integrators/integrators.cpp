@@ -72,7 +72,7 @@ class CrankNicolsonPC final : public Integrator {
     // Predictor, tracking the displacement since the last list build.
     const double* xr = sys.nl.ref_x();
     const double* yr = sys.nl.ref_y();
-    const double disp_pred = parallel_max(nm, [&](std::size_t i) {
+    const Top2 disp_pred = parallel_top2(nm, [&](std::size_t i) {
       ax[i] = vx[i] + hh * fx[i];
       ay[i] = vy[i] + hh * fy[i];
       const double vsx = vx[i] + h * fx[i], vsy = vy[i] + h * fy[i];
@@ -81,17 +81,17 @@ class CrankNicolsonPC final : public Integrator {
       vx[i] = vsx;
       vy[i] = vsy;
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return ddx * ddx + ddy * ddy;
+      return std::sqrt(ddx * ddx + ddy * ddy);
     });
     // The list must cover r* too: rebuild in place (no reordering) if not.
     if (sys.refresh_neighbours_known(false, disp_pred)) { xr = sys.nl.ref_x(); yr = sys.nl.ref_y(); }
     sys.compute_forces(false);
     // Corrector, with the state checks fused in.
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
-    // A bad bubble reports an infinite displacement (max is exact, so the
-    // flag survives any reduction order).
+    // A bad bubble reports an infinite displacement (the largest value is
+    // exact, so the flag survives any reduction order).
     constexpr double kBad = std::numeric_limits<double>::infinity();
-    const double disp = parallel_max(nm, [&](std::size_t i) {
+    const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
       const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
       x[i] += hdt * (vnx - vx[i]);
       y[i] += hdt * (vny - vy[i]);
@@ -100,10 +100,10 @@ class CrankNicolsonPC final : public Integrator {
       const double v2 = vnx * vnx + vny * vny;
       const bool bad = !(v2 <= vmax2) | !(y[i] > 0 && y[i] < Ly) | !std::isfinite(x[i]);
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return bad ? kBad : ddx * ddx + ddy * ddy;
+      return bad ? kBad : std::sqrt(ddx * ddx + ddy * ddy);
     });
     StepResult r;
-    r.bad = disp == kBad;
+    r.bad = disp.a == kBad;
     if (r.bad) return r;
     sys.refresh_neighbours_known(true, disp);
     r.pair = sys.compute_forces(energy_at_end);

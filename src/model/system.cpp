@@ -119,8 +119,8 @@ bool System::refresh_neighbours(bool sort, bool force) {
   return true;
 }
 
-bool System::refresh_neighbours_known(bool sort, double max_disp2) {
-  if (nl.built() && !(max_disp2 > nl.rebuild_displacement2())) return false;
+bool System::refresh_neighbours_known(bool sort, const Top2& disp) {
+  if (nl.valid_for(disp.a, disp.b)) return false;
   return refresh_neighbours(sort, true);
 }
 

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <vector>
 
 namespace foamjam {
 
@@ -35,6 +36,36 @@ double parallel_max(std::size_t n, F&& f) {
 #pragma omp parallel for schedule(static) reduction(max : m)
   for (std::size_t i = 0; i < n; ++i) m = std::max(m, f(i));
   return m;
+}
+
+// The two largest values of f(i) (f >= 0): {largest, second largest}. The
+// pair is a property of the set of values, so any combination order gives
+// the same result.
+struct Top2 {
+  double a = 0, b = 0;
+  void add(double v) {
+    if (v > a) { b = a; a = v; }
+    else if (v > b) b = v;
+  }
+};
+template <class F>
+Top2 parallel_top2(std::size_t n, F&& f) {
+  Top2 t;
+  if (one_thread()) {
+    for (std::size_t i = 0; i < n; ++i) t.add(f(i));
+    return t;
+  }
+  const int nt = omp_get_max_threads();
+  std::vector<Top2> part(static_cast<std::size_t>(nt));
+#pragma omp parallel num_threads(nt)
+  {
+    Top2 mine;
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) mine.add(f(i));
+    part[static_cast<std::size_t>(omp_get_thread_num())] = mine;
+  }
+  for (const Top2& p : part) { t.add(p.a); t.add(p.b); }
+  return t;
 }
 
 // Runs f(i), which returns a flag; true if any flag was set.

@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "foamjam/core/parallel.hpp"
 #include "foamjam/core/particles.hpp"
 
 namespace foamjam {
@@ -42,17 +43,19 @@ class NeighbourList {
   void rebuild_sorted(Particles& p, const Box& box, double range, double skin);
   // Rebuild without reordering (used mid-step, when a state must not move).
   void rebuild(const Particles& p, const Box& box, double range, double skin);
-  // Largest squared displacement of a mobile bubble since the last build.
-  double max_displacement2(const Particles& p) const;
-  bool needs_rebuild(const Particles& p) const {
-    return !built_ || max_displacement2(p) > 0.25 * skin_ * skin_;
-  }
+  // The two largest displacements of mobile bubbles since the last build.
+  Top2 max_displacements(const Particles& p) const;
+  // Two bubbles that were not listed can come within their cutoff only if
+  // their displacements since the build add up to more than the skin, so
+  // the list is valid while the two largest displacements d1 + d2 <= skin.
+  bool valid_for(double d1, double d2) const { return built_ && d1 + d2 <= skin_; }
+  bool needs_rebuild(const Particles& p) const;
   bool built() const { return built_; }
   // Positions at the last build and the squared displacement that triggers
   // a rebuild, for loops that track displacement themselves.
   const double* ref_x() const { return x_ref_.data(); }
   const double* ref_y() const { return y_ref_.data(); }
-  double rebuild_displacement2() const { return 0.25 * skin_ * skin_; }
+
   double skin() const { return skin_; }
   std::size_t pairs() const { return pj_.size(); }
   long builds() const { return builds_; }

@@ -33,9 +33,9 @@ class System {
   // Rebuild the neighbour list when a bubble moved more than skin/2 (with
   // re-sorting when `sort`), or when forced.
   bool refresh_neighbours(bool sort, bool force = false);
-  // Same, when the caller already knows the largest squared displacement
+  // Same, when the caller already knows the two largest displacements
   // since the last build.
-  bool refresh_neighbours_known(bool sort, double max_disp2);
+  bool refresh_neighbours_known(bool sort, const Top2& disp);
   // Forces on every bubble at the current state with the scene's terms;
   // pair energy sums if asked.
   PairSums compute_forces(bool energy);
