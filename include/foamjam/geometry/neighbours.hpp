@@ -9,8 +9,8 @@
 // Neighbour list: a half list (each pair once, at the bubble whose cell
 // comes first in the forward stencil), CSR layout, built from a cell grid; a
 // pair is listed when d < R_i + R_j + range + skin. Fixed-fixed pairs are
-// never listed. The list stays valid while no bubble has moved more than
-// skin/2 since the build.
+// never listed. The list stays valid while the two largest displacements
+// since the build add up to at most the skin.
 //
 // Strips: the grid's columns are grouped into an even number of x-strips.
 // A pair listed at a bubble of strip s involves only strips s and s+1

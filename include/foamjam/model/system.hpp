@@ -30,7 +30,8 @@ class System {
   double drive_total = 0;    // F_p N_d = F_d F0 Ly
   bool drive_instantaneous = false;  // F_p = drive_total / N_d(t) each evaluation
 
-  // Rebuild the neighbour list when a bubble moved more than skin/2 (with
+  // Rebuild the neighbour list when the two largest displacements since
+  // the last build add up to more than the skin (with
   // re-sorting when `sort`), or when forced.
   bool refresh_neighbours(bool sort, bool force = false);
   // Same, when the caller already knows the two largest displacements
