@@ -14,18 +14,14 @@
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/core/format.hpp"
 #include "foamjam/core/parallel.hpp"
 #include "foamjam/integrators/integrator.hpp"
 
 namespace foamjam {
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(4);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v) { return fmt_num(v, 4); }
 
 class CrankNicolsonPC final : public Integrator {
  public:

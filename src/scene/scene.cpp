@@ -6,17 +6,13 @@
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/core/format.hpp"
 #include "foamjam/scene/scene.hpp"
 
 namespace foamjam {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
+std::string num(double v) { return fmt_num(v); }
 
 void need(bool ok, const std::string& field, double value, const std::string& allowed) {
   if (!ok || std::isnan(value)) throw InputError(field, num(value), allowed);

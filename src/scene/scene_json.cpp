@@ -98,12 +98,26 @@ class Obj {
   std::vector<std::string> known_;
 };
 
-// A term's sub-object: absent = off, {} or an object = on, false = off.
-bool term_present(Obj& parent, const std::string& k) {
+// A sub-object `k` of `parent` with the given keys, read by `fn` when
+// present; unknown keys in it are refused.
+template <class F>
+void section(Obj& parent, const std::string& k, std::vector<std::string> keys, F&& fn) {
+  if (!parent.has(k)) return;
+  Obj o(parent.raw(k), parent.field(k));
+  o.keys(std::move(keys));
+  fn(o);
+  o.finish();
+}
+
+// A term's sub-object: absent = off, false = off, an object = on (read by
+// `fn`). Returns whether the term is on.
+template <class F>
+bool term(Obj& parent, const std::string& k, std::vector<std::string> keys, F&& fn) {
   if (!parent.has(k)) return false;
   const json& v = parent.raw(k);
   if (v.is_boolean()) return v.get<bool>();
   if (!v.is_object()) throw InputError(parent.field(k), show(v), "expected an object (term on) or false (off)");
+  section(parent, k, std::move(keys), fn);
   return true;
 }
 
@@ -228,86 +242,53 @@ Scene from_json(const json& j) {
   if (top.has("forces")) {
     Obj f(top.raw("forces"), "forces");
     f.keys({"repulsion", "attraction", "viscous", "viscous_extended", "drive"});
-    if ((s.repulsion.on = term_present(f, "repulsion")) && f.raw("repulsion").is_object()) {
-      Obj o(f.raw("repulsion"), "forces.repulsion");
-      o.keys({"F0"}); o.num("F0", s.repulsion.F0); o.finish();
-    }
-    if ((s.attraction.on = term_present(f, "attraction")) && f.raw("attraction").is_object()) {
-      Obj o(f.raw("attraction"), "forces.attraction");
-      o.keys({"alpha", "eps", "cutoff"});
+    s.repulsion.on = term(f, "repulsion", {"F0"}, [&](Obj& o) { o.num("F0", s.repulsion.F0); });
+    s.attraction.on = term(f, "attraction", {"alpha", "eps", "cutoff"}, [&](Obj& o) {
       o.num("alpha", s.attraction.alpha);
       o.num("eps", s.attraction.eps);
       std::string c = "hard";
       o.str("cutoff", c, {"hard", "smooth"});
       s.attraction.cutoff = c == "hard" ? Cutoff::hard : Cutoff::smooth;
-      o.finish();
-    }
-    if ((s.viscous.on = term_present(f, "viscous")) && f.raw("viscous").is_object()) {
-      Obj o(f.raw("viscous"), "forces.viscous");
-      o.keys({"b"}); o.num("b", s.viscous.b); o.finish();
-    }
-    if ((s.viscous_extended.on = term_present(f, "viscous_extended")) && f.raw("viscous_extended").is_object()) {
-      Obj o(f.raw("viscous_extended"), "forces.viscous_extended");
-      o.keys({"b", "eta", "eps_v"});
+    });
+    s.viscous.on = term(f, "viscous", {"b"}, [&](Obj& o) { o.num("b", s.viscous.b); });
+    s.viscous_extended.on = term(f, "viscous_extended", {"b", "eta", "eps_v"}, [&](Obj& o) {
       o.num("b", s.viscous_extended.b);
       o.num("eta", s.viscous_extended.eta);
       o.num("eps_v", s.viscous_extended.eps_v);
-      o.finish();
-    }
-    if ((s.drive.on = term_present(f, "drive")) && f.raw("drive").is_object()) {
-      Obj o(f.raw("drive"), "forces.drive");
-      o.keys({"F_d", "H", "N_d"});
+    });
+    s.drive.on = term(f, "drive", {"F_d", "H", "N_d"}, [&](Obj& o) {
       o.num("F_d", s.drive.F_d);
       if (o.has("H")) {
         o.num("H", s.drive.H);
         if (!(s.drive.H > 0)) throw InputError(o.field("H"), show(o.raw("H")), "expected H > 0 (inlet length in <R>)");
       }
       o.str("N_d", s.drive.N_d, {"initial", "instantaneous"});
-      o.finish();
-    }
+    });
     f.finish();
   }
-  if (top.has("dynamics")) {
-    Obj o(top.raw("dynamics"), "dynamics");
-    o.keys({"integrator", "dt", "mass"});
+  section(top, "dynamics", {"integrator", "dt", "mass"}, [&](Obj& o) {
     o.str("integrator", s.dynamics.integrator, {"crank_nicolson_pc"});
     o.num("dt", s.dynamics.dt);
     o.num("mass", s.dynamics.mass);
-    o.finish();
-  }
-  if (top.has("run")) {
-    Obj o(top.raw("run"), "run");
-    o.keys({"transient", "measure"});
+  });
+  section(top, "run", {"transient", "measure"}, [&](Obj& o) {
     o.num("transient", s.run.transient);
     o.num("measure", s.run.measure);
-    o.finish();
-  }
-  if (top.has("output")) {
-    Obj o(top.raw("output"), "output");
-    o.keys({"frames_every", "observables_every"});
+  });
+  section(top, "output", {"frames_every", "observables_every"}, [&](Obj& o) {
     o.integer("frames_every", s.output.frames_every);
     o.integer("observables_every", s.output.observables_every);
-    o.finish();
-  }
-  if (top.has("prepare")) {
-    Obj o(top.raw("prepare"), "prepare");
-    o.keys({"minimize", "tolerance", "max_iterations"});
+  });
+  section(top, "prepare", {"minimize", "tolerance", "max_iterations"}, [&](Obj& o) {
     if (o.has("minimize")) { bool m = true; o.boolean("minimize", m); s.prepare.minimize = m; }
     o.num("tolerance", s.prepare.tolerance);
     o.integer("max_iterations", s.prepare.max_iterations);
-    o.finish();
-  }
-  if (top.has("neighbours")) {
-    Obj o(top.raw("neighbours"), "neighbours");
-    o.keys({"skin"}); o.num("skin", s.neighbours.skin); o.finish();
-  }
-  if (top.has("stability")) {
-    Obj o(top.raw("stability"), "stability");
-    o.keys({"v_max", "margin"});
+  });
+  section(top, "neighbours", {"skin"}, [&](Obj& o) { o.num("skin", s.neighbours.skin); });
+  section(top, "stability", {"v_max", "margin"}, [&](Obj& o) {
     o.num("v_max", s.stability.v_max);
     o.num("margin", s.stability.margin);
-    o.finish();
-  }
+  });
   if (top.has("analysis")) {
     const json& a = top.raw("analysis");
     if (!a.is_object()) throw InputError("analysis", show(a), "expected an object");
