@@ -34,6 +34,8 @@ add_library(foamjam_core STATIC
   src/model/prepare.cpp
   src/io/h5md.cpp
   src/sim/run.cpp
+  src/analysis/signal.cpp
+  src/analysis/analyses.cpp
 )
 target_include_directories(foamjam_core PUBLIC include PRIVATE src)
 target_compile_options(foamjam_core PRIVATE ${FOAMJAM_WARN})

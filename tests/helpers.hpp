@@ -2,6 +2,7 @@
 // Test helpers: scenes from inline JSON, systems with explicit bubbles, and
 // an independent O(N^2) reference of the force field (written from
 // MODEL.md's table, not from the production kernel).
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <string>

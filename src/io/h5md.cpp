@@ -278,6 +278,42 @@ void H5mdWriter::set_parameter(const std::string& name, const std::string& value
 }
 void H5mdWriter::set_run_info(const std::string& name, double value) { attr_double(impl_->run_info, name.c_str(), value); }
 
+namespace {
+hid_t analysis_group(hid_t file, const std::string& analysis) {
+  if (H5Lexists(file, "analysis", H5P_DEFAULT) <= 0) H5Gclose(group(file, "analysis"));
+  const std::string path = "analysis/" + analysis;
+  if (H5Lexists(file, path.c_str(), H5P_DEFAULT) <= 0) return group(file, path.c_str());
+  return checked(H5Gopen2(file, path.c_str(), H5P_DEFAULT), path.c_str());
+}
+}  // namespace
+
+void H5mdWriter::write_analysis(const std::string& analysis, const std::string& dataset,
+                                const std::vector<double>& data, const std::vector<std::size_t>& dims,
+                                const std::string& units) {
+  hid_t g = analysis_group(impl_->file, analysis);
+  std::vector<hsize_t> d(dims.begin(), dims.end());
+  hid_t sp = H5Screate_simple(int(d.size()), d.data(), nullptr);
+  hid_t ds = checked(H5Dcreate2(g, dataset.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                     dataset.c_str());
+  if (!data.empty()) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), dataset.c_str());
+  attr_string(ds, "units", units);
+  H5Dclose(ds);
+  H5Sclose(sp);
+  H5Gclose(g);
+}
+
+void H5mdWriter::set_analysis_attr(const std::string& analysis, const std::string& name, const std::string& value) {
+  hid_t g = analysis_group(impl_->file, analysis);
+  attr_string(g, name.c_str(), value);
+  H5Gclose(g);
+}
+
+void H5mdWriter::set_analysis_attr(const std::string& analysis, const std::string& name, double value) {
+  hid_t g = analysis_group(impl_->file, analysis);
+  attr_double(g, name.c_str(), value);
+  H5Gclose(g);
+}
+
 void H5mdWriter::flush() {
   impl_->flush_observables();
   check(H5Fflush(impl_->file, H5F_SCOPE_GLOBAL), "flush");
@@ -330,16 +366,65 @@ std::string h5_read_string(const std::string& path, const std::string& dataset) 
 }
 
 std::string h5_read_root_attr(const std::string& path, const std::string& name) {
+  return h5_read_attr(path, "/", name);
+}
+
+bool h5_exists(const std::string& path, const std::string& object) {
   File f(path);
-  if (H5Aexists(f.id, name.c_str()) <= 0) return "";
-  hid_t a = H5Aopen(f.id, name.c_str(), H5P_DEFAULT);
+  // Check each prefix: H5Lexists fails on a missing intermediate group.
+  std::string cur;
+  std::size_t pos = 0;
+  while (pos < object.size()) {
+    std::size_t next = object.find('/', pos + 1);
+    if (next == std::string::npos) next = object.size();
+    cur = object.substr(0, next);
+    if (cur != "/" && H5Lexists(f.id, cur.c_str(), H5P_DEFAULT) <= 0) return false;
+    pos = next;
+  }
+  return true;
+}
+
+std::vector<std::string> h5_list(const std::string& path, const std::string& group_path) {
+  std::vector<std::string> out;
+  if (!h5_exists(path, group_path)) return out;
+  File f(path);
+  hid_t g = H5Gopen2(f.id, group_path.c_str(), H5P_DEFAULT);
+  if (g < 0) return out;
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char name[256] = {0};
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+    out.emplace_back(name);
+  }
+  H5Gclose(g);
+  return out;
+}
+
+std::string h5_read_attr(const std::string& path, const std::string& object, const std::string& name) {
+  File f(path);
+  if (object != "/" && !h5_exists(path, object)) return "";
+  hid_t o = H5Oopen(f.id, object.c_str(), H5P_DEFAULT);
+  if (o < 0) return "";
+  if (H5Aexists(o, name.c_str()) <= 0) { H5Oclose(o); return ""; }
+  hid_t a = H5Aopen(o, name.c_str(), H5P_DEFAULT);
   hid_t t = H5Aget_type(a);
+  if (H5Tget_class(t) == H5T_FLOAT) {
+    double v = 0;
+    H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+    H5Tclose(t); H5Aclose(a); H5Oclose(o);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return buf;
+  }
   std::string s(H5Tget_size(t), '\0');
   H5Aread(a, t, s.data());
   H5Tclose(t);
   H5Aclose(a);
+  H5Oclose(o);
   s.resize(std::strlen(s.c_str()));
   return s;
 }
+
 
 }  // namespace foamjam

@@ -112,6 +112,40 @@ void validate_scene(Scene& s) {
   need(s.stability.v_max > 0, "stability.v_max", s.stability.v_max, "expected v_max > 0");
   need(s.stability.margin >= 1 && s.stability.margin < 100, "stability.margin", s.stability.margin,
        "expected 1 <= margin < 100");
+  auto every = [](long v, const std::string& f) {
+    if (v < 1) throw InputError(f, std::to_string(v), "expected >= 1 (steps between samples)");
+  };
+  auto xprimes = [&](const std::vector<double>& v, const std::string& f) {
+    if (v.empty()) throw InputError(f, "[]", "expected at least one x' position in [0, 1]");
+    for (std::size_t k = 0; k < v.size(); ++k)
+      need(v[k] >= 0 && v[k] <= 1, f + "[" + std::to_string(k) + "]", v[k], "expected 0 <= x' <= 1");
+  };
+  const auto& an = s.analysis;
+  if ((an.velocity_profile || an.centreline || an.flux) && !s.drive.on)
+    throw InputError("analysis", "a channel measurement", "x' = (x - H)/(Lx - H) needs the drive's inlet: add forces.drive");
+  if (an.velocity_profile) {
+    const auto& v = *an.velocity_profile;
+    if (v.bins < 1 || v.bins > 100000)
+      throw InputError("analysis.velocity_profile.bins", std::to_string(v.bins), "expected 1 <= bins <= 1e5");
+    need(v.x_from >= 0 && v.x_from < v.x_to && v.x_to <= 1, "analysis.velocity_profile.x_from", v.x_from,
+         "expected 0 <= x_from < x_to <= 1 (x_to = " + num(v.x_to) + ")");
+    every(v.every, "analysis.velocity_profile.every");
+  }
+  if (an.centreline) {
+    const auto& c = *an.centreline;
+    xprimes(c.x_prime, "analysis.centreline.x_prime");
+    need(c.half_width > 0 && c.half_width <= 0.5, "analysis.centreline.half_width", c.half_width, "expected 0 < half_width <= 0.5");
+    need(c.band > 0 && c.band <= 0.5, "analysis.centreline.band", c.band, "expected 0 < band <= 0.5 (fraction of Ly)");
+    every(c.every, "analysis.centreline.every");
+  }
+  if (an.flux) {
+    const auto& f = *an.flux;
+    xprimes(f.x_prime, "analysis.flux.x_prime");
+    need(f.half_width > 0 && f.half_width <= 0.5, "analysis.flux.half_width", f.half_width, "expected 0 < half_width <= 0.5");
+    every(f.every, "analysis.flux.every");
+  }
+  if (an.spectrum && an.spectrum->of == "attractive_energy" && !s.attraction.on)
+    throw InputError("analysis.spectrum.of", "\"attractive_energy\"", "needs forces.attraction");
 }
 
 }  // namespace foamjam

@@ -290,11 +290,39 @@ Scene from_json(const json& j) {
     o.num("margin", s.stability.margin);
   });
   if (top.has("analysis")) {
-    const json& a = top.raw("analysis");
-    if (!a.is_object()) throw InputError("analysis", show(a), "expected an object");
-    if (!a.empty())
-      throw InputError("analysis." + a.begin().key(), show(a.begin().value()),
-                       "no analyses are available in this version of foamjam (the analysis section must be empty)");
+    Obj a(top.raw("analysis"), "analysis");
+    a.keys({"velocity_profile", "centreline", "flux", "spectrum"});
+    auto& an = s.analysis;
+    if (term(a, "velocity_profile", {"bins", "x_from", "x_to", "every"}, [&](Obj& o) {
+          an.velocity_profile.emplace();
+          o.integer("bins", an.velocity_profile->bins);
+          o.num("x_from", an.velocity_profile->x_from);
+          o.num("x_to", an.velocity_profile->x_to);
+          o.integer("every", an.velocity_profile->every);
+        }) && !an.velocity_profile)
+      an.velocity_profile.emplace();
+    if (term(a, "centreline", {"x_prime", "half_width", "band", "every"}, [&](Obj& o) {
+          an.centreline.emplace();
+          if (o.has("x_prime")) o.numbers("x_prime", an.centreline->x_prime);
+          o.num("half_width", an.centreline->half_width);
+          o.num("band", an.centreline->band);
+          o.integer("every", an.centreline->every);
+        }) && !an.centreline)
+      an.centreline.emplace();
+    if (term(a, "flux", {"x_prime", "half_width", "every"}, [&](Obj& o) {
+          an.flux.emplace();
+          if (o.has("x_prime")) o.numbers("x_prime", an.flux->x_prime);
+          o.num("half_width", an.flux->half_width);
+          o.integer("every", an.flux->every);
+        }) && !an.flux)
+      an.flux.emplace();
+    if (term(a, "spectrum", {"of", "window"}, [&](Obj& o) {
+          an.spectrum.emplace();
+          o.str("of", an.spectrum->of, {"elastic_energy", "kinetic_energy", "attractive_energy"});
+          o.str("window", an.spectrum->window, {"hann", "none"});
+        }) && !an.spectrum)
+      an.spectrum.emplace();
+    a.finish();
   }
   top.finish();
   validate_scene(s);
@@ -363,7 +391,18 @@ std::string scene_to_json(const Scene& s) {
                   {"max_iterations", s.prepare.max_iterations}};
   j["neighbours"] = {{"skin", s.neighbours.skin}};
   j["stability"] = {{"v_max", s.stability.v_max}, {"margin", s.stability.margin}};
-  j["analysis"] = json::object();
+  json an = json::object();
+  const auto& a = s.analysis;
+  if (a.velocity_profile)
+    an["velocity_profile"] = {{"bins", a.velocity_profile->bins}, {"x_from", a.velocity_profile->x_from},
+                              {"x_to", a.velocity_profile->x_to}, {"every", a.velocity_profile->every}};
+  if (a.centreline)
+    an["centreline"] = {{"x_prime", a.centreline->x_prime}, {"half_width", a.centreline->half_width},
+                        {"band", a.centreline->band}, {"every", a.centreline->every}};
+  if (a.flux)
+    an["flux"] = {{"x_prime", a.flux->x_prime}, {"half_width", a.flux->half_width}, {"every", a.flux->every}};
+  if (a.spectrum) an["spectrum"] = {{"of", a.spectrum->of}, {"window", a.spectrum->window}};
+  j["analysis"] = an;
   return j.dump(2);
 }
 

@@ -100,6 +100,13 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   w.set_run_info("threads", double(omp_get_max_threads()));
   ObservableSet obs(sys.ff.params());
   w.declare_observables(obs.names);
+  // Analyses the scene names (none: an empty list, nothing sampled).
+  auto analyses = build_analyses(s.analysis, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
+                                                             s.output.observables_every});
+  const long first_measured = std::lround(s.run.transient / dt) + 1;
+  auto write_analyses = [&] {
+    for (const auto& a : analyses) a->write(w);
+  };
 
   Energies e = sys.energies();  // forces on every bubble, energies at step 0
   w.write_frame(0, 0.0, sys.p);
@@ -119,6 +126,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       std::ostringstream m;
       m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
         << "; the run stopped and the file keeps everything written before it (a numerical instability: try a smaller dynamics.dt or a larger dynamics.mass; a scene without viscous terms has nothing that stops the drive)";
+      write_analyses();
       w.finish("failed", m.str());
       throw RunError(m.str());
     }
@@ -128,6 +136,8 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       e.drive_power = sys.ff.drive_power(sys.p, sys.box);
       w.append_observables(step, step * dt, obs.row(e));
     }
+    if (step >= first_measured)
+      for (const auto& a : analyses) a->sample(step, step * dt, sys, sample ? &e : nullptr);
     if (frame) {
       w.write_frame(step, step * dt, sys.p);
       w.flush();
@@ -147,6 +157,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   sum.rebuilds = sys.nl.builds();
   sum.final_energies = sys.energies();
   sum.wall_seconds = seconds_since(t0);
+  write_analyses();
   w.set_run_info("wall_seconds", sum.wall_seconds);
   w.set_run_info("step_seconds", sum.step_seconds);
   w.finish("complete");

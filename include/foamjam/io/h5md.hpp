@@ -7,6 +7,7 @@
 //   /particles/bubbles/radius[N], fixed[N] (int8)
 //   /observables/<name>/{step,time,value[T]}
 //   /parameters/scene          the resolved scene JSON (string), attrs: derived values
+//   /analysis/<name>/...       results of the analyses the scene asked for
 //   /run_info                  wall time, threads (varies run to run; not part of results)
 // Rows are bubble ids (files do not depend on memory order). The root
 // attribute foamjam_status is "running", "complete" or "failed" (with
@@ -36,6 +37,12 @@ class H5mdWriter {
   void set_parameter(const std::string& name, double value);
   void set_parameter(const std::string& name, const std::string& value);
   void set_run_info(const std::string& name, double value);
+  // /analysis/<analysis>/<dataset>: a double array of shape dims with a
+  // "units" attribute; attributes on the analysis group.
+  void write_analysis(const std::string& analysis, const std::string& dataset, const std::vector<double>& data,
+                      const std::vector<std::size_t>& dims, const std::string& units);
+  void set_analysis_attr(const std::string& analysis, const std::string& name, const std::string& value);
+  void set_analysis_attr(const std::string& analysis, const std::string& name, double value);
   void flush();
   void finish(const std::string& status, const std::string& error = "");
 
@@ -49,5 +56,9 @@ class H5mdWriter {
 std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset);
 std::string h5_read_string(const std::string& path, const std::string& dataset);
 std::string h5_read_root_attr(const std::string& path, const std::string& name);
+bool h5_exists(const std::string& path, const std::string& object);
+std::string h5_read_attr(const std::string& path, const std::string& object, const std::string& name);
+// Names of the members of a group (empty if it does not exist).
+std::vector<std::string> h5_list(const std::string& path, const std::string& group);
 
 }  // namespace foamjam

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "foamjam/analysis/analysis.hpp"
+
 namespace foamjam {
 
 inline constexpr int kSceneSchema = 1;
@@ -110,6 +112,7 @@ struct Scene {
   PrepareSpec prepare;
   NeighbourSpec neighbours;
   StabilitySpec stability;
+  AnalysisSpec analysis;  // docs/analysis.md
 
   long total_steps() const;      // (transient + measure) / dt, rounded
   double Lx() const { return bubbles ? bubbles->Lx : geometry.Lx; }

@@ -1,0 +1,72 @@
+#pragma once
+// In-process analyses. A scene's "analysis" object names the analyses to
+// run, each with its parameters; one that is not named is not built, holds
+// no memory and costs nothing. Analyses sample the state during the
+// measured window (t > run.transient) and write their results under
+// /analysis/<name>/ when the run ends (or fails: what was gathered is kept).
+//
+// Positions along the channel are x' = (x - H)/(Lx - H) for x mod Lx in
+// [H, Lx): 0 at the end of the inlet, 1 at the outlet.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace foamjam {
+
+class System;
+class H5mdWriter;
+struct Energies;
+
+struct VelocityProfileSpec {  // time-averaged v_x(y), in y-bins across the channel
+  long bins = 25;             // odd, so one bin sits on the centreline
+  double x_from = 0.0, x_to = 1.0;  // x' range of bubbles included (default: all but the inlet)
+  long every = 10;            // steps between samples
+};
+
+struct CentrelineSpec {       // v_x on the centreline at several x', and its fluctuation
+  std::vector<double> x_prime = {0.25, 0.5, 0.75};
+  double half_width = 0.05;   // |x' - x'_k| <= half_width
+  double band = 0.1;          // |y - Ly/2| <= band Ly
+  long every = 10;
+};
+
+struct FluxSpec {             // area flux through cross-sections at several x'
+  std::vector<double> x_prime = {0.25, 0.5, 0.75};
+  double half_width = 0.05;   // slab |x' - x'_k| <= half_width
+  long every = 10;
+};
+
+struct SpectrumSpec {         // power spectrum of an energy's fluctuations
+  std::string of = "elastic_energy";  // or "kinetic_energy", "attractive_energy"
+  std::string window = "hann";        // or "none"
+};
+
+struct AnalysisSpec {
+  std::optional<VelocityProfileSpec> velocity_profile;
+  std::optional<CentrelineSpec> centreline;
+  std::optional<FluxSpec> flux;
+  std::optional<SpectrumSpec> spectrum;
+  bool empty() const { return !velocity_profile && !centreline && !flux && !spectrum; }
+};
+
+// One analysis at run time.
+class Analysis {
+ public:
+  virtual ~Analysis() = default;
+  virtual std::string name() const = 0;
+  // Called at every step of the measured window; `e` is non-null at steps
+  // where the run sampled energies.
+  virtual void sample(long step, double t, const System& sys, const Energies* e) = 0;
+  virtual void write(H5mdWriter& w) const = 0;
+};
+
+struct AnalysisContext {
+  double Lx, Ly, H, dt;
+  long observables_every;
+};
+
+// The analyses a scene names (empty when none).
+std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx);
+
+}  // namespace foamjam

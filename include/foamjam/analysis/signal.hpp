@@ -1,0 +1,33 @@
+#pragma once
+// Signal analysis on sampled time series (FFTW stays in src/analysis).
+#include <string>
+#include <vector>
+
+namespace foamjam {
+
+enum class Window { none, hann };
+
+struct Spectrum {
+  std::vector<double> frequency;  // [1/tau], k / (n dt), k = 0 .. n/2
+  std::vector<double> power;      // one-sided power spectral density [signal^2 tau]
+};
+
+// One-sided power spectral density of x (sampling interval dt) with its
+// mean removed and the window applied, normalised so that
+// sum_k power[k] * df equals the mean square of the windowed, mean-free
+// signal divided by the mean square of the window (Parseval; df = 1/(n dt)).
+Spectrum power_spectrum(const std::vector<double>& x, double dt, Window w);
+
+// Autocorrelation C(lag) / C(0) of the mean-free signal for lags
+// 0 .. max_lag, by FFT with zero padding to avoid wrap-around (Wiener-
+// Khinchin), with the unbiased normalisation 1/(n - lag).
+std::vector<double> autocorrelation(const std::vector<double>& x, std::size_t max_lag);
+
+// Autocorrelation by the direct O(n max_lag) sum, for tests.
+std::vector<double> autocorrelation_direct(const std::vector<double>& x, std::size_t max_lag);
+
+// First lag (in units of dt, linearly interpolated) where c falls below
+// 1/e; negative when it never does.
+double decay_time(const std::vector<double>& c, double dt);
+
+}  // namespace foamjam

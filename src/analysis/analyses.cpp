@@ -1,0 +1,224 @@
+// The in-process analyses: velocity profile, centreline velocity and its
+// fluctuation, area flux through cross-sections, energy spectrum. Each
+// keeps only its own accumulators; none exists unless the scene names it.
+// Sums run serially over bubbles in memory order at sample steps: the
+// memory order is a function of the state only, so results do not depend
+// on the thread count.
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "foamjam/analysis/analysis.hpp"
+#include "foamjam/analysis/signal.hpp"
+#include "foamjam/io/h5md.hpp"
+#include "foamjam/model/system.hpp"
+
+namespace foamjam {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string list(const std::vector<double>& v) {
+  std::ostringstream s;
+  s << "[";
+  for (std::size_t k = 0; k < v.size(); ++k) s << (k ? ", " : "") << v[k];
+  s << "]";
+  return s.str();
+}
+
+struct Channel {
+  AnalysisContext c;
+  double xprime(const Box& box, double x) const { return (box.wrap_x(x) - c.H) / (c.Lx - c.H); }
+};
+
+class VelocityProfile final : public Analysis {
+ public:
+  VelocityProfile(const VelocityProfileSpec& s, const AnalysisContext& c)
+      : s_(s), ch_{c}, sum_(std::size_t(s.bins), 0.0), count_(std::size_t(s.bins), 0.0) {}
+  std::string name() const override { return "velocity_profile"; }
+  void sample(long step, double, const System& sys, const Energies*) override {
+    if (step % s_.every) return;
+    const auto& p = sys.p;
+    const double Ly = ch_.c.Ly;
+    for (std::size_t i = 0; i < p.n_mobile; ++i) {
+      const double xp = ch_.xprime(sys.box, p.x[i]);
+      if (xp < s_.x_from || xp > s_.x_to) continue;
+      long b = long(std::floor(p.y[i] / Ly * double(s_.bins)));
+      b = std::min(std::max(b, 0L), s_.bins - 1);
+      sum_[std::size_t(b)] += p.vx[i];
+      count_[std::size_t(b)] += 1;
+    }
+    ++samples_;
+  }
+  void write(H5mdWriter& w) const override {
+    const std::size_t nb = std::size_t(s_.bins);
+    std::vector<double> y(nb), vx(nb), scaled(nb);
+    for (std::size_t b = 0; b < nb; ++b) {
+      y[b] = (double(b) + 0.5) * ch_.c.Ly / double(nb);
+      vx[b] = count_[b] > 0 ? sum_[b] / count_[b] : kNaN;
+    }
+    // Centreline value: the middle bin (odd bins) or the mean of the two.
+    const double vc = nb % 2 ? vx[nb / 2] : 0.5 * (vx[nb / 2 - 1] + vx[nb / 2]);
+    for (std::size_t b = 0; b < nb; ++b) scaled[b] = vx[b] / vc;
+    w.write_analysis(name(), "y", y, {nb}, "<R>");
+    w.write_analysis(name(), "vx", vx, {nb}, "<R>/tau");
+    w.write_analysis(name(), "vx_scaled", scaled, {nb}, "1 (v_x / centreline v_x)");
+    w.write_analysis(name(), "count", count_, {nb}, "bubble samples per bin");
+    w.set_analysis_attr(name(), "centreline_vx", vc);
+    w.set_analysis_attr(name(), "samples", double(samples_));
+    std::ostringstream p;
+    p << "{\"bins\": " << s_.bins << ", \"x_from\": " << s_.x_from << ", \"x_to\": " << s_.x_to
+      << ", \"every\": " << s_.every << "}";
+    w.set_analysis_attr(name(), "parameters", p.str());
+  }
+
+ private:
+  VelocityProfileSpec s_;
+  Channel ch_;
+  std::vector<double> sum_, count_;
+  long samples_ = 0;
+};
+
+// Mean and standard deviation of the finite entries.
+void mean_std(const std::vector<double>& v, double& mean, double& sd) {
+  double s = 0, n = 0;
+  for (double x : v) if (std::isfinite(x)) { s += x; n += 1; }
+  mean = n > 0 ? s / n : kNaN;
+  double q = 0;
+  for (double x : v) if (std::isfinite(x)) q += (x - mean) * (x - mean);
+  sd = n > 1 ? std::sqrt(q / (n - 1)) : kNaN;
+}
+
+// Time series of one value per x' position; shared by centreline and flux.
+class PerSection : public Analysis {
+ protected:
+  PerSection(std::vector<double> xp, double hw, long every, const AnalysisContext& c)
+      : xp_(std::move(xp)), hw_(hw), every_(every), ch_{c}, series_(xp_.size()) {}
+  virtual double value(std::size_t k, const System& sys) const = 0;
+  virtual std::string units() const = 0;
+  virtual std::string extra_parameters() const { return ""; }
+
+ public:
+  void sample(long step, double t, const System& sys, const Energies*) override {
+    if (step % every_) return;
+    time_.push_back(t);
+    for (std::size_t k = 0; k < xp_.size(); ++k) series_[k].push_back(value(k, sys));
+  }
+  void write(H5mdWriter& w) const override {
+    const std::size_t nk = xp_.size(), nt = time_.size();
+    std::vector<double> flat(nk * nt), mean(nk), sd(nk), fluct(nk);
+    for (std::size_t k = 0; k < nk; ++k) {
+      for (std::size_t t = 0; t < nt; ++t) flat[k * nt + t] = series_[k][t];
+      mean_std(series_[k], mean[k], sd[k]);
+      fluct[k] = sd[k] / mean[k];
+    }
+    w.write_analysis(name(), "x_prime", xp_, {nk}, "1 ((x - H)/(Lx - H))");
+    w.write_analysis(name(), "time", time_, {nt}, "tau");
+    w.write_analysis(name(), "value", flat, {nk, nt}, units());
+    w.write_analysis(name(), "mean", mean, {nk}, units());
+    w.write_analysis(name(), "std", sd, {nk}, units());
+    w.write_analysis(name(), "fluctuation", fluct, {nk}, "1 (std/mean)");
+    std::ostringstream p;
+    p << "{\"x_prime\": " << list(xp_) << ", \"half_width\": " << hw_ << ", \"every\": " << every_
+      << extra_parameters() << "}";
+    w.set_analysis_attr(name(), "parameters", p.str());
+  }
+
+ protected:
+  std::vector<double> xp_;
+  double hw_;
+  long every_;
+  Channel ch_;
+  std::vector<double> time_;
+  std::vector<std::vector<double>> series_;
+};
+
+// Mean v_x of mobile bubbles with |x' - x'_k| <= half_width and
+// |y - Ly/2| <= band Ly (NaN at a sample with no such bubble).
+class Centreline final : public PerSection {
+ public:
+  Centreline(const CentrelineSpec& s, const AnalysisContext& c)
+      : PerSection(s.x_prime, s.half_width, s.every, c), band_(s.band) {}
+  std::string name() const override { return "centreline"; }
+
+ private:
+  double value(std::size_t k, const System& sys) const override {
+    const auto& p = sys.p;
+    double s = 0, n = 0;
+    const double yc = 0.5 * ch_.c.Ly, dy = band_ * ch_.c.Ly;
+    for (std::size_t i = 0; i < p.n_mobile; ++i) {
+      if (std::abs(p.y[i] - yc) > dy) continue;
+      if (std::abs(ch_.xprime(sys.box, p.x[i]) - xp_[k]) > hw_) continue;
+      s += p.vx[i];
+      n += 1;
+    }
+    return n > 0 ? s / n : kNaN;
+  }
+  std::string units() const override { return "<R>/tau"; }
+  std::string extra_parameters() const override {
+    std::ostringstream p;
+    p << ", \"band\": " << band_;
+    return p.str();
+  }
+  double band_;
+};
+
+// Area flux through the slab |x' - x'_k| <= half_width:
+// Q = sum_i pi R_i^2 v_x,i / (slab length in x). For a plug of speed U at
+// area fraction phi across the channel, Q = phi Ly U.
+class Flux final : public PerSection {
+ public:
+  Flux(const FluxSpec& s, const AnalysisContext& c) : PerSection(s.x_prime, s.half_width, s.every, c) {}
+  std::string name() const override { return "flux"; }
+
+ private:
+  double value(std::size_t k, const System& sys) const override {
+    const auto& p = sys.p;
+    double s = 0;
+    for (std::size_t i = 0; i < p.n_mobile; ++i)
+      if (std::abs(ch_.xprime(sys.box, p.x[i]) - xp_[k]) <= hw_) s += M_PI * p.radius[i] * p.radius[i] * p.vx[i];
+    return s / (2 * hw_ * (ch_.c.Lx - ch_.c.H));
+  }
+  std::string units() const override { return "<R>^2/tau"; }
+};
+
+class EnergySpectrum final : public Analysis {
+ public:
+  EnergySpectrum(const SpectrumSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
+  std::string name() const override { return "spectrum"; }
+  void sample(long, double, const System&, const Energies* e) override {
+    if (!e) return;
+    if (s_.of == "elastic_energy") x_.push_back(e->pair.elastic);
+    else if (s_.of == "kinetic_energy") x_.push_back(e->kinetic);
+    else x_.push_back(e->pair.attractive);
+  }
+  void write(H5mdWriter& w) const override {
+    const double dts = c_.dt * double(c_.observables_every);
+    const Spectrum sp = power_spectrum(x_, dts, s_.window == "hann" ? Window::hann : Window::none);
+    w.write_analysis(name(), "frequency", sp.frequency, {sp.frequency.size()}, "1/tau");
+    w.write_analysis(name(), "power", sp.power, {sp.power.size()}, "F0^2 <R>^2 tau (energy^2 per unit frequency)");
+    w.set_analysis_attr(name(), "samples", double(x_.size()));
+    w.set_analysis_attr(name(), "sample_interval", dts);
+    w.set_analysis_attr(name(), "parameters",
+                        "{\"of\": \"" + s_.of + "\", \"window\": \"" + s_.window +
+                            "\", \"mean\": \"removed\", \"sides\": \"one\"}");
+  }
+
+ private:
+  SpectrumSpec s_;
+  AnalysisContext c_;
+  std::vector<double> x_;
+};
+
+}  // namespace
+
+std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx) {
+  std::vector<std::unique_ptr<Analysis>> out;
+  if (spec.velocity_profile) out.push_back(std::make_unique<VelocityProfile>(*spec.velocity_profile, ctx));
+  if (spec.centreline) out.push_back(std::make_unique<Centreline>(*spec.centreline, ctx));
+  if (spec.flux) out.push_back(std::make_unique<Flux>(*spec.flux, ctx));
+  if (spec.spectrum) out.push_back(std::make_unique<EnergySpectrum>(*spec.spectrum, ctx));
+  return out;
+}
+
+}  // namespace foamjam

@@ -1,0 +1,139 @@
+// Spectra and autocorrelations with FFTW. Plans are made with
+// FFTW_ESTIMATE (measured plans vary from run to run, per the FFTW FAQ) and
+// under one lock: FFTW's planner is not thread-safe, and sweeps run many
+// realisations in one process.
+#include "foamjam/analysis/signal.hpp"
+
+#include <fftw3.h>
+
+#include <cmath>
+#include <mutex>
+
+namespace foamjam {
+namespace {
+
+std::mutex& planner_lock() {
+  static std::mutex m;
+  return m;
+}
+
+// Real-to-complex transform of `in` (length n); returns |X_k|^2, k = 0..n/2.
+std::vector<double> abs2_rfft(std::vector<double> in) {
+  const int n = int(in.size());
+  const int nc = n / 2 + 1;
+  fftw_complex* out = fftw_alloc_complex(std::size_t(nc));
+  fftw_plan plan;
+  {
+    std::lock_guard<std::mutex> g(planner_lock());
+    plan = fftw_plan_dft_r2c_1d(n, in.data(), out, FFTW_ESTIMATE);
+  }
+  fftw_execute(plan);
+  std::vector<double> p(static_cast<std::size_t>(nc));
+  for (int k = 0; k < nc; ++k) p[std::size_t(k)] = out[k][0] * out[k][0] + out[k][1] * out[k][1];
+  {
+    std::lock_guard<std::mutex> g(planner_lock());
+    fftw_destroy_plan(plan);
+  }
+  fftw_free(out);
+  return p;
+}
+
+double mean_of(const std::vector<double>& x) {
+  double s = 0;
+  for (double v : x) s += v;
+  return x.empty() ? 0.0 : s / double(x.size());
+}
+
+}  // namespace
+
+Spectrum power_spectrum(const std::vector<double>& x, double dt, Window w) {
+  Spectrum sp;
+  const std::size_t n = x.size();
+  if (n < 2) return sp;
+  const double m = mean_of(x);
+  std::vector<double> y(n), win(n, 1.0);
+  if (w == Window::hann)
+    for (std::size_t k = 0; k < n; ++k) win[k] = 0.5 - 0.5 * std::cos(2 * M_PI * double(k) / double(n));
+  double w2 = 0;
+  for (std::size_t k = 0; k < n; ++k) { y[k] = (x[k] - m) * win[k]; w2 += win[k] * win[k]; }
+  w2 /= double(n);
+  const std::vector<double> a = abs2_rfft(y);
+  const double df = 1.0 / (double(n) * dt);
+  sp.frequency.resize(a.size());
+  sp.power.resize(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    sp.frequency[k] = double(k) * df;
+    // Two-sided |X_k|^2 / n^2 is the mean square in bin k; fold negative
+    // frequencies onto positive ones (not DC, nor Nyquist for even n).
+    const bool single = k == 0 || (n % 2 == 0 && k == n / 2);
+    sp.power[k] = (single ? 1.0 : 2.0) * a[k] / (double(n) * double(n) * w2 * df);
+  }
+  return sp;
+}
+
+std::vector<double> autocorrelation(const std::vector<double>& x, std::size_t max_lag) {
+  const std::size_t n = x.size();
+  if (n == 0) return {};
+  max_lag = std::min(max_lag, n - 1);
+  const double m = mean_of(x);
+  std::size_t nfft = 1;
+  while (nfft < 2 * n) nfft <<= 1;  // zero padding: no circular wrap
+  std::vector<double> y(nfft, 0.0);
+  for (std::size_t k = 0; k < n; ++k) y[k] = x[k] - m;
+  // Power spectrum, then back: the circular autocorrelation of the padded
+  // signal equals the linear one for lags < n.
+  const int nc = int(nfft / 2 + 1);
+  fftw_complex* spec = fftw_alloc_complex(std::size_t(nc));
+  std::vector<double> back(nfft);
+  fftw_plan fwd, inv;
+  {
+    std::lock_guard<std::mutex> g(planner_lock());
+    fwd = fftw_plan_dft_r2c_1d(int(nfft), y.data(), spec, FFTW_ESTIMATE);
+    inv = fftw_plan_dft_c2r_1d(int(nfft), spec, back.data(), FFTW_ESTIMATE);
+  }
+  fftw_execute(fwd);
+  for (int k = 0; k < nc; ++k) {
+    spec[k][0] = spec[k][0] * spec[k][0] + spec[k][1] * spec[k][1];
+    spec[k][1] = 0;
+  }
+  fftw_execute(inv);
+  {
+    std::lock_guard<std::mutex> g(planner_lock());
+    fftw_destroy_plan(fwd);
+    fftw_destroy_plan(inv);
+  }
+  fftw_free(spec);
+  std::vector<double> c(max_lag + 1);
+  const double c0 = back[0] / double(n);
+  for (std::size_t l = 0; l <= max_lag; ++l) c[l] = c0 > 0 ? (back[l] / double(n - l)) / c0 : 0.0;
+  return c;
+}
+
+std::vector<double> autocorrelation_direct(const std::vector<double>& x, std::size_t max_lag) {
+  const std::size_t n = x.size();
+  if (n == 0) return {};
+  max_lag = std::min(max_lag, n - 1);
+  const double m = mean_of(x);
+  std::vector<double> c(max_lag + 1, 0.0);
+  for (std::size_t l = 0; l <= max_lag; ++l) {
+    double s = 0;
+    for (std::size_t k = 0; k + l < n; ++k) s += (x[k] - m) * (x[k + l] - m);
+    c[l] = s / double(n - l);
+  }
+  const double c0 = c[0];
+  for (auto& v : c) v = c0 > 0 ? v / c0 : 0.0;
+  return c;
+}
+
+double decay_time(const std::vector<double>& c, double dt) {
+  const double e = std::exp(-1.0);
+  for (std::size_t l = 1; l < c.size(); ++l) {
+    if (c[l] < e) {
+      const double f = (c[l - 1] - e) / (c[l - 1] - c[l]);
+      return (double(l - 1) + f) * dt;
+    }
+  }
+  return -1.0;
+}
+
+}  // namespace foamjam

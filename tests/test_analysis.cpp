@@ -1,0 +1,171 @@
+// Analyses: spectra of known signals (peak positions, Parseval), the FFT
+// autocorrelation against the direct sum and against an AR(1) process of
+// known decay time, and the channel measurements on prescribed velocity
+// fields.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "foamjam/analysis/analysis.hpp"
+#include "foamjam/analysis/signal.hpp"
+#include "foamjam/core/rng.hpp"
+#include "foamjam/io/h5md.hpp"
+#include "foamjam/model/system.hpp"
+#include "helpers.hpp"
+
+using namespace foamjam;
+
+TEST_CASE("spectrum: two sinusoids land in their bins with their mean squares (Parseval)") {
+  // T = n dt = 200, df = 0.005: f1 = 0.5 and f2 = 2 are exact bins 100 and 400.
+  const double dt = 0.05, A1 = 2.0, f1 = 0.5, A2 = 0.5, f2 = 2.0;
+  const std::size_t n = 4000;
+  std::vector<double> x(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = double(k) * dt;
+    x[k] = 7.0 + A1 * std::sin(2 * M_PI * f1 * t) + A2 * std::cos(2 * M_PI * f2 * t);
+  }
+  const Spectrum sp = power_spectrum(x, dt, Window::none);
+  const double df = sp.frequency[1];
+  CHECK(df == doctest::Approx(1.0 / (double(n) * dt)));
+  CHECK(sp.frequency[100] == doctest::Approx(f1));
+  CHECK(sp.power[100] * df == doctest::Approx(A1 * A1 / 2).epsilon(1e-9));
+  CHECK(sp.power[400] * df == doctest::Approx(A2 * A2 / 2).epsilon(1e-9));
+  CHECK(sp.power[0] < 1e-20);  // the mean (7) was removed
+  double total = 0;
+  for (double p : sp.power) total += p * df;
+  CHECK(total == doctest::Approx(A1 * A1 / 2 + A2 * A2 / 2).epsilon(1e-9));  // Parseval
+  // Hann window: same peak bins, and the windowed Parseval holds.
+  const Spectrum sh = power_spectrum(x, dt, Window::hann);
+  std::size_t kmax = 1;
+  for (std::size_t k = 1; k < sh.power.size(); ++k) if (sh.power[k] > sh.power[kmax]) kmax = k;
+  CHECK(kmax == 100);
+  double th = 0;
+  for (double p : sh.power) th += p * df;
+  CHECK(th == doctest::Approx(A1 * A1 / 2 + A2 * A2 / 2).epsilon(1e-3));
+}
+
+TEST_CASE("autocorrelation: FFT with zero padding equals the direct sum") {
+  Rng rng(3);
+  std::vector<double> x(777);
+  for (auto& v : x) v = rng.uniform() + 0.3 * std::sin(double(&v - x.data()) * 0.1);
+  const auto a = autocorrelation(x, 200), b = autocorrelation_direct(x, 200);
+  REQUIRE(a.size() == b.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) worst = std::max(worst, std::abs(a[k] - b[k]));
+  CHECK(worst < 1e-12);
+  CHECK(a[0] == doctest::Approx(1.0));
+}
+
+TEST_CASE("autocorrelation: an AR(1) process decays with its known time") {
+  // x_{k+1} = a x_k + noise, a = exp(-dt/tau): C(l) = a^l, decay time tau.
+  const double dt = 0.1, tau = 2.0, a = std::exp(-dt / tau);
+  Rng rng(17);
+  std::vector<double> x(400000);
+  double v = 0;
+  for (auto& s : x) {
+    // Sum of 4 uniforms: mean-free noise, variance 1/3.
+    const double noise = rng.uniform() + rng.uniform() + rng.uniform() + rng.uniform() - 2.0;
+    v = a * v + noise;
+    s = v;
+  }
+  const auto c = autocorrelation(x, 200);
+  // 400000 samples span 20000 decay times: statistical error about 1 %.
+  CHECK(decay_time(c, dt) == doctest::Approx(tau).epsilon(0.05));
+  CHECK(c[20] == doctest::Approx(std::exp(-1.0)).epsilon(0.05));
+}
+
+namespace {
+
+// A channel of fixed-size bubbles on a grid with a prescribed v_x(y).
+struct Field {
+  Scene s;
+  System sys;
+};
+Field prescribed(double (*vx)(double y, double Ly)) {
+  const double Lx = 60, Ly = 20;
+  std::vector<fjt::B> bs;
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 20; ++j) {
+      const double x = 0.5 + i, y = 0.5 + j;
+      bs.push_back({x, y, 0.4, vx(y, Ly), 0.0});
+    }
+  Scene s = fjt::scene_of(Lx, Ly, bs, R"({"drive": {"F_d": 0.1, "H": 6}})");
+  System sys = build_system(s);
+  set_drive_from_count(sys, s);
+  return {s, std::move(sys)};
+}
+
+double poiseuille(double y, double Ly) { return 1.5 * (1 - std::pow((y - Ly / 2) / (Ly / 2), 2)); }
+double plug(double, double) { return 0.7; }
+
+std::string tmp_h5(const std::string& tag) {
+  return (std::filesystem::temp_directory_path() / ("foamjam_test_" + tag + ".h5")).string();
+}
+
+}  // namespace
+
+TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
+  Field f = prescribed(poiseuille);
+  AnalysisSpec spec;
+  spec.velocity_profile = VelocityProfileSpec{};
+  spec.velocity_profile->bins = 20;  // one bin per grid row
+  spec.velocity_profile->every = 1;
+  spec.centreline = CentrelineSpec{};
+  spec.centreline->every = 1;
+  auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
+  for (long step = 1; step <= 3; ++step)
+    for (auto& a : an) a->sample(step, step * 0.01, f.sys, nullptr);
+  const std::string path = tmp_h5("profile");
+  {
+    H5mdWriter w(path, true, 60, 20, f.sys.p, "{}");
+    for (auto& a : an) a->write(w);
+    w.finish("complete");
+  }
+  const auto y = h5_read_doubles(path, "/analysis/velocity_profile/y");
+  const auto v = h5_read_doubles(path, "/analysis/velocity_profile/vx");
+  const auto n = h5_read_doubles(path, "/analysis/velocity_profile/count");
+  REQUIRE(v.size() == 20);
+  for (std::size_t b = 0; b < 20; ++b) {
+    CHECK(v[b] == doctest::Approx(poiseuille(y[b], 20)).epsilon(1e-12));  // bin centre = row
+    CHECK(n[b] == 3 * 54);  // 54 of 60 columns are downstream of H = 6, 3 samples
+  }
+  // Centreline: rows with |y - 10| <= 0.1 Ly = 2 (y = 8.5 .. 11.5), the
+  // same number of bubbles in each row, at every x'.
+  const auto cm = h5_read_doubles(path, "/analysis/centreline/mean");
+  const double inner = (poiseuille(9.5, 20) + poiseuille(10.5, 20) + poiseuille(8.5, 20) + poiseuille(11.5, 20)) / 4;
+  REQUIRE(cm.size() == 3);
+  for (double c : cm) CHECK(c == doctest::Approx(inner).epsilon(1e-12));
+  const auto fl = h5_read_doubles(path, "/analysis/centreline/fluctuation");
+  for (double c : fl) CHECK(std::abs(c) < 1e-12);  // a steady field does not fluctuate (rounding only)
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("flux of a plug: phi_line Ly U at every section") {
+  Field f = prescribed(plug);
+  AnalysisSpec spec;
+  spec.flux = FluxSpec{};
+  spec.flux->every = 1;
+  auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
+  an[0]->sample(1, 0.01, f.sys, nullptr);
+  const std::string path = tmp_h5("flux");
+  {
+    H5mdWriter w(path, true, 60, 20, f.sys.p, "{}");
+    an[0]->write(w);
+    w.finish("complete");
+  }
+  const auto m = h5_read_doubles(path, "/analysis/flux/mean");
+  // Slab |x' - x'_k| <= 0.05 is 5.4 long in x and holds 5 or 6 grid columns
+  // depending on where it falls; compute the expectation from the grid.
+  const std::vector<double> xp = {0.25, 0.5, 0.75};
+  for (std::size_t k = 0; k < 3; ++k) {
+    int cols = 0;
+    for (int i = 0; i < 60; ++i) {
+      const double x = 0.5 + i, xpr = (x - 6) / 54;
+      if (std::abs(xpr - xp[k]) <= 0.05) ++cols;
+    }
+    const double expect = cols * 20 * M_PI * 0.16 * 0.7 / (0.1 * 54);
+    CHECK(m[k] == doctest::Approx(expect).epsilon(1e-12));
+  }
+  std::filesystem::remove(path);
+}
