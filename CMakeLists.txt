@@ -34,6 +34,8 @@ add_library(foamjam_core STATIC
   src/model/prepare.cpp
   src/io/h5md.cpp
   src/sim/run.cpp
+  src/sim/unjam.cpp
+  src/sim/summary.cpp
   src/analysis/signal.cpp
   src/analysis/analyses.cpp
 )

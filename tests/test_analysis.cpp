@@ -169,3 +169,119 @@ TEST_CASE("flux of a plug: phi_line Ly U at every section") {
   }
   std::filesystem::remove(path);
 }
+
+#include "foamjam/sim/run.hpp"
+#include "foamjam/sim/unjam.hpp"
+
+TEST_CASE("bisection on a monotone stand-in finds the threshold to tolerance") {
+  const double thr = 0.3721;
+  int calls = 0;
+  auto probe = [&](double F) {
+    ++calls;
+    Probe p;
+    p.F_d = F;
+    p.flowed = F > thr;
+    return p;
+  };
+  UnjamResult r = bisect_threshold(probe, 1.0, 0.01);
+  REQUIRE(r.bracketed);
+  CHECK(r.lo <= thr);
+  CHECK(r.hi > thr);
+  CHECK(r.hi - r.lo <= 0.01 * r.hi);
+  CHECK(std::abs(r.F_u - thr) <= 0.01 * thr);
+  // 1.0 and 0.5 flow, 0.25 jams: then halving [0.25, 0.5] until its width
+  // is at most 1 % of hi (0.25 / 2^k <= 0.0038: k = 7).
+  CHECK(calls == 3 + 7);
+  CHECK(int(r.probes.size()) == calls);
+  // From below: doubling brackets it.
+  calls = 0;
+  UnjamResult b = bisect_threshold(probe, 0.1, 0.01);
+  CHECK(b.bracketed);
+  CHECK(std::abs(b.F_u - thr) <= 0.01 * thr);
+  CHECK(b.probes[0].F_d == 0.1);
+  CHECK(b.probes[1].F_d == 0.2);
+  CHECK(b.probes[2].F_d == 0.4);
+  // Nothing flows up to F_max: no bracket, F_u < 0.
+  auto never = [](double F) { Probe p; p.F_d = F; return p; };
+  UnjamResult n = bisect_threshold(never, 1.0, 0.01, 64.0);
+  CHECK_FALSE(n.bracketed);
+  CHECK(n.F_u < 0);
+}
+
+namespace {
+Scene unjam_scene(double alpha) {
+  return parse_scene_text(
+      R"({"seed": 3, "geometry": {"N": 200, "aspect": 2},
+          "forces": {"repulsion": {}, "attraction": {"alpha": )" + std::to_string(alpha) + R"(},
+                     "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.3}},
+          "run": {"transient": 20, "measure": 60}, "analysis": {"jam": {}}})",
+      "unjam");
+}
+}  // namespace
+
+TEST_CASE("unjamming force on the real model: attraction raises it (same seed)") {
+  const UnjamResult a0 = find_unjamming_force(unjam_scene(0.0), 0.02);
+  const UnjamResult a5 = find_unjamming_force(unjam_scene(0.5), 0.02);
+  REQUIRE(a0.bracketed);
+  REQUIRE(a5.bracketed);
+  INFO("F_u(alpha=0) = " << a0.F_u << ", F_u(alpha=0.5) = " << a5.F_u);
+  CHECK(a5.lo > a0.hi);  // the brackets do not overlap
+  // Every probe above the bracket flowed, every one below jammed.
+  for (const auto& p : a0.probes) CHECK(p.flowed == (p.F_d >= a0.hi));
+}
+
+TEST_CASE("jam detection ends a jammed run early and lets a flowing one finish") {
+  Scene s = unjam_scene(0.5);
+  s.drive.F_d = 0.002;
+  const std::string path = tmp_h5("jam");
+  RunOptions o;
+  o.output = path;
+  o.overwrite = true;
+  RunSummary r = run_scene(s, o);
+  CHECK(r.jam.jammed);
+  CHECK(r.stopped_early);
+  CHECK(r.steps < s.total_steps());
+  CHECK(r.jam.t_jam >= s.run.transient + 20);  // only after transient + one window
+  CHECK(h5_read_attr(path, "/analysis/jam", "jammed") == "1");
+  s.drive.F_d = 0.3;
+  RunSummary f = run_scene(s, o);
+  CHECK_FALSE(f.jam.jammed);
+  CHECK(f.steps == s.total_steps());
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("contact changes: hand-built states with known broken and formed contacts") {
+  // A-B overlap, C apart; then A moves away from B and C onto it: one
+  // contact broken (A-B), one formed (B-C); then nothing changes.
+  Scene s = fjt::scene_of(40, 20, {{10, 10, 1.0}, {11.8, 10, 1.0}, {15, 10, 1.0}, {30, 10, 1.0}, {30, 12.5, 1.0}},
+                          R"({"repulsion": {}})");
+  System sys = build_system(s);
+  AnalysisSpec spec;
+  spec.contact_changes = ContactChangesSpec{};
+  auto an = build_analyses(spec, AnalysisContext{40, 20, 4, 0.01, 10});
+  an[0]->sample(1, 0.01, sys, nullptr);
+  auto move = [&](std::uint32_t id, double x) {
+    for (std::size_t k = 0; k < sys.p.size(); ++k) if (sys.p.id[k] == id) sys.p.x[k] = x;
+    sys.refresh_neighbours(true, true);
+  };
+  move(0, 7.0);    // A leaves B
+  move(2, 13.5);   // C touches B (distance 1.7)
+  an[0]->sample(2, 0.02, sys, nullptr);
+  an[0]->sample(3, 0.03, sys, nullptr);
+  const std::string path = tmp_h5("contacts");
+  {
+    H5mdWriter w(path, true, 40, 20, sys.p, "{}");
+    an[0]->write(w);
+    w.finish("complete");
+  }
+  const auto br = h5_read_doubles(path, "/analysis/contact_changes/broken");
+  const auto fo = h5_read_doubles(path, "/analysis/contact_changes/formed");
+  const auto nc = h5_read_doubles(path, "/analysis/contact_changes/contacts");
+  REQUIRE(br.size() == 2);
+  CHECK(br[0] == 1); CHECK(fo[0] == 1); CHECK(nc[0] == 1);
+  CHECK(br[1] == 0); CHECK(fo[1] == 0);
+  const auto hv = h5_read_doubles(path, "/analysis/contact_changes/histogram_count");
+  REQUIRE(hv.size() == 2);  // values 0 and 1, once each
+  CHECK(hv[0] == 1); CHECK(hv[1] == 1);
+  std::filesystem::remove(path);
+}

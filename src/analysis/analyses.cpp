@@ -4,7 +4,9 @@
 // Sums run serially over bubbles in memory order at sample steps: the
 // memory order is a function of the state only, so results do not depend
 // on the thread count.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 
@@ -210,7 +212,126 @@ class EnergySpectrum final : public Analysis {
   std::vector<double> x_;
 };
 
+// Contacts (overlapping pairs) by id, compared between consecutive
+// samples: broken = in the previous set and not in this one, formed = the
+// reverse. Each sample sorts the contact keys, O(C log C) per sample.
+class ContactChanges final : public Analysis {
+ public:
+  ContactChanges(const ContactChangesSpec& s, const AnalysisContext&) : s_(s) {}
+  std::string name() const override { return "contact_changes"; }
+  void sample(long step, double t, const System& sys, const Energies*) override {
+    if (step % s_.every) return;
+    cur_.clear();
+    const auto& p = sys.p;
+    const auto* pi = sys.nl.pair_i();
+    const auto* pj = sys.nl.pair_j();
+    for (std::size_t q = 0; q < sys.nl.pairs(); ++q) {
+      const std::uint32_t i = pi[q], j = pj[q];
+      const double dx = sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double Rs = p.radius[i] + p.radius[j];
+      if (dx * dx + dy * dy >= Rs * Rs) continue;
+      const std::uint64_t a = p.id[i], b = p.id[j];
+      cur_.push_back(a < b ? (a << 32 | b) : (b << 32 | a));
+    }
+    std::sort(cur_.begin(), cur_.end());
+    if (have_prev_) {
+      long broken = 0, formed = 0;
+      std::size_t u = 0, v = 0;
+      while (u < prev_.size() || v < cur_.size()) {
+        if (v == cur_.size() || (u < prev_.size() && prev_[u] < cur_[v])) { ++broken; ++u; }
+        else if (u == prev_.size() || cur_[v] < prev_[u]) { ++formed; ++v; }
+        else { ++u; ++v; }
+      }
+      time_.push_back(t);
+      broken_.push_back(double(broken));
+      formed_.push_back(double(formed));
+      contacts_.push_back(double(cur_.size()));
+    }
+    prev_.swap(cur_);
+    have_prev_ = true;
+  }
+  void write(H5mdWriter& w) const override {
+    const std::size_t n = time_.size();
+    w.write_analysis(name(), "time", time_, {n}, "tau");
+    w.write_analysis(name(), "broken", broken_, {n}, "contacts per comparison");
+    w.write_analysis(name(), "formed", formed_, {n}, "contacts per comparison");
+    w.write_analysis(name(), "contacts", contacts_, {n}, "contacts");
+    double mb, sb, mf, sf;
+    mean_std(broken_, mb, sb);
+    mean_std(formed_, mf, sf);
+    w.set_analysis_attr(name(), "mean_broken", n ? mb : 0.0);
+    w.set_analysis_attr(name(), "std_broken", n > 1 ? sb : 0.0);
+    w.set_analysis_attr(name(), "mean_formed", n ? mf : 0.0);
+    // Histogram of broken contacts per comparison: bins 0, 1, ..., max.
+    double mx = 0;
+    for (double b : broken_) mx = std::max(mx, b);
+    std::vector<double> hist(std::size_t(mx) + 1, 0.0), edges(std::size_t(mx) + 1);
+    for (double b : broken_) hist[std::size_t(b)] += 1;
+    for (std::size_t k = 0; k < edges.size(); ++k) edges[k] = double(k);
+    w.write_analysis(name(), "histogram_value", edges, {edges.size()}, "broken contacts per comparison");
+    w.write_analysis(name(), "histogram_count", hist, {hist.size()}, "comparisons");
+    w.set_analysis_attr(name(), "parameters", "{\"every\": " + std::to_string(s_.every) + "}");
+  }
+
+ private:
+  ContactChangesSpec s_;
+  std::vector<std::uint64_t> prev_, cur_;
+  bool have_prev_ = false;
+  std::vector<double> time_, broken_, formed_, contacts_;
+};
+
+// Jam detection: the mean v_x of mobile bubbles is sampled every `every`
+// steps; once t >= transient + window, the run is jammed when the mean of
+// the samples in the trailing window is below the threshold.
+class Jam final : public Analysis {
+ public:
+  Jam(const JamSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
+  std::string name() const override { return "jam"; }
+  void sample(long step, double t, const System& sys, const Energies*) override {
+    if (step % s_.every || v_.jammed) return;
+    double sum = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) sum += sys.p.vx[i];
+    const double m = sys.p.n_mobile ? sum / double(sys.p.n_mobile) : 0.0;
+    time_.push_back(t);
+    mean_vx_.push_back(m);
+    const std::size_t w = std::max<std::size_t>(1, std::size_t(std::lround(s_.window / (c_.dt * double(s_.every)))));
+    if (t + 1e-9 < c_.transient + s_.window || mean_vx_.size() < w) return;
+    double acc = 0;
+    for (std::size_t k = mean_vx_.size() - w; k < mean_vx_.size(); ++k) acc += mean_vx_[k];
+    v_.last_mean_vx = acc / double(w);
+    if (v_.last_mean_vx < s_.threshold) {
+      v_.jammed = true;
+      v_.t_jam = t;
+    }
+  }
+  bool stop_requested() const override { return s_.stop && v_.jammed; }
+  void write(H5mdWriter& w) const override {
+    w.write_analysis(name(), "time", time_, {time_.size()}, "tau");
+    w.write_analysis(name(), "mean_vx", mean_vx_, {mean_vx_.size()}, "<R>/tau");
+    w.set_analysis_attr(name(), "jammed", v_.jammed ? 1.0 : 0.0);
+    w.set_analysis_attr(name(), "t_jam", v_.t_jam);
+    w.set_analysis_attr(name(), "last_window_mean_vx", v_.last_mean_vx);
+    std::ostringstream p;
+    p << "{\"window\": " << s_.window << ", \"threshold\": " << s_.threshold << ", \"stop\": "
+      << (s_.stop ? "true" : "false") << ", \"every\": " << s_.every << "}";
+    w.set_analysis_attr(name(), "parameters", p.str());
+  }
+  const JamVerdict& verdict() const { return v_; }
+
+ private:
+  JamSpec s_;
+  AnalysisContext c_;
+  std::vector<double> time_, mean_vx_;
+  JamVerdict v_;
+};
+
 }  // namespace
+
+JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses) {
+  for (const auto& a : analyses)
+    if (const auto* j = dynamic_cast<const Jam*>(a.get())) return j->verdict();
+  return {};
+}
 
 std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx) {
   std::vector<std::unique_ptr<Analysis>> out;
@@ -218,6 +339,8 @@ std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, 
   if (spec.centreline) out.push_back(std::make_unique<Centreline>(*spec.centreline, ctx));
   if (spec.flux) out.push_back(std::make_unique<Flux>(*spec.flux, ctx));
   if (spec.spectrum) out.push_back(std::make_unique<EnergySpectrum>(*spec.spectrum, ctx));
+  if (spec.contact_changes) out.push_back(std::make_unique<ContactChanges>(*spec.contact_changes, ctx));
+  if (spec.jam) out.push_back(std::make_unique<Jam>(*spec.jam, ctx));
   return out;
 }
 

@@ -10,6 +10,8 @@
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/sim/run.hpp"
+#include "foamjam/sim/unjam.hpp"
+#include "foamjam/sim/summary.hpp"
 
 namespace fs = std::filesystem;
 using namespace foamjam;
@@ -70,6 +72,20 @@ int main(int argc, char** argv) {
   run->add_flag("-q,--quiet", quiet, "no progress line and no summary");
   add_threads(run);
 
+  double rel_tol = 0.01;
+  CLI::App* unj = app.add_subcommand("unjam", "Find the unjamming force F_d^u of a scene by bracketing and bisection");
+  unj->add_option("scene", scene_path, "scene JSON file (its F_d is the first probe)")->required();
+  unj->add_option("-o,--output", output, "output H5MD file (probes under /analysis/unjamming)")->required();
+  unj->add_option("--rel-tol", rel_tol, "relative width of the final bracket (default 0.01)")
+      ->check(CLI::Range(1e-6, 0.5));
+  unj->add_flag("--force", force, "overwrite an existing output file");
+  unj->add_flag("-q,--quiet", quiet, "no summary");
+  add_threads(unj);
+
+  std::string analyze_path;
+  CLI::App* ana = app.add_subcommand("analyze", "Print a readable summary of a foamjam output file");
+  ana->add_option("file", analyze_path, "foamjam H5MD file")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -127,6 +143,23 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
+    if (*unj) {
+      Scene s = load_scene_file(scene_path);
+      check_output_path(output, force);
+      UnjamResult r = run_unjam(s, rel_tol, output, force);
+      if (!quiet) {
+        std::printf("%s -> %s\n", scene_path.c_str(), output.c_str());
+        for (const auto& p : r.probes)
+          std::printf("  F_d = %-10.6g %s  (mean v_x %.3g, %ld steps)\n", p.F_d, p.flowed ? "flows " : "jams  ",
+                      p.mean_vx, p.steps);
+        if (r.F_u > 0)
+          std::printf("  F_d^u = %.6g, bracket [%.6g, %.6g]%s\n", r.F_u, r.lo, r.hi, r.bracketed ? "" : " (not converged)");
+        else
+          std::printf("  no drive up to %.6g flowed\n", r.lo);
+      }
+      return 0;
+    }
+    if (*ana) return analyze_file(analyze_path);
   } catch (const InputError& e) {
     std::cerr << "foamjam: error: " << e.what() << "\n";
     return 2;

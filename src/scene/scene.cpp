@@ -144,6 +144,12 @@ void validate_scene(Scene& s) {
     need(f.half_width > 0 && f.half_width <= 0.5, "analysis.flux.half_width", f.half_width, "expected 0 < half_width <= 0.5");
     every(f.every, "analysis.flux.every");
   }
+  if (an.contact_changes) every(an.contact_changes->every, "analysis.contact_changes.every");
+  if (an.jam) {
+    need(an.jam->window > 0 && an.jam->window < 1e9, "analysis.jam.window", an.jam->window, "expected window > 0 (in tau)");
+    need(an.jam->threshold > 0, "analysis.jam.threshold", an.jam->threshold, "expected threshold > 0 (in <R>/tau)");
+    every(an.jam->every, "analysis.jam.every");
+  }
   if (an.spectrum && an.spectrum->of == "attractive_energy" && !s.attraction.on)
     throw InputError("analysis.spectrum.of", "\"attractive_energy\"", "needs forces.attraction");
 }

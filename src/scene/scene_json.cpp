@@ -291,7 +291,7 @@ Scene from_json(const json& j) {
   });
   if (top.has("analysis")) {
     Obj a(top.raw("analysis"), "analysis");
-    a.keys({"velocity_profile", "centreline", "flux", "spectrum"});
+    a.keys({"velocity_profile", "centreline", "flux", "spectrum", "contact_changes", "jam"});
     auto& an = s.analysis;
     if (term(a, "velocity_profile", {"bins", "x_from", "x_to", "every"}, [&](Obj& o) {
           an.velocity_profile.emplace();
@@ -322,6 +322,19 @@ Scene from_json(const json& j) {
           o.str("window", an.spectrum->window, {"hann", "none"});
         }) && !an.spectrum)
       an.spectrum.emplace();
+    if (term(a, "contact_changes", {"every"}, [&](Obj& o) {
+          an.contact_changes.emplace();
+          o.integer("every", an.contact_changes->every);
+        }) && !an.contact_changes)
+      an.contact_changes.emplace();
+    if (term(a, "jam", {"window", "threshold", "stop", "every"}, [&](Obj& o) {
+          an.jam.emplace();
+          o.num("window", an.jam->window);
+          o.num("threshold", an.jam->threshold);
+          o.boolean("stop", an.jam->stop);
+          o.integer("every", an.jam->every);
+        }) && !an.jam)
+      an.jam.emplace();
     a.finish();
   }
   top.finish();
@@ -402,6 +415,10 @@ std::string scene_to_json(const Scene& s) {
   if (a.flux)
     an["flux"] = {{"x_prime", a.flux->x_prime}, {"half_width", a.flux->half_width}, {"every", a.flux->every}};
   if (a.spectrum) an["spectrum"] = {{"of", a.spectrum->of}, {"window", a.spectrum->window}};
+  if (a.contact_changes) an["contact_changes"] = {{"every", a.contact_changes->every}};
+  if (a.jam)
+    an["jam"] = {{"window", a.jam->window}, {"threshold", a.jam->threshold}, {"stop", a.jam->stop},
+                 {"every", a.jam->every}};
   j["analysis"] = an;
   return j.dump(2);
 }

@@ -102,7 +102,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   w.declare_observables(obs.names);
   // Analyses the scene names (none: an empty list, nothing sampled).
   auto analyses = build_analyses(s.analysis, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
-                                                             s.output.observables_every});
+                                                             s.output.observables_every, s.run.transient});
   const long first_measured = std::lround(s.run.transient / dt) + 1;
   auto write_analyses = [&] {
     for (const auto& a : analyses) a->write(w);
@@ -136,9 +136,13 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       e.drive_power = sys.ff.drive_power(sys.p, sys.box);
       w.append_observables(step, step * dt, obs.row(e));
     }
+    bool stop = false;
     if (step >= first_measured)
-      for (const auto& a : analyses) a->sample(step, step * dt, sys, sample ? &e : nullptr);
-    if (frame) {
+      for (const auto& a : analyses) {
+        a->sample(step, step * dt, sys, sample ? &e : nullptr);
+        stop |= a->stop_requested();
+      }
+    if (frame || stop) {
       w.write_frame(step, step * dt, sys.p);
       w.flush();
     }
@@ -150,9 +154,16 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
                    step, total, rate * double(sys.p.n_mobile), double(total - step) / rate);
       std::fflush(stderr);
     }
+    if (stop) {  // jammed: the run ends here, with a last frame
+      sum.steps = step;
+      sum.stopped_early = true;
+      break;
+    }
   }
   if (opt.progress && total > 0) std::fprintf(stderr, "\r%70s\r", "");
-  sum.steps = total;
+  if (!sum.stopped_early) sum.steps = total;
+  sum.jam = jam_verdict(analyses);
+  w.set_parameter("steps_done", double(sum.steps));
   sum.step_seconds = seconds_since(ts);
   sum.rebuilds = sys.nl.builds();
   sum.final_energies = sys.energies();

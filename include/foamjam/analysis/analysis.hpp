@@ -42,12 +42,26 @@ struct SpectrumSpec {         // power spectrum of an energy's fluctuations
   std::string window = "hann";        // or "none"
 };
 
+struct ContactChangesSpec {   // contacts (delta > 0) broken and formed per step
+  long every = 1;             // steps between comparisons (1: per time step, as the paper)
+};
+
+struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
+  double window = 20.0;       // [tau] trailing window
+  double threshold = 2.5e-3;  // [<R>/tau] jammed when the window's mean v_x is below
+                              // (default: the foam advances less than 0.05 <R> in 20 tau)
+  bool stop = true;           // end the run once jammed
+  long every = 10;            // steps between samples of mean v_x
+};
+
 struct AnalysisSpec {
   std::optional<VelocityProfileSpec> velocity_profile;
   std::optional<CentrelineSpec> centreline;
   std::optional<FluxSpec> flux;
   std::optional<SpectrumSpec> spectrum;
-  bool empty() const { return !velocity_profile && !centreline && !flux && !spectrum; }
+  std::optional<ContactChangesSpec> contact_changes;
+  std::optional<JamSpec> jam;
+  bool empty() const { return !velocity_profile && !centreline && !flux && !spectrum && !contact_changes && !jam; }
 };
 
 // One analysis at run time.
@@ -59,12 +73,24 @@ class Analysis {
   // where the run sampled energies.
   virtual void sample(long step, double t, const System& sys, const Energies* e) = 0;
   virtual void write(H5mdWriter& w) const = 0;
+  // True once the analysis asks the run to end (jam detection).
+  virtual bool stop_requested() const { return false; }
 };
 
 struct AnalysisContext {
   double Lx, Ly, H, dt;
   long observables_every;
+  double transient = 0;  // [tau] start of the measured window
 };
+
+// What the jam detector concluded (for the bisection and the summary).
+struct JamVerdict {
+  bool jammed = false;
+  double t_jam = -1;        // [tau] end of the first window below threshold
+  double last_mean_vx = 0;  // mean v_x over the last full window
+};
+// The verdict of the jam analysis among `analyses` (jammed = false if none).
+JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses);
 
 // The analyses a scene names (empty when none).
 std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx);

@@ -32,6 +32,8 @@ struct RunSummary {
   long rebuilds = 0;
   double wall_seconds = 0, step_seconds = 0;
   Energies final_energies;
+  bool stopped_early = false;  // the jam detector ended the run
+  JamVerdict jam;
 };
 
 // Prepared state, checks passed: what `run` does before opening output.

@@ -1,0 +1,101 @@
+// `foamjam analyze FILE`: status, what was simulated, observables over the
+// measured window, and each analysis's headline numbers.
+#include "foamjam/sim/summary.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/io/h5md.hpp"
+#include "foamjam/scene/scene.hpp"
+
+namespace foamjam {
+namespace {
+
+void mean_of(const std::vector<double>& v, std::size_t from, double& m, double& sd) {
+  double s = 0, q = 0, n = 0;
+  for (std::size_t k = from; k < v.size(); ++k) if (std::isfinite(v[k])) { s += v[k]; n += 1; }
+  m = n > 0 ? s / n : NAN;
+  for (std::size_t k = from; k < v.size(); ++k) if (std::isfinite(v[k])) q += (v[k] - m) * (v[k] - m);
+  sd = n > 1 ? std::sqrt(q / (n - 1)) : NAN;
+}
+
+}  // namespace
+
+int analyze_file(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw InputError("file", "\"" + path + "\"", "does not exist");
+  const std::string status = h5_read_root_attr(path, "foamjam_status");
+  if (status.empty() || !h5_exists(path, "/parameters/scene"))
+    throw InputError("file", "\"" + path + "\"", "is not a foamjam output (no foamjam_status or /parameters/scene)");
+  const Scene s = parse_scene_text(h5_read_string(path, "/parameters/scene"), path + ":/parameters/scene");
+  std::printf("%s: %s\n", path.c_str(), status.c_str());
+  const std::string err = h5_read_root_attr(path, "foamjam_error");
+  if (!err.empty()) std::printf("  error: %s\n", err.c_str());
+  const auto radius = h5_read_doubles(path, "/particles/bubbles/radius");
+  const auto fixed = h5_read_doubles(path, "/particles/bubbles/fixed");
+  std::size_t nf = 0;
+  for (double f : fixed) nf += f != 0;
+  std::printf("  bubbles: %zu mobile, %zu fixed; box %.6g x %.6g; seed %llu\n", radius.size() - nf, nf, s.Lx(),
+              s.Ly(), (unsigned long long)s.seed);
+  std::printf("  terms:");
+  if (s.repulsion.on) std::printf(" repulsion");
+  if (s.attraction.on) std::printf(" attraction(alpha=%g, %s)", s.attraction.alpha, s.attraction.cutoff == Cutoff::hard ? "hard" : "smooth");
+  if (s.viscous.on) std::printf(" viscous");
+  if (s.viscous_extended.on) std::printf(" viscous_extended");
+  if (s.drive.on) std::printf(" drive(F_d=%g)", s.drive.F_d);
+  std::printf("\n  %s, dt = %g, mass = %g; steps done: %s of %ld\n", s.dynamics.integrator.c_str(), s.dynamics.dt,
+              s.dynamics.mass, h5_read_attr(path, "/parameters", "steps_done").c_str(), s.total_steps());
+  if (h5_exists(path, "/observables")) {
+    const auto t = h5_read_doubles(path, "/observables/kinetic_energy/time");
+    std::size_t from = 0;
+    while (from < t.size() && t[from] <= s.run.transient) ++from;
+    std::printf("  observables over the measured window (t > %g, %zu samples): mean (std)\n", s.run.transient,
+                t.size() - from);
+    for (const auto& name : h5_list(path, "/observables")) {
+      double m, sd;
+      mean_of(h5_read_doubles(path, "/observables/" + name + "/value"), from, m, sd);
+      std::printf("    %-20s %12.6g (%.3g)\n", name.c_str(), m, sd);
+    }
+  }
+  for (const auto& a : h5_list(path, "/analysis")) {
+    const std::string g = "/analysis/" + a;
+    std::printf("  analysis %s\n", a.c_str());
+    if (a == "centreline" || a == "flux") {
+      const auto xp = h5_read_doubles(path, g + "/x_prime");
+      const auto m = h5_read_doubles(path, g + "/mean");
+      const auto f = h5_read_doubles(path, g + "/fluctuation");
+      for (std::size_t k = 0; k < xp.size(); ++k)
+        std::printf("    x' = %-5g mean %-12.6g std/mean %.4g\n", xp[k], m[k], f[k]);
+    } else if (a == "velocity_profile") {
+      const auto y = h5_read_doubles(path, g + "/y");
+      const auto v = h5_read_doubles(path, g + "/vx_scaled");
+      std::printf("    centreline v_x %s; v_x/v_c:", h5_read_attr(path, g, "centreline_vx").c_str());
+      for (std::size_t k = 0; k < y.size(); k += std::max<std::size_t>(1, y.size() / 9)) std::printf(" %.2f", v[k]);
+      std::printf("\n");
+    } else if (a == "spectrum") {
+      const auto f = h5_read_doubles(path, g + "/frequency");
+      const auto p = h5_read_doubles(path, g + "/power");
+      std::size_t kmax = 1;
+      for (std::size_t k = 1; k < p.size(); ++k) if (p[k] > p[kmax]) kmax = k;
+      if (p.size() > 1) std::printf("    peak at f = %.4g /tau (%s samples)\n", f[kmax], h5_read_attr(path, g, "samples").c_str());
+    } else if (a == "contact_changes") {
+      std::printf("    broken per comparison: mean %s, std %s; formed: mean %s\n",
+                  h5_read_attr(path, g, "mean_broken").c_str(), h5_read_attr(path, g, "std_broken").c_str(),
+                  h5_read_attr(path, g, "mean_formed").c_str());
+    } else if (a == "jam") {
+      const bool j = h5_read_attr(path, g, "jammed") == "1";
+      std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",
+                  h5_read_attr(path, g, "last_window_mean_vx").c_str());
+    } else if (a == "unjamming") {
+      const auto F = h5_read_doubles(path, g + "/F_d");
+      const auto fl = h5_read_doubles(path, g + "/flowed");
+      for (std::size_t k = 0; k < F.size(); ++k) std::printf("    probe F_d = %-10.6g %s\n", F[k], fl[k] ? "flows" : "jams");
+      std::printf("    F_d^u = %s, bracket [%s, %s]\n", h5_read_attr(path, g, "F_u").c_str(),
+                  h5_read_attr(path, g, "bracket_lo").c_str(), h5_read_attr(path, g, "bracket_hi").c_str());
+    }
+  }
+  return 0;
+}
+
+}  // namespace foamjam
