@@ -44,9 +44,11 @@ int analyze_file(const std::string& path) {
   if (s.viscous.on) std::printf(" viscous");
   if (s.viscous_extended.on) std::printf(" viscous_extended");
   if (s.drive.on) std::printf(" drive(F_d=%g)", s.drive.F_d);
-  std::printf("\n  %s, dt = %g, mass = %g; steps done: %s of %ld\n", s.dynamics.integrator.c_str(), s.dynamics.dt,
-              s.dynamics.mass, h5_read_attr(path, "/parameters", "steps_done").c_str(), s.total_steps());
-  if (h5_exists(path, "/observables")) {
+  std::printf("\n  %s, dt = %g, mass = %g", s.dynamics.integrator.c_str(), s.dynamics.dt, s.dynamics.mass);
+  const std::string done = h5_read_attr(path, "/parameters", "steps_done");
+  if (!done.empty()) std::printf("; steps done: %s of %ld", done.c_str(), s.total_steps());
+  std::printf("\n");
+  if (h5_exists(path, "/observables/kinetic_energy/time")) {
     const auto t = h5_read_doubles(path, "/observables/kinetic_energy/time");
     std::size_t from = 0;
     while (from < t.size() && t[from] <= s.run.transient) ++from;

@@ -67,6 +67,23 @@ if [ $rc -eq 3 ] && grep -q 'step [0-9]* .*bubble [0-9]* .*exceeds stability.v_m
   else bad "runaway file: status '$st' frames '$frames'"; fi
 else bad "runaway: exit $rc: $out"; fi
 
+# Analyses end up in the file and in `foamjam analyze`; no analysis, no group.
+cat > "$W/an.json" <<'JSON'
+{"seed": 2, "geometry": {"N": 150, "aspect": 3},
+ "forces": {"repulsion": {}, "attraction": {"alpha": 1}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.3}},
+ "run": {"transient": 5, "measure": 15},
+ "analysis": {"velocity_profile": {}, "centreline": {}, "flux": {}, "spectrum": {}, "contact_changes": {}, "jam": {}}}
+JSON
+"$FJ" run "$W/an.json" -o "$W/an.h5" -q || bad "analysis run"
+out=$("$FJ" analyze "$W/an.h5" 2>&1); rc=$?
+n=$(grep -c '^  analysis ' <<<"$out")
+[ $rc -eq 0 ] && [ "$n" -eq 6 ] && grep -q 'complete' <<<"$out" && ok "analyze shows 6 analyses" || bad "analyze: $rc $n $out"
+h5ls "$W/zero.h5/analysis" >/dev/null 2>&1 && bad "a scene without analyses has /analysis" || ok "no analysis, no /analysis group"
+echo "not hdf5" > "$W/junk.h5"
+out=$("$FJ" analyze "$W/junk.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'not a readable HDF5 file' <<<"$out" && ok "analyze rejects a foreign file" || bad "analyze junk: $rc $out"
+out=$("$FJ" analyze "$W/t1.h5" 2>&1) && ok "analyze a plain run" || bad "analyze plain: $out"
+
 # validate prints what the scene is.
 "$FJ" validate "$T/scenes/small.json" | grep -q '300 mobile' && ok "validate" || bad "validate"
 exit $fail
