@@ -10,7 +10,8 @@
 // flowing foam, then timed over a fixed number of steps, best of 5. No
 // output or observables are written in the timed loop.
 //
-// Usage: bench_engine [--quick] [--out DIR]   (--quick: N <= 1e5)
+// Usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]
+//   --quick: N <= 1e5; --only: one part (its CSV only, no JSON).
 #include <omp.h>
 
 #include <chrono>
@@ -82,22 +83,31 @@ long rss_kib() {
 
 int main(int argc, char** argv) {
   bool quick = false;
-  std::string out = "bench/results";
+  std::string out = "bench/results", only;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
-    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR]\n"); return 2; }
+    else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
+    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]\n"); return 2; }
   }
+  if (!only.empty() && only != "engine" && only != "terms" && only != "analysis") {
+    std::fprintf(stderr, "bench_engine: --only: got %s; expected engine, terms or analysis\n", only.c_str());
+    return 2;
+  }
+  auto want = [&](const char* part) { return only.empty() || only == part; };
   std::vector<long> sizes = {1000, 10000, 100000, 1000000};
   if (quick) sizes.pop_back();
-  std::FILE* csv = std::fopen((out + "/engine.csv").c_str(), "w");
-  std::FILE* js = std::fopen((out + "/engine.json").c_str(), "w");
-  if (!csv || !js) { std::fprintf(stderr, "bench_engine: cannot write to %s (does it exist?)\n", out.c_str()); return 2; }
+  // Each part writes its CSV; the JSON (all parts) only on a full run.
+  std::FILE* devnull = std::fopen("/dev/null", "w");
+  std::FILE* csv = want("engine") ? std::fopen((out + "/engine.csv").c_str(), "w") : devnull;
+  std::FILE* js = only.empty() ? std::fopen((out + "/engine.json").c_str(), "w") : devnull;
+  if (!csv || !js || !devnull) { std::fprintf(stderr, "bench_engine: cannot write to %s (does it exist?)\n", out.c_str()); return 2; }
   std::fprintf(csv, "N,threads,steps,seconds,bubble_steps_per_s,ns_per_bubble_step,speedup_vs_1,bytes_per_bubble,rss_bytes_per_bubble,rebuild_every,state_hash\n");
   std::fprintf(js, "{\n  \"model\": \"paper (alpha=1, F_d=0.5, all terms), crank_nicolson_pc, dt=0.01, m=0.1, skin=0.3\",\n  \"rows\": [\n");
   std::printf("%9s %3s %8s %14s %10s %8s %9s %9s %8s  %s\n", "N", "thr", "steps", "bubble-steps/s", "ns/b-step",
               "speedup", "B/bubble", "RSS B/b", "rebuild", "state hash");
   bool first_row = true;
+  if (!want("engine")) sizes.clear();
   for (long N : sizes) {
     const long rss0 = rss_kib();
     Scene s = parse_scene_text(scene_text(N, kPaper), "bench");
@@ -144,8 +154,10 @@ int main(int argc, char** argv) {
       {"paper: all terms + drive", kRepulsion | kAttraction | kViscous | kViscousExtended, true},
   };
   const long NT = 10000;
+  std::FILE* tcsv = nullptr;
+  if (want("terms")) {
   std::printf("\nterm cost: one force evaluation, N = %ld, 1 thread, same packing and list\n", NT);
-  std::FILE* tcsv = std::fopen((out + "/terms.csv").c_str(), "w");
+  tcsv = std::fopen((out + "/terms.csv").c_str(), "w");
   std::fprintf(tcsv, "terms,ns_per_bubble_per_evaluation\n");
   Scene ts = parse_scene_text(scene_text(NT, kPaper), "bench");
   omp_set_num_threads(2);
@@ -166,10 +178,51 @@ int main(int argc, char** argv) {
     std::fprintf(js, "%s    {\"terms\": \"%s\", \"ns_per_bubble_per_evaluation\": %.4g}", first ? "" : ",\n", set.name, ns);
     first = false;
   }
-  std::fprintf(js, "\n  ]\n}\n");
-  std::fclose(csv);
-  std::fclose(js);
-  std::fclose(tcsv);
-  std::printf("\nwrote %s/engine.csv, engine.json, terms.csv\n", out.c_str());
+  }
+  std::fprintf(js, "\n  ],\n");
+  if (!want("analysis")) std::fprintf(js, "  \"analysis_cost\": null\n}\n");
+  // What analyses cost: the paper scene run (5000 steps, output as in the
+  // scene) without analyses, with the cheap ones, and with every one;
+  // interleaved, best of 3 each.
+  if (want("analysis")) {
+    Scene plain = load_scene_file("sweeps/scenes/paper.json");
+    Scene all = load_scene_file("sweeps/scenes/paper_measure.json");
+    plain.run.transient = all.run.transient = 0;  // measure from the first step
+    Scene cheap = all;
+    cheap.analysis.contact_changes.reset();
+    const std::string tmp = out + "/.bench_run.h5";
+    double best[3] = {1e300, 1e300, 1e300};
+    omp_set_num_threads(1);
+    for (int r = 0; r < 3; ++r) {
+      int k = 0;
+      for (const Scene* sc : {&plain, &cheap, &all}) {
+        RunOptions o;
+        o.output = tmp;
+        o.overwrite = true;
+        o.steps = 5000;
+        best[k] = std::min(best[k], run_scene(*sc, o).step_seconds);
+        ++k;
+      }
+    }
+    std::remove(tmp.c_str());
+    const double n = 5000.0 * 1000.0;
+    std::printf("\nanalysis cost: paper scene, 5000 steps, 1 thread, with observables and frames as in the scene\n");
+    std::printf("  no analysis                      %8.2f ns per bubble-step\n", best[0] / n * 1e9);
+    std::printf("  all but contact_changes          %8.2f ns per bubble-step (x%.3f)\n", best[1] / n * 1e9, best[1] / best[0]);
+    std::printf("  all six (contact_changes every step) %4.2f ns per bubble-step (x%.3f)\n", best[2] / n * 1e9, best[2] / best[0]);
+    if (std::FILE* a = std::fopen((out + "/analysis.csv").c_str(), "w")) {
+      std::fprintf(a, "analyses,ns_per_bubble_step,ratio_to_none\nnone,%.4g,1\nall but contact_changes,%.4g,%.4g\nall six,%.4g,%.4g\n",
+                   best[0] / n * 1e9, best[1] / n * 1e9, best[1] / best[0], best[2] / n * 1e9, best[2] / best[0]);
+      std::fclose(a);
+    }
+    std::fprintf(js, "  \"analysis_cost\": {\"none_ns\": %.4g, \"cheap_ns\": %.4g, \"all_ns\": %.4g}\n}\n",
+                 best[0] / n * 1e9, best[1] / n * 1e9, best[2] / n * 1e9);
+  }
+  if (csv != devnull) std::fclose(csv);
+  if (js != devnull) std::fclose(js);
+  std::fclose(devnull);
+  if (tcsv) std::fclose(tcsv);
+  std::printf("\nwrote the CSV files of the parts run (engine, terms, analysis)%s in %s\n",
+              only.empty() ? " and engine.json" : "", out.c_str());
   return 0;
 }
