@@ -285,3 +285,89 @@ TEST_CASE("contact changes: hand-built states with known broken and formed conta
   CHECK(hv[0] == 1); CHECK(hv[1] == 1);
   std::filesystem::remove(path);
 }
+
+TEST_CASE("autocovariance: FFT equals the direct sum, unnormalised") {
+  Rng rng(8);
+  std::vector<double> x(300);
+  for (auto& v : x) v = rng.uniform() * 3.0;
+  const auto a = autocovariance(x, 50);
+  double m = 0;
+  for (double v : x) m += v;
+  m /= 300;
+  for (std::size_t l = 0; l <= 50; l += 7) {
+    double s = 0;
+    for (std::size_t k = 0; k + l < 300; ++k) s += (x[k] - m) * (x[k + l] - m);
+    CHECK(a[l] == doctest::Approx(s / double(300 - l)).epsilon(1e-11));
+  }
+}
+
+TEST_CASE("velocity autocorrelation of prescribed oscillating bubbles is cos(omega lag)") {
+  // 40 bubbles with v_x = cos(w t + phi_i), phases evenly spaced so the
+  // instantaneous mean is zero: C(lag) = cos(w lag) (up to the finite
+  // record: 2000 samples, 20 periods).
+  std::vector<fjt::B> bs;
+  for (int i = 0; i < 40; ++i) bs.push_back({1.0 + 1.5 * i, 5.0, 0.5});
+  Scene s = fjt::scene_of(80, 10, bs, R"({"drive": {"F_d": 0.1, "H": 3}})");
+  System sys = build_system(s);
+  AnalysisSpec spec;
+  spec.autocorrelation = AutocorrelationSpec{};
+  spec.autocorrelation->every = 1;
+  spec.autocorrelation->max_lag = 5.0;
+  const double dts = 0.1, w = 2 * M_PI / 10.0;
+  auto an = build_analyses(spec, AnalysisContext{80, 10, 3, dts, 1});
+  for (long k = 1; k <= 2000; ++k) {
+    const double t = double(k) * dts;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+      sys.p.vx[i] = std::cos(w * t + 2 * M_PI * double(sys.p.id[i]) / 40.0);
+      sys.p.vy[i] = 0;
+    }
+    an[0]->sample(k, t, sys, nullptr);
+  }
+  const std::string path = tmp_h5("acf");
+  {
+    H5mdWriter wr(path, true, 80, 10, sys.p, "{}");
+    an[0]->write(wr);
+    wr.finish("complete");
+  }
+  const auto lag = h5_read_doubles(path, "/analysis/autocorrelation/lag");
+  const auto C = h5_read_doubles(path, "/analysis/autocorrelation/C");
+  REQUIRE(C.size() == 51);
+  for (std::size_t l = 0; l < C.size(); l += 5) CHECK(C[l] == doctest::Approx(std::cos(w * lag[l])).epsilon(0.01).scale(1));
+  // 1/e crossing of cos(w t): t = acos(1/e)/w.
+  const double td = std::stod(h5_read_attr(path, "/analysis/autocorrelation", "decay_time"));
+  CHECK(td == doctest::Approx(std::acos(std::exp(-1.0)) / w).epsilon(0.02));
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("contact network snapshot: pairs above 5 % overlap, by id, with minimum-image segments") {
+  // A-B overlap 0.3 of Rs = 2 (15 %): kept. B-C overlap 0.05 (2.5 %): left
+  // out. D-E across x = 0 overlap 0.2 (10 %): kept, segment through the wrap.
+  Scene s = fjt::scene_of(40, 20, {{10, 10, 1.0}, {11.7, 10, 1.0}, {13.65, 10, 1.0}, {0.4, 15, 1.0}, {38.6, 15, 1.0}},
+                          R"({"repulsion": {}})");
+  System sys = build_system(s);
+  AnalysisSpec spec;
+  spec.contact_network = ContactNetworkSpec{};
+  spec.contact_network->times = {0.5};
+  auto an = build_analyses(spec, AnalysisContext{40, 20, 4, 0.01, 10});
+  an[0]->sample(40, 0.4, sys, nullptr);  // before the requested time: nothing
+  an[0]->sample(50, 0.5, sys, nullptr);
+  const std::string path = tmp_h5("network");
+  {
+    H5mdWriter w(path, true, 40, 20, sys.p, "{}");
+    an[0]->write(w);
+    w.finish("complete");
+  }
+  const auto i = h5_read_doubles(path, "/analysis/contact_network/i");
+  const auto j = h5_read_doubles(path, "/analysis/contact_network/j");
+  const auto d = h5_read_doubles(path, "/analysis/contact_network/delta");
+  const auto seg = h5_read_doubles(path, "/analysis/contact_network/segment");
+  const auto off = h5_read_doubles(path, "/analysis/contact_network/offset");
+  REQUIRE(i.size() == 2);
+  CHECK(off.size() == 2);
+  CHECK(off[1] == 2);
+  CHECK(i[0] == 0); CHECK(j[0] == 1); CHECK(d[0] == doctest::Approx(0.3));
+  CHECK(i[1] == 3); CHECK(j[1] == 4); CHECK(d[1] == doctest::Approx(0.2));
+  // D at x = 0.4, E seen through the boundary at 0.4 - 1.8 = -1.4.
+  CHECK(seg[4] == doctest::Approx(0.4)); CHECK(seg[6] == doctest::Approx(-1.4));
+  std::filesystem::remove(path);
+}

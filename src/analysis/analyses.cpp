@@ -325,6 +325,147 @@ class Jam final : public Analysis {
   JamVerdict v_;
 };
 
+// Velocity autocorrelation: for every mobile bubble, its velocity relative
+// to the instantaneous mean of all mobile bubbles, dv_i(t) = v_i(t) - <v>(t),
+// sampled every `every` steps (memory: 16 bytes x bubbles x samples). At the
+// end each bubble's autocovariance (its own time mean removed; FFT, zero
+// padded) is summed over bubbles and both components and normalised:
+// C(lag) = sum_i <dv_i(t) . dv_i(t + lag)> / sum_i <|dv_i|^2>.
+class VelocityAutocorrelation final : public Analysis {
+ public:
+  VelocityAutocorrelation(const AutocorrelationSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
+  std::string name() const override { return "autocorrelation"; }
+  void sample(long step, double, const System& sys, const Energies*) override {
+    if (step % s_.every) return;
+    const auto& p = sys.p;
+    const std::size_t nm = p.n_mobile;
+    if (slot_.empty()) {  // compact index of each mobile id, fixed at the first sample
+      std::vector<std::uint32_t> ids(p.id.begin(), p.id.begin() + std::ptrdiff_t(nm));
+      std::sort(ids.begin(), ids.end());
+      std::uint32_t mx = 0;
+      for (auto v : p.id) mx = std::max(mx, v);
+      slot_.assign(std::size_t(mx) + 1, 0);
+      for (std::size_t k = 0; k < ids.size(); ++k) slot_[ids[k]] = std::uint32_t(k);
+      n_ = nm;
+    }
+    double mx = 0, my = 0;
+    for (std::size_t i = 0; i < nm; ++i) { mx += p.vx[i]; my += p.vy[i]; }
+    mx /= double(nm); my /= double(nm);
+    const std::size_t base = vx_.size();
+    vx_.resize(base + nm);
+    vy_.resize(base + nm);
+    for (std::size_t i = 0; i < nm; ++i) {
+      vx_[base + slot_[p.id[i]]] = p.vx[i] - mx;
+      vy_[base + slot_[p.id[i]]] = p.vy[i] - my;
+    }
+    ++samples_;
+  }
+  void write(H5mdWriter& w) const override {
+    const double dts = c_.dt * double(s_.every);
+    const std::size_t L = std::min<std::size_t>(std::size_t(std::lround(s_.max_lag / dts)),
+                                                samples_ > 0 ? samples_ - 1 : 0);
+    std::vector<double> sum(L + 1, 0.0), series(samples_);
+    for (std::size_t i = 0; i < n_ && samples_ > 1; ++i) {
+      for (const auto* comp : {&vx_, &vy_}) {
+        for (std::size_t t = 0; t < samples_; ++t) series[t] = (*comp)[t * n_ + i];
+        const auto c = autocovariance(series, L);
+        for (std::size_t l = 0; l <= L && l < c.size(); ++l) sum[l] += c[l];
+      }
+    }
+    std::vector<double> C(L + 1), lag(L + 1);
+    for (std::size_t l = 0; l <= L; ++l) {
+      lag[l] = double(l) * dts;
+      C[l] = sum[0] > 0 ? sum[l] / sum[0] : 0.0;
+    }
+    w.write_analysis(name(), "lag", lag, {L + 1}, "tau");
+    w.write_analysis(name(), "C", C, {L + 1}, "1 (normalised)");
+    w.set_analysis_attr(name(), "decay_time", decay_time(C, dts));
+    w.set_analysis_attr(name(), "samples", double(samples_));
+    w.set_analysis_attr(name(), "bubbles", double(n_));
+    std::ostringstream p;
+    p << "{\"every\": " << s_.every << ", \"max_lag\": " << s_.max_lag
+      << ", \"fluctuation\": \"v_i - instantaneous mean of mobile bubbles, each bubble's time mean removed\"}";
+    w.set_analysis_attr(name(), "parameters", p.str());
+  }
+
+ private:
+  AutocorrelationSpec s_;
+  AnalysisContext c_;
+  std::vector<std::uint32_t> slot_;
+  std::size_t n_ = 0, samples_ = 0;
+  std::vector<double> vx_, vy_;  // [sample][bubble]
+};
+
+// Contact-network snapshots: pairs with delta > min_overlap (R_i + R_j), by
+// id, with their overlaps and the segment between the centres (minimum
+// image, so a segment may stick out of the box across x = 0 or Lx).
+class ContactNetwork final : public Analysis {
+ public:
+  ContactNetwork(const ContactNetworkSpec& s, const AnalysisContext& c) : s_(s), c_(c) {
+    if (s_.times.empty()) s_.times.push_back(c_.t_end);
+  }
+  std::string name() const override { return "contact_network"; }
+  void sample(long, double t, const System& sys, const Energies*) override {
+    while (next_ < s_.times.size() && t + 1e-9 >= s_.times[next_]) {
+      snap(t, sys);
+      ++next_;
+    }
+  }
+  void finish(long, double t, const System& sys) override {
+    // A run that ended early (jammed) still gets its remaining snapshots.
+    if (next_ < s_.times.size()) { snap(t, sys); next_ = s_.times.size(); }
+  }
+  void write(H5mdWriter& w) const override {
+    const std::size_t np = i_.size(), ns = time_.size();
+    w.write_analysis(name(), "time", time_, {ns}, "tau");
+    w.write_analysis(name(), "offset", offset_, {offset_.size()}, "index of each snapshot's first pair (last: total)");
+    w.write_analysis(name(), "i", i_, {np}, "bubble id");
+    w.write_analysis(name(), "j", j_, {np}, "bubble id");
+    w.write_analysis(name(), "delta", delta_, {np}, "<R>");
+    w.write_analysis(name(), "relative_delta", rel_, {np}, "1 (delta / (R_i + R_j))");
+    w.write_analysis(name(), "segment", seg_, {np, 4}, "<R> (x_i, y_i, x_j, y_j)");
+    std::ostringstream p;
+    p << "{\"times\": " << list(s_.times) << ", \"min_overlap\": " << s_.min_overlap << "}";
+    w.set_analysis_attr(name(), "parameters", p.str());
+  }
+
+ private:
+  void snap(double t, const System& sys) {
+    const auto& p = sys.p;
+    if (offset_.empty()) offset_.push_back(0);
+    time_.push_back(t);
+    const auto* pi = sys.nl.pair_i();
+    const auto* pj = sys.nl.pair_j();
+    struct Row { std::uint32_t a, b; double d, r, s[4]; };
+    std::vector<Row> rows;
+    for (std::size_t q = 0; q < sys.nl.pairs(); ++q) {
+      const std::uint32_t i = pi[q], j = pj[q];
+      const double dx = sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double Rs = p.radius[i] + p.radius[j];
+      const double delta = Rs - std::sqrt(dx * dx + dy * dy);
+      if (!(delta > s_.min_overlap * Rs)) continue;
+      // The lower id first, at its position in the box; the other end by
+      // the minimum image from it.
+      const bool flip = p.id[i] > p.id[j];
+      const std::uint32_t a = flip ? j : i;
+      const double sx = flip ? -dx : dx, sy = flip ? -dy : dy;
+      const double xa = sys.box.wrap_x(p.x[a]);
+      rows.push_back(Row{p.id[a], p.id[flip ? i : j], delta, delta / Rs, {xa, p.y[a], xa - sx, p.y[a] - sy}});
+    }
+    // Ordered by id pair: the file does not depend on memory order.
+    std::sort(rows.begin(), rows.end(), [](const Row& u, const Row& v) { return u.a != v.a ? u.a < v.a : u.b < v.b; });
+    for (const Row& r : rows) {
+      i_.push_back(r.a); j_.push_back(r.b); delta_.push_back(r.d); rel_.push_back(r.r);
+      for (double v : r.s) seg_.push_back(v);
+    }
+    offset_.push_back(double(i_.size()));
+  }
+  ContactNetworkSpec s_;
+  AnalysisContext c_;
+  std::size_t next_ = 0;
+  std::vector<double> time_, offset_, i_, j_, delta_, rel_, seg_;
+};
+
 }  // namespace
 
 JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses) {
@@ -341,6 +482,8 @@ std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, 
   if (spec.spectrum) out.push_back(std::make_unique<EnergySpectrum>(*spec.spectrum, ctx));
   if (spec.contact_changes) out.push_back(std::make_unique<ContactChanges>(*spec.contact_changes, ctx));
   if (spec.jam) out.push_back(std::make_unique<Jam>(*spec.jam, ctx));
+  if (spec.autocorrelation) out.push_back(std::make_unique<VelocityAutocorrelation>(*spec.autocorrelation, ctx));
+  if (spec.contact_network) out.push_back(std::make_unique<ContactNetwork>(*spec.contact_network, ctx));
   return out;
 }
 

@@ -72,6 +72,13 @@ Spectrum power_spectrum(const std::vector<double>& x, double dt, Window w) {
 }
 
 std::vector<double> autocorrelation(const std::vector<double>& x, std::size_t max_lag) {
+  std::vector<double> c = autocovariance(x, max_lag);
+  const double c0 = c.empty() ? 0.0 : c[0];
+  for (auto& v : c) v = c0 > 0 ? v / c0 : 0.0;
+  return c;
+}
+
+std::vector<double> autocovariance(const std::vector<double>& x, std::size_t max_lag) {
   const std::size_t n = x.size();
   if (n == 0) return {};
   max_lag = std::min(max_lag, n - 1);
@@ -104,8 +111,8 @@ std::vector<double> autocorrelation(const std::vector<double>& x, std::size_t ma
   }
   fftw_free(spec);
   std::vector<double> c(max_lag + 1);
-  const double c0 = back[0] / double(n);
-  for (std::size_t l = 0; l <= max_lag; ++l) c[l] = c0 > 0 ? (back[l] / double(n - l)) / c0 : 0.0;
+  // The c2r transform is unnormalised: it returns nfft times the inverse.
+  for (std::size_t l = 0; l <= max_lag; ++l) c[l] = back[l] / double(nfft) / double(n - l);
   return c;
 }
 

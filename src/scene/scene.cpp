@@ -150,6 +150,22 @@ void validate_scene(Scene& s) {
     need(an.jam->threshold > 0, "analysis.jam.threshold", an.jam->threshold, "expected threshold > 0 (in <R>/tau)");
     every(an.jam->every, "analysis.jam.every");
   }
+  if (an.autocorrelation) {
+    every(an.autocorrelation->every, "analysis.autocorrelation.every");
+    need(an.autocorrelation->max_lag > 0, "analysis.autocorrelation.max_lag", an.autocorrelation->max_lag,
+         "expected max_lag > 0 (in tau)");
+  }
+  if (an.contact_network) {
+    const auto& c = *an.contact_network;
+    for (std::size_t k = 0; k < c.times.size(); ++k) {
+      need(c.times[k] >= 0, "analysis.contact_network.times[" + std::to_string(k) + "]", c.times[k],
+           "expected a time >= 0 (in tau)");
+      if (k > 0) need(c.times[k] >= c.times[k - 1], "analysis.contact_network.times[" + std::to_string(k) + "]",
+                      c.times[k], "expected times in increasing order");
+    }
+    need(c.min_overlap >= 0 && c.min_overlap < 1, "analysis.contact_network.min_overlap", c.min_overlap,
+         "expected 0 <= min_overlap < 1 (fraction of R_i + R_j)");
+  }
   if (an.spectrum && an.spectrum->of == "attractive_energy" && !s.attraction.on)
     throw InputError("analysis.spectrum.of", "\"attractive_energy\"", "needs forces.attraction");
 }

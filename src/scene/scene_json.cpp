@@ -291,7 +291,8 @@ Scene from_json(const json& j) {
   });
   if (top.has("analysis")) {
     Obj a(top.raw("analysis"), "analysis");
-    a.keys({"velocity_profile", "centreline", "flux", "spectrum", "contact_changes", "jam"});
+    a.keys({"velocity_profile", "centreline", "flux", "spectrum", "contact_changes", "jam", "autocorrelation",
+            "contact_network"});
     auto& an = s.analysis;
     if (term(a, "velocity_profile", {"bins", "x_from", "x_to", "every"}, [&](Obj& o) {
           an.velocity_profile.emplace();
@@ -335,6 +336,18 @@ Scene from_json(const json& j) {
           o.integer("every", an.jam->every);
         }) && !an.jam)
       an.jam.emplace();
+    if (term(a, "autocorrelation", {"every", "max_lag"}, [&](Obj& o) {
+          an.autocorrelation.emplace();
+          o.integer("every", an.autocorrelation->every);
+          o.num("max_lag", an.autocorrelation->max_lag);
+        }) && !an.autocorrelation)
+      an.autocorrelation.emplace();
+    if (term(a, "contact_network", {"times", "min_overlap"}, [&](Obj& o) {
+          an.contact_network.emplace();
+          if (o.has("times")) o.numbers("times", an.contact_network->times);
+          o.num("min_overlap", an.contact_network->min_overlap);
+        }) && !an.contact_network)
+      an.contact_network.emplace();
     a.finish();
   }
   top.finish();
@@ -416,6 +429,10 @@ std::string scene_to_json(const Scene& s) {
     an["flux"] = {{"x_prime", a.flux->x_prime}, {"half_width", a.flux->half_width}, {"every", a.flux->every}};
   if (a.spectrum) an["spectrum"] = {{"of", a.spectrum->of}, {"window", a.spectrum->window}};
   if (a.contact_changes) an["contact_changes"] = {{"every", a.contact_changes->every}};
+  if (a.autocorrelation)
+    an["autocorrelation"] = {{"every", a.autocorrelation->every}, {"max_lag", a.autocorrelation->max_lag}};
+  if (a.contact_network)
+    an["contact_network"] = {{"times", a.contact_network->times}, {"min_overlap", a.contact_network->min_overlap}};
   if (a.jam)
     an["jam"] = {{"window", a.jam->window}, {"threshold", a.jam->threshold}, {"stop", a.jam->stop},
                  {"every", a.jam->every}};

@@ -102,9 +102,12 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   w.declare_observables(obs.names);
   // Analyses the scene names (none: an empty list, nothing sampled).
   auto analyses = build_analyses(s.analysis, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
-                                                             s.output.observables_every, s.run.transient});
+                                                             s.output.observables_every, s.run.transient,
+                                                             double(total) * dt});
   const long first_measured = std::lround(s.run.transient / dt) + 1;
+  long last_step = 0;
   auto write_analyses = [&] {
+    for (const auto& a : analyses) a->finish(last_step, double(last_step) * dt, sys);
     for (const auto& a : analyses) a->write(w);
   };
 
@@ -120,6 +123,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     const bool sample = step % oe == 0;
     const bool frame = (fe > 0 && step % fe == 0) || step == total;
     StepResult r = integ.step(sys, sample);
+    last_step = step;
     if (r.bad) {
       std::string what;
       const long id = sys.find_bad_bubble(s.stability.v_max, what);

@@ -85,6 +85,14 @@ int analyze_file(const std::string& path) {
       std::printf("    broken per comparison: mean %s, std %s; formed: mean %s\n",
                   h5_read_attr(path, g, "mean_broken").c_str(), h5_read_attr(path, g, "std_broken").c_str(),
                   h5_read_attr(path, g, "mean_formed").c_str());
+    } else if (a == "autocorrelation") {
+      std::printf("    1/e decay time %s tau (%s bubbles, %s samples)\n", h5_read_attr(path, g, "decay_time").c_str(),
+                  h5_read_attr(path, g, "bubbles").c_str(), h5_read_attr(path, g, "samples").c_str());
+    } else if (a == "contact_network") {
+      const auto t = h5_read_doubles(path, g + "/time");
+      const auto off = h5_read_doubles(path, g + "/offset");
+      for (std::size_t k = 0; k < t.size(); ++k)
+        std::printf("    t = %-8g %g pairs above the overlap threshold\n", t[k], off[k + 1] - off[k]);
     } else if (a == "jam") {
       const bool j = h5_read_attr(path, g, "jammed") == "1";
       std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",

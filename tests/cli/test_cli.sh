@@ -72,12 +72,13 @@ cat > "$W/an.json" <<'JSON'
 {"seed": 2, "geometry": {"N": 150, "aspect": 3},
  "forces": {"repulsion": {}, "attraction": {"alpha": 1}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.3}},
  "run": {"transient": 5, "measure": 15},
- "analysis": {"velocity_profile": {}, "centreline": {}, "flux": {}, "spectrum": {}, "contact_changes": {}, "jam": {}}}
+ "analysis": {"velocity_profile": {}, "centreline": {}, "flux": {}, "spectrum": {}, "contact_changes": {}, "jam": {},
+              "autocorrelation": {"max_lag": 5}, "contact_network": {}}}
 JSON
 "$FJ" run "$W/an.json" -o "$W/an.h5" -q || bad "analysis run"
 out=$("$FJ" analyze "$W/an.h5" 2>&1); rc=$?
 n=$(grep -c '^  analysis ' <<<"$out")
-[ $rc -eq 0 ] && [ "$n" -eq 6 ] && grep -q 'complete' <<<"$out" && ok "analyze shows 6 analyses" || bad "analyze: $rc $n $out"
+[ $rc -eq 0 ] && [ "$n" -eq 8 ] && grep -q 'complete' <<<"$out" && ok "analyze shows 8 analyses" || bad "analyze: $rc $n $out"
 h5ls "$W/zero.h5/analysis" >/dev/null 2>&1 && bad "a scene without analyses has /analysis" || ok "no analysis, no /analysis group"
 echo "not hdf5" > "$W/junk.h5"
 out=$("$FJ" analyze "$W/junk.h5" 2>&1); rc=$?

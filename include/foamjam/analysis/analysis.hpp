@@ -54,6 +54,16 @@ struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
   long every = 10;            // steps between samples of mean v_x
 };
 
+struct AutocorrelationSpec {  // velocity autocorrelation of the bubbles' fluctuations
+  long every = 10;            // steps between samples
+  double max_lag = 50.0;      // [tau] longest lag
+};
+
+struct ContactNetworkSpec {   // snapshots of the strongly compressed contacts
+  std::vector<double> times = {};  // [tau] snapshot at the first step with t >= each (default: end of run)
+  double min_overlap = 0.05;  // pairs with delta > min_overlap (R_i + R_j)
+};
+
 struct AnalysisSpec {
   std::optional<VelocityProfileSpec> velocity_profile;
   std::optional<CentrelineSpec> centreline;
@@ -61,7 +71,12 @@ struct AnalysisSpec {
   std::optional<SpectrumSpec> spectrum;
   std::optional<ContactChangesSpec> contact_changes;
   std::optional<JamSpec> jam;
-  bool empty() const { return !velocity_profile && !centreline && !flux && !spectrum && !contact_changes && !jam; }
+  std::optional<AutocorrelationSpec> autocorrelation;
+  std::optional<ContactNetworkSpec> contact_network;
+  bool empty() const {
+    return !velocity_profile && !centreline && !flux && !spectrum && !contact_changes && !jam && !autocorrelation &&
+           !contact_network;
+  }
 };
 
 // One analysis at run time.
@@ -75,12 +90,15 @@ class Analysis {
   virtual void write(H5mdWriter& w) const = 0;
   // True once the analysis asks the run to end (jam detection).
   virtual bool stop_requested() const { return false; }
+  // Called once when the run ends (at its last state), before write().
+  virtual void finish(long /*step*/, double /*t*/, const System& /*sys*/) {}
 };
 
 struct AnalysisContext {
   double Lx, Ly, H, dt;
   long observables_every;
   double transient = 0;  // [tau] start of the measured window
+  double t_end = 0;      // [tau] planned end of the run
 };
 
 // What the jam detector concluded (for the bisection and the summary).

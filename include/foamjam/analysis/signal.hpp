@@ -23,6 +23,10 @@ Spectrum power_spectrum(const std::vector<double>& x, double dt, Window w);
 // Khinchin), with the unbiased normalisation 1/(n - lag).
 std::vector<double> autocorrelation(const std::vector<double>& x, std::size_t max_lag);
 
+// Autocovariance of the mean-free signal, C(lag) = sum_k y_k y_{k+lag} /
+// (n - lag) for lags 0 .. max_lag, by the same FFT (not normalised).
+std::vector<double> autocovariance(const std::vector<double>& x, std::size_t max_lag);
+
 // Autocorrelation by the direct O(n max_lag) sum, for tests.
 std::vector<double> autocorrelation_direct(const std::vector<double>& x, std::size_t max_lag);
 
