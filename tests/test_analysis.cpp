@@ -371,3 +371,58 @@ TEST_CASE("contact network snapshot: pairs above 5 % overlap, by id, with minimu
   CHECK(seg[4] == doctest::Approx(0.4)); CHECK(seg[6] == doctest::Approx(-1.4));
   std::filesystem::remove(path);
 }
+
+TEST_CASE("line fit: exact on a line, R^2 from its definition on noisy data") {
+  const LineFit f = fit_line({0, 0.25, 0.5, 0.75, 1}, {0.3, 0.35, 0.4, 0.45, 0.5});
+  CHECK(f.slope == doctest::Approx(0.2));
+  CHECK(f.intercept == doctest::Approx(0.3));
+  CHECK(f.r2 == doctest::Approx(1.0));
+  const std::vector<double> x = {0, 1, 2, 3}, y = {1, 2, 2, 4};
+  const LineFit g = fit_line(x, y);
+  // Normal equations by hand: slope = 0.9, intercept = 0.9; R^2 = 1 - 0.7/4.75.
+  CHECK(g.slope == doctest::Approx(0.9));
+  CHECK(g.intercept == doctest::Approx(0.9));
+  CHECK(g.r2 == doctest::Approx(1 - 0.7 / 4.75));
+}
+
+TEST_CASE("ramp: jams first, then every stage but the last stays jammed") {
+  Scene s = unjam_scene(0.5);
+  s.drive.F_d = 0.02;
+  const std::string path = tmp_h5("ramp");
+  const RampResult r = run_ramp(s, 0.004, 60, 1.0, path, true);
+  REQUIRE(r.jammed_first);
+  CHECK(r.t_jam >= s.run.transient + 20);
+  REQUIRE_FALSE(r.stages.empty());
+  for (std::size_t k = 0; k < r.stages.size(); ++k) {
+    CHECK(r.stages[k].F_d == doctest::Approx(0.02 + 0.004 * double(k + 1)));
+    CHECK(r.stages[k].flowed == (k + 1 == r.stages.size()));
+  }
+  CHECK(r.F_ramp == doctest::Approx(r.stages.back().F_d));
+  CHECK(r.stages.back().mean_vx > JamSpec{}.threshold);
+  CHECK(h5_read_attr(path, "/analysis/ramp", "F_ramp") != "");
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("the in-run spectrum equals one recomputed from the stored observable") {
+  Scene s = parse_scene_text(
+      R"({"seed": 2, "geometry": {"N": 120, "aspect": 2},
+          "forces": {"repulsion": {}, "viscous": {}, "drive": {"F_d": 0.5}},
+          "run": {"transient": 2, "measure": 20}, "output": {"observables_every": 5},
+          "analysis": {"spectrum": {"of": "elastic_energy"}}})",
+      "spectrum");
+  const std::string path = tmp_h5("spectrum");
+  RunOptions o;
+  o.output = path;
+  o.overwrite = true;
+  run_scene(s, o);
+  const auto t = h5_read_doubles(path, "/observables/elastic_energy/time");
+  const auto v = h5_read_doubles(path, "/observables/elastic_energy/value");
+  std::vector<double> x;
+  for (std::size_t k = 0; k < t.size(); ++k) if (t[k] > s.run.transient) x.push_back(v[k]);
+  CHECK(x.size() == 400);  // 20 tau at 5 steps of 0.01
+  const Spectrum sp = power_spectrum(x, 0.05, Window::hann);
+  const auto stored = h5_read_doubles(path, "/analysis/spectrum/power");
+  REQUIRE(stored.size() == sp.power.size());
+  for (std::size_t k = 0; k < stored.size(); ++k) CHECK(stored[k] == sp.power[k]);
+  std::filesystem::remove(path);
+}

@@ -82,9 +82,25 @@ int main(int argc, char** argv) {
   unj->add_flag("-q,--quiet", quiet, "no summary");
   add_threads(unj);
 
-  std::string analyze_path;
-  CLI::App* ana = app.add_subcommand("analyze", "Print a readable summary of a foamjam output file");
-  ana->add_option("file", analyze_path, "foamjam H5MD file")->required();
+  std::vector<std::string> analyze_paths;
+  std::string spectrum_of, spectrum_window = "hann";
+  bool spectrum_csv = false;
+  CLI::App* ana = app.add_subcommand("analyze", "Summarise foamjam output files (several: also the across-run fit and collapse)");
+  ana->add_option("files", analyze_paths, "foamjam H5MD files")->required();
+  ana->add_option("--spectrum", spectrum_of, "recompute the power spectrum of a stored observable (e.g. elastic_energy)");
+  ana->add_option("--window", spectrum_window, "window for --spectrum: hann (default) or none");
+  ana->add_flag("--csv", spectrum_csv, "with --spectrum: print the whole spectrum as CSV");
+
+  double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
+  CLI::App* rmp = app.add_subcommand("ramp", "Jam the scene at its F_d, then raise F_d stage by stage until it flows");
+  rmp->add_option("scene", scene_path, "scene JSON file (its F_d should be below F_d^u)")->required();
+  rmp->add_option("-o,--output", output, "output H5MD file (stages under /analysis/ramp)")->required();
+  rmp->add_option("--step", ramp_step, "drive increment per stage (default 0.01)");
+  rmp->add_option("--duration", ramp_duration, "stage duration in tau (default 60: three jam windows; a stage flows when its last window does)");
+  rmp->add_option("--max-drive", ramp_max, "largest drive to try (default 10)");
+  rmp->add_flag("--force", force, "overwrite an existing output file");
+  rmp->add_flag("-q,--quiet", quiet, "no summary");
+  add_threads(rmp);
 
   try {
     app.parse(argc, argv);
@@ -159,7 +175,33 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-    if (*ana) return analyze_file(analyze_path);
+    if (*ana) {
+      if (!spectrum_of.empty()) {
+        if (analyze_paths.size() != 1)
+          throw InputError("--spectrum", spectrum_of, "recomputes from one file at a time; got " +
+                                                          std::to_string(analyze_paths.size()) + " files");
+        return recompute_spectrum(analyze_paths[0], spectrum_of, spectrum_window, spectrum_csv);
+      }
+      return analyze_files(analyze_paths);
+    }
+    if (*rmp) {
+      Scene s = load_scene_file(scene_path);
+      check_output_path(output, force);
+      RampResult r = run_ramp(s, ramp_step, ramp_duration, ramp_max, output, force);
+      if (!quiet) {
+        std::printf("%s -> %s\n", scene_path.c_str(), output.c_str());
+        if (!r.jammed_first) {
+          std::printf("  did not jam at F_d = %g within the run; nothing to ramp (lower F_d)\n", s.drive.F_d);
+        } else {
+          std::printf("  jammed at F_d = %g, t = %g\n", s.drive.F_d, r.t_jam);
+          for (const auto& st : r.stages)
+            std::printf("  F_d = %-10.6g %s (mean v_x %.3g)\n", st.F_d, st.flowed ? "flows" : "jammed", st.mean_vx);
+          if (r.F_ramp > 0) std::printf("  ramped unjamming force %.6g\n", r.F_ramp);
+          else std::printf("  no stage flowed up to %g\n", ramp_max);
+        }
+      }
+      return 0;
+    }
   } catch (const InputError& e) {
     std::cerr << "foamjam: error: " << e.what() << "\n";
     return 2;

@@ -8,7 +8,10 @@
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/io/h5md.hpp"
+#include "foamjam/analysis/signal.hpp"
 #include "foamjam/scene/scene.hpp"
+#include "foamjam/sim/unjam.hpp"
+#include <map>
 
 namespace foamjam {
 namespace {
@@ -97,6 +100,13 @@ int analyze_file(const std::string& path) {
       const bool j = h5_read_attr(path, g, "jammed") == "1";
       std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",
                   h5_read_attr(path, g, "last_window_mean_vx").c_str());
+    } else if (a == "ramp") {
+      const auto F = h5_read_doubles(path, g + "/F_d");
+      const auto fl = h5_read_doubles(path, g + "/flowed");
+      std::printf("    jammed first: %s (t = %s)\n", h5_read_attr(path, g, "jammed_first") == "1" ? "yes" : "no",
+                  h5_read_attr(path, g, "t_jam").c_str());
+      for (std::size_t k = 0; k < F.size(); ++k) std::printf("    stage F_d = %-10.6g %s\n", F[k], fl[k] ? "flows" : "jammed");
+      std::printf("    ramped unjamming force %s\n", h5_read_attr(path, g, "F_ramp").c_str());
     } else if (a == "unjamming") {
       const auto F = h5_read_doubles(path, g + "/F_d");
       const auto fl = h5_read_doubles(path, g + "/flowed");
@@ -105,6 +115,88 @@ int analyze_file(const std::string& path) {
                   h5_read_attr(path, g, "bracket_lo").c_str(), h5_read_attr(path, g, "bracket_hi").c_str());
     }
   }
+  return 0;
+}
+
+int analyze_files(const std::vector<std::string>& paths) {
+  struct U { double alpha; unsigned long long seed; double F_u; };
+  struct Rn { double alpha, F_d, v, fl; };
+  std::vector<U> unj;
+  std::vector<Rn> runs;
+  for (const auto& path : paths) {
+    analyze_file(path);
+    const Scene s = parse_scene_text(h5_read_string(path, "/parameters/scene"), path);
+    const double alpha = s.attraction.on ? s.attraction.alpha : 0.0;
+    if (h5_exists(path, "/analysis/unjamming")) {
+      const double F = std::stod(h5_read_attr(path, "/analysis/unjamming", "F_u"));
+      if (F > 0) unj.push_back({alpha, (unsigned long long)s.seed, F});
+    }
+    if (h5_exists(path, "/analysis/centreline/mean") && s.drive.on) {
+      const auto m = h5_read_doubles(path, "/analysis/centreline/mean");
+      const auto f = h5_read_doubles(path, "/analysis/centreline/fluctuation");
+      runs.push_back({alpha, s.drive.F_d, m[m.size() / 2], f[f.size() / 2]});
+    }
+  }
+  if (paths.size() < 2) return 0;
+  std::map<double, std::vector<double>> by_alpha;
+  for (const auto& u : unj) by_alpha[u.alpha].push_back(u.F_u);
+  if (!by_alpha.empty()) {
+    std::printf("across runs: unjamming force against alpha\n  %8s %6s %12s %10s\n", "alpha", "seeds", "mean F_d^u", "spread");
+    std::vector<double> xs, ys;
+    for (const auto& [a, v] : by_alpha) {
+      double m = 0, lo = v[0], hi = v[0];
+      for (double x : v) { m += x; lo = std::min(lo, x); hi = std::max(hi, x); }
+      m /= double(v.size());
+      std::printf("  %8g %6zu %12.6g %9.2f%%\n", a, v.size(), m, 100 * (hi - lo) / m);
+      for (double x : v) { xs.push_back(a); ys.push_back(x); }
+    }
+    if (by_alpha.size() >= 2) {
+      const LineFit f = fit_line(xs, ys);
+      std::printf("  fit: F_d^u = %.6g alpha + %.6g  (R^2 = %.4f, %zu runs)\n", f.slope, f.intercept, f.r2, xs.size());
+    }
+  }
+  if (!runs.empty() && !by_alpha.empty()) {
+    std::printf("across runs: centreline velocity (middle x') against F_d / F_d^u\n  %8s %8s %10s %12s %10s\n", "alpha",
+                "F_d", "F_d/F_d^u", "v_centre", "std/mean");
+    for (const auto& r : runs) {
+      auto it = by_alpha.find(r.alpha);
+      if (it == by_alpha.end()) continue;
+      double m = 0;
+      for (double x : it->second) m += x;
+      m /= double(it->second.size());
+      std::printf("  %8g %8g %10.4g %12.6g %10.4g\n", r.alpha, r.F_d, r.F_d / m, r.v, r.fl);
+    }
+  }
+  return 0;
+}
+
+int recompute_spectrum(const std::string& path, const std::string& observable, const std::string& window, bool csv) {
+  if (h5_read_root_attr(path, "foamjam_status").empty())
+    throw InputError("file", "\"" + path + "\"", "is not a foamjam output");
+  if (window != "hann" && window != "none") throw InputError("--window", window, "expected hann or none");
+  const std::string g = "/observables/" + observable;
+  if (!h5_exists(path, g + "/value")) {
+    std::string have;
+    for (const auto& n : h5_list(path, "/observables")) have += (have.empty() ? "" : ", ") + n;
+    throw InputError("--spectrum", observable, "not stored in " + path + "; stored: " + (have.empty() ? "none" : have));
+  }
+  const Scene s = parse_scene_text(h5_read_string(path, "/parameters/scene"), path);
+  const auto t = h5_read_doubles(path, g + "/time");
+  const auto v = h5_read_doubles(path, g + "/value");
+  std::vector<double> x;
+  for (std::size_t k = 0; k < t.size(); ++k) if (t[k] > s.run.transient) x.push_back(v[k]);
+  const double dts = s.dynamics.dt * double(s.output.observables_every);
+  const Spectrum sp = power_spectrum(x, dts, window == "hann" ? Window::hann : Window::none);
+  if (csv) {
+    std::printf("frequency,power\n");
+    for (std::size_t k = 0; k < sp.power.size(); ++k) std::printf("%.10g,%.10g\n", sp.frequency[k], sp.power[k]);
+    return 0;
+  }
+  std::size_t kmax = 1;
+  for (std::size_t k = 1; k < sp.power.size(); ++k) if (sp.power[k] > sp.power[kmax]) kmax = k;
+  std::printf("%s: spectrum of %s over t > %g (%zu samples, %s window): peak at f = %.6g /tau, power %.6g\n",
+              path.c_str(), observable.c_str(), s.run.transient, x.size(), window.c_str(),
+              sp.power.size() > 1 ? sp.frequency[kmax] : 0.0, sp.power.size() > 1 ? sp.power[kmax] : 0.0);
   return 0;
 }
 

@@ -1,5 +1,6 @@
 #include "foamjam/sim/unjam.hpp"
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <sstream>
 
@@ -133,6 +134,108 @@ UnjamResult run_unjam(const Scene& s, double rel_tol, const std::string& output,
   w.set_analysis_attr("unjamming", "parameters", p.str());
   w.finish("complete");
   return r;
+}
+
+RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, const std::string& output,
+                    bool overwrite) {
+  if (!s.drive.on) throw InputError("forces.drive", "absent", "the ramp needs a drive");
+  if (!(dF > 0)) throw InputError("--step", std::to_string(dF), "expected a drive increment > 0");
+  if (!(duration > 0)) throw InputError("--duration", std::to_string(duration), "expected a stage duration > 0 (tau)");
+  if (!(F_max > s.drive.F_d)) throw InputError("--max-drive", std::to_string(F_max), "expected more than the scene's F_d");
+  const JamSpec js = s.analysis.jam ? *s.analysis.jam : JamSpec{};
+  Prepared pr = prepare_scene(s);
+  System& sys = pr.sys;
+  H5mdWriter w(output, overwrite, sys.box.Lx, sys.box.Ly, sys.p, scene_to_json(s));
+  w.write_frame(0, 0.0, sys.p);
+  w.flush();
+  const double dt = s.dynamics.dt;
+  auto set_drive = [&](double F) {
+    sys.drive_total = F * s.repulsion.F0 * s.Ly();
+    sys.ff.params().F_p = sys.drive_total / double(sys.driven_initial);
+    sys.compute_forces(false);
+  };
+  auto step_or_throw = [&](long step) {
+    if (pr.integrator->step(sys, false).bad) {
+      std::string what;
+      const long id = sys.find_bad_bubble(s.stability.v_max, what);
+      const std::string m = "ramp, step " + std::to_string(step) + ": bubble " + std::to_string(id) + " " + what;
+      w.finish("failed", m);
+      throw RunError(m);
+    }
+  };
+  RampResult r;
+  // 1. Jam at the scene's drive.
+  set_drive(s.drive.F_d);
+  AnalysisSpec spec;
+  spec.jam = js;
+  spec.jam->stop = true;
+  auto an = build_analyses(spec, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
+                                                 s.output.observables_every, s.run.transient});
+  const long first = std::lround(s.run.transient / dt) + 1;
+  long step = 1;
+  for (; step <= s.total_steps(); ++step) {
+    step_or_throw(step);
+    if (step >= first) {
+      an[0]->sample(step, double(step) * dt, sys, nullptr);
+      if (an[0]->stop_requested()) break;
+    }
+  }
+  const JamVerdict v0 = jam_verdict(an);
+  r.jammed_first = v0.jammed;
+  r.t_jam = v0.t_jam;
+  // 2. Raise the drive stage by stage, from the jammed state.
+  const long stage_steps = std::max(1L, std::lround(duration / dt));
+  const long window = std::max(1L, std::lround(std::min(js.window, duration) / (dt * double(js.every))));
+  for (double F = s.drive.F_d + dF; r.jammed_first && F <= F_max + 1e-12; F += dF) {
+    set_drive(F);
+    std::vector<double> mean_vx;
+    for (long k = 1; k <= stage_steps; ++k, ++step) {
+      step_or_throw(step);
+      if (k % js.every == 0) {
+        double sum = 0;
+        for (std::size_t i = 0; i < sys.p.n_mobile; ++i) sum += sys.p.vx[i];
+        mean_vx.push_back(sum / double(sys.p.n_mobile));
+      }
+    }
+    double acc = 0;
+    const std::size_t n = std::min<std::size_t>(mean_vx.size(), std::size_t(window));
+    for (std::size_t k = mean_vx.size() - n; k < mean_vx.size(); ++k) acc += mean_vx[k];
+    RampStage st{F, n ? acc / double(n) : 0.0, false};
+    st.flowed = st.mean_vx > js.threshold;
+    r.stages.push_back(st);
+    if (st.flowed) { r.F_ramp = F; break; }
+  }
+  w.write_frame(step, double(step) * dt, sys.p);
+  std::vector<double> F, vx, fl;
+  for (const auto& st : r.stages) { F.push_back(st.F_d); vx.push_back(st.mean_vx); fl.push_back(st.flowed ? 1 : 0); }
+  w.write_analysis("ramp", "F_d", F, {F.size()}, "1 (dimensionless drive)");
+  w.write_analysis("ramp", "mean_vx", vx, {vx.size()}, "<R>/tau (last jam window of the stage)");
+  w.write_analysis("ramp", "flowed", fl, {fl.size()}, "1 = flowed");
+  w.set_analysis_attr("ramp", "jammed_first", r.jammed_first ? 1.0 : 0.0);
+  w.set_analysis_attr("ramp", "t_jam", r.t_jam);
+  w.set_analysis_attr("ramp", "F_ramp", r.F_ramp);
+  std::ostringstream p;
+  p << "{\"F_start\": " << s.drive.F_d << ", \"step\": " << dF << ", \"duration\": " << duration
+    << ", \"max_drive\": " << F_max << "}";
+  w.set_analysis_attr("ramp", "parameters", p.str());
+  w.finish("complete");
+  return r;
+}
+
+LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
+  LineFit f;
+  const Eigen::Index n = Eigen::Index(x.size());
+  if (n < 2 || y.size() != x.size()) return f;
+  Eigen::MatrixXd A(n, 2);
+  Eigen::VectorXd b(n);
+  for (Eigen::Index k = 0; k < n; ++k) { A(k, 0) = x[std::size_t(k)]; A(k, 1) = 1.0; b(k) = y[std::size_t(k)]; }
+  const Eigen::Vector2d c = A.colPivHouseholderQr().solve(b);
+  f.slope = c(0);
+  f.intercept = c(1);
+  const double mean = b.mean();
+  const double ss_res = (A * c - b).squaredNorm(), ss_tot = (b.array() - mean).square().sum();
+  f.r2 = ss_tot > 0 ? 1.0 - ss_res / ss_tot : 1.0;
+  return f;
 }
 
 }  // namespace foamjam

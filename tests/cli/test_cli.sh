@@ -85,6 +85,14 @@ out=$("$FJ" analyze "$W/junk.h5" 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q 'not a readable HDF5 file' <<<"$out" && ok "analyze rejects a foreign file" || bad "analyze junk: $rc $out"
 out=$("$FJ" analyze "$W/t1.h5" 2>&1) && ok "analyze a plain run" || bad "analyze plain: $out"
 
+# unjam and ramp: bad flags are input errors; a ramp that never jams says so.
+out=$("$FJ" unjam "$T/scenes/small.json" -o "$W/u.h5" --rel-tol 0 2>&1); rc=$?
+[ $rc -eq 2 ] && [ ! -e "$W/u.h5" ] && ok "unjam bad --rel-tol" || bad "unjam bad flag: $rc $out"
+out=$("$FJ" analyze "$W/an.h5" --spectrum no_such 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'stored: ' <<<"$out" && ok "analyze --spectrum of a missing observable" || bad "spectrum missing: $rc $out"
+out=$("$FJ" analyze "$W/an.h5" --spectrum elastic_energy --csv 2>&1); rc=$?
+[ $rc -eq 0 ] && [ "$(head -1 <<<"$out")" = "frequency,power" ] && ok "analyze --spectrum --csv" || bad "spectrum csv: $rc"
+
 # validate prints what the scene is.
 "$FJ" validate "$T/scenes/small.json" | grep -q '300 mobile' && ok "validate" || bad "validate"
 exit $fail

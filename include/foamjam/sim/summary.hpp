@@ -1,11 +1,22 @@
 #pragma once
 // `foamjam analyze`: a readable summary of an output file.
 #include <string>
+#include <vector>
 
 namespace foamjam {
 
 // Prints the summary to stdout; returns the exit status (InputError on a
 // file that is not a foamjam output).
 int analyze_file(const std::string& path);
+
+// Several files: each summary, then the across-run analyses: the linear
+// fit of F_d^u against alpha over unjam files, and the mean centreline
+// velocity (middle x') against F_d/F_d^u over run files whose alpha has an
+// F_d^u (the data collapse).
+int analyze_files(const std::vector<std::string>& paths);
+
+// Recompute the power spectrum of a stored observable over the measured
+// window (t > run.transient) and print its peak, or the whole table as CSV.
+int recompute_spectrum(const std::string& path, const std::string& observable, const std::string& window, bool csv);
 
 }  // namespace foamjam

@@ -41,4 +41,27 @@ UnjamResult find_unjamming_force(const Scene& s, double rel_tol);
 // H5MD file (/analysis/unjamming), with the prepared packing as frame 0.
 UnjamResult run_unjam(const Scene& s, double rel_tol, const std::string& output, bool overwrite);
 
+// Ramp protocol: drive the prepared packing at the scene's F_d (below F_u)
+// until the jam detector says it jammed (within transient + measure), then
+// raise F_d by `dF` every `duration` tau, continuing from the jammed state,
+// until a stage flows: its last jam window has mean v_x above the jam
+// threshold. F_ramp is that stage's drive.
+struct RampStage {
+  double F_d = 0;
+  double mean_vx = 0;   // over the stage's last jam window [<R>/tau]
+  bool flowed = false;
+};
+struct RampResult {
+  bool jammed_first = false;  // the initial drive jammed
+  double t_jam = -1;          // [tau] when it did
+  double F_ramp = -1;         // first stage that flowed (-1: none up to F_max)
+  std::vector<RampStage> stages;
+};
+RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, const std::string& output,
+                    bool overwrite);
+
+// Least-squares line y = slope x + intercept with R^2 (Eigen).
+struct LineFit { double slope = 0, intercept = 0, r2 = 0; };
+LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y);
+
 }  // namespace foamjam
