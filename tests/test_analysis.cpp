@@ -426,3 +426,58 @@ TEST_CASE("the in-run spectrum equals one recomputed from the stored observable"
   for (std::size_t k = 0; k < stored.size(); ++k) CHECK(stored[k] == sp.power[k]);
   std::filesystem::remove(path);
 }
+
+TEST_CASE("flux conservation: int (Q1 - Q2) dt equals the change of area between the sections") {
+  // With slabs of half-width h around x'1 < x'2 and the weight phi(x') rising
+  // linearly across slab 1, 1 between, falling across slab 2, d/dt sum_i
+  // a_i phi(x'_i) = Q1 - Q2 exactly (a_i = pi R_i^2). So the time integral of
+  // the measured fluxes must equal the change of the weighted area, up to
+  // the Riemann sum over samples 0.1 tau apart.
+  Scene s = parse_scene_text(
+      R"({"seed": 4, "geometry": {"N": 300, "aspect": 3},
+          "forces": {"repulsion": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.6}},
+          "run": {"transient": 50, "measure": 100}, "output": {"frames_every": 5000},
+          "analysis": {"flux": {"x_prime": [0.2, 0.5, 0.8], "half_width": 0.1, "every": 10}}})",
+      "flux");
+  const std::string path = tmp_h5("fluxcons");
+  RunOptions o;
+  o.output = path;
+  o.overwrite = true;
+  run_scene(s, o);
+  const auto t = h5_read_doubles(path, "/analysis/flux/time");
+  const auto q = h5_read_doubles(path, "/analysis/flux/value");
+  const auto pos = h5_read_doubles(path, "/particles/bubbles/position/value");
+  const auto ft = h5_read_doubles(path, "/particles/bubbles/position/time");
+  const auto R = h5_read_doubles(path, "/particles/bubbles/radius");
+  const auto fixed = h5_read_doubles(path, "/particles/bubbles/fixed");
+  const std::size_t nt = t.size(), nb = R.size();
+  REQUIRE(nt == 1000);
+  REQUIRE(ft.size() == 4);  // t = 0, 50, 100, 150
+  const double Lx = s.Lx(), H = s.drive.H, h = 0.1;
+  auto weight = [&](double x, double c1, double c2) {
+    const double xp = (x - Lx * std::floor(x / Lx) - H) / (Lx - H);
+    if (xp < c1 - h || xp > c2 + h) return 0.0;
+    if (xp < c1 + h) return (xp - (c1 - h)) / (2 * h);
+    if (xp > c2 - h) return 1.0 - (xp - (c2 - h)) / (2 * h);
+    return 1.0;
+  };
+  auto M = [&](std::size_t frame, double c1, double c2) {
+    double m = 0;
+    for (std::size_t i = 0; i < nb; ++i)
+      if (fixed[i] == 0) m += M_PI * R[i] * R[i] * weight(pos[(frame * nb + i) * 2], c1, c2);
+    return m;
+  };
+  for (auto [a, b] : {std::pair<int, int>{0, 1}, {1, 2}, {0, 2}}) {
+    double integral = 0;
+    for (std::size_t k = 0; k < nt; ++k) integral += (q[std::size_t(a) * nt + k] - q[std::size_t(b) * nt + k]) * 0.1;
+    const double xs[3] = {0.2, 0.5, 0.8};
+    const double dM = M(3, xs[a], xs[b]) - M(1, xs[a], xs[b]);
+    // Total flux through a section over 100 tau is ~ 100 area units; the
+    // identity holds to the sampling error of the sum.
+    double through = 0;
+    for (std::size_t k = 0; k < nt; ++k) through += q[std::size_t(a) * nt + k] * 0.1;
+    INFO("sections " << a << "," << b << ": integral " << integral << ", area change " << dM << ", through " << through);
+    CHECK(std::abs(integral - dM) < 1e-3 * through);  // measured: 2e-4
+  }
+  std::filesystem::remove(path);
+}
