@@ -481,3 +481,20 @@ TEST_CASE("flux conservation: int (Q1 - Q2) dt equals the change of area between
   }
   std::filesystem::remove(path);
 }
+
+TEST_CASE("plug-profile fit recovers the parameters of a synthetic profile") {
+  const double Ly = 34.7, V = 0.8, A = 0.5, ell = 3.2;
+  std::vector<double> y, v;
+  for (int k = 0; k < 25; ++k) {
+    const double yy = (k + 0.5) * Ly / 25;
+    y.push_back(yy);
+    v.push_back(V - A * (std::exp(-yy / ell) + std::exp(-(Ly - yy) / ell)));
+  }
+  v[0] = std::nan("");  // an empty bin is skipped
+  const PlugFit f = fit_plug_profile(y, v, Ly);
+  REQUIRE(f.ok);
+  CHECK(f.V == doctest::Approx(V).epsilon(1e-6));
+  CHECK(f.A == doctest::Approx(A).epsilon(1e-5));
+  CHECK(f.ell == doctest::Approx(ell).epsilon(1e-5));
+  CHECK(f.r2 == doctest::Approx(1.0).epsilon(1e-9));
+}

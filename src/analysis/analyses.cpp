@@ -68,9 +68,21 @@ class VelocityProfile final : public Analysis {
     w.write_analysis(name(), "count", count_, {nb}, "bubble samples per bin");
     w.set_analysis_attr(name(), "centreline_vx", vc);
     w.set_analysis_attr(name(), "samples", double(samples_));
+    if (s_.fit) {
+      const PlugFit f = fit_plug_profile(y, vx, ch_.c.Ly);
+      std::vector<double> curve(nb);
+      for (std::size_t b = 0; b < nb; ++b)
+        curve[b] = f.V - f.A * (std::exp(-y[b] / f.ell) + std::exp(-(ch_.c.Ly - y[b]) / f.ell));
+      w.write_analysis(name(), "fit_vx", curve, {nb}, "<R>/tau");
+      w.set_analysis_attr(name(), "fit_form", "V - A (exp(-y/l) + exp(-(Ly - y)/l))");
+      w.set_analysis_attr(name(), "fit_V", f.V);
+      w.set_analysis_attr(name(), "fit_A", f.A);
+      w.set_analysis_attr(name(), "fit_l", f.ell);
+      w.set_analysis_attr(name(), "fit_r2", f.r2);
+    }
     std::ostringstream p;
     p << "{\"bins\": " << s_.bins << ", \"x_from\": " << s_.x_from << ", \"x_to\": " << s_.x_to
-      << ", \"every\": " << s_.every << "}";
+      << ", \"every\": " << s_.every << ", \"fit\": " << (s_.fit ? "true" : "false") << "}";
     w.set_analysis_attr(name(), "parameters", p.str());
   }
 

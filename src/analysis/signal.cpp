@@ -6,6 +6,7 @@
 
 #include <fftw3.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <mutex>
 
@@ -130,6 +131,52 @@ std::vector<double> autocorrelation_direct(const std::vector<double>& x, std::si
   const double c0 = c[0];
   for (auto& v : c) v = c0 > 0 ? v / c0 : 0.0;
   return c;
+}
+
+PlugFit fit_plug_profile(const std::vector<double>& y, const std::vector<double>& v, double Ly) {
+  std::vector<double> ys, vs;
+  for (std::size_t k = 0; k < y.size() && k < v.size(); ++k)
+    if (std::isfinite(v[k])) { ys.push_back(y[k]); vs.push_back(v[k]); }
+  PlugFit best;
+  const Eigen::Index n = Eigen::Index(ys.size());
+  if (n < 4) return best;
+  Eigen::VectorXd b(n);
+  for (Eigen::Index k = 0; k < n; ++k) b(k) = vs[std::size_t(k)];
+  const double ss_tot = (b.array() - b.mean()).square().sum();
+  // Residual for a given l, with the best (V, A).
+  auto solve = [&](double ell, double& V, double& A) {
+    Eigen::MatrixXd M(n, 2);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double yk = ys[std::size_t(k)];
+      M(k, 0) = 1.0;
+      M(k, 1) = -(std::exp(-yk / ell) + std::exp(-(Ly - yk) / ell));
+    }
+    const Eigen::Vector2d c = M.colPivHouseholderQr().solve(b);
+    V = c(0);
+    A = c(1);
+    return (M * c - b).squaredNorm();
+  };
+  double V, A;
+  double lbest = 0, rbest = 1e300;
+  const double lmin = Ly * 1e-3, lmax = Ly * 10;
+  for (int k = 0; k <= 200; ++k) {
+    const double ell = lmin * std::pow(lmax / lmin, k / 200.0);
+    const double r = solve(ell, V, A);
+    if (r < rbest) { rbest = r; lbest = ell; }
+  }
+  // Golden-section refinement in log l around the best grid point.
+  double a = std::log(lbest) - std::log(lmax / lmin) / 200.0, c = std::log(lbest) + std::log(lmax / lmin) / 200.0;
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int it = 0; it < 60; ++it) {
+    const double x1 = c - g * (c - a), x2 = a + g * (c - a);
+    if (solve(std::exp(x1), V, A) < solve(std::exp(x2), V, A)) c = x2;
+    else a = x1;
+  }
+  best.ell = std::exp(0.5 * (a + c));
+  const double r = solve(best.ell, best.V, best.A);
+  best.r2 = ss_tot > 0 ? 1.0 - r / ss_tot : 1.0;
+  best.ok = true;
+  return best;
 }
 
 double decay_time(const std::vector<double>& c, double dt) {

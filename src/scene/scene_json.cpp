@@ -294,12 +294,13 @@ Scene from_json(const json& j) {
     a.keys({"velocity_profile", "centreline", "flux", "spectrum", "contact_changes", "jam", "autocorrelation",
             "contact_network"});
     auto& an = s.analysis;
-    if (term(a, "velocity_profile", {"bins", "x_from", "x_to", "every"}, [&](Obj& o) {
+    if (term(a, "velocity_profile", {"bins", "x_from", "x_to", "every", "fit"}, [&](Obj& o) {
           an.velocity_profile.emplace();
           o.integer("bins", an.velocity_profile->bins);
           o.num("x_from", an.velocity_profile->x_from);
           o.num("x_to", an.velocity_profile->x_to);
           o.integer("every", an.velocity_profile->every);
+          o.boolean("fit", an.velocity_profile->fit);
         }) && !an.velocity_profile)
       an.velocity_profile.emplace();
     if (term(a, "centreline", {"x_prime", "half_width", "band", "every"}, [&](Obj& o) {
@@ -421,7 +422,8 @@ std::string scene_to_json(const Scene& s) {
   const auto& a = s.analysis;
   if (a.velocity_profile)
     an["velocity_profile"] = {{"bins", a.velocity_profile->bins}, {"x_from", a.velocity_profile->x_from},
-                              {"x_to", a.velocity_profile->x_to}, {"every", a.velocity_profile->every}};
+                              {"x_to", a.velocity_profile->x_to}, {"every", a.velocity_profile->every},
+                              {"fit", a.velocity_profile->fit}};
   if (a.centreline)
     an["centreline"] = {{"x_prime", a.centreline->x_prime}, {"half_width", a.centreline->half_width},
                         {"band", a.centreline->band}, {"every", a.centreline->every}};

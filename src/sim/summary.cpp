@@ -78,6 +78,11 @@ int analyze_file(const std::string& path) {
       std::printf("    centreline v_x %s; v_x/v_c:", h5_read_attr(path, g, "centreline_vx").c_str());
       for (std::size_t k = 0; k < y.size(); k += std::max<std::size_t>(1, y.size() / 9)) std::printf(" %.2f", v[k]);
       std::printf("\n");
+      const std::string l = h5_read_attr(path, g, "fit_l");
+      if (!l.empty())
+        std::printf("    plug fit V - A (e^{-y/l} + e^{-(Ly-y)/l}): V = %s, A = %s, l = %s, R^2 = %s\n",
+                    h5_read_attr(path, g, "fit_V").c_str(), h5_read_attr(path, g, "fit_A").c_str(), l.c_str(),
+                    h5_read_attr(path, g, "fit_r2").c_str());
     } else if (a == "spectrum") {
       const auto f = h5_read_doubles(path, g + "/frequency");
       const auto p = h5_read_doubles(path, g + "/power");

@@ -22,6 +22,7 @@ struct VelocityProfileSpec {  // time-averaged v_x(y), in y-bins across the chan
   long bins = 25;             // odd, so one bin sits on the centreline
   double x_from = 0.0, x_to = 1.0;  // x' range of bubbles included (default: all but the inlet)
   long every = 10;            // steps between samples
+  bool fit = false;           // fit the plug form V - A (e^{-y/l} + e^{-(Ly-y)/l})
 };
 
 struct CentrelineSpec {       // v_x on the centreline at several x', and its fluctuation

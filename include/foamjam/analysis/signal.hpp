@@ -34,4 +34,12 @@ std::vector<double> autocorrelation_direct(const std::vector<double>& x, std::si
 // 1/e; negative when it never does.
 double decay_time(const std::vector<double>& c, double dt);
 
+// Plug flow with exponential wall layers, the form used for foams in
+// channels: v(y) = V - A (exp(-y/l) + exp(-(Ly - y)/l))
+// (= V - 2 A exp(-Ly/(2l)) cosh((y - Ly/2)/l)). Least squares over the
+// finite points: linear in (V, A) for each l, l by a log scan refined by
+// golden-section search.
+struct PlugFit { double V = 0, A = 0, ell = 0, r2 = 0; bool ok = false; };
+PlugFit fit_plug_profile(const std::vector<double>& y, const std::vector<double>& v, double Ly);
+
 }  // namespace foamjam
