@@ -301,16 +301,21 @@ class Jam final : public Analysis {
   std::string name() const override { return "jam"; }
   void sample(long step, double t, const System& sys, const Energies*) override {
     if (step % s_.every || v_.jammed) return;
-    double sum = 0;
-    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) sum += sys.p.vx[i];
+    double sum = 0, flux = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+      sum += sys.p.vx[i];
+      flux += M_PI * sys.p.radius[i] * sys.p.radius[i] * sys.p.vx[i];
+    }
     const double m = sys.p.n_mobile ? sum / double(sys.p.n_mobile) : 0.0;
     time_.push_back(t);
     mean_vx_.push_back(m);
+    flux_.push_back(flux / c_.Lx);
     const std::size_t w = std::max<std::size_t>(1, std::size_t(std::lround(s_.window / (c_.dt * double(s_.every)))));
     if (t + 1e-9 < c_.transient + s_.window || mean_vx_.size() < w) return;
-    double acc = 0;
-    for (std::size_t k = mean_vx_.size() - w; k < mean_vx_.size(); ++k) acc += mean_vx_[k];
+    double acc = 0, accf = 0;
+    for (std::size_t k = mean_vx_.size() - w; k < mean_vx_.size(); ++k) { acc += mean_vx_[k]; accf += flux_[k]; }
     v_.last_mean_vx = acc / double(w);
+    v_.last_mean_flux = accf / double(w);
     if (v_.last_mean_vx < s_.threshold) {
       v_.jammed = true;
       v_.t_jam = t;
@@ -320,6 +325,7 @@ class Jam final : public Analysis {
   void write(H5mdWriter& w) const override {
     w.write_analysis(name(), "time", time_, {time_.size()}, "tau");
     w.write_analysis(name(), "mean_vx", mean_vx_, {mean_vx_.size()}, "<R>/tau");
+    w.write_analysis(name(), "flux", flux_, {flux_.size()}, "<R>^2/tau (sum pi R^2 v_x / Lx)");
     w.set_analysis_attr(name(), "jammed", v_.jammed ? 1.0 : 0.0);
     w.set_analysis_attr(name(), "t_jam", v_.t_jam);
     w.set_analysis_attr(name(), "last_window_mean_vx", v_.last_mean_vx);
@@ -333,7 +339,7 @@ class Jam final : public Analysis {
  private:
   JamSpec s_;
   AnalysisContext c_;
-  std::vector<double> time_, mean_vx_;
+  std::vector<double> time_, mean_vx_, flux_;
   JamVerdict v_;
 };
 

@@ -166,8 +166,8 @@ int main(int argc, char** argv) {
       if (!quiet) {
         std::printf("%s -> %s\n", scene_path.c_str(), output.c_str());
         for (const auto& p : r.probes)
-          std::printf("  F_d = %-10.6g %s  (mean v_x %.3g, %ld steps)\n", p.F_d, p.flowed ? "flows " : "jams  ",
-                      p.mean_vx, p.steps);
+          std::printf("  F_d = %-10.6g %s  (mean v_x %.3g, flux %.3g, %ld steps)\n", p.F_d, p.flowed ? "flows " : "jams  ",
+                      p.mean_vx, p.flux, p.steps);
         if (r.F_u > 0)
           std::printf("  F_d^u = %.6g, bracket [%.6g, %.6g]%s\n", r.F_u, r.lo, r.hi, r.bracketed ? "" : " (not converged)");
         else

@@ -85,6 +85,7 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d) {
   const JamVerdict v = jam_verdict(an);
   pr.flowed = !v.jammed;
   pr.mean_vx = v.last_mean_vx;
+  pr.flux = v.last_mean_flux;
   pr.t_jam = v.t_jam;
   pr.steps = std::min(step, total_steps);
   return pr;
@@ -114,15 +115,16 @@ UnjamResult run_unjam(const Scene& s, double rel_tol, const std::string& output,
     w.finish("failed", e.what());
     throw;
   }
-  std::vector<double> F, flowed, vx, tj, steps;
+  std::vector<double> F, flowed, vx, fx, tj, steps;
   for (const auto& p : r.probes) {
-    F.push_back(p.F_d); flowed.push_back(p.flowed ? 1 : 0); vx.push_back(p.mean_vx); tj.push_back(p.t_jam);
+    F.push_back(p.F_d); flowed.push_back(p.flowed ? 1 : 0); vx.push_back(p.mean_vx); fx.push_back(p.flux); tj.push_back(p.t_jam);
     steps.push_back(double(p.steps));
   }
   const std::size_t n = F.size();
   w.write_analysis("unjamming", "F_d", F, {n}, "1 (dimensionless drive)");
   w.write_analysis("unjamming", "flowed", flowed, {n}, "1 = flowed to the end, 0 = jammed");
   w.write_analysis("unjamming", "mean_vx", vx, {n}, "<R>/tau (last jam window)");
+  w.write_analysis("unjamming", "flux", fx, {n}, "<R>^2/tau (area flux, last jam window)");
   w.write_analysis("unjamming", "t_jam", tj, {n}, "tau (-1: flowed)");
   w.write_analysis("unjamming", "steps", steps, {n}, "steps run");
   w.set_analysis_attr("unjamming", "F_u", r.F_u);

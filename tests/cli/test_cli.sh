@@ -76,6 +76,10 @@ cat > "$W/an.json" <<'JSON'
               "autocorrelation": {"max_lag": 5}, "contact_network": {}}}
 JSON
 "$FJ" run "$W/an.json" -o "$W/an.h5" -q || bad "analysis run"
+"$FJ" run "$W/an.json" -o "$W/an2.h5" -q --threads 2 || bad "analysis run, 2 threads"
+"$FJ" run "$W/an.json" -o "$W/an1.h5" -q --threads 1 || bad "analysis run, 1 thread"
+if h5diff --exclude-path /run_info "$W/an1.h5" "$W/an2.h5" >/dev/null; then ok "analyses identical at 1 and 2 threads"
+else bad "analyses differ between 1 and 2 threads: $(h5diff --exclude-path /run_info "$W/an1.h5" "$W/an2.h5" | head -3)"; fi
 out=$("$FJ" analyze "$W/an.h5" 2>&1); rc=$?
 n=$(grep -c '^  analysis ' <<<"$out")
 [ $rc -eq 0 ] && [ "$n" -eq 8 ] && grep -q 'complete' <<<"$out" && ok "analyze shows 8 analyses" || bad "analyze: $rc $n $out"

@@ -107,6 +107,7 @@ struct JamVerdict {
   bool jammed = false;
   double t_jam = -1;        // [tau] end of the first window below threshold
   double last_mean_vx = 0;  // mean v_x over the last full window
+  double last_mean_flux = 0;  // area flux sum pi R^2 v_x / Lx over the last full window [<R>^2/tau]
 };
 // The verdict of the jam analysis among `analyses` (jammed = false if none).
 JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses);

@@ -18,6 +18,7 @@ struct Probe {
   double F_d = 0;
   bool flowed = false;
   double mean_vx = 0;   // mean v_x over the last jam window [<R>/tau]
+  double flux = 0;      // area flux sum pi R^2 v_x / Lx over the last jam window [<R>^2/tau]
   double t_jam = -1;    // [tau], -1 if it flowed
   long steps = 0;
 };
