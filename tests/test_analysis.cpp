@@ -103,6 +103,16 @@ std::string tmp_h5(const std::string& tag) {
   return (std::filesystem::temp_directory_path() / ("foamjam_test_" + tag + ".h5")).string();
 }
 
+// Writes the analyses' results to a temporary file; returns its path.
+std::string write_tmp(const std::string& tag, const std::vector<std::unique_ptr<Analysis>>& an, const System& sys,
+                      double Lx, double Ly) {
+  const std::string path = tmp_h5(tag);
+  H5mdWriter w(path, true, Lx, Ly, sys.p, "{}");
+  for (const auto& a : an) a->write(w);
+  w.finish("complete");
+  return path;
+}
+
 }  // namespace
 
 TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
@@ -116,12 +126,7 @@ TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
   auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
   for (long step = 1; step <= 3; ++step)
     for (auto& a : an) a->sample(step, step * 0.01, f.sys, nullptr);
-  const std::string path = tmp_h5("profile");
-  {
-    H5mdWriter w(path, true, 60, 20, f.sys.p, "{}");
-    for (auto& a : an) a->write(w);
-    w.finish("complete");
-  }
+  const std::string path = write_tmp("profile", an, f.sys, 60, 20);
   const auto y = h5_read_doubles(path, "/analysis/velocity_profile/y");
   const auto v = h5_read_doubles(path, "/analysis/velocity_profile/vx");
   const auto n = h5_read_doubles(path, "/analysis/velocity_profile/count");
@@ -148,12 +153,7 @@ TEST_CASE("flux of a plug: phi_line Ly U at every section") {
   spec.flux->every = 1;
   auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
   an[0]->sample(1, 0.01, f.sys, nullptr);
-  const std::string path = tmp_h5("flux");
-  {
-    H5mdWriter w(path, true, 60, 20, f.sys.p, "{}");
-    an[0]->write(w);
-    w.finish("complete");
-  }
+  const std::string path = write_tmp("flux", an, f.sys, 60, 20);
   const auto m = h5_read_doubles(path, "/analysis/flux/mean");
   // Slab |x' - x'_k| <= 0.05 is 5.4 long in x and holds 5 or 6 grid columns
   // depending on where it falls; compute the expectation from the grid.
@@ -268,12 +268,7 @@ TEST_CASE("contact changes: hand-built states with known broken and formed conta
   move(2, 13.5);   // C touches B (distance 1.7)
   an[0]->sample(2, 0.02, sys, nullptr);
   an[0]->sample(3, 0.03, sys, nullptr);
-  const std::string path = tmp_h5("contacts");
-  {
-    H5mdWriter w(path, true, 40, 20, sys.p, "{}");
-    an[0]->write(w);
-    w.finish("complete");
-  }
+  const std::string path = write_tmp("contacts", an, sys, 40, 20);
   const auto br = h5_read_doubles(path, "/analysis/contact_changes/broken");
   const auto fo = h5_read_doubles(path, "/analysis/contact_changes/formed");
   const auto nc = h5_read_doubles(path, "/analysis/contact_changes/contacts");
@@ -323,12 +318,7 @@ TEST_CASE("velocity autocorrelation of prescribed oscillating bubbles is cos(ome
     }
     an[0]->sample(k, t, sys, nullptr);
   }
-  const std::string path = tmp_h5("acf");
-  {
-    H5mdWriter wr(path, true, 80, 10, sys.p, "{}");
-    an[0]->write(wr);
-    wr.finish("complete");
-  }
+  const std::string path = write_tmp("acf", an, sys, 80, 10);
   const auto lag = h5_read_doubles(path, "/analysis/autocorrelation/lag");
   const auto C = h5_read_doubles(path, "/analysis/autocorrelation/C");
   REQUIRE(C.size() == 51);
@@ -351,12 +341,7 @@ TEST_CASE("contact network snapshot: pairs above 5 % overlap, by id, with minimu
   auto an = build_analyses(spec, AnalysisContext{40, 20, 4, 0.01, 10});
   an[0]->sample(40, 0.4, sys, nullptr);  // before the requested time: nothing
   an[0]->sample(50, 0.5, sys, nullptr);
-  const std::string path = tmp_h5("network");
-  {
-    H5mdWriter w(path, true, 40, 20, sys.p, "{}");
-    an[0]->write(w);
-    w.finish("complete");
-  }
+  const std::string path = write_tmp("network", an, sys, 40, 20);
   const auto i = h5_read_doubles(path, "/analysis/contact_network/i");
   const auto j = h5_read_doubles(path, "/analysis/contact_network/j");
   const auto d = h5_read_doubles(path, "/analysis/contact_network/delta");

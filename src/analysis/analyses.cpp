@@ -235,16 +235,11 @@ class ContactChanges final : public Analysis {
     if (step % s_.every) return;
     cur_.clear();
     const auto& p = sys.p;
-    const auto* pi = sys.nl.pair_i();
-    const auto* pj = sys.nl.pair_j();
-    for (std::size_t q = 0; q < sys.nl.pairs(); ++q) {
-      const std::uint32_t i = pi[q], j = pj[q];
-      const double dx = sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
-      const double Rs = p.radius[i] + p.radius[j];
-      if (dx * dx + dy * dy >= Rs * Rs) continue;
+    sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double, double delta, double) {
+      if (!(delta > 0)) return;
       const std::uint64_t a = p.id[i], b = p.id[j];
       cur_.push_back(a < b ? (a << 32 | b) : (b << 32 | a));
-    }
+    });
     std::sort(cur_.begin(), cur_.end());
     if (have_prev_) {
       long broken = 0, formed = 0;
@@ -452,16 +447,10 @@ class ContactNetwork final : public Analysis {
     const auto& p = sys.p;
     if (offset_.empty()) offset_.push_back(0);
     time_.push_back(t);
-    const auto* pi = sys.nl.pair_i();
-    const auto* pj = sys.nl.pair_j();
     struct Row { std::uint32_t a, b; double d, r, s[4]; };
     std::vector<Row> rows;
-    for (std::size_t q = 0; q < sys.nl.pairs(); ++q) {
-      const std::uint32_t i = pi[q], j = pj[q];
-      const double dx = sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
-      const double Rs = p.radius[i] + p.radius[j];
-      const double delta = Rs - std::sqrt(dx * dx + dy * dy);
-      if (!(delta > s_.min_overlap * Rs)) continue;
+    sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double dx, double dy, double, double delta, double Rs) {
+      if (!(delta > s_.min_overlap * Rs)) return;
       // The lower id first, at its position in the box; the other end by
       // the minimum image from it.
       const bool flip = p.id[i] > p.id[j];
@@ -469,7 +458,7 @@ class ContactNetwork final : public Analysis {
       const double sx = flip ? -dx : dx, sy = flip ? -dy : dy;
       const double xa = sys.box.wrap_x(p.x[a]);
       rows.push_back(Row{p.id[a], p.id[flip ? i : j], delta, delta / Rs, {xa, p.y[a], xa - sx, p.y[a] - sy}});
-    }
+    });
     // Ordered by id pair: the file does not depend on memory order.
     std::sort(rows.begin(), rows.end(), [](const Row& u, const Row& v) { return u.a != v.a ? u.a < v.a : u.b < v.b; });
     for (const Row& r : rows) {

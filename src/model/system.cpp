@@ -51,21 +51,6 @@ Particles from_list(const BubbleList& b) {
   return p;
 }
 
-// Every listed pair (i, j) once, serially in a fixed order, with its
-// geometry: f(i, j, d, delta, Rs). Used by the stability estimates.
-template <class F>
-void for_each_pair(const System& s, F&& f) {
-  const auto& p = s.p;
-  const auto* pi = s.nl.pair_i();
-  const auto* pj = s.nl.pair_j();
-  for (std::size_t q = 0; q < s.nl.pairs(); ++q) {
-    const std::uint32_t i = pi[q], j = pj[q];
-    const double dx = s.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
-    const double d = std::sqrt(dx * dx + dy * dy);
-    f(i, j, d, p.radius[i] + p.radius[j] - d, p.radius[i] + p.radius[j]);
-  }
-}
-
 double viscous_coefficient(const ForceParams& fp, double delta) {
   if ((fp.mask & kViscous) && delta > 0) return fp.viscous.b;
   if ((fp.mask & kViscousExtended) && fp.viscous_extended.active(delta))
@@ -166,7 +151,7 @@ double System::damping_lambda_max(int iterations) const {
   const auto& fp = ff.params();
   struct Link { std::uint32_t i, j; double g; };
   std::vector<Link> links;
-  for_each_pair(*this, [&](std::uint32_t i, std::uint32_t j, double, double delta, double) {
+  for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double, double delta, double) {
     const double g = viscous_coefficient(fp, delta);
     if (g > 0) links.push_back({i, j, g});
   });
@@ -194,7 +179,7 @@ double System::damping_lambda_max(int iterations) const {
 double System::stiffness_bound() const {
   const auto& fp = ff.params();
   std::vector<double> acc(p.size(), 0.0);
-  for_each_pair(*this, [&](std::uint32_t i, std::uint32_t j, double d, double delta, double Rs) {
+  for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double d, double delta, double Rs) {
     double k = 0, fn = 0;
     if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
     if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {

@@ -2,6 +2,7 @@
 // One realisation's state and the machinery that evaluates it: bubbles, box,
 // force field, neighbour list. Built from a scene once (build_system); the
 // step context (ForceParams) is derived here and never sees JSON.
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -52,6 +53,22 @@ class System {
   // Bytes held by the state, force field and neighbour list.
   std::size_t bytes() const;
   double stiffness_bound() const;
+
+  // Every listed pair once, serially in list order, with its geometry:
+  // f(i, j, dx, dy, d, delta, Rs), (dx, dy) = wrapped r_i - r_j. For
+  // measurements and estimates, not for the force loop.
+  template <class F>
+  void for_each_listed_pair(F&& f) const {
+    const auto* pi = nl.pair_i();
+    const auto* pj = nl.pair_j();
+    for (std::size_t q = 0; q < nl.pairs(); ++q) {
+      const std::uint32_t i = pi[q], j = pj[q];
+      const double dx = box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double d = std::sqrt(dx * dx + dy * dy);
+      const double Rs = p.radius[i] + p.radius[j];
+      f(i, j, dx, dy, d, Rs - d, Rs);
+    }
+  }
 
   // Mobile bubble with the lowest id that is non-finite, escaped or too
   // fast; -1 if none. Fills `what`.
