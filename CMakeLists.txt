@@ -41,6 +41,9 @@ add_library(foamjam_core STATIC
   src/sim/run.cpp
   src/sim/unjam.cpp
   src/sim/summary.cpp
+  src/scene/sweep_json.cpp
+  src/sweep/sweep.cpp
+  src/core/interrupt.cpp
   src/analysis/signal.cpp
   src/analysis/analyses.cpp
 )

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Set up (packages, build) and run the main job: the paper's scene into
-# out/paper.h5, then print where the output is.
+# Set up (packages, build) and run the main job: the quick sweep
+# (sweeps/quick.json: 63 realisations over alpha, F_d and seed) into
+# out/quick.h5 and out/quick.csv, printing its summary table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 mkdir -p out
-./build/foamjam run sweeps/scenes/paper.json -o out/paper.h5 --force "$@"
-echo "output: out/paper.h5 (H5MD; list it with: h5ls -r out/paper.h5)"
+./build/foamjam sweep sweeps/quick.json -o out/quick.h5 --force "$@"
+echo "output: out/quick.h5 (every job under /jobs/job_NNNNN), summary out/quick.csv"

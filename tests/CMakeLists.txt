@@ -21,3 +21,6 @@ foreach(nt 1 2)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(cli_threads${nt} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=${nt}")
 endforeach()
+
+# Sweep runner (expansion, validation, thread identity, kill and resume).
+add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_sweep.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})

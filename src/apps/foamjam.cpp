@@ -12,6 +12,8 @@
 #include "foamjam/sim/run.hpp"
 #include "foamjam/sim/unjam.hpp"
 #include "foamjam/sim/summary.hpp"
+#include "foamjam/sweep/sweep.hpp"
+#include "foamjam/core/interrupt.hpp"
 
 namespace fs = std::filesystem;
 using namespace foamjam;
@@ -102,6 +104,20 @@ int main(int argc, char** argv) {
   rmp->add_flag("-q,--quiet", quiet, "no summary");
   add_threads(rmp);
 
+  std::string sweep_path;
+  bool dry_run = false, resume = false;
+  int threads_per_job = 0;
+  CLI::App* swp = app.add_subcommand("sweep", "Run a sweep (many realisations) into one HDF5 file and a CSV summary");
+  swp->add_option("sweep", sweep_path, "sweep JSON file")->required();
+  swp->add_option("-o,--output", output, "output HDF5 file (job files go to OUTPUT.jobs/, the summary to OUTPUT's .csv)");
+  swp->add_flag("--dry-run", dry_run, "list the expanded jobs and their estimated cost; run nothing");
+  swp->add_flag("--resume", resume, "finish an interrupted sweep: run only jobs without a finished file");
+  swp->add_flag("--force", force, "discard an existing output and its job files");
+  swp->add_option("--threads-per-job", threads_per_job, "threads inside each job (default: 1 below 2e4 bubbles, else all)")
+      ->check(CLI::Range(1, 4096));
+  swp->add_flag("-q,--quiet", quiet, "no progress lines and no summary");
+  add_threads(swp);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -183,6 +199,52 @@ int main(int argc, char** argv) {
         return recompute_spectrum(analyze_paths[0], spectrum_of, spectrum_window, spectrum_csv);
       }
       return analyze_files(analyze_paths);
+    }
+    if (*swp) {
+      Sweep sw = load_sweep_file(sweep_path);
+      if (dry_run) {
+        double total = 0;
+        std::printf("%s: %zu %s jobs\n", sweep_path.c_str(), sw.jobs.size(), sw.kind.c_str());
+        for (const auto& j : sw.jobs) {
+          std::printf("  %s", j.name.c_str());
+          for (const auto& [f, v] : j.axes) std::printf("  %s=%s", f.c_str(), v.c_str());
+          std::printf("  (%.3g bubble-steps)\n", job_cost(j));
+          total += job_cost(j);
+        }
+        const int t = threads > 0 ? threads : omp_get_max_threads();
+        std::printf("estimated cost: %.3g bubble-steps%s; about %.0f s on %d threads at 2e7 bubble-steps/s per thread\n",
+                    total, sw.kind == "run" ? "" : " per probe or stage (unjam and ramp jobs run several)",
+                    total / (2e7 * t), t);
+        return 0;
+      }
+      if (output.empty()) throw InputError("-o/--output", "nothing", "a sweep needs an output file");
+      const fs::path op(output);
+      const fs::path dir = op.has_parent_path() ? op.parent_path() : fs::path(".");
+      if (!fs::is_directory(dir))
+        throw InputError("-o/--output", "\"" + output + "\"", "its directory " + dir.string() + " does not exist");
+      install_interrupt_handlers();
+      SweepOptions o;
+      o.output = output;
+      o.resume = resume;
+      o.force = force;
+      o.threads = threads;
+      o.threads_per_job = threads_per_job;
+      o.progress = !quiet && isatty(STDERR_FILENO);
+      o.log = !quiet;
+      try {
+        SweepReport r = run_sweep(sw, o);
+        if (!quiet) {
+          std::printf("%s -> %s (summary %s)\n", sweep_path.c_str(), output.c_str(),
+                      (fs::path(output).parent_path() / (fs::path(output).stem().string() + ".csv")).string().c_str());
+          std::printf("  %ld jobs: %ld run now, %ld finished before, %ld failed; %.1f s\n", r.total, r.ran, r.skipped,
+                      r.failed, r.seconds);
+        }
+        if (!quiet) analyze_files({output});
+        return r.failed > 0 ? 3 : 0;
+      } catch (const Interrupted& e) {
+        std::cerr << "foamjam: sweep stopped: " << e.what() << "\n";
+        return 130;
+      }
     }
     if (*rmp) {
       Scene s = load_scene_file(scene_path);

@@ -10,11 +10,18 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <mutex>
 
 #include "foamjam/core/error.hpp"
 
 namespace foamjam {
 namespace {
+
+std::recursive_mutex& h5_mutex() {
+  static std::recursive_mutex m;
+  return m;
+}
+#define FOAMJAM_H5_LOCK std::lock_guard<std::recursive_mutex> h5_guard_(h5_mutex())
 
 void check(herr_t r, const char* what) {
   if (r < 0) throw RunError(std::string("HDF5 error: ") + what);
@@ -160,6 +167,7 @@ struct H5mdWriter::Impl {
 H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, double Ly, const Particles& p,
                        const std::string& scene_json)
     : impl_(std::make_unique<Impl>()) {
+  FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
@@ -231,6 +239,7 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
 }
 
 H5mdWriter::~H5mdWriter() {
+  FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   if (m.file < 0) return;
   try { m.flush_observables(); } catch (...) {}
@@ -241,6 +250,7 @@ H5mdWriter::~H5mdWriter() {
 }
 
 void H5mdWriter::write_frame(long step, double time, const Particles& p) {
+  FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   m.buf.assign(2 * m.n, 0.0);
   const long long st = step;
@@ -256,6 +266,7 @@ void H5mdWriter::write_frame(long step, double time, const Particles& p) {
 }
 
 void H5mdWriter::declare_observables(const std::vector<std::string>& names) {
+  FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   m.obs_names = names;
   m.obs.resize(names.size());
@@ -265,6 +276,7 @@ void H5mdWriter::declare_observables(const std::vector<std::string>& names) {
 }
 
 void H5mdWriter::append_observables(long step, double time, const std::vector<double>& values) {
+  FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   m.obs_step.push_back(step);
   m.obs_time.push_back(time);
@@ -272,11 +284,18 @@ void H5mdWriter::append_observables(long step, double time, const std::vector<do
   if (m.obs_step.size() >= 4096) m.flush_observables();
 }
 
-void H5mdWriter::set_parameter(const std::string& name, double value) { attr_double(impl_->parameters, name.c_str(), value); }
+void H5mdWriter::set_parameter(const std::string& name, double value) {
+  FOAMJAM_H5_LOCK;
+  attr_double(impl_->parameters, name.c_str(), value);
+}
 void H5mdWriter::set_parameter(const std::string& name, const std::string& value) {
+  FOAMJAM_H5_LOCK;
   attr_string(impl_->parameters, name.c_str(), value);
 }
-void H5mdWriter::set_run_info(const std::string& name, double value) { attr_double(impl_->run_info, name.c_str(), value); }
+void H5mdWriter::set_run_info(const std::string& name, double value) {
+  FOAMJAM_H5_LOCK;
+  attr_double(impl_->run_info, name.c_str(), value);
+}
 
 namespace {
 hid_t analysis_group(hid_t file, const std::string& analysis) {
@@ -290,6 +309,7 @@ hid_t analysis_group(hid_t file, const std::string& analysis) {
 void H5mdWriter::write_analysis(const std::string& analysis, const std::string& dataset,
                                 const std::vector<double>& data, const std::vector<std::size_t>& dims,
                                 const std::string& units) {
+  FOAMJAM_H5_LOCK;
   hid_t g = analysis_group(impl_->file, analysis);
   std::vector<hsize_t> d(dims.begin(), dims.end());
   hid_t sp = H5Screate_simple(int(d.size()), d.data(), nullptr);
@@ -303,23 +323,27 @@ void H5mdWriter::write_analysis(const std::string& analysis, const std::string& 
 }
 
 void H5mdWriter::set_analysis_attr(const std::string& analysis, const std::string& name, const std::string& value) {
+  FOAMJAM_H5_LOCK;
   hid_t g = analysis_group(impl_->file, analysis);
   attr_string(g, name.c_str(), value);
   H5Gclose(g);
 }
 
 void H5mdWriter::set_analysis_attr(const std::string& analysis, const std::string& name, double value) {
+  FOAMJAM_H5_LOCK;
   hid_t g = analysis_group(impl_->file, analysis);
   attr_double(g, name.c_str(), value);
   H5Gclose(g);
 }
 
 void H5mdWriter::flush() {
+  FOAMJAM_H5_LOCK;
   impl_->flush_observables();
   check(H5Fflush(impl_->file, H5F_SCOPE_GLOBAL), "flush");
 }
 
 void H5mdWriter::finish(const std::string& status, const std::string& error) {
+  FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   m.flush_observables();
   attr_string(m.file, "foamjam_status", status);
@@ -340,6 +364,7 @@ struct File {
 }  // namespace
 
 std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset) {
+  FOAMJAM_H5_LOCK;
   File f(path);
   hid_t ds = H5Dopen2(f.id, dataset.c_str(), H5P_DEFAULT);
   if (ds < 0) throw InputError("dataset", dataset, "not found in " + path);
@@ -353,6 +378,7 @@ std::vector<double> h5_read_doubles(const std::string& path, const std::string& 
 }
 
 std::string h5_read_string(const std::string& path, const std::string& dataset) {
+  FOAMJAM_H5_LOCK;
   File f(path);
   hid_t ds = H5Dopen2(f.id, dataset.c_str(), H5P_DEFAULT);
   if (ds < 0) throw InputError("dataset", dataset, "not found in " + path);
@@ -366,10 +392,12 @@ std::string h5_read_string(const std::string& path, const std::string& dataset) 
 }
 
 std::string h5_read_root_attr(const std::string& path, const std::string& name) {
+  FOAMJAM_H5_LOCK;
   return h5_read_attr(path, "/", name);
 }
 
 bool h5_exists(const std::string& path, const std::string& object) {
+  FOAMJAM_H5_LOCK;
   File f(path);
   // Check each prefix: H5Lexists fails on a missing intermediate group.
   std::string cur;
@@ -385,6 +413,7 @@ bool h5_exists(const std::string& path, const std::string& object) {
 }
 
 std::vector<std::string> h5_list(const std::string& path, const std::string& group_path) {
+  FOAMJAM_H5_LOCK;
   std::vector<std::string> out;
   if (!h5_exists(path, group_path)) return out;
   File f(path);
@@ -402,6 +431,7 @@ std::vector<std::string> h5_list(const std::string& path, const std::string& gro
 }
 
 std::string h5_read_attr(const std::string& path, const std::string& object, const std::string& name) {
+  FOAMJAM_H5_LOCK;
   File f(path);
   if (object != "/" && !h5_exists(path, object)) return "";
   hid_t o = H5Oopen(f.id, object.c_str(), H5P_DEFAULT);
@@ -426,5 +456,62 @@ std::string h5_read_attr(const std::string& path, const std::string& object, con
   return s;
 }
 
+
+void h5_write_failed(const std::string& path, const std::string& scene_json, const std::string& error) {
+  FOAMJAM_H5_LOCK;
+  hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw RunError("cannot create " + path);
+  attr_string(f, "foamjam_status", "failed");
+  attr_string(f, "foamjam_error", error);
+  hid_t g = group(f, "parameters");
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, std::max<size_t>(1, scene_json.size()));
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t ds = H5Dcreate2(g, "scene", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, scene_json.c_str());
+  H5Dclose(ds); H5Sclose(sp); H5Tclose(t); H5Gclose(g);
+  H5Fclose(f);
+}
+
+void h5_merge_jobs(const std::string& out, const std::string& sweep_text, const std::string& summary_csv,
+                   const std::string& status, const std::vector<MergeJob>& jobs) {
+  FOAMJAM_H5_LOCK;
+  hid_t f = H5Fcreate(out.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
+  attr_string(f, "foamjam_status", status);
+  attr_string(f, "foamjam_kind", "sweep");
+  hid_t sw = group(f, "sweep");
+  attr_string(sw, "sweep", sweep_text);
+  attr_string(sw, "summary_csv", summary_csv);
+  H5Gclose(sw);
+  hid_t js = group(f, "jobs");
+  for (const auto& j : jobs) {
+    hid_t src = H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (src < 0) throw RunError("cannot read job file " + j.file);
+    hid_t dst = group(js, j.name.c_str());
+    H5G_info_t info;
+    H5Gget_info(src, &info);
+    for (hsize_t k = 0; k < info.nlinks; ++k) {
+      char name[256] = {0};
+      H5Lget_name_by_idx(src, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+      check(H5Ocopy(src, name, dst, name, H5P_DEFAULT, H5P_DEFAULT), name);
+    }
+    for (const char* a : {"foamjam_status", "foamjam_error"}) {
+      if (H5Aexists(src, a) <= 0) continue;
+      hid_t at = H5Aopen(src, a, H5P_DEFAULT);
+      hid_t t = H5Aget_type(at);
+      std::string v(H5Tget_size(t), '\0');
+      H5Aread(at, t, v.data());
+      H5Tclose(t); H5Aclose(at);
+      v.resize(std::strlen(v.c_str()));
+      attr_string(dst, a, v);
+    }
+    attr_string(dst, "axes", j.axes_json);
+    H5Gclose(dst);
+    H5Fclose(src);
+  }
+  H5Gclose(js);
+  H5Fclose(f);
+}
 
 }  // namespace foamjam

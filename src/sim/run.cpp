@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
 
 namespace foamjam {
@@ -149,6 +150,12 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     if (frame || stop) {
       w.write_frame(step, step * dt, sys.p);
       w.flush();
+    }
+    if ((step & 255) == 0 && interrupted()) {
+      const std::string m = "interrupted at step " + std::to_string(step) + " (SIGINT or SIGTERM)";
+      write_analyses();
+      w.finish("failed", m);
+      throw Interrupted(m);
     }
     if (opt.progress && (step & 255) == 0 && seconds_since(last_report) > 0.5) {
       last_report = Clock::now();

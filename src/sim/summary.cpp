@@ -12,6 +12,7 @@
 #include "foamjam/scene/scene.hpp"
 #include "foamjam/sim/unjam.hpp"
 #include <map>
+#include <sstream>
 
 namespace foamjam {
 namespace {
@@ -123,55 +124,115 @@ int analyze_file(const std::string& path) {
   return 0;
 }
 
-int analyze_files(const std::vector<std::string>& paths) {
-  struct U { double alpha; unsigned long long seed; double F_u; };
+namespace {
+
+struct Across {
+  struct U { double alpha; double F_u; };
   struct Rn { double alpha, F_d, v, fl; };
   std::vector<U> unj;
   std::vector<Rn> runs;
-  for (const auto& path : paths) {
-    analyze_file(path);
-    const Scene s = parse_scene_text(h5_read_string(path, "/parameters/scene"), path);
+  // One run's results: the file's root (prefix "") or a sweep job's group.
+  void collect(const std::string& path, const std::string& prefix) {
+    if (!h5_exists(path, prefix + "/parameters/scene")) return;
+    const Scene s = parse_scene_text(h5_read_string(path, prefix + "/parameters/scene"), path);
     const double alpha = s.attraction.on ? s.attraction.alpha : 0.0;
-    if (h5_exists(path, "/analysis/unjamming")) {
-      const double F = std::stod(h5_read_attr(path, "/analysis/unjamming", "F_u"));
-      if (F > 0) unj.push_back({alpha, (unsigned long long)s.seed, F});
+    if (h5_exists(path, prefix + "/analysis/unjamming")) {
+      const std::string F = h5_read_attr(path, prefix + "/analysis/unjamming", "F_u");
+      if (!F.empty() && std::stod(F) > 0) unj.push_back({alpha, std::stod(F)});
     }
-    if (h5_exists(path, "/analysis/centreline/mean") && s.drive.on) {
-      const auto m = h5_read_doubles(path, "/analysis/centreline/mean");
-      const auto f = h5_read_doubles(path, "/analysis/centreline/fluctuation");
+    if (h5_exists(path, prefix + "/analysis/centreline/mean") && s.drive.on) {
+      const auto m = h5_read_doubles(path, prefix + "/analysis/centreline/mean");
+      const auto f = h5_read_doubles(path, prefix + "/analysis/centreline/fluctuation");
       runs.push_back({alpha, s.drive.F_d, m[m.size() / 2], f[f.size() / 2]});
     }
   }
-  if (paths.size() < 2) return 0;
-  std::map<double, std::vector<double>> by_alpha;
-  for (const auto& u : unj) by_alpha[u.alpha].push_back(u.F_u);
-  if (!by_alpha.empty()) {
-    std::printf("across runs: unjamming force against alpha\n  %8s %6s %12s %10s\n", "alpha", "seeds", "mean F_d^u", "spread");
-    std::vector<double> xs, ys;
-    for (const auto& [a, v] : by_alpha) {
-      double m = 0, lo = v[0], hi = v[0];
-      for (double x : v) { m += x; lo = std::min(lo, x); hi = std::max(hi, x); }
-      m /= double(v.size());
-      std::printf("  %8g %6zu %12.6g %9.2f%%\n", a, v.size(), m, 100 * (hi - lo) / m);
-      for (double x : v) { xs.push_back(a); ys.push_back(x); }
+  void print() const {
+    std::map<double, std::vector<double>> by_alpha;
+    for (const auto& u : unj) by_alpha[u.alpha].push_back(u.F_u);
+    if (!by_alpha.empty()) {
+      std::printf("across runs: unjamming force against alpha\n  %8s %6s %12s %10s\n", "alpha", "seeds", "mean F_d^u", "spread");
+      std::vector<double> xs, ys;
+      for (const auto& [a, v] : by_alpha) {
+        double m = 0, lo = v[0], hi = v[0];
+        for (double x : v) { m += x; lo = std::min(lo, x); hi = std::max(hi, x); }
+        m /= double(v.size());
+        std::printf("  %8g %6zu %12.6g %9.2f%%\n", a, v.size(), m, 100 * (hi - lo) / m);
+        for (double x : v) { xs.push_back(a); ys.push_back(x); }
+      }
+      if (by_alpha.size() >= 2) {
+        const LineFit f = fit_line(xs, ys);
+        std::printf("  fit: F_d^u = %.6g alpha + %.6g  (R^2 = %.4f, %zu runs)\n", f.slope, f.intercept, f.r2, xs.size());
+      }
     }
-    if (by_alpha.size() >= 2) {
-      const LineFit f = fit_line(xs, ys);
-      std::printf("  fit: F_d^u = %.6g alpha + %.6g  (R^2 = %.4f, %zu runs)\n", f.slope, f.intercept, f.r2, xs.size());
+    if (!runs.empty() && !by_alpha.empty()) {
+      std::printf("across runs: centreline velocity (middle x') against F_d / F_d^u\n  %8s %8s %10s %12s %10s\n", "alpha",
+                  "F_d", "F_d/F_d^u", "v_centre", "std/mean");
+      for (const auto& r : runs) {
+        auto it = by_alpha.find(r.alpha);
+        if (it == by_alpha.end()) continue;
+        double m = 0;
+        for (double x : it->second) m += x;
+        m /= double(it->second.size());
+        std::printf("  %8g %8g %10.4g %12.6g %10.4g\n", r.alpha, r.F_d, r.F_d / m, r.v, r.fl);
+      }
     }
   }
-  if (!runs.empty() && !by_alpha.empty()) {
-    std::printf("across runs: centreline velocity (middle x') against F_d / F_d^u\n  %8s %8s %10s %12s %10s\n", "alpha",
-                "F_d", "F_d/F_d^u", "v_centre", "std/mean");
-    for (const auto& r : runs) {
-      auto it = by_alpha.find(r.alpha);
-      if (it == by_alpha.end()) continue;
-      double m = 0;
-      for (double x : it->second) m += x;
-      m /= double(it->second.size());
-      std::printf("  %8g %8g %10.4g %12.6g %10.4g\n", r.alpha, r.F_d, r.F_d / m, r.v, r.fl);
+};
+
+// A sweep file: status, the summary table, the across-run analyses.
+int analyze_sweep(const std::string& path, Across& acc) {
+  std::printf("%s: sweep, %s\n", path.c_str(), h5_read_root_attr(path, "foamjam_status").c_str());
+  const std::string table = h5_read_attr(path, "/sweep", "summary_csv");
+  // The CSV as aligned columns.
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(table);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    bool q = false;
+    for (char c : line) {
+      if (c == '"') q = !q;
+      else if (c == ',' && !q) { cells.push_back(cell); cell.clear(); }
+      else cell += c;
     }
+    cells.push_back(cell);
+    if (cells.size() > 1) cells.pop_back();  // the error column: printed below
+    rows.push_back(cells);
   }
+  std::vector<std::size_t> w;
+  for (const auto& r : rows)
+    for (std::size_t k = 0; k < r.size(); ++k) {
+      if (w.size() <= k) w.push_back(0);
+      w[k] = std::max(w[k], std::min<std::size_t>(r[k].size(), 14));
+    }
+  for (const auto& r : rows) {
+    std::printf(" ");
+    for (std::size_t k = 0; k < r.size(); ++k) std::printf(" %-*s", int(w[k]), r[k].substr(0, 14).c_str());
+    std::printf("\n");
+  }
+  for (const auto& j : h5_list(path, "/jobs")) {
+    const std::string err = h5_read_attr(path, "/jobs/" + j, "foamjam_error");
+    if (!err.empty()) std::printf("  %s failed: %s\n", j.c_str(), err.c_str());
+    acc.collect(path, "/jobs/" + j);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int analyze_files(const std::vector<std::string>& paths) {
+  Across acc;
+  for (const auto& path : paths) {
+    if (!std::filesystem::exists(path)) throw InputError("file", "\"" + path + "\"", "does not exist");
+    if (h5_read_root_attr(path, "foamjam_kind") == "sweep") {
+      analyze_sweep(path, acc);
+      continue;
+    }
+    analyze_file(path);
+    acc.collect(path, "");
+  }
+  acc.print();
   return 0;
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/sim/run.hpp"
 
@@ -71,6 +72,7 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d) {
   const long first = std::lround(s.run.transient / dt) + 1;
   long step = 1;
   for (; step <= total_steps; ++step) {
+    if ((step & 255) == 0 && interrupted()) throw Interrupted("interrupted during an unjamming probe");
     if (integ->step(sys, false).bad) {
       std::string what;
       const long id = sys.find_bad_bubble(s.stability.v_max, what);
@@ -157,6 +159,10 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
     sys.compute_forces(false);
   };
   auto step_or_throw = [&](long step) {
+    if ((step & 255) == 0 && interrupted()) {
+      w.finish("failed", "interrupted");
+      throw Interrupted("interrupted during the ramp");
+    }
     if (pr.integrator->step(sys, false).bad) {
       std::string what;
       const long id = sys.find_bad_bubble(s.stability.v_max, what);

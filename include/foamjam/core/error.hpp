@@ -27,4 +27,10 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The run was stopped by SIGINT or SIGTERM (not a failure of the job).
+class Interrupted : public RunError {
+ public:
+  using RunError::RunError;
+};
+
 }  // namespace foamjam

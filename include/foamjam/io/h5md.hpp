@@ -12,6 +12,8 @@
 // Rows are bubble ids (files do not depend on memory order). The root
 // attribute foamjam_status is "running", "complete" or "failed" (with
 // foamjam_error); a reader trusts a file only when it is "complete".
+// Every HDF5 call of foamjam goes through one lock (h5md.cpp): the serial
+// HDF5 library is not thread-safe, and sweeps run jobs concurrently.
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,6 +52,17 @@ class H5mdWriter {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// A job that failed before it could write a run file: root attributes
+// foamjam_status = "failed", foamjam_error, and /parameters/scene.
+void h5_write_failed(const std::string& path, const std::string& scene_json, const std::string& error);
+
+// Merges finished job files into one sweep file: /sweep (attributes: the
+// sweep text, the summary CSV) and /jobs/<name>/ holding each job file's
+// groups, its status attributes and its axes (JSON) as attributes.
+struct MergeJob { std::string name, file, axes_json; };
+void h5_merge_jobs(const std::string& out, const std::string& sweep_text, const std::string& summary_csv,
+                   const std::string& status, const std::vector<MergeJob>& jobs);
 
 // Minimal reader used by tests and tools: a dataset as doubles (any numeric
 // type, flattened), a string dataset, a root attribute.

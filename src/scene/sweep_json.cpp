@@ -1,0 +1,219 @@
+// Sweep files: parsing and expansion into jobs. Axes keep the order they are
+// written in (ordered JSON); the last axis varies fastest, seeds last of all.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/sweep/sweep.hpp"
+
+namespace foamjam {
+namespace {
+
+using ojson = nlohmann::ordered_json;
+
+std::string show(const ojson& v) {
+  std::string s = v.dump();
+  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+std::string read_file(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(what, "\"" + path + "\"", "cannot be opened for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+ojson parse(const std::string& text, const std::string& origin) {
+  try {
+    return ojson::parse(text);
+  } catch (const ojson::parse_error& e) {
+    std::string what = e.what();
+    throw InputError(origin + ": not valid JSON (" + what.substr(what.find(']') + 2) + ")");
+  }
+}
+
+// Values of one axis: a list, or {"from", "to", "step"} (inclusive).
+std::vector<ojson> axis_values(const std::string& name, const ojson& v) {
+  const std::string f = "sweep.axes." + name;
+  if (v.is_array()) {
+    if (v.empty()) throw InputError(f, "[]", "expected at least one value");
+    return std::vector<ojson>(v.begin(), v.end());
+  }
+  if (v.is_object()) {
+    for (auto it = v.begin(); it != v.end(); ++it)
+      if (it.key() != "from" && it.key() != "to" && it.key() != "step")
+        throw InputError(f + "." + it.key(), show(it.value()), "unknown key; allowed: from, to, step");
+    for (const char* k : {"from", "to", "step"})
+      if (!v.contains(k) || !v[k].is_number()) throw InputError(f + "." + k, v.contains(k) ? show(v[k]) : "nothing", "expected a number");
+    const double a = v["from"], b = v["to"], st = v["step"];
+    if (!(st > 0)) throw InputError(f + ".step", show(v["step"]), "expected step > 0");
+    if (!(b >= a)) throw InputError(f + ".to", show(v["to"]), "expected to >= from");
+    const long n = long(std::floor((b - a) / st + 1e-9)) + 1;
+    if (n > 100000) throw InputError(f, show(v), "more than 1e5 values");
+    std::vector<ojson> out;
+    for (long k = 0; k < n; ++k) out.push_back(std::round((a + double(k) * st) * 1e12) / 1e12);
+    return out;
+  }
+  throw InputError(f, show(v), "expected a list of values or {\"from\", \"to\", \"step\"}");
+}
+
+// Sets field "a.b.c" of a scene object, creating objects on the way.
+void set_field(ojson& scene, const std::string& path, const ojson& value, const std::string& where) {
+  ojson* cur = &scene;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t dot = path.find('.', pos);
+    const std::string key = path.substr(pos, dot == std::string::npos ? std::string::npos : dot - pos);
+    if (key.empty()) throw InputError(where, "\"" + path + "\"", "expected a dotted scene field such as forces.drive.F_d");
+    if (dot == std::string::npos) { (*cur)[key] = value; return; }
+    ojson& next = (*cur)[key];
+    if (next.is_null() || next.is_boolean()) next = ojson::object();
+    if (!next.is_object()) throw InputError(where, "\"" + path + "\"", "\"" + key + "\" is not an object in the base scene");
+    cur = &next;
+    pos = dot + 1;
+  }
+}
+
+}  // namespace
+
+Sweep parse_sweep_text(const std::string& text, const std::string& origin, const std::string& base_dir) {
+  const ojson j = parse(text, origin);
+  if (!j.is_object()) throw InputError("sweep", show(j), "expected a JSON object");
+  static const std::vector<std::string> known = {"schema", "description", "kind", "base", "axes", "seeds", "jobs",
+                                                 "unjam", "ramp"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool ok = false;
+    for (const auto& k : known) ok |= k == it.key();
+    if (!ok) throw InputError("sweep." + it.key(), show(it.value()),
+                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp");
+  }
+  Sweep sw;
+  sw.text = text;
+  if (j.contains("schema") && !(j["schema"].is_number_integer() && j["schema"] == 1))
+    throw InputError("sweep.schema", show(j["schema"]), "this foamjam reads sweep schema 1");
+  if (j.contains("kind")) {
+    if (!j["kind"].is_string() || (j["kind"] != "run" && j["kind"] != "unjam" && j["kind"] != "ramp"))
+      throw InputError("sweep.kind", show(j["kind"]), "expected \"run\", \"unjam\" or \"ramp\"");
+    sw.kind = j["kind"];
+  }
+  if (!j.contains("base")) throw InputError("sweep.base", "nothing", "expected a scene object or the path of a scene file");
+  ojson base;
+  if (j["base"].is_string()) {
+    const std::filesystem::path p = std::filesystem::path(base_dir) / j["base"].get<std::string>();
+    base = parse(read_file(p.string(), "sweep.base"), p.string());
+  } else if (j["base"].is_object()) {
+    base = j["base"];
+  } else {
+    throw InputError("sweep.base", show(j["base"]), "expected a scene object or the path of a scene file");
+  }
+  if (j.contains("unjam")) {
+    const ojson& u = j["unjam"];
+    if (!u.is_object()) throw InputError("sweep.unjam", show(u), "expected {\"rel_tol\": ...}");
+    for (auto it = u.begin(); it != u.end(); ++it) {
+      if (it.key() != "rel_tol" || !it.value().is_number())
+        throw InputError("sweep.unjam." + it.key(), show(it.value()), "allowed: rel_tol (a number)");
+      sw.unjam_rel_tol = it.value();
+    }
+    if (!(sw.unjam_rel_tol > 0 && sw.unjam_rel_tol < 0.5))
+      throw InputError("sweep.unjam.rel_tol", std::to_string(sw.unjam_rel_tol), "expected 0 < rel_tol < 0.5");
+  }
+  if (j.contains("ramp")) {
+    const ojson& r = j["ramp"];
+    if (!r.is_object()) throw InputError("sweep.ramp", show(r), "expected {\"step\", \"duration\", \"max_drive\"}");
+    for (auto it = r.begin(); it != r.end(); ++it) {
+      if (!it.value().is_number()) throw InputError("sweep.ramp." + it.key(), show(it.value()), "expected a number");
+      const double v = it.value();
+      if (it.key() == "step") sw.ramp_step = v;
+      else if (it.key() == "duration") sw.ramp_duration = v;
+      else if (it.key() == "max_drive") sw.ramp_max = v;
+      else throw InputError("sweep.ramp." + it.key(), show(it.value()), "unknown key; allowed: step, duration, max_drive");
+      if (!(v > 0)) throw InputError("sweep.ramp." + it.key(), show(it.value()), "expected a number > 0");
+    }
+  }
+  // Job overrides: an explicit list, or the product of the axes.
+  std::vector<std::vector<std::pair<std::string, ojson>>> overrides;
+  if (j.contains("jobs")) {
+    if (j.contains("axes")) throw InputError("sweep.jobs", "a list", "give either jobs or axes, not both");
+    if (!j["jobs"].is_array() || j["jobs"].empty()) throw InputError("sweep.jobs", show(j["jobs"]), "expected a non-empty list of objects");
+    for (std::size_t k = 0; k < j["jobs"].size(); ++k) {
+      const ojson& o = j["jobs"][k];
+      if (!o.is_object()) throw InputError("sweep.jobs[" + std::to_string(k) + "]", show(o), "expected an object of field: value");
+      std::vector<std::pair<std::string, ojson>> row;
+      for (auto it = o.begin(); it != o.end(); ++it) row.emplace_back(it.key(), it.value());
+      overrides.push_back(row);
+    }
+  } else {
+    overrides.push_back({});
+    if (j.contains("axes")) {
+      if (!j["axes"].is_object()) throw InputError("sweep.axes", show(j["axes"]), "expected an object of field: values");
+      for (auto it = j["axes"].begin(); it != j["axes"].end(); ++it) {
+        const auto vals = axis_values(it.key(), it.value());
+        std::vector<std::vector<std::pair<std::string, ojson>>> next;
+        for (const auto& row : overrides)
+          for (const auto& v : vals) {
+            auto r = row;
+            r.emplace_back(it.key(), v);
+            next.push_back(r);
+          }
+        overrides.swap(next);
+      }
+    }
+  }
+  if (j.contains("seeds")) {
+    const ojson& s = j["seeds"];
+    std::vector<ojson> seeds;
+    if (s.is_number_integer() && s.get<long>() >= 1 && s.get<long>() <= 100000)
+      for (long k = 1; k <= s.get<long>(); ++k) seeds.push_back(k);
+    else if (s.is_array() && !s.empty())
+      for (const auto& v : s) {
+        if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long>() >= 0))
+          throw InputError("sweep.seeds", show(v), "expected non-negative integers");
+        seeds.push_back(v);
+      }
+    else
+      throw InputError("sweep.seeds", show(s), "expected a count 1..1e5 (seeds 1..N) or a list of seeds");
+    std::vector<std::vector<std::pair<std::string, ojson>>> next;
+    for (const auto& row : overrides)
+      for (const auto& v : seeds) {
+        auto r = row;
+        r.emplace_back("seed", v);
+        next.push_back(r);
+      }
+    overrides.swap(next);
+  }
+  if (overrides.size() > 1000000) throw InputError("sweep", std::to_string(overrides.size()) + " jobs", "at most 1e6 jobs");
+  for (std::size_t k = 0; k < overrides.size(); ++k) {
+    ojson scene = base;
+    SweepJob job;
+    job.id = long(k);
+    char name[32];
+    std::snprintf(name, sizeof name, "job_%05zu", k);
+    job.name = name;
+    for (const auto& [field, value] : overrides[k]) {
+      set_field(scene, field, value, "sweep job " + std::to_string(k));
+      job.axes.emplace_back(field, value.dump());
+    }
+    try {
+      job.scene = parse_scene_text(scene.dump(), "sweep job " + std::to_string(k));
+    } catch (const InputError& e) {
+      throw InputError(std::string("sweep job ") + std::to_string(k) + ": " + e.what());
+    }
+    if (sw.kind != "run" && !job.scene.drive.on)
+      throw InputError("sweep job " + std::to_string(k), "no drive", "a " + sw.kind + " sweep needs forces.drive");
+    sw.jobs.push_back(std::move(job));
+  }
+  return sw;
+}
+
+Sweep load_sweep_file(const std::string& path) {
+  const std::string text = read_file(path, "sweep file");
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  return parse_sweep_text(text, path, dir.empty() ? "." : dir);
+}
+
+}  // namespace foamjam

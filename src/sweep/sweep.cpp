@@ -1,0 +1,229 @@
+// The sweep runner. Jobs are independent, self-contained scenes; a job's
+// file is written under a temporary name and renamed when the job ends, so
+// a file under the final name is a finished job (complete or failed), and
+// --resume redoes only jobs without one. The merged file and the summary
+// are written last, from the job files in id order: they do not depend on
+// which thread ran which job, nor on interruptions.
+#include "foamjam/sweep/sweep.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/core/interrupt.hpp"
+#include "foamjam/io/h5md.hpp"
+#include "foamjam/sim/run.hpp"
+#include "foamjam/sim/unjam.hpp"
+
+namespace fs = std::filesystem;
+
+namespace foamjam {
+namespace {
+
+std::string jobs_dir(const std::string& out) { return out + ".jobs"; }
+std::string csv_path(const std::string& out) {
+  const fs::path p(out);
+  return (p.parent_path() / (p.stem().string() + ".csv")).string();
+}
+std::string job_file(const std::string& out, const SweepJob& j) { return jobs_dir(out) + "/" + j.name + ".h5"; }
+
+bool finished(const std::string& file) {
+  if (!fs::exists(file)) return false;
+  try {
+    const std::string st = h5_read_root_attr(file, "foamjam_status");
+    return st == "complete" || st == "failed";
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+// Runs one job into its temporary file, then renames it.
+void run_job(const Sweep& sw, const SweepJob& j, const std::string& out) {
+  const std::string final_name = job_file(out, j), tmp = final_name + ".tmp";
+  fs::remove(tmp);
+  try {
+    if (sw.kind == "run") {
+      RunOptions o;
+      o.output = tmp;
+      o.overwrite = true;
+      run_scene(j.scene, o);
+    } else if (sw.kind == "unjam") {
+      run_unjam(j.scene, sw.unjam_rel_tol, tmp, true);
+    } else {
+      run_ramp(j.scene, sw.ramp_step, sw.ramp_duration, sw.ramp_max, tmp, true);
+    }
+  } catch (const Interrupted&) {
+    fs::remove(tmp);  // unfinished: --resume runs it again
+    throw;
+  } catch (const std::exception& e) {
+    // A failed job is a finished job with its error (a run keeps its file,
+    // marked failed; one that failed before writing gets a small file).
+    if (!fs::exists(tmp) || h5_read_root_attr(tmp, "foamjam_status") != "failed")
+      h5_write_failed(tmp, scene_to_json(j.scene), e.what());
+  }
+  fs::rename(tmp, final_name);
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// One summary row per job, from its file.
+std::string summary(const Sweep& sw, const std::string& out) {
+  // Columns: every field any job sets, in first-seen order (explicit job
+  // lists may set different fields).
+  std::vector<std::string> fields;
+  for (const auto& j : sw.jobs)
+    for (const auto& [f, v] : j.axes)
+      if (std::find(fields.begin(), fields.end(), f) == fields.end()) fields.push_back(f);
+  std::ostringstream o;
+  o << "job";
+  for (const auto& f : fields) o << "," << csv_field(f);
+  o << ",status,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
+  for (const auto& j : sw.jobs) {
+    const std::string file = job_file(out, j);
+    o << j.name;
+    for (const auto& f : fields) {
+      std::string v;
+      for (const auto& [g, val] : j.axes) if (g == f) v = val;
+      o << "," << csv_field(v);
+    }
+    std::string status = "missing", cv, fl, jam, fu, rt, err;
+    if (fs::exists(file)) {
+      status = h5_read_root_attr(file, "foamjam_status");
+      err = h5_read_root_attr(file, "foamjam_error");
+      if (h5_exists(file, "/analysis/centreline/mean")) {
+        const auto m = h5_read_doubles(file, "/analysis/centreline/mean");
+        const auto f = h5_read_doubles(file, "/analysis/centreline/fluctuation");
+        char b[64];
+        std::snprintf(b, sizeof b, "%.8g", m[m.size() / 2]); cv = b;
+        std::snprintf(b, sizeof b, "%.8g", f[f.size() / 2]); fl = b;
+      }
+      if (h5_exists(file, "/analysis/jam")) jam = h5_read_attr(file, "/analysis/jam", "jammed");
+      if (h5_exists(file, "/analysis/unjamming")) fu = h5_read_attr(file, "/analysis/unjamming", "F_u");
+      if (h5_exists(file, "/analysis/ramp")) fu = h5_read_attr(file, "/analysis/ramp", "F_ramp");
+      if (h5_exists(file, "/run_info")) rt = h5_read_attr(file, "/run_info", "wall_seconds");
+    }
+    o << "," << status << "," << cv << "," << fl << "," << jam << "," << fu << "," << rt << "," << csv_field(err) << "\n";
+  }
+  return o.str();
+}
+
+}  // namespace
+
+double job_cost(const SweepJob& j) {
+  const double n = j.scene.bubbles ? double(j.scene.bubbles->x.size()) : double(j.scene.geometry.N);
+  return n * double(j.scene.total_steps());
+}
+
+SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  SweepReport rep;
+  rep.total = long(sw.jobs.size());
+  const std::string out = opt.output, dir = jobs_dir(out), csv = csv_path(out);
+  if (fs::exists(out) && !opt.resume && !opt.force)
+    throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
+  if (!opt.resume && fs::exists(dir) && !opt.force)
+    throw InputError("-o/--output", "\"" + out + "\"", "has job files in " + dir + "; pass --resume to finish them or --force to start over");
+  if (opt.force && !opt.resume) {
+    fs::remove(out);
+    fs::remove_all(dir);
+    fs::remove(csv);
+  }
+  fs::create_directories(dir);
+  std::vector<const SweepJob*> todo;
+  for (const auto& j : sw.jobs)
+    if (!(opt.resume && finished(job_file(out, j)))) todo.push_back(&j);
+  rep.skipped = rep.total - long(todo.size());
+  // Thread budget: one thread per job for small scenes (all cores busy);
+  // large scenes get the whole budget, one job at a time.
+  const int budget = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  double largest = 0;
+  for (const auto* j : todo)
+    largest = std::max(largest, j->scene.bubbles ? double(j->scene.bubbles->x.size()) : double(j->scene.geometry.N));
+  const int per_job = opt.threads_per_job > 0 ? opt.threads_per_job : (largest >= 2e4 ? budget : 1);
+  const int concurrent = std::max(1, budget / per_job);
+  std::atomic<long> done{0};
+  std::mutex print;
+  auto last = Clock::now();
+  auto report = [&](const SweepJob& j) {
+    const long d = ++done;
+    std::lock_guard<std::mutex> g(print);
+    const double el = std::chrono::duration<double>(Clock::now() - t0).count();
+    const bool term = opt.progress;
+    if (!term && !opt.log) return;
+    if (!term && std::chrono::duration<double>(Clock::now() - last).count() < 10 && d != long(todo.size())) return;
+    last = Clock::now();
+    const double rate = double(d) / el;
+    std::fprintf(stderr, "%s[%ld/%zu] %s done, %d running, %.3g jobs/s, ETA %.0f s%s", term ? "\r" : "", d,
+                 todo.size(), j.name.c_str(), concurrent, rate, double(long(todo.size()) - d) / rate,
+                 term ? "   " : "\n");
+  };
+  if (concurrent > 1) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(concurrent)
+    for (std::size_t k = 0; k < todo.size(); ++k) {
+      if (interrupted()) continue;
+      omp_set_num_threads(per_job);
+      try {
+        run_job(sw, *todo[k], out);
+        report(*todo[k]);
+      } catch (const Interrupted&) {
+      }
+    }
+  } else {
+    omp_set_num_threads(per_job);
+    for (const auto* j : todo) {
+      if (interrupted()) break;
+      try {
+        run_job(sw, *j, out);
+        report(*j);
+      } catch (const Interrupted&) {
+        break;
+      }
+    }
+  }
+  if (opt.progress) std::fprintf(stderr, "\n");
+  rep.ran = done.load();
+  // Merge what is finished, in id order.
+  std::vector<MergeJob> merge;
+  long complete = 0;
+  for (const auto& j : sw.jobs) {
+    const std::string f = job_file(out, j);
+    if (!finished(f)) continue;
+    std::string axes = "{";
+    for (std::size_t k = 0; k < j.axes.size(); ++k)
+      axes += (k ? ", \"" : "\"") + j.axes[k].first + "\": " + j.axes[k].second;
+    axes += "}";
+    merge.push_back({j.name, f, axes});
+    if (h5_read_root_attr(f, "foamjam_status") == "failed") ++rep.failed;
+    ++complete;
+  }
+  const std::string table = summary(sw, out);
+  const bool all = complete == rep.total;
+  const std::string tmp = out + ".tmp";
+  h5_merge_jobs(tmp, sw.text, table, all ? "complete" : "incomplete", merge);
+  fs::rename(tmp, out);
+  if (std::FILE* f = std::fopen((csv + ".tmp").c_str(), "w")) {
+    std::fputs(table.c_str(), f);
+    std::fclose(f);
+    fs::rename(csv + ".tmp", csv);
+  }
+  rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (!all) throw Interrupted("stopped with " + std::to_string(complete) + " of " + std::to_string(rep.total) +
+                              " jobs finished; " + out + " holds them; run again with --resume to finish");
+  return rep;
+}
+
+}  // namespace foamjam

@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# Sweep runner: expansion and validation, identical results at 1 and 2
+# threads, SIGKILL then --resume equal to an uninterrupted run, a failed
+# job recorded without stopping the others.
+set -u
+FJ=$1; T=$2
+W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
+fail=0
+ok()  { echo "ok: $*"; }
+bad() { echo "FAIL: $*"; fail=1; }
+
+cat > "$W/base.json" <<'JSON'
+{"geometry": {"N": 150, "aspect": 3}, "forces": {"repulsion": {}, "attraction": {"alpha": 0.5}, "viscous": {},
+ "viscous_extended": {}, "drive": {"F_d": 0.1}}, "run": {"transient": 5, "measure": 25},
+ "output": {"frames_every": 1000}, "analysis": {"centreline": {}, "jam": {}}}
+JSON
+cat > "$W/s.json" <<'JSON'
+{"kind": "run", "base": "base.json", "axes": {"forces.attraction.alpha": [0, 1], "forces.drive.F_d": {"from": 0.05, "to": 0.15, "step": 0.05}}, "seeds": 2}
+JSON
+out=$("$FJ" sweep "$W/s.json" --dry-run 2>&1); rc=$?
+n=$(grep -c '^  job_' <<<"$out")
+first=$(grep '^  job_00000' <<<"$out"); last=$(grep '^  job_00011' <<<"$out")
+if [ $rc -eq 0 ] && [ "$n" -eq 12 ] && grep -q 'alpha=0  forces.drive.F_d=0.05  seed=1' <<<"$first" \
+   && grep -q 'alpha=1  forces.drive.F_d=0.15  seed=2' <<<"$last"; then ok "dry-run: 2 x 3 x 2 jobs, last axis and seeds fastest"
+else bad "dry-run: $rc $n $first / $last"; fi
+[ ! -e "$W/s.h5" ] && ok "dry-run writes nothing" || bad "dry-run wrote output"
+
+expect_bad() {  # NAME SWEEP PATTERN
+  printf '%s' "$2" > "$W/bad.json"
+  out=$("$FJ" sweep "$W/bad.json" -o "$W/bad.h5" 2>&1); rc=$?
+  if [ $rc -eq 2 ] && grep -q -- "$3" <<<"$out" && [ ! -e "$W/bad.h5" ] && [ ! -e "$W/bad.h5.jobs" ]; then ok "$1"
+  else bad "$1: $rc $out"; fi
+}
+expect_bad unknown-key '{"base": "base.json", "axis": {}}' 'sweep.axis'
+expect_bad bad-kind '{"base": "base.json", "kind": "walk"}' 'sweep.kind'
+expect_bad bad-range '{"base": "base.json", "axes": {"forces.drive.F_d": {"from": 1, "to": 0, "step": 0.1}}}' 'sweep.axes.forces.drive.F_d.to'
+expect_bad bad-job-field '{"base": "base.json", "axes": {"forces.drive.F_x": [1]}}' 'sweep job 0: forces.drive.F_x'
+expect_bad bad-job-value '{"base": "base.json", "jobs": [{"seed": 1}, {"geometry.phi": 7}]}' 'sweep job 1: geometry.phi'
+expect_bad missing-base '{"base": "nope.json"}' 'nope.json'
+
+# 1 vs 2 threads: every job file identical (run_info excluded).
+"$FJ" sweep "$W/s.json" -o "$W/t1.h5" --threads 1 -q || bad "sweep t1"
+"$FJ" sweep "$W/s.json" -o "$W/t2.h5" --threads 2 -q || bad "sweep t2"
+same=1
+for f in "$W"/t1.h5.jobs/*.h5; do
+  h5diff --exclude-path /run_info "$f" "$W/t2.h5.jobs/$(basename "$f")" >/dev/null || same=0
+done
+cmp -s "$W/t1.csv" "$W/t2.csv" || { cut -d, -f1-9 "$W/t1.csv" > "$W/a"; cut -d, -f1-9 "$W/t2.csv" > "$W/b"; cmp -s "$W/a" "$W/b" || same=0; }
+[ $same -eq 1 ] && ok "sweep results identical at 1 and 2 threads" || bad "sweep results differ between thread counts"
+n=$(h5ls "$W/t1.h5/jobs" | wc -l)
+[ "$n" -eq 12 ] && ok "merged file holds 12 jobs" || bad "merged file holds $n jobs"
+
+# SIGKILL in the middle, then --resume: the same results as uninterrupted.
+# Kill once some but not all job files exist (poll, up to 20 s).
+"$FJ" sweep "$W/s.json" -o "$W/k.h5" --threads 2 -q & pid=$!
+for i in $(seq 1 400); do
+  c=$(ls "$W"/k.h5.jobs/*.h5 2>/dev/null | wc -l)
+  [ "$c" -ge 3 ] && break
+  sleep 0.05
+done
+kill -KILL $pid 2>/dev/null; wait $pid 2>/dev/null
+done_before=$(ls "$W"/k.h5.jobs/*.h5 2>/dev/null | wc -l)
+[ "$done_before" -lt 12 ] && [ "$done_before" -ge 1 ] && ok "SIGKILL landed mid-sweep ($done_before of 12 jobs finished)" \
+  || bad "SIGKILL did not land mid-sweep ($done_before of 12 finished)"
+[ ! -e "$W/k.h5" ] && ok "no merged file from a killed sweep" || bad "a killed sweep left a merged file"
+out=$("$FJ" sweep "$W/s.json" -o "$W/k.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && ok "restart without --resume is refused" || bad "restart without --resume: $rc"
+"$FJ" sweep "$W/s.json" -o "$W/k.h5" --resume -q; rc=$?
+same=1
+for f in "$W"/t1.h5.jobs/*.h5; do
+  h5diff --exclude-path /run_info "$f" "$W/k.h5.jobs/$(basename "$f")" >/dev/null || same=0
+done
+ls "$W"/k.h5.jobs/*.tmp >/dev/null 2>&1 && same=0
+[ $rc -eq 0 ] && [ $same -eq 1 ] && ok "killed after $done_before jobs, resumed: identical to an uninterrupted sweep" || bad "resume: rc $rc same $same"
+
+# A failing job (unstable: tiny mass) is recorded; the others finish; exit 3.
+cat > "$W/f.json" <<'JSON'
+{"base": "base.json", "jobs": [{"seed": 1}, {"dynamics.mass": 0.001}, {"seed": 2}]}
+JSON
+out=$("$FJ" sweep "$W/f.json" -o "$W/f.h5" -q 2>&1); rc=$?
+col=$(head -1 "$W/f.csv" | tr ',' '\n' | grep -n '^status$' | cut -d: -f1)
+st=$(cut -d, -f"${col:-1}" "$W/f.csv" | tr '\n' ' ')
+if [ $rc -eq 3 ] && [ "$st" = "status complete failed complete " ] && grep -q 'raise dynamics.mass' "$W/f.csv"; then ok "failed job isolated and recorded"
+else bad "failed job: rc $rc statuses '$st'"; fi
+exit $fail
