@@ -73,6 +73,19 @@ done
 ls "$W"/k.h5.jobs/*.tmp >/dev/null 2>&1 && same=0
 [ $rc -eq 0 ] && [ $same -eq 1 ] && ok "killed after $done_before jobs, resumed: identical to an uninterrupted sweep" || bad "resume: rc $rc same $same"
 
+# SIGINT: a clean stop with a message, exit 130, an "incomplete" merged file.
+"$FJ" sweep "$W/s.json" -o "$W/i.h5" --threads 2 -q 2>"$W/i.err" & pid=$!
+for i in $(seq 1 400); do
+  c=$(ls "$W"/i.h5.jobs/*.h5 2>/dev/null | wc -l)
+  [ "$c" -ge 2 ] && break
+  sleep 0.05
+done
+kill -INT $pid; wait $pid; rc=$?
+st=$(h5dump -a /foamjam_status "$W/i.h5" 2>/dev/null | grep '(0)')
+if [ $rc -eq 130 ] && grep -q 'resume' "$W/i.err" && grep -q incomplete <<<"$st"; then ok "SIGINT stops cleanly (130, incomplete file, message)"
+elif [ $rc -eq 0 ]; then ok "SIGINT arrived after the last job (sweep complete)"
+else bad "SIGINT: rc $rc, status '$st', $(cat "$W/i.err")"; fi
+
 # A failing job (unstable: tiny mass) is recorded; the others finish; exit 3.
 cat > "$W/f.json" <<'JSON'
 {"base": "base.json", "jobs": [{"seed": 1}, {"dynamics.mass": 0.001}, {"seed": 2}]}
