@@ -326,6 +326,19 @@ void H5mdWriter::set_analysis_attr(const std::string& analysis, const std::strin
   FOAMJAM_H5_LOCK;
   hid_t g = analysis_group(impl_->file, analysis);
   attr_string(g, name.c_str(), value);
+  if (name == "parameters") {
+    // The parameters also go on every dataset of the analysis, beside its units.
+    H5G_info_t info;
+    H5Gget_info(g, &info);
+    for (hsize_t k = 0; k < info.nlinks; ++k) {
+      char ds[256] = {0};
+      H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, ds, sizeof ds, H5P_DEFAULT);
+      hid_t d = H5Dopen2(g, ds, H5P_DEFAULT);
+      if (d < 0) continue;
+      attr_string(d, "parameters", value);
+      H5Dclose(d);
+    }
+  }
   H5Gclose(g);
 }
 
