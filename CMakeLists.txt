@@ -11,6 +11,7 @@ endif()
 option(FOAMJAM_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(FOAMJAM_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(FOAMJAM_NATIVE "Tune for the build machine (-march=native)" ON)
+option(FOAMJAM_MPI "Distribute sweeps over MPI ranks (Debian's OpenMPI)" OFF)
 set(FOAMJAM_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined")
 if(FOAMJAM_SANITIZE)
   add_compile_options(-fsanitize=${FOAMJAM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -58,6 +59,12 @@ target_compile_definitions(foamjam_core PUBLIC EIGEN_DONT_PARALLELIZE
 target_link_libraries(foamjam_core
   PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen
   PRIVATE nlohmann_json::nlohmann_json HDF5::HDF5 PkgConfig::FFTW3)
+
+if(FOAMJAM_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  target_link_libraries(foamjam_core PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(foamjam_core PUBLIC FOAMJAM_MPI)
+endif()
 
 add_executable(foamjam src/apps/foamjam.cpp)
 target_compile_options(foamjam PRIVATE ${FOAMJAM_WARN})

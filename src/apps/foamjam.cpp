@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -46,7 +47,25 @@ void check_output_path(const std::string& out, bool force) {
 
 }  // namespace
 
+#ifdef FOAMJAM_MPI
+#include <mpi.h>
+// MPI is initialised only when mpirun launched us, and finalised on exit.
+struct MpiSession {
+  bool on = false;
+  MpiSession(int* argc, char*** argv) {
+    if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE")) {
+      MPI_Init(argc, argv);
+      on = true;
+    }
+  }
+  ~MpiSession() { if (on) MPI_Finalize(); }
+};
+#endif
+
 int main(int argc, char** argv) {
+#ifdef FOAMJAM_MPI
+  MpiSession mpi_session(&argc, &argv);
+#endif
   CLI::App app{"foamjam: bubble-model simulations of wet foam flowing through a channel"};
   app.require_subcommand(1);
   app.set_version_flag("--version", FOAMJAM_VERSION);
@@ -233,6 +252,7 @@ int main(int argc, char** argv) {
       o.log = !quiet;
       try {
         SweepReport r = run_sweep(sw, o);
+        if (sweep_rank() != 0) return 0;
         if (!quiet) {
           std::printf("%s -> %s (summary %s)\n", sweep_path.c_str(), output.c_str(),
                       (fs::path(output).parent_path() / (fs::path(output).stem().string() + ".csv")).string().c_str());

@@ -23,6 +23,10 @@
 #include "foamjam/sim/run.hpp"
 #include "foamjam/sim/unjam.hpp"
 
+#ifdef FOAMJAM_MPI
+#include <mpi.h>
+#endif
+
 namespace fs = std::filesystem;
 
 namespace foamjam {
@@ -120,7 +124,27 @@ std::string summary(const Sweep& sw, const std::string& out) {
   return o.str();
 }
 
+// Rank and size when running under MPI with more than one rank.
+bool mpi_active(int& rank, int& size) {
+  rank = 0;
+  size = 1;
+#ifdef FOAMJAM_MPI
+  int init = 0;
+  MPI_Initialized(&init);
+  if (!init) return false;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+#endif
+  return size > 1;
+}
+
 }  // namespace
+
+int sweep_rank() {
+  int rank = 0, size = 1;
+  mpi_active(rank, size);
+  return rank;
+}
 
 double job_cost(const SweepJob& j) {
   const double n = j.scene.bubbles ? double(j.scene.bubbles->x.size()) : double(j.scene.geometry.N);
@@ -133,20 +157,91 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   SweepReport rep;
   rep.total = long(sw.jobs.size());
   const std::string out = opt.output, dir = jobs_dir(out), csv = csv_path(out);
-  if (fs::exists(out) && !opt.resume && !opt.force)
+  int rank = 0, size = 1;
+  const bool mpi = mpi_active(rank, size);
+#ifdef FOAMJAM_MPI
+  if (mpi) {
+    // Rank 0 checks and prepares the output; every rank learns the verdict.
+    std::string err;
+    if (rank == 0) {
+      try {
+        if (fs::exists(out) && !opt.resume && !opt.force)
+          throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
+        if (!opt.resume && fs::exists(dir) && !opt.force)
+          throw InputError("-o/--output", "\"" + out + "\"", "has job files in " + dir + "; pass --resume or --force");
+        if (opt.force && !opt.resume) { fs::remove(out); fs::remove_all(dir); fs::remove(csv); }
+        fs::create_directories(dir);
+      } catch (const InputError& e) {
+        err = e.what();
+      }
+    }
+    int n = int(err.size());
+    MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    err.resize(std::size_t(n));
+    MPI_Bcast(err.data(), n, MPI_CHAR, 0, MPI_COMM_WORLD);
+    if (!err.empty()) throw InputError(err);
+    // Dynamic load balancing: rank 0 hands out job indices to whichever
+    // rank asks; a job (a bisection with all its probes) stays on one rank.
+    const int budget = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+    omp_set_num_threads(opt.threads_per_job > 0 ? opt.threads_per_job : budget);
+    long ran = 0;
+    if (rank == 0) {
+      std::vector<long> todo;
+      for (const auto& j : sw.jobs)
+        if (!(opt.resume && finished(job_file(out, j)))) todo.push_back(j.id);
+      rep.skipped = rep.total - long(todo.size());
+      std::size_t next = 0;
+      int stopped = 0;
+      while (stopped < size - 1) {
+        int msg = 0;
+        MPI_Status st;
+        MPI_Recv(&msg, 1, MPI_INT, MPI_ANY_SOURCE, 1, MPI_COMM_WORLD, &st);
+        if (msg > 0) ran += msg;
+        long give = -1;
+        if (!interrupted() && next < todo.size()) give = todo[next++];
+        MPI_Send(&give, 1, MPI_LONG, st.MPI_SOURCE, 2, MPI_COMM_WORLD);
+        if (give < 0) ++stopped;
+        if (opt.log && msg > 0)
+          std::fprintf(stderr, "[%ld/%zu] jobs done on %d worker ranks\n", ran, todo.size(), size - 1);
+      }
+    } else {
+      int last = 0;
+      while (true) {
+        MPI_Send(&last, 1, MPI_INT, 0, 1, MPI_COMM_WORLD);
+        long id = -1;
+        MPI_Recv(&id, 1, MPI_LONG, 0, 2, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        if (id < 0) break;
+        last = 0;
+        try {
+          run_job(sw, sw.jobs[std::size_t(id)], out);
+          last = 1;
+        } catch (const Interrupted&) {
+        }
+      }
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
+    rep.ran = ran;
+    if (rank != 0) {
+      rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      return rep;
+    }
+  }
+#endif
+  if (!mpi && fs::exists(out) && !opt.resume && !opt.force)
     throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
-  if (!opt.resume && fs::exists(dir) && !opt.force)
+  if (!mpi && !opt.resume && fs::exists(dir) && !opt.force)
     throw InputError("-o/--output", "\"" + out + "\"", "has job files in " + dir + "; pass --resume to finish them or --force to start over");
-  if (opt.force && !opt.resume) {
+  if (!mpi && opt.force && !opt.resume) {
     fs::remove(out);
     fs::remove_all(dir);
     fs::remove(csv);
   }
   fs::create_directories(dir);
   std::vector<const SweepJob*> todo;
-  for (const auto& j : sw.jobs)
-    if (!(opt.resume && finished(job_file(out, j)))) todo.push_back(&j);
-  rep.skipped = rep.total - long(todo.size());
+  if (!mpi)
+    for (const auto& j : sw.jobs)
+      if (!(opt.resume && finished(job_file(out, j)))) todo.push_back(&j);
+  if (!mpi) rep.skipped = rep.total - long(todo.size());
   // Thread budget: one thread per job for small scenes (all cores busy);
   // large scenes get the whole budget, one job at a time.
   const int budget = opt.threads > 0 ? opt.threads : omp_get_max_threads();
@@ -194,8 +289,8 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
       }
     }
   }
-  if (opt.progress) std::fprintf(stderr, "\n");
-  rep.ran = done.load();
+  if (opt.progress && !mpi) std::fprintf(stderr, "\n");
+  if (!mpi) rep.ran = done.load();
   // Merge what is finished, in id order.
   std::vector<MergeJob> merge;
   long complete = 0;

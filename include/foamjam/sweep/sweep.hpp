@@ -59,6 +59,12 @@ struct SweepReport {
 // Estimated cost of a job in bubble-steps (for --dry-run and scheduling).
 double job_cost(const SweepJob& j);
 
+// Under MPI (built with FOAMJAM_MPI, launched by mpirun with more than one
+// rank) rank 0 hands out jobs to the other ranks as they ask and merges at
+// the end; only rank 0's report counts.
 SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt);
+
+// MPI rank of this process (0 without MPI).
+int sweep_rank();
 
 }  // namespace foamjam
