@@ -49,11 +49,12 @@ void check_output_path(const std::string& out, bool force) {
 
 #ifdef FOAMJAM_MPI
 #include <mpi.h>
-// MPI is initialised only when mpirun launched us, and finalised on exit.
+// MPI is initialised only when mpirun or srun (PMI/PMIx) launched us, and
+// finalised on exit.
 struct MpiSession {
   bool on = false;
   MpiSession(int* argc, char*** argv) {
-    if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE")) {
+    if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK")) {
       MPI_Init(argc, argv);
       on = true;
     }
