@@ -62,8 +62,20 @@ std::vector<ojson> axis_values(const std::string& name, const ojson& v) {
   throw InputError(f, show(v), "expected a list of values or {\"from\", \"to\", \"step\"}");
 }
 
+// Short names for the fields sweeps vary most.
+std::string resolve_alias(const std::string& path) {
+  if (path == "alpha") return "forces.attraction.alpha";
+  if (path == "F_d") return "forces.drive.F_d";
+  if (path == "N") return "geometry.N";
+  if (path == "phi") return "geometry.phi";
+  if (path == "dt") return "dynamics.dt";
+  if (path == "mass") return "dynamics.mass";
+  return path;
+}
+
 // Sets field "a.b.c" of a scene object, creating objects on the way.
-void set_field(ojson& scene, const std::string& path, const ojson& value, const std::string& where) {
+void set_field(ojson& scene, const std::string& alias, const ojson& value, const std::string& where) {
+  const std::string path = resolve_alias(alias);
   ojson* cur = &scene;
   std::size_t pos = 0;
   while (true) {

@@ -38,6 +38,11 @@ expect_bad bad-job-field '{"base": "base.json", "axes": {"forces.drive.F_x": [1]
 expect_bad bad-job-value '{"base": "base.json", "jobs": [{"seed": 1}, {"geometry.phi": 7}]}' 'sweep job 1: geometry.phi'
 expect_bad missing-base '{"base": "nope.json"}' 'nope.json'
 
+# Short axis names stand for the full fields.
+printf '%s' '{"base": "base.json", "axes": {"alpha": [0.25], "F_d": {"from": 0.1, "to": 0.2, "step": 0.1}}}' > "$W/short.json"
+out=$("$FJ" sweep "$W/short.json" --dry-run 2>&1)
+grep -q 'job_00001  alpha=0.25  F_d=0.2' <<<"$out" && ok "short axis names" || bad "short axis names: $out"
+
 # 1 vs 2 threads: every job file identical (run_info excluded).
 "$FJ" sweep "$W/s.json" -o "$W/t1.h5" --threads 1 -q || bad "sweep t1"
 "$FJ" sweep "$W/s.json" -o "$W/t2.h5" --threads 2 -q || bad "sweep t2"
