@@ -4,10 +4,7 @@
 # threads gives identical result data (h5diff, run_info excluded).
 set -u
 FJ=$1; T=$2
-W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
-fail=0
-ok()   { echo "ok: $*"; }
-bad()  { echo "FAIL: $*"; fail=1; }
+. "$(dirname "$0")/lib.sh"
 
 # expect_input_error NAME SCENE_TEXT PATTERN
 expect_input_error() {

@@ -4,16 +4,8 @@
 # job recorded without stopping the others.
 set -u
 FJ=$1; T=$2
-W=$(mktemp -d); trap 'rm -rf "$W"' EXIT
-fail=0
-ok()  { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; fail=1; }
-
-cat > "$W/base.json" <<'JSON'
-{"geometry": {"N": 150, "aspect": 3}, "forces": {"repulsion": {}, "attraction": {"alpha": 0.5}, "viscous": {},
- "viscous_extended": {}, "drive": {"F_d": 0.1}}, "run": {"transient": 5, "measure": 25},
- "output": {"frames_every": 1000}, "analysis": {"centreline": {}, "jam": {}}}
-JSON
+. "$(dirname "$0")/lib.sh"
+write_base "$W/base.json"
 cat > "$W/s.json" <<'JSON'
 {"kind": "run", "base": "base.json", "axes": {"forces.attraction.alpha": [0, 1], "forces.drive.F_d": {"from": 0.05, "to": 0.15, "step": 0.05}}, "seeds": 2}
 JSON
