@@ -7,7 +7,8 @@
 // Method: the packing is prepared once per N (FIRE to 1e-4 <R>, looser than
 // a run's 1e-10: this measures stepping, not preparation), driven for a
 // warm-up so the flow and the neighbour-list rebuild rate are those of a
-// flowing foam, then timed over a fixed number of steps, best of 5. No
+// flowing foam, then timed over a fixed number of steps, best of 5 (3 at
+// N = 1e6). No
 // output or observables are written in the timed loop.
 //
 // Usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]
@@ -113,12 +114,12 @@ int main(int argc, char** argv) {
     Scene s = parse_scene_text(scene_text(N, kPaper), "bench");
     omp_set_num_threads(2);
     Prepared pr = prepare_scene(s);
-    const long warm = N >= 1000000 ? 100 : N >= 100000 ? 300 : 1000;
+    const long warm = N >= 100000 ? 300 : 1000;
     for (long k = 0; k < warm; ++k) pr.integrator->step(pr.sys, false);
-    const long steps = N >= 1000000 ? 40 : N >= 100000 ? 200 : N >= 10000 ? 1000 : 5000;
+    const long steps = N >= 1000000 ? 150 : N >= 100000 ? 200 : N >= 10000 ? 1000 : 5000;
     double t1 = 0;
     for (int threads : {1, 2}) {
-      Timing t = time_steps(s, pr.sys, steps, threads, 5);
+      Timing t = time_steps(s, pr.sys, steps, threads, N >= 1000000 ? 3 : 5);
       const long rss = rss_kib();
       const double rate = double(N) * double(steps) / t.seconds;
       if (threads == 1) t1 = t.seconds;

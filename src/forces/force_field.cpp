@@ -30,7 +30,7 @@ constexpr auto kWithEnergy = make_table(std::make_index_sequence<kTermMaskCount>
 
 PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList& nl,
                               const EvalRequest& rq) const {
-  detail::LoopCtx c{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.radius.data(), p.id.data(),
+  detail::LoopCtx c{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.radius.data(),
                     nl.pair_i(), nl.pair_j(), p.fx.data(), p.fy.data(), p.n_mobile, box, &p_};
   unsigned mask = rq.mask & (kTermMaskCount - 1);
   if (!(mask & kAttraction)) mask &= ~kAttractionSmooth;

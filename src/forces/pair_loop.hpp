@@ -20,7 +20,6 @@ namespace foamjam::detail {
 
 struct LoopCtx {
   const double *x, *y, *vx, *vy, *R;
-  const std::uint32_t* id;
   const std::uint32_t *pi, *pj;
   double *fx, *fy;
   std::size_t n_mobile;
