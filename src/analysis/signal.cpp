@@ -18,22 +18,36 @@ std::mutex& planner_lock() {
   return m;
 }
 
+// An FFTW plan made and destroyed under the planner lock.
+class Plan {
+ public:
+  template <class Make>
+  explicit Plan(Make make) {
+    std::lock_guard<std::mutex> g(planner_lock());
+    p_ = make();
+  }
+  ~Plan() {
+    std::lock_guard<std::mutex> g(planner_lock());
+    fftw_destroy_plan(p_);
+  }
+  Plan(const Plan&) = delete;
+  Plan& operator=(const Plan&) = delete;
+  void execute() const { fftw_execute(p_); }
+
+ private:
+  fftw_plan p_;
+};
+
 // Real-to-complex transform of `in` (length n); returns |X_k|^2, k = 0..n/2.
 std::vector<double> abs2_rfft(std::vector<double> in) {
   const int n = int(in.size());
   const int nc = n / 2 + 1;
   fftw_complex* out = fftw_alloc_complex(std::size_t(nc));
-  fftw_plan plan;
-  {
-    std::lock_guard<std::mutex> g(planner_lock());
-    plan = fftw_plan_dft_r2c_1d(n, in.data(), out, FFTW_ESTIMATE);
-  }
-  fftw_execute(plan);
   std::vector<double> p(static_cast<std::size_t>(nc));
-  for (int k = 0; k < nc; ++k) p[std::size_t(k)] = out[k][0] * out[k][0] + out[k][1] * out[k][1];
   {
-    std::lock_guard<std::mutex> g(planner_lock());
-    fftw_destroy_plan(plan);
+    const Plan plan([&] { return fftw_plan_dft_r2c_1d(n, in.data(), out, FFTW_ESTIMATE); });
+    plan.execute();
+    for (int k = 0; k < nc; ++k) p[std::size_t(k)] = out[k][0] * out[k][0] + out[k][1] * out[k][1];
   }
   fftw_free(out);
   return p;
@@ -93,22 +107,15 @@ std::vector<double> autocovariance(const std::vector<double>& x, std::size_t max
   const int nc = int(nfft / 2 + 1);
   fftw_complex* spec = fftw_alloc_complex(std::size_t(nc));
   std::vector<double> back(nfft);
-  fftw_plan fwd, inv;
   {
-    std::lock_guard<std::mutex> g(planner_lock());
-    fwd = fftw_plan_dft_r2c_1d(int(nfft), y.data(), spec, FFTW_ESTIMATE);
-    inv = fftw_plan_dft_c2r_1d(int(nfft), spec, back.data(), FFTW_ESTIMATE);
-  }
-  fftw_execute(fwd);
-  for (int k = 0; k < nc; ++k) {
-    spec[k][0] = spec[k][0] * spec[k][0] + spec[k][1] * spec[k][1];
-    spec[k][1] = 0;
-  }
-  fftw_execute(inv);
-  {
-    std::lock_guard<std::mutex> g(planner_lock());
-    fftw_destroy_plan(fwd);
-    fftw_destroy_plan(inv);
+    const Plan fwd([&] { return fftw_plan_dft_r2c_1d(int(nfft), y.data(), spec, FFTW_ESTIMATE); });
+    const Plan inv([&] { return fftw_plan_dft_c2r_1d(int(nfft), spec, back.data(), FFTW_ESTIMATE); });
+    fwd.execute();
+    for (int k = 0; k < nc; ++k) {
+      spec[k][0] = spec[k][0] * spec[k][0] + spec[k][1] * spec[k][1];
+      spec[k][1] = 0;
+    }
+    inv.execute();
   }
   fftw_free(spec);
   std::vector<double> c(max_lag + 1);

@@ -121,6 +121,14 @@ bool term(Obj& parent, const std::string& k, std::vector<std::string> keys, F&& 
   return true;
 }
 
+// An analysis's sub-object: absent or false = not asked for; true or an
+// object = asked for, with its defaults and then the object's keys (read by
+// fn into the spec).
+template <class Spec, class F>
+void analysis_term(Obj& parent, const std::string& k, std::vector<std::string> keys, std::optional<Spec>& spec, F&& fn) {
+  if (term(parent, k, std::move(keys), [&](Obj& o) { fn(o, spec.emplace()); }) && !spec) spec.emplace();
+}
+
 void read_geometry(Obj o, Scene& s) {
   o.keys({"N", "phi", "aspect", "Lx", "Ly", "w"});
   auto& g = s.geometry;
@@ -294,61 +302,48 @@ Scene from_json(const json& j) {
     a.keys({"velocity_profile", "centreline", "flux", "spectrum", "contact_changes", "jam", "autocorrelation",
             "contact_network"});
     auto& an = s.analysis;
-    if (term(a, "velocity_profile", {"bins", "x_from", "x_to", "every", "fit"}, [&](Obj& o) {
-          an.velocity_profile.emplace();
-          o.integer("bins", an.velocity_profile->bins);
-          o.num("x_from", an.velocity_profile->x_from);
-          o.num("x_to", an.velocity_profile->x_to);
-          o.integer("every", an.velocity_profile->every);
-          o.boolean("fit", an.velocity_profile->fit);
-        }) && !an.velocity_profile)
-      an.velocity_profile.emplace();
-    if (term(a, "centreline", {"x_prime", "half_width", "band", "every"}, [&](Obj& o) {
-          an.centreline.emplace();
-          if (o.has("x_prime")) o.numbers("x_prime", an.centreline->x_prime);
-          o.num("half_width", an.centreline->half_width);
-          o.num("band", an.centreline->band);
-          o.integer("every", an.centreline->every);
-        }) && !an.centreline)
-      an.centreline.emplace();
-    if (term(a, "flux", {"x_prime", "half_width", "every"}, [&](Obj& o) {
-          an.flux.emplace();
-          if (o.has("x_prime")) o.numbers("x_prime", an.flux->x_prime);
-          o.num("half_width", an.flux->half_width);
-          o.integer("every", an.flux->every);
-        }) && !an.flux)
-      an.flux.emplace();
-    if (term(a, "spectrum", {"of", "window"}, [&](Obj& o) {
-          an.spectrum.emplace();
-          o.str("of", an.spectrum->of, {"elastic_energy", "kinetic_energy", "attractive_energy"});
-          o.str("window", an.spectrum->window, {"hann", "none"});
-        }) && !an.spectrum)
-      an.spectrum.emplace();
-    if (term(a, "contact_changes", {"every"}, [&](Obj& o) {
-          an.contact_changes.emplace();
-          o.integer("every", an.contact_changes->every);
-        }) && !an.contact_changes)
-      an.contact_changes.emplace();
-    if (term(a, "jam", {"window", "threshold", "stop", "every"}, [&](Obj& o) {
-          an.jam.emplace();
-          o.num("window", an.jam->window);
-          o.num("threshold", an.jam->threshold);
-          o.boolean("stop", an.jam->stop);
-          o.integer("every", an.jam->every);
-        }) && !an.jam)
-      an.jam.emplace();
-    if (term(a, "autocorrelation", {"every", "max_lag"}, [&](Obj& o) {
-          an.autocorrelation.emplace();
-          o.integer("every", an.autocorrelation->every);
-          o.num("max_lag", an.autocorrelation->max_lag);
-        }) && !an.autocorrelation)
-      an.autocorrelation.emplace();
-    if (term(a, "contact_network", {"times", "min_overlap"}, [&](Obj& o) {
-          an.contact_network.emplace();
-          if (o.has("times")) o.numbers("times", an.contact_network->times);
-          o.num("min_overlap", an.contact_network->min_overlap);
-        }) && !an.contact_network)
-      an.contact_network.emplace();
+    analysis_term(a, "velocity_profile", {"bins", "x_from", "x_to", "every", "fit"}, an.velocity_profile,
+                  [](Obj& o, VelocityProfileSpec& v) {
+                    o.integer("bins", v.bins);
+                    o.num("x_from", v.x_from);
+                    o.num("x_to", v.x_to);
+                    o.integer("every", v.every);
+                    o.boolean("fit", v.fit);
+                  });
+    analysis_term(a, "centreline", {"x_prime", "half_width", "band", "every"}, an.centreline,
+                  [](Obj& o, CentrelineSpec& c) {
+                    if (o.has("x_prime")) o.numbers("x_prime", c.x_prime);
+                    o.num("half_width", c.half_width);
+                    o.num("band", c.band);
+                    o.integer("every", c.every);
+                  });
+    analysis_term(a, "flux", {"x_prime", "half_width", "every"}, an.flux, [](Obj& o, FluxSpec& f) {
+      if (o.has("x_prime")) o.numbers("x_prime", f.x_prime);
+      o.num("half_width", f.half_width);
+      o.integer("every", f.every);
+    });
+    analysis_term(a, "spectrum", {"of", "window"}, an.spectrum, [](Obj& o, SpectrumSpec& sp) {
+      o.str("of", sp.of, {"elastic_energy", "kinetic_energy", "attractive_energy"});
+      o.str("window", sp.window, {"hann", "none"});
+    });
+    analysis_term(a, "contact_changes", {"every"}, an.contact_changes,
+                  [](Obj& o, ContactChangesSpec& c) { o.integer("every", c.every); });
+    analysis_term(a, "jam", {"window", "threshold", "stop", "every"}, an.jam, [](Obj& o, JamSpec& j) {
+      o.num("window", j.window);
+      o.num("threshold", j.threshold);
+      o.boolean("stop", j.stop);
+      o.integer("every", j.every);
+    });
+    analysis_term(a, "autocorrelation", {"every", "max_lag"}, an.autocorrelation,
+                  [](Obj& o, AutocorrelationSpec& c) {
+                    o.integer("every", c.every);
+                    o.num("max_lag", c.max_lag);
+                  });
+    analysis_term(a, "contact_network", {"times", "min_overlap"}, an.contact_network,
+                  [](Obj& o, ContactNetworkSpec& c) {
+                    if (o.has("times")) o.numbers("times", c.times);
+                    o.num("min_overlap", c.min_overlap);
+                  });
     a.finish();
   }
   top.finish();
