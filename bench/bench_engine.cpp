@@ -12,11 +12,14 @@
 // output or observables are written in the timed loop.
 //
 // Usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]
-//   --quick: N <= 1e5; --only: one part (its CSV only, no JSON).
+//   --quick: N <= 1e5; --only: one part (its CSV only, no JSON);
+//   --sizes A,B,..: engine rows for these N only (for profiling; writes
+//   into --out like any run).
 #include <omp.h>
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -84,12 +87,13 @@ long rss_kib() {
 
 int main(int argc, char** argv) {
   bool quick = false;
-  std::string out = "bench/results", only;
+  std::string out = "bench/results", only, sizes_arg;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
-    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]\n"); return 2; }
+    else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes_arg = argv[++i];
+    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis] [--sizes N,N,..]\n"); return 2; }
   }
   if (!only.empty() && only != "engine" && only != "terms" && only != "analysis") {
     std::fprintf(stderr, "bench_engine: --only: got %s; expected engine, terms or analysis\n", only.c_str());
@@ -98,6 +102,20 @@ int main(int argc, char** argv) {
   auto want = [&](const char* part) { return only.empty() || only == part; };
   std::vector<long> sizes = {1000, 10000, 100000, 1000000};
   if (quick) sizes.pop_back();
+  if (!sizes_arg.empty()) {
+    sizes.clear();
+    std::size_t a = 0;
+    while (a < sizes_arg.size()) {
+      std::size_t b = sizes_arg.find(',', a);
+      if (b == std::string::npos) b = sizes_arg.size();
+      char* end = nullptr;
+      const std::string tok = sizes_arg.substr(a, b - a);
+      const long v = std::strtol(tok.c_str(), &end, 10);
+      if (tok.empty() || *end || v < 100) { std::fprintf(stderr, "bench_engine: --sizes: got %s; expected integers >= 100 separated by commas\n", tok.c_str()); return 2; }
+      sizes.push_back(v);
+      a = b + 1;
+    }
+  }
   // Each part writes its CSV; the JSON (all parts) only on a full run.
   std::FILE* devnull = std::fopen("/dev/null", "w");
   std::FILE* csv = want("engine") ? std::fopen((out + "/engine.csv").c_str(), "w") : devnull;

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "foamjam/core/rng.hpp"
+#include "foamjam/integrators/integrator.hpp"
 #include "foamjam/model/prepare.hpp"
 #include "helpers.hpp"
 
@@ -162,6 +163,34 @@ TEST_CASE("fast loop equals an O(N^2) reference on a dense packing") {
     CHECK(e.attractive == doctest::Approx(r.attractive).epsilon(1e-12));
     CHECK(e.well == doctest::Approx(r.well).epsilon(1e-12));
     CHECK(e.contacts > 300);  // it is a dense packing
+  }
+}
+
+TEST_CASE("the list stays complete while bubbles move: sorted and unsorted rebuilds") {
+  // Fast random velocities force many rebuilds within 200 steps; between
+  // sorts (sort_every = 4) the list is rebuilt without reordering. After
+  // every step the forces must still equal the O(N^2) reference.
+  Dense d = dense("hard");
+  d.sys.sort_every = 4;
+  for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) { d.sys.p.vx[i] *= 20; d.sys.p.vy[i] *= 20; }
+  auto integ = make_integrator(d.s);
+  const long b0 = d.sys.nl.builds();
+  double worst = 0;
+  for (int k = 0; k < 200; ++k) {
+    REQUIRE_FALSE(integ->step(d.sys, false).bad);
+    if (k % 10 != 9) continue;
+    d.sys.compute_forces(false);
+    fjt::Ref r = fjt::reference_forces(d.s, d.sys);
+    for (std::size_t i = 0; i < d.sys.p.size(); ++i)
+      worst = std::max({worst, std::abs(d.sys.p.fx[i] - r.fx[i]), std::abs(d.sys.p.fy[i] - r.fy[i])});
+  }
+  const long builds = d.sys.nl.builds() - b0;
+  INFO("rebuilds: " << builds);
+  CHECK(builds >= 8);  // sorted and unsorted builds both happened
+  CHECK(worst < 1e-11);
+  for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) {  // x stays wrapped into the box (within a skin)
+    CHECK(d.sys.p.x[i] >= -d.sys.skin);
+    CHECK(d.sys.p.x[i] < d.sys.box.Lx + d.sys.skin);
   }
 }
 

@@ -60,27 +60,41 @@ PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList&
     for (int colour = 0; colour < std::min(ns, 2); ++colour)
       for (int s = colour; s < ns; s += (ns == 1 ? 1 : 2)) strip(s);
   } else {
-    // Units of two strips (2u, 2u+1); each thread takes a contiguous run of
-    // units holding about its share of the pairs. Even strip 2u writes only
-    // strips 2u and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread
-    // may initialise its own units and run their even strips without
-    // waiting; one barrier separates the colours. The partition changes
-    // with the thread count, the summation order of every force does not.
+    // Units of two strips (2u, 2u+1). Even strip 2u writes only strips 2u
+    // and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread may
+    // initialise its own units and run their even strips without waiting;
+    // one barrier separates the colours. Each colour is split on its own
+    // into contiguous runs of units holding equal shares of that colour's
+    // pairs (after the barrier any split of the odd strips is safe). The
+    // partition changes with the thread count, the summation order of
+    // every force does not.
     const int units = ns / 2;
-    const std::uint32_t total = nl.strip_begin(ns);
+    auto pairs_of = [&](int s) { return double(nl.strip_begin(s + 1) - nl.strip_begin(s)); };
 #pragma omp parallel
     {
       const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-      auto unit_of = [&](int tt) {
-        const double target = double(total) * double(tt) / double(nt);
-        int u = 0;
-        while (u < units && double(nl.strip_begin(2 * u)) < target) ++u;
-        return u;
+      // First unit of thread t's run for colour `odd`: the first unit
+      // whose preceding pairs of that colour reach t/nt of the total.
+      auto runs = [&](int odd, int& a, int& b) {
+        double total = 0;
+        for (int u = 0; u < units; ++u) total += pairs_of(2 * u + odd);
+        const double lo = total * double(t) / double(nt), hi = total * double(t + 1) / double(nt);
+        double acc = 0;
+        a = units; b = units;
+        for (int u = 0; u < units; ++u) {
+          if (a == units && acc >= lo) a = u;
+          if (t + 1 < nt && acc >= hi) { b = u; break; }
+          acc += pairs_of(2 * u + odd);
+        }
+        if (t == 0) a = 0;
+        if (b < a) b = a;
       };
-      const int u0 = unit_of(t), u1 = t + 1 == nt ? units : unit_of(t + 1);
+      int u0, u1;
+      runs(0, u0, u1);
       for (int u = u0; u < u1; ++u) { init_strip(2 * u); init_strip(2 * u + 1); }
       for (int u = u0; u < u1; ++u) strip(2 * u);
 #pragma omp barrier
+      runs(1, u0, u1);
       for (int u = u0; u < u1; ++u) strip(2 * u + 1);
     }
   }

@@ -11,6 +11,30 @@
 #include "foamjam/core/parallel.hpp"
 
 namespace foamjam {
+namespace {
+
+// ok[u] = 1 when item it[u] is a listed neighbour candidate of bubble i:
+// within the cutoff, not a fixed-fixed pair, and (for the first own_len
+// items, i's own cell) after i.
+// A separate function with restrict pointers and no loop-carried state so
+// the compiler vectorises it (gathers of x, y, R; with AVX-512 eight
+// candidates at a time).
+void candidate_mask(const std::uint32_t* __restrict it, std::uint32_t len, const double* __restrict x,
+                    const double* __restrict y, const double* __restrict R, double xi, double yi, double ri,
+                    double Lx, double inv_Lx, std::uint32_t ii, std::uint32_t unm, bool fi, std::uint32_t own_len,
+                    std::uint32_t* __restrict ok) {
+  for (std::uint32_t u = 0; u < len; ++u) {
+    const std::uint32_t j = it[u];
+    double dx = xi - x[j];
+    dx -= Lx * std::nearbyint(dx * inv_Lx);
+    const double dy = yi - y[j];
+    const double cut = ri + R[j];
+    ok[u] = std::uint32_t(dx * dx + dy * dy < cut * cut) & std::uint32_t(!(fi & (j >= unm))) &
+            std::uint32_t((u >= own_len) | (j > ii));
+  }
+}
+
+}  // namespace
 
 void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) {
   const std::size_t n = p.size();
@@ -88,6 +112,7 @@ void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, d
   cell_of_.swap(count_);
   for (auto& it : cell_items_) it = pos_[it];
   finish_build(p, box, range, skin);
+  sorted_at_ = builds_;
 }
 
 void NeighbourList::rebuild(const Particles& p, const Box& box, double range, double skin) {
@@ -110,22 +135,20 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   const std::size_t n = p.size();
   const int ncx = ncx_, ncy = ncy_;
   // Forward stencil of cell (cx, cy): the cell itself (later items only),
-  // (cx, cy+1), and (cx+1, cy-1..cy+1) with periodic cx. A grid of one or
-  // two columns must not meet the same column pair twice.
-  auto stencil = [&](std::uint32_t c, std::array<std::uint32_t, 5>& out) {
+  // (cx, cy+1), and (cx+1, cy-1..cy+1) with periodic cx. Cells are in
+  // x-major order, so the stencil is two contiguous ranges of items: the own
+  // column's cells cy..cy+1 and the next column's cy-1..cy+1. A grid of one
+  // or two columns must not meet the same column pair twice.
+  auto stencil = [&](std::uint32_t c, std::array<std::uint32_t, 4>& out) {
     const int cx = int(c) / ncy, cy = int(c) % ncy;
-    int m = 0;
-    out[m++] = c;
-    if (cy + 1 < ncy) out[m++] = std::uint32_t(cx * ncy + cy + 1);
+    out[0] = cell_start_[c];
+    out[1] = cell_start_[std::size_t(cx * ncy + std::min(cy + 1, ncy - 1)) + 1];
     const bool next_col = ncx >= 3 || (ncx == 2 && cx == 0);
-    if (next_col) {
-      const int nx = (cx + 1) % ncx;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y >= 0 && y < ncy) out[m++] = std::uint32_t(nx * ncy + y);
-      }
-    }
-    return m;
+    if (!next_col) return 1;
+    const int nx = (cx + 1) % ncx;
+    out[2] = cell_start_[std::size_t(nx * ncy + std::max(cy - 1, 0))];
+    out[3] = cell_start_[std::size_t(nx * ncy + std::min(cy + 1, ncy - 1)) + 1];
+    return 2;
   };
   const double* x = p.x.data();
   const double* y = p.y.data();
@@ -134,30 +157,31 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   std::size_t max_cell = 1;
   for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
     max_cell = std::max<std::size_t>(max_cell, cell_start_[c + 1] - cell_start_[c]);
-  // collect(i, buf): i's half-neighbours into buf in list order; returns the
-  // count. Branch-free: every candidate is written, the cursor advances
-  // only for those within the cutoff.
-  auto collect = [&](std::size_t i, std::uint32_t* buf) {
-    std::array<std::uint32_t, 5> st;
+  // collect(i, buf, ok): i's half-neighbours into buf in list order;
+  // returns the count. Two phases per stencil range: a branch-free distance
+  // test over the range's items into ok[] (no loop-carried dependency, so
+  // the compiler vectorises it), then a compaction. Within a cell the items
+  // are ascending (mobile before fixed, both in index order), so "items
+  // after i in its own cell" is exactly "items j > i": no search for i's slot.
+  auto collect = [&](std::size_t i, std::uint32_t* buf, std::uint32_t* ok) {
+    std::array<std::uint32_t, 4> st;
     const std::uint32_t c = cell_of_[i];
     const int m = stencil(c, st);
     const bool fi = i >= nm;
     const double xi = x[i], yi = y[i], ri = R[i] + extra;
+    const std::uint32_t* items = cell_items_.data();
+    const std::uint32_t ii = std::uint32_t(i), unm = std::uint32_t(nm);
+    const double Lx = box.Lx, inv_Lx = box.inv_Lx;
     std::uint32_t cnt = 0;
     for (int s = 0; s < m; ++s) {
-      std::uint32_t k = cell_start_[st[s]];
-      const std::uint32_t ke = cell_start_[st[s] + 1];
-      if (s == 0) {  // own cell: only items after i
-        while (cell_items_[k] != i) ++k;
-        ++k;
-      }
-      for (; k < ke; ++k) {
-        const std::uint32_t j = cell_items_[k];
-        const double dx = box.wrap_dx(xi - x[j]);
-        const double dy = yi - y[j];
-        const double cut = ri + R[j];
-        buf[cnt] = j;
-        cnt += (dx * dx + dy * dy < cut * cut) & !(fi & (j >= nm));
+      const std::uint32_t k0 = st[2 * s], len = st[2 * s + 1] - k0;
+      const std::uint32_t* it = items + k0;
+      // In the first range, the own cell's items are subject to j > i.
+      const std::uint32_t own_len = s == 0 ? cell_start_[c + 1] - k0 : 0;
+      candidate_mask(it, len, x, y, R, xi, yi, ri, Lx, inv_Lx, ii, unm, fi, own_len, ok);
+      for (std::uint32_t u = 0; u < len; ++u) {
+        buf[cnt] = it[u];
+        cnt += ok[u];
       }
     }
     return cnt;
@@ -173,6 +197,7 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   auto range_of = [&](int t) { return std::pair<std::size_t, std::size_t>(n * std::size_t(t) / std::size_t(nt), n * std::size_t(t + 1) / std::size_t(nt)); };
   auto collect_range = [&](int t) {
     std::vector<std::uint32_t> buf(5 * max_cell + 1);
+    std::vector<std::uint32_t> ok(3 * max_cell + 1);
     // A thread-local vector while filling: the vector headers of
     // thread_pairs_ share a cache line, and writing them from two threads
     // made this loop scale 1.4x instead of 2x.
@@ -181,7 +206,7 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
     out.clear();
     const auto [a, b] = range_of(t);
     for (std::size_t i = a; i < b; ++i) {
-      const std::uint32_t cnt = collect(i, buf.data());
+      const std::uint32_t cnt = collect(i, buf.data(), ok.data());
       count_[i] = cnt;
       out.insert(out.end(), buf.begin(), buf.begin() + cnt);
     }
@@ -222,21 +247,20 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   }
 }
 
-Top2 NeighbourList::max_displacements(const Particles& p) const {
+Top2 NeighbourList::max_displacements2(const Particles& p) const {
   const double* x = p.x.data();
   const double* y = p.y.data();
   const double* xr = x_ref_.data();
   const double* yr = y_ref_.data();
   return parallel_top2(p.n_mobile, [&](std::size_t i) {
     const double dx = x[i] - xr[i], dy = y[i] - yr[i];
-    return std::sqrt(dx * dx + dy * dy);
+    return dx * dx + dy * dy;
   });
 }
 
 bool NeighbourList::needs_rebuild(const Particles& p) const {
   if (!built_) return true;
-  const Top2 t = max_displacements(p);
-  return !valid_for(t.a, t.b);
+  return !valid_for_squared(max_displacements2(p));
 }
 
 std::size_t NeighbourList::bytes() const {

@@ -65,7 +65,7 @@ class CrankNicolsonPC final : public Integrator {
     double* vx = p.vx.data(); double* vy = p.vy.data();
     double* fx = p.fx.data(); double* fy = p.fy.data();
     double* ax = ax_.data(); double* ay = ay_.data();
-    // Predictor, tracking the displacement since the last list build.
+    // Predictor, tracking the (squared) displacement since the last list build.
     const double* xr = sys.nl.ref_x();
     const double* yr = sys.nl.ref_y();
     const Top2 disp_pred = parallel_top2(nm, [&](std::size_t i) {
@@ -77,7 +77,7 @@ class CrankNicolsonPC final : public Integrator {
       vx[i] = vsx;
       vy[i] = vsy;
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return std::sqrt(ddx * ddx + ddy * ddy);
+      return ddx * ddx + ddy * ddy;
     });
     // The list must cover r* too: rebuild in place (no reordering) if not.
     if (sys.refresh_neighbours_known(false, disp_pred)) { xr = sys.nl.ref_x(); yr = sys.nl.ref_y(); }
@@ -96,7 +96,7 @@ class CrankNicolsonPC final : public Integrator {
       const double v2 = vnx * vnx + vny * vny;
       const bool bad = !(v2 <= vmax2) | !(y[i] > 0 && y[i] < Ly) | !std::isfinite(x[i]);
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return bad ? kBad : std::sqrt(ddx * ddx + ddy * ddy);
+      return bad ? kBad : ddx * ddx + ddy * ddy;
     });
     StepResult r;
     r.bad = disp.a == kBad;

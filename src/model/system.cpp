@@ -68,6 +68,7 @@ System build_system(const Scene& s) {
   sys.ff = ForceField(force_params(s));
   sys.mass = s.dynamics.mass;
   sys.skin = s.neighbours.skin;
+  sys.sort_every = s.neighbours.sort_every;
   double rmax = 0;
   for (double r : sys.p.radius) rmax = std::max(rmax, r);
   const double cutoff = 2 * rmax + sys.ff.params().range + sys.skin;
@@ -99,13 +100,20 @@ void set_drive_from_count(System& sys, const Scene& s) {
 
 bool System::refresh_neighbours(bool sort, bool force) {
   if (!force && !nl.needs_rebuild(p)) return false;
-  if (sort) nl.rebuild_sorted(p, box, ff.params().range, skin);
-  else nl.rebuild(p, box, ff.params().range, skin);
+  if (sort && nl.builds_since_sort() + 1 >= sort_every) {
+    nl.rebuild_sorted(p, box, ff.params().range, skin);
+  } else {
+    // Between sorts, still wrap x into [0, Lx) at every build, so positions
+    // stay in the box (within a skin) as after a sorted build. A wrap is a
+    // translation by Lx: integrators never keep positions across a rebuild.
+    parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); });
+    nl.rebuild(p, box, ff.params().range, skin);
+  }
   return true;
 }
 
-bool System::refresh_neighbours_known(bool sort, const Top2& disp) {
-  if (nl.valid_for(disp.a, disp.b)) return false;
+bool System::refresh_neighbours_known(bool sort, const Top2& disp2) {
+  if (nl.valid_for_squared(disp2)) return false;
   return refresh_neighbours(sort, true);
 }
 

@@ -109,6 +109,8 @@ void validate_scene(Scene& s) {
     throw InputError("prepare.max_iterations", std::to_string(s.prepare.max_iterations), "expected >= 0");
   need(s.neighbours.skin >= 0 && s.neighbours.skin <= 10, "neighbours.skin", s.neighbours.skin,
        "expected 0 <= skin <= 10 (in <R>)");
+  if (s.neighbours.sort_every < 1 || s.neighbours.sort_every > 1000000)
+    throw InputError("neighbours.sort_every", std::to_string(s.neighbours.sort_every), "expected an integer 1 <= sort_every <= 1000000");
   need(s.stability.v_max > 0, "stability.v_max", s.stability.v_max, "expected v_max > 0");
   need(s.stability.margin >= 1 && s.stability.margin < 100, "stability.margin", s.stability.margin,
        "expected 1 <= margin < 100");

@@ -292,7 +292,10 @@ Scene from_json(const json& j) {
     o.num("tolerance", s.prepare.tolerance);
     o.integer("max_iterations", s.prepare.max_iterations);
   });
-  section(top, "neighbours", {"skin"}, [&](Obj& o) { o.num("skin", s.neighbours.skin); });
+  section(top, "neighbours", {"skin", "sort_every"}, [&](Obj& o) {
+    o.num("skin", s.neighbours.skin);
+    o.integer("sort_every", s.neighbours.sort_every);
+  });
   section(top, "stability", {"v_max", "margin"}, [&](Obj& o) {
     o.num("v_max", s.stability.v_max);
     o.num("margin", s.stability.margin);
@@ -411,7 +414,7 @@ std::string scene_to_json(const Scene& s) {
   j["output"] = {{"frames_every", s.output.frames_every}, {"observables_every", s.output.observables_every}};
   j["prepare"] = {{"minimize", s.prepare.minimize.value_or(true)}, {"tolerance", s.prepare.tolerance},
                   {"max_iterations", s.prepare.max_iterations}};
-  j["neighbours"] = {{"skin", s.neighbours.skin}};
+  j["neighbours"] = {{"skin", s.neighbours.skin}, {"sort_every", s.neighbours.sort_every}};
   j["stability"] = {{"v_max", s.stability.v_max}, {"margin", s.stability.margin}};
   json an = json::object();
   const auto& a = s.analysis;

@@ -43,12 +43,14 @@ class NeighbourList {
   void rebuild_sorted(Particles& p, const Box& box, double range, double skin);
   // Rebuild without reordering (used mid-step, when a state must not move).
   void rebuild(const Particles& p, const Box& box, double range, double skin);
-  // The two largest displacements of mobile bubbles since the last build.
-  Top2 max_displacements(const Particles& p) const;
+  // The two largest squared displacements of mobile bubbles since the last
+  // build (squares: no square root per bubble; the order is the same).
+  Top2 max_displacements2(const Particles& p) const;
   // Two bubbles that were not listed can come within their cutoff only if
   // their displacements since the build add up to more than the skin, so
   // the list is valid while the two largest displacements d1 + d2 <= skin.
   bool valid_for(double d1, double d2) const { return built_ && d1 + d2 <= skin_; }
+  bool valid_for_squared(const Top2& t2) const { return valid_for(std::sqrt(t2.a), std::sqrt(t2.b)); }
   bool needs_rebuild(const Particles& p) const;
   bool built() const { return built_; }
   // Positions at the last build and the squared displacement that triggers
@@ -59,6 +61,7 @@ class NeighbourList {
   double skin() const { return skin_; }
   std::size_t pairs() const { return pj_.size(); }
   long builds() const { return builds_; }
+  long builds_since_sort() const { return builds_ - sorted_at_; }
 
   // Pairs (pi[q], pj[q]) grouped by strip: strip s owns q in
   // [strip_begin(s), strip_begin(s+1)), in the order of its cells, their
@@ -92,6 +95,7 @@ class NeighbourList {
   double skin_ = 0;
   bool built_ = false;
   long builds_ = 0;
+  long sorted_at_ = 0;  // builds_ after the last sorted build
 };
 
 }  // namespace foamjam

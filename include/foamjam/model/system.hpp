@@ -27,17 +27,21 @@ class System {
   NeighbourList nl;
   double mass = 1;
   double skin = 0.3;
+  long sort_every = 8;       // re-sort by cell at every k-th list build
   long driven_initial = 0;   // N_d counted after preparation
   double drive_total = 0;    // F_p N_d = F_d F0 Ly
   bool drive_instantaneous = false;  // F_p = drive_total / N_d(t) each evaluation
 
   // Rebuild the neighbour list when the two largest displacements since
-  // the last build add up to more than the skin (with
-  // re-sorting when `sort`), or when forced.
+  // the last build add up to more than the skin, or when forced. With
+  // `sort`, every sort_every-th build also re-sorts the bubbles by cell
+  // (a sort costs about one list build and keeps neighbours close in
+  // memory; bubbles move less than a skin between builds, so memory order
+  // decays slowly).
   bool refresh_neighbours(bool sort, bool force = false);
-  // Same, when the caller already knows the two largest displacements
-  // since the last build.
-  bool refresh_neighbours_known(bool sort, const Top2& disp);
+  // Same, when the caller already knows the two largest squared
+  // displacements since the last build.
+  bool refresh_neighbours_known(bool sort, const Top2& disp2);
   // Forces on every bubble at the current state with the scene's terms;
   // pair energy sums if asked.
   PairSums compute_forces(bool energy);

@@ -88,7 +88,10 @@ struct PrepareSpec {
   long max_iterations = 2000000;
 };
 
-struct NeighbourSpec { double skin = 0.5; };  // [<R>] Verlet skin (docs/performance.md)
+struct NeighbourSpec {
+  double skin = 0.5;     // [<R>] Verlet skin
+  long sort_every = 8;   // re-sort bubbles by cell at every k-th list build
+};
 
 struct StabilitySpec {
   double v_max = 100.0;        // [<R>/tau] any faster bubble stops the run (runaway)
