@@ -4,6 +4,7 @@
 // MODEL.md's table, not from the production kernel).
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -41,6 +42,19 @@ inline foamjam::Scene scene_of(double Lx, double Ly, const std::vector<B>& bs, c
   if (!extra.empty()) t += ", " + extra;
   t += "}";
   return foamjam::parse_scene_text(t, "test scene");
+}
+
+// FNV-1a over positions and velocities in id order.
+inline std::uint64_t state_hash(const foamjam::System& sys) {
+  std::vector<double> v(4 * sys.p.size());
+  for (std::size_t k = 0; k < sys.p.size(); ++k) {
+    const std::size_t i = sys.p.id[k];
+    v[4 * i] = sys.p.x[k]; v[4 * i + 1] = sys.p.y[k]; v[4 * i + 2] = sys.p.vx[k]; v[4 * i + 3] = sys.p.vy[k];
+  }
+  std::uint64_t h = 1469598103934665603ULL;
+  const auto* c = reinterpret_cast<const unsigned char*>(v.data());
+  for (std::size_t k = 0; k < v.size() * sizeof(double); ++k) { h ^= c[k]; h *= 1099511628211ULL; }
+  return h;
 }
 
 // Force on each bubble (by id) after one evaluation at the given state.

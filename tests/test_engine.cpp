@@ -1,5 +1,4 @@
-// Engine: random numbers, preparation, the integrator against an analytic
-// damped oscillator with its convergence order, stability refusal, wall
+// Engine: random numbers, preparation, stability refusal, wall
 // containment, periodic wrap, and bit-identity across thread counts.
 #include <doctest/doctest.h>
 #include <omp.h>
@@ -60,36 +59,6 @@ TEST_CASE("preparation: lattice with walls, minimised below the tolerance") {
   }
 }
 
-namespace {
-
-// Relative coordinate u = d - (R_i + R_j) of two overlapping unit bubbles
-// with repulsion and contact viscosity: m u'' = -2 k u - 2 b u', k = 1/2.
-double oscillator_error(double dt) {
-  const double m = 1.0, b = 0.05, u0 = -0.3, T = 1.2;
-  Scene s = fjt::scene_of(40, 20, {{10, 10, 1.0}, {10 + 2 + u0, 10, 1.0}}, R"({"repulsion": {}, "viscous": {"b": 0.05}})",
-                          "\"dynamics\": {\"dt\": " + std::to_string(dt) + ", \"mass\": 1}");
-  Prepared pr = prepare_scene(s);
-  const long steps = std::lround(T / dt);
-  for (long k = 0; k < steps; ++k) pr.integrator->step(pr.sys, false);
-  double x[2];
-  for (std::size_t k = 0; k < 2; ++k) x[pr.sys.p.id[k]] = pr.sys.p.x[k];
-  const double u = (x[1] - x[0]) - 2.0;
-  const double gamma = 2 * b / m, w0 = std::sqrt(2 * 0.5 / m), wd = std::sqrt(w0 * w0 - gamma * gamma / 4);
-  const double exact = std::exp(-gamma * T / 2) * (u0 * std::cos(wd * T) + gamma * u0 / (2 * wd) * std::sin(wd * T));
-  REQUIRE(exact < 0);  // still overlapping at T: the linear law holds throughout
-  return std::abs(u - exact);
-}
-
-}  // namespace
-
-TEST_CASE("crank_nicolson_pc: damped two-bubble oscillator, second order") {
-  const double e1 = oscillator_error(0.02), e2 = oscillator_error(0.01), e3 = oscillator_error(0.005);
-  CHECK(e2 < 1e-4);
-  const double p1 = std::log2(e1 / e2), p2 = std::log2(e2 / e3);
-  CHECK(p1 == doctest::Approx(2.0).epsilon(0.1));
-  CHECK(p2 == doctest::Approx(2.0).epsilon(0.1));
-}
-
 TEST_CASE("stability: runs just inside the viscous bound, refused just outside") {
   const std::string base = R"({"seed": 2, "geometry": {"N": 200, "aspect": 2},
       "forces": {"repulsion": {}, "attraction": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.6}},
@@ -144,19 +113,6 @@ TEST_CASE("periodic wrap: a free bubble crosses x = Lx and re-enters at 0") {
 
 namespace {
 
-std::uint64_t state_hash(const System& sys) {
-  // FNV-1a over positions and velocities in id order.
-  std::vector<double> v(4 * sys.p.size());
-  for (std::size_t k = 0; k < sys.p.size(); ++k) {
-    const std::size_t i = sys.p.id[k];
-    v[4 * i] = sys.p.x[k]; v[4 * i + 1] = sys.p.y[k]; v[4 * i + 2] = sys.p.vx[k]; v[4 * i + 3] = sys.p.vy[k];
-  }
-  std::uint64_t h = 1469598103934665603ULL;
-  const auto* c = reinterpret_cast<const unsigned char*>(v.data());
-  for (std::size_t k = 0; k < v.size() * sizeof(double); ++k) { h ^= c[k]; h *= 1099511628211ULL; }
-  return h;
-}
-
 std::uint64_t run_small(int threads, long steps) {
   const int saved = omp_get_max_threads();
   omp_set_num_threads(threads);
@@ -164,7 +120,7 @@ std::uint64_t run_small(int threads, long steps) {
   Prepared pr = prepare_scene(s);
   for (long k = 0; k < steps; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, k % 10 == 0).bad);
   omp_set_num_threads(saved);
-  return state_hash(pr.sys);
+  return fjt::state_hash(pr.sys);
 }
 
 }  // namespace

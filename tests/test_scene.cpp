@@ -85,7 +85,7 @@ TEST_CASE("malformed scenes: one message naming field, value and what is allowed
   e = error_of(R"({"dynamics": {"dt": 0}})");
   CHECK(has(e, "dynamics.dt"));
   e = error_of(R"({"dynamics": {"mass": 0}})");
-  CHECK(has(e, "implicit integrator"));
+  CHECK(has(e, "implicit_euler"));
   e = error_of(R"({"dynamics": {"integrator": "rk4"}})");
   CHECK(has(e, "crank_nicolson_pc"));
   e = error_of(R"({"forces": {"drive": {"H": -2}}})");

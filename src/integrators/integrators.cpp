@@ -9,6 +9,9 @@
 // b z for z viscous neighbours).
 // Storage: only a = v + dt/(2m) F(r, v) per mobile bubble within a step;
 // r' = r* + dt/2 (v' - v*), so the old position need not be kept.
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -111,12 +114,300 @@ class CrankNicolsonPC final : public Integrator {
   std::vector<double> ax_, ay_;
 };
 
+
+// Per-bubble sums over the listed pairs at the current state: K_i, a
+// Gershgorin row bound of the conservative stiffness (as stiffness_bound),
+// and B_ii, the diagonal of the viscous coupling. Used by the local
+// stability numbers of the first-order schemes.
+struct LocalRates { std::vector<double> K, B; };
+LocalRates local_rates(const System& sys) {
+  const auto& fp = sys.ff.params();
+  LocalRates r;
+  r.K.assign(sys.p.size(), 0.0);
+  r.B.assign(sys.p.size(), 0.0);
+  sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double d, double delta, double Rs) {
+    double k = 0, fn = 0;
+    if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
+    if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {
+      k += fp.attraction.alpha * fp.attraction.F0 / Rs;
+      fn += fp.attraction.normal_hard(delta, 1 / Rs);
+    }
+    const double a = 2 * (k + (d > 0 ? std::abs(fn) / d : 0.0));  // diagonal + off-diagonal
+    r.K[i] += a; r.K[j] += a;
+    const double g = viscous_coefficient(fp, delta);
+    r.B[i] += g; r.B[j] += g;
+  });
+  return r;
+}
+
+// Bad-state flag of one mobile bubble after a step (same rule as the
+// reference integrator's fused check).
+inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, double Ly) {
+  const double v2 = vx * vx + vy * vy;
+  return !(v2 <= vmax2) | !(y > 0 && y < Ly) | !std::isfinite(x);
+}
+
+// Explicit (forward) Euler, the cheap baseline: one force evaluation a step,
+//   r' = r + dt v,   v' = v + dt/m F(r, v).
+// First order. Its stability region is the disc |1 + dt lambda| < 1: the
+// viscous coupling needs dt*lambda_max/m < 2 as for the reference, and an
+// underdamped contact mode (stiffness k, damping c) needs dt < c/k, checked
+// per bubble as dt*K_i/B_ii < 1. A contact with no damping at all is
+// unstable at any dt.
+class ExplicitEuler final : public Integrator {
+ public:
+  ExplicitEuler(double dt, double v_max) : dt_(dt), v_max_(v_max) {}
+  std::string name() const override { return "euler"; }
+  int force_evaluations_per_step() const override { return 1; }
+  std::size_t bytes() const override { return 0; }
+
+  std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
+    std::vector<StabilityCheck> out;
+    const double m = sys.mass, margin = s.stability.margin;
+    const double lam = sys.damping_lambda_max();
+    StabilityCheck v;
+    v.name = "viscous coupling: dt*lambda_max/m (lambda_max = " + fmt(lam) +
+             ", largest eigenvalue of the viscous coupling of the prepared packing), times stability.margin = " +
+             fmt(margin);
+    v.value = dt_ * lam / m * margin;
+    v.limit = 2.0;
+    v.advice = "raise dynamics.mass to at least " + fmt(dt_ * lam * margin / 2.0) + " or lower dynamics.dt to at most " +
+               fmt(2.0 * m / (lam * margin)) + ", or use dynamics.integrator \"implicit_euler\"";
+    out.push_back(v);
+    const LocalRates lr = local_rates(sys);
+    double worst = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i)
+      if (lr.K[i] > 0) worst = std::max(worst, lr.B[i] > 0 ? lr.K[i] / lr.B[i] : std::numeric_limits<double>::infinity());
+    StabilityCheck k;
+    k.name = "damped contacts: dt*max_i K_i/B_ii (stiffness over viscous coupling per bubble, max = " + fmt(worst) +
+             "), times stability.margin = " + fmt(margin);
+    k.value = dt_ * worst * margin;
+    k.limit = 1.0;
+    k.advice = std::isfinite(worst) ? "lower dynamics.dt to at most " + fmt(1.0 / (worst * margin)) +
+                                          " or use dynamics.integrator \"crank_nicolson_pc\""
+                                    : "a bubble has elastic contacts without viscous damping: forward Euler grows "
+                                      "such a mode at any dt; use dynamics.integrator \"crank_nicolson_pc\"";
+    out.push_back(k);
+    return out;
+  }
+
+  StepResult step(System& sys, bool energy_at_end) override {
+    auto& p = sys.p;
+    const std::size_t nm = p.n_mobile;
+    const double dt = dt_, h = dt / sys.mass;
+    double* x = p.x.data(); double* y = p.y.data();
+    double* vx = p.vx.data(); double* vy = p.vy.data();
+    const double* fx = p.fx.data(); const double* fy = p.fy.data();
+    const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
+    const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
+    constexpr double kBad = std::numeric_limits<double>::infinity();
+    const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+      vx[i] += h * fx[i];
+      vy[i] += h * fy[i];
+      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+      return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+    });
+    StepResult r;
+    r.bad = disp.a == kBad;
+    if (r.bad) return r;
+    sys.refresh_neighbours_known(true, disp);
+    r.pair = sys.compute_forces(energy_at_end);
+    return r;
+  }
+
+ private:
+  double dt_, v_max_;
+};
+
+// Implicit viscous coupling, explicit conservative forces (semi-implicit
+// Euler, first order), one force evaluation and one sparse solve a step:
+//   (m/dt I + B(r)) v' = m/dt v + F_c(r),   r' = r + dt v',
+// where B is the viscous coupling matrix (B v)_i = sum_j g_ij (v_i - v_j),
+// v_j = 0 for fixed j, and F_c the conservative forces plus the drive. B is
+// a weighted graph Laplacian, the same for x and y, so the two components
+// are two n_mobile x n_mobile symmetric positive (semi)definite systems,
+// solved by Eigen's conjugate gradient (Jacobi preconditioner), warm-started
+// from the current velocities. F_c is not evaluated separately: the total
+// force at the start of the step, left by the previous step, is
+// F_c - B v, so F_c = F + B v with the same pairs and coefficients.
+// Stable for any m/dt in the viscous coupling; m = 0 is Durian's massless
+// overdamped model, B v' = F_c. The conservative part stays explicit: a mode
+// of stiffness k, damping c is stable for dt^2 k < 2 (2 m + c dt), checked
+// per bubble with K_i and B_ii. With m = 0 a bubble or cluster that touches
+// nothing viscous has no defined velocity: the solve then fails and the run
+// stops saying so.
+class ImplicitEuler final : public Integrator {
+ public:
+  ImplicitEuler(double dt, double v_max, double tol, long max_iter)
+      : dt_(dt), v_max_(v_max), tol_(tol), max_iter_(max_iter) {}
+  std::string name() const override { return "implicit_euler"; }
+  int force_evaluations_per_step() const override { return 1; }
+  std::size_t bytes() const override {
+    return std::size_t(A_.nonZeros()) * (8 + 4) + std::size_t(A_.outerSize() + 1) * 4 +
+           8 * std::size_t(bx_.size() + by_.size() + sx_.size() + sy_.size() + g_.capacity()) +
+           4 * (slot_ij_.capacity() + slot_ji_.capacity() + diag_.capacity()) + cg_bytes_;
+  }
+  long last_iterations() const { return iters_; }
+
+  std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
+    const double m = sys.mass, margin = s.stability.margin;
+    const LocalRates lr = local_rates(sys);
+    double worst = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+      const double den = 2 * (2 * m + dt_ * lr.B[i]);
+      if (lr.K[i] > 0) worst = std::max(worst, den > 0 ? dt_ * dt_ * lr.K[i] / den : std::numeric_limits<double>::infinity());
+    }
+    StabilityCheck k;
+    k.name = "explicit conservative forces: max_i dt^2 K_i / (2 (2 m + dt B_ii)) (K_i stiffness bound, B_ii viscous "
+             "coupling of bubble i), times stability.margin = " + fmt(margin);
+    k.value = worst * margin;
+    k.limit = 1.0;
+    k.advice = std::isfinite(worst) ? "lower dynamics.dt (the number scales between dt and dt^2) or raise dynamics.mass"
+                                    : "with mass 0 a bubble has elastic contacts but no viscous coupling; raise "
+                                      "dynamics.mass above 0";
+    return {k};
+  }
+
+  StepResult step(System& sys, bool energy_at_end) override {
+    auto& p = sys.p;
+    const std::size_t nm = p.n_mobile;
+    StepResult r;
+    if (nm == 0) { r.pair = sys.compute_forces(energy_at_end); return r; }
+    if (sys.nl.builds() != pattern_build_ || std::size_t(A_.rows()) != nm) build_pattern(sys);
+    assemble(sys);
+    const double md = sys.mass / dt_;
+    const double* vx = p.vx.data(); const double* vy = p.vy.data();
+    // F_c = F + B v, and b = m/dt v + F_c; with A = m/dt + B: b = F + A v - ...
+    // computed directly as F + (A v) since A v = m/dt v + B v.
+    Eigen::Map<const Eigen::VectorXd> mvx(vx, Eigen::Index(nm)), mvy(vy, Eigen::Index(nm));
+    Eigen::Map<const Eigen::VectorXd> mfx(p.fx.data(), Eigen::Index(nm)), mfy(p.fy.data(), Eigen::Index(nm));
+    (void)md;
+    bx_ = mfx + A_ * mvx;
+    by_ = mfy + A_ * mvy;
+    cg_.setTolerance(tol_);
+    cg_.setMaxIterations(Eigen::Index(max_iter_));
+    cg_.compute(A_);
+    sx_ = cg_.solveWithGuess(bx_, mvx);
+    const bool okx = cg_.info() == Eigen::Success;
+    iters_ = long(cg_.iterations());
+    sy_ = cg_.solveWithGuess(by_, mvy);
+    const bool oky = cg_.info() == Eigen::Success;
+    iters_ = std::max(iters_, long(cg_.iterations()));
+    if (!okx || !oky) {
+      r.bad = true;
+      r.error = "the implicit viscous solve did not converge in " + std::to_string(max_iter_) +
+                " conjugate-gradient iterations to relative residual " + fmt(tol_) +
+                (sys.mass == 0 ? " (with mass 0, a bubble or cluster without viscous contact to the walls has no "
+                                 "defined velocity: give dynamics.mass > 0)"
+                               : " (raise dynamics.cg_max_iterations or dynamics.cg_tolerance)");
+      return r;
+    }
+    double* x = p.x.data(); double* y = p.y.data();
+    double* wx = p.vx.data(); double* wy = p.vy.data();
+    const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
+    const double dt = dt_, vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
+    const double* sx = sx_.data(); const double* sy = sy_.data();
+    constexpr double kBad = std::numeric_limits<double>::infinity();
+    const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
+      wx[i] = sx[i];
+      wy[i] = sy[i];
+      x[i] += dt * wx[i];
+      y[i] += dt * wy[i];
+      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+      return bad_bubble(x[i], y[i], wx[i], wy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+    });
+    r.bad = disp.a == kBad;
+    if (r.bad) return r;
+    sys.refresh_neighbours_known(true, disp);
+    r.pair = sys.compute_forces(energy_at_end);
+    return r;
+  }
+
+ private:
+  using SpMat = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+
+  // Sparsity of A for the current list: the diagonal and every listed
+  // mobile-mobile pair, both ways. Rebuilt with the list (bubbles may be
+  // re-sorted then); values are refilled every step.
+  void build_pattern(const System& sys) {
+    const std::size_t nm = sys.p.n_mobile, np = sys.nl.pairs();
+    const auto* pi = sys.nl.pair_i();
+    const auto* pj = sys.nl.pair_j();
+    std::vector<Eigen::Triplet<double, int>> t;
+    t.reserve(nm + 2 * np);
+    for (std::size_t i = 0; i < nm; ++i) t.emplace_back(int(i), int(i), 0.0);
+    for (std::size_t q = 0; q < np; ++q)
+      if (pi[q] < nm && pj[q] < nm) { t.emplace_back(int(pi[q]), int(pj[q]), 0.0); t.emplace_back(int(pj[q]), int(pi[q]), 0.0); }
+    A_.resize(Eigen::Index(nm), Eigen::Index(nm));
+    A_.setFromTriplets(t.begin(), t.end());
+    A_.makeCompressed();
+    auto slot = [&](std::uint32_t row, std::uint32_t col) {
+      const int* idx = A_.innerIndexPtr();
+      const int a = A_.outerIndexPtr()[row], b = A_.outerIndexPtr()[row + 1];
+      return std::uint32_t(std::lower_bound(idx + a, idx + b, int(col)) - idx);
+    };
+    diag_.resize(nm);
+    for (std::size_t i = 0; i < nm; ++i) diag_[i] = slot(std::uint32_t(i), std::uint32_t(i));
+    slot_ij_.assign(np, kNone);
+    slot_ji_.assign(np, kNone);
+    for (std::size_t q = 0; q < np; ++q)
+      if (pi[q] < nm && pj[q] < nm) { slot_ij_[q] = slot(pi[q], pj[q]); slot_ji_[q] = slot(pj[q], pi[q]); }
+    g_.resize(np);
+    pattern_build_ = sys.nl.builds();
+  }
+
+  // Values of A = m/dt I + B at the current positions. The coefficients
+  // are computed per pair in parallel (each pair its own slot); the sums
+  // into the diagonal run serially in list order (a fixed order).
+  void assemble(const System& sys) {
+    const std::size_t nm = sys.p.n_mobile, np = sys.nl.pairs();
+    const auto* pi = sys.nl.pair_i();
+    const auto* pj = sys.nl.pair_j();
+    const auto& fp = sys.ff.params();
+    const auto& p = sys.p;
+    double* g = g_.data();
+    parallel_for(np, [&](std::size_t q) {
+      const std::uint32_t i = pi[q], j = pj[q];
+      const double dx = sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double delta = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy);
+      g[q] = viscous_coefficient(fp, delta);
+    });
+    double* val = A_.valuePtr();
+    std::fill(val, val + A_.nonZeros(), 0.0);
+    const double md = sys.mass / dt_;
+    for (std::size_t i = 0; i < nm; ++i) val[diag_[i]] = md;
+    for (std::size_t q = 0; q < np; ++q) {
+      const std::uint32_t i = pi[q], j = pj[q];
+      if (i < nm) val[diag_[i]] += g[q];
+      if (j < nm) val[diag_[j]] += g[q];
+      if (slot_ij_[q] != kNone) { val[slot_ij_[q]] -= g[q]; val[slot_ji_[q]] -= g[q]; }
+    }
+  }
+
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  double dt_, v_max_, tol_;
+  long max_iter_;
+  SpMat A_;
+  Eigen::ConjugateGradient<SpMat, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<double>> cg_;
+  Eigen::VectorXd bx_, by_, sx_, sy_;
+  std::vector<double> g_;
+  std::vector<std::uint32_t> slot_ij_, slot_ji_, diag_;
+  long pattern_build_ = -1;
+  long iters_ = 0;
+  std::size_t cg_bytes_ = 0;
+};
+
 }  // namespace
 
 std::unique_ptr<Integrator> make_integrator(const Scene& s) {
-  if (s.dynamics.integrator == "crank_nicolson_pc")
-    return std::make_unique<CrankNicolsonPC>(s.dynamics.dt, s.stability.v_max);
-  throw InputError("dynamics.integrator", "\"" + s.dynamics.integrator + "\"", "expected \"crank_nicolson_pc\"");
+  const std::string& n = s.dynamics.integrator;
+  if (n == "crank_nicolson_pc") return std::make_unique<CrankNicolsonPC>(s.dynamics.dt, s.stability.v_max);
+  if (n == "euler") return std::make_unique<ExplicitEuler>(s.dynamics.dt, s.stability.v_max);
+  if (n == "implicit_euler")
+    return std::make_unique<ImplicitEuler>(s.dynamics.dt, s.stability.v_max, s.dynamics.cg_tolerance, s.dynamics.cg_max_iterations);
+  throw InputError("dynamics.integrator", "\"" + n + "\"", "expected \"crank_nicolson_pc\", \"euler\" or \"implicit_euler\"");
 }
 
 }  // namespace foamjam

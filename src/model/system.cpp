@@ -51,12 +51,6 @@ Particles from_list(const BubbleList& b) {
   return p;
 }
 
-double viscous_coefficient(const ForceParams& fp, double delta) {
-  if ((fp.mask & kViscous) && delta > 0) return fp.viscous.b;
-  if ((fp.mask & kViscousExtended) && fp.viscous_extended.active(delta))
-    return fp.viscous_extended.coefficient(delta);
-  return 0;
-}
 
 }  // namespace
 

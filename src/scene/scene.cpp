@@ -90,11 +90,21 @@ void validate_scene(Scene& s) {
   need(s.drive.H > 0 && s.drive.H <= Lx, "forces.drive.H", s.drive.H,
        "expected 0 < H <= Lx = " + num(Lx));
   need(s.dynamics.dt > 0 && s.dynamics.dt <= 1, "dynamics.dt", s.dynamics.dt, "expected 0 < dt <= 1 (in tau)");
-  if (s.dynamics.mass == 0)
-    throw InputError("dynamics.mass", "0",
-                     "the massless (overdamped) limit needs an implicit integrator, which this version lacks; "
-                     "expected mass > 0");
-  need(s.dynamics.mass > 0 && s.dynamics.mass < 1e6, "dynamics.mass", s.dynamics.mass, "expected 0 < mass < 1e6");
+  if (s.dynamics.integrator == "implicit_euler") {
+    need(s.dynamics.mass >= 0 && s.dynamics.mass < 1e6, "dynamics.mass", s.dynamics.mass,
+         "expected 0 <= mass < 1e6 (0: the massless overdamped limit)");
+    need(s.dynamics.cg_tolerance > 0 && s.dynamics.cg_tolerance < 1, "dynamics.cg_tolerance", s.dynamics.cg_tolerance,
+         "expected 0 < cg_tolerance < 1 (relative residual)");
+    if (s.dynamics.cg_max_iterations < 1 || s.dynamics.cg_max_iterations > 100000000)
+      throw InputError("dynamics.cg_max_iterations", std::to_string(s.dynamics.cg_max_iterations),
+                       "expected an integer 1 <= cg_max_iterations <= 1e8");
+  } else {
+    if (s.dynamics.mass == 0)
+      throw InputError("dynamics.mass", "0",
+                       "the massless (overdamped) limit needs dynamics.integrator \"implicit_euler\"; expected mass > 0 with \"" +
+                           s.dynamics.integrator + "\"");
+    need(s.dynamics.mass > 0 && s.dynamics.mass < 1e6, "dynamics.mass", s.dynamics.mass, "expected 0 < mass < 1e6");
+  }
   need(s.run.transient >= 0 && s.run.transient < 1e9, "run.transient", s.run.transient, "expected 0 <= transient < 1e9 (in tau)");
   need(s.run.measure >= 0 && s.run.measure < 1e9, "run.measure", s.run.measure, "expected 0 <= measure < 1e9 (in tau)");
   const double steps = (s.run.transient + s.run.measure) / s.dynamics.dt;

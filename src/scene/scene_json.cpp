@@ -274,10 +274,12 @@ Scene from_json(const json& j) {
     });
     f.finish();
   }
-  section(top, "dynamics", {"integrator", "dt", "mass"}, [&](Obj& o) {
-    o.str("integrator", s.dynamics.integrator, {"crank_nicolson_pc"});
+  section(top, "dynamics", {"integrator", "dt", "mass", "cg_tolerance", "cg_max_iterations"}, [&](Obj& o) {
+    o.str("integrator", s.dynamics.integrator, {"crank_nicolson_pc", "euler", "implicit_euler"});
     o.num("dt", s.dynamics.dt);
     o.num("mass", s.dynamics.mass);
+    o.num("cg_tolerance", s.dynamics.cg_tolerance);
+    o.integer("cg_max_iterations", s.dynamics.cg_max_iterations);
   });
   section(top, "run", {"transient", "measure"}, [&](Obj& o) {
     o.num("transient", s.run.transient);
@@ -410,6 +412,10 @@ std::string scene_to_json(const Scene& s) {
   if (s.drive.on) f["drive"] = {{"F_d", s.drive.F_d}, {"H", s.drive.H}, {"N_d", s.drive.N_d}};
   j["forces"] = f;
   j["dynamics"] = {{"integrator", s.dynamics.integrator}, {"dt", s.dynamics.dt}, {"mass", s.dynamics.mass}};
+  if (s.dynamics.integrator == "implicit_euler") {
+    j["dynamics"]["cg_tolerance"] = s.dynamics.cg_tolerance;
+    j["dynamics"]["cg_max_iterations"] = s.dynamics.cg_max_iterations;
+  }
   j["run"] = {{"transient", s.run.transient}, {"measure", s.run.measure}};
   j["output"] = {{"frames_every", s.output.frames_every}, {"observables_every", s.output.observables_every}};
   j["prepare"] = {{"minimize", s.prepare.minimize.value_or(true)}, {"tolerance", s.prepare.tolerance},

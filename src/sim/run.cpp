@@ -129,7 +129,9 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       std::string what;
       const long id = sys.find_bad_bubble(s.stability.v_max, what);
       std::ostringstream m;
-      m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
+      if (!r.error.empty()) m << "step " << step << " (t = " << step * dt << "): " << r.error
+                              << "; the run stopped and the file keeps everything written before it";
+      else m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
         << "; the run stopped and the file keeps everything written before it (a numerical instability: try a smaller dynamics.dt or a larger dynamics.mass; a scene without viscous terms has nothing that stops the drive)";
       write_analyses();
       w.finish("failed", m.str());

@@ -85,4 +85,13 @@ struct ForceParams {
   double H = 0;           // inlet length [<R>]
 };
 
+// The viscous coefficient g of a pair at overlap delta with the scene's
+// terms (0 when no viscous term acts): for estimates and the implicit
+// integrator's coupling matrix, equal to the pair loop's.
+inline double viscous_coefficient(const ForceParams& fp, double delta) {
+  if ((fp.mask & kViscous) && delta > 0) return fp.viscous.b;
+  if ((fp.mask & kViscousExtended) && fp.viscous_extended.active(delta)) return fp.viscous_extended.coefficient(delta);
+  return 0;
+}
+
 }  // namespace foamjam

@@ -21,6 +21,7 @@ struct StabilityCheck {
 struct StepResult {
   PairSums pair;         // sums at the new state (when energy was asked)
   bool bad = false;      // a mobile bubble is non-finite, escaped or too fast
+  std::string error;     // with bad: the integrator's own reason, when it has one
 };
 
 class Integrator {

@@ -70,6 +70,8 @@ struct DynamicsSpec {
   std::string integrator = "crank_nicolson_pc";
   double dt = 0.01;            // [tau]
   double mass = 0.1;           // [b tau] uniform bubble mass (Choice; docs/model-choices.md)
+  double cg_tolerance = 1e-10;  // implicit_euler: relative residual of the viscous solve
+  long cg_max_iterations = 1000;
 };
 
 struct RunSpec {
