@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# foamjam against LAMMPS on the same packing, same machine, same run.
+#
+#   bash bench/lammps_compare.sh [N ...]      (default: 1000 100000)
+#
+# Installs Debian's lammps (20220106) if `lmp` is missing, prepares each
+# packing with foamjam (build/bench/lammps_packing: phi = 0.95, w = 0.75,
+# aspect 3, walls of fixed bubbles, periodic x), writes it as a LAMMPS data
+# file, and times
+#   foamjam: the paper's full model (repulsion, hard attraction alpha = 1,
+#            contact + extended viscosity, drive), crank_nicolson_pc, two
+#            force evaluations a step, 1 and 2 OpenMP threads;
+#   LAMMPS:  pair_style gran/hooke (constant normal stiffness Kn = F0/(2<R>),
+#            normal damping gamma_n = b/m_eff, no tangential force, no
+#            attraction, no extended viscosity), velocity Verlet
+#            (nve/sphere disc), one force evaluation a step, the same drive
+#            on the inlet (fix addforce in a region), walls not integrated,
+#            wall-wall pairs excluded; 1 and 2 MPI ranks (Debian's lammps has
+#            no OPENMP package, so MPI is its way to use two cores).
+# Both step the prepared packing for the same number of steps with the same
+# dt = 0.01 and skin 0.5, with no output. What differs from the bubble
+# model: gran/hooke's stiffness is one constant (the bubble model's k_r =
+# F0/(R_i + R_j) varies per pair), its damping acts on the normal relative
+# velocity only (the bubble model damps the whole relative velocity), and
+# it has neither attraction nor the extended viscosity beyond contact.
+# Writes bench/results/lammps.csv and prints the table with the ratios.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+sizes=("$@")
+[[ ${#sizes[@]} -eq 0 ]] && sizes=(1000 100000)
+if ! command -v lmp >/dev/null; then
+  echo "installing Debian's lammps ..."
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO=sudo
+  $SUDO apt-get install -y -q lammps >/dev/null
+fi
+[[ -x build/bench/lammps_packing ]] || { echo "build first: bash scripts/setup.sh (build/bench/lammps_packing is missing)" >&2; exit 2; }
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+[[ -n "${KEEP_LAMMPS_WORK:-}" ]] && trap 'echo "work dir kept: $work"' EXIT
+mkdir -p bench/results
+csv=bench/results/lammps.csv.tmp
+echo "N,atoms,steps,threads,foamjam_s,lammps_s,foamjam_atom_steps_per_s,lammps_atom_steps_per_s,ratio_per_step,ratio_per_force_evaluation" >"$csv"
+printf "%8s %7s %6s %3s %14s %14s %10s %12s\n" N atoms steps thr "foamjam a-s/s" "LAMMPS a-s/s" "ratio/step" "ratio/eval"
+for N in "${sizes[@]}"; do
+  steps=$(( N >= 100000 ? 200 : 2000 ))
+  data="$work/packing_$N.data"
+  build/bench/lammps_packing "$N" "$steps" "$data" >"$work/fj_$N.txt"
+  get() { awk -v k="$1" '$1 == k {print $2}' "$work/fj_$N.txt"; }
+  atoms=$(get atoms); H=$(get H); Fp=$(get F_p); m=$(get mass); dt=$(get dt); skin=$(get skin)
+  # gran/hooke: F_n = Kn delta - m_eff gamma_n v_n; Kn = F0/(2 <R>) = 0.5, m_eff = m/2.
+  gamma_n=$(awk -v m="$m" 'BEGIN {print 1.0 / (m / 2)}')
+  cat >"$work/in_$N.lmp" <<EOF
+units lj
+dimension 2
+boundary p f p
+atom_style sphere
+comm_modify vel yes
+read_data $data
+pair_style gran/hooke 0.5 0.0 $gamma_n 0.0 0.0 0
+pair_coeff * *
+neighbor $skin bin
+neigh_modify delay 0 every 1 check yes exclude type 2 2
+group mobile type 1
+region inlet block 0 $H INF INF INF INF units box
+fix 1 mobile nve/sphere disc
+fix 2 mobile addforce $Fp 0.0 0.0 region inlet
+fix 3 all enforce2d
+timestep $dt
+thermo $steps
+run $steps
+EOF
+  for thr in 1 2; do
+    fj=$(get "foamjam_seconds_${thr}t")
+    (cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$thr" lmp -in "in_$N.lmp" -log "log_${N}_$thr.lammps" -screen none) \
+      || { echo "lammps failed; see its log:" >&2; tail -20 "$work/log_${N}_$thr.lammps" >&2; exit 3; }
+    lt=$(awk '/^Loop time of/ {print $4}' "$work/log_${N}_$thr.lammps")
+    # foamjam's rate counts every bubble (mobile and wall) like LAMMPS's atoms.
+    line=$(awk -v a="$atoms" -v s="$steps" -v f="$fj" -v l="$lt" 'BEGIN {
+      rf = a * s / f; rl = a * s / l; printf "%.6g,%.6g,%.6g,%.6g,%.4g,%.4g", f, l, rf, rl, rf / rl, 2 * rf / rl }')
+    echo "$N,$atoms,$steps,$thr,$line" >>"$csv"
+    IFS=, read -r f l rf rl r1 r2 <<<"$line"
+    printf "%8s %7s %6s %3s %14.4g %14.4g %10.3g %12.3g\n" "$N" "$atoms" "$steps" "$thr" "$rf" "$rl" "$r1" "$r2"
+  done
+done
+mv "$csv" bench/results/lammps.csv
+echo "wrote bench/results/lammps.csv"

@@ -1,0 +1,67 @@
+// foamjam's side of the LAMMPS comparison (bench/lammps_compare.sh).
+// Prepares the benchmark channel (phi = 0.95, w = 0.75, aspect 3, walls of
+// fixed bubbles, periodic x, all of the paper's terms, alpha = 1,
+// F_d = 0.5, m = 0.1, dt = 0.01) with N mobile bubbles, writes the prepared
+// packing as a LAMMPS data file (atom_style sphere, 2d: type 1 mobile,
+// type 2 wall; density chosen so every mass is m) plus the drive and box
+// numbers the LAMMPS input needs, then times foamjam stepping the same
+// packing for `steps` steps at 1 and 2 threads (best of 3, no output).
+//
+// Usage: lammps_packing N STEPS DATAFILE   (prints "key value" lines)
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "foamjam/sim/run.hpp"
+
+using namespace foamjam;
+
+int main(int argc, char** argv) {
+  if (argc != 4) { std::fprintf(stderr, "usage: lammps_packing N STEPS DATAFILE\n"); return 2; }
+  const long N = std::atol(argv[1]), steps = std::atol(argv[2]);
+  if (N < 100 || steps < 1) { std::fprintf(stderr, "lammps_packing: N >= 100 and STEPS >= 1 expected\n"); return 2; }
+  const std::string text = R"({"seed": 1, "geometry": {"N": )" + std::to_string(N) +
+                           R"(, "phi": 0.95, "aspect": 3, "w": 0.75}, "forces": {"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}}, "dynamics": {"dt": 0.01, "mass": 0.1}, "prepare": {"tolerance": 1e-4}})";
+  Scene s = parse_scene_text(text, "lammps_packing");
+  omp_set_num_threads(2);
+  Prepared pr = prepare_scene(s);
+  const System& sys = pr.sys;
+  std::FILE* f = std::fopen(argv[3], "w");
+  if (!f) { std::fprintf(stderr, "lammps_packing: cannot write %s\n", argv[3]); return 2; }
+  const double m = s.dynamics.mass;
+  std::fprintf(f, "foamjam packing: N = %ld mobile, phi = 0.95 (atom_style sphere: id type diameter density x y z)\n\n", N);
+  std::fprintf(f, "%zu atoms\n2 atom types\n\n", sys.p.size());
+  // y: walls are bubbles inside [0, Ly]; LAMMPS's fixed boundary gets a margin.
+  std::fprintf(f, "0 %.17g xlo xhi\n%.17g %.17g ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n", sys.box.Lx,
+               -2.0, sys.box.Ly + 2.0);
+  for (std::size_t k = 0; k < sys.p.size(); ++k) {
+    const double r = sys.p.radius[k];
+    const double density = m / (M_PI * r * r);  // LAMMPS 2d: mass = density * pi r^2
+    std::fprintf(f, "%u %d %.17g %.17g %.17g %.17g 0\n", sys.p.id[k] + 1, k < sys.p.n_mobile ? 1 : 2, 2 * r, density,
+                 sys.box.wrap_x(sys.p.x[k]), sys.p.y[k]);
+  }
+  std::fclose(f);
+  std::printf("atoms %zu\nmobile %zu\nLx %.17g\nLy %.17g\nH %.17g\nF_p %.17g\nmass %g\ndt %g\nskin %g\n", sys.p.size(),
+              sys.p.n_mobile, sys.box.Lx, sys.box.Ly, s.drive.H, sys.ff.params().F_p, m, s.dynamics.dt, s.neighbours.skin);
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    double best = 1e300;
+    for (int r = 0; r < 3; ++r) {
+      System run = pr.sys;
+      auto integ = make_integrator(s);
+      run.compute_forces(false);
+      const auto t0 = std::chrono::steady_clock::now();
+      for (long k = 0; k < steps; ++k)
+        if (integ->step(run, false).bad) { std::fprintf(stderr, "lammps_packing: unstable\n"); return 3; }
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    // Bubble-steps count the mobile bubbles (LAMMPS's atom-steps count all
+    // atoms; the script reports both).
+    std::printf("foamjam_seconds_%dt %.6g\n", threads, best);
+  }
+  return 0;
+}
