@@ -27,6 +27,10 @@ endforeach()
 # Sweep runner (expansion, validation, thread identity, kill and resume).
 add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_sweep.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Faults and bad input: the broken-input corpus, broken HDF5, disk full,
+# busy output, checkpoints with SIGKILL / SIGTERM and --resume.
+add_test(NAME faults_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
+
 if(FOAMJAM_MPI)
   add_test(NAME sweep_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_mpi.sh $<TARGET_FILE:foamjam>)
 endif()

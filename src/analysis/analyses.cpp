@@ -91,6 +91,9 @@ class VelocityProfile final : public Analysis {
   Channel ch_;
   std::vector<double> sum_, count_;
   long samples_ = 0;
+
+ public:
+  void state(StateIO& a) override { a.io("sum", sum_); a.io("count", count_); a.io("samples", samples_); }
 };
 
 // Mean and standard deviation of the finite entries.
@@ -145,6 +148,9 @@ class PerSection : public Analysis {
   Channel ch_;
   std::vector<double> time_;
   std::vector<std::vector<double>> series_;
+
+ public:
+  void state(StateIO& a) override { a.io("time", time_); a.io("series", series_); }
 };
 
 // Mean v_x of mobile bubbles with |x' - x'_k| <= half_width and
@@ -222,6 +228,9 @@ class EnergySpectrum final : public Analysis {
   SpectrumSpec s_;
   AnalysisContext c_;
   std::vector<double> x_;
+
+ public:
+  void state(StateIO& a) override { a.io("x", x_); }
 };
 
 // Contacts (overlapping pairs) by id, compared between consecutive
@@ -285,6 +294,12 @@ class ContactChanges final : public Analysis {
   std::vector<std::uint64_t> prev_, cur_;
   bool have_prev_ = false;
   std::vector<double> time_, broken_, formed_, contacts_;
+
+ public:
+  void state(StateIO& a) override {
+    a.io("prev", prev_); a.io("have_prev", have_prev_);  // cur_ is per-sample scratch
+    a.io("time", time_); a.io("broken", broken_); a.io("formed", formed_); a.io("contacts", contacts_);
+  }
 };
 
 // Jam detection: the mean v_x of mobile bubbles is sampled every `every`
@@ -336,6 +351,13 @@ class Jam final : public Analysis {
   AnalysisContext c_;
   std::vector<double> time_, mean_vx_, flux_;
   JamVerdict v_;
+
+ public:
+  void state(StateIO& a) override {
+    a.io("time", time_); a.io("mean_vx", mean_vx_); a.io("flux", flux_);
+    a.io("jammed", v_.jammed); a.io("t_jam", v_.t_jam); a.io("last_mean_vx", v_.last_mean_vx);
+    a.io("last_mean_flux", v_.last_mean_flux);
+  }
 };
 
 // Velocity autocorrelation: for every mobile bubble, its velocity relative
@@ -407,6 +429,11 @@ class VelocityAutocorrelation final : public Analysis {
   std::vector<std::uint32_t> slot_;
   std::size_t n_ = 0, samples_ = 0;
   std::vector<double> vx_, vy_;  // [sample][bubble]
+
+ public:
+  void state(StateIO& a) override {
+    a.io("slot", slot_); a.io("n", n_); a.io("samples", samples_); a.io("vx", vx_); a.io("vy", vy_);
+  }
 };
 
 // Contact-network snapshots: pairs with delta > min_overlap (R_i + R_j), by
@@ -471,6 +498,12 @@ class ContactNetwork final : public Analysis {
   AnalysisContext c_;
   std::size_t next_ = 0;
   std::vector<double> time_, offset_, i_, j_, delta_, rel_, seg_;
+
+ public:
+  void state(StateIO& a) override {
+    a.io("next", next_); a.io("time", time_); a.io("offset", offset_); a.io("i", i_); a.io("j", j_);
+    a.io("delta", delta_); a.io("rel", rel_); a.io("seg", seg_);
+  }
 };
 
 }  // namespace

@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
   int threads = 0;
   long steps = -1;
   std::string scene_path, output;
-  bool force = false, quiet = false, deep = false;
+  bool force = false, quiet = false, deep = false, resume = false;
   auto add_threads = [&](CLI::App* c) {
     c->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
         ->check(CLI::Range(1, 4096));
@@ -92,6 +92,9 @@ int main(int argc, char** argv) {
   run->add_option("--steps", steps, "number of steps, overriding the scene (0: prepare and evaluate forces only)")
       ->check(CLI::Range(0L, 1000000000000L));
   run->add_flag("-q,--quiet", quiet, "no progress line and no summary");
+  run->add_flag("--resume", resume,
+                "continue an interrupted or killed run from OUTPUT.ckpt (scene output.checkpoint_every); "
+                "without a checkpoint start over; a complete OUTPUT is left alone");
   add_threads(run);
 
   double rel_tol = 0.01;
@@ -125,7 +128,7 @@ int main(int argc, char** argv) {
   add_threads(rmp);
 
   std::string sweep_path;
-  bool dry_run = false, resume = false;
+  bool dry_run = false;
   int threads_per_job = 0;
   CLI::App* swp = app.add_subcommand("sweep", "Run a sweep (many realisations) into one HDF5 file and a CSV summary");
   swp->add_option("sweep", sweep_path, "sweep JSON file")->required();
@@ -173,13 +176,26 @@ int main(int argc, char** argv) {
     }
     if (*run) {
       Scene s = load_scene_file(scene_path);
-      check_output_path(output, force);
+      check_output_path(output, force || resume);
       RunOptions o;
       o.output = output;
       o.overwrite = force;
+      o.resume = resume;
       if (steps >= 0) o.steps = steps;
       o.progress = !quiet && isatty(STDERR_FILENO);
-      RunSummary r = run_scene(s, o);
+      install_interrupt_handlers();  // SIGINT/SIGTERM: a clean stop, status "interrupted", exit 130
+      RunSummary r;
+      try {
+        r = run_scene(s, o);
+      } catch (const Interrupted& e) {
+        std::cerr << "foamjam: run stopped: " << e.what() << "\n";
+        return 130;
+      }
+      if (r.already_complete) {
+        if (!quiet) std::printf("%s is complete already: nothing to resume\n", output.c_str());
+        return 0;
+      }
+      if (!quiet && r.resumed_from >= 0) std::printf("resumed from the checkpoint at step %ld\n", r.resumed_from);
       if (!quiet) {
         std::printf("%s -> %s\n", scene_path.c_str(), output.c_str());
         std::printf("  %ld mobile + %ld fixed bubbles, %ld steps, %d threads\n", r.n_mobile, r.n_fixed, r.steps,

@@ -263,6 +263,17 @@ bool NeighbourList::needs_rebuild(const Particles& p) const {
   return !valid_for_squared(max_displacements2(p));
 }
 
+void NeighbourList::state(StateIO& a) {
+  a.io("nl.pi", pi_); a.io("nl.pj", pj_); a.io("nl.strip_pairs", strip_pairs_);
+  a.io("nl.strip_items", strip_items_); a.io("nl.nstrips", nstrips_);
+  a.io("nl.x_ref", x_ref_); a.io("nl.y_ref", y_ref_);
+  a.io("nl.cell_start", cell_start_); a.io("nl.cell_items", cell_items_); a.io("nl.cell_of", cell_of_);
+  a.io("nl.ncx", ncx_); a.io("nl.ncy", ncy_); a.io("nl.y0", y0_); a.io("nl.cwx", cwx_); a.io("nl.cwy", cwy_);
+  a.io("nl.skin", skin_); a.io("nl.built", built_); a.io("nl.builds", builds_); a.io("nl.sorted_at", sorted_at_);
+  // pos_, count_, thread_pairs_ and the scratch vectors are rebuilt by the
+  // next build; they carry nothing between builds.
+}
+
 std::size_t NeighbourList::bytes() const {
   std::size_t tp = 0;
   for (const auto& v : thread_pairs_) tp += v.capacity();

@@ -12,6 +12,9 @@
 #include <map>
 #include <mutex>
 
+#include <cerrno>
+#include <cstring>
+
 #include "foamjam/core/error.hpp"
 
 namespace foamjam {
@@ -23,16 +26,31 @@ std::recursive_mutex& h5_mutex() {
 }
 #define FOAMJAM_H5_LOCK std::lock_guard<std::recursive_mutex> h5_guard_(h5_mutex())
 
+// A failed write names the cause when the system reported one that
+// matters to the user (no space, file size limit, I/O error, quota).
+std::string os_cause() {
+  const int e = errno;
+  if (e == ENOSPC || e == EFBIG || e == EIO || e == EDQUOT)
+    return std::string(" (") + std::strerror(e) + ": the disk is full or the file may not grow; the file is incomplete)";
+  return "";
+}
 void check(herr_t r, const char* what) {
-  if (r < 0) throw RunError(std::string("HDF5 error: ") + what);
+  if (r < 0) throw RunError(std::string("HDF5 error: ") + what + os_cause());
 }
 hid_t checked(hid_t id, const char* what) {
   if (id < 0) throw RunError(std::string("HDF5 error: ") + what);
   return id;
 }
 
+// No HDF5 error stack on stderr (foamjam reports its own message), and no
+// library shutdown at exit: every file is closed by its owner, and after a
+// failed write (disk full) HDF5 1.10's exit handler crashes closing the
+// file a second time.
 struct Quiet {
-  Quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+  Quiet() {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
 };
 const Quiet quiet_hdf5;
 
@@ -122,6 +140,18 @@ struct Series {
     n += rows;
   }
   void close() { if (ds >= 0) H5Dclose(ds); ds = -1; }
+  // An existing series (a reopened file): its type, row shape and length.
+  void open(hid_t parent, const char* name, hid_t t) {
+    type = t;
+    ds = checked(H5Dopen2(parent, name, H5P_DEFAULT), name);
+    hid_t sp = H5Dget_space(ds);
+    rank = H5Sget_simple_extent_ndims(sp);
+    hsize_t dims[3] = {0, 0, 0};
+    H5Sget_simple_extent_dims(sp, dims, nullptr);
+    H5Sclose(sp);
+    n = dims[0];
+    row[0] = 1; row[1] = dims[1]; row[2] = dims[2];
+  }
 };
 
 // An H5MD time-dependent element: step, time, value.
@@ -136,11 +166,53 @@ struct Element {
     value.create(g, "value", H5T_NATIVE_DOUBLE, value_rank, row_shape, chunk_rows);
   }
   void close() { step.close(); time.close(); value.close(); if (g >= 0) H5Gclose(g); g = -1; }
+  void open(hid_t parent, const char* name) {
+    g = checked(H5Gopen2(parent, name, H5P_DEFAULT), name);
+    step.open(g, "step", H5T_NATIVE_LLONG);
+    time.open(g, "time", H5T_NATIVE_DOUBLE);
+    value.open(g, "value", H5T_NATIVE_DOUBLE);
+  }
+};
+
+// StateIO on an HDF5 group: one 1-D dataset per name (doubles, or 64-bit
+// unsigned integers).
+class H5State final : public StateIO {
+ public:
+  H5State(hid_t g, bool loading) : g_(g), loading_(loading) {}
+  bool loading() const override { return loading_; }
+  void io(const std::string& name, std::vector<double>& v) override { rw(name, H5T_NATIVE_DOUBLE, v); }
+  void io(const std::string& name, std::vector<std::uint64_t>& v) override { rw(name, H5T_NATIVE_UINT64, v); }
+
+ private:
+  template <class T>
+  void rw(const std::string& name, hid_t type, std::vector<T>& v) {
+    if (!loading_) {
+      hsize_t n = v.size();
+      hid_t sp = H5Screate_simple(1, &n, nullptr);
+      hid_t ds = checked(H5Dcreate2(g_, name.c_str(), type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name.c_str());
+      if (n) check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name.c_str());
+      H5Dclose(ds);
+      H5Sclose(sp);
+      return;
+    }
+    hid_t ds = H5Dopen2(g_, name.c_str(), H5P_DEFAULT);
+    if (ds < 0) throw InputError("checkpoint", "\"" + name + "\"", "is missing from the checkpoint (written by another version?)");
+    hid_t sp = H5Dget_space(ds);
+    hsize_t n = 0;
+    H5Sget_simple_extent_dims(sp, &n, nullptr);
+    v.resize(n);
+    if (n) check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name.c_str());
+    H5Sclose(sp);
+    H5Dclose(ds);
+  }
+  hid_t g_;
+  bool loading_;
 };
 
 }  // namespace
 
 struct H5mdWriter::Impl {
+  std::string path;
   hid_t file = -1, particles = -1, bubbles = -1, observables = -1, parameters = -1, run_info = -1;
   std::size_t n = 0;
   Element position, velocity, force;
@@ -169,6 +241,7 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
     : impl_(std::make_unique<Impl>()) {
   FOAMJAM_H5_LOCK;
   auto& m = *impl_;
+  m.path = path;
   hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
@@ -273,6 +346,7 @@ void H5mdWriter::declare_observables(const std::vector<std::string>& names) {
   m.obs_values.assign(names.size(), {});
   const hsize_t one[1] = {1};
   for (std::size_t k = 0; k < names.size(); ++k) m.obs[k].create(m.observables, names[k].c_str(), 1, one, 4096);
+  attr_strings(m.observables, "foamjam_order", names);  // the row order, for a reopened file
 }
 
 void H5mdWriter::append_observables(long step, double time, const std::vector<double>& values) {
@@ -363,6 +437,78 @@ void H5mdWriter::finish(const std::string& status, const std::string& error) {
   if (!error.empty()) attr_string(m.file, "foamjam_error", error);
   check(H5Fflush(m.file, H5F_SCOPE_GLOBAL), "flush");
 }
+
+H5mdWriter::H5mdWriter(const std::string& path, Reopen) : impl_(std::make_unique<Impl>()) {
+  FOAMJAM_H5_LOCK;
+  auto& m = *impl_;
+  m.path = path;
+  m.file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (m.file < 0) throw InputError("checkpoint", "\"" + path + "\"", "cannot be reopened for writing (not an HDF5 file, or open elsewhere)");
+  m.particles = checked(H5Gopen2(m.file, "particles", H5P_DEFAULT), "particles");
+  m.bubbles = checked(H5Gopen2(m.particles, "bubbles", H5P_DEFAULT), "particles/bubbles");
+  m.observables = checked(H5Gopen2(m.file, "observables", H5P_DEFAULT), "observables");
+  m.parameters = checked(H5Gopen2(m.file, "parameters", H5P_DEFAULT), "parameters");
+  m.run_info = checked(H5Gopen2(m.file, "run_info", H5P_DEFAULT), "run_info");
+  m.position.open(m.bubbles, "position");
+  m.velocity.open(m.bubbles, "velocity");
+  m.force.open(m.bubbles, "force");
+  m.n = m.position.value.row[1];
+  // Observables in the declared row order.
+  if (H5Aexists(m.observables, "foamjam_order") > 0) {
+    hid_t a = H5Aopen(m.observables, "foamjam_order", H5P_DEFAULT);
+    hid_t t = H5Aget_type(a);
+    const std::size_t len = H5Tget_size(t);
+    hid_t sp = H5Aget_space(a);
+    hsize_t cnt = 0;
+    H5Sget_simple_extent_dims(sp, &cnt, nullptr);
+    std::vector<char> buf(len * cnt + 1, 0);
+    check(H5Aread(a, t, buf.data()), "observable order");
+    for (hsize_t k = 0; k < cnt; ++k) m.obs_names.emplace_back(std::string(buf.data() + k * len, strnlen(buf.data() + k * len, len)));
+    H5Sclose(sp); H5Tclose(t); H5Aclose(a);
+  }
+  m.obs.resize(m.obs_names.size());
+  m.obs_values.assign(m.obs_names.size(), {});
+  for (std::size_t k = 0; k < m.obs_names.size(); ++k) m.obs[k].open(m.observables, m.obs_names[k].c_str());
+}
+
+void H5mdWriter::snapshot(const std::string& dst, const std::function<void(StateIO&)>& save) {
+  FOAMJAM_H5_LOCK;
+  auto& m = *impl_;
+  m.flush_observables();
+  check(H5Fflush(m.file, H5F_SCOPE_GLOBAL), "flush");
+  // After the flush the file on disk is complete and nothing writes to it
+  // until this returns: a byte copy is a consistent file.
+  const std::string tmp = dst + ".tmp";
+  std::error_code ec;
+  std::filesystem::copy_file(m.path, tmp, std::filesystem::copy_options::overwrite_existing, ec);
+  if (ec) throw RunError("checkpoint: cannot copy " + m.path + " to " + tmp + ": " + ec.message());
+  hid_t f = H5Fopen(tmp.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (f < 0) throw RunError("checkpoint: cannot reopen " + tmp);
+  hid_t g = group(f, "checkpoint");
+  {
+    H5State st(g, false);
+    save(st);
+  }
+  H5Gclose(g);
+  if (H5Fclose(f) < 0) throw RunError("checkpoint: cannot close " + tmp + os_cause());
+  std::filesystem::rename(tmp, dst, ec);  // atomic: a reader sees the old or the new checkpoint
+  if (ec) throw RunError("checkpoint: cannot rename " + tmp + " to " + dst + ": " + ec.message());
+}
+
+void H5mdWriter::load_checkpoint(const std::function<void(StateIO&)>& load) {
+  FOAMJAM_H5_LOCK;
+  auto& m = *impl_;
+  hid_t g = H5Gopen2(m.file, "checkpoint", H5P_DEFAULT);
+  if (g < 0) throw InputError("checkpoint", "\"" + m.path + "\"", "holds no /checkpoint group");
+  {
+    H5State st(g, true);
+    load(st);
+  }
+  H5Gclose(g);
+  check(H5Ldelete(m.file, "checkpoint", H5P_DEFAULT), "remove /checkpoint");
+}
+
+const std::string& H5mdWriter::path() const { return impl_->path; }
 
 // ---- reader ----
 namespace {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/rng.hpp"
@@ -128,6 +129,19 @@ std::size_t System::bytes() const {
   Particles& q = const_cast<Particles&>(p);
   q.for_each_field([&](auto& f) { b += f.capacity() * sizeof(f[0]); });
   return b + nl.bytes();
+}
+
+void System::state(StateIO& a) {
+  int fields = 0;  // a field added to Particles must be added here too
+  p.for_each_field([&](auto&) { ++fields; });
+  if (fields != 8) throw std::logic_error("System::state: Particles has a field the checkpoint does not save");
+  a.io("p.x", p.x); a.io("p.y", p.y); a.io("p.vx", p.vx); a.io("p.vy", p.vy);
+  a.io("p.fx", p.fx); a.io("p.fy", p.fy); a.io("p.radius", p.radius); a.io("p.id", p.id);
+  a.io("p.n_mobile", p.n_mobile);
+  nl.state(a);
+  a.io("driven_initial", driven_initial);
+  a.io("drive_total", drive_total);
+  a.io("F_p", ff.params().F_p);
 }
 
 double System::kinetic_energy() const {

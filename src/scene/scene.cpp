@@ -109,6 +109,8 @@ void validate_scene(Scene& s) {
   need(s.run.measure >= 0 && s.run.measure < 1e9, "run.measure", s.run.measure, "expected 0 <= measure < 1e9 (in tau)");
   const double steps = (s.run.transient + s.run.measure) / s.dynamics.dt;
   need(steps <= 1e12, "run", steps, "transient + measure give more than 1e12 steps");
+  if (s.output.checkpoint_every < 0)
+    throw InputError("output.checkpoint_every", std::to_string(s.output.checkpoint_every), "expected >= 0 (steps; 0: no checkpoints)");
   if (s.output.frames_every < 0)
     throw InputError("output.frames_every", std::to_string(s.output.frames_every), "expected >= 0 (0: first and last frame only)");
   if (s.output.observables_every < 1)

@@ -285,7 +285,8 @@ Scene from_json(const json& j) {
     o.num("transient", s.run.transient);
     o.num("measure", s.run.measure);
   });
-  section(top, "output", {"frames_every", "observables_every"}, [&](Obj& o) {
+  section(top, "output", {"frames_every", "observables_every", "checkpoint_every"}, [&](Obj& o) {
+    o.integer("checkpoint_every", s.output.checkpoint_every);
     o.integer("frames_every", s.output.frames_every);
     o.integer("observables_every", s.output.observables_every);
   });
@@ -362,7 +363,7 @@ Scene parse_scene_text(const std::string& text, const std::string& origin) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number that overflows a double
     std::string what = e.what();
     throw InputError(origin + ": not valid JSON (" + what.substr(what.find(']') + 2) + ")");
   }
@@ -418,6 +419,7 @@ std::string scene_to_json(const Scene& s) {
   }
   j["run"] = {{"transient", s.run.transient}, {"measure", s.run.measure}};
   j["output"] = {{"frames_every", s.output.frames_every}, {"observables_every", s.output.observables_every}};
+  if (s.output.checkpoint_every > 0) j["output"]["checkpoint_every"] = s.output.checkpoint_every;
   j["prepare"] = {{"minimize", s.prepare.minimize.value_or(true)}, {"tolerance", s.prepare.tolerance},
                   {"max_iterations", s.prepare.max_iterations}};
   j["neighbours"] = {{"skin", s.neighbours.skin}, {"sort_every", s.neighbours.sort_every}};

@@ -31,7 +31,7 @@ std::string read_file(const std::string& path, const std::string& what) {
 ojson parse(const std::string& text, const std::string& origin) {
   try {
     return ojson::parse(text);
-  } catch (const ojson::parse_error& e) {
+  } catch (const ojson::exception& e) {  // parse_error, and out_of_range for a number that overflows a double
     std::string what = e.what();
     throw InputError(origin + ": not valid JSON (" + what.substr(what.find(']') + 2) + ")");
   }

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <sstream>
 
@@ -74,53 +75,147 @@ Prepared prepare_scene(const Scene& s) {
   return pr;
 }
 
+namespace {
+
+// Every analysis's state under "analysis.<k>.<name>." (k: its position).
+class Prefixed final : public StateIO {
+ public:
+  Prefixed(StateIO& base, std::string prefix) : b_(base), p_(std::move(prefix)) {}
+  bool loading() const override { return b_.loading(); }
+  void io(const std::string& n, std::vector<double>& v) override { b_.io(p_ + n, v); }
+  void io(const std::string& n, std::vector<std::uint64_t>& v) override { b_.io(p_ + n, v); }
+
+ private:
+  StateIO& b_;
+  std::string p_;
+};
+
+std::string status_of(const std::string& path) {
+  try {
+    return h5_read_root_attr(path, "foamjam_status");
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+}  // namespace
+
+std::string part_path(const std::string& output) { return output + ".part"; }
+std::string checkpoint_path(const std::string& output) { return output + ".ckpt"; }
+
 RunSummary run_scene(const Scene& s, const RunOptions& opt) {
+  namespace fs = std::filesystem;
   const auto t0 = Clock::now();
-  Prepared pr = prepare_scene(s);
+  RunSummary sum;
+  const std::string part = part_path(opt.output), ckpt = checkpoint_path(opt.output);
+  const std::string scene_json = scene_to_json(s);
+  if (opt.resume && fs::exists(opt.output) && status_of(opt.output) == "complete") {
+    sum.already_complete = true;
+    return sum;
+  }
+  const bool resuming = opt.resume && fs::exists(ckpt);
+  if (resuming) {
+    // The checkpoint must come from this very scene.
+    std::string stored;
+    try {
+      stored = h5_read_string(ckpt, "/parameters/scene");
+    } catch (const std::exception&) {
+      throw InputError("--resume", "\"" + ckpt + "\"", "is not a readable foamjam checkpoint; delete it to start over");
+    }
+    if (stored != scene_json)
+      throw InputError("--resume", "\"" + ckpt + "\"",
+                       "was written for another scene (its /parameters/scene differs); delete it or run that scene");
+  }
+  Prepared pr;
+  long step0 = 0;
+  std::unique_ptr<H5mdWriter> writer;
+  if (resuming) {
+    pr.sys = build_system(s);
+    pr.integrator = make_integrator(s);
+    pr.sys.drive_instantaneous = s.drive.N_d == "instantaneous";
+    std::error_code ec;
+    fs::copy_file(ckpt, part, fs::copy_options::overwrite_existing, ec);
+    if (ec) throw RunError("--resume: cannot copy " + ckpt + " to " + part + ": " + ec.message());
+    writer = std::make_unique<H5mdWriter>(part, H5mdWriter::Reopen{});
+  } else {
+    pr = prepare_scene(s);
+  }
   System& sys = pr.sys;
   Integrator& integ = *pr.integrator;
-  RunSummary sum;
+  const long total = opt.steps ? *opt.steps : s.total_steps();
+  const double dt = s.dynamics.dt;
+  ObservableSet obs(sys.ff.params());
+  auto analyses = build_analyses(s.analysis, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
+                                                             s.output.observables_every, s.run.transient,
+                                                             double(total) * dt});
+  // The whole restart state: step, system, analyses (in build order).
+  auto state = [&](StateIO& a) {
+    a.io("step", step0);
+    long planned = total;
+    a.io("total_steps", planned);
+    if (a.loading() && planned != total)
+      throw InputError("--resume", std::to_string(total) + " steps",
+                       "the checkpoint was written by a run of " + std::to_string(planned) + " steps (give the same --steps)");
+    sys.state(a);
+    for (std::size_t k = 0; k < analyses.size(); ++k) {
+      Prefixed pa(a, "analysis." + std::to_string(k) + "." + analyses[k]->name() + ".");
+      analyses[k]->state(pa);
+    }
+  };
+  if (resuming) {
+    writer->load_checkpoint(state);
+  } else {
+    writer = std::make_unique<H5mdWriter>(part, true, sys.box.Lx, sys.box.Ly, sys.p, scene_json);
+    writer->set_parameter("prepare_iterations", double(pr.prepare.iterations));
+    writer->set_parameter("prepare_last_displacement", pr.prepare.last_displacement);
+    writer->set_parameter("driven_initial", double(sys.driven_initial));
+    writer->set_parameter("F_p", sys.ff.params().F_p);
+    writer->set_parameter("steps", double(total));
+    writer->set_parameter("integrator", integ.name());
+    for (std::size_t k = 0; k < pr.checks.size(); ++k)
+      writer->set_parameter("stability_" + std::to_string(k), pr.checks[k].value);
+    writer->declare_observables(obs.names);
+  }
+  H5mdWriter& w = *writer;
   sum.prepare = pr.prepare;
   sum.checks = pr.checks;
   sum.n_mobile = long(sys.p.n_mobile);
   sum.n_fixed = long(sys.p.size() - sys.p.n_mobile);
   sum.driven_initial = sys.driven_initial;
   sum.F_p = sys.ff.params().F_p;
-  const long total = opt.steps ? *opt.steps : s.total_steps();
-  const double dt = s.dynamics.dt;
-
-  H5mdWriter w(opt.output, opt.overwrite, sys.box.Lx, sys.box.Ly, sys.p, scene_to_json(s));
-  w.set_parameter("prepare_iterations", double(pr.prepare.iterations));
-  w.set_parameter("prepare_last_displacement", pr.prepare.last_displacement);
-  w.set_parameter("driven_initial", double(sys.driven_initial));
-  w.set_parameter("F_p", sys.ff.params().F_p);
-  w.set_parameter("steps", double(total));
-  w.set_parameter("integrator", integ.name());
-  for (std::size_t k = 0; k < pr.checks.size(); ++k)
-    w.set_parameter("stability_" + std::to_string(k), pr.checks[k].value);
+  sum.resumed_from = resuming ? step0 : -1;
   w.set_run_info("threads", double(omp_get_max_threads()));
-  ObservableSet obs(sys.ff.params());
-  w.declare_observables(obs.names);
-  // Analyses the scene names (none: an empty list, nothing sampled).
-  auto analyses = build_analyses(s.analysis, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
-                                                             s.output.observables_every, s.run.transient,
-                                                             double(total) * dt});
   const long first_measured = std::lround(s.run.transient / dt) + 1;
-  long last_step = 0;
+  long last_step = step0;
   auto write_analyses = [&] {
     for (const auto& a : analyses) a->finish(last_step, double(last_step) * dt, sys);
     for (const auto& a : analyses) a->write(w);
   };
+  // Ends the run: the status, the file closed and renamed to its name (a
+  // reader never sees a half-written file under the output's name), the
+  // checkpoint removed unless the run can still be resumed from it.
+  auto close_out = [&](const std::string& status, const std::string& error) {
+    w.finish(status, error);
+    writer.reset();
+    std::error_code ec;
+    fs::rename(part, opt.output, ec);
+    if (ec) throw RunError("cannot rename " + part + " to " + opt.output + ": " + ec.message());
+    if (status != "interrupted") fs::remove(ckpt, ec);
+    fs::remove(ckpt + ".tmp", ec);  // a checkpoint a kill interrupted
+  };
 
-  Energies e = sys.energies();  // forces on every bubble, energies at step 0
-  w.write_frame(0, 0.0, sys.p);
-  w.append_observables(0, 0.0, obs.row(e));
-  w.flush();
+  Energies e;
+  if (!resuming) {
+    e = sys.energies();  // forces on every bubble, energies at step 0
+    w.write_frame(0, 0.0, sys.p);
+    w.append_observables(0, 0.0, obs.row(e));
+    w.flush();
+  }
 
-  const long fe = s.output.frames_every, oe = s.output.observables_every;
+  const long fe = s.output.frames_every, oe = s.output.observables_every, ce = s.output.checkpoint_every;
   const auto ts = Clock::now();
   auto last_report = ts;
-  for (long step = 1; step <= total; ++step) {
+  for (long step = step0 + 1; step <= total; ++step) {
     const bool sample = step % oe == 0;
     const bool frame = (fe > 0 && step % fe == 0) || step == total;
     StepResult r = integ.step(sys, sample);
@@ -134,7 +229,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       else m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
         << "; the run stopped and the file keeps everything written before it (a numerical instability: try a smaller dynamics.dt or a larger dynamics.mass; a scene without viscous terms has nothing that stops the drive)";
       write_analyses();
-      w.finish("failed", m.str());
+      close_out("failed", m.str());
       throw RunError(m.str());
     }
     if (sample) {
@@ -153,10 +248,15 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       w.write_frame(step, step * dt, sys.p);
       w.flush();
     }
+    if (ce > 0 && step % ce == 0 && step < total) {
+      step0 = step;
+      w.snapshot(ckpt, state);
+    }
     if ((step & 255) == 0 && interrupted()) {
-      const std::string m = "interrupted at step " + std::to_string(step) + " (SIGINT or SIGTERM)";
+      const std::string m = "interrupted at step " + std::to_string(step) +
+                            " (SIGINT or SIGTERM); run again with --resume to continue from the last checkpoint";
       write_analyses();
-      w.finish("failed", m);
+      close_out("interrupted", m);
       throw Interrupted(m);
     }
     if (opt.progress && (step & 255) == 0 && seconds_since(last_report) > 0.5) {
@@ -184,7 +284,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   write_analyses();
   w.set_run_info("wall_seconds", sum.wall_seconds);
   w.set_run_info("step_seconds", sum.step_seconds);
-  w.finish("complete");
+  close_out("complete", "");
   return sum;
 }
 

@@ -49,10 +49,24 @@ bool finished(const std::string& file) {
   }
 }
 
+// --resume rewrites the merged file: refuse one that is not a sweep file.
+void check_resumable(const std::string& out, const SweepOptions& opt) {
+  if (!opt.resume || opt.force || !fs::exists(out)) return;
+  bool sweep_file = false;
+  try {
+    sweep_file = h5_exists(out, "/sweep");
+  } catch (const std::exception&) {
+  }
+  if (!sweep_file)
+    throw InputError("-o/--output", "\"" + out + "\"",
+                     "is not a foamjam sweep file (not HDF5, or no /sweep group); --resume would overwrite it: move it away or pass --force");
+}
+
 // Runs one job into its temporary file, then renames it.
 void run_job(const Sweep& sw, const SweepJob& j, const std::string& out) {
   const std::string final_name = job_file(out, j), tmp = final_name + ".tmp";
   fs::remove(tmp);
+  fs::remove(checkpoint_path(tmp));  // a sweep restarts unfinished jobs from their start
   try {
     if (sw.kind == "run") {
       RunOptions o;
@@ -66,6 +80,8 @@ void run_job(const Sweep& sw, const SweepJob& j, const std::string& out) {
     }
   } catch (const Interrupted&) {
     fs::remove(tmp);  // unfinished: --resume runs it again
+    fs::remove(part_path(tmp));
+    fs::remove(checkpoint_path(tmp));
     throw;
   } catch (const std::exception& e) {
     // A failed job is a finished job with its error (a run keeps its file,
@@ -165,6 +181,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     std::string err;
     if (rank == 0) {
       try {
+        check_resumable(out, opt);
         if (fs::exists(out) && !opt.resume && !opt.force)
           throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
         if (!opt.resume && fs::exists(dir) && !opt.force)
@@ -227,6 +244,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     }
   }
 #endif
+  if (!mpi) check_resumable(out, opt);
   if (!mpi && fs::exists(out) && !opt.resume && !opt.force)
     throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
   if (!mpi && !opt.resume && fs::exists(dir) && !opt.force)

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <vector>
+#include "foamjam/core/state_io.hpp"
 
 namespace foamjam {
 
@@ -93,6 +94,9 @@ class Analysis {
   virtual bool stop_requested() const { return false; }
   // Called once when the run ends (at its last state), before write().
   virtual void finish(long /*step*/, double /*t*/, const System& /*sys*/) {}
+  // Everything sampled so far, for checkpoints (core/state_io.hpp): names
+  // each accumulated member once; the same list saves and loads.
+  virtual void state(StateIO& a) = 0;
 };
 
 struct AnalysisContext {

@@ -24,6 +24,7 @@
 
 #include "foamjam/core/parallel.hpp"
 #include "foamjam/core/particles.hpp"
+#include "foamjam/core/state_io.hpp"
 
 namespace foamjam {
 
@@ -74,6 +75,9 @@ class NeighbourList {
   std::uint32_t strip_items_begin(int s) const { return strip_items_[std::size_t(s)]; }
   const std::uint32_t* items() const { return cell_items_.data(); }
   std::size_t bytes() const;
+  // Everything a restart needs to continue with the same list (and so the
+  // same summation order): checkpoints.
+  void state(StateIO& a);
 
  private:
   void build_grid(const Particles& p, const Box& box, double cell);

@@ -14,11 +14,13 @@
 // foamjam_error); a reader trusts a file only when it is "complete".
 // Every HDF5 call of foamjam goes through one lock (h5md.cpp): the serial
 // HDF5 library is not thread-safe, and sweeps run jobs concurrently.
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "foamjam/core/particles.hpp"
+#include "foamjam/core/state_io.hpp"
 
 namespace foamjam {
 
@@ -28,6 +30,10 @@ class H5mdWriter {
   // InputError when the file cannot be created.
   H5mdWriter(const std::string& path, bool overwrite, double Lx, double Ly, const Particles& p,
              const std::string& scene_json);
+  // Reopens a file written by this class (a restored checkpoint) to
+  // append to it.
+  struct Reopen {};
+  H5mdWriter(const std::string& path, Reopen);
   ~H5mdWriter();
   H5mdWriter(const H5mdWriter&) = delete;
   H5mdWriter& operator=(const H5mdWriter&) = delete;
@@ -46,6 +52,13 @@ class H5mdWriter {
   void set_analysis_attr(const std::string& analysis, const std::string& name, const std::string& value);
   void set_analysis_attr(const std::string& analysis, const std::string& name, double value);
   void flush();
+  // Checkpoint: flush, copy the file to dst.tmp, add /checkpoint (what
+  // `save` writes), rename to dst. The output itself is not changed.
+  void snapshot(const std::string& dst, const std::function<void(StateIO&)>& save);
+  // In a reopened checkpoint copy: read /checkpoint through `load`, then
+  // remove the group.
+  void load_checkpoint(const std::function<void(StateIO&)>& load);
+  const std::string& path() const;
   void finish(const std::string& status, const std::string& error = "");
 
  private:

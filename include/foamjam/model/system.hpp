@@ -48,6 +48,8 @@ class System {
   // Forces with a chosen term set and no drive (used by the minimiser).
   PairSums compute_forces_masked(unsigned mask, bool drive, bool energy);
   double kinetic_energy() const;
+  // The state a restart needs (bubbles, list, drive bookkeeping).
+  void state(StateIO& a);
   Energies energies();  // evaluates forces with energy sums
 
   // Stability estimates at the current state:

@@ -81,6 +81,7 @@ struct RunSpec {
 
 struct OutputSpec {
   long frames_every = 1000;    // steps between position/velocity/force frames (0: first and last only)
+  long checkpoint_every = 0;   // steps between checkpoints (0: none)
   long observables_every = 10; // steps between energy samples
 };
 

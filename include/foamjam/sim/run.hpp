@@ -19,6 +19,7 @@ struct RunOptions {
   bool overwrite = false;         // replace an existing file
   std::optional<long> steps;      // override the scene's length (0: prepare and evaluate only)
   bool progress = false;          // progress line on stderr
+  bool resume = false;            // continue from output + ".ckpt" if there is one (docs/faults.md)
   std::function<void(const std::string&)> log;  // one-line messages (may be empty)
 };
 
@@ -33,6 +34,8 @@ struct RunSummary {
   double wall_seconds = 0, step_seconds = 0;
   Energies final_energies;
   bool stopped_early = false;  // the jam detector ended the run
+  bool already_complete = false;  // --resume found a complete output: nothing ran
+  long resumed_from = -1;         // the checkpoint's step, -1 when it started from step 0
   JamVerdict jam;
 };
 
@@ -45,6 +48,14 @@ struct Prepared {
 };
 Prepared prepare_scene(const Scene& s);
 
+// Runs a scene into opt.output. While it runs, the file is output +
+// ".part"; it is renamed to output when the run ends (status complete,
+// failed or interrupted), so a file under the output's name is always a
+// closed, consistent file. With output.checkpoint_every, output + ".ckpt"
+// holds a consistent copy of the file at the last checkpoint plus the
+// restart state; resume continues from it, bit-identically.
 RunSummary run_scene(const Scene& s, const RunOptions& opt);
+std::string part_path(const std::string& output);
+std::string checkpoint_path(const std::string& output);
 
 }  // namespace foamjam

@@ -1,0 +1,136 @@
+#!/usr/bin/env bash
+# Faults and bad input (issue 6):
+#  - every file of tests/corpus/scenes and tests/corpus/sweeps: exit 2, one
+#    line naming what is wrong, nothing written;
+#  - broken and foreign HDF5 files given to analyze and to sweep --resume;
+#  - output problems: an unwritable place, a file-size limit (disk full),
+#    an output open in another run;
+#  - checkpoints: a run killed (SIGKILL) before its first checkpoint, after
+#    one, and stopped by SIGTERM, then --resume, gives a file identical to
+#    an uninterrupted run (h5diff, run_info excluded); a file under the
+#    output's name is always a closed one.
+set -u
+FJ=$(readlink -f "$1"); T=$(readlink -f "$2")
+. "$(dirname "$0")/lib.sh"
+cd "$W"
+
+# --- the corpus ---
+for f in "$T"/corpus/scenes/*.json; do
+  n=$(basename "$f")
+  for cmd in validate run; do
+    rm -f o.h5 o.h5.part
+    if [ $cmd = run ]; then out=$("$FJ" run "$f" -o o.h5 2>&1); else out=$("$FJ" validate "$f" 2>&1); fi
+    rc=$?
+    lines=$(printf '%s\n' "$out" | wc -l)
+    if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || [ -e o.h5 ] || [ -e o.h5.part ] || ! grep -q '^foamjam: error: ' <<<"$out"; then
+      bad "corpus scene $n ($cmd): exit $rc, $lines lines: $out"
+    fi
+  done
+done
+ok "corpus: every broken scene gives exit 2, one message, no output ($(ls "$T"/corpus/scenes/*.json | wc -l) files)"
+for f in "$T"/corpus/sweeps/*.json; do
+  n=$(basename "$f")
+  rm -rf sw.h5 sw.h5.jobs sw.csv
+  out=$("$FJ" sweep "$f" -o sw.h5 2>&1); rc=$?
+  lines=$(printf '%s\n' "$out" | wc -l)
+  if [ $rc -ne 2 ] || [ "$lines" -ne 1 ] || [ -e sw.h5 ] || [ -e sw.h5.jobs ] || [ -e sw.csv ]; then
+    bad "corpus sweep $n: exit $rc, $lines lines: $out"
+  fi
+done
+ok "corpus: every broken sweep gives exit 2, one message, nothing written ($(ls "$T"/corpus/sweeps/*.json | wc -l) files)"
+
+# --- broken and foreign HDF5 ---
+"$FJ" run "$T/scenes/small.json" -o good.h5 -q --steps 200 || bad "small run"
+head -c 3000 good.h5 > truncated.h5
+printf 'not hdf5 at all' > text.h5
+h5mkgrp -p foreign.h5 /some/group
+for f in truncated.h5 text.h5 foreign.h5; do
+  out=$("$FJ" analyze "$f" 2>&1); rc=$?
+  [ $rc -eq 2 ] && grep -q "$f" <<<"$out" && ok "analyze $f: exit 2 ($out)" || bad "analyze $f: exit $rc: $out"
+done
+write_base base.json
+cat > sw.json <<'JSON'
+{"kind": "run", "base": "base.json", "axes": {"forces.drive.F_d": [0.05, 0.2]}}
+JSON
+"$FJ" sweep sw.json -o sw.h5 -q >/dev/null 2>&1
+job=$(ls sw.h5.jobs/*.h5 | head -1)
+cp truncated.h5 "$job"
+out=$("$FJ" sweep sw.json -o sw.h5 --resume -q 2>&1); rc=$?
+# A broken job file is not a finished job: resume runs it again.
+if [ $rc -eq 0 ] && [ "$(h5dump -a /foamjam_status "$job" 2>/dev/null | grep -c complete)" -ge 1 ]; then
+  ok "sweep --resume re-runs a broken job file"
+else bad "sweep --resume with a broken job file: exit $rc: $out"; fi
+printf 'junk' > sw2.h5
+out=$("$FJ" sweep sw.json -o sw2.h5 --resume -q 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'sw2.h5' <<<"$out" && ok "sweep --resume onto a foreign output: exit 2 ($out)" || bad "sweep --resume foreign output: exit $rc: $out"
+
+# --- output problems ---
+out=$("$FJ" run "$T/scenes/small.json" -o /proc/foamjam_cannot_write.h5 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'not writable\|cannot be created' <<<"$out" && ok "unwritable place: exit 2" || bad "unwritable: exit $rc: $out"
+# Disk full: a file-size limit, SIGXFSZ ignored so writes fail with EFBIG.
+out=$( (trap '' XFSZ; ulimit -f 300; "$FJ" run "$T/scenes/small.json" -o full.h5 -q) 2>&1 ); rc=$?
+[ $rc -eq 3 ] && grep -q 'disk is full' <<<"$out" && [ ! -e full.h5 ] && ok "disk full: exit 3, says so, no file under the output's name ($out)" \
+  || bad "disk full: exit $rc: $out; $(ls full.h5* 2>&1)"
+# An output another run is writing.
+sed 's/"measure": 20/"measure": 400/' "$T/scenes/small.json" > long.json
+"$FJ" run long.json -o busy.h5 -q & pid=$!
+for _ in $(seq 100); do [ -e busy.h5.part ] && break; sleep 0.05; done
+out=$("$FJ" run "$T/scenes/small.json" -o busy.h5 --force -q 2>&1); rc=$?
+kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+[ $rc -eq 2 ] && grep -q 'open elsewhere' <<<"$out" && ok "output open in another run: exit 2" || bad "busy output: exit $rc: $out"
+
+# --- checkpoints and kills ---
+python3 - "$T/scenes/small.json" ck.json <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["run"]["measure"] = 100
+s["output"]["checkpoint_every"] = 1000
+s["analysis"] = {"centreline": {}, "velocity_profile": {}, "contact_changes": {}, "jam": {}, "autocorrelation": {},
+                 "spectrum": {}, "flux": {}, "contact_network": {}}
+json.dump(s, open(sys.argv[2], "w"))
+PY
+"$FJ" run ck.json -o full.h5 -q --force || bad "uninterrupted checkpointed run"
+same() { h5diff -c --exclude-path /run_info full.h5 "$1" >/dev/null 2>&1; }
+# Killed before its first checkpoint: nothing under the output's name;
+# --resume starts over.
+rm -f k0.h5*
+"$FJ" run ck.json -o k0.h5 -q & pid=$!
+for _ in $(seq 200); do [ -e k0.h5.part ] && break; sleep 0.01; done
+kill -9 $pid; wait $pid 2>/dev/null
+[ ! -e k0.h5 ] && ok "killed early: no file under the output's name" || bad "killed early: k0.h5 exists"
+"$FJ" run ck.json -o k0.h5 -q --resume && same k0.h5 && ok "killed early, --resume: identical to the uninterrupted run" \
+  || bad "killed early: resume differs"
+# Killed after 1, 2, 3 checkpoints (watching the checkpoint's step).
+for n in 1 2 3; do
+  rm -f k.h5*
+  "$FJ" run ck.json -o k.h5 -q & pid=$!
+  for _ in $(seq 2000); do
+    if [ -e k.h5.ckpt ] && [ "$(h5dump -d /checkpoint/step k.h5.ckpt 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')" = "$((n * 1000))" ]; then break; fi
+    sleep 0.005
+  done
+  kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+  if [ -e k.h5 ]; then ok "kill $n came after the end (a fast machine): skipped"; continue; fi
+  out=$("$FJ" run ck.json -o k.h5 --resume 2>&1)
+  same k.h5 && ok "killed after checkpoint $n, --resume ($(head -1 <<<"$out")): identical" || bad "kill $n: resume differs: $out"
+done
+# SIGTERM: a clean stop, status interrupted, then --resume completes it.
+rm -f t.h5*
+"$FJ" run ck.json -o t.h5 -q & pid=$!
+for _ in $(seq 2000); do [ -e t.h5.ckpt ] && break; sleep 0.005; done
+kill -TERM $pid; wait $pid; rc=$?
+st=$(h5dump -a /foamjam_status t.h5 2>/dev/null | grep -o '"[a-z]*"' | head -1)
+[ $rc -eq 130 ] && [ "$st" = '"interrupted"' ] && ok "SIGTERM: exit 130, status interrupted" || bad "SIGTERM: exit $rc, status $st"
+"$FJ" run ck.json -o t.h5 -q --resume && same t.h5 && [ ! -e t.h5.ckpt ] && ok "SIGTERM, --resume: identical, checkpoint removed" \
+  || bad "SIGTERM resume differs or left its checkpoint"
+# A complete output is left alone; a checkpoint of another scene is refused.
+out=$("$FJ" run ck.json -o t.h5 --resume 2>&1); rc=$?
+[ $rc -eq 0 ] && grep -q 'complete already' <<<"$out" && ok "resume of a complete run: nothing to do" || bad "resume complete: $rc $out"
+rm -f x.h5*
+"$FJ" run ck.json -o x.h5 -q & pid=$!
+for _ in $(seq 2000); do [ -e x.h5.ckpt ] && break; sleep 0.005; done
+kill -9 $pid; wait $pid 2>/dev/null
+sed 's/"seed": 5/"seed": 6/' ck.json > other.json
+out=$("$FJ" run other.json -o x.h5 --resume 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'another scene' <<<"$out" && ok "resume with another scene: refused" || bad "resume other scene: $rc $out"
+
+exit $fail
