@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Install foamjam's Debian 12 build dependencies (idempotent: apt-get runs
 # only when a package is missing) and build in Release into build/.
-# Usage: scripts/setup.sh [extra cmake args...]
+# Usage: scripts/setup.sh [--deps-only] [extra cmake args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PKGS=(cmake g++ make pkg-config libeigen3-dev libfftw3-dev libhdf5-dev hdf5-tools
-      nlohmann-json3-dev doctest-dev libcli11-dev libopenmpi-dev openmpi-bin)
+      nlohmann-json3-dev doctest-dev libcli11-dev libopenmpi-dev openmpi-bin python3)
+deps_only=0
+if [ "${1:-}" = "--deps-only" ]; then deps_only=1; shift; fi
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -16,5 +18,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
+[ $deps_only -eq 1 ] && exit 0
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DFOAMJAM_MPI=ON "$@" >/dev/null
 cmake --build build -j"$(nproc)"
