@@ -133,4 +133,27 @@ sed 's/"seed": 5/"seed": 6/' ck.json > other.json
 out=$("$FJ" run other.json -o x.h5 --resume 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q 'another scene' <<<"$out" && ok "resume with another scene: refused" || bad "resume other scene: $rc $out"
 
+# A broken checkpoint: refused with a message, not a crash.
+rm -f y.h5*
+printf 'junk' > y.h5.ckpt
+out=$("$FJ" run ck.json -o y.h5 --resume 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'not a readable foamjam checkpoint' <<<"$out" && ok "resume from a broken checkpoint: exit 2" || bad "broken checkpoint: $rc $out"
+# Disk full after a few checkpoints: the checkpoint survives, and --resume
+# (with room again) completes the run bit-identically. (Light analyses, so
+# a checkpoint is about the size of the output: the limit is per file.)
+python3 - ck.json ck2.json <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["analysis"] = {"centreline": {}, "jam": {}}
+json.dump(s, open(sys.argv[2], "w"))
+PY
+"$FJ" run ck2.json -o full2.h5 -q --force || bad "uninterrupted ck2 run"
+rm -f z.h5*
+lim=$(( $(stat -c %s full2.h5) / 1024 * 95 / 100 ))   # 95 % of the final size, in KiB
+out=$( (trap '' XFSZ; ulimit -f $lim; "$FJ" run ck2.json -o z.h5 -q) 2>&1 ); rc=$?
+if [ $rc -eq 3 ] && [ -e z.h5.ckpt ] && [ ! -e z.h5 ]; then
+  "$FJ" run ck2.json -o z.h5 -q --resume && h5diff -c --exclude-path /run_info full2.h5 z.h5 >/dev/null \
+    && ok "disk full mid-run: checkpoint kept, --resume completes identically" || bad "disk full then resume: differs"
+else bad "disk full mid-run: exit $rc, $(ls z.h5* 2>&1 | tr '\n' ' '): $out"; fi
+
 exit $fail
