@@ -39,6 +39,7 @@ add_library(foamjam_core STATIC
   src/model/system.cpp
   src/model/prepare.cpp
   src/io/h5md.cpp
+  src/io/export.cpp
   src/sim/run.cpp
   src/sim/unjam.cpp
   src/sim/summary.cpp

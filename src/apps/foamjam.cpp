@@ -15,6 +15,7 @@
 #include "foamjam/sim/summary.hpp"
 #include "foamjam/sweep/sweep.hpp"
 #include "foamjam/core/interrupt.hpp"
+#include "foamjam/io/export.hpp"
 
 namespace fs = std::filesystem;
 using namespace foamjam;
@@ -110,6 +111,13 @@ int main(int argc, char** argv) {
   std::vector<std::string> analyze_paths;
   std::string spectrum_of, spectrum_window = "hann";
   bool spectrum_csv = false;
+  std::string export_path, export_format = "extxyz";
+  CLI::App* exp = app.add_subcommand("export", "Write a run's frames for particle viewers (OVITO, ASE): extended XYZ");
+  exp->add_option("file", export_path, "foamjam run file (H5MD)")->required();
+  exp->add_option("--format", export_format, "output format: extxyz (default)");
+  exp->add_option("-o,--output", output, "output file (default: the run file with .xyz)");
+  exp->add_flag("--force", force, "overwrite an existing output file");
+
   CLI::App* ana = app.add_subcommand("analyze", "Summarise foamjam output files (several: also the across-run fit and collapse)");
   ana->add_option("files", analyze_paths, "foamjam H5MD files")->required();
   ana->add_option("--spectrum", spectrum_of, "recompute the power spectrum of a stored observable (e.g. elastic_energy)");
@@ -172,6 +180,14 @@ int main(int argc, char** argv) {
         for (const auto& c : pr.checks)
           std::printf("  stability: %s = %.4g < %.4g ok\n", c.name.c_str(), c.value, c.limit);
       }
+      return 0;
+    }
+    if (*exp) {
+      if (!fs::exists(export_path)) throw InputError("file", "\"" + export_path + "\"", "does not exist");
+      if (output.empty()) output = (fs::path(export_path).replace_extension(".xyz")).string();
+      check_output_path(output, force);
+      const ExportResult r = export_run(export_path, export_format, output);
+      if (!quiet) std::printf("%s -> %s: %ld frames of %ld bubbles (extended XYZ)\n", export_path.c_str(), output.c_str(), r.frames, r.bubbles);
       return 0;
     }
     if (*run) {
