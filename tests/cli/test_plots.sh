@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The figure scripts run on a tiny version of the figure sweeps and draw
+# every figure; with a dataset removed they fail, naming it.
+set -u
+FJ=$(readlink -f "$1"); T=$(readlink -f "$2"); ROOT=$(readlink -f "$T/..")
+. "$(dirname "$0")/lib.sh"
+cd "$W"
+mkdir -p sweeps/scenes runs figs
+/usr/bin/python3 - "$ROOT/sweeps/quick_figures" <<'PY'
+import json, sys, os
+src = sys.argv[1]
+for f in os.listdir(src + "/scenes"):
+    s = json.load(open(f"{src}/scenes/{f}"))
+    s["geometry"]["N"] = 120
+    s["run"] = {"transient": 5, "measure": 25}
+    if "contact_network" in s.get("analysis", {}):
+        s["analysis"]["contact_network"] = {"times": [30]}
+    json.dump(s, open(f"sweeps/scenes/{f}", "w"))
+for sw in ["flow", "energy", "unjam", "ramp"]:
+    s = json.load(open(f"{src}/{sw}.json"))
+    if sw == "flow":
+        s["axes"]["forces.drive.F_d"] = [0.2, 0.6]
+        s["axes"]["forces.attraction.alpha"] = [0, 1.0]
+    if sw == "unjam":
+        s["axes"]["forces.attraction.alpha"] = [0, 1.0]; s["seeds"] = 2; s["unjam"] = {"rel_tol": 0.2}
+    if sw == "ramp":
+        s["axes"]["forces.attraction.alpha"] = [0, 1.0]; s["seeds"] = 1; s["ramp"] = {"step": 0.05, "duration": 10, "max_drive": 2}
+    json.dump(s, open(f"sweeps/{sw}.json", "w"))
+PY
+for sw in flow energy unjam ramp; do
+  "$FJ" sweep sweeps/$sw.json -o runs/$sw.h5 -q >/dev/null 2>&1 || bad "tiny sweep $sw"
+done
+out=$(/usr/bin/python3 "$ROOT/plots/figures.py" runs figs 2>&1); rc=$?
+n=$(ls figs/fig_*.png 2>/dev/null | wc -l)
+[ $rc -eq 0 ] && [ "$n" -eq 12 ] && [ -s figs/figures.json ] && ok "figures.py drew all $n figures from a tiny sweep" || bad "figures.py: exit $rc, $n figures: $out"
+# Remove one dataset: the script must fail and name it.
+cp -r runs broken
+/usr/bin/python3 -c "
+import h5py
+with h5py.File('broken/flow.h5', 'a') as f:
+    del f['jobs/job_00000/analysis/velocity_profile/vx_scaled']
+"
+out=$(/usr/bin/python3 "$ROOT/plots/figures.py" broken figs2 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q 'velocity_profile/vx_scaled is missing' <<<"$out" && ok "a missing dataset fails loudly: $out" || bad "missing dataset: exit $rc: $out"
+rm runs/ramp.h5
+out=$(/usr/bin/python3 "$ROOT/plots/figures.py" runs figs3 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q 'ramp.h5 does not exist' <<<"$out" && ok "a missing sweep file fails loudly" || bad "missing file: exit $rc: $out"
+exit $fail
