@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "foamjam/core/error.hpp"
+#include "scene/json_depth.hpp"
 #include "foamjam/scene/scene.hpp"
 
 namespace foamjam {
@@ -360,6 +361,7 @@ Scene from_json(const json& j) {
 }  // namespace
 
 Scene parse_scene_text(const std::string& text, const std::string& origin) {
+  check_json_depth(text, origin);
   json j;
   try {
     j = json::parse(text);

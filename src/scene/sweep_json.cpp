@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "foamjam/core/error.hpp"
+#include "scene/json_depth.hpp"
 #include "foamjam/sweep/sweep.hpp"
 
 namespace foamjam {
@@ -29,6 +30,7 @@ std::string read_file(const std::string& path, const std::string& what) {
 }
 
 ojson parse(const std::string& text, const std::string& origin) {
+  check_json_depth(text, origin);
   try {
     return ojson::parse(text);
   } catch (const ojson::exception& e) {  // parse_error, and out_of_range for a number that overflows a double
