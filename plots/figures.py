@@ -4,7 +4,8 @@
     /usr/bin/python3 plots/figures.py RUN_DIR OUT_DIR
 
 RUN_DIR holds the merged sweep files flow.h5, energy.h5, unjam.h5 and
-ramp.h5 (from sweeps/paper/*.json, or the reduced sweeps/quick_figures/).
+ramp.h5 (from sweeps/paper/*.json, or the reduced sweeps/quick_figures/),
+and optionally flow_near.h5 (drives close to F_d^u), merged with flow.h5.
 Each figure reads only what it needs and stops with a message naming the
 file and dataset when something is missing: a figure is never drawn from
 absent data. Writes OUT_DIR/fig_*.png and OUT_DIR/figures.json (the numbers
@@ -106,14 +107,21 @@ def save(fig, out, name):
 
 def flow_figures(run, out, summary, fu_by_alpha):
     items = require("flow.h5", jobs(os.path.join(run, "flow.h5")))
+    near = os.path.join(run, "flow_near.h5")  # optional: drives close to F_d^u (sweeps/paper/flow_near.json)
+    if os.path.exists(near):
+        REQUIRED["flow_near.h5"] = REQUIRED["flow.h5"]
+        items = items + require("flow_near.h5", jobs(near))
     alphas = by(items, ALPHA)
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(alphas)))
     # 1. Velocity profiles scaled by the centreline value, with Poiseuille.
     a1 = max(alphas)
     fig, ax = plt.subplots(figsize=(4.6, 3.6))
     fds = by(alphas[a1], FD)
-    cm = plt.cm.plasma(np.linspace(0, 0.85, len(fds)))
-    for c, (fd, js) in zip(cm, fds.items()):
+    prof = {fd: js for fd, js in fds.items() if fd >= 0.1 and abs(fd * 10 - round(fd * 10)) < 1e-9 and round(fd * 10) % 2 == 1}
+    if len(prof) < 2:
+        prof = fds
+    cm = plt.cm.plasma(np.linspace(0, 0.85, len(prof)))
+    for c, (fd, js) in zip(cm, prof.items()):
         y = val(js[0][1], "analysis/velocity_profile/y")
         v = np.mean([val(g, "analysis/velocity_profile/vx_scaled") for _, g in js], axis=0)
         ax.plot(y / y.max() if y.max() > 0 else y, v, "-", color=c, label=f"F_d = {fd:g}")
