@@ -2,7 +2,7 @@
 # Every figure of the paper, from foamjam sweeps.
 #   bash plots/make_figures.sh quick   # reduced sweeps (sweeps/quick_figures/), a few minutes:
 #                                      # out/quick_figures/*.h5 -> docs/figures/quick/
-#   bash plots/make_figures.sh paper   # sweeps/paper/ at the paper's size (~15 min on 2 cores):
+#   bash plots/make_figures.sh paper   # sweeps/paper/ at the paper's size (~30 min on 2 cores):
 #                                      # out/paper/*.h5 -> docs/figures/paper/
 # Sweeps already finished are kept (--resume); pass --rerun to start over.
 # Builds foamjam first if needed (scripts/setup.sh).
@@ -17,7 +17,8 @@ case "$which" in
 esac
 [ -x build/foamjam ] || bash scripts/setup.sh
 mkdir -p "$runs" "$figs"
-for sw in flow energy unjam ramp; do
+for sw in flow flow_near energy unjam ramp; do
+  [ -e "$sweeps/$sw.json" ] || continue   # flow_near: paper only
   if [ "$rerun" = "--rerun" ] || [ ! -e "$runs/$sw.h5" ]; then mode=--force; else mode=--resume; fi
   echo "sweep $sweeps/$sw.json -> $runs/$sw.h5 ($mode)"
   build/foamjam sweep "$sweeps/$sw.json" -o "$runs/$sw.h5" $mode -q
