@@ -67,7 +67,9 @@ PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList&
     // into contiguous runs of units holding equal shares of that colour's
     // pairs (after the barrier any split of the odd strips is safe). The
     // partition changes with the thread count, the summation order of
-    // every force does not.
+    // every force does not. (A dynamic schedule over units is just as
+    // deterministic but measured 2x slower at N = 1e4: contiguous runs keep
+    // each thread's bubbles in its own cache; BENCHMARKS.md.)
     const int units = ns / 2;
     auto pairs_of = [&](int s) { return double(nl.strip_begin(s + 1) - nl.strip_begin(s)); };
 #pragma omp parallel
