@@ -5,7 +5,9 @@
 
 RUN_DIR holds the merged sweep files flow.h5, energy.h5, unjam.h5 and
 ramp.h5 (from sweeps/paper/*.json, or the reduced sweeps/quick_figures/),
-and optionally flow_near.h5 (drives close to F_d^u), merged with flow.h5.
+and optionally flow_near.h5 (drives close to F_d^u, merged with flow.h5),
+ramp_fine.h5, ramp_long.h5 and energy_scaled.h5 (extra figures with
+suffixes _fine, _long and _scaled).
 Each figure reads only what it needs and stops with a message naming the
 file and dataset when something is missing: a figure is never drawn from
 absent data. Writes OUT_DIR/fig_*.png and OUT_DIR/figures.json (the numbers
@@ -217,8 +219,8 @@ def unjam_data(run, summary):
     return fu
 
 
-def ramp_figure(run, out, summary, fu):
-    items = require("ramp.h5", jobs(os.path.join(run, "ramp.h5")))
+def ramp_figure(run, out, summary, fu, fname="ramp.h5", suffix=""):
+    items = require("ramp.h5", jobs(os.path.join(run, fname)))
     fig, ax = plt.subplots(figsize=(4.6, 3.6))
     rows = {}
     for a, js in by(items, ALPHA).items():
@@ -231,20 +233,21 @@ def ramp_figure(run, out, summary, fu):
     B = sorted(fu)
     ax.errorbar(B, [fu[a][0] for a in B], yerr=[fu[a][1] for a in B], fmt="o-", label="F_d^u (fresh state)")
     ax.set_xlabel("alpha"); ax.set_ylabel("unjamming force"); ax.legend(fontsize=7)
-    save(fig, out, "fig_ramp.png")
-    summary["F_ramp"] = {str(a): {"mean": m, "values": v} for a, (m, v) in rows.items()}
+    ax.set_title(f"ramp: {fname}", fontsize=8)
+    save(fig, out, f"fig_ramp{suffix}.png")
+    summary["F_ramp" + suffix] = {str(a): {"mean": m, "values": v} for a, (m, v) in rows.items()}
 
 
-def energy_figures(run, out, summary):
-    items = require("energy.h5", jobs(os.path.join(run, "energy.h5")))
+def energy_figures(run, out, summary, fname="energy.h5", suffix=""):
+    items = require("energy.h5", jobs(os.path.join(run, fname)))
     # Energy series (alpha = 1 runs at the two drives with no alpha override).
     pair = [(axes, g) for axes, g in items if ALPHA not in axes]
     pair.sort(key=lambda t: t[0][FD])
     if len(pair) < 2:
-        raise Missing("figures: energy.h5 needs the two alpha = 1 jobs (F_d = 0.5 and 0.9)")
+        raise Missing(f"figures: {fname} needs two jobs without an alpha override (alpha = 1 at two drives)")
     fig, axs = plt.subplots(len(pair), 1, figsize=(6.5, 2.6 * len(pair)))
     fig2, axs2 = plt.subplots(1, len(pair), figsize=(8, 3.2))
-    summary["energy"] = {}
+    summary["energy" + suffix] = {}
     for ax, bx, (axes, g) in zip(axs, axs2, pair):
         t = val(g, "observables/elastic_energy/time")
         el = val(g, "observables/elastic_energy/value")
@@ -262,24 +265,24 @@ def energy_figures(run, out, summary):
         bx.plot(ke, at, ".", ms=1)
         bx.set_xlabel("kinetic energy"); bx.set_ylabel("attractive energy"); bx.set_title(f"F_d = {axes[FD]:g}", fontsize=9)
         w = ps[1:] / ps[1:].sum()
-        summary["energy"][str(axes[FD])] = {
+        summary["energy" + suffix][str(axes[FD])] = {
             "mean_elastic": float(el.mean()), "mean_kinetic": float(ke.mean()), "mean_attractive": float(at.mean()),
             "spectral_centroid": float((fq[1:] * w).sum()), "peak_frequency": float(fq[1:][np.argmax(ps[1:])])}
-    save(fig, out, "fig_energy_series.png")
-    save(fig2, out, "fig_attractive_vs_kinetic.png")
+    save(fig, out, f"fig_energy_series{suffix}.png")
+    save(fig2, out, f"fig_attractive_vs_kinetic{suffix}.png")
     # Autocorrelations at F_d = 0.8 for each alpha.
     ac = [(axes, g) for axes, g in items if ALPHA in axes]
     fig, ax = plt.subplots(figsize=(4.6, 3.6))
-    summary["autocorrelation"] = {}
+    summary["autocorrelation" + suffix] = {}
     for c, (axes, g) in zip(plt.cm.viridis(np.linspace(0, 0.9, len(ac))), sorted(ac, key=lambda t: t[0][ALPHA])):
         lag = val(g, "analysis/autocorrelation/lag")
         C = val(g, "analysis/autocorrelation/C")
         ax.plot(lag, C, color=c, label=f"alpha = {axes[ALPHA]:g}")
         te = attr(need(g, "analysis/autocorrelation"), "decay_time") if "decay_time" in g["analysis/autocorrelation"].attrs else float("nan")
-        summary["autocorrelation"][str(axes[ALPHA])] = {"decay_time": float(te)}
+        summary["autocorrelation" + suffix][str(axes[ALPHA])] = {"decay_time": float(te)}
     ax.set_xlabel("lag [tau]"); ax.set_ylabel("C(lag)"); ax.set_xlim(0, None); ax.legend(fontsize=7)
     ax.set_title(f"velocity autocorrelation, F_d = {ac[0][0][FD]:g}")
-    save(fig, out, "fig_autocorrelation.png")
+    save(fig, out, f"fig_autocorrelation{suffix}.png")
     # Contact-network snapshot of the stick-slip run.
     g = pair[0][1]
     seg = val(g, "analysis/contact_network/segment")
@@ -291,7 +294,7 @@ def energy_figures(run, out, summary):
     ax.add_collection(lc)
     ax.set_xlim(0, edges[0]); ax.set_ylim(0, edges[1]); ax.set_aspect("equal")
     ax.set_title(f"contact network (delta > 5 % of R_i + R_j), F_d = {pair[0][0][FD]:g}, alpha = 1", fontsize=9)
-    save(fig, out, "fig_contact_network.png")
+    save(fig, out, f"fig_contact_network{suffix}.png")
 
 
 def main():
@@ -304,6 +307,14 @@ def main():
     flow_figures(run, out, summary, fu)
     ramp_figure(run, out, summary, fu)
     energy_figures(run, out, summary)
+    # Optional extra sweeps of sweeps/paper/: a finer ramp, and the energy
+    # measurements at drives scaled by foamjam's own F_d^u.
+    if os.path.exists(os.path.join(run, "ramp_fine.h5")):
+        ramp_figure(run, out, summary, fu, "ramp_fine.h5", "_fine")
+    if os.path.exists(os.path.join(run, "ramp_long.h5")):
+        ramp_figure(run, out, summary, fu, "ramp_long.h5", "_long")
+    if os.path.exists(os.path.join(run, "energy_scaled.h5")):
+        energy_figures(run, out, summary, "energy_scaled.h5", "_scaled")
     with open(os.path.join(out, "figures.json"), "w") as f:
         json.dump(summary, f, indent=1, default=float)
     print("wrote", os.path.join(out, "figures.json"))

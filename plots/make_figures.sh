@@ -17,8 +17,8 @@ case "$which" in
 esac
 [ -x build/foamjam ] || bash scripts/setup.sh
 mkdir -p "$runs" "$figs"
-for sw in flow flow_near energy unjam ramp; do
-  [ -e "$sweeps/$sw.json" ] || continue   # flow_near: paper only
+for sw in flow flow_near energy energy_scaled unjam ramp ramp_fine ramp_long; do
+  [ -e "$sweeps/$sw.json" ] || continue   # flow_near, energy_scaled, ramp_fine, ramp_long: paper only
   if [ "$rerun" = "--rerun" ] || [ ! -e "$runs/$sw.h5" ]; then mode=--force; else mode=--resume; fi
   echo "sweep $sweeps/$sw.json -> $runs/$sw.h5 ($mode)"
   build/foamjam sweep "$sweeps/$sw.json" -o "$runs/$sw.h5" $mode -q
