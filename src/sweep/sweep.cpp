@@ -117,6 +117,8 @@ std::string summary(const Sweep& sw, const std::string& out) {
     for (const auto& f : fields) {
       std::string v;
       for (const auto& [g, val] : j.axes) if (g == f) v = val;
+      // JSON text; a string value goes into the CSV without its quotes.
+      if (v.size() >= 2 && v.front() == '"' && v.back() == '"' && v.find('\\') == std::string::npos) v = v.substr(1, v.size() - 2);
       o << "," << csv_field(v);
     }
     std::string status = "missing", cv, fl, jam, fu, rt, err;
