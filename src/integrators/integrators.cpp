@@ -26,6 +26,42 @@ namespace {
 
 std::string fmt(double v) { return fmt_num(v, 4); }
 
+// The explicit viscous bound dt*lambda_max/m < 2 of the schemes that treat
+// the viscous coupling explicitly; `also` extends the advice.
+StabilityCheck viscous_check(const System& sys, const Scene& s, double dt, const std::string& also = "") {
+  const double m = sys.mass, margin = s.stability.margin;
+  const double lam = sys.damping_lambda_max();
+  StabilityCheck v;
+  v.name = "viscous coupling: dt*lambda_max/m (lambda_max = " + fmt(lam) +
+           ", largest eigenvalue of the viscous coupling of the prepared packing), times stability.margin = " +
+           fmt(margin);
+  v.value = dt * lam / m * margin;
+  v.limit = 2.0;
+  v.advice = "raise dynamics.mass to at least " + fmt(dt * lam * margin / 2.0) + " or lower dynamics.dt to at most " +
+             fmt(2.0 * m / (lam * margin)) + also;
+  return v;
+}
+
+// A bad bubble (non-finite, escaped or faster than v_max) reports an
+// infinite displacement from its step's fused loop: the largest value is
+// exact, so the flag survives any reduction order.
+constexpr double kBad = std::numeric_limits<double>::infinity();
+inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, double Ly) {
+  const double v2 = vx * vx + vy * vy;
+  return !(v2 <= vmax2) | !(y > 0 && y < Ly) | !std::isfinite(x);
+}
+
+// The common end of a step: stop on a bad bubble, otherwise refresh the
+// list (re-sorting when due) and evaluate forces at the new state.
+StepResult end_step(System& sys, const Top2& disp2, bool energy) {
+  StepResult r;
+  r.bad = disp2.a == kBad;
+  if (r.bad) return r;
+  sys.refresh_neighbours_known(true, disp2);
+  r.pair = sys.compute_forces(energy);
+  return r;
+}
+
 class CrankNicolsonPC final : public Integrator {
  public:
   CrankNicolsonPC(double dt, double v_max) : dt_(dt), v_max_(v_max) {}
@@ -34,18 +70,8 @@ class CrankNicolsonPC final : public Integrator {
   std::size_t bytes() const override { return 8 * (ax_.capacity() + ay_.capacity()); }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
-    std::vector<StabilityCheck> out;
+    std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_)};
     const double m = sys.mass, margin = s.stability.margin;
-    const double lam = sys.damping_lambda_max();
-    StabilityCheck v;
-    v.name = "viscous coupling: dt*lambda_max/m (lambda_max = " + fmt(lam) +
-             ", largest eigenvalue of the viscous coupling of the prepared packing), times stability.margin = " +
-             fmt(margin);
-    v.value = dt_ * lam / m * margin;
-    v.limit = 2.0;
-    v.advice = "raise dynamics.mass to at least " + fmt(dt_ * lam * margin / 2.0) +
-               " or lower dynamics.dt to at most " + fmt(2.0 * m / (lam * margin));
-    out.push_back(v);
     const double kb = sys.stiffness_bound();
     StabilityCheck k;
     k.name = "elastic stiffness: dt*sqrt(K/m) (K = " + fmt(kb) +
@@ -87,26 +113,16 @@ class CrankNicolsonPC final : public Integrator {
     sys.compute_forces(false);
     // Corrector, with the state checks fused in.
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
-    // A bad bubble reports an infinite displacement (the largest value is
-    // exact, so the flag survives any reduction order).
-    constexpr double kBad = std::numeric_limits<double>::infinity();
     const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
       const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
       x[i] += hdt * (vnx - vx[i]);
       y[i] += hdt * (vny - vy[i]);
       vx[i] = vnx;
       vy[i] = vny;
-      const double v2 = vnx * vnx + vny * vny;
-      const bool bad = !(v2 <= vmax2) | !(y[i] > 0 && y[i] < Ly) | !std::isfinite(x[i]);
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return bad ? kBad : ddx * ddx + ddy * ddy;
+      return bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
     });
-    StepResult r;
-    r.bad = disp.a == kBad;
-    if (r.bad) return r;
-    sys.refresh_neighbours_known(true, disp);
-    r.pair = sys.compute_forces(energy_at_end);
-    return r;
+    return end_step(sys, disp, energy_at_end);
   }
 
  private:
@@ -114,38 +130,6 @@ class CrankNicolsonPC final : public Integrator {
   std::vector<double> ax_, ay_;
 };
 
-
-// Per-bubble sums over the listed pairs at the current state: K_i, a
-// Gershgorin row bound of the conservative stiffness (as stiffness_bound),
-// and B_ii, the diagonal of the viscous coupling. Used by the local
-// stability numbers of the first-order schemes.
-struct LocalRates { std::vector<double> K, B; };
-LocalRates local_rates(const System& sys) {
-  const auto& fp = sys.ff.params();
-  LocalRates r;
-  r.K.assign(sys.p.size(), 0.0);
-  r.B.assign(sys.p.size(), 0.0);
-  sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double d, double delta, double Rs) {
-    double k = 0, fn = 0;
-    if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
-    if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {
-      k += fp.attraction.alpha * fp.attraction.F0 / Rs;
-      fn += fp.attraction.normal_hard(delta, 1 / Rs);
-    }
-    const double a = 2 * (k + (d > 0 ? std::abs(fn) / d : 0.0));  // diagonal + off-diagonal
-    r.K[i] += a; r.K[j] += a;
-    const double g = viscous_coefficient(fp, delta);
-    r.B[i] += g; r.B[j] += g;
-  });
-  return r;
-}
-
-// Bad-state flag of one mobile bubble after a step (same rule as the
-// reference integrator's fused check).
-inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, double Ly) {
-  const double v2 = vx * vx + vy * vy;
-  return !(v2 <= vmax2) | !(y > 0 && y < Ly) | !std::isfinite(x);
-}
 
 // Explicit (forward) Euler, the cheap baseline: one force evaluation a step,
 //   r' = r + dt v,   v' = v + dt/m F(r, v).
@@ -162,19 +146,9 @@ class ExplicitEuler final : public Integrator {
   std::size_t bytes() const override { return 0; }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
-    std::vector<StabilityCheck> out;
-    const double m = sys.mass, margin = s.stability.margin;
-    const double lam = sys.damping_lambda_max();
-    StabilityCheck v;
-    v.name = "viscous coupling: dt*lambda_max/m (lambda_max = " + fmt(lam) +
-             ", largest eigenvalue of the viscous coupling of the prepared packing), times stability.margin = " +
-             fmt(margin);
-    v.value = dt_ * lam / m * margin;
-    v.limit = 2.0;
-    v.advice = "raise dynamics.mass to at least " + fmt(dt_ * lam * margin / 2.0) + " or lower dynamics.dt to at most " +
-               fmt(2.0 * m / (lam * margin)) + ", or use dynamics.integrator \"implicit_euler\"";
-    out.push_back(v);
-    const LocalRates lr = local_rates(sys);
+    std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_, ", or use dynamics.integrator \"implicit_euler\"")};
+    const double margin = s.stability.margin;
+    const LocalRates lr = sys.local_rates();
     double worst = 0;
     for (std::size_t i = 0; i < sys.p.n_mobile; ++i)
       if (lr.K[i] > 0) worst = std::max(worst, lr.B[i] > 0 ? lr.K[i] / lr.B[i] : std::numeric_limits<double>::infinity());
@@ -200,7 +174,6 @@ class ExplicitEuler final : public Integrator {
     const double* fx = p.fx.data(); const double* fy = p.fy.data();
     const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
-    constexpr double kBad = std::numeric_limits<double>::infinity();
     const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
@@ -209,12 +182,7 @@ class ExplicitEuler final : public Integrator {
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
       return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
     });
-    StepResult r;
-    r.bad = disp.a == kBad;
-    if (r.bad) return r;
-    sys.refresh_neighbours_known(true, disp);
-    r.pair = sys.compute_forces(energy_at_end);
-    return r;
+    return end_step(sys, disp, energy_at_end);
   }
 
  private:
@@ -247,13 +215,12 @@ class ImplicitEuler final : public Integrator {
   std::size_t bytes() const override {
     return std::size_t(A_.nonZeros()) * (8 + 4) + std::size_t(A_.outerSize() + 1) * 4 +
            8 * std::size_t(bx_.size() + by_.size() + sx_.size() + sy_.size() + g_.capacity()) +
-           4 * (slot_ij_.capacity() + slot_ji_.capacity() + diag_.capacity()) + cg_bytes_;
+           4 * (slot_ij_.capacity() + slot_ji_.capacity() + diag_.capacity());
   }
-  long last_iterations() const { return iters_; }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     const double m = sys.mass, margin = s.stability.margin;
-    const LocalRates lr = local_rates(sys);
+    const LocalRates lr = sys.local_rates();
     double worst = 0;
     for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
       const double den = 2 * (2 * m + dt_ * lr.B[i]);
@@ -277,13 +244,10 @@ class ImplicitEuler final : public Integrator {
     if (nm == 0) { r.pair = sys.compute_forces(energy_at_end); return r; }
     if (sys.nl.builds() != pattern_build_ || std::size_t(A_.rows()) != nm) build_pattern(sys);
     assemble(sys);
-    const double md = sys.mass / dt_;
-    const double* vx = p.vx.data(); const double* vy = p.vy.data();
-    // F_c = F + B v, and b = m/dt v + F_c; with A = m/dt + B: b = F + A v - ...
-    // computed directly as F + (A v) since A v = m/dt v + B v.
-    Eigen::Map<const Eigen::VectorXd> mvx(vx, Eigen::Index(nm)), mvy(vy, Eigen::Index(nm));
+    // Right-hand side m/dt v + F_c with F_c = F + B v: since A v = m/dt v +
+    // B v, it is F + A v.
+    Eigen::Map<const Eigen::VectorXd> mvx(p.vx.data(), Eigen::Index(nm)), mvy(p.vy.data(), Eigen::Index(nm));
     Eigen::Map<const Eigen::VectorXd> mfx(p.fx.data(), Eigen::Index(nm)), mfy(p.fy.data(), Eigen::Index(nm));
-    (void)md;
     bx_ = mfx + A_ * mvx;
     by_ = mfy + A_ * mvy;
     cg_.setTolerance(tol_);
@@ -291,10 +255,8 @@ class ImplicitEuler final : public Integrator {
     cg_.compute(A_);
     sx_ = cg_.solveWithGuess(bx_, mvx);
     const bool okx = cg_.info() == Eigen::Success;
-    iters_ = long(cg_.iterations());
     sy_ = cg_.solveWithGuess(by_, mvy);
     const bool oky = cg_.info() == Eigen::Success;
-    iters_ = std::max(iters_, long(cg_.iterations()));
     if (!okx || !oky) {
       r.bad = true;
       r.error = "the implicit viscous solve did not converge in " + std::to_string(max_iter_) +
@@ -309,7 +271,6 @@ class ImplicitEuler final : public Integrator {
     const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
     const double dt = dt_, vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
     const double* sx = sx_.data(); const double* sy = sy_.data();
-    constexpr double kBad = std::numeric_limits<double>::infinity();
     const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
       wx[i] = sx[i];
       wy[i] = sy[i];
@@ -318,11 +279,7 @@ class ImplicitEuler final : public Integrator {
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
       return bad_bubble(x[i], y[i], wx[i], wy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
     });
-    r.bad = disp.a == kBad;
-    if (r.bad) return r;
-    sys.refresh_neighbours_known(true, disp);
-    r.pair = sys.compute_forces(energy_at_end);
-    return r;
+    return end_step(sys, disp, energy_at_end);
   }
 
  private:
@@ -395,8 +352,6 @@ class ImplicitEuler final : public Integrator {
   std::vector<double> g_;
   std::vector<std::uint32_t> slot_ij_, slot_ji_, diag_;
   long pattern_build_ = -1;
-  long iters_ = 0;
-  std::size_t cg_bytes_ = 0;
 };
 
 }  // namespace

@@ -192,9 +192,11 @@ double System::damping_lambda_max(int iterations) const {
   return lambda;
 }
 
-double System::stiffness_bound() const {
+LocalRates System::local_rates() const {
   const auto& fp = ff.params();
-  std::vector<double> acc(p.size(), 0.0);
+  LocalRates r;
+  r.K.assign(p.size(), 0.0);
+  r.B.assign(p.size(), 0.0);
   for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double d, double delta, double Rs) {
     double k = 0, fn = 0;
     if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
@@ -202,13 +204,21 @@ double System::stiffness_bound() const {
       k += fp.attraction.alpha * fp.attraction.F0 / Rs;
       fn += fp.attraction.normal_hard(delta, 1 / Rs);
     }
-    const double a = k + (d > 0 ? std::abs(fn) / d : 0.0);
-    acc[i] += a;
-    acc[j] += a;
+    const double a = 2 * (k + (d > 0 ? std::abs(fn) / d : 0.0));  // Gershgorin: diagonal + off-diagonal
+    r.K[i] += a;
+    r.K[j] += a;
+    const double g = viscous_coefficient(fp, delta);
+    r.B[i] += g;
+    r.B[j] += g;
   });
+  return r;
+}
+
+double System::stiffness_bound() const {
+  const LocalRates r = local_rates();
   double worst = 0;
-  for (std::size_t i = 0; i < p.n_mobile; ++i) worst = std::max(worst, acc[i]);
-  return 2 * worst;  // Gershgorin: diagonal + off-diagonal row sum
+  for (std::size_t i = 0; i < p.n_mobile; ++i) worst = std::max(worst, r.K[i]);
+  return worst;
 }
 
 long System::find_bad_bubble(double v_max, std::string& what) const {

@@ -19,6 +19,11 @@ struct Energies {
   double drive_power = 0;
 };
 
+// Per-bubble sums over the listed pairs (System::local_rates): K_i, the
+// Gershgorin row bound of the conservative stiffness, and B_ii, the diagonal
+// of the viscous coupling.
+struct LocalRates { std::vector<double> K, B; };
+
 class System {
  public:
   Particles p;
@@ -58,7 +63,8 @@ class System {
   double damping_lambda_max(int iterations = 200) const;
   // Bytes held by the state, force field and neighbour list.
   std::size_t bytes() const;
-  double stiffness_bound() const;
+  double stiffness_bound() const;  // max over mobile bubbles of local_rates().K
+  LocalRates local_rates() const;
 
   // Every listed pair once, serially in list order, with its geometry:
   // f(i, j, dx, dy, d, delta, Rs), (dx, dy) = wrapped r_i - r_j. For
