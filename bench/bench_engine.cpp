@@ -25,20 +25,15 @@
 #include <string>
 #include <vector>
 
+#include "bench_scene.hpp"
 #include "foamjam/sim/run.hpp"
 
 using namespace foamjam;
+using foamjam::bench::kPaper;
+using foamjam::bench::scene_text;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-std::string scene_text(long N, const std::string& forces) {
-  return R"({"seed": 1, "geometry": {"N": )" + std::to_string(N) +
-         R"(, "phi": 0.95, "aspect": 3, "w": 0.75}, "forces": )" + forces +
-         R"(, "dynamics": {"dt": 0.01, "mass": 0.1}, "prepare": {"tolerance": 1e-4}})";
-}
-const char* kPaper =
-    R"({"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}})";
 
 std::uint64_t state_hash(const System& sys) {
   std::uint64_t h = 1469598103934665603ULL;

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "bench_scene.hpp"
 #include "foamjam/sim/run.hpp"
 
 using namespace foamjam;
@@ -24,9 +25,7 @@ int main(int argc, char** argv) {
   if (argc != 4) { std::fprintf(stderr, "usage: lammps_packing N STEPS DATAFILE\n"); return 2; }
   const long N = std::atol(argv[1]), steps = std::atol(argv[2]);
   if (N < 100 || steps < 1) { std::fprintf(stderr, "lammps_packing: N >= 100 and STEPS >= 1 expected\n"); return 2; }
-  const std::string text = R"({"seed": 1, "geometry": {"N": )" + std::to_string(N) +
-                           R"(, "phi": 0.95, "aspect": 3, "w": 0.75}, "forces": {"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}}, "dynamics": {"dt": 0.01, "mass": 0.1}, "prepare": {"tolerance": 1e-4}})";
-  Scene s = parse_scene_text(text, "lammps_packing");
+  Scene s = parse_scene_text(bench::scene_text(N, bench::kPaper), "lammps_packing");
   omp_set_num_threads(2);
   Prepared pr = prepare_scene(s);
   const System& sys = pr.sys;

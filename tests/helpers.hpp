@@ -9,7 +9,11 @@
 #include <string>
 #include <vector>
 
+#include <doctest/doctest.h>
+#include <omp.h>
+
 #include "foamjam/model/system.hpp"
+#include "foamjam/sim/run.hpp"
 #include "foamjam/scene/scene.hpp"
 
 namespace fjt {
@@ -55,6 +59,17 @@ inline std::uint64_t state_hash(const foamjam::System& sys) {
   const auto* c = reinterpret_cast<const unsigned char*>(v.data());
   for (std::size_t k = 0; k < v.size() * sizeof(double); ++k) { h ^= c[k]; h *= 1099511628211ULL; }
   return h;
+}
+
+// State hash after `steps` steps of scene s at `threads` OpenMP threads
+// (energies sampled every 10th step, as a run does).
+inline std::uint64_t hash_after_steps(const foamjam::Scene& s, int threads, long steps) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  foamjam::Prepared pr = foamjam::prepare_scene(s);
+  for (long k = 0; k < steps; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, k % 10 == 0).bad);
+  omp_set_num_threads(saved);
+  return state_hash(pr.sys);
 }
 
 // Force on each bubble (by id) after one evaluation at the given state.

@@ -114,13 +114,7 @@ TEST_CASE("periodic wrap: a free bubble crosses x = Lx and re-enters at 0") {
 namespace {
 
 std::uint64_t run_small(int threads, long steps) {
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(threads);
-  Scene s = load_scene_file(FOAMJAM_TEST_DIR "/scenes/small.json");
-  Prepared pr = prepare_scene(s);
-  for (long k = 0; k < steps; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, k % 10 == 0).bad);
-  omp_set_num_threads(saved);
-  return fjt::state_hash(pr.sys);
+  return fjt::hash_after_steps(load_scene_file(FOAMJAM_TEST_DIR "/scenes/small.json"), threads, steps);
 }
 
 }  // namespace

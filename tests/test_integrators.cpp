@@ -66,15 +66,10 @@ Scene driven_between(const std::string& integ, double dt, double m, double b) {
 double mobile_vx(const System& sys) { return sys.p.vx[0]; }  // the one mobile bubble is first
 
 std::uint64_t run_hash(const std::string& integ, int threads, double mass) {
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(threads);
   Scene s = load_scene_file(FOAMJAM_TEST_DIR "/scenes/small.json");
   s.dynamics.integrator = integ;
   s.dynamics.mass = mass;
-  Prepared pr = prepare_scene(s);
-  for (long k = 0; k < 1000; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, k % 10 == 0).bad);
-  omp_set_num_threads(saved);
-  return fjt::state_hash(pr.sys);
+  return fjt::hash_after_steps(s, threads, 1000);
 }
 
 }  // namespace

@@ -555,6 +555,15 @@ std::string h5_read_root_attr(const std::string& path, const std::string& name) 
   return h5_read_attr(path, "/", name);
 }
 
+std::string h5_status(const std::string& path) {
+  if (!std::filesystem::exists(path)) return "";
+  try {
+    return h5_read_root_attr(path, "foamjam_status");
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
 bool h5_exists(const std::string& path, const std::string& object) {
   FOAMJAM_H5_LOCK;
   File f(path);

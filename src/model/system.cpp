@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <stdexcept>
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/rng.hpp"
@@ -132,11 +131,7 @@ std::size_t System::bytes() const {
 }
 
 void System::state(StateIO& a) {
-  int fields = 0;  // a field added to Particles must be added here too
-  p.for_each_field([&](auto&) { ++fields; });
-  if (fields != 8) throw std::logic_error("System::state: Particles has a field the checkpoint does not save");
-  a.io("p.x", p.x); a.io("p.y", p.y); a.io("p.vx", p.vx); a.io("p.vy", p.vy);
-  a.io("p.fx", p.fx); a.io("p.fy", p.fy); a.io("p.radius", p.radius); a.io("p.id", p.id);
+  p.for_each_named_field([&](const char* name, auto& v) { a.io(std::string("p.") + name, v); });
   a.io("p.n_mobile", p.n_mobile);
   nl.state(a);
   a.io("driven_initial", driven_initial);

@@ -90,14 +90,6 @@ class Prefixed final : public StateIO {
   std::string p_;
 };
 
-std::string status_of(const std::string& path) {
-  try {
-    return h5_read_root_attr(path, "foamjam_status");
-  } catch (const std::exception&) {
-    return "";
-  }
-}
-
 }  // namespace
 
 std::string part_path(const std::string& output) { return output + ".part"; }
@@ -109,7 +101,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   RunSummary sum;
   const std::string part = part_path(opt.output), ckpt = checkpoint_path(opt.output);
   const std::string scene_json = scene_to_json(s);
-  if (opt.resume && fs::exists(opt.output) && status_of(opt.output) == "complete") {
+  if (opt.resume && fs::exists(opt.output) && h5_status(opt.output) == "complete") {
     sum.already_complete = true;
     return sum;
   }

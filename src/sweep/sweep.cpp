@@ -40,13 +40,8 @@ std::string csv_path(const std::string& out) {
 std::string job_file(const std::string& out, const SweepJob& j) { return jobs_dir(out) + "/" + j.name + ".h5"; }
 
 bool finished(const std::string& file) {
-  if (!fs::exists(file)) return false;
-  try {
-    const std::string st = h5_read_root_attr(file, "foamjam_status");
-    return st == "complete" || st == "failed";
-  } catch (const std::exception&) {
-    return false;
-  }
+  const std::string st = h5_status(file);
+  return st == "complete" || st == "failed";
 }
 
 // --resume rewrites the merged file: refuse one that is not a sweep file.

@@ -20,11 +20,16 @@ struct Particles {
   std::size_t size() const { return x.size(); }
   bool is_fixed(std::size_t i) const { return i >= n_mobile; }
 
-  // The one list of per-bubble fields: resize and permutation use it, so a
-  // new field cannot be forgotten by one of them.
+  // The one list of per-bubble fields, with their names: resize,
+  // permutation and checkpoints use it, so a new field cannot be forgotten
+  // by one of them.
+  template <class F>
+  void for_each_named_field(F&& f) {
+    f("x", x); f("y", y); f("vx", vx); f("vy", vy); f("fx", fx); f("fy", fy); f("radius", radius); f("id", id);
+  }
   template <class F>
   void for_each_field(F&& f) {
-    f(x); f(y); f(vx); f(vy); f(fx); f(fy); f(radius); f(id);
+    for_each_named_field([&](const char*, auto& v) { f(v); });
   }
   void resize(std::size_t n) {
     for_each_field([n](auto& v) { v.resize(n); });
