@@ -3,6 +3,7 @@
 // known decay time, and the channel measurements on prescribed velocity
 // fields.
 #include <doctest/doctest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -99,8 +100,10 @@ Field prescribed(double (*vx)(double y, double Ly)) {
 double poiseuille(double y, double Ly) { return 1.5 * (1 - std::pow((y - Ly / 2) / (Ly / 2), 2)); }
 double plug(double, double) { return 0.7; }
 
+// Per process (the pid), so two test runs at once never share a file.
 std::string tmp_h5(const std::string& tag) {
-  return (std::filesystem::temp_directory_path() / ("foamjam_test_" + tag + ".h5")).string();
+  return (std::filesystem::temp_directory_path() /
+          ("foamjam_test_" + std::to_string(getpid()) + "_" + tag + ".h5")).string();
 }
 
 // Writes the analyses' results to a temporary file; returns its path.
