@@ -13,6 +13,8 @@ set -u
 FJ=$(readlink -f "$1"); T=$(readlink -f "$2")
 . "$(dirname "$0")/lib.sh"
 cd "$W"
+# wait_for FILE: until FILE exists (at most ~10 s).
+wait_for() { for _ in $(seq 2000); do [ -e "$1" ] && return 0; sleep 0.005; done; return 1; }
 
 # --- the corpus ---
 for f in "$T"/corpus/scenes/*.json; do
@@ -74,7 +76,7 @@ out=$( (trap '' XFSZ; ulimit -f 300; "$FJ" run "$T/scenes/small.json" -o full.h5
 # An output another run is writing.
 sed 's/"measure": 20/"measure": 400/' "$T/scenes/small.json" > long.json
 "$FJ" run long.json -o busy.h5 -q & pid=$!
-for _ in $(seq 100); do [ -e busy.h5.part ] && break; sleep 0.05; done
+wait_for busy.h5.part
 out=$("$FJ" run "$T/scenes/small.json" -o busy.h5 --force -q 2>&1); rc=$?
 kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
 [ $rc -eq 2 ] && grep -q 'open elsewhere' <<<"$out" && ok "output open in another run: exit 2" || bad "busy output: exit $rc: $out"
@@ -95,7 +97,7 @@ same() { h5diff -c --exclude-path /run_info full.h5 "$1" >/dev/null 2>&1; }
 # --resume starts over.
 rm -f k0.h5*
 "$FJ" run ck.json -o k0.h5 -q & pid=$!
-for _ in $(seq 200); do [ -e k0.h5.part ] && break; sleep 0.01; done
+wait_for k0.h5.part
 kill -9 $pid; wait $pid 2>/dev/null
 [ ! -e k0.h5 ] && ok "killed early: no file under the output's name" || bad "killed early: k0.h5 exists"
 "$FJ" run ck.json -o k0.h5 -q --resume && same k0.h5 && ok "killed early, --resume: identical to the uninterrupted run" \
@@ -116,7 +118,7 @@ done
 # SIGTERM: a clean stop, status interrupted, then --resume completes it.
 rm -f t.h5*
 "$FJ" run ck.json -o t.h5 -q & pid=$!
-for _ in $(seq 2000); do [ -e t.h5.ckpt ] && break; sleep 0.005; done
+wait_for t.h5.ckpt
 kill -TERM $pid; wait $pid; rc=$?
 st=$(h5dump -a /foamjam_status t.h5 2>/dev/null | grep -o '"[a-z]*"' | head -1)
 [ $rc -eq 130 ] && [ "$st" = '"interrupted"' ] && ok "SIGTERM: exit 130, status interrupted" || bad "SIGTERM: exit $rc, status $st"
@@ -127,7 +129,7 @@ out=$("$FJ" run ck.json -o t.h5 --resume 2>&1); rc=$?
 [ $rc -eq 0 ] && grep -q 'complete already' <<<"$out" && ok "resume of a complete run: nothing to do" || bad "resume complete: $rc $out"
 rm -f x.h5*
 "$FJ" run ck.json -o x.h5 -q & pid=$!
-for _ in $(seq 2000); do [ -e x.h5.ckpt ] && break; sleep 0.005; done
+wait_for x.h5.ckpt
 kill -9 $pid; wait $pid 2>/dev/null
 sed 's/"seed": 5/"seed": 6/' ck.json > other.json
 out=$("$FJ" run other.json -o x.h5 --resume 2>&1); rc=$?
