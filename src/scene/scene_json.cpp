@@ -2,6 +2,7 @@
 // key must be known, every value of the right type; the first problem found
 // becomes one InputError naming the field (as a JSON path), the value and
 // what is allowed.
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -49,7 +50,9 @@ class Obj {
     if (v.is_number_integer()) { out = v.get<long>(); return; }
     if (v.is_number_float()) {
       double d = v.get<double>();
-      if (d == static_cast<double>(static_cast<long>(d))) { out = static_cast<long>(d); return; }
+      // Whole and within long's range (casting a larger value is undefined;
+      // found by scripts/fuzz.sh).
+      if (std::abs(d) < 9.2e18 && d == std::floor(d)) { out = static_cast<long>(d); return; }
     }
     throw InputError(field(k), show(v), "expected an integer");
   }
