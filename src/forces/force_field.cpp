@@ -28,8 +28,24 @@ constexpr auto kWithEnergy = make_table(std::make_index_sequence<kTermMaskCount>
 
 }  // namespace
 
-PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList& nl,
-                              const EvalRequest& rq) const {
+void ForceField::prepare(const NeighbourList& nl, bool energy) const {
+  if (energy) partial_.assign(std::size_t(nl.strips()), PairSums{});
+}
+
+PairSums ForceField::energy_total() const {
+  PairSums total;
+  for (const auto& s : partial_) total.add(s);  // strip order: fixed
+  return total;
+}
+
+PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq) const {
+  prepare(nl, rq.energy);
+  team_run([&](const Team& tm) { evaluate_team(p, box, nl, rq, tm); });
+  return rq.energy ? energy_total() : PairSums{};
+}
+
+void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq,
+                               const Team& tm) const {
   detail::LoopCtx c{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.radius.data(),
                     nl.pair_i(), nl.pair_j(), p.fx.data(), p.fy.data(), p.n_mobile, box, &p_};
   unsigned mask = rq.mask & (kTermMaskCount - 1);
@@ -37,7 +53,6 @@ PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList&
   const BlockFn fn = rq.energy ? kWithEnergy[mask] : kPlain[mask];
   const std::size_t nm = p.n_mobile;
   const int ns = nl.strips();
-  if (rq.energy) partial_.assign(std::size_t(ns), PairSums{});
   PairSums* part = rq.energy ? partial_.data() : nullptr;
   const bool drive = rq.drive && p_.drive;
   const double Fp = p_.F_p, H = p_.H;
@@ -55,55 +70,49 @@ PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList&
     }
   };
   auto strip = [&](int s) { fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr); };
-  if (ns == 1 || one_thread()) {
+  if (ns == 1 || tm.n == 1) {
+    if (tm.t != 0) return;
     for (int s = 0; s < ns; ++s) init_strip(s);
     for (int colour = 0; colour < std::min(ns, 2); ++colour)
       for (int s = colour; s < ns; s += (ns == 1 ? 1 : 2)) strip(s);
-  } else {
-    // Units of two strips (2u, 2u+1). Even strip 2u writes only strips 2u
-    // and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread may
-    // initialise its own units and run their even strips without waiting;
-    // one barrier separates the colours. Each colour is split on its own
-    // into contiguous runs of units holding equal shares of that colour's
-    // pairs (after the barrier any split of the odd strips is safe). The
-    // partition changes with the thread count, the summation order of
-    // every force does not. (A dynamic schedule over units is just as
-    // deterministic but measured 2x slower at N = 1e4: contiguous runs keep
-    // each thread's bubbles in its own cache; BENCHMARKS.md.)
-    const int units = ns / 2;
-    auto pairs_of = [&](int s) { return double(nl.strip_begin(s + 1) - nl.strip_begin(s)); };
-#pragma omp parallel
-    {
-      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-      // First unit of thread t's run for colour `odd`: the first unit
-      // whose preceding pairs of that colour reach t/nt of the total.
-      auto runs = [&](int odd, int& a, int& b) {
-        double total = 0;
-        for (int u = 0; u < units; ++u) total += pairs_of(2 * u + odd);
-        const double lo = total * double(t) / double(nt), hi = total * double(t + 1) / double(nt);
-        double acc = 0;
-        a = units; b = units;
-        for (int u = 0; u < units; ++u) {
-          if (a == units && acc >= lo) a = u;
-          if (t + 1 < nt && acc >= hi) { b = u; break; }
-          acc += pairs_of(2 * u + odd);
-        }
-        if (t == 0) a = 0;
-        if (b < a) b = a;
-      };
-      int u0, u1;
-      runs(0, u0, u1);
-      for (int u = u0; u < u1; ++u) { init_strip(2 * u); init_strip(2 * u + 1); }
-      for (int u = u0; u < u1; ++u) strip(2 * u);
-#pragma omp barrier
-      runs(1, u0, u1);
-      for (int u = u0; u < u1; ++u) strip(2 * u + 1);
-    }
+    return;
   }
-  PairSums total;
-  if (rq.energy)
-    for (const auto& s : partial_) total.add(s);  // strip order: fixed
-  return total;
+  // Units of two strips (2u, 2u+1). Even strip 2u writes only strips 2u
+  // and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread may
+  // initialise its own units and run their even strips without waiting;
+  // one barrier separates the colours. Each colour is split on its own
+  // into contiguous runs of units holding equal shares of that colour's
+  // pairs (after the barrier any split of the odd strips is safe). The
+  // partition changes with the thread count, the summation order of
+  // every force does not. (A dynamic schedule over units is just as
+  // deterministic but measured 2x slower at N = 1e4: contiguous runs keep
+  // each thread's bubbles in its own cache; BENCHMARKS.md.)
+  const int units = ns / 2;
+  auto pairs_of = [&](int s) { return double(nl.strip_begin(s + 1) - nl.strip_begin(s)); };
+  const int t = tm.t, nt = tm.n;
+  // First unit of thread t's run for colour `odd`: the first unit whose
+  // preceding pairs of that colour reach t/nt of the total.
+  auto runs = [&](int odd, int& a, int& b) {
+    double total = 0;
+    for (int u = 0; u < units; ++u) total += pairs_of(2 * u + odd);
+    const double lo = total * double(t) / double(nt), hi = total * double(t + 1) / double(nt);
+    double acc = 0;
+    a = units; b = units;
+    for (int u = 0; u < units; ++u) {
+      if (a == units && acc >= lo) a = u;
+      if (t + 1 < nt && acc >= hi) { b = u; break; }
+      acc += pairs_of(2 * u + odd);
+    }
+    if (t == 0) a = 0;
+    if (b < a) b = a;
+  };
+  int u0, u1;
+  runs(0, u0, u1);
+  for (int u = u0; u < u1; ++u) { init_strip(2 * u); init_strip(2 * u + 1); }
+  for (int u = u0; u < u1; ++u) strip(2 * u);
+  tm.sync();
+  runs(1, u0, u1);
+  for (int u = u0; u < u1; ++u) strip(2 * u + 1);
 }
 
 double ForceField::drive_power(const Particles& p, const Box& box) const {

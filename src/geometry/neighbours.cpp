@@ -13,24 +13,21 @@
 namespace foamjam {
 namespace {
 
-// ok[u] = 1 when item it[u] is a listed neighbour candidate of bubble i:
-// within the cutoff, not a fixed-fixed pair, and (for the first own_len
-// items, i's own cell) after i.
-// A separate function with restrict pointers and no loop-carried state so
-// the compiler vectorises it (gathers of x, y, R; with AVX-512 eight
-// candidates at a time).
-void candidate_mask(const std::uint32_t* __restrict it, std::uint32_t len, const double* __restrict x,
-                    const double* __restrict y, const double* __restrict R, double xi, double yi, double ri,
-                    double Lx, double inv_Lx, std::uint32_t ii, std::uint32_t unm, bool fi, std::uint32_t own_len,
-                    std::uint32_t* __restrict ok) {
+// ok[u] = 1 when the bubble at cell-ordered position u of a stencil range
+// is a listed neighbour candidate of bubble i: within the cutoff (tested
+// on the cell-ordered float copies, contiguous loads, sixteen at a time
+// with AVX-512) and not a fixed-fixed pair. A separate function with
+// restrict pointers and no loop-carried state, so the compiler vectorises
+// it.
+void candidate_mask(const float* __restrict cx, const float* __restrict cy, const float* __restrict cr,
+                    const std::uint32_t* __restrict it, std::uint32_t len, float xi, float yi, float ri, float Lx,
+                    float inv_Lx, std::uint32_t unm, bool fi, std::uint32_t* __restrict ok) {
   for (std::uint32_t u = 0; u < len; ++u) {
-    const std::uint32_t j = it[u];
-    double dx = xi - x[j];
+    float dx = xi - cx[u];
     dx -= Lx * std::nearbyint(dx * inv_Lx);
-    const double dy = yi - y[j];
-    const double cut = ri + R[j];
-    ok[u] = std::uint32_t(dx * dx + dy * dy < cut * cut) & std::uint32_t(!(fi & (j >= unm))) &
-            std::uint32_t((u >= own_len) | (j > ii));
+    const float dy = yi - cy[u];
+    const float cut = ri + cr[u];
+    ok[u] = std::uint32_t(dx * dx + dy * dy < cut * cut) & std::uint32_t(!(fi & (it[u] >= unm)));
   }
 }
 
@@ -101,16 +98,16 @@ void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, d
       field.swap(tmp);
     }
   });
-  // The grid of the new order is the same grid relabelled: within a cell
-  // the old items were ascending (mobile before fixed) and the permutation
-  // keeps that order, so item k becomes inv[item k]. Cells and strips are
-  // unchanged.
-  pos_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) pos_[perm[k]] = std::uint32_t(k);  // inverse permutation
-  count_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) count_[pos_[k]] = cell_of_[k];
-  cell_of_.swap(count_);
-  for (auto& it : cell_items_) it = pos_[it];
+  // The grid of the new order is the same grid relabelled: new bubble k
+  // lies in cell cell_of_[perm[k]], and within a cell the new indices
+  // ascend (mobile before fixed, each in the old item order), so a
+  // counting sort over k in the same cells gives the new cell_items_.
+  // Cells and strips are unchanged.
+  cnt_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) cnt_[k] = cell_of_[perm[k]];
+  cell_of_.swap(cnt_);
+  perm.assign(cell_start_.begin(), cell_start_.end() - 1);  // per-cell cursor
+  for (std::size_t k = 0; k < n; ++k) cell_items_[perm[cell_of_[k]]++] = std::uint32_t(k);
   finish_build(p, box, range, skin);
   sorted_at_ = builds_;
 }
@@ -134,117 +131,109 @@ void NeighbourList::finish_build(const Particles& p, const Box& box, double rang
 void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   const std::size_t n = p.size();
   const int ncx = ncx_, ncy = ncy_;
-  // Forward stencil of cell (cx, cy): the cell itself (later items only),
-  // (cx, cy+1), and (cx+1, cy-1..cy+1) with periodic cx. Cells are in
-  // x-major order, so the stencil is two contiguous ranges of items: the own
-  // column's cells cy..cy+1 and the next column's cy-1..cy+1. A grid of one
-  // or two columns must not meet the same column pair twice.
-  auto stencil = [&](std::uint32_t c, std::array<std::uint32_t, 4>& out) {
-    const int cx = int(c) / ncy, cy = int(c) % ncy;
-    out[0] = cell_start_[c];
-    out[1] = cell_start_[std::size_t(cx * ncy + std::min(cy + 1, ncy - 1)) + 1];
-    const bool next_col = ncx >= 3 || (ncx == 2 && cx == 0);
-    if (!next_col) return 1;
-    const int nx = (cx + 1) % ncx;
-    out[2] = cell_start_[std::size_t(nx * ncy + std::max(cy - 1, 0))];
-    out[3] = cell_start_[std::size_t(nx * ncy + std::min(cy + 1, ncy - 1)) + 1];
-    return 2;
-  };
+  const std::size_t ncell = std::size_t(ncx) * ncy;
   const double* x = p.x.data();
   const double* y = p.y.data();
   const double* R = p.radius.data();
-  const std::size_t nm = p.n_mobile;
-  std::size_t max_cell = 1;
-  for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
-    max_cell = std::max<std::size_t>(max_cell, cell_start_[c + 1] - cell_start_[c]);
-  // collect(i, buf, ok): i's half-neighbours into buf in list order;
-  // returns the count. Two phases per stencil range: a branch-free distance
-  // test over the range's items into ok[] (no loop-carried dependency, so
-  // the compiler vectorises it), then a compaction. Within a cell the items
-  // are ascending (mobile before fixed, both in index order), so "items
-  // after i in its own cell" is exactly "items j > i": no search for i's slot.
-  auto collect = [&](std::size_t i, std::uint32_t* buf, std::uint32_t* ok) {
-    std::array<std::uint32_t, 4> st;
-    const std::uint32_t c = cell_of_[i];
-    const int m = stencil(c, st);
-    const bool fi = i >= nm;
-    const double xi = x[i], yi = y[i], ri = R[i] + extra;
-    const std::uint32_t* items = cell_items_.data();
-    const std::uint32_t ii = std::uint32_t(i), unm = std::uint32_t(nm);
-    const double Lx = box.Lx, inv_Lx = box.inv_Lx;
-    std::uint32_t cnt = 0;
-    for (int s = 0; s < m; ++s) {
-      const std::uint32_t k0 = st[2 * s], len = st[2 * s + 1] - k0;
-      const std::uint32_t* it = items + k0;
-      // In the first range, the own cell's items are subject to j > i.
-      const std::uint32_t own_len = s == 0 ? cell_start_[c + 1] - k0 : 0;
-      candidate_mask(it, len, x, y, R, xi, yi, ri, Lx, inv_Lx, ii, unm, fi, own_len, ok);
-      for (std::uint32_t u = 0; u < len; ++u) {
-        buf[cnt] = it[u];
-        cnt += ok[u];
-      }
-    }
-    return cnt;
-  };
-  // One distance pass: each thread collects the half-neighbours of a fixed
-  // contiguous range of bubbles into its own buffer, in bubble order. Then
-  // the pairs are laid out strip by strip (in cell-item order) and copied.
-  // The layout depends only on the counts, never on the thread count.
-  count_.resize(n);
-  pos_.resize(n);
-  const int nt = one_thread() ? 1 : omp_get_max_threads();
+  const std::uint32_t unm = std::uint32_t(p.n_mobile);
+  const std::uint32_t* items = cell_items_.data();
+  const std::uint32_t* start = cell_start_.data();
+  std::uint32_t max_cell = 1;
+  for (std::size_t c = 0; c < ncell; ++c) max_cell = std::max(max_cell, start[c + 1] - start[c]);
+  // The candidate test runs in single precision on cell-ordered copies,
+  // widened by a tolerance far above its rounding error (coordinates up to
+  // Lx + Ly, relative error 2^-24 each): it may list a few pairs just
+  // beyond the cutoff, never miss one inside it. A listed pair beyond
+  // reach contributes an exact zero, so the forces do not depend on it.
+  const float tol = float((box.Lx + box.Ly + 2 * extra) * 0x1p-19);
+  fx_.resize(n); fy_.resize(n); fr_.resize(n);
+  float* fx = fx_.data(); float* fy = fy_.data(); float* fr = fr_.data();
+  const float fLx = float(box.Lx), finv = float(1.0 / box.Lx), fextra = float(extra) + tol;
+  cnt_.resize(n);
+  std::uint32_t* cnt = cnt_.data();
+  const int nt = team_threads();
   if (int(thread_pairs_.size()) < nt) thread_pairs_.resize(std::size_t(nt));
-  auto range_of = [&](int t) { return std::pair<std::size_t, std::size_t>(n * std::size_t(t) / std::size_t(nt), n * std::size_t(t + 1) / std::size_t(nt)); };
-  auto collect_range = [&](int t) {
-    std::vector<std::uint32_t> buf(5 * max_cell + 1);
-    std::vector<std::uint32_t> ok(3 * max_cell + 1);
+  totals_.assign(std::size_t(nt) + 1, 0);
+  strip_pairs_.assign(std::size_t(nstrips_) + 1, 0);
+  // One parallel region, four phases: float copies; candidates per cell
+  // into the thread's buffer; the list sized; the buffers copied in place.
+  // Thread t owns the cells from the first one at or after item n t/nt,
+  // so its pairs are one contiguous run of the final list, which is in
+  // cell-item order for any thread count (the strips' layout).
+  team_run([&](const Team& tm) {
+    const auto [k0, k1] = tm.range(n);
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::uint32_t i = items[k];
+      fx[k] = float(x[i]); fy[k] = float(y[i]); fr[k] = float(R[i]);
+    }
+    const std::size_t c0 = std::size_t(std::lower_bound(start, start + ncell, std::uint32_t(k0)) - start);
+    const std::size_t c1 = std::size_t(std::lower_bound(start, start + ncell, std::uint32_t(k1)) - start);
+    const std::size_t c_end = tm.t + 1 == tm.n ? ncell : c1;
+    tm.sync();
+    std::vector<std::uint32_t> buf(5 * std::size_t(max_cell) + 1), ok(3 * std::size_t(max_cell) + 1);
     // A thread-local vector while filling: the vector headers of
     // thread_pairs_ share a cache line, and writing them from two threads
     // made this loop scale 1.4x instead of 2x.
     std::vector<std::uint32_t> out;
-    out.swap(thread_pairs_[std::size_t(t)]);
+    out.swap(thread_pairs_[std::size_t(tm.t)]);
     out.clear();
-    const auto [a, b] = range_of(t);
-    for (std::size_t i = a; i < b; ++i) {
-      const std::uint32_t cnt = collect(i, buf.data(), ok.data());
-      count_[i] = cnt;
-      out.insert(out.end(), buf.begin(), buf.begin() + cnt);
+    for (std::size_t c = c0; c < c_end; ++c) {
+      // Forward stencil of cell (cx, cy): the cell itself (later items
+      // only), (cx, cy+1), and (cx+1, cy-1..cy+1) with periodic cx. Cells
+      // are in x-major order, so it is two contiguous ranges of items. A
+      // grid of one or two columns must not meet the same column pair
+      // twice.
+      const int cx = int(c) / ncy, cy = int(c) % ncy;
+      const std::uint32_t a_end = start[std::size_t(cx * ncy + std::min(cy + 1, ncy - 1)) + 1];
+      const bool next_col = ncx >= 3 || (ncx == 2 && cx == 0);
+      const int nx = (cx + 1) % ncx;
+      const std::uint32_t b0 = next_col ? start[std::size_t(nx * ncy + std::max(cy - 1, 0))] : 0;
+      const std::uint32_t b1 = next_col ? start[std::size_t(nx * ncy + std::min(cy + 1, ncy - 1)) + 1] : 0;
+      for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
+        const bool fi = items[k] >= unm;
+        std::uint32_t m = 0;
+        // Within a cell the items ascend, so "after i in its own cell" is
+        // "after position k".
+        const std::uint32_t ranges[2][2] = {{k + 1, a_end}, {b0, b1}};
+        for (const auto& rg : ranges) {
+          const std::uint32_t len = rg[1] - rg[0];
+          candidate_mask(fx + rg[0], fy + rg[0], fr + rg[0], items + rg[0], len, fx[k], fy[k], fr[k] + fextra,
+                         fLx, finv, unm, fi, ok.data());
+          for (std::uint32_t u = 0; u < len; ++u) {
+            buf[m] = items[rg[0] + u];
+            m += ok[u];
+          }
+        }
+        cnt[k] = m;
+        out.insert(out.end(), buf.begin(), buf.begin() + m);
+      }
     }
-    out.swap(thread_pairs_[std::size_t(t)]);
-  };
-  auto copy_range = [&](int t) {
-    const auto& in = thread_pairs_[std::size_t(t)];
-    const auto [a, b] = range_of(t);
+    totals_[std::size_t(tm.t) + 1] = std::uint32_t(out.size());
+    out.swap(thread_pairs_[std::size_t(tm.t)]);
+    tm.sync();
+    if (tm.t == 0) {
+      for (int u = 0; u < tm.n; ++u) totals_[std::size_t(u) + 1] += totals_[std::size_t(u)];
+      pi_.resize(totals_[std::size_t(tm.n)]);
+      pj_.resize(totals_[std::size_t(tm.n)]);
+    }
+    tm.sync();
+    // Copy, recording where each strip's pairs begin (a strip begins at a
+    // cell, so in exactly one thread's item range, or at the end).
+    const std::uint32_t* in = thread_pairs_[std::size_t(tm.t)].data();
+    std::uint32_t q = totals_[std::size_t(tm.t)];
+    const std::uint32_t kb = start[c0], ke = start[c_end];
+    int sn = int(std::lower_bound(strip_items_.begin(), strip_items_.end(), kb) - strip_items_.begin());
     std::size_t lo = 0;
-    for (std::size_t i = a; i < b; ++i) {
-      const std::uint32_t q = pos_[i], cnt = count_[i];
-      for (std::uint32_t u = 0; u < cnt; ++u) { pi_[q + u] = std::uint32_t(i); pj_[q + u] = in[lo + u]; }
-      lo += cnt;
+    for (std::uint32_t k = kb; k < ke; ++k) {
+      while (sn <= nstrips_ && strip_items_[std::size_t(sn)] == k) strip_pairs_[std::size_t(sn++)] = q;
+      const std::uint32_t i = items[k];
+      for (std::uint32_t u = 0; u < cnt[k]; ++u) { pi_[q + u] = i; pj_[q + u] = in[lo + u]; }
+      q += cnt[k];
+      lo += cnt[k];
     }
-  };
-  if (nt == 1) collect_range(0);
-  else {
-#pragma omp parallel num_threads(nt)
-    collect_range(omp_get_thread_num());
-  }
-  strip_pairs_.assign(std::size_t(nstrips_) + 1, 0);
-  std::uint32_t total = 0;
-  for (int st = 0; st < nstrips_; ++st) {
-    strip_pairs_[std::size_t(st)] = total;
-    for (std::uint32_t k = strip_items_[std::size_t(st)]; k < strip_items_[std::size_t(st) + 1]; ++k) {
-      const std::uint32_t i = cell_items_[k];
-      pos_[i] = total;
-      total += count_[i];
-    }
-  }
-  strip_pairs_[std::size_t(nstrips_)] = total;
-  pi_.resize(total);
-  pj_.resize(total);
-  if (nt == 1) copy_range(0);
-  else {
-#pragma omp parallel num_threads(nt)
-    copy_range(omp_get_thread_num());
-  }
+  });
+  const std::uint32_t total = std::uint32_t(pi_.size());
+  for (int st = nstrips_; st >= 0 && strip_items_[std::size_t(st)] == n; --st) strip_pairs_[std::size_t(st)] = total;
 }
 
 Top2 NeighbourList::max_displacements2(const Particles& p) const {
@@ -270,15 +259,16 @@ void NeighbourList::state(StateIO& a) {
   a.io("nl.cell_start", cell_start_); a.io("nl.cell_items", cell_items_); a.io("nl.cell_of", cell_of_);
   a.io("nl.ncx", ncx_); a.io("nl.ncy", ncy_); a.io("nl.y0", y0_); a.io("nl.cwx", cwx_); a.io("nl.cwy", cwy_);
   a.io("nl.skin", skin_); a.io("nl.built", built_); a.io("nl.builds", builds_); a.io("nl.sorted_at", sorted_at_);
-  // pos_, count_, thread_pairs_ and the scratch vectors are rebuilt by the
+  // cnt_, totals_, thread_pairs_ and the scratch vectors are rebuilt by the
   // next build; they carry nothing between builds.
 }
 
 std::size_t NeighbourList::bytes() const {
   std::size_t tp = 0;
   for (const auto& v : thread_pairs_) tp += v.capacity();
-  return 4 * (pi_.capacity() + pj_.capacity() + pos_.capacity() + count_.capacity() + tp + cell_start_.capacity() + cell_items_.capacity() +
-              cell_of_.capacity() + scratch_u32_.capacity() + strip_pairs_.capacity() + strip_items_.capacity()) +
+  return 4 * (pi_.capacity() + pj_.capacity() + cnt_.capacity() + tp + totals_.capacity() + cell_start_.capacity() +
+              cell_items_.capacity() + cell_of_.capacity() + scratch_u32_.capacity() + strip_pairs_.capacity() +
+              strip_items_.capacity() + fx_.capacity() + fy_.capacity() + fr_.capacity()) +
          8 * (x_ref_.capacity() + y_ref_.capacity() + scratch_f64_.capacity());
 }
 

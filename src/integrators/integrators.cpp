@@ -62,12 +62,28 @@ StepResult end_step(System& sys, const Top2& disp2, bool energy) {
   return r;
 }
 
+// Per-thread partial results of a team step, one cache line each (two
+// threads writing neighbouring slots would share a line).
+struct alignas(64) Top2Slot { Top2 v; };
+
+// The two largest values over the team's slots [k0, k0 + n): exact in any
+// order, so every thread computes the same result.
+inline Top2 combine(const std::vector<Top2Slot>& slots, int k0, int n) {
+  Top2 all;
+  for (int k = k0; k < k0 + n; ++k) { all.add(slots[std::size_t(k)].v.a); all.add(slots[std::size_t(k)].v.b); }
+  return all;
+}
+
+// Where a team step left the region: finished, or at a point that needs
+// the serial machinery (a list rebuild, or a bad bubble).
+enum class Stop { kDone, kRebuildPredicted, kEndStep };
+
 class CrankNicolsonPC final : public Integrator {
  public:
   CrankNicolsonPC(double dt, double v_max) : dt_(dt), v_max_(v_max) {}
   std::string name() const override { return "crank_nicolson_pc"; }
   int force_evaluations_per_step() const override { return 2; }
-  std::size_t bytes() const override { return 8 * (ax_.capacity() + ay_.capacity()); }
+  std::size_t bytes() const override { return 8 * (ax_.capacity() + ay_.capacity()) + sizeof(Top2Slot) * slots_.capacity(); }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_)};
@@ -84,50 +100,95 @@ class CrankNicolsonPC final : public Integrator {
     return out;
   }
 
+  // One parallel region per step (Team): predictor, barrier, force
+  // evaluation at r*, corrector, barrier, force evaluation at r'. The region
+  // is left early only when the list must be rebuilt (or a bubble is bad);
+  // the rebuild runs outside, then the step continues. Each bubble's update
+  // is the same formula whichever thread runs it, so the bits do not depend
+  // on the team.
   StepResult step(System& sys, bool energy_at_end) override {
     auto& p = sys.p;
     const std::size_t nm = p.n_mobile;
     ax_.resize(nm);
     ay_.resize(nm);
+    const int nt = team_threads();
+    slots_.resize(2 * std::size_t(nt));
     const double dt = dt_, h = dt / sys.mass, hh = 0.5 * h, hdt = 0.5 * dt;
-    double* x = p.x.data(); double* y = p.y.data();
-    double* vx = p.vx.data(); double* vy = p.vy.data();
-    double* fx = p.fx.data(); double* fy = p.fy.data();
-    double* ax = ax_.data(); double* ay = ay_.data();
-    // Predictor, tracking the (squared) displacement since the last list build.
-    const double* xr = sys.nl.ref_x();
-    const double* yr = sys.nl.ref_y();
-    const Top2 disp_pred = parallel_top2(nm, [&](std::size_t i) {
-      ax[i] = vx[i] + hh * fx[i];
-      ay[i] = vy[i] + hh * fy[i];
-      const double vsx = vx[i] + h * fx[i], vsy = vy[i] + h * fy[i];
-      x[i] += hdt * (vx[i] + vsx);
-      y[i] += hdt * (vy[i] + vsy);
-      vx[i] = vsx;
-      vy[i] = vsy;
-      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return ddx * ddx + ddy * ddy;
-    });
-    // The list must cover r* too: rebuild in place (no reordering) if not.
-    if (sys.refresh_neighbours_known(false, disp_pred)) { xr = sys.nl.ref_x(); yr = sys.nl.ref_y(); }
-    sys.compute_forces(false);
-    // Corrector, with the state checks fused in.
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
-    const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
-      const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
-      x[i] += hdt * (vnx - vx[i]);
-      y[i] += hdt * (vny - vy[i]);
-      vx[i] = vnx;
-      vy[i] = vny;
-      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
-    });
-    return end_step(sys, disp, energy_at_end);
+    Stop stop = Stop::kDone;
+    Top2 disp_end;
+    auto phases = [&](const Team& tm, bool predict) {
+      double* x = p.x.data(); double* y = p.y.data();
+      double* vx = p.vx.data(); double* vy = p.vy.data();
+      const double* fx = p.fx.data(); const double* fy = p.fy.data();
+      double* ax = ax_.data(); double* ay = ay_.data();
+      const double* xr = sys.nl.ref_x();
+      const double* yr = sys.nl.ref_y();
+      const auto [a, b] = tm.range(nm);
+      if (predict) {
+        // Predictor, tracking the (squared) displacement since the last build.
+        Top2 mine;
+        for (std::size_t i = a; i < b; ++i) {
+          ax[i] = vx[i] + hh * fx[i];
+          ay[i] = vy[i] + hh * fy[i];
+          const double vsx = vx[i] + h * fx[i], vsy = vy[i] + h * fy[i];
+          x[i] += hdt * (vx[i] + vsx);
+          y[i] += hdt * (vy[i] + vsy);
+          vx[i] = vsx;
+          vy[i] = vsy;
+          const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+          mine.add(ddx * ddx + ddy * ddy);
+        }
+        slots_[std::size_t(tm.t)].v = mine;
+        tm.sync();
+        // The list must cover r* too.
+        if (!sys.nl.valid_for_squared(combine(slots_, 0, tm.n))) {
+          if (tm.t == 0) stop = Stop::kRebuildPredicted;
+          return;
+        }
+      }
+      sys.compute_forces_team(tm, false);
+      tm.sync();
+      // Corrector, with the state checks fused in.
+      Top2 mine;
+      for (std::size_t i = a; i < b; ++i) {
+        const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
+        x[i] += hdt * (vnx - vx[i]);
+        y[i] += hdt * (vny - vy[i]);
+        vx[i] = vnx;
+        vy[i] = vny;
+        const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+        mine.add(bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy);
+      }
+      slots_[std::size_t(nt + tm.t)].v = mine;
+      tm.sync();
+      const Top2 disp = combine(slots_, nt, tm.n);
+      if (disp.a == kBad || !sys.nl.valid_for_squared(disp)) {
+        if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
+        return;
+      }
+      sys.compute_forces_team(tm, energy_at_end);
+    };
+    sys.prepare_forces(energy_at_end);
+    team_run([&](const Team& tm) { phases(tm, true); });
+    if (stop == Stop::kRebuildPredicted) {
+      // Rebuild in place (no reordering), then continue from the force
+      // evaluation at r*.
+      sys.refresh_neighbours(false, true);
+      stop = Stop::kDone;
+      sys.prepare_forces(energy_at_end);
+      team_run([&](const Team& tm) { phases(tm, false); });
+    }
+    if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
+    StepResult r;
+    if (energy_at_end) r.pair = sys.force_sums();
+    return r;
   }
 
  private:
   double dt_, v_max_;
   std::vector<double> ax_, ay_;
+  std::vector<Top2Slot> slots_;
 };
 
 
@@ -165,28 +226,51 @@ class ExplicitEuler final : public Integrator {
     return out;
   }
 
+  // One parallel region per step (as CrankNicolsonPC): update, barrier,
+  // force evaluation; left early only for a rebuild or a bad bubble.
   StepResult step(System& sys, bool energy_at_end) override {
     auto& p = sys.p;
     const std::size_t nm = p.n_mobile;
     const double dt = dt_, h = dt / sys.mass;
-    double* x = p.x.data(); double* y = p.y.data();
-    double* vx = p.vx.data(); double* vy = p.vy.data();
-    const double* fx = p.fx.data(); const double* fy = p.fy.data();
-    const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
+    const int nt = team_threads();
+    slots_.resize(std::size_t(nt));
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
-    const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
-      x[i] += dt * vx[i];
-      y[i] += dt * vy[i];
-      vx[i] += h * fx[i];
-      vy[i] += h * fy[i];
-      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+    Stop stop = Stop::kDone;
+    Top2 disp_end;
+    sys.prepare_forces(energy_at_end);
+    team_run([&](const Team& tm) {
+      double* x = p.x.data(); double* y = p.y.data();
+      double* vx = p.vx.data(); double* vy = p.vy.data();
+      const double* fx = p.fx.data(); const double* fy = p.fy.data();
+      const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
+      const auto [a, b] = tm.range(nm);
+      Top2 mine;
+      for (std::size_t i = a; i < b; ++i) {
+        x[i] += dt * vx[i];
+        y[i] += dt * vy[i];
+        vx[i] += h * fx[i];
+        vy[i] += h * fy[i];
+        const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+        mine.add(bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy);
+      }
+      slots_[std::size_t(tm.t)].v = mine;
+      tm.sync();
+      const Top2 disp = combine(slots_, 0, tm.n);
+      if (disp.a == kBad || !sys.nl.valid_for_squared(disp)) {
+        if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
+        return;
+      }
+      sys.compute_forces_team(tm, energy_at_end);
     });
-    return end_step(sys, disp, energy_at_end);
+    if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
+    StepResult r;
+    if (energy_at_end) r.pair = sys.force_sums();
+    return r;
   }
 
  private:
   double dt_, v_max_;
+  std::vector<Top2Slot> slots_;
 };
 
 // Implicit viscous coupling, explicit conservative forces (semi-implicit

@@ -112,11 +112,20 @@ bool System::refresh_neighbours_known(bool sort, const Top2& disp2) {
 }
 
 PairSums System::compute_forces(bool energy) {
+  prepare_forces(energy);
+  team_run([&](const Team& tm) { compute_forces_team(tm, energy); });
+  return energy ? force_sums() : PairSums{};
+}
+
+void System::compute_forces_team(const Team& tm, bool energy) {
   if (drive_instantaneous) {
-    const long n = ff.driven_count(p, box);
-    ff.params().F_p = n > 0 ? drive_total / double(n) : 0.0;
+    if (tm.t == 0) {
+      const long n = ff.driven_count(p, box);
+      ff.params().F_p = n > 0 ? drive_total / double(n) : 0.0;
+    }
+    tm.sync();
   }
-  return ff.evaluate(p, box, nl, EvalRequest{ff.params().mask, true, energy});
+  ff.evaluate_team(p, box, nl, EvalRequest{ff.params().mask, true, energy}, tm);
 }
 
 PairSums System::compute_forces_masked(unsigned mask, bool drive, bool energy) {

@@ -6,14 +6,86 @@
 // loop body writes only its own index, and reductions here are exact (max,
 // or).
 #include <omp.h>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define FOAMJAM_PAUSE() _mm_pause()
+#else
+#define FOAMJAM_PAUSE() ((void)0)
+#endif
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
+#include <thread>
+#include <utility>
 #include <vector>
 
 namespace foamjam {
 
 inline bool one_thread() { return omp_get_max_threads() == 1; }
+
+// A barrier for the threads of one parallel region that spins on one
+// shared counter instead of libgomp's barrier: 0.45 us against 1.33 us on
+// this project's 2-core machine (measured, docs/determinism.md). A step
+// runs in one parallel region with a few of these barriers between its
+// phases (Team below). After a while it yields, so an oversubscribed
+// machine does not burn a whole time slice per wait.
+class SpinBarrier {
+ public:
+  void wait(int n) {
+    if (n <= 1) return;
+    const unsigned gen = gen_.load(std::memory_order_acquire);
+    if (count_.fetch_add(1, std::memory_order_acq_rel) == n - 1) {
+      count_.store(0, std::memory_order_relaxed);
+      gen_.store(gen + 1, std::memory_order_release);
+      return;
+    }
+    for (int spins = 0; gen_.load(std::memory_order_acquire) == gen; ++spins) {
+      if (spins < 20000) FOAMJAM_PAUSE();
+      else std::this_thread::yield();
+    }
+  }
+
+ private:
+  alignas(64) std::atomic<int> count_{0};
+  alignas(64) std::atomic<unsigned> gen_{0};
+};
+
+// One thread's view of a team running a step's phases in one parallel
+// region: its number t of n, a barrier between phases, and its share of a
+// loop. With one thread (n = 1) the phases run serially and sync() is
+// free. The partition of a loop never decides a result: every loop body
+// writes only its own index, and cross-thread results (Top2, flags) are
+// combined exactly.
+struct Team {
+  int t = 0, n = 1;
+  SpinBarrier* bar = nullptr;
+  void sync() const { if (n > 1) bar->wait(n); }
+  std::pair<std::size_t, std::size_t> range(std::size_t len) const {
+    return {len * std::size_t(t) / std::size_t(n), len * std::size_t(t + 1) / std::size_t(n)};
+  }
+};
+
+// Threads a step would use: 1 when one_thread(), else the OpenMP maximum.
+inline int team_threads() { return one_thread() ? 1 : omp_get_max_threads(); }
+
+// Runs f(Team&) on every thread of one parallel region (serially with one
+// thread, without any OpenMP construct).
+template <class F>
+void team_run(F&& f) {
+  const int nt = team_threads();
+  if (nt == 1) {
+    Team tm;
+    f(tm);
+    return;
+  }
+  SpinBarrier bar;
+#pragma omp parallel num_threads(nt)
+  {
+    Team tm{omp_get_thread_num(), omp_get_num_threads(), &bar};
+    f(tm);
+  }
+}
 
 template <class F>
 void parallel_for(std::size_t n, F&& f) {

@@ -44,6 +44,16 @@ class ForceField {
   // the number of threads.
   PairSums evaluate(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq) const;
 
+  // The same evaluation as a phase of a step that runs in one parallel
+  // region: every thread of the team calls it, and the forces are complete
+  // after the caller's next tm.sync() (or the region's end). Before the
+  // region, prepare(nl, energy) once; after it, energy_total() gives the
+  // sums of an evaluation with energy. Same bits as evaluate().
+  void prepare(const NeighbourList& nl, bool energy) const;
+  void evaluate_team(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq,
+                     const Team& tm) const;
+  PairSums energy_total() const;
+
   // Sum over mobile bubbles of F_p v_x for driven ones: the drive's power.
   double drive_power(const Particles& p, const Box& box) const;
   long driven_count(const Particles& p, const Box& box) const;

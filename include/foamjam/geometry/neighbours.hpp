@@ -85,8 +85,12 @@ class NeighbourList {
   void finish_build(const Particles& p, const Box& box, double range, double skin);
 
   std::vector<std::uint32_t> pi_, pj_, strip_pairs_;
-  std::vector<std::uint32_t> pos_, count_; // per bubble: first pair slot, count (build scratch)
-  std::vector<std::vector<std::uint32_t>> thread_pairs_;  // per-thread collected pairs (build scratch)
+  // Build scratch: pairs per cell-item position, per-thread collected
+  // pairs and their offsets, cell-ordered float copies of x, y and the
+  // radius plus cutoff (the candidate test).
+  std::vector<std::uint32_t> cnt_, totals_;
+  std::vector<std::vector<std::uint32_t>> thread_pairs_;
+  std::vector<float> fx_, fy_, fr_;
   std::vector<std::uint32_t> strip_items_; // per strip: first position in cell_items_
   int nstrips_ = 1;
   std::vector<double> x_ref_, y_ref_;

@@ -50,6 +50,13 @@ class System {
   // Forces on every bubble at the current state with the scene's terms;
   // pair energy sums if asked.
   PairSums compute_forces(bool energy);
+  // compute_forces as a phase of a step running in one parallel region
+  // (Team): prepare_forces(energy) before the region, compute_forces_team
+  // on every thread (forces complete after the next tm.sync() or the
+  // region's end), force_sums() after it for the energy sums.
+  void prepare_forces(bool energy) const { ff.prepare(nl, energy); }
+  void compute_forces_team(const Team& tm, bool energy);
+  PairSums force_sums() const { return ff.energy_total(); }
   // Forces with a chosen term set and no drive (used by the minimiser).
   PairSums compute_forces_masked(unsigned mask, bool drive, bool energy);
   double kinetic_energy() const;
