@@ -80,39 +80,17 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
   // Units of two strips (2u, 2u+1). Even strip 2u writes only strips 2u
   // and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread may
   // initialise its own units and run their even strips without waiting;
-  // one barrier separates the colours. Each colour is split on its own
-  // into contiguous runs of units holding equal shares of that colour's
-  // pairs (after the barrier any split of the odd strips is safe). The
-  // partition changes with the thread count, the summation order of
-  // every force does not. (A dynamic schedule over units is just as
+  // one barrier separates the colours. Thread t runs the units it owns
+  // (NeighbourList::owned: contiguous, balanced), for both colours. The
+  // partition changes with the thread count, the summation order of every
+  // force does not. (A dynamic schedule over units is just as
   // deterministic but measured 2x slower at N = 1e4: contiguous runs keep
   // each thread's bubbles in its own cache; BENCHMARKS.md.)
-  const int units = ns / 2;
-  auto pairs_of = [&](int s) { return double(nl.strip_begin(s + 1) - nl.strip_begin(s)); };
-  const int t = tm.t, nt = tm.n;
-  // First unit of thread t's run for colour `odd`: the first unit whose
-  // preceding pairs of that colour reach t/nt of the total.
-  auto runs = [&](int odd, int& a, int& b) {
-    double total = 0;
-    for (int u = 0; u < units; ++u) total += pairs_of(2 * u + odd);
-    const double lo = total * double(t) / double(nt), hi = total * double(t + 1) / double(nt);
-    double acc = 0;
-    a = units; b = units;
-    for (int u = 0; u < units; ++u) {
-      if (a == units && acc >= lo) a = u;
-      if (t + 1 < nt && acc >= hi) { b = u; break; }
-      acc += pairs_of(2 * u + odd);
-    }
-    if (t == 0) a = 0;
-    if (b < a) b = a;
-  };
-  int u0, u1;
-  runs(0, u0, u1);
-  for (int u = u0; u < u1; ++u) { init_strip(2 * u); init_strip(2 * u + 1); }
-  for (int u = u0; u < u1; ++u) strip(2 * u);
+  const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
+  for (int u = own.u0; u < own.u1; ++u) { init_strip(2 * u); init_strip(2 * u + 1); }
+  for (int u = own.u0; u < own.u1; ++u) strip(2 * u);
   tm.sync();
-  runs(1, u0, u1);
-  for (int u = u0; u < u1; ++u) strip(2 * u + 1);
+  for (int u = own.u0; u < own.u1; ++u) strip(2 * u + 1);
 }
 
 double ForceField::drive_power(const Particles& p, const Box& box) const {

@@ -7,29 +7,69 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 #include "foamjam/core/parallel.hpp"
 
 namespace foamjam {
 namespace {
 
-// ok[u] = 1 when the bubble at cell-ordered position u of a stencil range
-// is a listed neighbour candidate of bubble i: within the cutoff (tested
-// on the cell-ordered float copies, contiguous loads, sixteen at a time
-// with AVX-512) and not a fixed-fixed pair. A separate function with
-// restrict pointers and no loop-carried state, so the compiler vectorises
-// it.
-void candidate_mask(const float* __restrict cx, const float* __restrict cy, const float* __restrict cr,
-                    const std::uint32_t* __restrict it, std::uint32_t len, float xi, float yi, float ri, float Lx,
-                    float inv_Lx, std::uint32_t unm, bool fi, std::uint32_t* __restrict ok) {
+// Appends to out the items of one stencil range (cell-ordered positions
+// [0, len) of the copies cx, cy, cr and items it) that are listed
+// neighbours of bubble i: within the cutoff and not a fixed-fixed pair
+// (cr holds the radius, negated for a fixed bubble). Returns the count.
+// out needs 16 slots of slack past the count. The test runs in single
+// precision on contiguous copies; both versions below do the same IEEE
+// operations in the same order (no contraction), so they list the same
+// pairs.
+#if defined(__AVX512F__)
+// Sixteen candidates per instruction: masked loads (no read past the
+// range), a compare into a mask, and a compress of the items in a
+// register (a compress straight to memory is microcoded on AMD Zen 4).
+inline std::uint32_t collect_candidates(const float* cx, const float* cy, const float* cr, const std::uint32_t* it,
+                                        std::uint32_t len, float xi, float yi, float ri, float Lx, float inv_Lx,
+                                        bool fi, std::uint32_t* out) {
+  const __m512 vxi = _mm512_set1_ps(xi), vyi = _mm512_set1_ps(yi), vri = _mm512_set1_ps(ri);
+  const __m512 vLx = _mm512_set1_ps(Lx), vinv = _mm512_set1_ps(inv_Lx), zero = _mm512_setzero_ps();
+  std::uint32_t m = 0;
+  for (std::uint32_t u = 0; u < len; u += 16) {
+    const std::uint32_t rem = len - u;
+    const __mmask16 valid = rem >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << rem) - 1u);
+    __m512 dx = _mm512_sub_ps(vxi, _mm512_maskz_loadu_ps(valid, cx + u));
+    const __m512 w = _mm512_roundscale_ps(_mm512_mul_ps(dx, vinv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    dx = _mm512_sub_ps(dx, _mm512_mul_ps(vLx, w));
+    const __m512 dy = _mm512_sub_ps(vyi, _mm512_maskz_loadu_ps(valid, cy + u));
+    const __m512 r = _mm512_maskz_loadu_ps(valid, cr + u);
+    const __m512 cut = _mm512_add_ps(vri, _mm512_abs_ps(r));
+    const __m512 d2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+    __mmask16 k = _mm512_mask_cmp_ps_mask(valid, d2, _mm512_mul_ps(cut, cut), _CMP_LT_OQ);
+    if (fi) k = __mmask16(k & ~_mm512_cmp_ps_mask(r, zero, _CMP_LT_OQ));
+    const __m512i ids = _mm512_maskz_loadu_epi32(valid, it + u);
+    _mm512_storeu_si512(out + m, _mm512_maskz_compress_epi32(k, ids));
+    m += std::uint32_t(__builtin_popcount(unsigned(k)));
+  }
+  return m;
+}
+#else
+inline std::uint32_t collect_candidates(const float* cx, const float* cy, const float* cr, const std::uint32_t* it,
+                                        std::uint32_t len, float xi, float yi, float ri, float Lx, float inv_Lx,
+                                        bool fi, std::uint32_t* out) {
+  std::uint32_t m = 0;
   for (std::uint32_t u = 0; u < len; ++u) {
     float dx = xi - cx[u];
     dx -= Lx * std::nearbyint(dx * inv_Lx);
     const float dy = yi - cy[u];
-    const float cut = ri + cr[u];
-    ok[u] = std::uint32_t(dx * dx + dy * dy < cut * cut) & std::uint32_t(!(fi & (it[u] >= unm)));
+    const float cut = ri + std::fabs(cr[u]);
+    const bool ok = (dx * dx + dy * dy < cut * cut) & !(fi & (cr[u] < 0.0f));
+    out[m] = it[u];
+    m += ok;
   }
+  return m;
 }
+#endif
 
 }  // namespace
 
@@ -121,9 +161,7 @@ void NeighbourList::rebuild(const Particles& p, const Box& box, double range, do
 
 void NeighbourList::finish_build(const Particles& p, const Box& box, double range, double skin) {
   skin_ = skin;
-  fill(p, box, range + skin);
-  x_ref_.assign(p.x.begin(), p.x.begin() + p.n_mobile);
-  y_ref_.assign(p.y.begin(), p.y.begin() + p.n_mobile);
+  fill(p, box, range + skin);  // also records the reference positions
   built_ = true;
   ++builds_;
 }
@@ -160,17 +198,27 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   // Thread t owns the cells from the first one at or after item n t/nt,
   // so its pairs are one contiguous run of the final list, which is in
   // cell-item order for any thread count (the strips' layout).
+  x_ref_.resize(unm);
+  y_ref_.resize(unm);
+  double* xr = x_ref_.data();
+  double* yr = y_ref_.data();
   team_run([&](const Team& tm) {
-    const auto [k0, k1] = tm.range(n);
-    for (std::size_t k = k0; k < k1; ++k) {
+    // Thread t works on the bubbles it owns in a step (owned(): the same
+    // partition as the force evaluation and the integrators), so the data
+    // it writes here stay in its cache for the steps that follow.
+    const Owned own = owned(tm.t, tm.n);
+    const std::uint32_t k0 = own.k0, k1 = own.k1;
+    for (std::uint32_t k = k0; k < k1; ++k) {
       const std::uint32_t i = items[k];
-      fx[k] = float(x[i]); fy[k] = float(y[i]); fr[k] = float(R[i]);
+      fx[k] = float(x[i]); fy[k] = float(y[i]); fr[k] = i < unm ? float(R[i]) : -float(R[i]);
+      if (i < unm) { xr[i] = x[i]; yr[i] = y[i]; }
     }
-    const std::size_t c0 = std::size_t(std::lower_bound(start, start + ncell, std::uint32_t(k0)) - start);
-    const std::size_t c1 = std::size_t(std::lower_bound(start, start + ncell, std::uint32_t(k1)) - start);
-    const std::size_t c_end = tm.t + 1 == tm.n ? ncell : c1;
+    // Cells of the owned strips (a strip is a range of whole columns).
+    auto first_cell = [&](int st) { return std::size_t((long(st) * ncx) / nstrips_) * std::size_t(ncy); };
+    const std::size_t c0 = nstrips_ == 1 ? (tm.t == 0 ? 0 : ncell) : first_cell(2 * own.u0);
+    const std::size_t c_end = nstrips_ == 1 ? ncell : first_cell(2 * own.u1);
     tm.sync();
-    std::vector<std::uint32_t> buf(5 * std::size_t(max_cell) + 1), ok(3 * std::size_t(max_cell) + 1);
+    std::vector<std::uint32_t> buf(5 * std::size_t(max_cell) + 32);
     // A thread-local vector while filling: the vector headers of
     // thread_pairs_ share a cache line, and writing them from two threads
     // made this loop scale 1.4x instead of 2x.
@@ -190,20 +238,14 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
       const std::uint32_t b0 = next_col ? start[std::size_t(nx * ncy + std::max(cy - 1, 0))] : 0;
       const std::uint32_t b1 = next_col ? start[std::size_t(nx * ncy + std::min(cy + 1, ncy - 1)) + 1] : 0;
       for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
-        const bool fi = items[k] >= unm;
-        std::uint32_t m = 0;
+        const bool fi = fr[k] < 0.0f;
+        const float ri = std::fabs(fr[k]) + fextra;
         // Within a cell the items ascend, so "after i in its own cell" is
         // "after position k".
-        const std::uint32_t ranges[2][2] = {{k + 1, a_end}, {b0, b1}};
-        for (const auto& rg : ranges) {
-          const std::uint32_t len = rg[1] - rg[0];
-          candidate_mask(fx + rg[0], fy + rg[0], fr + rg[0], items + rg[0], len, fx[k], fy[k], fr[k] + fextra,
-                         fLx, finv, unm, fi, ok.data());
-          for (std::uint32_t u = 0; u < len; ++u) {
-            buf[m] = items[rg[0] + u];
-            m += ok[u];
-          }
-        }
+        std::uint32_t m = collect_candidates(fx + k + 1, fy + k + 1, fr + k + 1, items + k + 1, a_end - k - 1, fx[k],
+                                             fy[k], ri, fLx, finv, fi, buf.data());
+        m += collect_candidates(fx + b0, fy + b0, fr + b0, items + b0, b1 - b0, fx[k], fy[k], ri, fLx, finv, fi,
+                                buf.data() + m);
         cnt[k] = m;
         out.insert(out.end(), buf.begin(), buf.begin() + m);
       }
@@ -234,6 +276,28 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   });
   const std::uint32_t total = std::uint32_t(pi_.size());
   for (int st = nstrips_; st >= 0 && strip_items_[std::size_t(st)] == n; --st) strip_pairs_[std::size_t(st)] = total;
+}
+
+NeighbourList::Owned NeighbourList::owned(int t, int n) const {
+  const std::uint32_t nitems = strip_items_.empty() ? 0 : strip_items_.back();
+  if (nstrips_ == 1 || n == 1) return t == 0 ? Owned{0, nstrips_ / 2, 0, nitems} : Owned{0, 0, nitems, nitems};
+  const int units = nstrips_ / 2;
+  // First unit of thread tt: the first whose preceding bubbles reach tt/n
+  // of all (strip_items_ is their prefix sum, so a binary search).
+  auto first = [&](int tt) {
+    if (tt <= 0) return 0;
+    if (tt >= n) return units;
+    const std::uint32_t lo = std::uint32_t((std::uint64_t(nitems) * std::uint64_t(tt) + std::uint64_t(n) - 1) / std::uint64_t(n));
+    int a = 0, b = units;  // smallest u with strip_items_[2u] >= lo
+    while (a < b) {
+      const int m = (a + b) / 2;
+      if (strip_items_[std::size_t(2 * m)] >= lo) b = m;
+      else a = m + 1;
+    }
+    return a;
+  };
+  const int u0 = first(t), u1 = std::max(u0, first(t + 1));
+  return Owned{u0, u1, strip_items_[std::size_t(2 * u0)], strip_items_[std::size_t(2 * u1)]};
 }
 
 Top2 NeighbourList::max_displacements2(const Particles& p) const {

@@ -124,11 +124,15 @@ class CrankNicolsonPC final : public Integrator {
       double* ax = ax_.data(); double* ay = ay_.data();
       const double* xr = sys.nl.ref_x();
       const double* yr = sys.nl.ref_y();
-      const auto [a, b] = tm.range(nm);
+      // The bubbles this thread owns: those whose forces it sums.
+      const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
+      const std::uint32_t* items = sys.nl.items();
       if (predict) {
         // Predictor, tracking the (squared) displacement since the last build.
         Top2 mine;
-        for (std::size_t i = a; i < b; ++i) {
+        for (std::uint32_t k = own.k0; k < own.k1; ++k) {
+          const std::uint32_t i = items[k];
+          if (i >= nm) continue;
           ax[i] = vx[i] + hh * fx[i];
           ay[i] = vy[i] + hh * fy[i];
           const double vsx = vx[i] + h * fx[i], vsy = vy[i] + h * fy[i];
@@ -151,7 +155,9 @@ class CrankNicolsonPC final : public Integrator {
       tm.sync();
       // Corrector, with the state checks fused in.
       Top2 mine;
-      for (std::size_t i = a; i < b; ++i) {
+      for (std::uint32_t k = own.k0; k < own.k1; ++k) {
+        const std::uint32_t i = items[k];
+        if (i >= nm) continue;
         const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
         x[i] += hdt * (vnx - vx[i]);
         y[i] += hdt * (vny - vy[i]);
@@ -243,9 +249,12 @@ class ExplicitEuler final : public Integrator {
       double* vx = p.vx.data(); double* vy = p.vy.data();
       const double* fx = p.fx.data(); const double* fy = p.fy.data();
       const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
-      const auto [a, b] = tm.range(nm);
+      const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
+      const std::uint32_t* items = sys.nl.items();
       Top2 mine;
-      for (std::size_t i = a; i < b; ++i) {
+      for (std::uint32_t k = own.k0; k < own.k1; ++k) {
+        const std::uint32_t i = items[k];
+        if (i >= nm) continue;
         x[i] += dt * vx[i];
         y[i] += dt * vy[i];
         vx[i] += h * fx[i];

@@ -74,6 +74,16 @@ class NeighbourList {
   // Bubbles of strip s: items()[strip_items_begin(s) .. strip_items_begin(s+1)).
   std::uint32_t strip_items_begin(int s) const { return strip_items_[std::size_t(s)]; }
   const std::uint32_t* items() const { return cell_items_.data(); }
+  // Ownership in a team step: thread t of n owns a contiguous run of strip
+  // units [u0, u1) (unit u = strips 2u, 2u+1), balanced by pairs plus
+  // bubbles, and the bubbles of those strips, items()[k0, k1). The force
+  // evaluation and the integrators' loops use the same ownership, so a
+  // thread updates the bubbles whose forces it sums: on this project's
+  // machine a cache line moving between the two cores costs ~100 ns, and
+  // partitions that disagree made every phase at two threads as slow as
+  // the whole phase at one. With one strip (or n = 1) thread 0 owns all.
+  struct Owned { int u0, u1; std::uint32_t k0, k1; };
+  Owned owned(int t, int n) const;
   std::size_t bytes() const;
   // Everything a restart needs to continue with the same list (and so the
   // same summation order): checkpoints.
