@@ -112,6 +112,15 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
     const int cx = int((long(s) * ncx_) / nstrips_);
     strip_items_[std::size_t(s)] = cell_start_[std::size_t(cx) * ncy_];
   }
+  // Mobile bubbles before each strip (the integrators' ownership).
+  strip_mobile_.resize(std::size_t(nstrips_) + 1);
+  strip_mobile_[0] = 0;
+  for (int s = 0; s < nstrips_; ++s) {
+    std::uint32_t m = 0;
+    for (std::uint32_t k = strip_items_[std::size_t(s)]; k < strip_items_[std::size_t(s) + 1]; ++k)
+      m += cell_items_[k] < p.n_mobile;
+    strip_mobile_[std::size_t(s) + 1] = strip_mobile_[std::size_t(s)] + m;
+  }
 }
 
 void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, double skin) {
@@ -280,7 +289,9 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
 
 NeighbourList::Owned NeighbourList::owned(int t, int n) const {
   const std::uint32_t nitems = strip_items_.empty() ? 0 : strip_items_.back();
-  if (nstrips_ == 1 || n == 1) return t == 0 ? Owned{0, nstrips_ / 2, 0, nitems} : Owned{0, 0, nitems, nitems};
+  const std::uint32_t nmob = strip_mobile_.empty() ? 0 : strip_mobile_.back();
+  if (nstrips_ == 1 || n == 1)
+    return t == 0 ? Owned{0, nstrips_ / 2, 0, nitems, 0, nmob} : Owned{0, 0, nitems, nitems, nmob, nmob};
   const int units = nstrips_ / 2;
   // First unit of thread tt: the first whose preceding bubbles reach tt/n
   // of all (strip_items_ is their prefix sum, so a binary search).
@@ -297,7 +308,8 @@ NeighbourList::Owned NeighbourList::owned(int t, int n) const {
     return a;
   };
   const int u0 = first(t), u1 = std::max(u0, first(t + 1));
-  return Owned{u0, u1, strip_items_[std::size_t(2 * u0)], strip_items_[std::size_t(2 * u1)]};
+  return Owned{u0, u1, strip_items_[std::size_t(2 * u0)], strip_items_[std::size_t(2 * u1)],
+               strip_mobile_[std::size_t(2 * u0)], strip_mobile_[std::size_t(2 * u1)]};
 }
 
 Top2 NeighbourList::max_displacements2(const Particles& p) const {
@@ -318,7 +330,7 @@ bool NeighbourList::needs_rebuild(const Particles& p) const {
 
 void NeighbourList::state(StateIO& a) {
   a.io("nl.pi", pi_); a.io("nl.pj", pj_); a.io("nl.strip_pairs", strip_pairs_);
-  a.io("nl.strip_items", strip_items_); a.io("nl.nstrips", nstrips_);
+  a.io("nl.strip_items", strip_items_); a.io("nl.strip_mobile", strip_mobile_); a.io("nl.nstrips", nstrips_);
   a.io("nl.x_ref", x_ref_); a.io("nl.y_ref", y_ref_);
   a.io("nl.cell_start", cell_start_); a.io("nl.cell_items", cell_items_); a.io("nl.cell_of", cell_of_);
   a.io("nl.ncx", ncx_); a.io("nl.ncy", ncy_); a.io("nl.y0", y0_); a.io("nl.cwx", cwx_); a.io("nl.cwy", cwy_);
@@ -332,7 +344,7 @@ std::size_t NeighbourList::bytes() const {
   for (const auto& v : thread_pairs_) tp += v.capacity();
   return 4 * (pi_.capacity() + pj_.capacity() + cnt_.capacity() + tp + totals_.capacity() + cell_start_.capacity() +
               cell_items_.capacity() + cell_of_.capacity() + scratch_u32_.capacity() + strip_pairs_.capacity() +
-              strip_items_.capacity() + fx_.capacity() + fy_.capacity() + fr_.capacity()) +
+              strip_items_.capacity() + strip_mobile_.capacity() + fx_.capacity() + fy_.capacity() + fr_.capacity()) +
          8 * (x_ref_.capacity() + y_ref_.capacity() + scratch_f64_.capacity());
 }
 

@@ -74,6 +74,41 @@ inline Top2 combine(const std::vector<Top2Slot>& slots, int k0, int n) {
   return all;
 }
 
+// Top2 of a contiguous loop kept in 8 lanes (value k goes to lane k mod 8),
+// so the loop body vectorises: each lane keeps the two largest of its
+// values, branch-free, and merge() gives the two largest of all (the
+// two largest of a set are among the two largest of the lane that holds
+// them). A NaN counts as 0, as Top2::add ignores it.
+struct LaneTop2 {
+  static constexpr int kW = 8;
+  alignas(64) double a[kW] = {}, b[kW] = {};
+  void add(int l, double v) {
+    v = v > 0 ? v : 0.0;
+    const double lo = v < a[l] ? v : a[l];
+    b[l] = lo > b[l] ? lo : b[l];
+    a[l] = v > a[l] ? v : a[l];
+  }
+  Top2 merge() const {
+    Top2 t;
+    for (int l = 0; l < kW; ++l) { t.add(a[l]); t.add(b[l]); }
+    return t;
+  }
+};
+
+// Runs body(i) -> squared displacement over the mobile range [m0, m1) in
+// lanes of 8 and returns the two largest values.
+template <class F>
+inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body) {
+  LaneTop2 lt;
+  std::size_t i = m0;
+  for (; i + LaneTop2::kW <= m1; i += LaneTop2::kW) {
+#pragma GCC unroll 8
+    for (int l = 0; l < LaneTop2::kW; ++l) lt.add(l, body(i + std::size_t(l)));
+  }
+  for (; i < m1; ++i) lt.add(0, body(i));
+  return lt.merge();
+}
+
 // Where a team step left the region: finished, or at a point that needs
 // the serial machinery (a list rebuild, or a bad bubble).
 enum class Stop { kDone, kRebuildPredicted, kEndStep };
@@ -124,15 +159,12 @@ class CrankNicolsonPC final : public Integrator {
       double* ax = ax_.data(); double* ay = ay_.data();
       const double* xr = sys.nl.ref_x();
       const double* yr = sys.nl.ref_y();
-      // The bubbles this thread owns: those whose forces it sums.
+      // The mobile bubbles this thread owns (a contiguous index range,
+      // close to those whose forces it sums).
       const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
-      const std::uint32_t* items = sys.nl.items();
       if (predict) {
         // Predictor, tracking the (squared) displacement since the last build.
-        Top2 mine;
-        for (std::uint32_t k = own.k0; k < own.k1; ++k) {
-          const std::uint32_t i = items[k];
-          if (i >= nm) continue;
+        const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
           ax[i] = vx[i] + hh * fx[i];
           ay[i] = vy[i] + hh * fy[i];
           const double vsx = vx[i] + h * fx[i], vsy = vy[i] + h * fy[i];
@@ -141,8 +173,8 @@ class CrankNicolsonPC final : public Integrator {
           vx[i] = vsx;
           vy[i] = vsy;
           const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-          mine.add(ddx * ddx + ddy * ddy);
-        }
+          return ddx * ddx + ddy * ddy;
+        });
         slots_[std::size_t(tm.t)].v = mine;
         tm.sync();
         // The list must cover r* too.
@@ -154,18 +186,15 @@ class CrankNicolsonPC final : public Integrator {
       sys.compute_forces_team(tm, false);
       tm.sync();
       // Corrector, with the state checks fused in.
-      Top2 mine;
-      for (std::uint32_t k = own.k0; k < own.k1; ++k) {
-        const std::uint32_t i = items[k];
-        if (i >= nm) continue;
+      const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
         const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
         x[i] += hdt * (vnx - vx[i]);
         y[i] += hdt * (vny - vy[i]);
         vx[i] = vnx;
         vy[i] = vny;
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-        mine.add(bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy);
-      }
+        return bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+      });
       slots_[std::size_t(nt + tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, nt, tm.n);
@@ -250,18 +279,14 @@ class ExplicitEuler final : public Integrator {
       const double* fx = p.fx.data(); const double* fy = p.fy.data();
       const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
       const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
-      const std::uint32_t* items = sys.nl.items();
-      Top2 mine;
-      for (std::uint32_t k = own.k0; k < own.k1; ++k) {
-        const std::uint32_t i = items[k];
-        if (i >= nm) continue;
+      const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
         x[i] += dt * vx[i];
         y[i] += dt * vy[i];
         vx[i] += h * fx[i];
         vy[i] += h * fy[i];
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-        mine.add(bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy);
-      }
+        return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+      });
       slots_[std::size_t(tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, 0, tm.n);

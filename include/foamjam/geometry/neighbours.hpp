@@ -82,7 +82,11 @@ class NeighbourList {
   // machine a cache line moving between the two cores costs ~100 ns, and
   // partitions that disagree made every phase at two threads as slow as
   // the whole phase at one. With one strip (or n = 1) thread 0 owns all.
-  struct Owned { int u0, u1; std::uint32_t k0, k1; };
+  // [m0, m1) is the thread's share of the mobile bubbles as one index
+  // range, for the integrators' contiguous (vectorised) loops: right after
+  // a sorted build it is exactly the mobile bubbles of the owned strips,
+  // and between sorts close to it (bubbles drift by less than a few skins).
+  struct Owned { int u0, u1; std::uint32_t k0, k1, m0, m1; };
   Owned owned(int t, int n) const;
   std::size_t bytes() const;
   // Everything a restart needs to continue with the same list (and so the
@@ -102,6 +106,7 @@ class NeighbourList {
   std::vector<std::vector<std::uint32_t>> thread_pairs_;
   std::vector<float> fx_, fy_, fr_;
   std::vector<std::uint32_t> strip_items_; // per strip: first position in cell_items_
+  std::vector<std::uint32_t> strip_mobile_; // per strip: mobile bubbles in the strips before it
   int nstrips_ = 1;
   std::vector<double> x_ref_, y_ref_;
   // Cell grid: cell_start_[c] .. cell_start_[c+1] index cell_items_.
