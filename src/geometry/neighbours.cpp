@@ -201,7 +201,9 @@ void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
   const int nt = team_threads();
   if (int(thread_pairs_.size()) < nt) thread_pairs_.resize(std::size_t(nt));
   totals_.assign(std::size_t(nt) + 1, 0);
-  strip_pairs_.assign(std::size_t(nstrips_) + 1, 0);
+  // strip_pairs_ keeps the previous list's offsets until the copy phase
+  // overwrites every entry: owned() weighs strips by them.
+  if (strip_pairs_.size() != std::size_t(nstrips_) + 1) strip_pairs_.assign(std::size_t(nstrips_) + 1, 0);
   // One parallel region, four phases: float copies; candidates per cell
   // into the thread's buffer; the list sized; the buffers copied in place.
   // Thread t owns the cells from the first one at or after item n t/nt,
@@ -293,16 +295,25 @@ NeighbourList::Owned NeighbourList::owned(int t, int n) const {
   if (nstrips_ == 1 || n == 1)
     return t == 0 ? Owned{0, nstrips_ / 2, 0, nitems, 0, nmob} : Owned{0, 0, nitems, nitems, nmob, nmob};
   const int units = nstrips_ / 2;
-  // First unit of thread tt: the first whose preceding bubbles reach tt/n
-  // of all (strip_items_ is their prefix sum, so a binary search).
+  // Weight of the strips before unit u: their bubbles plus their pairs
+  // (both prefix sums; the pairs are those of the last completed build,
+  // so during a build they are the previous list's, close to the new
+  // ones). Thread tt starts at the first unit whose preceding weight
+  // reaches tt/n of the total (a binary search).
+  const bool pairs = strip_pairs_.size() == std::size_t(nstrips_) + 1;
+  auto W = [&](int u) {
+    const std::size_t s = std::size_t(2 * u);
+    return std::uint64_t(strip_items_[s]) + (pairs ? std::uint64_t(strip_pairs_[s]) : 0);
+  };
+  const std::uint64_t total = W(units);
   auto first = [&](int tt) {
     if (tt <= 0) return 0;
     if (tt >= n) return units;
-    const std::uint32_t lo = std::uint32_t((std::uint64_t(nitems) * std::uint64_t(tt) + std::uint64_t(n) - 1) / std::uint64_t(n));
-    int a = 0, b = units;  // smallest u with strip_items_[2u] >= lo
+    const std::uint64_t lo = (total * std::uint64_t(tt) + std::uint64_t(n) - 1) / std::uint64_t(n);
+    int a = 0, b = units;  // smallest u with W(u) >= lo
     while (a < b) {
       const int m = (a + b) / 2;
-      if (strip_items_[std::size_t(2 * m)] >= lo) b = m;
+      if (W(m) >= lo) b = m;
       else a = m + 1;
     }
     return a;
