@@ -5,6 +5,7 @@
 #include "foamjam/forces/force_field.hpp"
 
 #include <array>
+#include <cmath>
 #include <utility>
 
 #include "foamjam/core/parallel.hpp"
@@ -59,35 +60,45 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
   double* fx = p.fx.data();
   double* fy = p.fy.data();
   const double* x = p.x.data();
-  const std::uint32_t* items = nl.items();
   // Every force starts from the drive (or zero), then receives its pair
   // contributions: first from the even strips, then from the odd ones.
-  auto init_strip = [&](int s) {
-    for (std::uint32_t k = nl.strip_items_begin(s); k < nl.strip_items_begin(s + 1); ++k) {
-      const std::uint32_t i = items[k];
-      fx[i] = (drive && i < nm && box.wrap_x(x[i]) < H) ? Fp : 0.0;
-      fy[i] = 0.0;
+  // The start values are set over index ranges (contiguous, vectorised):
+  // mobile bubbles [m0, m1) of this thread (NeighbourList::Owned) and its
+  // share of the fixed ones. With more than one thread a barrier then
+  // separates them from the pair phases, since an index range is not
+  // exactly the owned strips' bubbles between sorts.
+  auto init = [&](std::size_t m0, std::size_t m1, std::size_t f0, std::size_t f1) {
+    if (drive) {
+      for (std::size_t i = m0; i < m1; ++i) {
+        fx[i] = box.wrap_x(x[i]) < H ? Fp : 0.0;
+        fy[i] = 0.0;
+      }
+    } else {
+      for (std::size_t i = m0; i < m1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
     }
+    for (std::size_t i = f0; i < f1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
   };
   auto strip = [&](int s) { fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr); };
   if (ns == 1 || tm.n == 1) {
     if (tm.t != 0) return;
-    for (int s = 0; s < ns; ++s) init_strip(s);
+    init(0, nm, nm, p.size());
     for (int colour = 0; colour < std::min(ns, 2); ++colour)
       for (int s = colour; s < ns; s += (ns == 1 ? 1 : 2)) strip(s);
     return;
   }
   // Units of two strips (2u, 2u+1). Even strip 2u writes only strips 2u
   // and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread may
-  // initialise its own units and run their even strips without waiting;
-  // one barrier separates the colours. Thread t runs the units it owns
+  // run their even strips without waiting; one barrier separates the
+  // colours. Thread t runs the units it owns
   // (NeighbourList::owned: contiguous, balanced), for both colours. The
   // partition changes with the thread count, the summation order of every
   // force does not. (A dynamic schedule over units is just as
   // deterministic but measured 2x slower at N = 1e4: contiguous runs keep
   // each thread's bubbles in its own cache; BENCHMARKS.md.)
   const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
-  for (int u = own.u0; u < own.u1; ++u) { init_strip(2 * u); init_strip(2 * u + 1); }
+  const auto [f0, f1] = tm.range(p.size() - nm);
+  init(own.m0, own.m1, nm + f0, nm + f1);
+  tm.sync();
   for (int u = own.u0; u < own.u1; ++u) strip(2 * u);
   tm.sync();
   for (int u = own.u0; u < own.u1; ++u) strip(2 * u + 1);
