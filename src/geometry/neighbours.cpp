@@ -74,53 +74,112 @@ inline std::uint32_t collect_candidates(const float* cx, const float* cy, const 
 }  // namespace
 
 void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) {
+  // One parallel region: the y extent, each bubble's cell, a counting sort
+  // with one histogram per thread (thread t's bubbles, an ascending index
+  // range, go after those of threads < t in every cell, so each cell's
+  // items ascend exactly as in a serial sort), and the strips.
   const std::size_t n = p.size();
   const double* py = p.y.data();
-  const double ymax = py[0] + parallel_max(n, [&](std::size_t i) { return py[i] - py[0]; });
-  const double ymin = py[0] - parallel_max(n, [&](std::size_t i) { return py[0] - py[i]; });
-  ncx_ = std::max(1, static_cast<int>(box.Lx / cell));
-  ncy_ = std::max(1, static_cast<int>((ymax - ymin) / cell));
-  // Bubbles far apart in y (a sparse scene) must not make a huge grid.
-  while (static_cast<double>(ncx_) * ncy_ > 4.0 * double(n) + 64) {
-    if (ncy_ > 1) ncy_ = std::max(1, ncy_ / 2);
-    else ncx_ = std::max(1, ncx_ / 2);
-  }
-  cwx_ = box.Lx / ncx_;
-  y0_ = ymin;
-  cwy_ = ymax > ymin ? (ymax - ymin) / ncy_ : cell;
-  // Cells in x-major order (cx slowest), so a strip of columns is one
-  // contiguous range of cells.
-  const std::size_t ncell = std::size_t(ncx_) * ncy_;
-  cell_of_.resize(n);
-  cell_start_.assign(ncell + 1, 0);
-  parallel_for(n, [&](std::size_t i) {
-    int cx = static_cast<int>(box.wrap_x(p.x[i]) / cwx_);
-    int cy = static_cast<int>((p.y[i] - y0_) / cwy_);
-    cx = std::clamp(cx, 0, ncx_ - 1);
-    cy = std::clamp(cy, 0, ncy_ - 1);
-    cell_of_[i] = std::uint32_t(cx * ncy_ + cy);
+  const int nt = team_threads();
+  struct alignas(64) Ext { double up = 0, down = 0; };
+  std::vector<Ext> ext(std::size_t(nt) + 0);
+  std::size_t ncell = 0;
+  team_run([&](const Team& tm) {
+    const auto [a, b] = tm.range(n);
+    {
+      Ext e;  // max of y_i - y_0 and of y_0 - y_i (both >= 0: i = 0 is in range 0)
+      for (std::size_t i = a; i < b; ++i) {
+        e.up = std::max(e.up, py[i] - py[0]);
+        e.down = std::max(e.down, py[0] - py[i]);
+      }
+      ext[std::size_t(tm.t)] = e;
+    }
+    tm.sync();
+    if (tm.t == 0) {
+      double up = 0, down = 0;  // max is exact in any order
+      for (int u = 0; u < tm.n; ++u) { up = std::max(up, ext[std::size_t(u)].up); down = std::max(down, ext[std::size_t(u)].down); }
+      const double ymax = py[0] + up, ymin = py[0] - down;
+      ncx_ = std::max(1, static_cast<int>(box.Lx / cell));
+      ncy_ = std::max(1, static_cast<int>((ymax - ymin) / cell));
+      // Bubbles far apart in y (a sparse scene) must not make a huge grid.
+      while (static_cast<double>(ncx_) * ncy_ > 4.0 * double(n) + 64) {
+        if (ncy_ > 1) ncy_ = std::max(1, ncy_ / 2);
+        else ncx_ = std::max(1, ncx_ / 2);
+      }
+      cwx_ = box.Lx / ncx_;
+      y0_ = ymin;
+      cwy_ = ymax > ymin ? (ymax - ymin) / ncy_ : cell;
+      // Cells in x-major order (cx slowest), so a strip of columns is one
+      // contiguous range of cells.
+      ncell = std::size_t(ncx_) * ncy_;
+      cell_of_.resize(n);
+      cell_items_.resize(n);
+      cell_start_.resize(ncell + 1);
+      hist_.assign(std::size_t(tm.n) * ncell, 0);
+      nstrips_ = ncx_ >= 4 ? (ncx_ & ~1) : 1;  // an even number of column groups
+      strip_items_.resize(std::size_t(nstrips_) + 1);
+      strip_mobile_.resize(std::size_t(nstrips_) + 1);
+    }
+    tm.sync();
+    std::uint32_t* h = hist_.data() + std::size_t(tm.t) * ncell;
+    const int ncx = ncx_, ncy = ncy_;
+    const double cwx = cwx_, cwy = cwy_, y0 = y0_;
+    for (std::size_t i = a; i < b; ++i) {
+      int cx = static_cast<int>(box.wrap_x(p.x[i]) / cwx);
+      int cy = static_cast<int>((p.y[i] - y0) / cwy);
+      cx = std::clamp(cx, 0, ncx - 1);
+      cy = std::clamp(cy, 0, ncy - 1);
+      const std::uint32_t c = std::uint32_t(cx * ncy + cy);
+      cell_of_[i] = c;
+      ++h[c];
+    }
+    tm.sync();
+    // Cell totals over threads, then (thread 0) their prefix sum.
+    const auto [c0, c1] = tm.range(ncell);
+    for (std::size_t c = c0; c < c1; ++c) {
+      std::uint32_t tot = 0;
+      for (int u = 0; u < tm.n; ++u) tot += hist_[std::size_t(u) * ncell + c];
+      cell_start_[c + 1] = tot;
+    }
+    tm.sync();
+    if (tm.t == 0) {
+      cell_start_[0] = 0;
+      for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+    }
+    tm.sync();
+    // Each thread's first slot in each cell, then the scatter.
+    for (std::size_t c = c0; c < c1; ++c) {
+      std::uint32_t off = cell_start_[c];
+      for (int u = 0; u < tm.n; ++u) {
+        std::uint32_t& hc = hist_[std::size_t(u) * ncell + c];
+        const std::uint32_t cnt = hc;
+        hc = off;
+        off += cnt;
+      }
+    }
+    tm.sync();
+    for (std::size_t i = a; i < b; ++i) cell_items_[h[cell_of_[i]]++] = std::uint32_t(i);
+    tm.sync();
+    // Strips (one below 4 columns) and the mobile bubbles before each
+    // (the integrators' ownership).
+    const auto [s0, s1] = tm.range(std::size_t(nstrips_) + 1);
+    for (std::size_t st = s0; st < s1; ++st) {
+      const int cx = int((long(st) * ncx) / nstrips_);
+      strip_items_[st] = cell_start_[std::size_t(cx) * ncy];
+    }
+    tm.sync();
+    const auto [q0, q1] = tm.range(std::size_t(nstrips_));
+    for (std::size_t st = q0; st < q1; ++st) {
+      std::uint32_t m = 0;
+      for (std::uint32_t k = strip_items_[st]; k < strip_items_[st + 1]; ++k) m += cell_items_[k] < p.n_mobile;
+      strip_mobile_[st + 1] = m;
+    }
+    tm.sync();
+    if (tm.t == 0) {
+      strip_mobile_[0] = 0;
+      for (int st = 0; st < nstrips_; ++st) strip_mobile_[std::size_t(st) + 1] += strip_mobile_[std::size_t(st)];
+    }
   });
-  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
-  for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_items_.resize(n);
-  scratch_u32_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) cell_items_[scratch_u32_[cell_of_[i]]++] = std::uint32_t(i);
-  // Strips: an even number of column groups (one strip below 4 columns).
-  nstrips_ = ncx_ >= 4 ? (ncx_ & ~1) : 1;
-  strip_items_.resize(std::size_t(nstrips_) + 1);
-  for (int s = 0; s <= nstrips_; ++s) {
-    const int cx = int((long(s) * ncx_) / nstrips_);
-    strip_items_[std::size_t(s)] = cell_start_[std::size_t(cx) * ncy_];
-  }
-  // Mobile bubbles before each strip (the integrators' ownership).
-  strip_mobile_.resize(std::size_t(nstrips_) + 1);
-  strip_mobile_[0] = 0;
-  for (int s = 0; s < nstrips_; ++s) {
-    std::uint32_t m = 0;
-    for (std::uint32_t k = strip_items_[std::size_t(s)]; k < strip_items_[std::size_t(s) + 1]; ++k)
-      m += cell_items_[k] < p.n_mobile;
-    strip_mobile_[std::size_t(s) + 1] = strip_mobile_[std::size_t(s)] + m;
-  }
 }
 
 void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, double skin) {
@@ -355,7 +414,7 @@ std::size_t NeighbourList::bytes() const {
   for (const auto& v : thread_pairs_) tp += v.capacity();
   return 4 * (pi_.capacity() + pj_.capacity() + cnt_.capacity() + tp + totals_.capacity() + cell_start_.capacity() +
               cell_items_.capacity() + cell_of_.capacity() + scratch_u32_.capacity() + strip_pairs_.capacity() +
-              strip_items_.capacity() + strip_mobile_.capacity() + fx_.capacity() + fy_.capacity() + fr_.capacity()) +
+              strip_items_.capacity() + strip_mobile_.capacity() + hist_.capacity() + fx_.capacity() + fy_.capacity() + fr_.capacity()) +
          8 * (x_ref_.capacity() + y_ref_.capacity() + scratch_f64_.capacity());
 }
 

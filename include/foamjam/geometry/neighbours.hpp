@@ -111,6 +111,7 @@ class NeighbourList {
   std::vector<double> x_ref_, y_ref_;
   // Cell grid: cell_start_[c] .. cell_start_[c+1] index cell_items_.
   std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;
+  std::vector<std::uint32_t> hist_;  // per-thread cell histograms (build scratch)
   std::vector<std::uint32_t> scratch_u32_;
   std::vector<double> scratch_f64_;
   int ncx_ = 1, ncy_ = 1;
