@@ -17,7 +17,9 @@
 //   into --out like any run).
 #include <omp.h>
 
+#include <atomic>
 #include <chrono>
+#include <thread>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -69,6 +71,31 @@ Timing time_steps(const Scene& s, const System& prepared, long steps, int thread
   return best;
 }
 
+// Core-to-core latency: two threads hand one cache line back and forth;
+// half a round trip is one line transfer. On a VM this moves with where the
+// host places the two vCPUs (measured 50-230 ns on this project's machine)
+// and it sets what two threads can gain on small scenes: every barrier and
+// every bubble at a thread boundary costs a few transfers per step.
+double line_transfer_ns() {
+  alignas(64) static std::atomic<int> flag{0};
+  flag.store(0);
+  const int iters = 100000;
+  std::thread other([] {
+    for (int k = 0; k < iters; ++k) {
+      while (flag.load(std::memory_order_acquire) != 2 * k + 1) {}
+      flag.store(2 * k + 2, std::memory_order_release);
+    }
+  });
+  const auto t0 = Clock::now();
+  for (int k = 0; k < iters; ++k) {
+    flag.store(2 * k + 1, std::memory_order_release);
+    while (flag.load(std::memory_order_acquire) != 2 * k + 2) {}
+  }
+  const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+  other.join();
+  return dt / iters / 2 * 1e9;
+}
+
 long rss_kib() {
   std::ifstream f("/proc/self/status");
   std::string k;
@@ -116,10 +143,12 @@ int main(int argc, char** argv) {
   std::FILE* csv = want("engine") ? std::fopen((out + "/engine.csv").c_str(), "w") : devnull;
   std::FILE* js = only.empty() ? std::fopen((out + "/engine.json").c_str(), "w") : devnull;
   if (!csv || !js || !devnull) { std::fprintf(stderr, "bench_engine: cannot write to %s (does it exist?)\n", out.c_str()); return 2; }
-  std::fprintf(csv, "N,threads,steps,seconds,bubble_steps_per_s,ns_per_bubble_step,speedup_vs_1,bytes_per_bubble,rss_bytes_per_bubble,rebuild_every,state_hash\n");
-  std::fprintf(js, "{\n  \"model\": \"paper (alpha=1, F_d=0.5, all terms), crank_nicolson_pc, dt=0.01, m=0.1, skin=0.3\",\n  \"rows\": [\n");
-  std::printf("%9s %3s %8s %14s %10s %8s %9s %9s %8s  %s\n", "N", "thr", "steps", "bubble-steps/s", "ns/b-step",
-              "speedup", "B/bubble", "RSS B/b", "rebuild", "state hash");
+  std::fprintf(csv, "N,threads,steps,seconds,bubble_steps_per_s,ns_per_bubble_step,speedup_vs_1,bytes_per_bubble,rss_bytes_per_bubble,rebuild_every,state_hash,line_transfer_ns\n");
+  const double lt_ns = line_transfer_ns();
+  std::printf("core-to-core cache-line transfer: %.0f ns (two threads handing one line back and forth)\n", lt_ns);
+  std::fprintf(js, "{\n  \"model\": \"paper (alpha=1, F_d=0.5, all terms), crank_nicolson_pc, dt=0.01, m=0.1, neighbours.skin=0.5 (default)\",\n  \"line_transfer_ns\": %.1f,\n  \"rows\": [\n", lt_ns);
+  std::printf("%9s %3s %8s %14s %10s %8s %9s %9s %8s  %-16s %s\n", "N", "thr", "steps", "bubble-steps/s", "ns/b-step",
+              "speedup", "B/bubble", "RSS B/b", "rebuild", "state hash", "xfer ns");
   bool first_row = true;
   if (!want("engine")) sizes.clear();
   for (long N : sizes) {
@@ -130,6 +159,7 @@ int main(int argc, char** argv) {
     const long warm = N >= 100000 ? 300 : 1000;
     for (long k = 0; k < warm; ++k) pr.integrator->step(pr.sys, false);
     const long steps = N >= 1000000 ? 150 : N >= 100000 ? 200 : N >= 10000 ? 1000 : 5000;
+    const double lt = line_transfer_ns();  // at this row's time
     double t1 = 0;
     for (int threads : {1, 2}) {
       Timing t = time_steps(s, pr.sys, steps, threads, N >= 1000000 ? 3 : 5);
@@ -140,14 +170,14 @@ int main(int argc, char** argv) {
       const double bpb = double(t.bytes) / double(N);
       const double rss_bpb = double(rss - rss0) * 1024.0 / double(N);
       const double every = t.rebuilds > 0 ? double(steps) / double(t.rebuilds) : 0.0;
-      std::printf("%9ld %3d %8ld %14.4g %10.2f %8.2f %9.1f %9.1f %8.1f  %016llx\n", N, threads, steps, rate,
-                  1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash);
+      std::printf("%9ld %3d %8ld %14.4g %10.2f %8.2f %9.1f %9.1f %8.1f  %016llx %6.0f\n", N, threads, steps, rate,
+                  1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash, lt);
       std::fflush(stdout);
-      std::fprintf(csv, "%ld,%d,%ld,%.6g,%.6g,%.4g,%.4g,%.1f,%.1f,%.2f,%016llx\n", N, threads, steps, t.seconds, rate,
-                   1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash);
+      std::fprintf(csv, "%ld,%d,%ld,%.6g,%.6g,%.4g,%.4g,%.1f,%.1f,%.2f,%016llx,%.1f\n", N, threads, steps, t.seconds,
+                   rate, 1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash, lt);
       std::fprintf(js, "%s    {\"N\": %ld, \"threads\": %d, \"bubble_steps_per_s\": %.6g, \"speedup_vs_1\": %.4g, "
-                   "\"bytes_per_bubble\": %.1f, \"state_hash\": \"%016llx\"}", first_row ? "" : ",\n", N, threads, rate,
-                   speedup, bpb, (unsigned long long)t.hash);
+                   "\"bytes_per_bubble\": %.1f, \"state_hash\": \"%016llx\", \"line_transfer_ns\": %.1f}", first_row ? "" : ",\n",
+                   N, threads, rate, speedup, bpb, (unsigned long long)t.hash, lt);
       first_row = false;
     }
   }
