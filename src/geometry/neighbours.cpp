@@ -78,6 +78,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
   // with one histogram per thread (thread t's bubbles, an ascending index
   // range, go after those of threads < t in every cell, so each cell's
   // items ascend exactly as in a serial sort), and the strips.
+  rebalance();
   const std::size_t n = p.size();
   const double* py = p.y.data();
   const int nt = team_threads();
@@ -365,10 +366,13 @@ NeighbourList::Owned NeighbourList::owned(int t, int n) const {
     return std::uint64_t(strip_items_[s]) + (pairs ? std::uint64_t(strip_pairs_[s]) : 0);
   };
   const std::uint64_t total = W(units);
+  const bool cuts = cut_.size() == std::size_t(n) + 1;
   auto first = [&](int tt) {
     if (tt <= 0) return 0;
     if (tt >= n) return units;
-    const std::uint64_t lo = (total * std::uint64_t(tt) + std::uint64_t(n) - 1) / std::uint64_t(n);
+    const std::uint64_t lo =
+        cuts ? std::uint64_t(std::ceil(double(total) * cut_[std::size_t(tt)]))
+             : (total * std::uint64_t(tt) + std::uint64_t(n) - 1) / std::uint64_t(n);
     int a = 0, b = units;  // smallest u with W(u) >= lo
     while (a < b) {
       const int m = (a + b) / 2;
@@ -380,6 +384,45 @@ NeighbourList::Owned NeighbourList::owned(int t, int n) const {
   const int u0 = first(t), u1 = std::max(u0, first(t + 1));
   return Owned{u0, u1, strip_items_[std::size_t(2 * u0)], strip_items_[std::size_t(2 * u1)],
                strip_mobile_[std::size_t(2 * u0)], strip_mobile_[std::size_t(2 * u1)]};
+}
+
+BusySlot* NeighbourList::busy_slots(int n) {
+  if (busy_.size() != std::size_t(n)) { busy_.assign(std::size_t(n), BusySlot{}); cut_.clear(); }
+  return busy_.data();
+}
+
+void NeighbourList::rebalance() {
+  // Called before a build overwrites the strips: the weights each thread
+  // owned since the last build are still those of owned().
+  const int n = int(busy_.size());
+  if (n < 2 || nstrips_ < 2 || !built_) return;
+  std::vector<double> speed(static_cast<std::size_t>(n));
+  double total = 0;
+  for (int t = 0; t < n; ++t) {
+    const Owned o = owned(t, n);
+    const double w = double(o.k1 - o.k0) + double(strip_pairs_[std::size_t(2 * o.u1)] - strip_pairs_[std::size_t(2 * o.u0)]);
+    const double sec = busy_[std::size_t(t)].seconds;
+    if (!(w > 0) || !(sec > 0)) { for (auto& b : busy_) b.seconds = 0; return; }
+    speed[std::size_t(t)] = w / sec;
+    total += speed[std::size_t(t)];
+  }
+  // Target shares proportional to speed; move half way, and keep every
+  // share at least a quarter of the even one.
+  if (cut_.size() != std::size_t(n) + 1) {
+    cut_.resize(std::size_t(n) + 1);
+    for (int t = 0; t <= n; ++t) cut_[std::size_t(t)] = double(t) / double(n);
+  }
+  std::vector<double> share(static_cast<std::size_t>(n));
+  double sum = 0;
+  for (int t = 0; t < n; ++t) {
+    const double old = cut_[std::size_t(t) + 1] - cut_[std::size_t(t)];
+    share[std::size_t(t)] = std::max(0.25 / double(n), 0.5 * old + 0.5 * speed[std::size_t(t)] / total);
+    sum += share[std::size_t(t)];
+  }
+  cut_[0] = 0;
+  for (int t = 0; t < n; ++t) cut_[std::size_t(t) + 1] = cut_[std::size_t(t)] + share[std::size_t(t)] / sum;
+  cut_[std::size_t(n)] = 1;
+  for (auto& b : busy_) b.seconds = 0;
 }
 
 Top2 NeighbourList::max_displacements2(const Particles& p) const {

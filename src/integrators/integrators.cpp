@@ -205,14 +205,15 @@ class CrankNicolsonPC final : public Integrator {
       sys.compute_forces_team(tm, energy_at_end);
     };
     sys.prepare_forces(energy_at_end);
-    team_run([&](const Team& tm) { phases(tm, true); });
+    BusySlot* busy = sys.nl.busy_slots(nt);
+    team_run([&](const Team& tm) { phases(tm, true); }, busy);
     if (stop == Stop::kRebuildPredicted) {
       // Rebuild in place (no reordering), then continue from the force
       // evaluation at r*.
       sys.refresh_neighbours(false, true);
       stop = Stop::kDone;
       sys.prepare_forces(energy_at_end);
-      team_run([&](const Team& tm) { phases(tm, false); });
+      team_run([&](const Team& tm) { phases(tm, false); }, busy);
     }
     if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
     StepResult r;
@@ -273,6 +274,7 @@ class ExplicitEuler final : public Integrator {
     Stop stop = Stop::kDone;
     Top2 disp_end;
     sys.prepare_forces(energy_at_end);
+    BusySlot* busy = sys.nl.busy_slots(nt);
     team_run([&](const Team& tm) {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
@@ -295,7 +297,7 @@ class ExplicitEuler final : public Integrator {
         return;
       }
       sys.compute_forces_team(tm, energy_at_end);
-    });
+    }, busy);
     if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
     StepResult r;
     if (energy_at_end) r.pair = sys.force_sums();

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <thread>
 #include <utility>
@@ -57,10 +58,26 @@ class SpinBarrier {
 // free. The partition of a loop never decides a result: every loop body
 // writes only its own index, and cross-thread results (Top2, flags) are
 // combined exactly.
+// A thread's busy time in team steps (seconds spent in phases, waits at
+// the barriers excluded), one cache line each: the load balance of
+// NeighbourList::owned is fed from it.
+struct alignas(64) BusySlot { double seconds = 0; };
+inline double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 struct Team {
   int t = 0, n = 1;
   SpinBarrier* bar = nullptr;
-  void sync() const { if (n > 1) bar->wait(n); }
+  BusySlot* busy = nullptr;  // this thread's busy time, when measured
+  mutable double since = 0;  // start of the current phase (with busy)
+  void sync() const {
+    if (n <= 1) return;
+    if (!busy) { bar->wait(n); return; }
+    busy->seconds += wall_seconds() - since;
+    bar->wait(n);
+    since = wall_seconds();
+  }
   std::pair<std::size_t, std::size_t> range(std::size_t len) const {
     return {len * std::size_t(t) / std::size_t(n), len * std::size_t(t + 1) / std::size_t(n)};
   }
@@ -70,9 +87,10 @@ struct Team {
 inline int team_threads() { return one_thread() ? 1 : omp_get_max_threads(); }
 
 // Runs f(Team&) on every thread of one parallel region (serially with one
-// thread, without any OpenMP construct).
+// thread, without any OpenMP construct). With busy (team_threads() slots),
+// each thread adds its time in phases to its slot.
 template <class F>
-void team_run(F&& f) {
+void team_run(F&& f, BusySlot* busy = nullptr) {
   const int nt = team_threads();
   if (nt == 1) {
     Team tm;
@@ -82,8 +100,10 @@ void team_run(F&& f) {
   SpinBarrier bar;
 #pragma omp parallel num_threads(nt)
   {
-    Team tm{omp_get_thread_num(), omp_get_num_threads(), &bar};
+    Team tm{omp_get_thread_num(), omp_get_num_threads(), &bar, busy ? busy + omp_get_thread_num() : nullptr};
+    if (tm.busy) tm.since = wall_seconds();
     f(tm);
+    if (tm.busy) tm.busy->seconds += wall_seconds() - tm.since;
   }
 }
 

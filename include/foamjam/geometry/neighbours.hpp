@@ -88,6 +88,12 @@ class NeighbourList {
   // and between sorts close to it (bubbles drift by less than a few skins).
   struct Owned { int u0, u1; std::uint32_t k0, k1, m0, m1; };
   Owned owned(int t, int n) const;
+  // Load balance: the team steps add each thread's busy seconds to these
+  // n slots (Team::busy); at every build the shares of the work weight that
+  // owned() gives the threads move towards equal busy times (a vCPU of
+  // this project's VM ran 20-40 % slower than the other at equal work for
+  // stretches of a session). Only the work moves, never a result.
+  BusySlot* busy_slots(int n);
   std::size_t bytes() const;
   // Everything a restart needs to continue with the same list (and so the
   // same summation order): checkpoints.
@@ -112,6 +118,9 @@ class NeighbourList {
   // Cell grid: cell_start_[c] .. cell_start_[c+1] index cell_items_.
   std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;
   std::vector<std::uint32_t> hist_;  // per-thread cell histograms (build scratch)
+  std::vector<BusySlot> busy_;       // per thread: busy seconds since the last build
+  std::vector<double> cut_;          // n + 1 cumulative weight shares (0 .. 1) of owned()
+  void rebalance();
   std::vector<std::uint32_t> scratch_u32_;
   std::vector<double> scratch_f64_;
   int ncx_ = 1, ncy_ = 1;
