@@ -393,36 +393,42 @@ BusySlot* NeighbourList::busy_slots(int n) {
 
 void NeighbourList::rebalance() {
   // Called before a build overwrites the strips: the weights each thread
-  // owned since the last build are still those of owned().
+  // owned since the last decision are still those of owned(). A decision
+  // waits for 20 ms of busy time (a few builds' worth is too noisy), and
+  // the cut moves only when the target differs by more than 2 % of the
+  // work: every move hands a band of bubbles, and their cache lines, to
+  // the other thread.
   const int n = int(busy_.size());
   if (n < 2 || nstrips_ < 2 || !built_) return;
+  double least = 1e300;
+  for (const auto& b : busy_) least = std::min(least, b.seconds);
+  if (!(least >= 0.02)) return;
   std::vector<double> speed(static_cast<std::size_t>(n));
   double total = 0;
   for (int t = 0; t < n; ++t) {
     const Owned o = owned(t, n);
     const double w = double(o.k1 - o.k0) + double(strip_pairs_[std::size_t(2 * o.u1)] - strip_pairs_[std::size_t(2 * o.u0)]);
-    const double sec = busy_[std::size_t(t)].seconds;
-    if (!(w > 0) || !(sec > 0)) { for (auto& b : busy_) b.seconds = 0; return; }
-    speed[std::size_t(t)] = w / sec;
+    if (!(w > 0)) { for (auto& b : busy_) b.seconds = 0; return; }
+    speed[std::size_t(t)] = w / busy_[std::size_t(t)].seconds;
     total += speed[std::size_t(t)];
   }
-  // Target shares proportional to speed; move half way, and keep every
-  // share at least a quarter of the even one.
+  for (auto& b : busy_) b.seconds = 0;
   if (cut_.size() != std::size_t(n) + 1) {
     cut_.resize(std::size_t(n) + 1);
     for (int t = 0; t <= n; ++t) cut_[std::size_t(t)] = double(t) / double(n);
   }
-  std::vector<double> share(static_cast<std::size_t>(n));
+  // Target shares proportional to speed (equal busy times), each at least
+  // a quarter of the even share.
+  std::vector<double> target(static_cast<std::size_t>(n) + 1);
   double sum = 0;
+  for (int t = 0; t < n; ++t) sum += std::max(0.25 / double(n), speed[std::size_t(t)] / total);
+  double moved = 0;
   for (int t = 0; t < n; ++t) {
-    const double old = cut_[std::size_t(t) + 1] - cut_[std::size_t(t)];
-    share[std::size_t(t)] = std::max(0.25 / double(n), 0.5 * old + 0.5 * speed[std::size_t(t)] / total);
-    sum += share[std::size_t(t)];
+    target[std::size_t(t) + 1] = target[std::size_t(t)] + std::max(0.25 / double(n), speed[std::size_t(t)] / total) / sum;
+    moved = std::max(moved, std::fabs(target[std::size_t(t) + 1] - cut_[std::size_t(t) + 1]));
   }
-  cut_[0] = 0;
-  for (int t = 0; t < n; ++t) cut_[std::size_t(t) + 1] = cut_[std::size_t(t)] + share[std::size_t(t)] / sum;
-  cut_[std::size_t(n)] = 1;
-  for (auto& b : busy_) b.seconds = 0;
+  target[std::size_t(n)] = 1;
+  if (moved > 0.02) cut_ = target;
 }
 
 Top2 NeighbourList::max_displacements2(const Particles& p) const {
