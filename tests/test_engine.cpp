@@ -129,3 +129,64 @@ TEST_CASE("determinism: 1 and 2 threads give the same bits, equal to the golden 
        << " (regenerate tests/golden/small_state_hash.txt only on purpose)");
   CHECK(h1 == golden);
 }
+
+TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed load moves the cut, never the bits") {
+  const Scene s = parse_scene_text(
+      R"({"seed": 3, "geometry": {"N": 1500, "phi": 0.95, "aspect": 3, "w": 0.75},
+          "forces": {"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}},
+          "dynamics": {"dt": 0.01, "mass": 0.1}, "prepare": {"tolerance": 1e-3}})",
+      "ownership test");
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  Prepared pr = prepare_scene(s);
+  for (int k = 0; k < 200; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
+  System& sys = pr.sys;
+  sys.refresh_neighbours(true, true);
+  if (!(sys.nl.builds_since_sort() == 0)) sys.nl.rebuild_sorted(sys.p, sys.box, sys.ff.params().range, sys.skin);
+  const NeighbourList& nl = sys.nl;
+  REQUIRE(nl.strips() >= 8);
+  const std::uint32_t nitems = std::uint32_t(sys.p.size()), nm = std::uint32_t(sys.p.n_mobile);
+  for (int n = 1; n <= 4; ++n) {
+    int u = 0;
+    std::uint32_t k = 0, m = 0;
+    for (int t = 0; t < n; ++t) {
+      const NeighbourList::Owned o = nl.owned(t, n);
+      CAPTURE(n); CAPTURE(t);
+      CHECK(o.u0 == u); CHECK(o.k0 == k); CHECK(o.m0 == m);
+      CHECK(o.k0 == nl.strip_items_begin(2 * o.u0));
+      CHECK(o.k1 == nl.strip_items_begin(2 * o.u1));
+      // Right after a sorted build the index range is exactly the owned
+      // strips' mobile bubbles.
+      std::uint32_t lo = nm, hi = 0, count = 0;
+      for (std::uint32_t q = o.k0; q < o.k1; ++q) {
+        const std::uint32_t i = nl.items()[q];
+        if (i < nm) { lo = std::min(lo, i); hi = std::max(hi, i + 1); ++count; }
+      }
+      CHECK(count == o.m1 - o.m0);
+      if (count > 0) { CHECK(lo == o.m0); CHECK(hi == o.m1); }
+      u = o.u1; k = o.k1; m = o.m1;
+    }
+    CHECK(u == nl.strips() / 2); CHECK(k == nitems); CHECK(m == nm);
+  }
+  // A thread reported twice as busy gets less work at the next build.
+  const std::uint64_t h1 = [&] {
+    System a = sys;
+    auto integ = make_integrator(s);
+    a.compute_forces(false);
+    for (int q = 0; q < 300; ++q) REQUIRE_FALSE(integ->step(a, false).bad);
+    return fjt::state_hash(a);
+  }();
+  omp_set_num_threads(2);
+  System b = sys;
+  const std::uint32_t even_k1 = b.nl.owned(0, 2).k1;
+  BusySlot* busy = b.nl.busy_slots(2);
+  busy[0].seconds = 0.2;
+  busy[1].seconds = 0.1;
+  b.refresh_neighbours(false, true);
+  CHECK(b.nl.owned(0, 2).k1 < even_k1);
+  auto integ = make_integrator(s);
+  b.compute_forces(false);
+  for (int q = 0; q < 300; ++q) REQUIRE_FALSE(integ->step(b, false).bad);
+  CHECK(fjt::state_hash(b) == h1);
+  omp_set_num_threads(saved);
+}
