@@ -7,10 +7,12 @@
 // exactly for every pair).
 //
 // Neighbour list: a half list (each pair once, at the bubble whose cell
-// comes first in the forward stencil), CSR layout, built from a cell grid; a
-// pair is listed when d < R_i + R_j + range + skin. Fixed-fixed pairs are
-// never listed. The list stays valid while the two largest displacements
-// since the build add up to at most the skin.
+// comes first in the forward stencil), pairs (i, j) grouped by i in cell
+// order, built from a cell grid; a pair is listed when d < R_i + R_j +
+// range + skin (tested in single precision with a tolerance that can only
+// add pairs just beyond, docs/determinism.md). Fixed-fixed pairs are never
+// listed. The list stays valid while the two largest displacements since
+// the build add up to at most the skin.
 //
 // Strips: the grid's columns are grouped into an even number of x-strips.
 // A pair listed at a bubble of strip s involves only strips s and s+1
@@ -76,10 +78,11 @@ class NeighbourList {
   const std::uint32_t* items() const { return cell_items_.data(); }
   // Ownership in a team step: thread t of n owns a contiguous run of strip
   // units [u0, u1) (unit u = strips 2u, 2u+1), balanced by pairs plus
-  // bubbles, and the bubbles of those strips, items()[k0, k1). The force
+  // bubbles (in the shares set by the load balance below), and the bubbles
+  // of those strips, items()[k0, k1). The force
   // evaluation and the integrators' loops use the same ownership, so a
   // thread updates the bubbles whose forces it sums: on this project's
-  // machine a cache line moving between the two cores costs ~100 ns, and
+  // machine a cache line moving between the two cores costs 50-300 ns, and
   // partitions that disagree made every phase at two threads as slow as
   // the whole phase at one. With one strip (or n = 1) thread 0 owns all.
   // [m0, m1) is the thread's share of the mobile bubbles as one index
@@ -92,7 +95,8 @@ class NeighbourList {
   // n slots (Team::busy); at every build the shares of the work weight that
   // owned() gives the threads move towards equal busy times (a vCPU of
   // this project's VM ran 20-40 % slower than the other at equal work for
-  // stretches of a session). Only the work moves, never a result.
+  // stretches of a session). A decision waits for 20 ms of busy time and
+  // moves the cut only by more than 2 %. Only the work moves, never a result.
   BusySlot* busy_slots(int n);
   std::size_t bytes() const;
   // Everything a restart needs to continue with the same list (and so the
