@@ -85,6 +85,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
   struct alignas(64) Ext { double up = 0, down = 0; };
   std::vector<Ext> ext(std::size_t(nt) + 0);
   std::size_t ncell = 0;
+  int H = 1;  // histograms: one per thread, or one (thread 0 sorts alone)
   team_run([&](const Team& tm) {
     const auto [a, b] = tm.range(n);
     {
@@ -116,13 +117,20 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
       cell_of_.resize(n);
       cell_items_.resize(n);
       cell_start_.resize(ncell + 1);
-      hist_.assign(std::size_t(tm.n) * ncell, 0);
+      // One histogram per thread while they stay small (at most 16 bytes a
+      // bubble in all); with many threads and a fine grid, thread 0 sorts
+      // alone. The item order is the same either way.
+      H = std::size_t(tm.n) * ncell <= 4 * n + 1024 ? tm.n : 1;
+      hist_.assign(std::size_t(H) * ncell, 0);
       nstrips_ = ncx_ >= 4 ? (ncx_ & ~1) : 1;  // an even number of column groups
       strip_items_.resize(std::size_t(nstrips_) + 1);
       strip_mobile_.resize(std::size_t(nstrips_) + 1);
     }
     tm.sync();
-    std::uint32_t* h = hist_.data() + std::size_t(tm.t) * ncell;
+    // The bubbles this thread sorts: its range, or all of them (H = 1).
+    const bool sorts = H == tm.n || tm.t == 0;
+    const std::size_t sa = H == tm.n ? a : 0, sb = H == tm.n ? b : (tm.t == 0 ? n : 0);
+    std::uint32_t* h = hist_.data() + std::size_t(H == tm.n ? tm.t : 0) * ncell;
     const int ncx = ncx_, ncy = ncy_;
     const double cwx = cwx_, cwy = cwy_, y0 = y0_;
     for (std::size_t i = a; i < b; ++i) {
@@ -130,16 +138,17 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
       int cy = static_cast<int>((p.y[i] - y0) / cwy);
       cx = std::clamp(cx, 0, ncx - 1);
       cy = std::clamp(cy, 0, ncy - 1);
-      const std::uint32_t c = std::uint32_t(cx * ncy + cy);
-      cell_of_[i] = c;
-      ++h[c];
+      cell_of_[i] = std::uint32_t(cx * ncy + cy);
     }
+    tm.sync();
+    if (sorts)
+      for (std::size_t i = sa; i < sb; ++i) ++h[cell_of_[i]];
     tm.sync();
     // Cell totals over threads, then (thread 0) their prefix sum.
     const auto [c0, c1] = tm.range(ncell);
     for (std::size_t c = c0; c < c1; ++c) {
       std::uint32_t tot = 0;
-      for (int u = 0; u < tm.n; ++u) tot += hist_[std::size_t(u) * ncell + c];
+      for (int u = 0; u < H; ++u) tot += hist_[std::size_t(u) * ncell + c];
       cell_start_[c + 1] = tot;
     }
     tm.sync();
@@ -151,7 +160,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
     // Each thread's first slot in each cell, then the scatter.
     for (std::size_t c = c0; c < c1; ++c) {
       std::uint32_t off = cell_start_[c];
-      for (int u = 0; u < tm.n; ++u) {
+      for (int u = 0; u < H; ++u) {
         std::uint32_t& hc = hist_[std::size_t(u) * ncell + c];
         const std::uint32_t cnt = hc;
         hc = off;
@@ -159,7 +168,8 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
       }
     }
     tm.sync();
-    for (std::size_t i = a; i < b; ++i) cell_items_[h[cell_of_[i]]++] = std::uint32_t(i);
+    if (sorts)
+      for (std::size_t i = sa; i < sb; ++i) cell_items_[h[cell_of_[i]]++] = std::uint32_t(i);
     tm.sync();
     // Strips (one below 4 columns) and the mobile bubbles before each
     // (the integrators' ownership).

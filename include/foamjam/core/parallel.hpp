@@ -29,10 +29,16 @@ inline bool one_thread() { return omp_get_max_threads() == 1; }
 // shared counter instead of libgomp's barrier: 0.45 us against 1.33 us on
 // this project's 2-core machine (measured, docs/determinism.md). A step
 // runs in one parallel region with a few of these barriers between its
-// phases (Team below). After a while it yields, so an oversubscribed
-// machine does not burn a whole time slice per wait.
+// phases (Team below). It spins only while the team fits the processors,
+// and yields after a while; with more threads than processors it yields at
+// once, since a spinning thread would keep the one it waits for off the
+// processor (measured: the unit tests at 4 threads on 2 cores took over 10
+// minutes spinning, 31 s yielding). Sleeping on a futex (C++20 atomic wait)
+// instead of yielding was measured far worse when another process shares
+// the cores: ctest -j2 went from 1 to 7 minutes.
 class SpinBarrier {
  public:
+  explicit SpinBarrier(int spin_limit = 20000) : spin_limit_(spin_limit) {}
   void wait(int n) {
     if (n <= 1) return;
     const unsigned gen = gen_.load(std::memory_order_acquire);
@@ -42,7 +48,7 @@ class SpinBarrier {
       return;
     }
     for (int spins = 0; gen_.load(std::memory_order_acquire) == gen; ++spins) {
-      if (spins < 20000) FOAMJAM_PAUSE();
+      if (spins < spin_limit_) FOAMJAM_PAUSE();
       else std::this_thread::yield();
     }
   }
@@ -50,6 +56,7 @@ class SpinBarrier {
  private:
   alignas(64) std::atomic<int> count_{0};
   alignas(64) std::atomic<unsigned> gen_{0};
+  int spin_limit_;
 };
 
 // One thread's view of a team running a step's phases in one parallel
@@ -97,7 +104,7 @@ void team_run(F&& f, BusySlot* busy = nullptr) {
     f(tm);
     return;
   }
-  SpinBarrier bar;
+  SpinBarrier bar(nt <= omp_get_num_procs() ? 20000 : 0);
 #pragma omp parallel num_threads(nt)
   {
     Team tm{omp_get_thread_num(), omp_get_num_threads(), &bar, busy ? busy + omp_get_thread_num() : nullptr};
