@@ -83,7 +83,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
   const double* py = p.y.data();
   const int nt = team_threads();
   struct alignas(64) Ext { double up = 0, down = 0; };
-  std::vector<Ext> ext(std::size_t(nt) + 0);
+  std::vector<Ext> ext(static_cast<std::size_t>(nt));
   std::size_t ncell = 0;
   int H = 1;  // histograms: one per thread, or one (thread 0 sorts alone)
   team_run([&](const Team& tm) {

@@ -17,22 +17,11 @@
 #include "foamjam/model/prepare.hpp"
 #include "foamjam/model/system.hpp"
 #include "foamjam/scene/scene.hpp"
+#include "../state_hash.hpp"
 
 using namespace foamjam;
 
 namespace {
-
-std::uint64_t hash(const System& sys) {
-  std::vector<double> v(4 * sys.p.size());
-  for (std::size_t k = 0; k < sys.p.size(); ++k) {
-    const std::size_t i = sys.p.id[k];
-    v[4 * i] = sys.p.x[k]; v[4 * i + 1] = sys.p.y[k]; v[4 * i + 2] = sys.p.vx[k]; v[4 * i + 3] = sys.p.vy[k];
-  }
-  std::uint64_t h = 1469598103934665603ULL;
-  const auto* c = reinterpret_cast<const unsigned char*>(v.data());
-  for (std::size_t k = 0; k < v.size() * sizeof(double); ++k) { h ^= c[k]; h *= 1099511628211ULL; }
-  return h;
-}
 
 std::uint64_t run(const std::string& integrator, double mass, int threads) {
   omp_set_num_threads(threads);
@@ -49,7 +38,7 @@ std::uint64_t run(const std::string& integrator, double mass, int threads) {
   auto integ = make_integrator(s);
   for (int k = 0; k < 150; ++k)
     if (integ->step(sys, k % 10 == 0).bad) { std::fprintf(stderr, "tsan_engine: unstable run\n"); return 0; }
-  return hash(sys);
+  return fjt::state_hash(sys);
 }
 
 }  // namespace
