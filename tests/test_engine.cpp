@@ -171,6 +171,7 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   // A thread reported twice as busy gets less work at the next build.
   const std::uint64_t h1 = [&] {
     System a = sys;
+    a.refresh_neighbours(false, true);  // the same build history as b below
     auto integ = make_integrator(s);
     a.compute_forces(false);
     for (int q = 0; q < 300; ++q) REQUIRE_FALSE(integ->step(a, false).bad);

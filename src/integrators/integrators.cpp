@@ -152,6 +152,9 @@ class CrankNicolsonPC final : public Integrator {
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
     Stop stop = Stop::kDone;
     Top2 disp_end;
+    // Rebuilds mid-step (at r*) cannot reorder the bubbles; when they have
+    // kept the sort from happening, this step ends with a sorted rebuild.
+    bool sort_overdue = sys.sort_overdue();
     auto phases = [&](const Team& tm, bool predict) {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
@@ -198,7 +201,7 @@ class CrankNicolsonPC final : public Integrator {
       slots_[std::size_t(nt + tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, nt, tm.n);
-      if (disp.a == kBad || !sys.nl.valid_for_squared(disp)) {
+      if (disp.a == kBad || !sys.nl.valid_for_squared(disp) || sort_overdue) {
         if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
         return;
       }
@@ -211,6 +214,7 @@ class CrankNicolsonPC final : public Integrator {
       // Rebuild in place (no reordering), then continue from the force
       // evaluation at r*.
       sys.refresh_neighbours(false, true);
+      sort_overdue = sys.sort_overdue();
       stop = Stop::kDone;
       sys.prepare_forces(energy_at_end);
       team_run([&](const Team& tm) { phases(tm, false); }, busy);
@@ -266,7 +270,6 @@ class ExplicitEuler final : public Integrator {
   // force evaluation; left early only for a rebuild or a bad bubble.
   StepResult step(System& sys, bool energy_at_end) override {
     auto& p = sys.p;
-    const std::size_t nm = p.n_mobile;
     const double dt = dt_, h = dt / sys.mass;
     const int nt = team_threads();
     slots_.resize(std::size_t(nt));

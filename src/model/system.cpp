@@ -107,7 +107,7 @@ bool System::refresh_neighbours(bool sort, bool force) {
 }
 
 bool System::refresh_neighbours_known(bool sort, const Top2& disp2) {
-  if (nl.valid_for_squared(disp2)) return false;
+  if (nl.valid_for_squared(disp2) && !(sort && sort_overdue())) return false;
   return refresh_neighbours(sort, true);
 }
 
