@@ -130,6 +130,28 @@ TEST_CASE("determinism: 1 and 2 threads give the same bits, equal to the golden 
   CHECK(h1 == golden);
 }
 
+TEST_CASE("crank_nicolson_pc re-sorts every sort_every builds although most builds happen mid-step") {
+  // The predictor's rebuilds (at r*) must not reorder the bubbles; without
+  // the overdue sort at the end of a step the memory order would never be
+  // refreshed (it was not, before: 0 sorts in 354 builds at N = 1e4).
+  const Scene s = load_scene_file(FOAMJAM_TEST_DIR "/scenes/small.json");
+  Prepared pr = prepare_scene(s);
+  System& sys = pr.sys;
+  const long b0 = sys.nl.builds();
+  long sorts = 0, worst = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const long before = sys.nl.builds_since_sort();
+    REQUIRE_FALSE(pr.integrator->step(sys, false).bad);
+    if (sys.nl.builds_since_sort() < before) ++sorts;
+    worst = std::max(worst, sys.nl.builds_since_sort());
+  }
+  const long builds = sys.nl.builds() - b0;
+  INFO("builds " << builds << ", sorts " << sorts << ", sort_every " << sys.sort_every);
+  REQUIRE(builds >= 4 * sys.sort_every);  // enough builds for the check to mean something
+  CHECK(worst <= sys.sort_every);
+  CHECK(sorts >= builds / (sys.sort_every + 1));
+}
+
 TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed load moves the cut, never the bits") {
   const Scene s = parse_scene_text(
       R"({"seed": 3, "geometry": {"N": 1500, "phi": 0.95, "aspect": 3, "w": 0.75},
