@@ -79,29 +79,45 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
     for (std::size_t i = f0; i < f1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
   };
   auto strip = [&](int s) { fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr); };
+  // The order of the strips. Even strip 2u writes only strips 2u and
+  // 2u+1, odd strip 2u+1 only 2u+1 and 2u+2 (mod the strip count). Every
+  // bubble of an even strip 2u receives its own strip's pairs before those
+  // of odd strip 2u-1, every bubble of an odd strip 2u+1 those of even
+  // strip 2u before its own: that order, fixed by the strips alone, is
+  // each force's summation order. A thread owning units [u0, u1) (unit u =
+  // strips 2u, 2u+1) keeps it with the pipeline
+  //   E(2u0), E(2u0+2), O(2u0+1), E(2u0+4), O(2u0+3), ..., O(2u1-3)
+  // then, after a barrier (the next thread must have run its first even
+  // strip, E(2u1)), O(2u1-1), its only strip writing the next thread's
+  // bubbles. The pipeline touches each column of bubbles once (four
+  // columns at a time), where all even strips then all odd ones read every
+  // column twice: above the cache (N = 1e5 on this machine) that halves the
+  // evaluation's memory traffic for positions and forces. One thread runs
+  // the same sequence, so the bits do not depend on the thread count.
+  // (A dynamic schedule over units is just as deterministic but measured
+  // 2x slower at N = 1e4: contiguous runs keep each thread's bubbles in its
+  // own cache; BENCHMARKS.md.)
+  auto pipeline = [&](int u0, int u1) {
+    for (int u = u0; u < u1; ++u) {
+      strip(2 * u);
+      if (u > u0) strip(2 * u - 1);
+    }
+  };
   if (ns == 1 || tm.n == 1) {
     if (tm.t != 0) return;
     init(0, nm, nm, p.size());
-    for (int colour = 0; colour < std::min(ns, 2); ++colour)
-      for (int s = colour; s < ns; s += (ns == 1 ? 1 : 2)) strip(s);
+    if (ns == 1) { strip(0); return; }
+    pipeline(0, ns / 2);
+    strip(ns - 1);
     return;
   }
-  // Units of two strips (2u, 2u+1). Even strip 2u writes only strips 2u
-  // and 2u+1, odd strip 2u+1 only 2u+1 and 2u+2, so a thread may
-  // run their even strips without waiting; one barrier separates the
-  // colours. Thread t runs the units it owns
-  // (NeighbourList::owned: contiguous, balanced), for both colours. The
-  // partition changes with the thread count, the summation order of every
-  // force does not. (A dynamic schedule over units is just as
-  // deterministic but measured 2x slower at N = 1e4: contiguous runs keep
-  // each thread's bubbles in its own cache; BENCHMARKS.md.)
   const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
   const auto [f0, f1] = tm.range(p.size() - nm);
   init(own.m0, own.m1, nm + f0, nm + f1);
   tm.sync();
-  for (int u = own.u0; u < own.u1; ++u) strip(2 * u);
+  pipeline(own.u0, own.u1);
   tm.sync();
-  for (int u = own.u0; u < own.u1; ++u) strip(2 * u + 1);
+  if (own.u1 > own.u0) strip(2 * own.u1 - 1);
 }
 
 double ForceField::drive_power(const Particles& p, const Box& box) const {
