@@ -17,9 +17,11 @@
 // Strips: the grid's columns are grouped into an even number of x-strips.
 // A pair listed at a bubble of strip s involves only strips s and s+1
 // (mod nstrips), so strips of one colour (s even, or s odd) never write the
-// same bubble and can run concurrently. Every bubble's force is then summed
-// in an order fixed by the strips and the list, never by the thread count
-// (docs/determinism.md). Grids narrower than 4 columns form one strip.
+// same bubble and can run concurrently (ForceField::evaluate_team runs them
+// as a pipeline that keeps each force's summation order). Every bubble's
+// force is then summed in an order fixed by the strips and the list, never
+// by the thread count (docs/determinism.md). Grids narrower than 4 columns
+// form one strip.
 #include <cmath>
 #include <cstdint>
 #include <vector>
