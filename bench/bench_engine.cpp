@@ -12,9 +12,12 @@
 // output or observables are written in the timed loop.
 //
 // Usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]
+//                     [--sizes N,N,..] [--warm STEPS]
 //   --quick: N <= 1e5; --only: one part (its CSV only, no JSON);
 //   --sizes A,B,..: engine rows for these N only (for profiling; writes
-//   into --out like any run).
+//   into --out like any run); --warm: warm-up steps before timing
+//   (default 1000, 300 at N >= 1e5): a long warm-up times a foam that has
+//   flowed far from its prepared order (memory order, list re-sorts).
 #include <omp.h>
 
 #include <atomic>
@@ -110,12 +113,18 @@ long rss_kib() {
 int main(int argc, char** argv) {
   bool quick = false;
   std::string out = "bench/results", only, sizes_arg;
+  long warm_arg = -1;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes_arg = argv[++i];
-    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis] [--sizes N,N,..]\n"); return 2; }
+    else if (!std::strcmp(argv[i], "--warm") && i + 1 < argc) {
+      char* end = nullptr;
+      warm_arg = std::strtol(argv[++i], &end, 10);
+      if (*end || warm_arg < 0) { std::fprintf(stderr, "bench_engine: --warm: got %s; expected an integer >= 0\n", argv[i]); return 2; }
+    }
+    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis] [--sizes N,N,..] [--warm STEPS]\n"); return 2; }
   }
   if (!only.empty() && only != "engine" && only != "terms" && only != "analysis") {
     std::fprintf(stderr, "bench_engine: --only: got %s; expected engine, terms or analysis\n", only.c_str());
@@ -156,7 +165,7 @@ int main(int argc, char** argv) {
     Scene s = parse_scene_text(scene_text(N, kPaper), "bench");
     omp_set_num_threads(2);
     Prepared pr = prepare_scene(s);
-    const long warm = N >= 100000 ? 300 : 1000;
+    const long warm = warm_arg >= 0 ? warm_arg : N >= 100000 ? 300 : 1000;
     for (long k = 0; k < warm; ++k) pr.integrator->step(pr.sys, false);
     const long steps = N >= 1000000 ? 150 : N >= 100000 ? 200 : N >= 10000 ? 1000 : 5000;
     const double lt = line_transfer_ns();  // at this row's time
