@@ -18,7 +18,8 @@
 #            wall-wall pairs excluded; 1 and 2 MPI ranks (Debian's lammps has
 #            no OPENMP package, so MPI is its way to use two cores).
 # Both step the prepared packing for the same number of steps with the same
-# dt = 0.01 and skin 0.5, with no output. What differs from the bubble
+# dt = 0.01 and skin 0.5, with no output; each time is the best of 3 runs.
+# What differs from the bubble
 # model: gran/hooke's stiffness is one constant (the bubble model's k_r =
 # F0/(R_i + R_j) varies per pair), its damping acts on the normal relative
 # velocity only (the bubble model damps the whole relative velocity), and
@@ -71,9 +72,14 @@ run $steps
 EOF
   for thr in 1 2; do
     fj=$(get "foamjam_seconds_${thr}t")
-    (cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$thr" lmp -in "in_$N.lmp" -log "log_${N}_$thr.lammps" -screen none) \
-      || { echo "lammps failed; see its log:" >&2; tail -20 "$work/log_${N}_$thr.lammps" >&2; exit 3; }
-    lt=$(awk '/^Loop time of/ {print $4}' "$work/log_${N}_$thr.lammps")
+    # Best of 3, as foamjam's time (lammps_packing).
+    lt=""
+    for rep in 1 2 3; do
+      (cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$thr" lmp -in "in_$N.lmp" -log "log_${N}_$thr.lammps" -screen none) \
+        || { echo "lammps failed; see its log:" >&2; tail -20 "$work/log_${N}_$thr.lammps" >&2; exit 3; }
+      t=$(awk '/^Loop time of/ {print $4}' "$work/log_${N}_$thr.lammps")
+      lt=$(awk -v a="$lt" -v b="$t" 'BEGIN { print (a == "" || b + 0 < a + 0) ? b : a }')
+    done
     # foamjam's rate counts every bubble (mobile and wall) like LAMMPS's atoms.
     line=$(awk -v a="$atoms" -v s="$steps" -v f="$fj" -v l="$lt" 'BEGIN {
       rf = a * s / f; rl = a * s / l; printf "%.6g,%.6g,%.6g,%.6g,%.4g,%.4g", f, l, rf, rl, rf / rl, 2 * rf / rl }')
