@@ -91,8 +91,8 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
   // strip, E(2u1)), O(2u1-1), its only strip writing the next thread's
   // bubbles. The pipeline touches each column of bubbles once (four
   // columns at a time), where all even strips then all odd ones read every
-  // column twice: above the cache (N = 1e5 on this machine) that halves the
-  // evaluation's memory traffic for positions and forces. One thread runs
+  // column twice, and has one barrier fewer (measured: 2-3 % faster at N =
+  // 1e5 on one thread, no change at 1e4; BENCHMARKS.md). One thread runs
   // the same sequence, so the bits do not depend on the thread count.
   // (A dynamic schedule over units is just as deterministic but measured
   // 2x slower at N = 1e4: contiguous runs keep each thread's bubbles in its
