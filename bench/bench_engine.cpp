@@ -147,6 +147,18 @@ int main(int argc, char** argv) {
       a = b + 1;
     }
   }
+  // The analysis part's scenes, read before anything is written (paths
+  // relative to the repository root, where the README runs this from).
+  Scene plain, all;
+  if (want("analysis")) {
+    try {
+      plain = load_scene_file("sweeps/scenes/paper.json");
+      all = load_scene_file("sweeps/scenes/paper_measure.json");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_engine: %s (run it from the repository root: ./build/bench/bench_engine)\n", e.what());
+      return 2;
+    }
+  }
   // Each part writes its CSV; the JSON (all parts) only on a full run.
   std::FILE* devnull = std::fopen("/dev/null", "w");
   std::FILE* csv = want("engine") ? std::fopen((out + "/engine.csv").c_str(), "w") : devnull;
@@ -238,8 +250,6 @@ int main(int argc, char** argv) {
   // scene) without analyses, with the cheap ones, and with every one;
   // interleaved, best of 3 each.
   if (want("analysis")) {
-    Scene plain = load_scene_file("sweeps/scenes/paper.json");
-    Scene all = load_scene_file("sweeps/scenes/paper_measure.json");
     plain.run.transient = all.run.transient = 0;  // measure from the first step
     Scene cheap = all;
     cheap.analysis.contact_changes.reset();
