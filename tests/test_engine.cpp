@@ -164,7 +164,7 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   for (int k = 0; k < 200; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
   System& sys = pr.sys;
   sys.refresh_neighbours(true, true);
-  if (!(sys.nl.builds_since_sort() == 0)) sys.nl.rebuild_sorted(sys.p, sys.box, sys.ff.params().range, sys.skin);
+  if (sys.nl.builds_since_sort() != 0) sys.nl.rebuild_sorted(sys.p, sys.box, sys.ff.params().range, sys.skin);
   const NeighbourList& nl = sys.nl;
   REQUIRE(nl.strips() >= 8);
   const std::uint32_t nitems = std::uint32_t(sys.p.size()), nm = std::uint32_t(sys.p.n_mobile);

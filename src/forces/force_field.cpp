@@ -93,7 +93,8 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
   // columns at a time), where all even strips then all odd ones read every
   // column twice, and has one barrier fewer (measured: 2-3 % faster at N =
   // 1e5 on one thread, no change at 1e4; BENCHMARKS.md). One thread runs
-  // the same sequence, so the bits do not depend on the thread count.
+  // the same sequence (its Team owns everything and sync() is free), so
+  // the bits do not depend on the thread count.
   // (A dynamic schedule over units is just as deterministic but measured
   // 2x slower at N = 1e4: contiguous runs keep each thread's bubbles in its
   // own cache; BENCHMARKS.md.)
@@ -103,12 +104,10 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
       if (u > u0) strip(2 * u - 1);
     }
   };
-  if (ns == 1 || tm.n == 1) {
+  if (ns == 1) {
     if (tm.t != 0) return;
     init(0, nm, nm, p.size());
-    if (ns == 1) { strip(0); return; }
-    pipeline(0, ns / 2);
-    strip(ns - 1);
+    strip(0);
     return;
   }
   const NeighbourList::Owned own = nl.owned(tm.t, tm.n);

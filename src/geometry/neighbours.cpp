@@ -128,7 +128,6 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
     }
     tm.sync();
     // The bubbles this thread sorts: its range, or all of them (H = 1).
-    const bool sorts = H == tm.n || tm.t == 0;
     const std::size_t sa = H == tm.n ? a : 0, sb = H == tm.n ? b : (tm.t == 0 ? n : 0);
     std::uint32_t* h = hist_.data() + std::size_t(H == tm.n ? tm.t : 0) * ncell;
     const int ncx = ncx_, ncy = ncy_;
@@ -141,8 +140,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
       cell_of_[i] = std::uint32_t(cx * ncy + cy);
     }
     tm.sync();
-    if (sorts)
-      for (std::size_t i = sa; i < sb; ++i) ++h[cell_of_[i]];
+    for (std::size_t i = sa; i < sb; ++i) ++h[cell_of_[i]];
     tm.sync();
     // Cell totals over threads, then (thread 0) their prefix sum.
     const auto [c0, c1] = tm.range(ncell);
@@ -168,8 +166,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
       }
     }
     tm.sync();
-    if (sorts)
-      for (std::size_t i = sa; i < sb; ++i) cell_items_[h[cell_of_[i]]++] = std::uint32_t(i);
+    for (std::size_t i = sa; i < sb; ++i) cell_items_[h[cell_of_[i]]++] = std::uint32_t(i);
     tm.sync();
     // Strips (one below 4 columns) and the mobile bubbles before each
     // (the integrators' ownership).
@@ -429,12 +426,12 @@ void NeighbourList::rebalance() {
   }
   // Target shares proportional to speed (equal busy times), each at least
   // a quarter of the even share.
-  std::vector<double> target(static_cast<std::size_t>(n) + 1);
   double sum = 0;
-  for (int t = 0; t < n; ++t) sum += std::max(0.25 / double(n), speed[std::size_t(t)] / total);
+  for (auto& v : speed) sum += v = std::max(0.25 / double(n), v / total);
+  std::vector<double> target(static_cast<std::size_t>(n) + 1);
   double moved = 0;
   for (int t = 0; t < n; ++t) {
-    target[std::size_t(t) + 1] = target[std::size_t(t)] + std::max(0.25 / double(n), speed[std::size_t(t)] / total) / sum;
+    target[std::size_t(t) + 1] = target[std::size_t(t)] + speed[std::size_t(t)] / sum;
     moved = std::max(moved, std::fabs(target[std::size_t(t) + 1] - cut_[std::size_t(t) + 1]));
   }
   target[std::size_t(n)] = 1;

@@ -57,7 +57,7 @@ StepResult end_step(System& sys, const Top2& disp2, bool energy) {
   StepResult r;
   r.bad = disp2.a == kBad;
   if (r.bad) return r;
-  sys.refresh_neighbours_known(true, disp2);
+  sys.refresh_neighbours_known(disp2);
   r.pair = sys.compute_forces(energy);
   return r;
 }
@@ -152,9 +152,6 @@ class CrankNicolsonPC final : public Integrator {
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
     Stop stop = Stop::kDone;
     Top2 disp_end;
-    // Rebuilds mid-step (at r*) cannot reorder the bubbles; when they have
-    // kept the sort from happening, this step ends with a sorted rebuild.
-    bool sort_overdue = sys.sort_overdue();
     auto phases = [&](const Team& tm, bool predict) {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
@@ -201,7 +198,10 @@ class CrankNicolsonPC final : public Integrator {
       slots_[std::size_t(nt + tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, nt, tm.n);
-      if (disp.a == kBad || !sys.nl.valid_for_squared(disp) || sort_overdue) {
+      // Rebuilds mid-step (at r*) cannot reorder the bubbles; when they have
+      // kept the sort from happening, the step ends with a sorted rebuild
+      // (System::keeps_list).
+      if (disp.a == kBad || !sys.keeps_list(disp)) {
         if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
         return;
       }
@@ -214,7 +214,6 @@ class CrankNicolsonPC final : public Integrator {
       // Rebuild in place (no reordering), then continue from the force
       // evaluation at r*.
       sys.refresh_neighbours(false, true);
-      sort_overdue = sys.sort_overdue();
       stop = Stop::kDone;
       sys.prepare_forces(energy_at_end);
       team_run([&](const Team& tm) { phases(tm, false); }, busy);
@@ -295,7 +294,7 @@ class ExplicitEuler final : public Integrator {
       slots_[std::size_t(tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, 0, tm.n);
-      if (disp.a == kBad || !sys.nl.valid_for_squared(disp)) {
+      if (disp.a == kBad || !sys.keeps_list(disp)) {
         if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
         return;
       }

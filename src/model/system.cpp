@@ -106,9 +106,9 @@ bool System::refresh_neighbours(bool sort, bool force) {
   return true;
 }
 
-bool System::refresh_neighbours_known(bool sort, const Top2& disp2) {
-  if (nl.valid_for_squared(disp2) && !(sort && sort_overdue())) return false;
-  return refresh_neighbours(sort, true);
+bool System::refresh_neighbours_known(const Top2& disp2) {
+  if (keeps_list(disp2)) return false;
+  return refresh_neighbours(true, true);
 }
 
 PairSums System::compute_forces(bool energy) {

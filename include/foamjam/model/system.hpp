@@ -44,18 +44,19 @@ class System {
   // memory; bubbles move less than a skin between builds, so memory order
   // decays slowly).
   bool refresh_neighbours(bool sort, bool force = false);
-  // Same, when the caller already knows the two largest squared
-  // displacements since the last build; with `sort`, also rebuilds (sorted)
-  // a still valid list when the sort is overdue.
-  bool refresh_neighbours_known(bool sort, const Top2& disp2);
   // A sort was due but every build since was an in-place one (a rebuild
   // mid-step, which must not reorder): sort_every builds without a sort.
-  // Steps then end with a sorted rebuild (CrankNicolsonPC), else the
-  // memory order drifts from the cell order without bound as the foam
-  // flows, and with it each thread's index range from its strips (a
-  // two-thread step at N = 1e4 after 3e4 steps: 354 us unsorted against
-  // 250 us sorted).
+  // The step then ends with a sorted rebuild, else the memory order drifts
+  // from the cell order without bound as the foam flows, and with it each
+  // thread's index range from its strips (a two-thread step at N = 1e4
+  // after 3e4 steps: 354 us unsorted against 250 us sorted).
   bool sort_overdue() const { return nl.builds_since_sort() >= sort_every; }
+  // Whether a step may end with the current list, given the two largest
+  // squared displacements since its build: still valid, no sort overdue.
+  bool keeps_list(const Top2& disp2) const { return nl.valid_for_squared(disp2) && !sort_overdue(); }
+  // At the end of a step: unless keeps_list(disp2), rebuild (sorted when
+  // due, as refresh_neighbours(true, true)).
+  bool refresh_neighbours_known(const Top2& disp2);
   // Forces on every bubble at the current state with the scene's terms;
   // pair energy sums if asked.
   PairSums compute_forces(bool energy);
