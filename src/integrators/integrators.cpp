@@ -46,9 +46,11 @@ StabilityCheck viscous_check(const System& sys, const Scene& s, double dt, const
 // infinite displacement from its step's fused loop: the largest value is
 // exact, so the flag survives any reduction order.
 constexpr double kBad = std::numeric_limits<double>::infinity();
+// Written with comparisons only (|x| <= DBL_MAX is "x finite"), so that it
+// vectorises in the integrators' loops.
 inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, double Ly) {
   const double v2 = vx * vx + vy * vy;
-  return !(v2 <= vmax2) | !(y > 0 && y < Ly) | !std::isfinite(x);
+  return !(v2 <= vmax2) | !(y > 0) | !(y < Ly) | !(std::abs(x) <= std::numeric_limits<double>::max());
 }
 
 // The common end of a step: stop on a bad bubble, otherwise refresh the
@@ -88,6 +90,10 @@ struct LaneTop2 {
     b[l] = lo > b[l] ? lo : b[l];
     a[l] = v > a[l] ? v : a[l];
   }
+  void add_all(const double* v) {
+#pragma omp simd
+    for (int l = 0; l < kW; ++l) add(l, v[l]);
+  }
   Top2 merge() const {
     Top2 t;
     for (int l = 0; l < kW; ++l) { t.add(a[l]); t.add(b[l]); }
@@ -96,14 +102,20 @@ struct LaneTop2 {
 };
 
 // Runs body(i) -> squared displacement over the mobile range [m0, m1) in
-// lanes of 8 and returns the two largest values.
+// lanes of 8 and returns the two largest values. Each chunk of 8 is a SIMD
+// loop: a body touches only its own index i, so its iterations are
+// independent, which the compiler cannot prove through the arrays'
+// pointers (it left this loop scalar when only unrolled: the predictor and
+// corrector took 20 % of a step at N = 1e3).
 template <class F>
 inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body) {
   LaneTop2 lt;
   std::size_t i = m0;
   for (; i + LaneTop2::kW <= m1; i += LaneTop2::kW) {
-#pragma GCC unroll 8
-    for (int l = 0; l < LaneTop2::kW; ++l) lt.add(l, body(i + std::size_t(l)));
+    alignas(64) double d[LaneTop2::kW];
+#pragma omp simd
+    for (int l = 0; l < LaneTop2::kW; ++l) d[l] = body(i + std::size_t(l));
+    lt.add_all(d);
   }
   for (; i < m1; ++i) lt.add(0, body(i));
   return lt.merge();
