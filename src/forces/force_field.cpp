@@ -55,29 +55,6 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
   const std::size_t nm = p.n_mobile;
   const int ns = nl.strips();
   PairSums* part = rq.energy ? partial_.data() : nullptr;
-  const bool drive = rq.drive && p_.drive;
-  const double Fp = p_.F_p, H = p_.H;
-  double* fx = p.fx.data();
-  double* fy = p.fy.data();
-  const double* x = p.x.data();
-  // Every force starts from the drive (or zero), then receives its pair
-  // contributions: first from the even strips, then from the odd ones.
-  // The start values are set over index ranges (contiguous, vectorised):
-  // mobile bubbles [m0, m1) of this thread (NeighbourList::Owned) and its
-  // share of the fixed ones. With more than one thread a barrier then
-  // separates them from the pair phases, since an index range is not
-  // exactly the owned strips' bubbles between sorts.
-  auto init = [&](std::size_t m0, std::size_t m1, std::size_t f0, std::size_t f1) {
-    if (drive) {
-      for (std::size_t i = m0; i < m1; ++i) {
-        fx[i] = box.wrap_x(x[i]) < H ? Fp : 0.0;
-        fy[i] = 0.0;
-      }
-    } else {
-      for (std::size_t i = m0; i < m1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
-    }
-    for (std::size_t i = f0; i < f1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
-  };
   auto strip = [&](int s) { fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr); };
   // The order of the strips. Even strip 2u writes only strips 2u and
   // 2u+1, odd strip 2u+1 only 2u+1 and 2u+2 (mod the strip count). Every
@@ -106,17 +83,50 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
   };
   if (ns == 1) {
     if (tm.t != 0) return;
-    init(0, nm, nm, p.size());
+    start_range(p, box, rq.drive, 0, nm, nm, p.size());
     strip(0);
     return;
   }
   const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
-  const auto [f0, f1] = tm.range(p.size() - nm);
-  init(own.m0, own.m1, nm + f0, nm + f1);
-  tm.sync();
+  if (!rq.started) {
+    start_team(p, box, nl, rq.drive, tm);
+    tm.sync();
+  }
   pipeline(own.u0, own.u1);
   tm.sync();
   if (own.u1 > own.u0) strip(2 * own.u1 - 1);
+}
+
+// Every force starts from the drive (or zero), then receives its pair
+// contributions: first from the even strips, then from the odd ones. The
+// start values are set over index ranges (contiguous, vectorised): mobile
+// bubbles [m0, m1) of this thread (NeighbourList::Owned) and its share of
+// the fixed ones. With more than one thread a barrier then separates them
+// from the pair phases, since an index range is not exactly the owned
+// strips' bubbles between sorts.
+void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1,
+                             std::size_t f0, std::size_t f1) const {
+  double* fx = p.fx.data();
+  double* fy = p.fy.data();
+  const double* x = p.x.data();
+  if (drive && p_.drive) {
+    const double Fp = p_.F_p, H = p_.H;
+    for (std::size_t i = m0; i < m1; ++i) {
+      fx[i] = box.wrap_x(x[i]) < H ? Fp : 0.0;
+      fy[i] = 0.0;
+    }
+  } else {
+    for (std::size_t i = m0; i < m1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
+  }
+  for (std::size_t i = f0; i < f1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
+}
+
+void ForceField::start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const {
+  const std::size_t nm = p.n_mobile;
+  if (nl.strips() == 1) return;  // evaluate_team's one-strip path sets them all
+  const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
+  const auto [f0, f1] = tm.range(p.size() - nm);
+  start_range(p, box, drive, own.m0, own.m1, nm + f0, nm + f1);
 }
 
 double ForceField::drive_power(const Particles& p, const Box& box) const {

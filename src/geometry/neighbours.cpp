@@ -374,18 +374,20 @@ NeighbourList::Owned NeighbourList::owned(int t, int n) const {
   };
   const std::uint64_t total = W(units);
   const bool cuts = cut_.size() == std::size_t(n) + 1;
+  // The boundary is the unit edge nearest the target weight (units are
+  // coarse at small N: at N = 1e3 there are 12, the inlet's the heaviest,
+  // and always rounding up gave thread 0 62 % of the pairs).
   auto first = [&](int tt) {
     if (tt <= 0) return 0;
     if (tt >= n) return units;
-    const std::uint64_t lo =
-        cuts ? std::uint64_t(std::ceil(double(total) * cut_[std::size_t(tt)]))
-             : (total * std::uint64_t(tt) + std::uint64_t(n) - 1) / std::uint64_t(n);
+    const double lo = cuts ? double(total) * cut_[std::size_t(tt)] : double(total) * double(tt) / double(n);
     int a = 0, b = units;  // smallest u with W(u) >= lo
     while (a < b) {
       const int m = (a + b) / 2;
-      if (W(m) >= lo) b = m;
+      if (double(W(m)) >= lo) b = m;
       else a = m + 1;
     }
+    if (a > 0 && lo - double(W(a - 1)) < double(W(a)) - lo) --a;
     return a;
   };
   const int u0 = first(t), u1 = std::max(u0, first(t + 1));

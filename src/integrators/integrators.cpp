@@ -187,6 +187,9 @@ class CrankNicolsonPC final : public Integrator {
           const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
           return ddx * ddx + ddy * ddy;
         });
+        // The start values of the next evaluation's forces, before the
+        // barrier this phase needs anyway (so the evaluation has none).
+        sys.start_forces_team(tm);
         slots_[std::size_t(tm.t)].v = mine;
         tm.sync();
         // The list must cover r* too.
@@ -195,7 +198,7 @@ class CrankNicolsonPC final : public Integrator {
           return;
         }
       }
-      sys.compute_forces_team(tm, false);
+      sys.compute_forces_team(tm, false, true);
       tm.sync();
       // Corrector, with the state checks fused in.
       const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
@@ -207,6 +210,7 @@ class CrankNicolsonPC final : public Integrator {
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
         return bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
       });
+      sys.start_forces_team(tm);
       slots_[std::size_t(nt + tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, nt, tm.n);
@@ -217,14 +221,15 @@ class CrankNicolsonPC final : public Integrator {
         if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
         return;
       }
-      sys.compute_forces_team(tm, energy_at_end);
+      sys.compute_forces_team(tm, energy_at_end, true);
     };
     sys.prepare_forces(energy_at_end);
     BusySlot* busy = sys.nl.busy_slots(nt);
     team_run([&](const Team& tm) { phases(tm, true); }, busy);
     if (stop == Stop::kRebuildPredicted) {
       // Rebuild in place (no reordering), then continue from the force
-      // evaluation at r*.
+      // evaluation at r*; the forces keep the start values the predictor
+      // set (an in-place build moves no bubble).
       sys.refresh_neighbours(false, true);
       stop = Stop::kDone;
       sys.prepare_forces(energy_at_end);
@@ -303,6 +308,7 @@ class ExplicitEuler final : public Integrator {
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
         return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
       });
+      sys.start_forces_team(tm);
       slots_[std::size_t(tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, 0, tm.n);
@@ -310,7 +316,7 @@ class ExplicitEuler final : public Integrator {
         if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
         return;
       }
-      sys.compute_forces_team(tm, energy_at_end);
+      sys.compute_forces_team(tm, energy_at_end, true);
     }, busy);
     if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
     StepResult r;

@@ -117,15 +117,16 @@ PairSums System::compute_forces(bool energy) {
   return energy ? force_sums() : PairSums{};
 }
 
-void System::compute_forces_team(const Team& tm, bool energy) {
+void System::compute_forces_team(const Team& tm, bool energy, bool started) {
   if (drive_instantaneous) {
     if (tm.t == 0) {
       const long n = ff.driven_count(p, box);
       ff.params().F_p = n > 0 ? drive_total / double(n) : 0.0;
     }
     tm.sync();
+    started = false;
   }
-  ff.evaluate_team(p, box, nl, EvalRequest{ff.params().mask, true, energy}, tm);
+  ff.evaluate_team(p, box, nl, EvalRequest{ff.params().mask, true, energy, started}, tm);
 }
 
 PairSums System::compute_forces_masked(unsigned mask, bool drive, bool energy) {

@@ -30,6 +30,9 @@ struct EvalRequest {
   unsigned mask;          // which pair terms (normally params.mask)
   bool drive = true;      // add the drive on inlet bubbles
   bool energy = false;    // also fill PairSums
+  // evaluate_team only: the team has already run start_team (same drive)
+  // before its last tm.sync().
+  bool started = false;
 };
 
 class ForceField {
@@ -52,6 +55,12 @@ class ForceField {
   void prepare(const NeighbourList& nl, bool energy) const;
   void evaluate_team(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq,
                      const Team& tm) const;
+  // The first part of evaluate_team: this thread's share of the forces set
+  // to their start values (the drive on inlet bubbles, else 0). An
+  // integrator runs it after its update loop, before the barrier it has
+  // anyway, and passes EvalRequest::started: the evaluation then needs no
+  // barrier of its own.
+  void start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const;
   PairSums energy_total() const;
 
   // Sum over mobile bubbles of F_p v_x for driven ones: the drive's power.
@@ -60,6 +69,8 @@ class ForceField {
 
 
  private:
+  void start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1, std::size_t f0,
+                   std::size_t f1) const;
   ForceParams p_;
   mutable std::vector<PairSums> partial_;
 };
