@@ -3,6 +3,8 @@
 #include <doctest/doctest.h>
 #include <omp.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 
@@ -97,6 +99,37 @@ TEST_CASE("walls contain a bubble thrown at them") {
   }
   CHECK(ymin > 1.0);  // it bounced off the wall row (centres at y = 0, radius 1)
   CHECK(ymin < 2.0);  // and it did reach it
+}
+
+TEST_CASE("floor_exact is std::floor bit for bit (the periodic wrap depends on it)") {
+  // Uniform values, half-integers (nearbyint rounds them to even), the
+  // neighbours of integers, random bit patterns (NaN, inf, subnormals, huge
+  // values), and signed zeros.
+  std::uint64_t st = 0x9e3779b97f4a7c15ull;
+  auto next = [&] { st ^= st << 13; st ^= st >> 7; st ^= st << 17; return st; };
+  long mismatches = 0, checked = 0;
+  auto check = [&](double v) {
+    const double a = std::floor(v), b = floor_exact(v);
+    ++checked;
+    if (std::isnan(a) && std::isnan(b)) return;
+    if (std::memcmp(&a, &b, sizeof a) != 0) ++mismatches;
+  };
+  check(0.0); check(-0.0); check(0.5); check(-0.5); check(1.5); check(-1.5); check(2.5); check(-2.5);
+  for (int k = 0; k < 1000000; ++k) {
+    const double u = double(next() >> 11) * 0x1p-53;
+    const double n = double(std::int64_t(next() % 2001) - 1000);
+    check(2000 * u - 1000);
+    check(n + 0.5);
+    check(n - 0.5);
+    check(std::nextafter(n, 1e300));
+    check(std::nextafter(n, -1e300));
+    std::uint64_t bits = next();
+    double r;
+    std::memcpy(&r, &bits, sizeof r);
+    check(r);
+  }
+  CHECK(checked == 6000008);
+  CHECK(mismatches == 0);
 }
 
 TEST_CASE("periodic wrap: a free bubble crosses x = Lx and re-enters at 0") {

@@ -109,16 +109,19 @@ void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size
   double* fx = p.fx.data();
   double* fy = p.fy.data();
   const double* x = p.x.data();
-  if (drive && p_.drive) {
-    const double Fp = p_.F_p, H = p_.H;
-    for (std::size_t i = m0; i < m1; ++i) {
-      fx[i] = box.wrap_x(x[i]) < H ? Fp : 0.0;
-      fy[i] = 0.0;
-    }
-  } else {
-    for (std::size_t i = m0; i < m1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
+  const ForceStart st = start(box, drive);
+  for (std::size_t i = m0; i < m1; ++i) {
+    fx[i] = st.fx0(x[i]);
+    fy[i] = 0.0;
   }
   for (std::size_t i = f0; i < f1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
+}
+
+void ForceField::start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const {
+  if (nl.strips() == 1) return;  // evaluate_team's one-strip path sets them all
+  const std::size_t nm = p.n_mobile;
+  const auto [f0, f1] = tm.range(p.size() - nm);
+  for (std::size_t i = nm + f0; i < nm + f1; ++i) { p.fx[i] = 0.0; p.fy[i] = 0.0; }
 }
 
 void ForceField::start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const {

@@ -107,17 +107,22 @@ struct LaneTop2 {
 // independent, which the compiler cannot prove through the arrays'
 // pointers (it left this loop scalar when only unrolled: the predictor and
 // corrector took 20 % of a step at N = 1e3).
-template <class F>
-inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body) {
+// post(i) runs after body(i), in a SIMD loop of its own over the chunk
+// (the integrators set the next evaluation's force start values there:
+// in the body's loop that comparison kept GCC from vectorising it).
+template <class F, class G>
+inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body, G&& post) {
   LaneTop2 lt;
   std::size_t i = m0;
   for (; i + LaneTop2::kW <= m1; i += LaneTop2::kW) {
     alignas(64) double d[LaneTop2::kW];
 #pragma omp simd
     for (int l = 0; l < LaneTop2::kW; ++l) d[l] = body(i + std::size_t(l));
+#pragma omp simd
+    for (int l = 0; l < LaneTop2::kW; ++l) post(i + std::size_t(l));
     lt.add_all(d);
   }
-  for (; i < m1; ++i) lt.add(0, body(i));
+  for (; i < m1; ++i) { lt.add(0, body(i)); post(i); }
   return lt.merge();
 }
 
@@ -164,16 +169,22 @@ class CrankNicolsonPC final : public Integrator {
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
     Stop stop = Stop::kDone;
     Top2 disp_end;
+    const ForceStart st0 = sys.force_start();
     auto phases = [&](const Team& tm, bool predict) {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
-      const double* fx = p.fx.data(); const double* fy = p.fy.data();
+      double* fx = p.fx.data(); double* fy = p.fy.data();
       double* ax = ax_.data(); double* ay = ay_.data();
       const double* xr = sys.nl.ref_x();
       const double* yr = sys.nl.ref_y();
       // The mobile bubbles this thread owns (a contiguous index range,
       // close to those whose forces it sums).
       const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
+      // Each update loop also sets the start values of the next
+      // evaluation's forces, before the barrier it needs anyway (so the
+      // evaluation has none of its own; EvalRequest::started).
+      const ForceStart st = st0;
+      auto start = [&](std::size_t i) { fx[i] = st.fx0(x[i]); fy[i] = 0.0; };
       if (predict) {
         // Predictor, tracking the (squared) displacement since the last build.
         const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
@@ -186,10 +197,8 @@ class CrankNicolsonPC final : public Integrator {
           vy[i] = vsy;
           const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
           return ddx * ddx + ddy * ddy;
-        });
-        // The start values of the next evaluation's forces, before the
-        // barrier this phase needs anyway (so the evaluation has none).
-        sys.start_forces_team(tm);
+        }, start);
+        sys.start_fixed_team(tm);
         slots_[std::size_t(tm.t)].v = mine;
         tm.sync();
         // The list must cover r* too.
@@ -209,8 +218,8 @@ class CrankNicolsonPC final : public Integrator {
         vy[i] = vny;
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
         return bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
-      });
-      sys.start_forces_team(tm);
+      }, start);
+      sys.start_fixed_team(tm);
       slots_[std::size_t(nt + tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, nt, tm.n);
@@ -292,14 +301,17 @@ class ExplicitEuler final : public Integrator {
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
     Stop stop = Stop::kDone;
     Top2 disp_end;
+    const ForceStart st0 = sys.force_start();
     sys.prepare_forces(energy_at_end);
     BusySlot* busy = sys.nl.busy_slots(nt);
     team_run([&](const Team& tm) {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
-      const double* fx = p.fx.data(); const double* fy = p.fy.data();
+      double* fx = p.fx.data(); double* fy = p.fy.data();
       const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
       const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
+      const ForceStart st = st0;
+      auto start = [&](std::size_t i) { fx[i] = st.fx0(x[i]); fy[i] = 0.0; };  // (as the reference's)
       const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
         x[i] += dt * vx[i];
         y[i] += dt * vy[i];
@@ -307,8 +319,8 @@ class ExplicitEuler final : public Integrator {
         vy[i] += h * fy[i];
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
         return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
-      });
-      sys.start_forces_team(tm);
+      }, start);
+      sys.start_fixed_team(tm);
       slots_[std::size_t(tm.t)].v = mine;
       tm.sync();
       const Top2 disp = combine(slots_, 0, tm.n);

@@ -26,12 +26,22 @@ struct PairSums {
   }
 };
 
+// The value each mobile bubble's force starts from before its pair
+// contributions: the drive F_p in the inlet (wrapped x < H), else 0 (Fp is
+// 0 without the drive). Fixed bubbles start from 0.
+struct ForceStart {
+  double Fp = 0, H = 0;
+  Box box;
+  double fx0(double x) const { return box.wrap_x(x) < H ? Fp : 0.0; }
+};
+
 struct EvalRequest {
   unsigned mask;          // which pair terms (normally params.mask)
   bool drive = true;      // add the drive on inlet bubbles
   bool energy = false;    // also fill PairSums
-  // evaluate_team only: the team has already run start_team (same drive)
-  // before its last tm.sync().
+  // evaluate_team only: the team has already set its share of the start
+  // values (start_team, or an integrator's own loop with start(), and
+  // start_fixed_team) before its last tm.sync().
   bool started = false;
 };
 
@@ -61,6 +71,9 @@ class ForceField {
   // anyway, and passes EvalRequest::started: the evaluation then needs no
   // barrier of its own.
   void start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const;
+  ForceStart start(const Box& box, bool drive) const { return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.H, box}; }
+  // This thread's share of the fixed bubbles' start values (0).
+  void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
   PairSums energy_total() const;
 
   // Sum over mobile bubbles of F_p v_x for driven ones: the drive's power.

@@ -32,13 +32,22 @@
 
 namespace foamjam {
 
+// floor(v), bit for bit (checked against std::floor on 1e8 values:
+// uniform, half-integers, neighbours of integers and random bit patterns,
+// NaN and -0 included), written with nearbyint so that loops using it
+// vectorise: GCC 12 leaves a loop with std::floor scalar.
+inline double floor_exact(double v) {
+  const double r = std::nearbyint(v);
+  return r > v ? r - 1.0 : r;
+}
+
 struct Box {
   double Lx = 1, Ly = 1;
   double inv_Lx = 1;
   Box() = default;
   Box(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx) {}
   double wrap_dx(double dx) const { return dx - Lx * std::nearbyint(dx * inv_Lx); }
-  double wrap_x(double x) const { return x - Lx * std::floor(x * inv_Lx); }
+  double wrap_x(double x) const { return x - Lx * floor_exact(x * inv_Lx); }
 };
 
 class NeighbourList {

@@ -65,11 +65,13 @@ class System {
   // on every thread (forces complete after the next tm.sync() or the
   // region's end), force_sums() after it for the energy sums.
   void prepare_forces(bool energy) const { ff.prepare(nl, energy); }
-  // started: the team has run start_forces_team (at the current
-  // positions) before its last tm.sync(). Ignored with the instantaneous
-  // drive, whose F_p is counted at each evaluation.
+  // started: the team has set the start values of the forces at the
+  // current positions before its last tm.sync(): each thread those of its
+  // owned mobile bubbles (force_start()) and start_fixed_team. Ignored with
+  // the instantaneous drive, whose F_p is counted at each evaluation.
   void compute_forces_team(const Team& tm, bool energy, bool started = false);
-  void start_forces_team(const Team& tm) { ff.start_team(p, box, nl, true, tm); }
+  ForceStart force_start() const { return ff.start(box, true); }
+  void start_fixed_team(const Team& tm) { ff.start_fixed_team(p, nl, tm); }
   PairSums force_sums() const { return ff.energy_total(); }
   // Forces with a chosen term set and no drive (used by the minimiser).
   PairSums compute_forces_masked(unsigned mask, bool drive, bool energy);
