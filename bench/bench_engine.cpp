@@ -61,8 +61,8 @@ Timing time_steps(const Scene& s, const System& prepared, long steps, int thread
     sys.compute_forces(false);
     const long b0 = sys.nl.builds();
     const auto t0 = Clock::now();
-    for (long k = 0; k < steps; ++k)
-      if (integ->step(sys, false).bad) { std::fprintf(stderr, "unstable\n"); std::exit(3); }
+    long done = 0;  // the steps in as few parallel regions as the list allows (Integrator::advance)
+    if (integ->advance(sys, steps, done).bad) { std::fprintf(stderr, "unstable\n"); std::exit(3); }
     const double t = std::chrono::duration<double>(Clock::now() - t0).count();
     if (t < best.seconds) {
       best.seconds = t;

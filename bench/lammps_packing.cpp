@@ -54,8 +54,8 @@ int main(int argc, char** argv) {
       auto integ = make_integrator(s);
       run.compute_forces(false);
       const auto t0 = std::chrono::steady_clock::now();
-      for (long k = 0; k < steps; ++k)
-        if (integ->step(run, false).bad) { std::fprintf(stderr, "lammps_packing: unstable\n"); return 3; }
+      long done = 0;
+      if (integ->advance(run, steps, done).bad) { std::fprintf(stderr, "lammps_packing: unstable\n"); return 3; }
       best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     // Bubble-steps count the mobile bubbles (LAMMPS's atom-steps count all

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 
 #include "foamjam/analysis/analysis.hpp"
@@ -485,4 +486,46 @@ TEST_CASE("plug-profile fit recovers the parameters of a synthetic profile") {
   CHECK(f.A == doctest::Approx(A).epsilon(1e-5));
   CHECK(f.ell == doctest::Approx(ell).epsilon(1e-5));
   CHECK(f.r2 == doctest::Approx(1.0).epsilon(1e-9));
+}
+
+TEST_CASE("steps grouped through Integrator::advance write the same file as one step() call per step") {
+  // Cadences that do not divide one another, a transient that is not a
+  // multiple of any, and snapshot times between steps, so that the groups
+  // of quiet steps have many lengths; every dataset must be equal bit for
+  // bit.
+  Scene s = parse_scene_text(
+      R"({"seed": 3, "geometry": {"N": 200, "aspect": 3},
+          "forces": {"repulsion": {}, "attraction": {"alpha": 0.5}, "viscous": {}, "viscous_extended": {},
+                     "drive": {"F_d": 0.6}},
+          "run": {"transient": 3.03, "measure": 10}, "output": {"observables_every": 7, "frames_every": 400},
+          "analysis": {"velocity_profile": {"every": 13}, "centreline": {"every": 11}, "flux": {"every": 10},
+                       "spectrum": {}, "contact_changes": {"every": 3}, "jam": {"every": 17, "stop": false},
+                       "autocorrelation": {"every": 9, "max_lag": 2}, "contact_network": {"times": [4.005, 8.3]}}})",
+      "grouped");
+  const std::string a = tmp_h5("grouped"), b = tmp_h5("ungrouped");
+  RunOptions o;
+  o.overwrite = true;
+  o.output = a;
+  const RunSummary ra = run_scene(s, o);
+  o.output = b;
+  o.group_steps = false;
+  const RunSummary rb = run_scene(s, o);
+  CHECK(ra.steps == rb.steps);
+  CHECK(ra.rebuilds == rb.rebuilds);
+  long compared = 0;
+  auto same = [&](const std::string& ds) {
+    INFO(ds);
+    const auto x = h5_read_doubles(a, ds), y = h5_read_doubles(b, ds);
+    REQUIRE(x.size() == y.size());
+    CHECK(std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0);
+    ++compared;
+  };
+  for (const char* g : {"position", "velocity", "force"})
+    for (const char* f : {"value", "step"}) same(std::string("/particles/bubbles/") + g + "/" + f);
+  for (const std::string& obs : h5_list(a, "/observables")) same("/observables/" + obs + "/value");
+  for (const std::string& an : h5_list(a, "/analysis"))
+    for (const std::string& ds : h5_list(a, "/analysis/" + an)) same("/analysis/" + an + "/" + ds);
+  CHECK(compared > 30);
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
 }

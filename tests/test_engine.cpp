@@ -246,3 +246,36 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   CHECK(fjt::state_hash(b) == h1);
   omp_set_num_threads(saved);
 }
+
+TEST_CASE("Integrator::advance gives the bits of one step() call per step, for every integrator and grouping") {
+  // 400 steps of a flowing channel (several list builds, in place and
+  // sorted) one step() at a time, then as one group, then in groups of
+  // uneven lengths, at the suite's thread count and at 2 threads.
+  for (const char* integ : {"crank_nicolson_pc", "euler", "implicit_euler"}) {
+    INFO(integ);
+    const Scene s = parse_scene_text(std::string(R"({"seed": 8, "geometry": {"N": 400, "aspect": 3},
+        "forces": {"repulsion": {}, "attraction": {"alpha": 1}, "viscous": {}, "viscous_extended": {},
+                   "drive": {"F_d": 0.8}}, "neighbours": {"sort_every": 2},
+        "dynamics": {"integrator": ")") + integ + R"(", "dt": 0.005}})",
+                                     "advance");
+    const int saved = omp_get_max_threads();
+    auto hash_grouped = [&](int threads, const std::vector<long>& groups) {
+      omp_set_num_threads(threads);
+      Prepared pr = prepare_scene(s);
+      long builds0 = pr.sys.nl.builds();
+      for (long g : groups) {
+        long done = -1;
+        REQUIRE_FALSE(pr.integrator->advance(pr.sys, g, done).bad);
+        CHECK(done == g);
+      }
+      omp_set_num_threads(saved);
+      CHECK(pr.sys.nl.builds() - builds0 >= 3);
+      return fjt::state_hash(pr.sys);
+    };
+    std::vector<long> ones(400, 1);
+    const std::uint64_t ref = hash_grouped(saved, ones);
+    CHECK(hash_grouped(saved, {400}) == ref);
+    CHECK(hash_grouped(saved, {1, 2, 3, 57, 100, 237}) == ref);
+    CHECK(hash_grouped(2, {133, 0, 267}) == ref);
+  }
+}

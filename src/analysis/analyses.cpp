@@ -28,6 +28,9 @@ std::string list(const std::vector<double>& v) {
   return s.str();
 }
 
+// The first multiple of every at or after step (steps are >= 0).
+inline long next_multiple(long step, long every) { return (step + every - 1) / every * every; }
+
 struct Channel {
   AnalysisContext c;
   double xprime(const Box& box, double x) const { return (box.wrap_x(x) - c.H) / (c.Lx - c.H); }
@@ -38,6 +41,7 @@ class VelocityProfile final : public Analysis {
   VelocityProfile(const VelocityProfileSpec& s, const AnalysisContext& c)
       : s_(s), ch_{c}, sum_(std::size_t(s.bins), 0.0), count_(std::size_t(s.bins), 0.0) {}
   std::string name() const override { return "velocity_profile"; }
+  long next_sample(long step) const override { return next_multiple(step, s_.every); }
   void sample(long step, double, const System& sys, const Energies*) override {
     if (step % s_.every) return;
     const auto& p = sys.p;
@@ -116,6 +120,7 @@ class PerSection : public Analysis {
   virtual std::string extra_parameters() const { return ""; }
 
  public:
+  long next_sample(long step) const override { return next_multiple(step, every_); }
   void sample(long step, double t, const System& sys, const Energies*) override {
     if (step % every_) return;
     time_.push_back(t);
@@ -206,6 +211,8 @@ class EnergySpectrum final : public Analysis {
  public:
   EnergySpectrum(const SpectrumSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
   std::string name() const override { return "spectrum"; }
+  // Samples only where the run sampled energies.
+  long next_sample(long step) const override { return next_multiple(step, c_.observables_every); }
   void sample(long, double, const System&, const Energies* e) override {
     if (!e) return;
     if (s_.of == "elastic_energy") x_.push_back(e->pair.elastic);
@@ -240,6 +247,7 @@ class ContactChanges final : public Analysis {
  public:
   ContactChanges(const ContactChangesSpec& s, const AnalysisContext&) : s_(s) {}
   std::string name() const override { return "contact_changes"; }
+  long next_sample(long step) const override { return next_multiple(step, s_.every); }
   void sample(long step, double t, const System& sys, const Energies*) override {
     if (step % s_.every) return;
     cur_.clear();
@@ -309,6 +317,7 @@ class Jam final : public Analysis {
  public:
   Jam(const JamSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
   std::string name() const override { return "jam"; }
+  long next_sample(long step) const override { return next_multiple(step, s_.every); }
   void sample(long step, double t, const System& sys, const Energies*) override {
     if (step % s_.every || v_.jammed) return;
     double sum = 0, flux = 0;
@@ -370,6 +379,7 @@ class VelocityAutocorrelation final : public Analysis {
  public:
   VelocityAutocorrelation(const AutocorrelationSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
   std::string name() const override { return "autocorrelation"; }
+  long next_sample(long step) const override { return next_multiple(step, s_.every); }
   void sample(long step, double, const System& sys, const Energies*) override {
     if (step % s_.every) return;
     const auto& p = sys.p;
@@ -445,6 +455,11 @@ class ContactNetwork final : public Analysis {
     if (s_.times.empty()) s_.times.push_back(c_.t_end);
   }
   std::string name() const override { return "contact_network"; }
+  // Two steps early, so that rounding in t = step dt cannot skip one.
+  long next_sample(long step) const override {
+    if (next_ >= s_.times.size()) return std::numeric_limits<long>::max();
+    return std::max(step, long(std::floor((s_.times[next_] - 1e-9) / c_.dt)) - 2);
+  }
   void sample(long, double t, const System& sys, const Energies*) override {
     while (next_ < s_.times.size() && t + 1e-9 >= s_.times[next_]) {
       snap(t, sys);

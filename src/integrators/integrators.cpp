@@ -152,13 +152,24 @@ class CrankNicolsonPC final : public Integrator {
     return out;
   }
 
-  // One parallel region per step (Team): predictor, barrier, force
-  // evaluation at r*, corrector, barrier, force evaluation at r'. The region
-  // is left early only when the list must be rebuilt (or a bubble is bad);
-  // the rebuild runs outside, then the step continues. Each bubble's update
-  // is the same formula whichever thread runs it, so the bits do not depend
-  // on the team.
   StepResult step(System& sys, bool energy_at_end) override {
+    long done = 0;
+    return run_steps(sys, 1, energy_at_end, done);
+  }
+  StepResult advance(System& sys, long k, long& done) override { return run_steps(sys, k, false, done); }
+
+ private:
+  // k steps in as few parallel regions (Team) as the list allows: in each
+  // step predictor, barrier, force evaluation at r*, corrector, barrier,
+  // force evaluation at r', and a barrier before the next step. A region is
+  // left only when the list must be rebuilt (or a bubble is bad); the
+  // rebuild runs outside, then the steps continue. One region for many
+  // steps saves a fork and a join per step (measured 3-5 us on this VM
+  // when its cores are far apart). Each bubble's update is the same formula
+  // whichever thread runs it, so the bits depend neither on the team nor on
+  // how the steps are grouped. Energy sums (energy_at_end) come from the
+  // last step's final evaluation.
+  StepResult run_steps(System& sys, long k, bool energy_at_end, long& done) {
     auto& p = sys.p;
     const std::size_t nm = p.n_mobile;
     ax_.resize(nm);
@@ -167,10 +178,12 @@ class CrankNicolsonPC final : public Integrator {
     slots_.resize(2 * std::size_t(nt));
     const double dt = dt_, h = dt / sys.mass, hh = 0.5 * h, hdt = 0.5 * dt;
     const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
-    Stop stop = Stop::kDone;
     Top2 disp_end;
     const ForceStart st0 = sys.force_start();
-    auto phases = [&](const Team& tm, bool predict) {
+    // One step on this thread, from its predictor (or, with !predict, from
+    // the force evaluation at r* after a rebuild in place). Every thread
+    // returns the same Stop: it is decided from the team's combined slots.
+    auto phases = [&](const Team& tm, bool predict, bool energy) -> Stop {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
       double* fx = p.fx.data(); double* fy = p.fy.data();
@@ -202,10 +215,7 @@ class CrankNicolsonPC final : public Integrator {
         slots_[std::size_t(tm.t)].v = mine;
         tm.sync();
         // The list must cover r* too.
-        if (!sys.nl.valid_for_squared(combine(slots_, 0, tm.n))) {
-          if (tm.t == 0) stop = Stop::kRebuildPredicted;
-          return;
-        }
+        if (!sys.nl.valid_for_squared(combine(slots_, 0, tm.n))) return Stop::kRebuildPredicted;
       }
       sys.compute_forces_team(tm, false, true);
       tm.sync();
@@ -227,30 +237,50 @@ class CrankNicolsonPC final : public Integrator {
       // kept the sort from happening, the step ends with a sorted rebuild
       // (System::keeps_list).
       if (disp.a == kBad || !sys.keeps_list(disp)) {
-        if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
-        return;
+        if (tm.t == 0) disp_end = disp;
+        return Stop::kEndStep;
       }
-      sys.compute_forces_team(tm, energy_at_end, true);
+      sys.compute_forces_team(tm, energy, true);
+      return Stop::kDone;
     };
-    sys.prepare_forces(energy_at_end);
     BusySlot* busy = sys.nl.busy_slots(nt);
-    team_run([&](const Team& tm) { phases(tm, true); }, busy);
-    if (stop == Stop::kRebuildPredicted) {
-      // Rebuild in place (no reordering), then continue from the force
-      // evaluation at r*; the forces keep the start values the predictor
-      // set (an in-place build moves no bubble).
-      sys.refresh_neighbours(false, true);
-      stop = Stop::kDone;
+    done = 0;
+    bool predict = true;  // false: resume the step at r* after a rebuild in place
+    while (done < k) {
+      Stop stop = Stop::kDone;
+      long made = done;
       sys.prepare_forces(energy_at_end);
-      team_run([&](const Team& tm) { phases(tm, false); }, busy);
+      team_run([&](const Team& tm) {
+        long d = done;  // steps completed; every thread counts the same
+        bool pr = predict;
+        for (;;) {
+          const Stop s = phases(tm, pr, energy_at_end && d + 1 == k);
+          if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
+          pr = true;
+          if (++d == k) break;
+          tm.sync();  // the next predictor reads forces that other threads' strips summed
+        }
+        if (tm.t == 0) made = d;
+      }, busy);
+      done = made;
+      predict = true;
+      if (stop == Stop::kRebuildPredicted) {
+        // Rebuild in place (no reordering), then continue from the force
+        // evaluation at r*; the forces keep the start values the predictor
+        // set (an in-place build moves no bubble).
+        sys.refresh_neighbours(false, true);
+        predict = false;
+      } else if (stop == Stop::kEndStep) {
+        StepResult r = end_step(sys, disp_end, energy_at_end && done + 1 == k);
+        if (r.bad) return r;
+        if (++done == k) return r;
+      }
     }
-    if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
     StepResult r;
     if (energy_at_end) r.pair = sys.force_sums();
     return r;
   }
 
- private:
   double dt_, v_max_;
   std::vector<double> ax_, ay_;
   std::vector<Top2Slot> slots_;

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <cstdio>
@@ -207,10 +208,30 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   const long fe = s.output.frames_every, oe = s.output.observables_every, ce = s.output.checkpoint_every;
   const auto ts = Clock::now();
   auto last_report = ts;
+  // The first step at or after `step` that writes, samples or checks
+  // something (the loop body below): the steps before it are quiet.
+  auto next_event = [&](long step) {
+    auto mult = [&](long every) { return (step + every - 1) / every * every; };
+    long e = std::min({mult(oe), total, mult(256)});
+    if (fe > 0) e = std::min(e, mult(fe));
+    if (ce > 0) e = std::min(e, mult(ce));
+    const long from = std::max(step, first_measured);
+    for (const auto& a : analyses) e = std::min(e, a->next_sample(from));
+    return std::max(e, step);
+  };
   for (long step = step0 + 1; step <= total; ++step) {
+    StepResult r;
+    if (opt.group_steps) {
+      const long quiet = next_event(step) - step;
+      if (quiet > 0) {
+        long done = 0;
+        r = integ.advance(sys, quiet, done);
+        step += done;
+      }
+    }
     const bool sample = step % oe == 0;
     const bool frame = (fe > 0 && step % fe == 0) || step == total;
-    StepResult r = integ.step(sys, sample);
+    if (!r.bad) r = integ.step(sys, sample);
     last_step = step;
     if (r.bad) {
       std::string what;

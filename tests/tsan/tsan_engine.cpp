@@ -38,6 +38,11 @@ std::uint64_t run(const std::string& integrator, double mass, int threads) {
   auto integ = make_integrator(s);
   for (int k = 0; k < 150; ++k)
     if (integ->step(sys, k % 10 == 0).bad) { std::fprintf(stderr, "tsan_engine: unstable run\n"); return 0; }
+  // Then steps grouped in one parallel region each (Integrator::advance).
+  for (int k = 0; k < 4; ++k) {
+    long done = 0;
+    if (integ->advance(sys, 37, done).bad) { std::fprintf(stderr, "tsan_engine: unstable run\n"); return 0; }
+  }
   return fjt::state_hash(sys);
 }
 

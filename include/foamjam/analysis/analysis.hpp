@@ -89,6 +89,10 @@ class Analysis {
   // Called at every step of the measured window; `e` is non-null at steps
   // where the run sampled energies.
   virtual void sample(long step, double t, const System& sys, const Energies* e) = 0;
+  // The first step >= step at which sample() may record anything: the run
+  // steps up to it without calling sample() (Integrator::advance). The
+  // default, step, means every step.
+  virtual long next_sample(long step) const { return step; }
   virtual void write(H5mdWriter& w) const = 0;
   // True once the analysis asks the run to end (jam detection).
   virtual bool stop_requested() const { return false; }

@@ -33,6 +33,16 @@ class Integrator {
   virtual std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const = 0;
   // Precondition: sys.p.fx, fy hold the forces at the current state.
   virtual StepResult step(System& sys, bool energy_at_end) = 0;
+  // Up to k steps without energy sums, the same bits as k calls of
+  // step(sys, false); done = the steps completed. A bad step ends it early
+  // (the result says why; the state is where that step stopped). An
+  // integrator may run many steps in one parallel region here.
+  virtual StepResult advance(System& sys, long k, long& done) {
+    StepResult r;
+    for (done = 0; done < k; ++done)
+      if ((r = step(sys, false)).bad) return r;
+    return r;
+  }
 };
 
 std::unique_ptr<Integrator> make_integrator(const Scene& s);

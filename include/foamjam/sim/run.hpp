@@ -21,6 +21,10 @@ struct RunOptions {
   bool progress = false;          // progress line on stderr
   bool resume = false;            // continue from output + ".ckpt" if there is one (docs/faults.md)
   std::function<void(const std::string&)> log;  // one-line messages (may be empty)
+  // Steps that write, sample and check nothing run together through
+  // Integrator::advance (the same bits); false: one step() call per step
+  // (tests compare the two).
+  bool group_steps = true;
 };
 
 struct RunSummary {
