@@ -18,7 +18,10 @@
 #            wall-wall pairs excluded; 1 and 2 MPI ranks (Debian's lammps has
 #            no OPENMP package, so MPI is its way to use two cores).
 # Both step the prepared packing for the same number of steps with the same
-# dt = 0.01 and skin 0.5, with no output; each time is the best of 3 runs.
+# dt = 0.01 and skin 0.5, with no output; each time is the best of 5 runs,
+# the two codes' runs alternating (foamjam, LAMMPS, foamjam, ...) so that a
+# slow spell of this shared machine falls on both, and both bound to cores
+# the same way (thread or rank k on core k).
 # What differs from the bubble
 # model: gran/hooke's stiffness is one constant (the bubble model's k_r =
 # F0/(R_i + R_j) varies per pair), its damping acts on the normal relative
@@ -45,7 +48,18 @@ printf "%8s %7s %6s %3s %14s %14s %10s %12s\n" N atoms steps thr "foamjam a-s/s"
 for N in "${sizes[@]}"; do
   steps=$(( N >= 100000 ? 200 : 2000 ))
   data="$work/packing_$N.data"
-  build/bench/lammps_packing "$N" "$steps" "$data" >"$work/fj_$N.txt"
+  # foamjam's side runs as a coprocess: it prepares the packing, writes the
+  # data file and its numbers, then times one run per thread count it reads.
+  # Bound to cores as mpirun binds LAMMPS's ranks by default (rank k to
+  # core k: `mpirun --report-bindings`): on this VM one vCPU can run 30 %
+  # slower than the other for minutes, and an unbound thread landed on it.
+  coproc FJ { OMP_PROC_BIND=true OMP_PLACES=cores build/bench/lammps_packing "$N" "$steps" "$data"; }
+  : >"$work/fj_$N.txt"
+  while read -r k v <&"${FJ[0]}"; do
+    [[ $k == ready ]] && break
+    echo "$k $v" >>"$work/fj_$N.txt"
+  done
+  [[ ${k:-} == ready ]] || { echo "lammps_packing failed" >&2; exit 3; }
   get() { awk -v k="$1" '$1 == k {print $2}' "$work/fj_$N.txt"; }
   atoms=$(get atoms); H=$(get H); Fp=$(get F_p); m=$(get mass); dt=$(get dt); skin=$(get skin)
   # gran/hooke: F_n = Kn delta - m_eff gamma_n v_n; Kn = F0/(2 <R>) = 0.5, m_eff = m/2.
@@ -70,15 +84,18 @@ timestep $dt
 thermo $steps
 run $steps
 EOF
+  min() { awk -v a="$1" -v b="$2" 'BEGIN { print (a == "" || b + 0 < a + 0) ? b : a }'; }
   for thr in 1 2; do
-    fj=$(get "foamjam_seconds_${thr}t")
-    # Best of 3, as foamjam's time (lammps_packing).
+    fj=""
     lt=""
-    for rep in 1 2 3; do
+    for rep in 1 2 3 4 5; do
+      echo "$thr" >&"${FJ[1]}"
+      read -r key t <&"${FJ[0]}" && [[ $key == seconds ]] || { echo "lammps_packing failed" >&2; exit 3; }
+      fj=$(min "$fj" "$t")
       (cd "$work" && mpirun --allow-run-as-root --oversubscribe -np "$thr" lmp -in "in_$N.lmp" -log "log_${N}_$thr.lammps" -screen none) \
         || { echo "lammps failed; see its log:" >&2; tail -20 "$work/log_${N}_$thr.lammps" >&2; exit 3; }
       t=$(awk '/^Loop time of/ {print $4}' "$work/log_${N}_$thr.lammps")
-      lt=$(awk -v a="$lt" -v b="$t" 'BEGIN { print (a == "" || b + 0 < a + 0) ? b : a }')
+      lt=$(min "$lt" "$t")
     done
     # foamjam's rate counts every bubble (mobile and wall) like LAMMPS's atoms.
     line=$(awk -v a="$atoms" -v s="$steps" -v f="$fj" -v l="$lt" 'BEGIN {
@@ -87,6 +104,8 @@ EOF
     IFS=, read -r f l rf rl r1 r2 <<<"$line"
     printf "%8s %7s %6s %3s %14.4g %14.4g %10.3g %12.3g\n" "$N" "$atoms" "$steps" "$thr" "$rf" "$rl" "$r1" "$r2"
   done
+  exec {FJ[1]}>&-  # end of input: lammps_packing exits
+  wait "$FJ_PID" || { echo "lammps_packing failed" >&2; exit 3; }
 done
 mv "$csv" bench/results/lammps.csv
 echo "wrote bench/results/lammps.csv"

@@ -4,8 +4,11 @@
 // F_d = 0.5, m = 0.1, dt = 0.01) with N mobile bubbles, writes the prepared
 // packing as a LAMMPS data file (atom_style sphere, 2d: type 1 mobile,
 // type 2 wall; density chosen so every mass is m) plus the drive and box
-// numbers the LAMMPS input needs, then times foamjam stepping the same
-// packing for `steps` steps at 1 and 2 threads (best of 3, no output).
+// numbers the LAMMPS input needs and "ready", then times foamjam stepping
+// the same packing for `steps` steps (no output) once per line read from
+// stdin, that line giving the thread count, printing "seconds S" after
+// each, until stdin ends. The script alternates these runs with LAMMPS's,
+// so that both codes see the same spells of a noisy machine.
 //
 // Usage: lammps_packing N STEPS DATAFILE   (prints "key value" lines)
 #include <omp.h>
@@ -46,21 +49,20 @@ int main(int argc, char** argv) {
   std::fclose(f);
   std::printf("atoms %zu\nmobile %zu\nLx %.17g\nLy %.17g\nH %.17g\nF_p %.17g\nmass %g\ndt %g\nskin %g\n", sys.p.size(),
               sys.p.n_mobile, sys.box.Lx, sys.box.Ly, s.drive.H, sys.ff.params().F_p, m, s.dynamics.dt, s.neighbours.skin);
-  for (int threads : {1, 2}) {
+  std::printf("ready\n");
+  std::fflush(stdout);
+  int threads = 0;
+  while (std::scanf("%d", &threads) == 1) {
+    if (threads < 1) { std::fprintf(stderr, "lammps_packing: a thread count >= 1 expected\n"); return 2; }
     omp_set_num_threads(threads);
-    double best = 1e300;
-    for (int r = 0; r < 3; ++r) {
-      System run = pr.sys;
-      auto integ = make_integrator(s);
-      run.compute_forces(false);
-      const auto t0 = std::chrono::steady_clock::now();
-      long done = 0;
-      if (integ->advance(run, steps, done).bad) { std::fprintf(stderr, "lammps_packing: unstable\n"); return 3; }
-      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    }
-    // Bubble-steps count the mobile bubbles (LAMMPS's atom-steps count all
-    // atoms; the script reports both).
-    std::printf("foamjam_seconds_%dt %.6g\n", threads, best);
+    System run = pr.sys;
+    auto integ = make_integrator(s);
+    run.compute_forces(false);
+    const auto t0 = std::chrono::steady_clock::now();
+    long done = 0;
+    if (integ->advance(run, steps, done).bad) { std::fprintf(stderr, "lammps_packing: unstable\n"); return 3; }
+    std::printf("seconds %.6g\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::fflush(stdout);
   }
   return 0;
 }
