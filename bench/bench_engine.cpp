@@ -79,24 +79,41 @@ Timing time_steps(const Scene& s, const System& prepared, long steps, int thread
 // host places the two vCPUs (measured 50-230 ns on this project's machine)
 // and it sets what two threads can gain on small scenes: every barrier and
 // every bubble at a thread boundary costs a few transfers per step.
+// The two threads are an OpenMP team, so that OMP_PROC_BIND puts them on
+// two cores (a std::thread would inherit the main thread's one-core
+// binding, and two spinning threads on one core hang); each yields after a
+// while, in case they share a core anyway.
 double line_transfer_ns() {
   alignas(64) static std::atomic<int> flag{0};
   flag.store(0);
   const int iters = 100000;
-  std::thread other([] {
-    for (int k = 0; k < iters; ++k) {
-      while (flag.load(std::memory_order_acquire) != 2 * k + 1) {}
-      flag.store(2 * k + 2, std::memory_order_release);
+  auto wait_for = [](int v) {
+    for (int spins = 0; flag.load(std::memory_order_acquire) != v; ++spins)
+      if (spins > 100000) std::this_thread::yield();
+  };
+  double dt = 0;
+  int team = 0;
+#pragma omp parallel num_threads(2)
+  {
+#pragma omp single
+    team = omp_get_num_threads();
+    if (team == 2) {
+      if (omp_get_thread_num() == 1) {
+        for (int k = 0; k < iters; ++k) {
+          wait_for(2 * k + 1);
+          flag.store(2 * k + 2, std::memory_order_release);
+        }
+      } else {
+        const auto t0 = Clock::now();
+        for (int k = 0; k < iters; ++k) {
+          flag.store(2 * k + 1, std::memory_order_release);
+          wait_for(2 * k + 2);
+        }
+        dt = std::chrono::duration<double>(Clock::now() - t0).count();
+      }
     }
-  });
-  const auto t0 = Clock::now();
-  for (int k = 0; k < iters; ++k) {
-    flag.store(2 * k + 1, std::memory_order_release);
-    while (flag.load(std::memory_order_acquire) != 2 * k + 2) {}
   }
-  const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
-  other.join();
-  return dt / iters / 2 * 1e9;
+  return team == 2 ? dt / iters / 2 * 1e9 : 0.0;
 }
 
 long rss_kib() {

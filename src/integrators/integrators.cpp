@@ -108,8 +108,7 @@ struct LaneTop2 {
 // pointers (it left this loop scalar when only unrolled: the predictor and
 // corrector took 20 % of a step at N = 1e3).
 // post(i) runs after body(i), in a SIMD loop of its own over the chunk
-// (the integrators set the next evaluation's force start values there:
-// in the body's loop that comparison kept GCC from vectorising it).
+// (the integrators set the next evaluation's force start values there).
 template <class F, class G>
 inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body, G&& post) {
   LaneTop2 lt;

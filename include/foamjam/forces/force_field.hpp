@@ -65,12 +65,11 @@ class ForceField {
   void prepare(const NeighbourList& nl, bool energy) const;
   void evaluate_team(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq,
                      const Team& tm) const;
-  // The first part of evaluate_team: this thread's share of the forces set
-  // to their start values (the drive on inlet bubbles, else 0). An
-  // integrator runs it after its update loop, before the barrier it has
-  // anyway, and passes EvalRequest::started: the evaluation then needs no
-  // barrier of its own.
-  void start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const;
+  // The start values of the forces (the drive on inlet bubbles, else 0).
+  // evaluate_team sets them itself, then meets the team at a barrier,
+  // unless EvalRequest::started says the team has: the integrators set
+  // their mobile bubbles' with start() in their update loops and call
+  // start_fixed_team, before the barrier those loops end with anyway.
   ForceStart start(const Box& box, bool drive) const { return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.H, box}; }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
@@ -84,6 +83,7 @@ class ForceField {
  private:
   void start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1, std::size_t f0,
                    std::size_t f1) const;
+  void start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const;
   ForceParams p_;
   mutable std::vector<PairSums> partial_;
 };
