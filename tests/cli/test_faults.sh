@@ -73,8 +73,11 @@ out=$("$FJ" run "$T/scenes/small.json" -o /proc/foamjam_cannot_write.h5 2>&1); r
 out=$( (trap '' XFSZ; ulimit -f 300; "$FJ" run "$T/scenes/small.json" -o full.h5 -q) 2>&1 ); rc=$?
 [ $rc -eq 3 ] && grep -q 'disk is full' <<<"$out" && [ ! -e full.h5 ] && ok "disk full: exit 3, says so, no file under the output's name ($out)" \
   || bad "disk full: exit $rc: $out; $(ls full.h5* 2>&1)"
-# An output another run is writing.
-sed 's/"measure": 20/"measure": 400/' "$T/scenes/small.json" > long.json
+# An output another run is writing: a run long enough (1e7 steps, minutes)
+# to be still writing when the second starts; it is killed right after.
+# (With 4e4 steps the first run could finish first on a fast engine, and
+# the second then rightly succeeded.)
+sed 's/"measure": 20/"measure": 100000/' "$T/scenes/small.json" > long.json
 "$FJ" run long.json -o busy.h5 -q & pid=$!
 wait_for busy.h5.part
 out=$("$FJ" run "$T/scenes/small.json" -o busy.h5 --force -q 2>&1); rc=$?
