@@ -28,9 +28,6 @@ std::string list(const std::vector<double>& v) {
   return s.str();
 }
 
-// The first multiple of every at or after step (steps are >= 0).
-inline long next_multiple(long step, long every) { return (step + every - 1) / every * every; }
-
 struct Channel {
   AnalysisContext c;
   double xprime(const Box& box, double x) const { return (box.wrap_x(x) - c.H) / (c.Lx - c.H); }

@@ -83,7 +83,8 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
   };
   if (ns == 1) {
     if (tm.t != 0) return;
-    start_range(p, box, rq.drive, 0, nm, nm, p.size());
+    start_range(p, box, rq.drive, 0, nm);
+    for (std::size_t i = nm; i < p.size(); ++i) { p.fx[i] = 0.0; p.fy[i] = 0.0; }
     strip(0);
     return;
   }
@@ -101,11 +102,10 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
 // contributions: first from the even strips, then from the odd ones. The
 // start values are set over index ranges (contiguous, vectorised): mobile
 // bubbles [m0, m1) of this thread (NeighbourList::Owned) and its share of
-// the fixed ones. With more than one thread a barrier then separates them
-// from the pair phases, since an index range is not exactly the owned
-// strips' bubbles between sorts.
-void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1,
-                             std::size_t f0, std::size_t f1) const {
+// the fixed ones (start_fixed_team). With more than one thread a barrier
+// then separates them from the pair phases, since an index range is not
+// exactly the owned strips' bubbles between sorts.
+void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1) const {
   double* fx = p.fx.data();
   double* fy = p.fy.data();
   const double* x = p.x.data();
@@ -114,7 +114,6 @@ void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size
     fx[i] = st.fx0(x[i]);
     fy[i] = 0.0;
   }
-  for (std::size_t i = f0; i < f1; ++i) { fx[i] = 0.0; fy[i] = 0.0; }
 }
 
 void ForceField::start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const {
@@ -125,11 +124,10 @@ void ForceField::start_fixed_team(Particles& p, const NeighbourList& nl, const T
 }
 
 void ForceField::start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const {
-  const std::size_t nm = p.n_mobile;
   if (nl.strips() == 1) return;  // evaluate_team's one-strip path sets them all
   const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
-  const auto [f0, f1] = tm.range(p.size() - nm);
-  start_range(p, box, drive, own.m0, own.m1, nm + f0, nm + f1);
+  start_range(p, box, drive, own.m0, own.m1);
+  start_fixed_team(p, nl, tm);
 }
 
 double ForceField::drive_power(const Particles& p, const Box& box) const {

@@ -64,6 +64,16 @@ StepResult end_step(System& sys, const Top2& disp2, bool energy) {
   return r;
 }
 
+// An update loop's post(i) (lane_top2): the start value of bubble i's force
+// for the next evaluation (ForceStart). Built per thread by value inside the
+// team's phase, so the loop vectorises.
+struct StartForce {
+  ForceStart st;
+  double *fx, *fy;
+  const double* x;
+  void operator()(std::size_t i) const { fx[i] = st.fx0(x[i]); fy[i] = 0.0; }
+};
+
 // Per-thread partial results of a team step, one cache line each (two
 // threads writing neighbouring slots would share a line).
 struct alignas(64) Top2Slot { Top2 v; };
@@ -195,8 +205,7 @@ class CrankNicolsonPC final : public Integrator {
       // Each update loop also sets the start values of the next
       // evaluation's forces, before the barrier it needs anyway (so the
       // evaluation has none of its own; EvalRequest::started).
-      const ForceStart st = st0;
-      auto start = [&](std::size_t i) { fx[i] = st.fx0(x[i]); fy[i] = 0.0; };
+      const StartForce start{st0, fx, fy, x};
       if (predict) {
         // Predictor, tracking the (squared) displacement since the last build.
         const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
@@ -339,8 +348,7 @@ class ExplicitEuler final : public Integrator {
       double* fx = p.fx.data(); double* fy = p.fy.data();
       const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
       const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
-      const ForceStart st = st0;
-      auto start = [&](std::size_t i) { fx[i] = st.fx0(x[i]); fy[i] = 0.0; };  // (as the reference's)
+      const StartForce start{st0, fx, fy, x};
       const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
         x[i] += dt * vx[i];
         y[i] += dt * vy[i];

@@ -211,7 +211,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   // The first step at or after `step` that writes, samples or checks
   // something (the loop body below): the steps before it are quiet.
   auto next_event = [&](long step) {
-    auto mult = [&](long every) { return (step + every - 1) / every * every; };
+    auto mult = [&](long every) { return next_multiple(step, every); };
     long e = std::min({mult(oe), total, mult(256)});
     if (fe > 0) e = std::min(e, mult(fe));
     if (ce > 0) e = std::min(e, mult(ce));

@@ -81,6 +81,10 @@ struct AnalysisSpec {
   }
 };
 
+// The first multiple of every at or after step (steps are >= 0): the
+// cadence arithmetic of sample() and of the run's output schedule.
+inline long next_multiple(long step, long every) { return (step + every - 1) / every * every; }
+
 // One analysis at run time.
 class Analysis {
  public:

@@ -81,8 +81,7 @@ class ForceField {
 
 
  private:
-  void start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1, std::size_t f0,
-                   std::size_t f1) const;
+  void start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1) const;
   void start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const;
   ForceParams p_;
   mutable std::vector<PairSums> partial_;
