@@ -7,9 +7,9 @@
 // Method: the packing is prepared once per N (FIRE to 1e-4 <R>, looser than
 // a run's 1e-10: this measures stepping, not preparation), driven for a
 // warm-up so the flow and the neighbour-list rebuild rate are those of a
-// flowing foam, then timed over a fixed number of steps, best of 5 (3 at
-// N = 1e6). No
-// output or observables are written in the timed loop.
+// flowing foam, then timed over a fixed number of steps, best of 5 at each
+// thread count, the one- and two-thread runs alternating. No output or
+// observables are written in the timed loop.
 //
 // Usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]
 //                     [--sizes N,N,..] [--warm STEPS]
@@ -20,6 +20,7 @@
 //   flowed far from its prepared order (memory order, list re-sorts).
 #include <omp.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -51,26 +52,32 @@ std::uint64_t state_hash(const System& sys) {
 
 struct Timing { double seconds; long steps; std::uint64_t hash; long rebuilds; std::size_t bytes; };
 
-// Time `steps` steps from a copy of the prepared state, best of `reps`.
-Timing time_steps(const Scene& s, const System& prepared, long steps, int threads, int reps) {
-  omp_set_num_threads(threads);
-  Timing best{1e300, steps, 0, 0, 0};
-  for (int r = 0; r < reps; ++r) {
-    System sys = prepared;
-    auto integ = make_integrator(s);
-    sys.compute_forces(false);
-    const long b0 = sys.nl.builds();
-    const auto t0 = Clock::now();
-    long done = 0;  // the steps in as few parallel regions as the list allows (Integrator::advance)
-    if (integ->advance(sys, steps, done).bad) { std::fprintf(stderr, "unstable\n"); std::exit(3); }
-    const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (t < best.seconds) {
-      best.seconds = t;
-      best.hash = state_hash(sys);
-      best.rebuilds = sys.nl.builds() - b0;
-      best.bytes = sys.bytes() + integ->bytes();
+// Time `steps` steps from a copy of the prepared state at 1 and 2 threads,
+// best of `reps` each. The two thread counts alternate (1, 2, 1, 2, ...),
+// so that both see the same spells of this shared machine: a block of
+// one-thread runs followed by a block of two-thread runs compared two
+// different machines whenever the host changed in between.
+std::array<Timing, 2> time_steps(const Scene& s, const System& prepared, long steps, int reps) {
+  std::array<Timing, 2> best{Timing{1e300, steps, 0, 0, 0}, Timing{1e300, steps, 0, 0, 0}};
+  for (int r = 0; r < reps; ++r)
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      Timing& b = best[std::size_t(threads - 1)];
+      System sys = prepared;
+      auto integ = make_integrator(s);
+      sys.compute_forces(false);
+      const long b0 = sys.nl.builds();
+      const auto t0 = Clock::now();
+      long done = 0;  // the steps in as few parallel regions as the list allows (Integrator::advance)
+      if (integ->advance(sys, steps, done).bad) { std::fprintf(stderr, "unstable\n"); std::exit(3); }
+      const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (t < b.seconds) {
+        b.seconds = t;
+        b.hash = state_hash(sys);
+        b.rebuilds = sys.nl.builds() - b0;
+        b.bytes = sys.bytes() + integ->bytes();
+      }
     }
-  }
   return best;
 }
 
@@ -198,10 +205,11 @@ int main(int argc, char** argv) {
     for (long k = 0; k < warm; ++k) pr.integrator->step(pr.sys, false);
     const long steps = N >= 1000000 ? 150 : N >= 100000 ? 200 : N >= 10000 ? 1000 : 5000;
     const double lt = line_transfer_ns();  // at this row's time
+    const std::array<Timing, 2> both = time_steps(s, pr.sys, steps, 5);
+    const long rss = rss_kib();
     double t1 = 0;
     for (int threads : {1, 2}) {
-      Timing t = time_steps(s, pr.sys, steps, threads, N >= 1000000 ? 3 : 5);
-      const long rss = rss_kib();
+      const Timing& t = both[std::size_t(threads - 1)];
       const double rate = double(N) * double(steps) / t.seconds;
       if (threads == 1) t1 = t.seconds;
       const double speedup = t1 / t.seconds;
