@@ -2,9 +2,11 @@
 // -dE/dr by central differences, momentum balance of the viscous terms,
 // periodic wrap, and the fast loop against an O(N^2) reference.
 #include <doctest/doctest.h>
+#include <omp.h>
 
 #include <array>
 #include <cstring>
+#include <set>
 
 #include "foamjam/core/rng.hpp"
 #include "foamjam/integrators/integrator.hpp"
@@ -191,6 +193,69 @@ TEST_CASE("the list stays complete while bubbles move: sorted and unsorted rebui
   for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) {  // x stays wrapped into the box (within a skin)
     CHECK(d.sys.p.x[i] >= -d.sys.skin);
     CHECK(d.sys.p.x[i] < d.sys.box.Lx + d.sys.skin);
+  }
+}
+
+TEST_CASE("the list's layout: each pair once, grouped by i, strips of whole groups, the same at any thread count") {
+  // An independent walk over the list after a sorted build and after an
+  // in-place one (bubbles moved, memory order kept).
+  Dense d = dense("hard");
+  NeighbourList& nl = d.sys.nl;
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) d.sys.p.x[i] += 0.05 * double(i % 7);
+      d.sys.refresh_neighbours(false, true);
+    }
+    const auto* pi = nl.pair_i();
+    const auto* pj = nl.pair_j();
+    const std::size_t np = nl.pairs();
+    REQUIRE(np > 0);
+    REQUIRE(nl.strips() >= 2);  // the scene is wide enough to have strips
+    CHECK(nl.strip_begin(0) == 0);
+    CHECK(nl.strip_begin(nl.strips()) == np);
+    const auto& p = d.sys.p;
+    bool ok = true;
+    std::set<std::pair<std::uint32_t, std::uint32_t>> seen;
+    std::set<std::uint32_t> listing;  // a bubble's pairs are one run (group)
+    for (int st = 0; st < nl.strips(); ++st) {
+      const std::uint32_t q0 = nl.strip_begin(st), q1 = nl.strip_begin(st + 1);
+      REQUIRE(q0 <= q1);
+      // A strip's listing bubbles are its own items, in item order.
+      std::vector<std::uint32_t> mine(nl.items() + nl.strip_items_begin(st), nl.items() + nl.strip_items_begin(st + 1));
+      std::size_t at = 0;
+      for (std::uint32_t q = q0; q < q1; ++q) {
+        const std::uint32_t i = pi[q], j = pj[q];
+        if (q == q0 || pi[q - 1] != i) {
+          ok &= listing.insert(i).second;
+          while (at < mine.size() && mine[at] != i) ++at;
+          ok &= at < mine.size();
+        }
+        ok &= i != j && !(p.is_fixed(i) && p.is_fixed(j));
+        ok &= seen.insert({std::min(i, j), std::max(i, j)}).second;
+      }
+    }
+    CHECK(ok);
+    // Every pair within reach is listed.
+    const double reach = d.sys.ff.params().range;
+    std::size_t within = 0, missing = 0;
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t j = i + 1; j < p.size(); ++j) {
+        if (p.is_fixed(i) && p.is_fixed(j)) continue;
+        const double dx = d.sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+        if (std::hypot(dx, dy) >= p.radius[i] + p.radius[j] + reach) continue;
+        ++within;
+        missing += seen.count({i, j}) == 0;
+      }
+    CHECK(within > 500);
+    CHECK(missing == 0);
+    // The same list built by the other thread count (the build splits the strips).
+    const std::vector<std::uint32_t> i1(pi, pi + np), j1(pj, pj + np);
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(before == 1 ? 2 : 1);
+    d.sys.refresh_neighbours(false, true);
+    omp_set_num_threads(before);
+    CHECK(std::vector<std::uint32_t>(nl.pair_i(), nl.pair_i() + nl.pairs()) == i1);
+    CHECK(std::vector<std::uint32_t>(nl.pair_j(), nl.pair_j() + nl.pairs()) == j1);
   }
 }
 
