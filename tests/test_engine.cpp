@@ -244,6 +244,26 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   b.compute_forces(false);
   for (int q = 0; q < 300; ++q) REQUIRE_FALSE(integ->step(b, false).bad);
   CHECK(fjt::state_hash(b) == h1);
+  // Between builds too: the reference integrator's steps in one region
+  // (advance) let the balance decide between two steps, so a thread slowed
+  // by the host loses work within a step, not at the next build.
+  {
+    System c = sys;
+    c.refresh_neighbours(false, true);
+    auto ic = make_integrator(s);
+    c.compute_forces(false);
+    const long builds = c.nl.builds();
+    const std::uint32_t k1 = c.nl.owned(0, 2).k1;
+    BusySlot* bs = c.nl.busy_slots(2);
+    bs[0].seconds = 0.1;  // thread 1 reported twice as fast
+    bs[1].seconds = 0.05;
+    long done = 0;
+    REQUIRE_FALSE(ic->advance(c, 2, done).bad);
+    REQUIRE(c.nl.builds() == builds);  // no build in between: the move happened between the steps
+    CHECK(c.nl.owned(0, 2).k1 < k1);
+    REQUIRE_FALSE(ic->advance(c, 298, done).bad);
+    CHECK(fjt::state_hash(c) == h1);
+  }
   omp_set_num_threads(saved);
 }
 

@@ -401,9 +401,11 @@ BusySlot* NeighbourList::busy_slots(int n) {
 }
 
 void NeighbourList::rebalance() {
-  // Called before a build overwrites the strips: the weights each thread
-  // owned since the last decision are still those of owned(). A decision
-  // waits for 20 ms of busy time (a few builds' worth is too noisy), and
+  // Called before a build overwrites the strips, and between steps: the
+  // weights each thread owned since the last decision are those of
+  // owned() now (a decision between builds moves the cut, and resets the
+  // slots, so the weights and busy times always belong together). A
+  // decision waits for 20 ms of busy time (a few builds' worth is too noisy), and
   // the cut moves only when the target differs by more than 2 % of the
   // work: every move hands a band of bubbles, and their cache lines, to
   // the other thread.
@@ -411,7 +413,7 @@ void NeighbourList::rebalance() {
   if (n < 2 || nstrips_ < 2 || !built_) return;
   double least = 1e300;
   for (const auto& b : busy_) least = std::min(least, b.seconds);
-  if (!(least >= 0.02)) return;
+  if (!(least >= kRebalanceBusy)) return;
   std::vector<double> speed(static_cast<std::size_t>(n));
   double total = 0;
   for (int t = 0; t < n; ++t) {

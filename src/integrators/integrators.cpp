@@ -254,6 +254,11 @@ class CrankNicolsonPC final : public Integrator {
     BusySlot* busy = sys.nl.busy_slots(nt);
     done = 0;
     bool predict = true;  // false: resume the step at r* after a rebuild in place
+    // Set by thread 0 before the barrier between two steps, read by all
+    // after it: the load balance may decide there (NeighbourList::rebalance),
+    // so a thread slowed by the host loses work within a few steps instead
+    // of at the next build.
+    bool decide = false;
     while (done < k) {
       Stop stop = Stop::kDone;
       long made = done;
@@ -266,7 +271,14 @@ class CrankNicolsonPC final : public Integrator {
           if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
           pr = true;
           if (++d == k) break;
+          if (tm.t == 0) decide = tm.n > 1 && sys.nl.rebalance_may_decide();
           tm.sync();  // the next predictor reads forces that other threads' strips summed
+          if (decide) {
+            // Every slot is final until the next sync(): thread 0 reads them
+            // all, maybe moves the cut, and the next step runs with it.
+            if (tm.t == 0) sys.nl.rebalance();
+            tm.sync_quiet();
+          }
         }
         if (tm.t == 0) made = d;
       }, busy);
@@ -342,6 +354,7 @@ class ExplicitEuler final : public Integrator {
     const ForceStart st0 = sys.force_start();
     sys.prepare_forces(energy_at_end);
     BusySlot* busy = sys.nl.busy_slots(nt);
+    sys.nl.rebalance();  // between steps (no team running): cheap until 20 ms of busy time
     team_run([&](const Team& tm) {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();

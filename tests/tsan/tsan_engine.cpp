@@ -40,6 +40,10 @@ std::uint64_t run(const std::string& integrator, double mass, int threads) {
     if (integ->step(sys, k % 10 == 0).bad) { std::fprintf(stderr, "tsan_engine: unstable run\n"); return 0; }
   // Then steps grouped in one parallel region each (Integrator::advance).
   for (int k = 0; k < 4; ++k) {
+    // A skewed load (not a result) so that the balance decides between two
+    // steps inside the region, thread 0 reading every slot (rebalance).
+    BusySlot* busy = sys.nl.busy_slots(team_threads());
+    if (threads == 2) { busy[0].seconds = 0.05 * (k + 1); busy[1].seconds = 0.03; }
     long done = 0;
     if (integ->advance(sys, 37, done).bad) { std::fprintf(stderr, "tsan_engine: unstable run\n"); return 0; }
   }

@@ -85,6 +85,14 @@ struct Team {
     bar->wait(n);
     since = wall_seconds();
   }
+  // A barrier that leaves the busy slot alone (its wait is not counted
+  // either): between a sync() and this, every thread's slot holds its
+  // final value, so one thread may read them all (NeighbourList::rebalance).
+  void sync_quiet() const {
+    if (n <= 1) return;
+    bar->wait(n);
+    if (busy) since = wall_seconds();
+  }
   std::pair<std::size_t, std::size_t> range(std::size_t len) const {
     return {len * std::size_t(t) / std::size_t(n), len * std::size_t(t + 1) / std::size_t(n)};
   }

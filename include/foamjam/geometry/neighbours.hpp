@@ -103,12 +103,23 @@ class NeighbourList {
   struct Owned { int u0, u1; std::uint32_t k0, k1, m0, m1; };
   Owned owned(int t, int n) const;
   // Load balance: the team steps add each thread's busy seconds to these
-  // n slots (Team::busy); at every build the shares of the work weight that
-  // owned() gives the threads move towards equal busy times (a vCPU of
+  // n slots (Team::busy); rebalance() moves the shares of the work weight
+  // that owned() gives the threads towards equal busy times (a vCPU of
   // this project's VM ran 20-40 % slower than the other at equal work for
-  // stretches of a session). A decision waits for 20 ms of busy time and
-  // moves the cut only by more than 2 %. Only the work moves, never a result.
+  // stretches of a session, and another process on one core slows one
+  // thread for as long as it runs). A decision waits for 20 ms of busy
+  // time and moves the cut only by more than 2 %. Only the work moves,
+  // never a result. Every build calls it; the reference integrator also
+  // calls it between steps (a list lasts 75 steps, 1.7 s, at N = 1e6), and
+  // so may any caller at a point where no thread is in a step's phase: no
+  // team running, or between two barriers of a team with no thread adding
+  // to its slot (Team::sync_quiet).
   BusySlot* busy_slots(int n);
+  void rebalance();
+  // Thread 0's busy seconds since the last decision (read by thread 0 in a
+  // team: its own slot): a decision can be due only from 20 ms on.
+  bool rebalance_may_decide() const { return !busy_.empty() && busy_[0].seconds >= kRebalanceBusy; }
+  static constexpr double kRebalanceBusy = 0.02;
   std::size_t bytes() const;
   // Everything a restart needs to continue with the same list (and so the
   // same summation order): checkpoints.
@@ -133,9 +144,8 @@ class NeighbourList {
   // Cell grid: cell_start_[c] .. cell_start_[c+1] index cell_items_.
   std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;
   std::vector<std::uint32_t> hist_;  // per-thread cell histograms (build scratch)
-  std::vector<BusySlot> busy_;       // per thread: busy seconds since the last build
+  std::vector<BusySlot> busy_;       // per thread: busy seconds since the last decision
   std::vector<double> cut_;          // n + 1 cumulative weight shares (0 .. 1) of owned()
-  void rebalance();
   std::vector<std::uint32_t> scratch_u32_;
   std::vector<double> scratch_f64_;
   int ncx_ = 1, ncy_ = 1;
