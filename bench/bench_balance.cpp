@@ -62,32 +62,9 @@ pid_t start_competitor(int cpu, int on_ms, int off_ms) {
 struct Run { double seconds; double share; };
 
 Run time_run(const Scene& s, const System& prepared, long steps, int threads) {
-  omp_set_num_threads(threads);
-  System sys = prepared;
-  auto integ = make_integrator(s);
-  sys.compute_forces(false);
-  const auto t0 = Clock::now();
-  long done = 0;
-  if (integ->advance(sys, steps, done).bad) { std::fprintf(stderr, "bench_balance: unstable\n"); std::exit(3); }
-  const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-  const double share = threads == 2 ? double(sys.nl.owned(0, 2).k1) / double(sys.p.size()) : 1.0;
-  return {t, share};
-}
-
-bool parse_list(const char* arg, std::vector<long>& out) {
-  out.clear();
-  std::string a(arg);
-  std::size_t p = 0;
-  while (p <= a.size()) {
-    const std::size_t q = std::min(a.find(',', p), a.size());
-    char* end = nullptr;
-    const std::string tok = a.substr(p, q - p);
-    const long v = std::strtol(tok.c_str(), &end, 10);
-    if (tok.empty() || *end || v < 1) return false;
-    out.push_back(v);
-    p = q + 1;
-  }
-  return !out.empty();
+  const bench::Timed t = bench::time_advance(s, prepared, steps, threads, "bench_balance");
+  const double share = threads == 2 ? double(t.sys.nl.owned(0, 2).k1) / double(t.sys.p.size()) : 1.0;
+  return {t.seconds, share};
 }
 
 }  // namespace
@@ -97,9 +74,9 @@ int main(int argc, char** argv) {
   std::string out = "bench/results";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) {
-      if (!parse_list(argv[++i], sizes)) { std::fprintf(stderr, "bench_balance: --sizes: got %s; expected N,N,.. (integers >= 1)\n", argv[i]); return 2; }
+      if (!bench::parse_counts(argv[++i], 1, sizes)) { std::fprintf(stderr, "bench_balance: --sizes: got %s; expected N,N,.. (integers >= 1)\n", argv[i]); return 2; }
     } else if (!std::strcmp(argv[i], "--duty") && i + 1 < argc) {
-      if (!parse_list(argv[++i], duty) || duty.size() != 2) { std::fprintf(stderr, "bench_balance: --duty: got %s; expected ON,OFF (milliseconds >= 1)\n", argv[i]); return 2; }
+      if (!bench::parse_counts(argv[++i], 1, duty) || duty.size() != 2) { std::fprintf(stderr, "bench_balance: --duty: got %s; expected ON,OFF (milliseconds >= 1)\n", argv[i]); return 2; }
     } else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) {
       out = argv[++i];
     } else {

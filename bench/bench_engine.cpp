@@ -61,21 +61,14 @@ std::array<Timing, 2> time_steps(const Scene& s, const System& prepared, long st
   std::array<Timing, 2> best{Timing{1e300, steps, 0, 0, 0}, Timing{1e300, steps, 0, 0, 0}};
   for (int r = 0; r < reps; ++r)
     for (int threads : {1, 2}) {
-      omp_set_num_threads(threads);
       Timing& b = best[std::size_t(threads - 1)];
-      System sys = prepared;
-      auto integ = make_integrator(s);
-      sys.compute_forces(false);
-      const long b0 = sys.nl.builds();
-      const auto t0 = Clock::now();
-      long done = 0;  // the steps in as few parallel regions as the list allows (Integrator::advance)
-      if (integ->advance(sys, steps, done).bad) { std::fprintf(stderr, "unstable\n"); std::exit(3); }
-      const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-      if (t < b.seconds) {
-        b.seconds = t;
-        b.hash = state_hash(sys);
-        b.rebuilds = sys.nl.builds() - b0;
-        b.bytes = sys.bytes() + integ->bytes();
+      const long b0 = prepared.nl.builds();
+      const bench::Timed t = bench::time_advance(s, prepared, steps, threads, "bench_engine");
+      if (t.seconds < b.seconds) {
+        b.seconds = t.seconds;
+        b.hash = state_hash(t.sys);
+        b.rebuilds = t.sys.nl.builds() - b0;
+        b.bytes = t.sys.bytes() + t.integrator_bytes;
       }
     }
   return best;
@@ -157,19 +150,9 @@ int main(int argc, char** argv) {
   auto want = [&](const char* part) { return only.empty() || only == part; };
   std::vector<long> sizes = {1000, 10000, 100000, 1000000};
   if (quick) sizes.pop_back();
-  if (!sizes_arg.empty()) {
-    sizes.clear();
-    std::size_t a = 0;
-    while (a < sizes_arg.size()) {
-      std::size_t b = sizes_arg.find(',', a);
-      if (b == std::string::npos) b = sizes_arg.size();
-      char* end = nullptr;
-      const std::string tok = sizes_arg.substr(a, b - a);
-      const long v = std::strtol(tok.c_str(), &end, 10);
-      if (tok.empty() || *end || v < 100) { std::fprintf(stderr, "bench_engine: --sizes: got %s; expected integers >= 100 separated by commas\n", tok.c_str()); return 2; }
-      sizes.push_back(v);
-      a = b + 1;
-    }
+  if (!sizes_arg.empty() && !bench::parse_counts(sizes_arg, 100, sizes)) {
+    std::fprintf(stderr, "bench_engine: --sizes: got %s; expected integers >= 100 separated by commas\n", sizes_arg.c_str());
+    return 2;
   }
   // The analysis part's scenes, read before anything is written (paths
   // relative to the repository root, where the README runs this from).

@@ -13,7 +13,6 @@
 // Usage: lammps_packing N STEPS DATAFILE   (prints "key value" lines)
 #include <omp.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -54,14 +53,7 @@ int main(int argc, char** argv) {
   int threads = 0;
   while (std::scanf("%d", &threads) == 1) {
     if (threads < 1) { std::fprintf(stderr, "lammps_packing: a thread count >= 1 expected\n"); return 2; }
-    omp_set_num_threads(threads);
-    System run = pr.sys;
-    auto integ = make_integrator(s);
-    run.compute_forces(false);
-    const auto t0 = std::chrono::steady_clock::now();
-    long done = 0;
-    if (integ->advance(run, steps, done).bad) { std::fprintf(stderr, "lammps_packing: unstable\n"); return 3; }
-    std::printf("seconds %.6g\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::printf("seconds %.6g\n", bench::time_advance(s, pr.sys, steps, threads, "lammps_packing").seconds);
     std::fflush(stdout);
   }
   return 0;
