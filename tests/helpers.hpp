@@ -110,7 +110,7 @@ inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys)
   if (s.drive.on)
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       const double xw = p.x[i] - Lx * std::floor(p.x[i] / Lx);
-      if (xw < sys.ff.params().H) r.fx[i] += sys.ff.params().F_p;
+      if (xw < sys.ff.params().edge) r.fx[i] += sys.ff.params().F_p;
     }
   return r;
 }

@@ -526,6 +526,67 @@ JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses) {
   return {};
 }
 
+namespace {
+
+// Sums at the observables cadence over the measured window; the run's
+// observables hold the time series (driven_bubbles, drive_force, drive_F_d,
+// wall_force_x).
+class DriveBalanceAnalysis final : public Analysis {
+ public:
+  DriveBalanceAnalysis(const AnalysisContext& c, double nominal, double unit) : c_(c), unit_(unit) {
+    b_.nominal = nominal;
+  }
+  std::string name() const override { return "drive"; }
+  long next_sample(long step) const override { return next_multiple(step, c_.observables_every); }
+  void sample(long, double, const System&, const Energies* e) override {
+    if (!e) return;
+    force_ += e->drive.force;
+    wall_ += e->drive.wall_fx;
+    driven_ += double(e->drive.driven);
+    n_ += 1;
+  }
+  void finish(long, double, const System&) override {
+    b_.samples = long(n_);
+    if (n_ > 0) {
+      b_.realised = force_ / n_ / unit_;
+      b_.wall = wall_ / n_ / unit_;
+      b_.driven = driven_ / n_;
+    }
+  }
+  // Under /drive (not /analysis: the scene did not name it).
+  void write(H5mdWriter& w) const override {
+    w.set_group_attr("drive", "F_d_nominal", b_.nominal);
+    w.set_group_attr("drive", "F_d_realised", b_.realised);
+    w.set_group_attr("drive", "F_d_wall", b_.wall);
+    w.set_group_attr("drive", "realised_fraction", b_.ratio());
+    w.set_group_attr("drive", "driven_mean", b_.driven);
+    w.set_group_attr("drive", "samples", double(b_.samples));
+    w.set_group_attr("drive", "depleted", b_.depleted() ? 1.0 : 0.0);
+  }
+  const DriveBalance& balance() const { return b_; }
+  void state(StateIO& a) override {
+    a.io("force", force_); a.io("wall", wall_); a.io("driven", driven_); a.io("n", n_);
+  }
+
+ private:
+  AnalysisContext c_;
+  double unit_;
+  double force_ = 0, wall_ = 0, driven_ = 0, n_ = 0;
+  DriveBalance b_;
+};
+
+}  // namespace
+
+std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit) {
+  return std::make_unique<DriveBalanceAnalysis>(ctx, F_d_nominal, drive_unit);
+}
+
+DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyses) {
+  for (const auto& a : analyses)
+    if (const auto* d = dynamic_cast<const DriveBalanceAnalysis*>(a.get())) return d->balance();
+  return {};
+}
+
 std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx) {
   std::vector<std::unique_ptr<Analysis>> out;
   if (spec.velocity_profile) out.push_back(std::make_unique<VelocityProfile>(*spec.velocity_profile, ctx));

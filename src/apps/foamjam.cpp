@@ -207,6 +207,12 @@ int main(int argc, char** argv) {
         std::cerr << "foamjam: run stopped: " << e.what() << "\n";
         return 130;
       }
+      if (r.drive.depleted())
+        std::fprintf(stderr,
+                     "foamjam: warning: the realised drive fell to %.1f %% of the nominal F_d = %g over the measured window "
+                     "(mean F_d %.4g, %.1f bubbles driven): the inlet thinned; forces.drive.mode \"plug\" or \"body\" "
+                     "hold the total (docs/model-choices.md)\n",
+                     100 * r.drive.ratio(), r.drive.nominal, r.drive.realised, r.drive.driven);
       if (r.already_complete) {
         if (!quiet) std::printf("%s is complete already: nothing to resume\n", output.c_str());
         return 0;
@@ -218,7 +224,10 @@ int main(int argc, char** argv) {
                     omp_get_max_threads());
         if (s.prepare.minimize.value_or(false))
           std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
-        if (s.drive.on) std::printf("  drive: N_d = %ld, F_p = %.6g\n", r.driven_initial, r.F_p);
+        if (s.drive.on) std::printf("  drive (%s): N_d = %ld, F_p = %.6g\n", s.drive.mode.c_str(), r.driven_initial, r.F_p);
+        if (s.drive.on && r.drive.samples > 0)
+          std::printf("  realised drive over the measured window: F_d = %.6g of %.6g nominal (%.1f %%), walls take %.6g\n",
+                      r.drive.realised, r.drive.nominal, 100 * r.drive.ratio(), r.drive.wall);
         const double rate = r.step_seconds > 0 ? double(r.steps) * double(r.n_mobile) / r.step_seconds : 0;
         std::printf("  %.2f s (%.3g bubble-steps/s), %ld neighbour-list builds\n", r.wall_seconds, rate, r.rebuilds);
         std::printf("  final: kinetic %.6g, elastic %.6g", r.final_energies.kinetic, r.final_energies.pair.elastic);

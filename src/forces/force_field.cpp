@@ -134,11 +134,17 @@ double ForceField::drive_power(const Particles& p, const Box& box) const {
   if (!p_.drive) return 0;
   double s = 0;  // serial: a fixed order (called only at observable cadence)
   for (std::size_t i = 0; i < p.n_mobile; ++i)
-    if (box.wrap_x(p.x[i]) < p_.H) s += p_.F_p * p.vx[i];
+    if (box.wrap_x(p.x[i]) < p_.edge) s += p_.F_p * p.vx[i];
   return s;
 }
 
 long ForceField::driven_count(const Particles& p, const Box& box) const {
+  long n = 0;
+  for (std::size_t i = 0; i < p.n_mobile; ++i) n += box.wrap_x(p.x[i]) < p_.edge;
+  return n;
+}
+
+long ForceField::inlet_count(const Particles& p, const Box& box) const {
   long n = 0;
   for (std::size_t i = 0; i < p.n_mobile; ++i) n += box.wrap_x(p.x[i]) < p_.H;
   return n;

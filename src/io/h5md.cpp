@@ -370,6 +370,13 @@ void H5mdWriter::set_run_info(const std::string& name, double value) {
   FOAMJAM_H5_LOCK;
   attr_double(impl_->run_info, name.c_str(), value);
 }
+void H5mdWriter::set_group_attr(const std::string& name, const std::string& attr, double value) {
+  FOAMJAM_H5_LOCK;
+  hid_t g = H5Lexists(impl_->file, name.c_str(), H5P_DEFAULT) > 0 ? checked(H5Gopen2(impl_->file, name.c_str(), H5P_DEFAULT), name.c_str())
+                                                                  : group(impl_->file, name.c_str());
+  attr_double(g, attr.c_str(), value);
+  H5Gclose(g);
+}
 
 namespace {
 hid_t analysis_group(hid_t file, const std::string& analysis) {

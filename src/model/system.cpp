@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
@@ -30,6 +31,7 @@ ForceParams force_params(const Scene& s) {
   if (s.viscous_extended.on) fp.range = std::max(fp.range, s.viscous_extended.eps_v);
   fp.drive = s.drive.on;
   fp.H = s.drive.H;
+  fp.edge = drive_mode_of(s) == DriveMode::body ? std::numeric_limits<double>::infinity() : s.drive.H;
   return fp;
 }
 
@@ -54,6 +56,12 @@ Particles from_list(const BubbleList& b) {
 
 }  // namespace
 
+DriveMode drive_mode_of(const Scene& s) {
+  if (s.drive.mode == "body") return DriveMode::body;
+  if (s.drive.mode == "plug") return DriveMode::plug;
+  return s.drive.N_d == "instantaneous" ? DriveMode::inlet_instantaneous : DriveMode::inlet;
+}
+
 System build_system(const Scene& s) {
   System sys;
   sys.box = Box(s.Lx(), s.Ly());
@@ -63,6 +71,7 @@ System build_system(const Scene& s) {
   sys.mass = s.dynamics.mass;
   sys.skin = s.neighbours.skin;
   sys.sort_every = s.neighbours.sort_every;
+  sys.drive_mode = drive_mode_of(s);
   double rmax = 0;
   for (double r : sys.p.radius) rmax = std::max(rmax, r);
   const double cutoff = 2 * rmax + sys.ff.params().range + sys.skin;
@@ -79,17 +88,66 @@ System build_system(const Scene& s) {
 }
 
 void set_drive_from_count(System& sys, const Scene& s) {
-  auto& fp = sys.ff.params();
-  if (!fp.drive) return;
-  sys.driven_initial = sys.ff.driven_count(sys.p, sys.box);
-  if (sys.driven_initial == 0) {
-    std::ostringstream v;
-    v << s.drive.H;
-    throw InputError("forces.drive.H", v.str(), "the inlet 0 <= x < H holds no mobile bubble after preparation; enlarge H");
+  if (!sys.ff.params().drive) return;
+  if (sys.drive_mode == DriveMode::body) {
+    sys.driven_initial = long(sys.p.n_mobile);
+  } else {
+    sys.driven_initial = sys.ff.inlet_count(sys.p, sys.box);
+    if (sys.driven_initial == 0) {
+      std::ostringstream v;
+      v << s.drive.H;
+      throw InputError("forces.drive.H", v.str(), "the inlet 0 <= x < H holds no mobile bubble after preparation; enlarge H");
+    }
   }
-  sys.drive_total = s.drive.F_d * s.repulsion.F0 * s.Ly();  // F_p N_d, from F_d = (F_p N_d / Ly)/(F0/<R>)
-  sys.drive_instantaneous = s.drive.N_d == "instantaneous";
-  fp.F_p = sys.drive_total / double(sys.driven_initial);
+  set_drive(sys, s.drive.F_d);
+}
+
+void set_drive(System& sys, double F_d) {
+  auto& fp = sys.ff.params();
+  sys.drive_total = F_d * fp.repulsion.F0 * sys.box.Ly;  // F_d = (F_p N_d / Ly)/(F0/<R>)
+  fp.F_p = sys.driven_initial > 0 ? sys.drive_total / double(sys.driven_initial) : 0.0;
+  sys.update_drive();
+}
+
+double max_drive_per_bubble(const System& sys, double F_d) {
+  const double total = F_d * sys.drive_unit();
+  if (sys.drive_mode == DriveMode::inlet_instantaneous) return total;
+  return sys.driven_initial > 0 ? total / double(sys.driven_initial) : 0.0;
+}
+
+void System::update_drive() {
+  auto& fp = ff.params();
+  if (!fp.drive) return;
+  if (drive_mode == DriveMode::inlet_instantaneous) {
+    const long n = ff.driven_count(p, box);
+    fp.F_p = n > 0 ? drive_total / double(n) : 0.0;
+  } else if (drive_mode == DriveMode::plug) {
+    // The edge is the (N_d + 1)-th smallest wrapped x: exactly N_d bubbles
+    // lie below it (positions tie with probability zero). nth_element's
+    // k-th value is unique, so the edge does not depend on the algorithm.
+    const std::size_t nm = p.n_mobile, k = std::size_t(driven_initial);
+    if (nm <= k) {
+      fp.edge = std::numeric_limits<double>::infinity();
+      return;
+    }
+    plug_x_.resize(nm);
+    for (std::size_t i = 0; i < nm; ++i) plug_x_[i] = box.wrap_x(p.x[i]);
+    std::nth_element(plug_x_.begin(), plug_x_.begin() + long(k), plug_x_.end());
+    fp.edge = plug_x_[k];
+  }
+}
+
+DriveSample System::drive_sample() const {
+  DriveSample d;  // serial: a fixed order (observables cadence)
+  if (ff.params().drive) {
+    d.driven = ff.driven_count(p, box);
+    d.force = ff.params().F_p * double(d.driven);
+  }
+  for (std::size_t i = p.n_mobile; i < p.size(); ++i) {
+    d.wall_fx += p.fx[i];
+    d.wall_fy += p.fy[i];
+  }
+  return d;
 }
 
 bool System::refresh_neighbours(bool sort, bool force) {
@@ -118,11 +176,8 @@ PairSums System::compute_forces(bool energy) {
 }
 
 void System::compute_forces_team(const Team& tm, bool energy, bool started) {
-  if (drive_instantaneous) {
-    if (tm.t == 0) {
-      const long n = ff.driven_count(p, box);
-      ff.params().F_p = n > 0 ? drive_total / double(n) : 0.0;
-    }
+  if (drive_follows_state()) {
+    if (tm.t == 0) update_drive();
     tm.sync();
     started = false;
   }
@@ -137,7 +192,7 @@ std::size_t System::bytes() const {
   std::size_t b = 0;
   Particles& q = const_cast<Particles&>(p);
   q.for_each_field([&](auto& f) { b += f.capacity() * sizeof(f[0]); });
-  return b + nl.bytes();
+  return b + nl.bytes() + plug_x_.capacity() * sizeof(double);
 }
 
 void System::state(StateIO& a) {
@@ -160,6 +215,7 @@ Energies System::energies() {
   e.pair = compute_forces(true);
   e.kinetic = kinetic_energy();
   e.drive_power = ff.drive_power(p, box);
+  e.drive = drive_sample();
   return e;
 }
 

@@ -268,13 +268,18 @@ Scene from_json(const json& j) {
       o.num("eta", s.viscous_extended.eta);
       o.num("eps_v", s.viscous_extended.eps_v);
     });
-    s.drive.on = term(f, "drive", {"F_d", "H", "N_d"}, [&](Obj& o) {
+    s.drive.on = term(f, "drive", {"F_d", "H", "mode", "N_d"}, [&](Obj& o) {
       o.num("F_d", s.drive.F_d);
       if (o.has("H")) {
         o.num("H", s.drive.H);
         if (!(s.drive.H > 0)) throw InputError(o.field("H"), show(o.raw("H")), "expected H > 0 (inlet length in <R>)");
       }
+      o.str("mode", s.drive.mode, {"inlet", "body", "plug"});
       o.str("N_d", s.drive.N_d, {"initial", "instantaneous"});
+      if (s.drive.mode != "inlet" && s.drive.N_d != "initial")
+        throw InputError(o.field("N_d"), show(o.raw("N_d")),
+                         "only the \"inlet\" mode recounts N_d; mode \"" + s.drive.mode +
+                             "\" holds its total by construction: drop N_d or use mode \"inlet\"");
     });
     f.finish();
   }
@@ -415,7 +420,7 @@ std::string scene_to_json(const Scene& s) {
   if (s.viscous_extended.on)
     f["viscous_extended"] = {{"b", s.viscous_extended.b}, {"eta", s.viscous_extended.eta},
                              {"eps_v", s.viscous_extended.eps_v}};
-  if (s.drive.on) f["drive"] = {{"F_d", s.drive.F_d}, {"H", s.drive.H}, {"N_d", s.drive.N_d}};
+  if (s.drive.on) f["drive"] = {{"F_d", s.drive.F_d}, {"H", s.drive.H}, {"mode", s.drive.mode}, {"N_d", s.drive.N_d}};
   j["forces"] = f;
   j["dynamics"] = {{"integrator", s.dynamics.integrator}, {"dt", s.dynamics.dt}, {"mass", s.dynamics.mass}};
   if (s.dynamics.integrator == "implicit_euler") {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/core/format.hpp"
 #include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
 
@@ -21,28 +22,57 @@ double seconds_since(Clock::time_point t0) {
 }
 
 // Which observables a scene's terms give (nothing for a term it lacks).
+// The drive's columns: the driven count, the applied total and its F_d
+// equivalent; the walls': the total force on the fixed bubbles.
 struct ObservableSet {
   std::vector<std::string> names;
-  bool att = false, visc = false, drive = false;
-  explicit ObservableSet(const ForceParams& fp) {
+  bool att = false, visc = false, drive = false, walls = false;
+  double unit = 1;  // F0 Ly
+  explicit ObservableSet(const System& sys) {
+    const ForceParams& fp = sys.ff.params();
     att = fp.mask & kAttraction;
     visc = fp.mask & (kViscous | kViscousExtended);
     drive = fp.drive;
+    walls = sys.p.size() > sys.p.n_mobile;
+    unit = sys.drive_unit();
     names = {"kinetic_energy", "elastic_energy", "contacts"};
     if (att) for (const char* n : {"attractive_energy", "attraction_well", "band_pairs"}) names.push_back(n);
     if (visc) names.push_back("dissipation_rate");
-    if (drive) names.push_back("drive_power");
+    if (drive) for (const char* n : {"drive_power", "driven_bubbles", "drive_force", "drive_F_d"}) names.push_back(n);
+    if (walls) for (const char* n : {"wall_force_x", "wall_force_y"}) names.push_back(n);
   }
   std::vector<double> row(const Energies& e) const {
     std::vector<double> r = {e.kinetic, e.pair.elastic, double(e.pair.contacts)};
     if (att) { r.push_back(e.pair.attractive); r.push_back(e.pair.well); r.push_back(double(e.pair.band_pairs)); }
     if (visc) r.push_back(e.pair.dissipation);
-    if (drive) r.push_back(e.drive_power);
+    if (drive) for (double v : {e.drive_power, double(e.drive.driven), e.drive.force, e.drive.force / unit}) r.push_back(v);
+    if (walls) { r.push_back(e.drive.wall_fx); r.push_back(e.drive.wall_fy); }
     return r;
   }
 };
 
 }  // namespace
+
+StabilityCheck drive_check(const System& sys, const Scene& s, double F_d) {
+  StabilityCheck c;
+  const double F = max_drive_per_bubble(sys, F_d), F0 = s.repulsion.F0, margin = s.stability.margin;
+  // A bubble's cage: at most six equal neighbours touch it, and each pushes
+  // back with at most F0 (harmonic repulsion at full overlap, k_r Rs = F0).
+  // A larger per-bubble push can carry the bubble through its cage.
+  constexpr double kCage = 6.0;
+  c.name = "drive per bubble: F_max/F0 (F_max = " + fmt_num(F, 4) +
+           ", the largest force the drive mode can put on one bubble; its cage of at most 6 neighbours pushes "
+           "back with at most 6 F0), times stability.margin = " + fmt_num(margin, 4);
+  c.value = F / F0 * margin;
+  c.limit = kCage;
+  c.field = "forces.drive (F_d, mode)";
+  c.advice = sys.drive_mode == DriveMode::inlet_instantaneous
+                 ? "use forces.drive.mode \"plug\" or \"body\" (they hold the total without concentrating it), or lower "
+                   "forces.drive.F_d to at most " + fmt_num(kCage * F_d * F0 / (F * margin), 4)
+                 : "lower forces.drive.F_d to at most " + fmt_num(kCage * F_d * F0 / (F * margin), 4) +
+                       ", lengthen the inlet (forces.drive.H) or use forces.drive.mode \"body\"";
+  return c;
+}
 
 Prepared prepare_scene(const Scene& s) {
   Prepared pr{build_system(s), make_integrator(s), {}, {}};
@@ -65,13 +95,15 @@ Prepared prepare_scene(const Scene& s) {
   sys.refresh_neighbours(true, true);
   sys.compute_forces(false);  // the integrator's precondition: forces at the state
   pr.checks = pr.integrator->stability(sys, s);
+  if (s.drive.on) pr.checks.push_back(drive_check(sys, s, s.drive.F_d));
   for (const auto& c : pr.checks) {
     if (c.ok()) continue;
     std::ostringstream v;
     v << c.value;
-    throw InputError("dynamics (mass, dt)", v.str(),
-                     c.name + " must stay below " + std::to_string(int(c.limit)) + " for " +
-                         pr.integrator->name() + ": " + c.advice);
+    throw InputError(c.field, v.str(),
+                     c.name + " must stay below " + std::to_string(int(c.limit)) +
+                         (c.field == StabilityCheck{}.field ? " for " + pr.integrator->name() : std::string()) + ": " +
+                         c.advice);
   }
   return pr;
 }
@@ -125,7 +157,6 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   if (resuming) {
     pr.sys = build_system(s);
     pr.integrator = make_integrator(s);
-    pr.sys.drive_instantaneous = s.drive.N_d == "instantaneous";
     std::error_code ec;
     fs::copy_file(ckpt, part, fs::copy_options::overwrite_existing, ec);
     if (ec) throw RunError("--resume: cannot copy " + ckpt + " to " + part + ": " + ec.message());
@@ -137,10 +168,11 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   Integrator& integ = *pr.integrator;
   const long total = opt.steps ? *opt.steps : s.total_steps();
   const double dt = s.dynamics.dt;
-  ObservableSet obs(sys.ff.params());
-  auto analyses = build_analyses(s.analysis, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
-                                                             s.output.observables_every, s.run.transient,
-                                                             double(total) * dt});
+  ObservableSet obs(sys);
+  const AnalysisContext actx{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt, s.output.observables_every,
+                             s.run.transient, double(total) * dt};
+  auto analyses = build_analyses(s.analysis, actx);
+  if (s.drive.on) analyses.push_back(make_drive_balance(actx, s.drive.F_d, sys.drive_unit()));
   // The whole restart state: step, system, analyses (in build order).
   auto state = [&](StateIO& a) {
     a.io("step", step0);
@@ -249,6 +281,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       e.pair = r.pair;
       e.kinetic = sys.kinetic_energy();
       e.drive_power = sys.ff.drive_power(sys.p, sys.box);
+      e.drive = sys.drive_sample();
       w.append_observables(step, step * dt, obs.row(e));
     }
     bool stop = false;
@@ -295,6 +328,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   sum.final_energies = sys.energies();
   sum.wall_seconds = seconds_since(t0);
   write_analyses();
+  sum.drive = drive_balance(analyses);
   w.set_run_info("wall_seconds", sum.wall_seconds);
   w.set_run_info("step_seconds", sum.step_seconds);
   close_out("complete", "");

@@ -58,9 +58,7 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d) {
   pr.F_d = F_d;
   System sys = base.sys;
   auto integ = make_integrator(s);
-  const double total = F_d * s.repulsion.F0 * s.Ly();
-  sys.drive_total = total;
-  sys.ff.params().F_p = total / double(sys.driven_initial);
+  set_drive(sys, F_d);
   sys.compute_forces(false);
   AnalysisSpec spec;
   spec.jam = s.analysis.jam ? *s.analysis.jam : JamSpec{};
@@ -153,9 +151,8 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   w.write_frame(0, 0.0, sys.p);
   w.flush();
   const double dt = s.dynamics.dt;
-  auto set_drive = [&](double F) {
-    sys.drive_total = F * s.repulsion.F0 * s.Ly();
-    sys.ff.params().F_p = sys.drive_total / double(sys.driven_initial);
+  auto set_stage_drive = [&](double F) {
+    set_drive(sys, F);
     sys.compute_forces(false);
   };
   auto step_or_throw = [&](long step) {
@@ -173,7 +170,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   };
   RampResult r;
   // 1. Jam at the scene's drive.
-  set_drive(s.drive.F_d);
+  set_stage_drive(s.drive.F_d);
   AnalysisSpec spec;
   spec.jam = js;
   spec.jam->stop = true;
@@ -195,7 +192,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   const long stage_steps = std::max(1L, std::lround(duration / dt));
   const long window = std::max(1L, std::lround(std::min(js.window, duration) / (dt * double(js.every))));
   for (double F = s.drive.F_d + dF; r.jammed_first && F <= F_max + 1e-12; F += dF) {
-    set_drive(F);
+    set_stage_drive(F);
     std::vector<double> mean_vx;
     for (long k = 1; k <= stage_steps; ++k, ++step) {
       step_or_throw(step);

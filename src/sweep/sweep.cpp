@@ -105,7 +105,7 @@ std::string summary(const Sweep& sw, const std::string& out) {
   std::ostringstream o;
   o << "job";
   for (const auto& f : fields) o << "," << csv_field(f);
-  o << ",status,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
+  o << ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
   for (const auto& j : sw.jobs) {
     const std::string file = job_file(out, j);
     o << j.name;
@@ -116,7 +116,9 @@ std::string summary(const Sweep& sw, const std::string& out) {
       if (v.size() >= 2 && v.front() == '"' && v.back() == '"' && v.find('\\') == std::string::npos) v = v.substr(1, v.size() - 2);
       o << "," << csv_field(v);
     }
-    std::string status = "missing", cv, fl, jam, fu, rt, err;
+    std::string status = "missing", cv, fl, jam, fu, rt, err, fr, fw, dep;
+    char fd[64] = "";
+    if (j.scene.drive.on) std::snprintf(fd, sizeof fd, "%.8g", j.scene.drive.F_d);
     if (fs::exists(file)) {
       status = h5_read_root_attr(file, "foamjam_status");
       err = h5_read_root_attr(file, "foamjam_error");
@@ -131,8 +133,14 @@ std::string summary(const Sweep& sw, const std::string& out) {
       if (h5_exists(file, "/analysis/unjamming")) fu = h5_read_attr(file, "/analysis/unjamming", "F_u");
       if (h5_exists(file, "/analysis/ramp")) fu = h5_read_attr(file, "/analysis/ramp", "F_ramp");
       if (h5_exists(file, "/run_info")) rt = h5_read_attr(file, "/run_info", "wall_seconds");
+      if (h5_exists(file, "/drive")) {
+        fr = h5_read_attr(file, "/drive", "F_d_realised");
+        fw = h5_read_attr(file, "/drive", "F_d_wall");
+        dep = h5_read_attr(file, "/drive", "depleted");
+      }
     }
-    o << "," << status << "," << cv << "," << fl << "," << jam << "," << fu << "," << rt << "," << csv_field(err) << "\n";
+    o << "," << status << "," << fd << "," << fr << "," << fw << "," << dep << "," << cv << "," << fl << "," << jam
+      << "," << fu << "," << rt << "," << csv_field(err) << "\n";
   }
   return o.str();
 }

@@ -23,6 +23,9 @@ expect_input_error out-of-range '{"geometry": {"phi": 2}}' 'geometry.phi: got 2'
 expect_input_error inconsistent '{"geometry": {"N": 5, "Lx": 10, "Ly": 5}}' 'geometry.N'
 expect_input_error not-json '{"seed": ' 'not valid JSON'
 expect_input_error unstable '{"geometry": {"N": 100, "aspect": 2}, "dynamics": {"mass": 0.005}}' 'raise dynamics.mass to at least'
+expect_input_error drive-mode '{"forces": {"drive": {"mode": "pressure"}}}' 'forces.drive.mode: got "pressure"'
+expect_input_error drive-nd-mode '{"forces": {"drive": {"mode": "plug", "N_d": "instantaneous"}}}' 'forces.drive.N_d'
+expect_input_error drive-per-bubble '{"geometry": {"N": 100, "aspect": 2}, "forces": {"repulsion": {}, "viscous": {}, "drive": {"F_d": 0.8, "N_d": "instantaneous"}}}' 'forces.drive (F_d, mode)'
 
 out=$("$FJ" run /nonexistent.json -o "$W/o.h5" 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q '/nonexistent.json' <<<"$out" && ok "unreadable scene" || bad "unreadable scene: $rc $out"

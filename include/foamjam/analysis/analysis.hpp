@@ -15,6 +15,8 @@
 
 namespace foamjam {
 
+inline constexpr double kNaNd = __builtin_nan("");
+
 class System;
 class H5mdWriter;
 struct Energies;
@@ -123,6 +125,23 @@ struct JamVerdict {
 };
 // The verdict of the jam analysis among `analyses` (jammed = false if none).
 JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses);
+
+// The realised drive over the measured window, built for every run with a
+// drive (not named in the scene: recording it is free at the observables
+// cadence). Means of the applied total and of the wall force, as F_d.
+struct DriveBalance {
+  double nominal = 0;       // the scene's F_d
+  double realised = kNaNd;  // time mean of the applied total / (F0 Ly)
+  double wall = kNaNd;      // time mean of the x-force on the fixed bubbles / (F0 Ly)
+  double driven = kNaNd;    // time mean of the number of driven bubbles
+  long samples = 0;
+  double ratio() const { return nominal > 0 ? realised / nominal : kNaNd; }
+  // Below 90 % of the nominal drive over the measured window: the inlet thinned.
+  bool depleted() const { return samples > 0 && nominal > 0 && realised < 0.9 * nominal; }
+};
+std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit);
+// The drive balance among `analyses` (samples = 0 if none).
+DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyses);
 
 // The analyses a scene names (empty when none).
 std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx);

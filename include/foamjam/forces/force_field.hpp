@@ -27,12 +27,12 @@ struct PairSums {
 };
 
 // The value each mobile bubble's force starts from before its pair
-// contributions: the drive F_p in the inlet (wrapped x < H), else 0 (Fp is
-// 0 without the drive). Fixed bubbles start from 0.
+// contributions: the drive F_p in the driven region (wrapped x < edge),
+// else 0 (Fp is 0 without the drive). Fixed bubbles start from 0.
 struct ForceStart {
-  double Fp = 0, H = 0;
+  double Fp = 0, edge = 0;
   Box box;
-  double fx0(double x) const { return box.wrap_x(x) < H ? Fp : 0.0; }
+  double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
 };
 
 struct EvalRequest {
@@ -70,14 +70,17 @@ class ForceField {
   // unless EvalRequest::started says the team has: the integrators set
   // their mobile bubbles' with start() in their update loops and call
   // start_fixed_team, before the barrier those loops end with anyway.
-  ForceStart start(const Box& box, bool drive) const { return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.H, box}; }
+  ForceStart start(const Box& box, bool drive) const { return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box}; }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
   PairSums energy_total() const;
 
   // Sum over mobile bubbles of F_p v_x for driven ones: the drive's power.
   double drive_power(const Particles& p, const Box& box) const;
+  // Mobile bubbles in the driven region (wrapped x < edge).
   long driven_count(const Particles& p, const Box& box) const;
+  // Mobile bubbles with wrapped x < H (the inlet, whatever the drive mode).
+  long inlet_count(const Particles& p, const Box& box) const;
 
 
  private:

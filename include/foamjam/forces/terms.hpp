@@ -79,10 +79,14 @@ struct ForceParams {
   ViscousContact viscous;
   ViscousExtended viscous_extended;
   double range = 0;       // max interaction reach beyond contact: delta >= -range
-  // Drive: F_p x_hat on mobile bubbles with 0 <= x mod Lx < H.
+  // Drive: F_p x_hat on mobile bubbles with 0 <= x mod Lx < edge. The
+  // paper's inlet drive has edge = H; the body force edge = +inf (every
+  // mobile bubble); the plug drive moves edge at each evaluation so that it
+  // holds its N_d bubbles (System::set_drive).
   bool drive = false;
   double F_p = 0;         // per-bubble force [F0]
-  double H = 0;           // inlet length [<R>]
+  double H = 0;           // inlet length [<R>] (also the origin of x')
+  double edge = 0;        // driven where x mod Lx < edge [<R>]
 };
 
 // The viscous coefficient g of a pair at overlap delta with the scene's

@@ -15,6 +15,7 @@ struct StabilityCheck {
   double value = 0;      // the dimensionless number
   double limit = 0;      // must stay below
   std::string advice;    // what to change when it does not
+  std::string field = "dynamics (mass, dt)";  // the scene field an error names
   bool ok() const { return value < limit; }
 };
 

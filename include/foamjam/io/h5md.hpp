@@ -45,6 +45,9 @@ class H5mdWriter {
   void set_parameter(const std::string& name, double value);
   void set_parameter(const std::string& name, const std::string& value);
   void set_run_info(const std::string& name, double value);
+  // An attribute of a group under the root (created when missing): run
+  // summaries that are neither parameters nor a named analysis (/drive).
+  void set_group_attr(const std::string& group, const std::string& name, double value);
   // /analysis/<analysis>/<dataset>: a double array of shape dims with a
   // "units" attribute; attributes on the analysis group.
   void write_analysis(const std::string& analysis, const std::string& dataset, const std::vector<double>& data,

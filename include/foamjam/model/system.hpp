@@ -13,11 +13,33 @@
 
 namespace foamjam {
 
+// The drive as applied and the force the walls take, at one state (forces
+// evaluated there). In a steady state wall_fx equals force on average: the
+// walls take what the drive puts in.
+struct DriveSample {
+  long driven = 0;                  // mobile bubbles the drive acts on
+  double force = 0;                 // total applied drive, F_p * driven [F0]
+  double wall_fx = 0, wall_fy = 0;  // total force on the fixed bubbles [F0]
+};
+
 struct Energies {
   double kinetic = 0;
   PairSums pair;
   double drive_power = 0;
+  DriveSample drive;
 };
+
+// How the drive picks its bubbles and sets F_p (forces.drive.mode, N_d):
+//  inlet: the paper's; bubbles with x mod Lx < H, F_p = F_d F0 Ly / N_d,
+//    N_d counted once after preparation (the total falls when the inlet thins);
+//  inlet_instantaneous: the same region, F_p = F_d F0 Ly / N_d(t) at each
+//    evaluation (the total holds while the inlet holds a bubble);
+//  body: every mobile bubble, F_p = F_d F0 Ly / N_mobile (a pressure gradient);
+//  plug: the N_d mobile bubbles with the smallest x mod Lx (N_d as for
+//    inlet), F_p = F_d F0 Ly / N_d: the driven region stretches downstream
+//    when the inlet thins, so the total holds at every drive.
+enum class DriveMode { inlet, inlet_instantaneous, body, plug };
+DriveMode drive_mode_of(const Scene& s);
 
 // Per-bubble sums over the listed pairs (System::local_rates): K_i, the
 // Gershgorin row bound of the conservative stiffness, and B_ii, the diagonal
@@ -33,9 +55,22 @@ class System {
   double mass = 1;
   double skin = 0.3;
   long sort_every = 8;       // re-sort by cell at every k-th list build
-  long driven_initial = 0;   // N_d counted after preparation
-  double drive_total = 0;    // F_p N_d = F_d F0 Ly
-  bool drive_instantaneous = false;  // F_p = drive_total / N_d(t) each evaluation
+  DriveMode drive_mode = DriveMode::inlet;
+  long driven_initial = 0;   // N_d: the drive's bubble count after preparation
+  double drive_total = 0;    // nominal total drive F_d F0 Ly [F0]
+  // The modes whose F_p or region follow the state: update_drive() runs
+  // before every force evaluation.
+  bool drive_follows_state() const {
+    return drive_mode == DriveMode::inlet_instantaneous || drive_mode == DriveMode::plug;
+  }
+  // Sets F_p (inlet_instantaneous) or the region's edge (plug) from the
+  // current positions; serial, deterministic.
+  void update_drive();
+  // F0 Ly: the drive's unit, so that F_d = total / drive_unit().
+  double drive_unit() const { return ff.params().repulsion.F0 * box.Ly; }
+  // The drive and the wall forces at the current state; the forces must be
+  // evaluated there.
+  DriveSample drive_sample() const;
 
   // Rebuild the neighbour list when the two largest displacements since
   // the last build add up to more than the skin, or when forced. With
@@ -68,7 +103,7 @@ class System {
   // started: the team has set the start values of the forces at the
   // current positions before its last tm.sync(): each thread those of its
   // owned mobile bubbles (force_start()) and start_fixed_team. Ignored with
-  // the instantaneous drive, whose F_p is counted at each evaluation.
+  // a drive that follows the state (drive_follows_state()).
   void compute_forces_team(const Team& tm, bool energy, bool started = false);
   ForceStart force_start() const { return ff.start(box, true); }
   void start_fixed_team(const Team& tm) { ff.start_fixed_team(p, nl, tm); }
@@ -108,6 +143,9 @@ class System {
   // Mobile bubble with the lowest id that is non-finite, escaped or too
   // fast; -1 if none. Fills `what`.
   long find_bad_bubble(double v_max, std::string& what) const;
+
+ private:
+  std::vector<double> plug_x_;  // plug drive only: scratch of wrapped x
 };
 
 // Bubbles of the scene (generated lattice and walls, or the explicit list),
@@ -115,8 +153,16 @@ class System {
 // when the box is too small for the interaction range.
 System build_system(const Scene& s);
 
-// Set the drive's per-bubble force from the inlet count (scene's N_d rule).
+// Count the drive's bubbles after preparation (N_d: the inlet's, or every
+// mobile bubble for the body force) and set the drive to the scene's F_d.
 // Throws InputError when the inlet holds no mobile bubble.
 void set_drive_from_count(System& sys, const Scene& s);
+// Set the drive to a dimensionless F_d (total F_d F0 Ly) in the scene's
+// mode, with N_d as counted by set_drive_from_count: the one place where
+// F_p is derived (runs, unjamming probes, ramp stages).
+void set_drive(System& sys, double F_d);
+// The largest force the drive can put on one bubble at F_d: F_p, or the
+// whole total for inlet_instantaneous (a lone inlet bubble takes it all).
+double max_drive_per_bubble(const System& sys, double F_d);
 
 }  // namespace foamjam

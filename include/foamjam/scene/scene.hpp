@@ -60,9 +60,13 @@ struct ViscousExtendedSpec {   // -b (v_i - v_j) eta/(eta - delta), -eps_v <= de
 
 struct DriveSpec {
   bool on = true;
-  double F_d = 0.5;            // (F^p N_d / Ly) / (F0/<R>)
+  double F_d = 0.5;            // total drive F_d F0 Ly/<R>: (F^p N_d / Ly) / (F0/<R>)
   double H = -1;               // inlet length [<R>]; < 0 means 0.1 Lx (Choice)
-  std::string N_d = "initial"; // "initial": F^p fixed from the prepared count;
+  // Which bubbles feel F^p (System's DriveMode): "inlet" (the paper's,
+  // 0 <= x mod Lx < H), "body" (every mobile bubble: a pressure gradient),
+  // "plug" (the N_d bubbles with the smallest x mod Lx: holds its total).
+  std::string mode = "inlet";
+  std::string N_d = "initial"; // inlet only. "initial": F^p fixed from the prepared count;
                                // "instantaneous": F^p = F_d Ly / N_d(t) each step
 };
 

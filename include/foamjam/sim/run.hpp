@@ -41,6 +41,7 @@ struct RunSummary {
   bool already_complete = false;  // --resume found a complete output: nothing ran
   long resumed_from = -1;         // the checkpoint's step, -1 when it started from step 0
   JamVerdict jam;
+  DriveBalance drive;  // the realised drive over the measured window
 };
 
 // Prepared state, checks passed: what `run` does before opening output.
@@ -51,6 +52,8 @@ struct Prepared {
   std::vector<StabilityCheck> checks;
 };
 Prepared prepare_scene(const Scene& s);
+// The pre-check on the largest per-bubble drive a mode can apply at F_d.
+StabilityCheck drive_check(const System& sys, const Scene& s, double F_d);
 
 // Runs a scene into opt.output. While it runs, the file is output +
 // ".part"; it is renamed to output when the run ends (status complete,
