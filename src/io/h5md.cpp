@@ -7,6 +7,7 @@
 #include <hdf5.h>
 
 #include <cstdio>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -67,6 +68,18 @@ void attr_string(hid_t obj, const char* name, const std::string& v) {
   hid_t a = checked(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), name);
   check(H5Awrite(a, t, v.c_str()), name);
   H5Aclose(a); H5Sclose(sp); H5Tclose(t);
+}
+
+// A text as a scalar string dataset: unlike an attribute (64 KB in
+// compact storage), a dataset has no size limit, so texts that grow with a
+// sweep's job count (its summary table, its job list) go here.
+void dataset_string(hid_t loc, const char* name, const std::string& v) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, std::max<size_t>(1, v.size()));
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t ds = checked(H5Dcreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+  check(H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.c_str()), name);
+  H5Dclose(ds); H5Sclose(sp); H5Tclose(t);
 }
 
 void attr_strings(hid_t obj, const char* name, const std::vector<std::string>& v) {
@@ -300,14 +313,7 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
   m.force.create(m.bubbles, "force", 3, row, 1);
   m.observables = group(m.file, "observables");
   m.parameters = group(m.file, "parameters");
-  {
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, std::max<size_t>(1, scene_json.size()));
-    hid_t sp = H5Screate(H5S_SCALAR);
-    hid_t ds = checked(H5Dcreate2(m.parameters, "scene", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "scene");
-    check(H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, scene_json.c_str()), "scene");
-    H5Dclose(ds); H5Sclose(sp); H5Tclose(t);
-  }
+  dataset_string(m.parameters, "scene", scene_json);
   m.run_info = group(m.file, "run_info");
 }
 
@@ -338,14 +344,18 @@ void H5mdWriter::write_frame(long step, double time, const Particles& p) {
   put(m.force, p.fx, p.fy);
 }
 
-void H5mdWriter::declare_observables(const std::vector<std::string>& names) {
+void H5mdWriter::declare_observables(const std::vector<std::string>& names, std::size_t expected_rows) {
   FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   m.obs_names = names;
   m.obs.resize(names.size());
   m.obs_values.assign(names.size(), {});
   const hsize_t one[1] = {1};
-  for (std::size_t k = 0; k < names.size(); ++k) m.obs[k].create(m.observables, names[k].c_str(), 1, one, 4096);
+  // Chunks of at most 4096 rows, no larger than the run needs: a chunk is
+  // allocated whole, so a short run with 4096-row chunks wrote ~1 MB of
+  // padding (and a sweep of 10^5 short jobs ~100 GB).
+  const hsize_t rows = hsize_t(std::clamp<std::size_t>(expected_rows, 1, 4096));
+  for (std::size_t k = 0; k < names.size(); ++k) m.obs[k].create(m.observables, names[k].c_str(), 1, one, rows);
   attr_strings(m.observables, "foamjam_order", names);  // the row order, for a reopened file
 }
 
@@ -639,12 +649,8 @@ void h5_write_failed(const std::string& path, const std::string& scene_json, con
   attr_string(f, "foamjam_status", "failed");
   attr_string(f, "foamjam_error", error);
   hid_t g = group(f, "parameters");
-  hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, std::max<size_t>(1, scene_json.size()));
-  hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t ds = H5Dcreate2(g, "scene", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, scene_json.c_str());
-  H5Dclose(ds); H5Sclose(sp); H5Tclose(t); H5Gclose(g);
+  dataset_string(g, "scene", scene_json);
+  H5Gclose(g);
   H5Fclose(f);
 }
 
@@ -656,8 +662,8 @@ void h5_merge_jobs(const std::string& out, const std::string& sweep_text, const 
   attr_string(f, "foamjam_status", status);
   attr_string(f, "foamjam_kind", "sweep");
   hid_t sw = group(f, "sweep");
-  attr_string(sw, "sweep", sweep_text);
-  attr_string(sw, "summary_csv", summary_csv);
+  dataset_string(sw, "sweep", sweep_text);
+  dataset_string(sw, "summary_csv", summary_csv);
   H5Gclose(sw);
   hid_t js = group(f, "jobs");
   for (const auto& j : jobs) {

@@ -199,7 +199,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     writer->set_parameter("integrator", integ.name());
     for (std::size_t k = 0; k < pr.checks.size(); ++k)
       writer->set_parameter("stability_" + std::to_string(k), pr.checks[k].value);
-    writer->declare_observables(obs.names);
+    writer->declare_observables(obs.names, std::size_t(total / s.output.observables_every + 1));
   }
   H5mdWriter& w = *writer;
   sum.prepare = pr.prepare;

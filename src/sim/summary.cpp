@@ -182,7 +182,9 @@ struct Across {
 // A sweep file: status, the summary table, the across-run analyses.
 int analyze_sweep(const std::string& path, Across& acc) {
   std::printf("%s: sweep, %s\n", path.c_str(), h5_read_root_attr(path, "foamjam_status").c_str());
-  const std::string table = h5_read_attr(path, "/sweep", "summary_csv");
+  // A dataset (sweeps written before it was one kept it as an attribute).
+  const std::string table = h5_exists(path, "/sweep/summary_csv") ? h5_read_string(path, "/sweep/summary_csv")
+                                                                   : h5_read_attr(path, "/sweep", "summary_csv");
   // The CSV as aligned columns.
   std::vector<std::vector<std::string>> rows;
   std::istringstream in(table);

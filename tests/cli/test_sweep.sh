@@ -92,4 +92,19 @@ col=$(head -1 "$W/f.csv" | tr ',' '\n' | grep -n '^status$' | cut -d: -f1)
 st=$(cut -d, -f"${col:-1}" "$W/f.csv" | tr '\n' ' ')
 if [ $rc -eq 3 ] && [ "$st" = "status complete failed complete " ] && grep -q 'raise dynamics.mass' "$W/f.csv"; then ok "failed job isolated and recorded"
 else bad "failed job: rc $rc statuses '$st'"; fi
+
+# Scale: 5000 tiny jobs complete and merge (the summary table is a dataset:
+# as an HDF5 attribute it failed beyond ~1500 jobs, its 64 KB limit), the
+# CSV has a row per job, and analyze reads the merged file.
+cat > "$W/tiny.json" <<'JSON'
+{"geometry": {"N": 40, "aspect": 1.5}, "forces": {"repulsion": {}, "viscous": {}, "drive": {"F_d": 0.1}},
+ "run": {"transient": 0, "measure": 0.05}, "output": {"frames_every": 0}, "prepare": {"minimize": false}}
+JSON
+printf '%s' '{"base": "tiny.json", "axes": {"forces.drive.F_d": [0.1, 0.2]}, "seeds": 2500}' > "$W/many.json"
+"$FJ" sweep "$W/many.json" -o "$W/many.h5" --threads 2 -q; rc=$?
+rows=$(($(wc -l < "$W/many.csv") - 1))
+an=$("$FJ" analyze "$W/many.h5" 2>&1); arc=$?
+if [ $rc -eq 0 ] && [ "$rows" -eq 5000 ] && [ $arc -eq 0 ] && grep -q 'job_04999 0.2 .*2500 *complete' <<<"$an" \
+   && [ "$(h5ls "$W/many.h5/jobs" | wc -l)" -eq 5000 ]; then ok "5000 jobs: complete, 5000 CSV rows, analyze reads the merged file"
+else bad "5000 jobs: rc $rc, $rows rows, analyze $arc: $(tail -3 <<<"$an")"; fi
 exit $fail

@@ -40,7 +40,8 @@ class H5mdWriter {
 
   void write_frame(long step, double time, const Particles& p);
   // Observables: declare names once, then append rows of values.
-  void declare_observables(const std::vector<std::string>& names);
+  // expected_rows: the samples the run will write (sizes the chunks).
+  void declare_observables(const std::vector<std::string>& names, std::size_t expected_rows = 4096);
   void append_observables(long step, double time, const std::vector<double>& values);
   void set_parameter(const std::string& name, double value);
   void set_parameter(const std::string& name, const std::string& value);
