@@ -163,3 +163,52 @@ TEST_CASE("drive options: bad values are refused with the field named") {
   s.drive.N_d = "initial";
   CHECK_NOTHROW(prepare_scene(s));
 }
+
+TEST_CASE("wall backstop: hand-computed push, zero outside the wall rows, holds a small bubble thrown at a pocket") {
+  // Box 20 x 10, wall rows of radius 1 at y = 0 and y = 10 (10 bubbles
+  // each, touching: x = 1, 3, ...). kb = 10: a bubble of R = 0.5 at
+  // y = 0.2 is pushed up by 10 (0.5 - 0.2)/0.5 = 6; at y = 9.8, down by 6.
+  const std::string walls = R"("walls": {"radius": 1, "backstop": true}, "dynamics": {"mass": 0.2})";
+  for (double y : {0.2, 9.8}) {
+    Scene s = fjt::scene_of(20, 10, {{16, y, 0.5}}, R"({"drive": {"F_d": 0}})", walls);
+    System sys = build_system(s);
+    sys.compute_forces(false);
+    CHECK(sys.p.fy[0] == doctest::Approx(y < 5 ? 6.0 : -6.0).epsilon(1e-14));
+    // The walls take the reaction: the total y-force is zero.
+    CHECK(sys.drive_sample().wall_fy == doctest::Approx(-sys.p.fy[0]).epsilon(1e-14));
+  }
+  // Outside the rows' centre lines' reach (y >= R): exactly zero.
+  {
+    Scene s = fjt::scene_of(20, 10, {{16, 0.5, 0.5}}, R"({"drive": {"F_d": 0}})", walls);
+    System sys = build_system(s);
+    sys.compute_forces(false);
+    CHECK(sys.p.fy[0] == 0.0);
+  }
+  // A bubble of R = 0.25 thrown straight down at the pocket between two
+  // touching wall bubbles (x = 2) with kinetic energy 0.9 (v = 3, m = 0.2):
+  // the two wall bubbles alone are a barrier of 0.05 (overlap 0.25 with
+  // each at the centre line), so without the backstop it passes the row
+  // and escapes; the backstop's barrier at the line is kb R / 2 = 1.25, so
+  // with it the bubble turns back before the centre line. (No viscosity:
+  // the energies are the whole story.)
+  for (bool backstop : {false, true}) {
+    CAPTURE(backstop);
+    Scene s = fjt::scene_of(20, 10, {{2, 2, 0.25, 0.0, -3.0}}, R"({"repulsion": {}})",
+                            R"("walls": {"radius": 1, "backstop": )" + std::string(backstop ? "true" : "false") +
+                                R"(}, "dynamics": {"mass": 0.2, "dt": 0.001}, "stability": {"v_max": 1000})");
+    Prepared pr = prepare_scene(s);
+    double ymin = 10;
+    bool escaped = false;
+    for (int k = 0; k < 2000 && !escaped; ++k) {
+      escaped = pr.integrator->step(pr.sys, false).bad;
+      ymin = std::min(ymin, pr.sys.p.y[0]);
+    }
+    if (backstop) {
+      CHECK_FALSE(escaped);
+      CHECK(ymin > 0.0);
+      CHECK(ymin < 0.25);  // it did reach the backstop
+    } else {
+      CHECK(escaped);
+    }
+  }
+}

@@ -109,10 +109,12 @@ void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size
   double* fx = p.fx.data();
   double* fy = p.fy.data();
   const double* x = p.x.data();
+  const double* y = p.y.data();
+  const double* r = p.radius.data();
   const ForceStart st = start(box, drive);
   for (std::size_t i = m0; i < m1; ++i) {
     fx[i] = st.fx0(x[i]);
-    fy[i] = 0.0;
+    fy[i] = st.fy0(y[i], r[i]);
   }
 }
 
@@ -142,6 +144,13 @@ long ForceField::driven_count(const Particles& p, const Box& box) const {
   long n = 0;
   for (std::size_t i = 0; i < p.n_mobile; ++i) n += box.wrap_x(p.x[i]) < p_.edge;
   return n;
+}
+
+double ForceField::backstop_fy(const Particles& p, const Box& box) const {
+  const ForceStart st = start(box, false);
+  double s = 0;  // serial: a fixed order (observables cadence)
+  for (std::size_t i = 0; i < p.n_mobile; ++i) s += st.fy0(p.y[i], p.radius[i]);
+  return s;
 }
 
 long ForceField::inlet_count(const Particles& p, const Box& box) const {

@@ -70,8 +70,8 @@ StepResult end_step(System& sys, const Top2& disp2, bool energy) {
 struct StartForce {
   ForceStart st;
   double *fx, *fy;
-  const double* x;
-  void operator()(std::size_t i) const { fx[i] = st.fx0(x[i]); fy[i] = 0.0; }
+  const double *x, *y, *r;
+  void operator()(std::size_t i) const { fx[i] = st.fx0(x[i]); fy[i] = st.fy0(y[i], r[i]); }
 };
 
 // Per-thread partial results of a team step, one cache line each (two
@@ -205,7 +205,8 @@ class CrankNicolsonPC final : public Integrator {
       // Each update loop also sets the start values of the next
       // evaluation's forces, before the barrier it needs anyway (so the
       // evaluation has none of its own; EvalRequest::started).
-      const StartForce start{st0, fx, fy, x};
+      const double* rad = p.radius.data();
+      const StartForce start{st0, fx, fy, x, y, rad};
       if (predict) {
         // Predictor, tracking the (squared) displacement since the last build.
         const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
@@ -361,7 +362,8 @@ class ExplicitEuler final : public Integrator {
       double* fx = p.fx.data(); double* fy = p.fy.data();
       const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
       const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
-      const StartForce start{st0, fx, fy, x};
+      const double* rad = p.radius.data();
+      const StartForce start{st0, fx, fy, x, y, rad};
       const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
         x[i] += dt * vx[i];
         y[i] += dt * vy[i];

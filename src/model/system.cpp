@@ -31,6 +31,7 @@ ForceParams force_params(const Scene& s) {
   if (s.viscous_extended.on) fp.range = std::max(fp.range, s.viscous_extended.eps_v);
   fp.drive = s.drive.on;
   fp.H = s.drive.H;
+  fp.backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
   fp.edge = drive_mode_of(s) == DriveMode::body ? std::numeric_limits<double>::infinity() : s.drive.H;
   return fp;
 }
@@ -147,6 +148,7 @@ DriveSample System::drive_sample() const {
     d.wall_fx += p.fx[i];
     d.wall_fy += p.fy[i];
   }
+  if (ff.params().backstop > 0) d.wall_fy -= ff.backstop_fy(p, box);  // the backstop's reaction
   return d;
 }
 
@@ -289,7 +291,11 @@ long System::find_bad_bubble(double v_max, std::string& what) const {
     std::string why;
     const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(v2)) why = "its position or velocity is not finite";
-    else if (!(p.y[i] > 0 && p.y[i] < box.Ly)) why = "it escaped the channel (y = " + std::to_string(p.y[i]) + ", walls at 0 and " + std::to_string(box.Ly) + ")";
+    else if (!(p.y[i] > 0 && p.y[i] < box.Ly))
+      why = "it escaped the channel (y = " + std::to_string(p.y[i]) + ", walls at 0 and " + std::to_string(box.Ly) + ")" +
+            (ff.params().backstop > 0
+                 ? "; the wall backstop did not hold it: raise walls.backstop_stiffness"
+                 : "; walls of soft bubbles can leak a small bubble between two wall bubbles: set walls.backstop to true");
     else if (!(v2 <= v_max * v_max)) why = "its speed " + std::to_string(std::sqrt(v2)) + " exceeds stability.v_max = " + std::to_string(v_max) + " (runaway)";
     if (!why.empty() && (best < 0 || p.id[i] < best_id)) {
       best = long(i);

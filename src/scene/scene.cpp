@@ -72,6 +72,9 @@ void validate_scene(Scene& s) {
     if (!s.prepare.minimize) s.prepare.minimize = true;
   }
   need(s.walls.radius > 0 && s.walls.radius < 1e3, "walls.radius", s.walls.radius, "expected 0 < radius < 1e3");
+  if (!s.walls.backstop) s.walls.backstop = false;  // opt-in: docs/model-choices.md
+  need(s.walls.backstop_stiffness > 0 && s.walls.backstop_stiffness < 1e4, "walls.backstop_stiffness",
+       s.walls.backstop_stiffness, "expected 0 < backstop_stiffness < 1e4 (in F0)");
   need(s.repulsion.F0 > 0 && s.repulsion.F0 < inf, "forces.repulsion.F0", s.repulsion.F0, "expected a finite number > 0");
   need(s.attraction.alpha >= 0 && s.attraction.alpha < 1e3, "forces.attraction.alpha", s.attraction.alpha,
        "expected 0 <= alpha < 1e3");

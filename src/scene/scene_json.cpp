@@ -245,9 +245,11 @@ Scene from_json(const json& j) {
       s.walls.on = w.get<bool>();
     } else {
       Obj o(w, "walls");
-      o.keys({"radius"});
+      o.keys({"radius", "backstop", "backstop_stiffness"});
       s.walls.on = true;
       o.num("radius", s.walls.radius);
+      if (o.has("backstop")) { bool b = true; o.boolean("backstop", b); s.walls.backstop = b; }
+      o.num("backstop_stiffness", s.walls.backstop_stiffness);
       o.finish();
     }
   }
@@ -409,7 +411,9 @@ std::string scene_to_json(const Scene& s) {
       j["derived"] = {{"N", g.N}};
     }
   }
-  if (s.walls.on) j["walls"] = {{"radius", s.walls.radius}};
+  if (s.walls.on)
+    j["walls"] = {{"radius", s.walls.radius}, {"backstop", s.walls.backstop.value_or(false)},
+                  {"backstop_stiffness", s.walls.backstop_stiffness}};
   else j["walls"] = false;
   json f = json::object();
   if (s.repulsion.on) f["repulsion"] = {{"F0", s.repulsion.F0}};

@@ -271,8 +271,12 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       std::ostringstream m;
       if (!r.error.empty()) m << "step " << step << " (t = " << step * dt << "): " << r.error
                               << "; the run stopped and the file keeps everything written before it";
-      else m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
-        << "; the run stopped and the file keeps everything written before it (a numerical instability: try a smaller dynamics.dt or a larger dynamics.mass; a scene without viscous terms has nothing that stops the drive)";
+      else {
+        m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
+          << "; the run stopped and the file keeps everything written before it";
+        if (what.find("escaped") == std::string::npos)
+          m << " (a numerical instability: try a smaller dynamics.dt or a larger dynamics.mass; a scene without viscous terms has nothing that stops the drive)";
+      }
       write_analyses();
       close_out("failed", m.str());
       throw RunError(m.str());

@@ -70,7 +70,7 @@ out=$("$FJ" sweep sw.json -o sw2.h5 --resume -q 2>&1); rc=$?
 out=$("$FJ" run "$T/scenes/small.json" -o /proc/foamjam_cannot_write.h5 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q 'not writable\|cannot be created' <<<"$out" && ok "unwritable place: exit 2" || bad "unwritable: exit $rc: $out"
 # Disk full: a file-size limit, SIGXFSZ ignored so writes fail with EFBIG.
-out=$( (trap '' XFSZ; ulimit -f 300; "$FJ" run "$T/scenes/small.json" -o full.h5 -q) 2>&1 ); rc=$?
+out=$( (trap '' XFSZ; ulimit -f 150; "$FJ" run "$T/scenes/small.json" -o full.h5 -q) 2>&1 ); rc=$?
 [ $rc -eq 3 ] && grep -q 'disk is full' <<<"$out" && [ ! -e full.h5 ] && ok "disk full: exit 3, says so, no file under the output's name ($out)" \
   || bad "disk full: exit $rc: $out; $(ls full.h5* 2>&1)"
 # An output another run is writing: a run long enough (1e7 steps, minutes)

@@ -29,10 +29,20 @@ struct PairSums {
 // The value each mobile bubble's force starts from before its pair
 // contributions: the drive F_p in the driven region (wrapped x < edge),
 // else 0 (Fp is 0 without the drive). Fixed bubbles start from 0.
+// The wall backstop (WallsSpec::backstop) starts fy: a mobile bubble whose
+// disc crosses a wall row's centre line (y < R, or y > Ly - R) is pushed
+// back by kb (R - y) / R (mirror of the bubble-bubble law, kb times
+// stiffer); 0 (exactly) for every other bubble, and when kb = 0.
 struct ForceStart {
   double Fp = 0, edge = 0;
   Box box;
+  double kb = 0;
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
+  double fy0(double y, double r) const {
+    if (kb == 0) return 0.0;
+    const double lo = r - y, hi = y - (box.Ly - r);
+    return lo > 0 ? kb * lo / r : (hi > 0 ? -kb * hi / r : 0.0);
+  }
 };
 
 struct EvalRequest {
@@ -70,7 +80,7 @@ class ForceField {
   // unless EvalRequest::started says the team has: the integrators set
   // their mobile bubbles' with start() in their update loops and call
   // start_fixed_team, before the barrier those loops end with anyway.
-  ForceStart start(const Box& box, bool drive) const { return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box}; }
+  ForceStart start(const Box& box, bool drive) const { return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop}; }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
   PairSums energy_total() const;
@@ -81,6 +91,9 @@ class ForceField {
   long driven_count(const Particles& p, const Box& box) const;
   // Mobile bubbles with wrapped x < H (the inlet, whatever the drive mode).
   long inlet_count(const Particles& p, const Box& box) const;
+  // Total y-force of the backstop on the mobile bubbles (the walls take
+  // its negative).
+  double backstop_fy(const Particles& p, const Box& box) const;
 
 
  private:

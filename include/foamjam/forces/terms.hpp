@@ -87,6 +87,8 @@ struct ForceParams {
   double F_p = 0;         // per-bubble force [F0]
   double H = 0;           // inlet length [<R>] (also the origin of x')
   double edge = 0;        // driven where x mod Lx < edge [<R>]
+  // Wall backstop stiffness kb [F0] (0: off): ForceStart::fy0.
+  double backstop = 0;
 };
 
 // The viscous coefficient g of a pair at overlap delta with the scene's

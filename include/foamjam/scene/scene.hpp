@@ -37,6 +37,13 @@ struct BubbleList {
 struct WallsSpec {
   bool on = true;        // rows of fixed bubbles at y = 0 and y = Ly
   double radius = 1.0;   // [<R>]
+  // A stiff line at each row's centres that no mobile bubble's disc may
+  // cross (ForceStart::fy0): walls of soft bubbles can otherwise leak a
+  // small bubble. Off by default: it also acts on small bubbles that sit
+  // deep in a wall pocket without leaking, so it changes existing results
+  // (docs/model-choices.md).
+  std::optional<bool> backstop;
+  double backstop_stiffness = 10.0;  // kb [F0]: push kb (R - y)/R at depth R - y
 };
 
 struct RepulsionSpec { bool on = true; double F0 = 1.0; };  // k_r = F0/(R_i+R_j)
