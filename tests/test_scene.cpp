@@ -6,6 +6,7 @@
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/scene/scene.hpp"
+#include "foamjam/sweep/sweep.hpp"
 
 using namespace foamjam;
 
@@ -120,4 +121,29 @@ TEST_CASE("an unreadable scene file is an input error naming the path") {
   } catch (const InputError& e) {
     CHECK(has(e.what(), "/nonexistent/scene.json"));
   }
+}
+
+TEST_CASE("sweep override of one forces field merges into the default terms") {
+  // A base without "forces" has repulsion, both viscous terms and the
+  // drive; an axis over forces.attraction.alpha adds attraction to them
+  // (it used to leave attraction alone: no repulsion, no dissipation).
+  const Sweep sw = parse_sweep_text(
+      R"({"base": {"geometry": {"N": 100, "aspect": 2}}, "axes": {"forces.attraction.alpha": [0.5]}})", "test sweep", ".");
+  REQUIRE(sw.jobs.size() == 1);
+  const Scene& s = sw.jobs[0].scene;
+  const Scene d;
+  CHECK(s.attraction.on);
+  CHECK(s.attraction.alpha == 0.5);
+  CHECK(s.repulsion.on == d.repulsion.on);
+  CHECK(s.viscous.on == d.viscous.on);
+  CHECK(s.viscous_extended.on == d.viscous_extended.on);
+  CHECK(s.drive.on == d.drive.on);
+  CHECK(s.drive.F_d == d.drive.F_d);
+  // A base that names its forces keeps exactly those.
+  const Sweep sw2 = parse_sweep_text(
+      R"({"base": {"geometry": {"N": 100, "aspect": 2}, "forces": {"repulsion": {}}}, "axes": {"forces.attraction.alpha": [0.5]}})",
+      "test sweep", ".");
+  CHECK(sw2.jobs[0].scene.repulsion.on);
+  CHECK_FALSE(sw2.jobs[0].scene.viscous.on);
+  CHECK_FALSE(sw2.jobs[0].scene.drive.on);
 }

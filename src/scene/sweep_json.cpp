@@ -75,9 +75,24 @@ std::string resolve_alias(const std::string& path) {
   return path;
 }
 
+// The terms of a scene without "forces" (Scene's defaults), each with its
+// default parameters ({}): an override of one forces.<term> field merges
+// into them instead of leaving that term alone in "forces".
+ojson default_forces() {
+  const Scene d;
+  ojson f = ojson::object();
+  if (d.repulsion.on) f["repulsion"] = ojson::object();
+  if (d.attraction.on) f["attraction"] = ojson::object();
+  if (d.viscous.on) f["viscous"] = ojson::object();
+  if (d.viscous_extended.on) f["viscous_extended"] = ojson::object();
+  if (d.drive.on) f["drive"] = ojson::object();
+  return f;
+}
+
 // Sets field "a.b.c" of a scene object, creating objects on the way.
 void set_field(ojson& scene, const std::string& alias, const ojson& value, const std::string& where) {
   const std::string path = resolve_alias(alias);
+  if (path.rfind("forces.", 0) == 0 && scene.is_object() && !scene.contains("forces")) scene["forces"] = default_forces();
   ojson* cur = &scene;
   std::size_t pos = 0;
   while (true) {
