@@ -254,6 +254,51 @@ TEST_CASE("jam detection ends a jammed run early and lets a flowing one finish")
   std::filesystem::remove(path);
 }
 
+TEST_CASE("jam criteria on a scripted stick-slip series: first passage against persistent") {
+  // One free bubble whose v_x is the script: the detector's mean v_x is
+  // that value. Window 20 tau, samples every 10 steps of dt = 0.1 (1 tau),
+  // threshold 2.5e-3, no transient. Flowing at 0.01, stuck (0) on
+  // [50, 100), flowing on [100, 150), then either stuck to the end (t < 200)
+  // or flowing to the end.
+  Scene s = fjt::scene_of(40, 20, {{10, 10, 1.0}}, R"({"repulsion": {}})");
+  System sys = build_system(s);
+  auto run = [&](const std::string& criterion, bool stuck_at_end) {
+    AnalysisSpec spec;
+    spec.jam = JamSpec{};
+    spec.jam->criterion = criterion;
+    spec.jam->stop = false;
+    auto an = build_analyses(spec, AnalysisContext{40, 20, 4, 0.1, 10});
+    for (long step = 10; step < 2000; step += 10) {
+      const double t = 0.1 * double(step);
+      const bool stuck = (t >= 50 && t < 100) || (stuck_at_end && t >= 150);
+      sys.p.vx[0] = stuck ? 0.0 : 0.01;
+      an[0]->sample(step, t, sys, nullptr);
+    }
+    return jam_verdict(an);
+  };
+  // The first stuck window (mean below 2.5e-3: at most 4 of its 20
+  // samples flowing) ends inside the stick phase [50, 100).
+  const JamVerdict f1 = run("first", true), f2 = run("first", false);
+  CHECK(f1.jammed);
+  CHECK(f2.jammed);  // first passage: fooled by the stick phase
+  CHECK(f1.t_jam == doctest::Approx(f2.t_jam));
+  CHECK(f2.t_jam > 50);
+  CHECK(f2.t_jam < 100);
+  // With stop = false the detector samples to the end: the last window is
+  // the run's last (flowing at 0.01), not the one at detection.
+  CHECK(f2.last_mean_vx == doctest::Approx(0.01));
+  const JamVerdict p1 = run("persistent", true), p2 = run("persistent", false);
+  CHECK(p1.jammed);
+  CHECK(p1.t_jam > 150);        // the jam is the last stuck stretch
+  CHECK(p1.t_jam < 200);
+  CHECK(p1.slips == 1);         // the stick phase on [50, 100) slipped
+  CHECK(p1.t_first_stuck == doctest::Approx(f1.t_jam));
+  CHECK_FALSE(p2.jammed);       // stuck, then flowing to the end: not a jam
+  CHECK(p2.t_jam == -1);
+  CHECK(p2.slips == 1);
+  CHECK(p2.max_mean_vx == doctest::Approx(0.01));
+}
+
 TEST_CASE("contact changes: hand-built states with known broken and formed contacts") {
   // A-B overlap, C apart; then A moves away from B and C onto it: one
   // contact broken (A-B), one formed (B-C); then nothing changes.

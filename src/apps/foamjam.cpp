@@ -104,6 +104,11 @@ int main(int argc, char** argv) {
   unj->add_option("-o,--output", output, "output H5MD file (probes under /analysis/unjamming)")->required();
   unj->add_option("--rel-tol", rel_tol, "relative width of the final bracket (default 0.01)")
       ->check(CLI::Range(1e-6, 0.5));
+  UnjamOptions unj_opt;
+  unj->add_option("--criterion", unj_opt.criterion,
+                  "jam criterion of the probes: persistent (default; jammed only if it stays stuck to the end) or first")
+      ->check(CLI::IsMember({"persistent", "first"}));
+  unj->add_option("--max-drive", unj_opt.F_max, "no probe above this F_d (default 10)")->check(CLI::PositiveNumber);
   unj->add_flag("--force", force, "overwrite an existing output file");
   unj->add_flag("-q,--quiet", quiet, "no summary");
   add_threads(unj);
@@ -239,16 +244,27 @@ int main(int argc, char** argv) {
     if (*unj) {
       Scene s = load_scene_file(scene_path);
       check_output_path(output, force);
-      UnjamResult r = run_unjam(s, rel_tol, output, force);
+      unj_opt.rel_tol = rel_tol;
+      UnjamResult r = run_unjam(s, unj_opt, output, force);
       if (!quiet) {
-        std::printf("%s -> %s\n", scene_path.c_str(), output.c_str());
-        for (const auto& p : r.probes)
-          std::printf("  F_d = %-10.6g %s  (mean v_x %.3g, flux %.3g, %ld steps)\n", p.F_d, p.flowed ? "flows " : "jams  ",
-                      p.mean_vx, p.flux, p.steps);
+        std::printf("%s -> %s (jam criterion %s)\n", scene_path.c_str(), output.c_str(), unj_opt.criterion.c_str());
+        for (const auto& p : r.probes) {
+          if (p.refused) { std::printf("  F_d = %-10.6g not run: %s\n", p.F_d, p.refusal.c_str()); continue; }
+          std::printf("  F_d = %-10.6g realised %-9.4g ", p.F_d, p.realised);
+          if (p.flowed)
+            std::printf("flows  (last-window mean v_x %.3g, flux %.3g%s)\n", p.mean_vx, p.flux,
+                        p.slips > 0 ? (", stuck and slipped " + std::to_string(p.slips) + " times").c_str() : "");
+          else
+            std::printf("jams   at t = %.5g (first stuck at %.5g, %ld slips; largest window mean v_x after it %.3g, %ld steps)\n",
+                        p.t_jam, p.t_first_stuck, p.slips, p.max_mean_vx, p.steps);
+        }
         if (r.F_u > 0)
           std::printf("  F_d^u = %.6g, bracket [%.6g, %.6g]%s\n", r.F_u, r.lo, r.hi, r.bracketed ? "" : " (not converged)");
+        else if (r.saturated)
+          std::printf("  not unjammed up to F_d = %.6g (realised drive saturated at %.4g; %s)\n", r.F_top, r.realised_max,
+                      r.stopped.c_str());
         else
-          std::printf("  no drive up to %.6g flowed\n", r.lo);
+          std::printf("  not unjammed up to F_d = %.6g: %s\n", r.lo, r.stopped.c_str());
       }
       return 0;
     }

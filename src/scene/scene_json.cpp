@@ -345,9 +345,10 @@ Scene from_json(const json& j) {
     });
     analysis_term(a, "contact_changes", {"every"}, an.contact_changes,
                   [](Obj& o, ContactChangesSpec& c) { o.integer("every", c.every); });
-    analysis_term(a, "jam", {"window", "threshold", "stop", "every"}, an.jam, [](Obj& o, JamSpec& j) {
+    analysis_term(a, "jam", {"window", "threshold", "criterion", "stop", "every"}, an.jam, [](Obj& o, JamSpec& j) {
       o.num("window", j.window);
       o.num("threshold", j.threshold);
+      o.str("criterion", j.criterion, {"first", "persistent"});
       o.boolean("stop", j.stop);
       o.integer("every", j.every);
     });
@@ -456,7 +457,8 @@ std::string scene_to_json(const Scene& s) {
   if (a.contact_network)
     an["contact_network"] = {{"times", a.contact_network->times}, {"min_overlap", a.contact_network->min_overlap}};
   if (a.jam)
-    an["jam"] = {{"window", a.jam->window}, {"threshold", a.jam->threshold}, {"stop", a.jam->stop},
+    an["jam"] = {{"window", a.jam->window}, {"threshold", a.jam->threshold}, {"criterion", a.jam->criterion},
+                 {"stop", a.jam->stop},
                  {"every", a.jam->every}};
   j["analysis"] = an;
   return j.dump(2);

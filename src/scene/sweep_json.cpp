@@ -142,14 +142,24 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   }
   if (j.contains("unjam")) {
     const ojson& u = j["unjam"];
-    if (!u.is_object()) throw InputError("sweep.unjam", show(u), "expected {\"rel_tol\": ...}");
+    if (!u.is_object()) throw InputError("sweep.unjam", show(u), "expected {\"rel_tol\", \"criterion\", \"max_drive\"}");
     for (auto it = u.begin(); it != u.end(); ++it) {
-      if (it.key() != "rel_tol" || !it.value().is_number())
-        throw InputError("sweep.unjam." + it.key(), show(it.value()), "allowed: rel_tol (a number)");
-      sw.unjam_rel_tol = it.value();
+      const std::string f = "sweep.unjam." + it.key();
+      if (it.key() == "criterion") {
+        if (!it.value().is_string() || (it.value() != "first" && it.value() != "persistent"))
+          throw InputError(f, show(it.value()), "expected \"persistent\" or \"first\"");
+        sw.unjam.criterion = it.value();
+      } else if (it.key() == "rel_tol" || it.key() == "max_drive") {
+        if (!it.value().is_number()) throw InputError(f, show(it.value()), "expected a number");
+        (it.key() == "rel_tol" ? sw.unjam.rel_tol : sw.unjam.F_max) = it.value();
+      } else {
+        throw InputError(f, show(it.value()), "unknown key; allowed: rel_tol, criterion, max_drive");
+      }
     }
-    if (!(sw.unjam_rel_tol > 0 && sw.unjam_rel_tol < 0.5))
-      throw InputError("sweep.unjam.rel_tol", std::to_string(sw.unjam_rel_tol), "expected 0 < rel_tol < 0.5");
+    if (!(sw.unjam.rel_tol > 0 && sw.unjam.rel_tol < 0.5))
+      throw InputError("sweep.unjam.rel_tol", std::to_string(sw.unjam.rel_tol), "expected 0 < rel_tol < 0.5");
+    if (!(sw.unjam.F_max > 0 && sw.unjam.F_max < 1e6))
+      throw InputError("sweep.unjam.max_drive", std::to_string(sw.unjam.F_max), "expected 0 < max_drive < 1e6");
   }
   if (j.contains("ramp")) {
     const ojson& r = j["ramp"];

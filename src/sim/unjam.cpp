@@ -1,6 +1,7 @@
 #include "foamjam/sim/unjam.hpp"
 
 #include <Eigen/Dense>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -11,9 +12,10 @@
 
 namespace foamjam {
 
-UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F_start, double rel_tol,
-                             double F_max, int max_probes) {
+UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F_start, const UnjamOptions& o) {
   UnjamResult r;
+  const double rel_tol = o.rel_tol;
+  auto room = [&] { return int(r.probes.size()) < o.max_probes; };
   auto run = [&](double F) {
     r.probes.push_back(probe(F));
     return r.probes.back().flowed;
@@ -23,7 +25,7 @@ UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F
   if (run(F)) {
     hi = F;
     // Halve until a drive jams (F_d = 0 always does).
-    while (int(r.probes.size()) < max_probes) {
+    while (room()) {
       F = 0.5 * hi;
       if (F < rel_tol * 1e-3) { lo = 0; break; }
       if (run(F)) hi = F;
@@ -31,14 +33,32 @@ UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F
     }
   } else {
     lo = F;
-    while (int(r.probes.size()) < max_probes && 2 * lo <= F_max) {
+    std::ostringstream why;
+    while (true) {
+      if (!room()) { why << "the probe budget (" << o.max_probes << ") ran out"; break; }
+      if (2 * lo > o.F_max) { why << "the next probe, F_d = " << 2 * lo << ", is above the cap F_max = " << o.F_max; break; }
+      const double prev = r.probes.back().realised;
       F = 2 * lo;
       if (run(F)) { hi = F; break; }
+      const Probe& p = r.probes.back();
+      if (p.refused) { why << p.refusal; break; }
       lo = F;
+      if (std::isfinite(p.realised) && std::isfinite(prev) && p.realised < (1 + o.min_growth) * prev) {
+        r.saturated = true;
+        why << "doubling F_d from " << F / 2 << " to " << F << " took the applied drive from " << prev << " to "
+            << p.realised << " (less than " << 100 * o.min_growth << " % more)";
+        break;
+      }
     }
+    if (hi < 0) r.stopped = why.str();
+  }
+  for (const auto& p : r.probes) {
+    r.F_top = std::max(r.F_top, p.F_d);
+    if (!p.refused && std::isfinite(p.realised))
+      r.realised_max = std::isfinite(r.realised_max) ? std::max(r.realised_max, p.realised) : p.realised;
   }
   if (hi < 0) { r.lo = lo; r.hi = -1; r.F_u = -1; return r; }
-  while (hi - lo > rel_tol * hi && int(r.probes.size()) < max_probes) {
+  while (hi - lo > rel_tol * hi && room()) {
     const double mid = 0.5 * (lo + hi);
     if (run(mid)) hi = mid;
     else lo = mid;
@@ -52,22 +72,37 @@ UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F
 
 namespace {
 
-// One probe: a copy of the prepared packing driven at F_d.
-Probe probe_at(const Scene& s, const Prepared& base, double F_d) {
+// One probe: a copy of the prepared packing driven at F_d, with the jam
+// detector under the given criterion; the realised drive is averaged over
+// the measured window at the detector's cadence. A drive the pre-check
+// refuses is not run.
+Probe probe_at(const Scene& s, const Prepared& base, double F_d, const std::string& criterion) {
   Probe pr;
   pr.F_d = F_d;
+  const StabilityCheck c = drive_check(base.sys, s, F_d);
+  if (!c.ok()) {
+    std::ostringstream m;
+    m << "the drive pre-check refuses F_d = " << F_d << ": " << c.name << " = " << c.value << ", above " << c.limit;
+    pr.refused = true;
+    pr.refusal = m.str();
+    return pr;
+  }
   System sys = base.sys;
   auto integ = make_integrator(s);
   set_drive(sys, F_d);
   sys.compute_forces(false);
   AnalysisSpec spec;
   spec.jam = s.analysis.jam ? *s.analysis.jam : JamSpec{};
+  spec.jam->criterion = criterion;
   spec.jam->stop = true;
   const double dt = s.dynamics.dt;
   auto an = build_analyses(spec, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
                                                  s.output.observables_every, s.run.transient});
   const long total_steps = s.total_steps();
   const long first = std::lround(s.run.transient / dt) + 1;
+  const long every = spec.jam->every;
+  double applied = 0;
+  long samples = 0;
   long step = 1;
   for (; step <= total_steps; ++step) {
     if ((step & 255) == 0 && interrupted()) throw Interrupted("interrupted during an unjamming probe");
@@ -78,6 +113,10 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d) {
                      ": bubble " + std::to_string(id) + " " + what);
     }
     if (step >= first) {
+      if (step % every == 0) {
+        applied += sys.drive_sample().force;
+        ++samples;
+      }
       an[0]->sample(step, double(step) * dt, sys, nullptr);
       if (an[0]->stop_requested()) break;
     }
@@ -87,21 +126,29 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d) {
   pr.mean_vx = v.last_mean_vx;
   pr.flux = v.last_mean_flux;
   pr.t_jam = v.t_jam;
+  pr.t_first_stuck = v.t_first_stuck;
+  pr.slips = v.slips;
+  pr.max_mean_vx = v.max_mean_vx;
+  if (samples > 0) pr.realised = applied / double(samples) / sys.drive_unit();
   pr.steps = std::min(step, total_steps);
   return pr;
 }
 
 }  // namespace
 
-UnjamResult find_unjamming_force(const Scene& s, double rel_tol) {
+UnjamResult find_unjamming_force(const Scene& s, const UnjamOptions& o) {
   if (!s.drive.on) throw InputError("forces.drive", "absent", "the unjamming force needs a drive");
   const Prepared base = prepare_scene(s);
-  return bisect_threshold([&](double F) { return probe_at(s, base, F); }, s.drive.F_d, rel_tol);
+  return bisect_threshold([&](double F) { return probe_at(s, base, F, o.criterion); }, s.drive.F_d, o);
 }
 
-UnjamResult run_unjam(const Scene& s, double rel_tol, const std::string& output, bool overwrite) {
+UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& output, bool overwrite) {
   if (!s.drive.on) throw InputError("forces.drive", "absent", "the unjamming force needs a drive");
-  if (!(rel_tol > 0 && rel_tol < 1)) throw InputError("--rel-tol", std::to_string(rel_tol), "expected 0 < rel-tol < 1");
+  if (!(o.rel_tol > 0 && o.rel_tol < 1)) throw InputError("--rel-tol", std::to_string(o.rel_tol), "expected 0 < rel-tol < 1");
+  if (o.criterion != "first" && o.criterion != "persistent")
+    throw InputError("--criterion", o.criterion, "expected first or persistent");
+  if (!(o.F_max > 0)) throw InputError("--max-drive", std::to_string(o.F_max), "expected a drive > 0");
+  const auto t0 = std::chrono::steady_clock::now();
   const Prepared base = prepare_scene(s);
   H5mdWriter w(output, overwrite, base.sys.box.Lx, base.sys.box.Ly, base.sys.p, scene_to_json(s));
   w.write_frame(0, 0.0, base.sys.p);
@@ -110,15 +157,18 @@ UnjamResult run_unjam(const Scene& s, double rel_tol, const std::string& output,
   w.flush();
   UnjamResult r;
   try {
-    r = bisect_threshold([&](double F) { return probe_at(s, base, F); }, s.drive.F_d, rel_tol);
+    r = bisect_threshold([&](double F) { return probe_at(s, base, F, o.criterion); }, s.drive.F_d, o);
   } catch (const RunError& e) {
     w.finish("failed", e.what());
     throw;
   }
-  std::vector<double> F, flowed, vx, fx, tj, steps;
+  std::vector<double> F, flowed, vx, fx, tj, steps, first, slips, vmax, real;
   for (const auto& p : r.probes) {
+    if (p.refused) continue;
     F.push_back(p.F_d); flowed.push_back(p.flowed ? 1 : 0); vx.push_back(p.mean_vx); fx.push_back(p.flux); tj.push_back(p.t_jam);
     steps.push_back(double(p.steps));
+    first.push_back(p.t_first_stuck); slips.push_back(double(p.slips)); vmax.push_back(p.max_mean_vx);
+    real.push_back(p.realised);
   }
   const std::size_t n = F.size();
   w.write_analysis("unjamming", "F_d", F, {n}, "1 (dimensionless drive)");
@@ -127,13 +177,23 @@ UnjamResult run_unjam(const Scene& s, double rel_tol, const std::string& output,
   w.write_analysis("unjamming", "flux", fx, {n}, "<R>^2/tau (area flux, last jam window)");
   w.write_analysis("unjamming", "t_jam", tj, {n}, "tau (-1: flowed)");
   w.write_analysis("unjamming", "steps", steps, {n}, "steps run");
+  w.write_analysis("unjamming", "t_first_stuck", first, {n}, "tau (first stuck jam window; -1: none)");
+  w.write_analysis("unjamming", "slips", slips, {n}, "stuck stretches that flowed again");
+  w.write_analysis("unjamming", "max_window_mean_vx", vmax, {n}, "<R>/tau (largest jam-window mean after the first stuck one)");
+  w.write_analysis("unjamming", "F_d_realised", real, {n}, "1 (mean applied drive over the measured window, as F_d)");
   w.set_analysis_attr("unjamming", "F_u", r.F_u);
   w.set_analysis_attr("unjamming", "bracket_lo", r.lo);
   w.set_analysis_attr("unjamming", "bracket_hi", r.hi);
   w.set_analysis_attr("unjamming", "bracketed", r.bracketed ? 1.0 : 0.0);
+  w.set_analysis_attr("unjamming", "saturated", r.saturated ? 1.0 : 0.0);
+  w.set_analysis_attr("unjamming", "realised_max", r.realised_max);
+  w.set_analysis_attr("unjamming", "F_top", r.F_top);
+  if (!r.stopped.empty()) w.set_analysis_attr("unjamming", "stopped", r.stopped);
   std::ostringstream p;
-  p << "{\"rel_tol\": " << rel_tol << ", \"F_start\": " << s.drive.F_d << ", \"estimate\": \"(lo + hi)/2\"}";
+  p << "{\"rel_tol\": " << o.rel_tol << ", \"criterion\": \"" << o.criterion << "\", \"max_drive\": " << o.F_max
+    << ", \"min_growth\": " << o.min_growth << ", \"F_start\": " << s.drive.F_d << ", \"estimate\": \"(lo + hi)/2\"}";
   w.set_analysis_attr("unjamming", "parameters", p.str());
+  w.set_run_info("wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   w.finish("complete");
   return r;
 }
@@ -145,6 +205,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   if (!(duration > 0)) throw InputError("--duration", std::to_string(duration), "expected a stage duration > 0 (tau)");
   if (!(F_max > s.drive.F_d)) throw InputError("--max-drive", std::to_string(F_max), "expected more than the scene's F_d");
   const JamSpec js = s.analysis.jam ? *s.analysis.jam : JamSpec{};
+  const auto t0 = std::chrono::steady_clock::now();
   Prepared pr = prepare_scene(s);
   System& sys = pr.sys;
   H5mdWriter w(output, overwrite, sys.box.Lx, sys.box.Ly, sys.p, scene_to_json(s));
@@ -223,6 +284,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   p << "{\"F_start\": " << s.drive.F_d << ", \"step\": " << dF << ", \"duration\": " << duration
     << ", \"max_drive\": " << F_max << "}";
   w.set_analysis_attr("ramp", "parameters", p.str());
+  w.set_run_info("wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   w.finish("complete");
   return r;
 }

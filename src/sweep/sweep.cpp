@@ -69,7 +69,7 @@ void run_job(const Sweep& sw, const SweepJob& j, const std::string& out) {
       o.overwrite = true;
       run_scene(j.scene, o);
     } else if (sw.kind == "unjam") {
-      run_unjam(j.scene, sw.unjam_rel_tol, tmp, true);
+      run_unjam(j.scene, sw.unjam, tmp, true);
     } else {
       run_ramp(j.scene, sw.ramp_step, sw.ramp_duration, sw.ramp_max, tmp, true);
     }

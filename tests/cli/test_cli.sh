@@ -34,6 +34,22 @@ out=$("$FJ" run "$T/scenes/small.json" -o "$W/nodir/o.h5" 2>&1); rc=$?
 out=$("$FJ" run "$T/scenes/small.json" -o "$W/o.h5" --threads 0 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q -- '--threads' <<<"$out" && ok "bad flag" || bad "bad flag: $rc $out"
 
+# unjam on a strong foam (alpha = 20) with the paper's inlet drive: the
+# realised drive saturates going up, so the search stops there with a
+# result (exit 0), not a runaway at F_d = 204.8.
+cat > "$W/strong.json" <<'JSON'
+{"seed": 1, "geometry": {"N": 300, "aspect": 3},
+ "forces": {"repulsion": {}, "attraction": {"alpha": 20}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.1}},
+ "run": {"transient": 20, "measure": 80}, "analysis": {"jam": {}}}
+JSON
+out=$("$FJ" unjam "$W/strong.json" -o "$W/strong.h5" 2>&1); rc=$?
+sat=$(h5dump -a /analysis/unjamming/saturated "$W/strong.h5" 2>/dev/null | grep -c '(0): 1')
+if [ $rc -eq 0 ] && grep -q 'not unjammed up to F_d = .*realised drive saturated' <<<"$out" && [ "$sat" -eq 1 ] \
+   && grep -q 'jams   at t = ' <<<"$out"; then ok "unjam: a saturated drive ends the search with a result"
+else bad "unjam saturated: rc $rc sat $sat: $out"; fi
+out=$("$FJ" unjam "$W/strong.json" -o "$W/strong2.h5" --criterion sometimes 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q -- '--criterion' <<<"$out" && [ ! -e "$W/strong2.h5" ] && ok "unjam: bad --criterion refused" || bad "unjam --criterion: $rc $out"
+
 # --steps 0: the prepared state with forces at step 0.
 "$FJ" run "$T/scenes/small.json" -o "$W/zero.h5" --steps 0 -q || bad "steps 0 run"
 steps=$(h5dump -d /particles/bubbles/position/step "$W/zero.h5" | grep -A1 DATA | tail -1 | tr -d ' ')

@@ -52,9 +52,15 @@ struct ContactChangesSpec {   // contacts (delta > 0) broken and formed per step
 
 struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
   double window = 20.0;       // [tau] trailing window
-  double threshold = 2.5e-3;  // [<R>/tau] jammed when the window's mean v_x is below
+  double threshold = 2.5e-3;  // [<R>/tau] a window is "stuck" when its mean v_x is below
                               // (default: the foam advances less than 0.05 <R> in 20 tau)
-  bool stop = true;           // end the run once jammed
+  // "first": jammed at the first stuck window (first passage; the run may
+  // stop there). "persistent": jammed only when every window from a stuck
+  // one to the end of the run stays stuck, so the stick phase of a
+  // stick-slip flow that slips again is not a jam; it never stops a run
+  // early. `foamjam unjam` probes use "persistent" unless told otherwise.
+  std::string criterion = "first";
+  bool stop = true;           // end the run once jammed ("first" only)
   long every = 10;            // steps between samples of mean v_x
 };
 
@@ -119,9 +125,12 @@ struct AnalysisContext {
 // What the jam detector concluded (for the bisection and the summary).
 struct JamVerdict {
   bool jammed = false;
-  double t_jam = -1;        // [tau] end of the first window below threshold
-  double last_mean_vx = 0;  // mean v_x over the last full window
+  double t_jam = -1;        // [tau] end of the first stuck window of the jam (-1: flowing)
+  double t_first_stuck = -1;  // [tau] end of the first stuck window of the run (-1: none)
+  long slips = 0;           // stuck stretches that flowed again (stick-slip)
+  double last_mean_vx = 0;  // mean v_x over the last full window sampled
   double last_mean_flux = 0;  // area flux sum pi R^2 v_x / Lx over the last full window [<R>^2/tau]
+  double max_mean_vx = 0;   // largest window mean after the first stuck window
 };
 // The verdict of the jam analysis among `analyses` (jammed = false if none).
 JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "foamjam/analysis/analysis.hpp"
 #include "foamjam/scene/scene.hpp"
 
 namespace foamjam {
@@ -20,6 +21,12 @@ struct Probe {
   double mean_vx = 0;   // mean v_x over the last jam window [<R>/tau]
   double flux = 0;      // area flux sum pi R^2 v_x / Lx over the last jam window [<R>^2/tau]
   double t_jam = -1;    // [tau], -1 if it flowed
+  double t_first_stuck = -1;  // [tau] the first stuck window (-1: none)
+  long slips = 0;       // stuck stretches that flowed again
+  double max_mean_vx = 0;  // largest window mean after the first stuck window
+  double realised = kNaNd;  // mean applied drive over the measured window, as F_d (NaN: not known)
+  bool refused = false;  // not run: the drive pre-check refuses this F_d
+  std::string refusal;   // why
   long steps = 0;
 };
 
@@ -27,20 +34,48 @@ struct UnjamResult {
   double F_u = 0;       // (lo + hi) / 2
   double lo = 0, hi = 0;  // largest F_d that jammed, smallest that flowed
   bool bracketed = false;
-  std::vector<Probe> probes;  // in the order they ran
+  // No flow found going up: why the search stopped.
+  bool saturated = false;     // the realised drive stopped growing with the nominal one
+  double realised_max = kNaNd;  // the largest realised drive probed
+  double F_top = 0;           // the largest nominal drive probed (or refused)
+  std::string stopped;        // one line: why the upward search stopped
+  std::vector<Probe> probes;  // in the order they ran (refused ones included)
 };
 
-// Bracketing and bisection on any probe (monotone in F_d). Stops without a
-// bracket if no drive up to F_max flows, or after max_probes probes.
-UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F_start, double rel_tol,
-                             double F_max = 1e3, int max_probes = 64);
+struct UnjamOptions {
+  double rel_tol = 0.01;               // final bracket (hi - lo) <= rel_tol hi
+  std::string criterion = "persistent";  // the probes' jam criterion (JamSpec)
+  double F_max = 10;                   // no probe above this nominal drive
+  // Going up, doubling the nominal drive must raise the realised drive by
+  // at least this fraction, else the search stops: the drive saturated.
+  double min_growth = 0.1;
+  int max_probes = 64;
+};
+
+// Bracketing and bisection on any probe (monotone in F_d). Going up it
+// stops without a bracket at F_max, at a refused probe, or when the
+// realised drive (Probe::realised, when known) stops growing.
+UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F_start, const UnjamOptions& o);
+inline UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F_start, double rel_tol,
+                                    double F_max = 1e3, int max_probes = 64) {
+  UnjamOptions o;
+  o.rel_tol = rel_tol;
+  o.F_max = F_max;
+  o.max_probes = max_probes;
+  return bisect_threshold(probe, F_start, o);
+}
 
 // The real model: probes of scene s.
-UnjamResult find_unjamming_force(const Scene& s, double rel_tol);
+UnjamResult find_unjamming_force(const Scene& s, const UnjamOptions& o);
+inline UnjamResult find_unjamming_force(const Scene& s, double rel_tol) {
+  UnjamOptions o;
+  o.rel_tol = rel_tol;
+  return find_unjamming_force(s, o);
+}
 
 // Runs find_unjamming_force and writes the probes and the bracket to an
 // H5MD file (/analysis/unjamming), with the prepared packing as frame 0.
-UnjamResult run_unjam(const Scene& s, double rel_tol, const std::string& output, bool overwrite);
+UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& output, bool overwrite);
 
 // Ramp protocol: drive the prepared packing at the scene's F_d (below F_u)
 // until the jam detector says it jammed (within transient + measure), then

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "foamjam/scene/scene.hpp"
+#include "foamjam/sim/unjam.hpp"
 
 namespace foamjam {
 
@@ -32,7 +33,7 @@ struct Sweep {
   std::string kind = "run";   // run | unjam | ramp
   std::string text;           // the sweep file as given (written into the output)
   std::vector<SweepJob> jobs;
-  double unjam_rel_tol = 0.01;
+  UnjamOptions unjam;         // sweep.unjam: rel_tol, criterion, max_drive
   double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
 };
 
