@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 
@@ -537,12 +538,24 @@ struct File {
   }
   ~File() { H5Fclose(id); }
 };
-}  // namespace
 
-std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset) {
-  FOAMJAM_H5_LOCK;
-  File f(path);
-  hid_t ds = H5Dopen2(f.id, dataset.c_str(), H5P_DEFAULT);
+// Readers on an open file (each public reader opens its file once and
+// calls these; the sweep merge reads many values of one job file this way).
+bool exists_in(hid_t f, const std::string& object) {
+  // Check each prefix: H5Lexists fails on a missing intermediate group.
+  std::size_t pos = 0;
+  while (pos < object.size()) {
+    std::size_t next = object.find('/', pos + 1);
+    if (next == std::string::npos) next = object.size();
+    const std::string cur = object.substr(0, next);
+    if (cur != "/" && H5Lexists(f, cur.c_str(), H5P_DEFAULT) <= 0) return false;
+    pos = next;
+  }
+  return true;
+}
+
+std::vector<double> doubles_in(hid_t f, const std::string& dataset, const std::string& path) {
+  hid_t ds = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
   if (ds < 0) throw InputError("dataset", dataset, "not found in " + path);
   hid_t sp = H5Dget_space(ds);
   const hssize_t n = H5Sget_simple_extent_npoints(sp);
@@ -551,6 +564,40 @@ std::vector<double> h5_read_doubles(const std::string& path, const std::string& 
   H5Sclose(sp);
   H5Dclose(ds);
   return out;
+}
+
+// An attribute as text ("" when the object or the attribute is missing);
+// numbers with 10 significant digits.
+std::string attr_in(hid_t f, const std::string& object, const std::string& name) {
+  if (object != "/" && !exists_in(f, object)) return "";
+  hid_t o = H5Oopen(f, object.c_str(), H5P_DEFAULT);
+  if (o < 0) return "";
+  if (H5Aexists(o, name.c_str()) <= 0) { H5Oclose(o); return ""; }
+  hid_t a = H5Aopen(o, name.c_str(), H5P_DEFAULT);
+  hid_t t = H5Aget_type(a);
+  std::string s;
+  if (H5Tget_class(t) == H5T_FLOAT) {
+    double v = 0;
+    H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    s = buf;
+  } else {
+    s.assign(H5Tget_size(t), '\0');
+    H5Aread(a, t, s.data());
+    s.resize(std::strlen(s.c_str()));
+  }
+  H5Tclose(t);
+  H5Aclose(a);
+  H5Oclose(o);
+  return s;
+}
+}  // namespace
+
+std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset) {
+  FOAMJAM_H5_LOCK;
+  File f(path);
+  return doubles_in(f.id, dataset, path);
 }
 
 std::string h5_read_string(const std::string& path, const std::string& dataset) {
@@ -584,17 +631,7 @@ std::string h5_status(const std::string& path) {
 bool h5_exists(const std::string& path, const std::string& object) {
   FOAMJAM_H5_LOCK;
   File f(path);
-  // Check each prefix: H5Lexists fails on a missing intermediate group.
-  std::string cur;
-  std::size_t pos = 0;
-  while (pos < object.size()) {
-    std::size_t next = object.find('/', pos + 1);
-    if (next == std::string::npos) next = object.size();
-    cur = object.substr(0, next);
-    if (cur != "/" && H5Lexists(f.id, cur.c_str(), H5P_DEFAULT) <= 0) return false;
-    pos = next;
-  }
-  return true;
+  return exists_in(f.id, object);
 }
 
 std::vector<std::string> h5_list(const std::string& path, const std::string& group_path) {
@@ -618,27 +655,7 @@ std::vector<std::string> h5_list(const std::string& path, const std::string& gro
 std::string h5_read_attr(const std::string& path, const std::string& object, const std::string& name) {
   FOAMJAM_H5_LOCK;
   File f(path);
-  if (object != "/" && !h5_exists(path, object)) return "";
-  hid_t o = H5Oopen(f.id, object.c_str(), H5P_DEFAULT);
-  if (o < 0) return "";
-  if (H5Aexists(o, name.c_str()) <= 0) { H5Oclose(o); return ""; }
-  hid_t a = H5Aopen(o, name.c_str(), H5P_DEFAULT);
-  hid_t t = H5Aget_type(a);
-  if (H5Tget_class(t) == H5T_FLOAT) {
-    double v = 0;
-    H5Aread(a, H5T_NATIVE_DOUBLE, &v);
-    H5Tclose(t); H5Aclose(a); H5Oclose(o);
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.10g", v);
-    return buf;
-  }
-  std::string s(H5Tget_size(t), '\0');
-  H5Aread(a, t, s.data());
-  H5Tclose(t);
-  H5Aclose(a);
-  H5Oclose(o);
-  s.resize(std::strlen(s.c_str()));
-  return s;
+  return attr_in(f.id, object, name);
 }
 
 
@@ -654,45 +671,81 @@ void h5_write_failed(const std::string& path, const std::string& scene_json, con
   H5Fclose(f);
 }
 
-void h5_merge_jobs(const std::string& out, const std::string& sweep_text, const std::string& summary_csv,
-                   const std::string& status, const std::vector<MergeJob>& jobs) {
+namespace {
+
+std::string middle_of(hid_t f, const std::string& dataset, const std::string& path) {
+  if (!exists_in(f, dataset)) return "";
+  const auto v = doubles_in(f, dataset, path);
+  if (v.empty()) return "";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.8g", v[v.size() / 2]);
+  return b;
+}
+
+JobDigest digest_of(hid_t f, const std::string& path) {
+  JobDigest d;
+  d.status = attr_in(f, "/", "foamjam_status");
+  d.finished = d.status == "complete" || d.status == "failed";
+  d.error = attr_in(f, "/", "foamjam_error");
+  d.centreline_vx = middle_of(f, "/analysis/centreline/mean", path);
+  d.fluctuation = middle_of(f, "/analysis/centreline/fluctuation", path);
+  d.jammed = attr_in(f, "/analysis/jam", "jammed");
+  d.F_u = attr_in(f, "/analysis/unjamming", "F_u");
+  if (d.F_u.empty()) d.F_u = attr_in(f, "/analysis/ramp", "F_ramp");
+  d.runtime_s = attr_in(f, "/run_info", "wall_seconds");
+  d.F_d_realised = attr_in(f, "/drive", "F_d_realised");
+  d.F_d_wall = attr_in(f, "/drive", "F_d_wall");
+  d.depleted = attr_in(f, "/drive", "depleted");
+  return d;
+}
+
+}  // namespace
+
+std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& sweep_text,
+                                     const std::vector<MergeJob>& jobs,
+                                     const std::function<std::string(const std::vector<JobDigest>&)>& table,
+                                     std::string* table_text) {
   FOAMJAM_H5_LOCK;
   hid_t f = H5Fcreate(out.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
-  attr_string(f, "foamjam_status", status);
   attr_string(f, "foamjam_kind", "sweep");
-  hid_t sw = group(f, "sweep");
-  dataset_string(sw, "sweep", sweep_text);
-  dataset_string(sw, "summary_csv", summary_csv);
-  H5Gclose(sw);
   hid_t js = group(f, "jobs");
-  for (const auto& j : jobs) {
-    hid_t src = H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (src < 0) throw RunError("cannot read job file " + j.file);
+  std::vector<JobDigest> digests(jobs.size());
+  bool all = true;
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    const MergeJob& j = jobs[k];
+    hid_t src = std::filesystem::exists(j.file) ? H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT) : -1;
+    if (src >= 0) digests[k] = digest_of(src, j.file);
+    if (!digests[k].finished) {
+      digests[k] = JobDigest{};
+      all = false;
+      if (src >= 0) H5Fclose(src);
+      continue;
+    }
     hid_t dst = group(js, j.name.c_str());
     H5G_info_t info;
     H5Gget_info(src, &info);
-    for (hsize_t k = 0; k < info.nlinks; ++k) {
+    for (hsize_t q = 0; q < info.nlinks; ++q) {
       char name[256] = {0};
-      H5Lget_name_by_idx(src, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+      H5Lget_name_by_idx(src, ".", H5_INDEX_NAME, H5_ITER_INC, q, name, sizeof name, H5P_DEFAULT);
       check(H5Ocopy(src, name, dst, name, H5P_DEFAULT, H5P_DEFAULT), name);
     }
-    for (const char* a : {"foamjam_status", "foamjam_error"}) {
-      if (H5Aexists(src, a) <= 0) continue;
-      hid_t at = H5Aopen(src, a, H5P_DEFAULT);
-      hid_t t = H5Aget_type(at);
-      std::string v(H5Tget_size(t), '\0');
-      H5Aread(at, t, v.data());
-      H5Tclose(t); H5Aclose(at);
-      v.resize(std::strlen(v.c_str()));
-      attr_string(dst, a, v);
-    }
+    attr_string(dst, "foamjam_status", digests[k].status);
+    if (!digests[k].error.empty()) attr_string(dst, "foamjam_error", digests[k].error);
     attr_string(dst, "axes", j.axes_json);
     H5Gclose(dst);
     H5Fclose(src);
   }
   H5Gclose(js);
+  const std::string csv = table(digests);
+  hid_t sw = group(f, "sweep");
+  dataset_string(sw, "sweep", sweep_text);
+  dataset_string(sw, "summary_csv", csv);
+  H5Gclose(sw);
+  attr_string(f, "foamjam_status", all ? "complete" : "incomplete");
   H5Fclose(f);
+  if (table_text) *table_text = csv;
+  return digests;
 }
 
 }  // namespace foamjam

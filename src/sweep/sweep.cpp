@@ -94,8 +94,8 @@ std::string csv_field(const std::string& s) {
   return q + "\"";
 }
 
-// One summary row per job, from its file.
-std::string summary(const Sweep& sw, const std::string& out) {
+// One summary row per job, from its digest (read during the merge).
+std::string summary(const Sweep& sw, const std::vector<JobDigest>& digests) {
   // Columns: every field any job sets, in first-seen order (explicit job
   // lists may set different fields).
   std::vector<std::string> fields;
@@ -106,8 +106,9 @@ std::string summary(const Sweep& sw, const std::string& out) {
   o << "job";
   for (const auto& f : fields) o << "," << csv_field(f);
   o << ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
-  for (const auto& j : sw.jobs) {
-    const std::string file = job_file(out, j);
+  for (std::size_t k = 0; k < sw.jobs.size(); ++k) {
+    const SweepJob& j = sw.jobs[k];
+    const JobDigest& d = digests[k];
     o << j.name;
     for (const auto& f : fields) {
       std::string v;
@@ -116,31 +117,11 @@ std::string summary(const Sweep& sw, const std::string& out) {
       if (v.size() >= 2 && v.front() == '"' && v.back() == '"' && v.find('\\') == std::string::npos) v = v.substr(1, v.size() - 2);
       o << "," << csv_field(v);
     }
-    std::string status = "missing", cv, fl, jam, fu, rt, err, fr, fw, dep;
     char fd[64] = "";
     if (j.scene.drive.on) std::snprintf(fd, sizeof fd, "%.8g", j.scene.drive.F_d);
-    if (fs::exists(file)) {
-      status = h5_read_root_attr(file, "foamjam_status");
-      err = h5_read_root_attr(file, "foamjam_error");
-      if (h5_exists(file, "/analysis/centreline/mean")) {
-        const auto m = h5_read_doubles(file, "/analysis/centreline/mean");
-        const auto f = h5_read_doubles(file, "/analysis/centreline/fluctuation");
-        char b[64];
-        std::snprintf(b, sizeof b, "%.8g", m[m.size() / 2]); cv = b;
-        std::snprintf(b, sizeof b, "%.8g", f[f.size() / 2]); fl = b;
-      }
-      if (h5_exists(file, "/analysis/jam")) jam = h5_read_attr(file, "/analysis/jam", "jammed");
-      if (h5_exists(file, "/analysis/unjamming")) fu = h5_read_attr(file, "/analysis/unjamming", "F_u");
-      if (h5_exists(file, "/analysis/ramp")) fu = h5_read_attr(file, "/analysis/ramp", "F_ramp");
-      if (h5_exists(file, "/run_info")) rt = h5_read_attr(file, "/run_info", "wall_seconds");
-      if (h5_exists(file, "/drive")) {
-        fr = h5_read_attr(file, "/drive", "F_d_realised");
-        fw = h5_read_attr(file, "/drive", "F_d_wall");
-        dep = h5_read_attr(file, "/drive", "depleted");
-      }
-    }
-    o << "," << status << "," << fd << "," << fr << "," << fw << "," << dep << "," << cv << "," << fl << "," << jam
-      << "," << fu << "," << rt << "," << csv_field(err) << "\n";
+    o << "," << d.status << "," << fd << "," << d.F_d_realised << "," << d.F_d_wall << "," << d.depleted << ","
+      << d.centreline_vx << "," << d.fluctuation << "," << d.jammed << "," << d.F_u << "," << d.runtime_s << ","
+      << csv_field(d.error) << "\n";
   }
   return o.str();
 }
@@ -314,24 +295,26 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   }
   if (opt.progress && !mpi) std::fprintf(stderr, "\n");
   if (!mpi) rep.ran = done.load();
-  // Merge what is finished, in id order.
+  // Merge what is finished, in id order, each job file opened once.
   std::vector<MergeJob> merge;
-  long complete = 0;
+  merge.reserve(sw.jobs.size());
   for (const auto& j : sw.jobs) {
-    const std::string f = job_file(out, j);
-    if (!finished(f)) continue;
     std::string axes = "{";
     for (std::size_t k = 0; k < j.axes.size(); ++k)
       axes += (k ? ", \"" : "\"") + j.axes[k].first + "\": " + j.axes[k].second;
     axes += "}";
-    merge.push_back({j.name, f, axes});
-    if (h5_read_root_attr(f, "foamjam_status") == "failed") ++rep.failed;
-    ++complete;
+    merge.push_back({j.name, job_file(out, j), axes});
   }
-  const std::string table = summary(sw, out);
-  const bool all = complete == rep.total;
   const std::string tmp = out + ".tmp";
-  h5_merge_jobs(tmp, sw.text, table, all ? "complete" : "incomplete", merge);
+  std::string table;
+  const std::vector<JobDigest> digests = h5_merge_jobs(
+      tmp, sw.text, merge, [&](const std::vector<JobDigest>& d) { return summary(sw, d); }, &table);
+  long complete = 0;
+  for (const auto& d : digests) {
+    complete += d.finished;
+    rep.failed += d.status == "failed";
+  }
+  const bool all = complete == rep.total;
   fs::rename(tmp, out);
   if (std::FILE* f = std::fopen((csv + ".tmp").c_str(), "w")) {
     std::fputs(table.c_str(), f);

@@ -100,11 +100,15 @@ cat > "$W/tiny.json" <<'JSON'
 {"geometry": {"N": 40, "aspect": 1.5}, "forces": {"repulsion": {}, "viscous": {}, "drive": {"F_d": 0.1}},
  "run": {"transient": 0, "measure": 0.05}, "output": {"frames_every": 0}, "prepare": {"minimize": false}}
 JSON
-printf '%s' '{"base": "tiny.json", "axes": {"forces.drive.F_d": [0.1, 0.2]}, "seeds": 2500}' > "$W/many.json"
+# FOAMJAM_SCALE_JOBS lowers the count for the sanitizer run (scripts/sanitize.sh),
+# whose per-file HDF5 cost is ~10x; the Release suite runs the full 5000.
+NJ=${FOAMJAM_SCALE_JOBS:-5000}
+printf '%s' '{"base": "tiny.json", "axes": {"forces.drive.F_d": [0.1, 0.2]}, "seeds": '$((NJ / 2))'}' > "$W/many.json"
 "$FJ" sweep "$W/many.json" -o "$W/many.h5" --threads 2 -q; rc=$?
 rows=$(($(wc -l < "$W/many.csv") - 1))
 an=$("$FJ" analyze "$W/many.h5" 2>&1); arc=$?
-if [ $rc -eq 0 ] && [ "$rows" -eq 5000 ] && [ $arc -eq 0 ] && grep -q 'job_04999 0.2 .*2500 *complete' <<<"$an" \
-   && [ "$(h5ls "$W/many.h5/jobs" | wc -l)" -eq 5000 ]; then ok "5000 jobs: complete, 5000 CSV rows, analyze reads the merged file"
-else bad "5000 jobs: rc $rc, $rows rows, analyze $arc: $(tail -3 <<<"$an")"; fi
+last=$(printf 'job_%05d' $((NJ - 1)))
+if [ $rc -eq 0 ] && [ "$rows" -eq "$NJ" ] && [ $arc -eq 0 ] && grep -q "$last 0.2 .*$((NJ / 2)) *complete" <<<"$an" \
+   && [ "$(h5ls "$W/many.h5/jobs" | wc -l)" -eq "$NJ" ]; then ok "$NJ jobs: complete, $NJ CSV rows, analyze reads the merged file"
+else bad "$NJ jobs: rc $rc, $rows rows, analyze $arc: $(tail -3 <<<"$an")"; fi
 exit $fail

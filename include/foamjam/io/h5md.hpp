@@ -74,12 +74,26 @@ class H5mdWriter {
 // foamjam_status = "failed", foamjam_error, and /parameters/scene.
 void h5_write_failed(const std::string& path, const std::string& scene_json, const std::string& error);
 
-// Merges finished job files into one sweep file: /sweep (attributes: the
-// sweep text, the summary CSV) and /jobs/<name>/ holding each job file's
-// groups, its status attributes and its axes (JSON) as attributes.
+// One job's headline values, read from its file while it is merged (""
+// when the file lacks them; status "missing" when it is not finished).
+struct JobDigest {
+  bool finished = false;  // status complete or failed
+  std::string status = "missing", error, centreline_vx, fluctuation, jammed, F_u, runtime_s, F_d_realised, F_d_wall,
+              depleted;
+};
+
+// Merges job files into one sweep file, streaming: each job file is opened
+// once (its digest read and its groups copied to /jobs/<name>/ with its
+// status, error and axes as attributes), one at a time, in the order given;
+// unfinished ones are skipped. Then /sweep/sweep and /sweep/summary_csv
+// (string datasets: an attribute is limited to 64 KB) get the sweep text
+// and table(digests), and foamjam_status "complete" when every job was
+// finished, else "incomplete". Returns the digests, one per job.
 struct MergeJob { std::string name, file, axes_json; };
-void h5_merge_jobs(const std::string& out, const std::string& sweep_text, const std::string& summary_csv,
-                   const std::string& status, const std::vector<MergeJob>& jobs);
+std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& sweep_text,
+                                     const std::vector<MergeJob>& jobs,
+                                     const std::function<std::string(const std::vector<JobDigest>&)>& table,
+                                     std::string* table_text = nullptr);
 
 // Minimal reader used by tests and tools: a dataset as doubles (any numeric
 // type, flattened), a string dataset, a root attribute.
