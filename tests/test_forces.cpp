@@ -340,3 +340,32 @@ TEST_CASE("a term the scene does not name changes nothing and is not in the loop
   for (std::size_t i = 0; i < sys.p.n_mobile; ++i) worst = std::max(worst, std::abs(sys.p.fx[i] + att[i] - all[i]));
   CHECK(worst < 1e-12);
 }
+
+TEST_CASE("stability bound: the attraction's stiffness is max |dF/d delta| over the band, for both cutoffs") {
+  // Gershgorin row of one band pair: K_i = 2 (k + |F_n| / d), k the
+  // stiffness bound of the pair's law. k must be the largest |dF/d delta|
+  // over the band -eps <= delta <= 0 (found here by central differences of
+  // the evaluator on a fine grid), since a pair can sit anywhere in it.
+  for (const std::string cutoff : {"hard", "smooth"}) {
+    CAPTURE(cutoff);
+    const double gap = 0.04;  // delta = -0.04, eps = 0.1
+    System sys = two({10, 10, 1.0}, {12.0 + gap, 10, 1.0},
+                     R"({"attraction": {"alpha": 2, "eps": 0.1, "cutoff": ")" + cutoff + R"("}})");
+    const LocalRates r = sys.local_rates();
+    const auto& at = sys.ff.params().attraction;
+    const double inv_Rs = 0.5, d = 2.0 + gap;
+    const bool smooth = cutoff == "smooth";
+    auto F = [&](double delta) { return smooth ? at.normal_smooth(delta, inv_Rs) : at.normal_hard(delta, inv_Rs); };
+    double kmax = 0;
+    const double h = 1e-6;
+    for (int q = 0; q <= 1000; ++q) {
+      const double delta = -at.eps + (at.eps - 2 * h) * q / 1000.0 + h;
+      kmax = std::max(kmax, std::abs(F(delta + h) - F(delta - h)) / (2 * h));
+    }
+    const double k = r.K[0] / 2 - std::abs(F(-gap)) / d;
+    // Central differences at the edge err by ~ 60 k_a h / eps (the law's
+    // curvature there): 1e-4 holds them.
+    CHECK(k == doctest::Approx(kmax).epsilon(1e-4));
+    CHECK(kmax == doctest::Approx((smooth ? 2.0 : 1.0) * 2 * inv_Rs).epsilon(1e-4));  // k_a = alpha F0 / Rs = 1
+  }
+}

@@ -36,9 +36,9 @@ std::string terms_of(const Scene& s) {
 void check_output_path(const std::string& out, bool force) {
   if (out.empty()) throw InputError("-o/--output", "nothing", "an output file is required");
   const fs::path p(out);
+  if (fs::is_directory(p)) throw InputError("-o/--output", "\"" + out + "\"", "is a directory; expected a file path");
   if (fs::exists(p) && !force)
     throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --force to overwrite it");
-  if (fs::is_directory(p)) throw InputError("-o/--output", "\"" + out + "\"", "is a directory; expected a file path");
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
   if (!fs::is_directory(dir))
     throw InputError("-o/--output", "\"" + out + "\"", "its directory " + dir.string() + " does not exist");
@@ -120,6 +120,8 @@ int main(int argc, char** argv) {
   CLI::App* exp = app.add_subcommand("export", "Write a run's frames for particle viewers (OVITO, ASE): extended XYZ");
   exp->add_option("file", export_path, "foamjam run file (H5MD)")->required();
   exp->add_option("--format", export_format, "output format: extxyz (default)");
+  std::string export_job;
+  exp->add_option("--job", export_job, "a sweep file's job: its index (0, 1, ...) or name (job_00000)");
   exp->add_option("-o,--output", output, "output file (default: the run file with .xyz)");
   exp->add_flag("--force", force, "overwrite an existing output file");
 
@@ -191,7 +193,7 @@ int main(int argc, char** argv) {
       if (!fs::exists(export_path)) throw InputError("file", "\"" + export_path + "\"", "does not exist");
       if (output.empty()) output = (fs::path(export_path).replace_extension(".xyz")).string();
       check_output_path(output, force);
-      const ExportResult r = export_run(export_path, export_format, output);
+      const ExportResult r = export_run(export_path, export_format, output, export_job);
       if (!quiet) std::printf("%s -> %s: %ld frames of %ld bubbles (extended XYZ)\n", export_path.c_str(), output.c_str(), r.frames, r.bubbles);
       return 0;
     }

@@ -264,8 +264,11 @@ LocalRates System::local_rates() const {
     double k = 0, fn = 0;
     if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
     if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {
-      k += fp.attraction.alpha * fp.attraction.F0 / Rs;
-      fn += fp.attraction.normal_hard(delta, 1 / Rs);
+      // max |dF/d delta| over the band: k_a for the hard cutoff; for the
+      // smooth one k_a |1 - 3 delta^2/eps^2|, largest (2 k_a) at the edge.
+      const bool smooth = fp.mask & kAttractionSmooth;
+      k += (smooth ? 2.0 : 1.0) * fp.attraction.alpha * fp.attraction.F0 / Rs;
+      fn += smooth ? fp.attraction.normal_smooth(delta, 1 / Rs) : fp.attraction.normal_hard(delta, 1 / Rs);
     }
     const double a = 2 * (k + (d > 0 ? std::abs(fn) / d : 0.0));  // Gershgorin: diagonal + off-diagonal
     r.K[i] += a;

@@ -255,10 +255,12 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   const int per_job = opt.threads_per_job > 0 ? opt.threads_per_job : (largest >= 2e4 ? budget : 1);
   const int concurrent = std::max(1, budget / per_job);
   std::atomic<long> done{0};
+  std::atomic<int> running{0};  // jobs started and not yet reported
   std::mutex print;
   auto last = Clock::now();
   auto report = [&](const SweepJob& j) {
     const long d = ++done;
+    const int now_running = --running;
     std::lock_guard<std::mutex> g(print);
     const double el = std::chrono::duration<double>(Clock::now() - t0).count();
     const bool term = opt.progress;
@@ -267,7 +269,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     last = Clock::now();
     const double rate = double(d) / el;
     std::fprintf(stderr, "%s[%ld/%zu] %s done, %d running, %.3g jobs/s, ETA %.0f s%s", term ? "\r" : "", d,
-                 todo.size(), j.name.c_str(), concurrent, rate, double(long(todo.size()) - d) / rate,
+                 todo.size(), j.name.c_str(), now_running, rate, double(long(todo.size()) - d) / rate,
                  term ? "   " : "\n");
   };
   if (concurrent > 1) {
@@ -275,20 +277,24 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     for (std::size_t k = 0; k < todo.size(); ++k) {
       if (interrupted()) continue;
       omp_set_num_threads(per_job);
+      ++running;
       try {
         run_job(sw, *todo[k], out);
         report(*todo[k]);
       } catch (const Interrupted&) {
+        --running;
       }
     }
   } else {
     omp_set_num_threads(per_job);
     for (const auto* j : todo) {
       if (interrupted()) break;
+      ++running;
       try {
         run_job(sw, *j, out);
         report(*j);
       } catch (const Interrupted&) {
+        --running;
         break;
       }
     }
