@@ -150,6 +150,8 @@ int main(int argc, char** argv) {
   swp->add_option("-o,--output", output, "output HDF5 file (job files go to OUTPUT.jobs/, the summary to OUTPUT's .csv)");
   swp->add_flag("--dry-run", dry_run, "list the expanded jobs and their estimated cost; run nothing");
   swp->add_flag("--resume", resume, "finish an interrupted sweep: run only jobs without a finished file");
+  bool retry_failed = false;
+  swp->add_flag("--retry-failed", retry_failed, "with --resume: run the failed jobs (a timeout, say) again too");
   swp->add_flag("--force", force, "discard an existing output and its job files");
   swp->add_option("--threads-per-job", threads_per_job, "threads inside each job (default: 1 below 2e4 bubbles, else all)")
       ->check(CLI::Range(1, 4096));
@@ -305,6 +307,8 @@ int main(int argc, char** argv) {
       SweepOptions o;
       o.output = output;
       o.resume = resume;
+      o.retry_failed = retry_failed;
+      if (retry_failed && !resume) throw InputError("--retry-failed", "given", "only with --resume (it re-runs a finished sweep's failed jobs)");
       o.force = force;
       o.threads = threads;
       o.threads_per_job = threads_per_job;

@@ -1,5 +1,6 @@
 #include "foamjam/core/interrupt.hpp"
 
+#include <chrono>
 #include <csignal>
 
 namespace foamjam {
@@ -18,5 +19,19 @@ void install_interrupt_handlers() {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 }
+
+namespace {
+using Clock = std::chrono::steady_clock;
+thread_local Clock::time_point t_deadline{};
+thread_local double t_limit = 0;
+}  // namespace
+
+void set_job_deadline(double seconds) {
+  t_limit = seconds > 0 ? seconds : 0;
+  if (t_limit > 0)
+    t_deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+}
+bool job_deadline_passed() { return t_limit > 0 && Clock::now() > t_deadline; }
+double job_time_limit() { return t_limit; }
 
 }  // namespace foamjam

@@ -114,12 +114,12 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   const ojson j = parse(text, origin);
   if (!j.is_object()) throw InputError("sweep", show(j), "expected a JSON object");
   static const std::vector<std::string> known = {"schema", "description", "kind", "base", "axes", "seeds", "jobs",
-                                                 "unjam", "ramp"};
+                                                 "unjam", "ramp", "job_time_limit"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const auto& k : known) ok |= k == it.key();
     if (!ok) throw InputError("sweep." + it.key(), show(it.value()),
-                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp");
+                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp, job_time_limit");
   }
   Sweep sw;
   sw.text = text;
@@ -139,6 +139,12 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
     base = j["base"];
   } else {
     throw InputError("sweep.base", show(j["base"]), "expected a scene object or the path of a scene file");
+  }
+  if (j.contains("job_time_limit")) {
+    const ojson& t = j["job_time_limit"];
+    if (!t.is_number() || !(t.get<double>() > 0 && t.get<double>() < 1e9))
+      throw InputError("sweep.job_time_limit", show(t), "expected a wall time in seconds, 0 < job_time_limit < 1e9");
+    sw.job_time_limit = t;
   }
   if (j.contains("unjam")) {
     const ojson& u = j["unjam"];

@@ -302,6 +302,14 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       step0 = step;
       w.snapshot(ckpt, state);
     }
+    if ((step & 255) == 0 && job_deadline_passed()) {
+      const std::string m = "timeout: the job ran longer than its limit of " + fmt_num(job_time_limit(), 6) +
+                            " s (sweep job_time_limit); stopped at step " + std::to_string(step) +
+                            "; the file keeps everything written before it";
+      write_analyses();
+      close_out("failed", m);
+      throw RunError(m);
+    }
     if ((step & 255) == 0 && interrupted()) {
       const std::string m = "interrupted at step " + std::to_string(step) +
                             " (SIGINT or SIGTERM); run again with --resume to continue from the last checkpoint";

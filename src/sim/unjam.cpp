@@ -106,6 +106,9 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d, const std::stri
   long step = 1;
   for (; step <= total_steps; ++step) {
     if ((step & 255) == 0 && interrupted()) throw Interrupted("interrupted during an unjamming probe");
+    if ((step & 255) == 0 && job_deadline_passed())
+      throw RunError("timeout: the job ran longer than its limit of " + std::to_string(job_time_limit()) +
+                     " s (sweep job_time_limit), in the probe at F_d = " + std::to_string(F_d));
     if (integ->step(sys, false).bad) {
       std::string what;
       const long id = sys.find_bad_bubble(s.stability.v_max, what);
@@ -220,6 +223,12 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
     if ((step & 255) == 0 && interrupted()) {
       w.finish("failed", "interrupted");
       throw Interrupted("interrupted during the ramp");
+    }
+    if ((step & 255) == 0 && job_deadline_passed()) {
+      const std::string m = "timeout: the job ran longer than its limit of " + std::to_string(job_time_limit()) +
+                            " s (sweep job_time_limit), at ramp step " + std::to_string(step);
+      w.finish("failed", m);
+      throw RunError(m);
     }
     if (pr.integrator->step(sys, false).bad) {
       std::string what;

@@ -39,9 +39,11 @@ std::string csv_path(const std::string& out) {
 }
 std::string job_file(const std::string& out, const SweepJob& j) { return jobs_dir(out) + "/" + j.name + ".h5"; }
 
-bool finished(const std::string& file) {
+// What --resume skips: finished jobs, failed ones too unless retry_failed.
+bool skip_on_resume(const std::string& file, const SweepOptions& opt) {
+  if (!opt.resume) return false;
   const std::string st = h5_status(file);
-  return st == "complete" || st == "failed";
+  return st == "complete" || (st == "failed" && !opt.retry_failed);
 }
 
 // --resume rewrites the merged file: refuse one that is not a sweep file.
@@ -60,6 +62,8 @@ void check_resumable(const std::string& out, const SweepOptions& opt) {
 // Runs one job into its temporary file, then renames it.
 void run_job(const Sweep& sw, const SweepJob& j, const std::string& out) {
   const std::string final_name = job_file(out, j), tmp = final_name + ".tmp";
+  set_job_deadline(sw.job_time_limit);  // this thread's job; 0: none
+  struct Clear { ~Clear() { set_job_deadline(0); } } clear;
   fs::remove(tmp);
   fs::remove(checkpoint_path(tmp));  // a sweep restarts unfinished jobs from their start
   try {
@@ -191,7 +195,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     if (rank == 0) {
       std::vector<long> todo;
       for (const auto& j : sw.jobs)
-        if (!(opt.resume && finished(job_file(out, j)))) todo.push_back(j.id);
+        if (!skip_on_resume(job_file(out, j), opt)) todo.push_back(j.id);
       rep.skipped = rep.total - long(todo.size());
       std::size_t next = 0;
       int stopped = 0;
@@ -244,7 +248,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   std::vector<const SweepJob*> todo;
   if (!mpi)
     for (const auto& j : sw.jobs)
-      if (!(opt.resume && finished(job_file(out, j)))) todo.push_back(&j);
+      if (!skip_on_resume(job_file(out, j), opt)) todo.push_back(&j);
   if (!mpi) rep.skipped = rep.total - long(todo.size());
   // Thread budget: one thread per job for small scenes (all cores busy);
   // large scenes get the whole budget, one job at a time.

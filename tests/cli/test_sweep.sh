@@ -93,6 +93,26 @@ st=$(cut -d, -f"${col:-1}" "$W/f.csv" | tr '\n' ' ')
 if [ $rc -eq 3 ] && [ "$st" = "status complete failed complete " ] && grep -q 'raise dynamics.mass' "$W/f.csv"; then ok "failed job isolated and recorded"
 else bad "failed job: rc $rc statuses '$st'"; fi
 
+# A per-job wall-time limit: the long job (20000 tau, ~10 s) is stopped and recorded
+# failed with the reason "timeout", the short ones complete; --resume skips
+# it, --resume --retry-failed runs it again.
+cat > "$W/tl.json" <<'JSON'
+{"base": "base.json", "job_time_limit": 1, "jobs": [{"seed": 1}, {"run.measure": 20000, "analysis.jam.stop": false}, {"seed": 2}]}
+JSON
+out=$("$FJ" sweep "$W/tl.json" -o "$W/tl.h5" --threads 2 2>&1); rc=$?
+col=$(head -1 "$W/tl.csv" | tr ',' '\n' | grep -n '^status$' | cut -d: -f1)
+st=$(cut -d, -f"${col:-1}" "$W/tl.csv" | tr '\n' ' ')
+if [ $rc -eq 3 ] && [ "$st" = "status complete failed complete " ] && grep -q 'job_00001.*timeout: the job ran longer than its limit of 1 s' "$W/tl.csv"; then
+  ok "job_time_limit: the long job fails with timeout, the others complete"
+else bad "job_time_limit: rc $rc statuses '$st': $(cat "$W/tl.csv")"; fi
+out=$("$FJ" sweep "$W/tl.json" -o "$W/tl.h5" --resume 2>&1)
+grep -q '0 run now' <<<"$out" && ok "--resume skips the timed-out job" || bad "--resume after timeout: $out"
+out=$("$FJ" sweep "$W/tl.json" -o "$W/tl.h5" --resume --retry-failed 2>&1)
+grep -q '1 run now' <<<"$out" && ok "--resume --retry-failed runs it again" || bad "--retry-failed: $out"
+out=$("$FJ" sweep "$W/tl.json" -o "$W/tl2.h5" --retry-failed 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q -- '--retry-failed' <<<"$out" && ok "--retry-failed without --resume refused" || bad "--retry-failed alone: $rc $out"
+expect_bad bad-time-limit '{"base": "base.json", "job_time_limit": -1}' 'sweep.job_time_limit'
+
 # Scale: 5000 tiny jobs complete and merge (the summary table is a dataset:
 # as an HDF5 attribute it failed beyond ~1500 jobs, its 64 KB limit), the
 # CSV has a row per job, and analyze reads the merged file.

@@ -35,6 +35,7 @@ struct Sweep {
   std::vector<SweepJob> jobs;
   UnjamOptions unjam;         // sweep.unjam: rel_tol, criterion, max_drive
   double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
+  double job_time_limit = 0;  // [s] wall time per job, 0: none; a job past it fails with "timeout"
 };
 
 // Parses and expands a sweep file; every job's scene is validated. Throws
@@ -45,6 +46,7 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
 struct SweepOptions {
   std::string output;          // OUT.h5
   bool resume = false;         // skip finished jobs
+  bool retry_failed = false;   // with resume: run failed jobs (a timeout, say) again
   bool force = false;          // discard an existing output and job files
   int threads = 0;             // total thread budget (0: OMP default)
   int threads_per_job = 0;     // 0: automatic (1 below 2e4 bubbles, else the whole budget)
