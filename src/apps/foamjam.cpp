@@ -80,11 +80,20 @@ int main(int argc, char** argv) {
     c->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
         ->check(CLI::Range(1, 4096));
   };
+  // Scene overrides, as a sweep's axes: one scene file serves a study.
+  std::vector<std::string> sets;
+  std::optional<std::uint64_t> seed_override;
+  auto add_overrides = [&](CLI::App* c) {
+    c->add_option("--set", sets, "KEY=VALUE: set a dotted scene field (repeatable), e.g. --set forces.drive.F_d=0.3");
+    c->add_option("--seed", seed_override, "replace the scene's seed");
+  };
+  auto scene_of = [&] { return load_scene_file(scene_path, sets, seed_override); };
 
   CLI::App* val = app.add_subcommand("validate", "Check a scene file and print what it describes");
   val->add_option("scene", scene_path, "scene JSON file")->required();
   val->add_flag("--prepare", deep, "also prepare the packing (minimise) and run the stability checks");
   add_threads(val);
+  add_overrides(val);
 
   CLI::App* run = app.add_subcommand("run", "Run one realisation of a scene into an H5MD file");
   run->add_option("scene", scene_path, "scene JSON file")->required();
@@ -97,6 +106,7 @@ int main(int argc, char** argv) {
                 "continue an interrupted or killed run from OUTPUT.ckpt (scene output.checkpoint_every); "
                 "without a checkpoint start over; a complete OUTPUT is left alone");
   add_threads(run);
+  add_overrides(run);
 
   double rel_tol = 0.01;
   CLI::App* unj = app.add_subcommand("unjam", "Find the unjamming force F_d^u of a scene by bracketing and bisection");
@@ -112,6 +122,7 @@ int main(int argc, char** argv) {
   unj->add_flag("--force", force, "overwrite an existing output file");
   unj->add_flag("-q,--quiet", quiet, "no summary");
   add_threads(unj);
+  add_overrides(unj);
 
   std::vector<std::string> analyze_paths;
   std::string spectrum_of, spectrum_window = "hann";
@@ -141,6 +152,7 @@ int main(int argc, char** argv) {
   rmp->add_flag("--force", force, "overwrite an existing output file");
   rmp->add_flag("-q,--quiet", quiet, "no summary");
   add_threads(rmp);
+  add_overrides(rmp);
 
   std::string sweep_path;
   bool dry_run = false;
@@ -174,7 +186,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*val) {
-      Scene s = load_scene_file(scene_path);
+      Scene s = scene_of();
       System sys = build_system(s);
       std::printf("%s: valid scene\n", scene_path.c_str());
       std::printf("  bubbles: %zu mobile, %zu fixed; box %.6g x %.6g\n", sys.p.n_mobile,
@@ -200,7 +212,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*run) {
-      Scene s = load_scene_file(scene_path);
+      Scene s = scene_of();
       check_output_path(output, force || resume);
       RunOptions o;
       o.output = output;
@@ -246,7 +258,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*unj) {
-      Scene s = load_scene_file(scene_path);
+      Scene s = scene_of();
       check_output_path(output, force);
       unj_opt.rel_tol = rel_tol;
       UnjamResult r = run_unjam(s, unj_opt, output, force);
@@ -331,7 +343,7 @@ int main(int argc, char** argv) {
       }
     }
     if (*rmp) {
-      Scene s = load_scene_file(scene_path);
+      Scene s = scene_of();
       check_output_path(output, force);
       RampResult r = run_ramp(s, ramp_step, ramp_duration, ramp_max, output, force);
       if (!quiet) {

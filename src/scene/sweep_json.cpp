@@ -110,6 +110,29 @@ void set_field(ojson& scene, const std::string& alias, const ojson& value, const
 
 }  // namespace
 
+Scene load_scene_file(const std::string& path, const std::vector<std::string>& sets, std::optional<std::uint64_t> seed) {
+  if (sets.empty() && !seed) return load_scene_file(path);
+  ojson scene = parse(read_file(path, "scene file"), path);
+  if (!scene.is_object()) return load_scene_file(path);  // the parser's own message
+  for (const auto& kv : sets) {
+    const std::size_t eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw InputError("--set", "\"" + kv + "\"", "expected KEY=VALUE with a dotted scene field, e.g. forces.drive.F_d=0.3");
+    const std::string key = kv.substr(0, eq), text = kv.substr(eq + 1);
+    // The value as JSON (a number, true, a list, "a string"); anything
+    // else is taken as a string (mode=body).
+    ojson value;
+    try {
+      value = ojson::parse(text);
+    } catch (const ojson::exception&) {
+      value = text;
+    }
+    set_field(scene, key, value, "--set " + key);
+  }
+  if (seed) scene["seed"] = *seed;
+  return parse_scene_text(scene.dump(), path + " (with --set/--seed)");
+}
+
 Sweep parse_sweep_text(const std::string& text, const std::string& origin, const std::string& base_dir) {
   const ojson j = parse(text, origin);
   if (!j.is_object()) throw InputError("sweep", show(j), "expected a JSON object");

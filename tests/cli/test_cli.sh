@@ -50,6 +50,17 @@ else bad "unjam saturated: rc $rc sat $sat: $out"; fi
 out=$("$FJ" unjam "$W/strong.json" -o "$W/strong2.h5" --criterion sometimes 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q -- '--criterion' <<<"$out" && [ ! -e "$W/strong2.h5" ] && ok "unjam: bad --criterion refused" || bad "unjam --criterion: $rc $out"
 
+# --set KEY=VALUE and --seed: one scene file serves a study; the resolved
+# scene records the overrides; a bad one is one line, exit 2.
+"$FJ" run "$T/scenes/small.json" -o "$W/set.h5" --steps 0 -q --set forces.drive.F_d=0.3 --set forces.drive.mode=body --seed 7 || bad "run --set"
+sc=$(h5dump -d /parameters/scene "$W/set.h5" 2>/dev/null | tr -d '\\')
+if grep -q '"F_d": 0.3' <<<"$sc" && grep -q '"mode": "body"' <<<"$sc" && grep -q '"seed": 7' <<<"$sc"; then ok "--set and --seed reach the resolved scene"
+else bad "--set/--seed not in the resolved scene"; fi
+out=$("$FJ" validate "$T/scenes/small.json" --set forces.drive.F_x=1 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'forces.drive.F_x' <<<"$out" && [ "$(wc -l <<<"$out")" -eq 1 ] && ok "--set of an unknown field: exit 2, one line" || bad "--set unknown: $rc $out"
+out=$("$FJ" run "$T/scenes/small.json" -o "$W/set2.h5" --set nokey 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q -- '--set' <<<"$out" && [ ! -e "$W/set2.h5" ] && ok "--set without =: exit 2, nothing written" || bad "--set nokey: $rc $out"
+
 # --steps 0: the prepared state with forces at step 0.
 "$FJ" run "$T/scenes/small.json" -o "$W/zero.h5" --steps 0 -q || bad "steps 0 run"
 steps=$(h5dump -d /particles/bubbles/position/step "$W/zero.h5" | grep -A1 DATA | tail -1 | tr -d ' ')

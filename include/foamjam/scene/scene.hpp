@@ -141,6 +141,12 @@ struct Scene {
 // derived values (box size, N, H, minimize) and throws InputError.
 Scene parse_scene_text(const std::string& text, const std::string& origin);
 Scene load_scene_file(const std::string& path);
+// The file with overrides, as a sweep applies them (src/scene/sweep_json.cpp):
+// each "KEY=VALUE" sets a dotted field (VALUE as JSON, else a string), a
+// forces.<term> field merging into the default terms; `seed` replaces the
+// seed. The resolved scene records the result.
+Scene load_scene_file(const std::string& path, const std::vector<std::string>& sets,
+                      std::optional<std::uint64_t> seed);
 std::string scene_to_json(const Scene& s);  // resolved scene, every field
 
 // Range and consistency checks on a parsed scene (src/scene/scene.cpp).
