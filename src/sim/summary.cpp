@@ -76,8 +76,11 @@ int analyze_file(const std::string& path) {
     } else if (a == "velocity_profile") {
       const auto y = h5_read_doubles(path, g + "/y");
       const auto v = h5_read_doubles(path, g + "/vx_scaled");
-      std::printf("    centreline v_x %s; v_x/v_c:", h5_read_attr(path, g, "centreline_vx").c_str());
-      for (std::size_t k = 0; k < y.size(); k += std::max<std::size_t>(1, y.size() / 9)) std::printf(" %.2f", v[k]);
+      const std::size_t stride = std::max<std::size_t>(1, y.size() / 9);
+      std::printf("    centreline v_x %s; v_x/v_c", h5_read_attr(path, g, "centreline_vx").c_str());
+      if (stride > 1) std::printf(" (every %zu-th of %zu bins)", stride, y.size());
+      std::printf(":");
+      for (std::size_t k = 0; k < y.size(); k += stride) std::printf(" %.2f", v[k]);
       std::printf("\n");
       const std::string l = h5_read_attr(path, g, "fit_l");
       if (!l.empty())
@@ -150,13 +153,18 @@ struct Across {
     std::map<double, std::vector<double>> by_alpha;
     for (const auto& u : unj) by_alpha[u.alpha].push_back(u.F_u);
     if (!by_alpha.empty()) {
-      std::printf("across runs: unjamming force against alpha\n  %8s %6s %12s %10s\n", "alpha", "seeds", "mean F_d^u", "spread");
+      std::printf("across runs: unjamming force against alpha (std/mean: sample standard deviation over the seeds / mean; "
+                  "range/mean: (max - min) / mean)\n  %8s %6s %12s %10s %11s\n",
+                  "alpha", "seeds", "mean F_d^u", "std/mean", "range/mean");
       std::vector<double> xs, ys;
       for (const auto& [a, v] : by_alpha) {
         double m = 0, lo = v[0], hi = v[0];
         for (double x : v) { m += x; lo = std::min(lo, x); hi = std::max(hi, x); }
         m /= double(v.size());
-        std::printf("  %8g %6zu %12.6g %9.2f%%\n", a, v.size(), m, 100 * (hi - lo) / m);
+        double q = 0;
+        for (double x : v) q += (x - m) * (x - m);
+        const double sd = v.size() > 1 ? std::sqrt(q / double(v.size() - 1)) : NAN;
+        std::printf("  %8g %6zu %12.6g %9.2f%% %10.2f%%\n", a, v.size(), m, 100 * sd / m, 100 * (hi - lo) / m);
         for (double x : v) { xs.push_back(a); ys.push_back(x); }
       }
       if (by_alpha.size() >= 2) {
