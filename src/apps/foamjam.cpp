@@ -194,6 +194,7 @@ int main(int argc, char** argv) {
       std::printf("  terms: %s\n", terms_of(s).c_str());
       std::printf("  %s, dt = %g, mass = %g, %ld steps\n", s.dynamics.integrator.c_str(), s.dynamics.dt,
                   s.dynamics.mass, s.total_steps());
+      for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
       if (deep) {
         Prepared pr = prepare_scene(s);
         std::printf("  prepared: %ld minimisation iterations, last displacement %.3g\n", pr.prepare.iterations,
@@ -245,6 +246,7 @@ int main(int argc, char** argv) {
                     omp_get_max_threads());
         if (s.prepare.minimize.value_or(false))
           std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
+        for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
         if (s.drive.on) std::printf("  drive (%s): N_d = %ld, F_p = %.6g\n", s.drive.mode.c_str(), r.driven_initial, r.F_p);
         if (s.drive.on && r.drive.samples > 0)
           std::printf("  realised drive over the measured window: F_d = %.6g of %.6g nominal (%.1f %%), walls take %.6g\n",

@@ -187,4 +187,16 @@ void validate_scene(Scene& s) {
     throw InputError("analysis.spectrum.of", "\"attractive_energy\"", "needs forces.attraction");
 }
 
+std::vector<std::string> scene_warnings(const Scene& s) {
+  std::vector<std::string> w;
+  const bool dissipation = s.viscous.on || s.viscous_extended.on;
+  if (s.attraction.on && !s.repulsion.on)
+    w.push_back("forces: attraction without repulsion: nothing keeps bubbles from collapsing onto each other (add forces.repulsion)");
+  if (!dissipation && (s.drive.on || s.attraction.on))
+    w.push_back("forces: no viscous term: nothing dissipates the drive or the attraction's energy (add forces.viscous)");
+  if (!s.repulsion.on && !s.attraction.on && !s.viscous.on && !s.viscous_extended.on)
+    w.push_back("forces: no pair term at all: the bubbles do not interact");
+  return w;
+}
+
 }  // namespace foamjam

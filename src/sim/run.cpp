@@ -77,6 +77,10 @@ StabilityCheck drive_check(const System& sys, const Scene& s, double F_d) {
 Prepared prepare_scene(const Scene& s) {
   Prepared pr{build_system(s), make_integrator(s), {}, {}};
   System& sys = pr.sys;
+  if (s.prepare.minimize.value_or(false) && !(sys.ff.params().mask & (kRepulsion | kAttraction)))
+    throw InputError("prepare.minimize", "true",
+                     "nothing to minimise: the scene has no repulsion or attraction (forces.repulsion absent); add "
+                     "forces.repulsion or set prepare.minimize to false");
   if (s.prepare.minimize.value_or(false)) {
     pr.prepare = minimize_fire(sys, s.prepare.tolerance, s.prepare.max_iterations);
     if (!pr.prepare.converged) {

@@ -61,6 +61,16 @@ out=$("$FJ" validate "$T/scenes/small.json" --set forces.drive.F_x=1 2>&1); rc=$
 out=$("$FJ" run "$T/scenes/small.json" -o "$W/set2.h5" --set nokey 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q -- '--set' <<<"$out" && [ ! -e "$W/set2.h5" ] && ok "--set without =: exit 2, nothing written" || bad "--set nokey: $rc $out"
 
+# validate warns on attraction without repulsion or dissipation; a scene
+# with nothing to minimise says so (it used to run 2e6 FIRE iterations).
+printf '%s' '{"geometry": {"N": 100, "aspect": 2}, "forces": {"attraction": {"alpha": 0.5}}}' > "$W/attonly.json"
+out=$("$FJ" validate "$W/attonly.json" 2>&1); rc=$?
+[ $rc -eq 0 ] && grep -q 'warning: forces: attraction without repulsion' <<<"$out" && grep -q 'warning: forces: no viscous term' <<<"$out" \
+  && ok "validate warns: attraction without repulsion or dissipation" || bad "validate warnings: $rc $out"
+printf '%s' '{"geometry": {"N": 100, "aspect": 2}, "forces": {"viscous": {}, "drive": {}}}' > "$W/nomin.json"
+out=$("$FJ" run "$W/nomin.json" -o "$W/nomin.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'nothing to minimise' <<<"$out" && [ ! -e "$W/nomin.h5" ] && ok "nothing to minimise: exit 2, one line" || bad "nothing to minimise: $rc $out"
+
 # --steps 0: the prepared state with forces at step 0.
 "$FJ" run "$T/scenes/small.json" -o "$W/zero.h5" --steps 0 -q || bad "steps 0 run"
 steps=$(h5dump -d /particles/bubbles/position/step "$W/zero.h5" | grep -A1 DATA | tail -1 | tr -d ' ')

@@ -151,5 +151,8 @@ std::string scene_to_json(const Scene& s);  // resolved scene, every field
 
 // Range and consistency checks on a parsed scene (src/scene/scene.cpp).
 void validate_scene(Scene& s);
+// What is valid but likely not meant (attraction without repulsion, a drive
+// without dissipation, ...): one line each; `validate` and `run` print them.
+std::vector<std::string> scene_warnings(const Scene& s);
 
 }  // namespace foamjam
