@@ -33,6 +33,9 @@ done
 out=$(/usr/bin/python3 "$ROOT/plots/figures.py" runs figs 2>&1); rc=$?
 n=$(ls figs/fig_*.png 2>/dev/null | wc -l)
 [ $rc -eq 0 ] && [ "$n" -eq 12 ] && [ -s figs/figures.json ] && ok "figures.py drew all $n figures from a tiny sweep" || bad "figures.py: exit $rc, $n figures: $out"
+# The main job's jam diagram from a sweep CSV (the tiny flow sweep's).
+out=$(/usr/bin/python3 "$ROOT/plots/quick_diagram.py" runs/flow.csv figs/quick.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/quick.png ] && ok "quick_diagram.py: $out" || bad "quick_diagram.py: exit $rc: $out"
 # Remove one dataset: the script must fail and name it.
 cp -r runs broken
 /usr/bin/python3 -c "
