@@ -126,12 +126,19 @@ def flow_figures(run, out, summary, fu_by_alpha):
     for c, (fd, js) in zip(cm, prof.items()):
         y = val(js[0][1], "analysis/velocity_profile/y")
         v = np.mean([val(g, "analysis/velocity_profile/vx_scaled") for _, g in js], axis=0)
+        # Bins beside the walls hold few bubble centres (a bubble's centre
+        # sits at least its radius from the wall row): a handful of samples
+        # there is noise, so bins with < 20 % of the median bin's samples
+        # are masked.
+        if all("analysis/velocity_profile/count" in g for _, g in js):
+            n = np.sum([val(g, "analysis/velocity_profile/count") for _, g in js], axis=0)
+            v = np.where(n >= 0.2 * np.median(n), v, np.nan)
         ax.plot(y / y.max() if y.max() > 0 else y, v, "-", color=c, label=f"F_d = {fd:g}")
     yy = np.linspace(0, 1, 101)
     ax.plot(yy, 4 * yy * (1 - yy), "k--", label="Poiseuille")
     ax.set_xlabel("y / L_y (bin centres)")
     ax.set_ylabel("v_x(y) / v_c")
-    ax.set_title(f"velocity profiles, alpha = {a1:g}")
+    ax.set_title(f"velocity profiles, alpha = {a1:g} (sparse wall bins masked)", fontsize=9)
     ax.legend(fontsize=6, ncol=2)
     save(fig, out, "fig_profiles.png")
     # 2. Centreline velocity at three x' vs F_d (alpha = a1), and the flux.

@@ -141,6 +141,9 @@ int main(int argc, char** argv) {
   ana->add_option("--spectrum", spectrum_of, "recompute the power spectrum of a stored observable (e.g. elastic_energy)");
   ana->add_option("--window", spectrum_window, "window for --spectrum: hann (default) or none");
   ana->add_flag("--csv", spectrum_csv, "with --spectrum: print the whole spectrum as CSV");
+  bool per_seed = false;
+  ana->add_flag("--collapse-per-seed", per_seed,
+                "the collapse divides F_d by each seed's own F_d^u (default: the mean over the seeds)");
 
   double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
   CLI::App* rmp = app.add_subcommand("ramp", "Jam the scene at its F_d, then raise F_d stage by stage until it flows");
@@ -293,7 +296,7 @@ int main(int argc, char** argv) {
                                                           std::to_string(analyze_paths.size()) + " files");
         return recompute_spectrum(analyze_paths[0], spectrum_of, spectrum_window, spectrum_csv);
       }
-      return analyze_files(analyze_paths);
+      return analyze_files(analyze_paths, per_seed);
     }
     if (*swp) {
       Sweep sw = load_sweep_file(sweep_path);

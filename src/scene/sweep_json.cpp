@@ -137,12 +137,12 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   const ojson j = parse(text, origin);
   if (!j.is_object()) throw InputError("sweep", show(j), "expected a JSON object");
   static const std::vector<std::string> known = {"schema", "description", "kind", "base", "axes", "seeds", "jobs",
-                                                 "unjam", "ramp", "job_time_limit"};
+                                                 "unjam", "ramp", "job_time_limit", "keep_job_files"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const auto& k : known) ok |= k == it.key();
     if (!ok) throw InputError("sweep." + it.key(), show(it.value()),
-                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp, job_time_limit");
+                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp, job_time_limit, keep_job_files");
   }
   Sweep sw;
   sw.text = text;
@@ -162,6 +162,11 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
     base = j["base"];
   } else {
     throw InputError("sweep.base", show(j["base"]), "expected a scene object or the path of a scene file");
+  }
+  if (j.contains("keep_job_files")) {
+    if (!j["keep_job_files"].is_boolean())
+      throw InputError("sweep.keep_job_files", show(j["keep_job_files"]), "expected true or false");
+    sw.keep_job_files = j["keep_job_files"];
   }
   if (j.contains("job_time_limit")) {
     const ojson& t = j["job_time_limit"];

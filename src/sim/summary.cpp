@@ -3,6 +3,7 @@
 #include "foamjam/sim/summary.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 
@@ -52,6 +53,13 @@ int analyze_file(const std::string& path) {
   const std::string done = h5_read_attr(path, "/parameters", "steps_done");
   if (!done.empty()) std::printf("; steps done: %s of %ld", done.c_str(), s.total_steps());
   std::printf("\n");
+  if (h5_exists(path, "/drive")) {
+    const std::string r = h5_read_attr(path, "/drive", "F_d_realised"), f = h5_read_attr(path, "/drive", "realised_fraction");
+    std::printf("  drive: nominal F_d %s, realised %s (%s of it), walls take %s%s\n",
+                h5_read_attr(path, "/drive", "F_d_nominal").c_str(), r.c_str(), f.c_str(),
+                h5_read_attr(path, "/drive", "F_d_wall").c_str(),
+                h5_read_attr(path, "/drive", "depleted") == "1" ? "  DEPLETED: below 90 % of the nominal" : "");
+  }
   if (h5_exists(path, "/observables/kinetic_energy/time")) {
     const auto t = h5_read_doubles(path, "/observables/kinetic_energy/time");
     std::size_t from = 0;
@@ -130,8 +138,9 @@ int analyze_file(const std::string& path) {
 namespace {
 
 struct Across {
-  struct U { double alpha; double F_u; };
-  struct Rn { double alpha, F_d, v, fl; };
+  struct U { double alpha; double F_u; std::uint64_t seed; };
+  struct Rn { double alpha, F_d, v, fl; std::uint64_t seed; };
+  bool per_seed = false;  // the collapse divides by the same seed's F_d^u (else the seed mean)
   std::vector<U> unj;
   std::vector<Rn> runs;
   // One run's results: the file's root (prefix "") or a sweep job's group.
@@ -141,12 +150,12 @@ struct Across {
     const double alpha = s.attraction.on ? s.attraction.alpha : 0.0;
     if (h5_exists(path, prefix + "/analysis/unjamming")) {
       const std::string F = h5_read_attr(path, prefix + "/analysis/unjamming", "F_u");
-      if (!F.empty() && std::stod(F) > 0) unj.push_back({alpha, std::stod(F)});
+      if (!F.empty() && std::stod(F) > 0) unj.push_back({alpha, std::stod(F), s.seed});
     }
     if (h5_exists(path, prefix + "/analysis/centreline/mean") && s.drive.on) {
       const auto m = h5_read_doubles(path, prefix + "/analysis/centreline/mean");
       const auto f = h5_read_doubles(path, prefix + "/analysis/centreline/fluctuation");
-      runs.push_back({alpha, s.drive.F_d, m[m.size() / 2], f[f.size() / 2]});
+      runs.push_back({alpha, s.drive.F_d, m[m.size() / 2], f[f.size() / 2], s.seed});
     }
   }
   void print() const {
@@ -173,15 +182,21 @@ struct Across {
       }
     }
     if (!runs.empty() && !by_alpha.empty()) {
-      std::printf("across runs: centreline velocity (middle x') against F_d / F_d^u\n  %8s %8s %10s %12s %10s\n", "alpha",
-                  "F_d", "F_d/F_d^u", "v_centre", "std/mean");
+      std::printf("across runs: centreline velocity (middle x') against F_d / F_d^u (F_d^u: %s)\n  %8s %6s %8s %10s %12s %10s\n",
+                  per_seed ? "the same seed's" : "the mean over the seeds", "alpha", "seed", "F_d", "F_d/F_d^u",
+                  "v_centre", "std/mean");
       for (const auto& r : runs) {
         auto it = by_alpha.find(r.alpha);
         if (it == by_alpha.end()) continue;
         double m = 0;
-        for (double x : it->second) m += x;
-        m /= double(it->second.size());
-        std::printf("  %8g %8g %10.4g %12.6g %10.4g\n", r.alpha, r.F_d, r.F_d / m, r.v, r.fl);
+        if (per_seed) {
+          for (const auto& u : unj) if (u.alpha == r.alpha && u.seed == r.seed) m = u.F_u;
+          if (!(m > 0)) continue;  // no F_d^u for this seed
+        } else {
+          for (double x : it->second) m += x;
+          m /= double(it->second.size());
+        }
+        std::printf("  %8g %6llu %8g %10.4g %12.6g %10.4g\n", r.alpha, (unsigned long long)r.seed, r.F_d, r.F_d / m, r.v, r.fl);
       }
     }
   }
@@ -231,8 +246,9 @@ int analyze_sweep(const std::string& path, Across& acc) {
 
 }  // namespace
 
-int analyze_files(const std::vector<std::string>& paths) {
+int analyze_files(const std::vector<std::string>& paths, bool collapse_per_seed) {
   Across acc;
+  acc.per_seed = collapse_per_seed;
   for (const auto& path : paths) {
     if (!std::filesystem::exists(path)) throw InputError("file", "\"" + path + "\"", "does not exist");
     if (h5_read_root_attr(path, "foamjam_kind") == "sweep") {

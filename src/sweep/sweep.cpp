@@ -235,6 +235,10 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   }
 #endif
   if (!mpi) check_resumable(out, opt);
+  if (!mpi && opt.resume && !opt.retry_failed && !fs::exists(dir) && fs::exists(out) && h5_status(out) == "complete") {
+    rep.skipped = rep.total;  // merged, job files dropped (keep_job_files false): nothing left to run
+    return rep;
+  }
   if (!mpi && fs::exists(out) && !opt.resume && !opt.force)
     throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
   if (!mpi && !opt.resume && fs::exists(dir) && !opt.force)
@@ -330,6 +334,12 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     std::fputs(table.c_str(), f);
     std::fclose(f);
     fs::rename(csv + ".tmp", csv);
+  }
+  // The job files duplicate the merged file: drop them when asked, once
+  // the merged file is complete and holds every job with its status.
+  if (all && !sw.keep_job_files) {
+    const bool verified = h5_status(out) == "complete" && h5_list(out, "/jobs").size() == sw.jobs.size();
+    if (verified) fs::remove_all(dir);
   }
   rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!all) throw Interrupted("stopped with " + std::to_string(complete) + " of " + std::to_string(rep.total) +

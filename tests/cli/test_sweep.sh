@@ -113,6 +113,15 @@ out=$("$FJ" sweep "$W/tl.json" -o "$W/tl2.h5" --retry-failed 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q -- '--retry-failed' <<<"$out" && ok "--retry-failed without --resume refused" || bad "--retry-failed alone: $rc $out"
 expect_bad bad-time-limit '{"base": "base.json", "job_time_limit": -1}' 'sweep.job_time_limit'
 
+# keep_job_files false: the job files go once the merge is verified; the
+# merged file keeps every job; --resume then has nothing to do.
+printf '%s' '{"base": "base.json", "keep_job_files": false, "jobs": [{"seed": 1}, {"seed": 2}]}' > "$W/drop.json"
+"$FJ" sweep "$W/drop.json" -o "$W/drop.h5" -q; rc=$?
+out=$("$FJ" sweep "$W/drop.json" -o "$W/drop.h5" --resume 2>&1); rc2=$?
+if [ $rc -eq 0 ] && [ ! -e "$W/drop.h5.jobs" ] && [ "$(h5ls "$W/drop.h5/jobs" | wc -l)" -eq 2 ] && [ $rc2 -eq 0 ] && grep -q '0 run now' <<<"$out"; then
+  ok "keep_job_files false: job files removed after a verified merge, resume has nothing to do"
+else bad "keep_job_files: rc $rc/$rc2, $(ls "$W" | grep drop), $out"; fi
+
 # Scale: 5000 tiny jobs complete and merge (the summary table is a dataset:
 # as an HDF5 attribute it failed beyond ~1500 jobs, its 64 KB limit), the
 # CSV has a row per job, and analyze reads the merged file.

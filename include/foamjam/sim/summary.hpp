@@ -13,7 +13,10 @@ int analyze_file(const std::string& path);
 // fit of F_d^u against alpha over unjam files, and the mean centreline
 // velocity (middle x') against F_d/F_d^u over run files whose alpha has an
 // F_d^u (the data collapse).
-int analyze_files(const std::vector<std::string>& paths);
+// collapse_per_seed: divide each run's F_d by the F_d^u of its own seed
+// (same alpha; runs whose seed has none are left out) instead of the mean
+// over the seeds.
+int analyze_files(const std::vector<std::string>& paths, bool collapse_per_seed = false);
 
 // Recompute the power spectrum of a stored observable over the measured
 // window (t > run.transient) and print its peak, or the whole table as CSV.

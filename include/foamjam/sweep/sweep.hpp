@@ -36,6 +36,7 @@ struct Sweep {
   UnjamOptions unjam;         // sweep.unjam: rel_tol, criterion, max_drive
   double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
   double job_time_limit = 0;  // [s] wall time per job, 0: none; a job past it fails with "timeout"
+  bool keep_job_files = true;  // false: remove OUT.h5.jobs/ once a complete merge is verified
 };
 
 // Parses and expands a sweep file; every job's scene is validated. Throws
