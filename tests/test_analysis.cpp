@@ -299,6 +299,37 @@ TEST_CASE("jam criteria on a scripted stick-slip series: first passage against p
   CHECK(p2.max_mean_vx == doctest::Approx(0.01));
 }
 
+TEST_CASE("jam criteria on a real probe: a stick phase that slips again is a jam only at first passage") {
+  // The 200-bubble unjam scene (alpha = 0.5, seed 3) at F_d = 0.034, just
+  // above its F_d^u, for 20 + 200 tau: it sticks (a window below 2.5e-3
+  // ending at t ~ 191) and slips again before the end. First passage calls
+  // that a jam; the persistent criterion sees the slip and a flowing end.
+  // Found by a scan over F_d (the run is deterministic: the same bits at
+  // any thread count).
+  Scene s = unjam_scene(0.5);
+  s.drive.F_d = 0.034;
+  s.run.measure = 200;
+  s.output.frames_every = 0;
+  auto verdict = [&](const std::string& criterion) {
+    s.analysis.jam->criterion = criterion;
+    s.analysis.jam->stop = false;
+    RunOptions o;
+    o.output = tmp_h5("jam_" + criterion);
+    o.overwrite = true;
+    const RunSummary r = run_scene(s, o);
+    std::filesystem::remove(o.output);
+    return r.jam;
+  };
+  const JamVerdict f = verdict("first"), p = verdict("persistent");
+  CHECK(f.jammed);
+  CHECK(f.t_jam > s.run.transient + 20);
+  CHECK_FALSE(p.jammed);
+  CHECK(p.slips >= 1);
+  CHECK(p.t_first_stuck == f.t_jam);          // the same stick, seen by both
+  CHECK(p.last_mean_vx > s.analysis.jam->threshold);  // flowing at the end
+  CHECK(p.last_mean_vx == f.last_mean_vx);    // stop = false: both sample to the end
+}
+
 TEST_CASE("contact changes: hand-built states with known broken and formed contacts") {
   // A-B overlap, C apart; then A moves away from B and C onto it: one
   // contact broken (A-B), one formed (B-C); then nothing changes.
