@@ -56,8 +56,28 @@ struct Quiet {
 };
 const Quiet quiet_hdf5;
 
+// Creation property lists without object modification times: an object
+// header with a time stamp makes two writes of the same data differ in
+// bytes (a re-merged sweep, a rerun). Created once, never closed.
+hid_t untimed_gcpl() {
+  static const hid_t p = [] {
+    hid_t q = H5Pcreate(H5P_GROUP_CREATE);
+    H5Pset_obj_track_times(q, false);
+    return q;
+  }();
+  return p;
+}
+hid_t untimed_dcpl() {
+  static const hid_t p = [] {
+    hid_t q = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_obj_track_times(q, false);
+    return q;
+  }();
+  return p;
+}
+
 hid_t group(hid_t parent, const char* name) {
-  return checked(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+  return checked(H5Gcreate2(parent, name, H5P_DEFAULT, untimed_gcpl(), H5P_DEFAULT), name);
 }
 
 void attr_string(hid_t obj, const char* name, const std::string& v) {
@@ -78,7 +98,7 @@ void dataset_string(hid_t loc, const char* name, const std::string& v) {
   hid_t t = H5Tcopy(H5T_C_S1);
   H5Tset_size(t, std::max<size_t>(1, v.size()));
   hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t ds = checked(H5Dcreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+  hid_t ds = checked(H5Dcreate2(loc, name, t, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), name);
   check(H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.c_str()), name);
   H5Dclose(ds); H5Sclose(sp); H5Tclose(t);
 }
@@ -203,7 +223,7 @@ class H5State final : public StateIO {
     if (!loading_) {
       hsize_t n = v.size();
       hid_t sp = H5Screate_simple(1, &n, nullptr);
-      hid_t ds = checked(H5Dcreate2(g_, name.c_str(), type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name.c_str());
+      hid_t ds = checked(H5Dcreate2(g_, name.c_str(), type, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), name.c_str());
       if (n) check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name.c_str());
       H5Dclose(ds);
       H5Sclose(sp);
@@ -286,7 +306,7 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
   {
     hsize_t two = 2;
     hid_t sp = H5Screate_simple(1, &two, nullptr);
-    hid_t ds = checked(H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "edges");
+    hid_t ds = checked(H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), "edges");
     const double e[2] = {Lx, Ly};
     check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, e), "edges");
     H5Dclose(ds);
@@ -300,10 +320,10 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
     std::vector<signed char> f(N);
     for (std::size_t k = 0; k < N; ++k) { r[p.id[k]] = p.radius[k]; f[p.id[k]] = p.is_fixed(k) ? 1 : 0; }
     hid_t sp = H5Screate_simple(1, &N, nullptr);
-    hid_t ds = checked(H5Dcreate2(m.bubbles, "radius", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "radius");
+    hid_t ds = checked(H5Dcreate2(m.bubbles, "radius", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), "radius");
     check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, r.data()), "radius");
     H5Dclose(ds);
-    ds = checked(H5Dcreate2(m.bubbles, "fixed", H5T_NATIVE_SCHAR, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "fixed");
+    ds = checked(H5Dcreate2(m.bubbles, "fixed", H5T_NATIVE_SCHAR, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), "fixed");
     check(H5Dwrite(ds, H5T_NATIVE_SCHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.data()), "fixed");
     H5Dclose(ds);
     H5Sclose(sp);
@@ -405,7 +425,7 @@ void H5mdWriter::write_analysis(const std::string& analysis, const std::string& 
   hid_t g = analysis_group(impl_->file, analysis);
   std::vector<hsize_t> d(dims.begin(), dims.end());
   hid_t sp = H5Screate_simple(int(d.size()), d.data(), nullptr);
-  hid_t ds = checked(H5Dcreate2(g, dataset.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  hid_t ds = checked(H5Dcreate2(g, dataset.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT),
                      dataset.c_str());
   if (!data.empty()) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), dataset.c_str());
   attr_string(ds, "units", units);

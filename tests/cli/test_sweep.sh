@@ -140,4 +140,15 @@ last=$(printf 'job_%05d' $((NJ - 1)))
 if [ $rc -eq 0 ] && [ "$rows" -eq "$NJ" ] && [ $arc -eq 0 ] && grep -q "$last 0.2 .*$((NJ / 2)) *complete" <<<"$an" \
    && [ "$(h5ls "$W/many.h5/jobs" | wc -l)" -eq "$NJ" ]; then ok "$NJ jobs: complete, $NJ CSV rows, analyze reads the merged file"
 else bad "$NJ jobs: rc $rc, $rows rows, analyze $arc: $(tail -3 <<<"$an")"; fi
+# SIGKILL during the merge (a --resume re-merges the finished jobs): the
+# merged file under its name is untouched, and the next --resume merges to
+# the same bits (no object time stamps in foamjam's files).
+cp "$W/many.h5" "$W/many_ref.h5"
+"$FJ" sweep "$W/many.json" -o "$W/many.h5" --resume -q & pid=$!
+for i in $(seq 1 600); do [ -e "$W/many.h5.tmp" ] && break; sleep 0.02; done
+in_merge=0; [ -e "$W/many.h5.tmp" ] && in_merge=1
+kill -KILL $pid 2>/dev/null; wait $pid 2>/dev/null
+"$FJ" sweep "$W/many.json" -o "$W/many.h5" --resume -q; rc=$?
+if [ $in_merge -eq 1 ] && [ $rc -eq 0 ] && cmp -s "$W/many.h5" "$W/many_ref.h5"; then ok "SIGKILL during the merge, --resume: the same bits"
+else bad "kill during merge: in_merge $in_merge, rc $rc, $(cmp "$W/many.h5" "$W/many_ref.h5" 2>&1)"; fi
 exit $fail
