@@ -9,7 +9,7 @@
 #   --update-docs    write them to docs/figures/<quick|paper>/, the tracked copies
 #   --rerun          run the sweeps again from the start
 # Sweeps already finished are kept (--resume) unless --rerun.
-# Builds foamjam first if needed (scripts/setup.sh).
+# Builds foamjam first if needed (scripts/setup.sh); FOAMJAM=path picks a binary.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 which=${1:-quick}
@@ -29,13 +29,15 @@ while [ $# -gt 0 ]; do
     *) echo "make_figures.sh: got '$1'; expected --figures DIR, --update-docs or --rerun" >&2; exit 2 ;;
   esac
 done
-[ -x build/foamjam ] || bash scripts/setup.sh
+# FOAMJAM: the foamjam binary to use (default build/foamjam, built if missing).
+fj=${FOAMJAM:-build/foamjam}
+[ -n "${FOAMJAM:-}" ] || [ -x build/foamjam ] || bash scripts/setup.sh
 mkdir -p "$runs" "$figs"
 for sw in flow flow_near energy energy_scaled unjam ramp ramp_fine ramp_long; do
   [ -e "$sweeps/$sw.json" ] || continue   # flow_near, energy_scaled, ramp_fine, ramp_long: paper only
   if [ -n "$rerun" ] || [ ! -e "$runs/$sw.h5" ]; then mode=--force; else mode=--resume; fi
   echo "sweep $sweeps/$sw.json -> $runs/$sw.h5 ($mode)"
-  build/foamjam sweep "$sweeps/$sw.json" -o "$runs/$sw.h5" $mode -q
+  "$fj" sweep "$sweeps/$sw.json" -o "$runs/$sw.h5" $mode -q
 done
 /usr/bin/python3 plots/figures.py "$runs" "$figs"
 echo "figures: $figs/"

@@ -48,4 +48,12 @@ out=$(/usr/bin/python3 "$ROOT/plots/figures.py" broken figs2 2>&1); rc=$?
 rm runs/ramp.h5
 out=$(/usr/bin/python3 "$ROOT/plots/figures.py" runs figs3 2>&1); rc=$?
 [ $rc -ne 0 ] && grep -q 'ramp.h5 does not exist' <<<"$out" && ok "a missing sweep file fails loudly" || bad "missing file: exit $rc: $out"
+# make_figures.sh quick writes where it is told and leaves the tracked tree
+# as it was (it used to overwrite docs/figures/quick/).
+before=$(git -C "$ROOT" status --porcelain 2>/dev/null)
+out=$(FOAMJAM="$FJ" bash "$ROOT/plots/make_figures.sh" quick --figures "$W/qfigs" 2>&1); rc=$?
+after=$(git -C "$ROOT" status --porcelain 2>/dev/null)
+n=$(ls "$W"/qfigs/fig_*.png 2>/dev/null | wc -l)
+if [ $rc -eq 0 ] && [ "$n" -ge 10 ] && [ "$before" = "$after" ]; then ok "make_figures.sh quick: $n figures in the named folder, git status unchanged"
+else bad "make_figures.sh: rc $rc, $n figures, status changed: $(diff <(echo "$before") <(echo "$after"))"; fi
 exit $fail
