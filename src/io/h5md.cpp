@@ -732,17 +732,28 @@ std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& 
   hid_t js = group(f, "jobs");
   std::vector<JobDigest> digests(jobs.size());
   bool all = true;
+  // On an error every handle is closed before it propagates (the output
+  // .tmp file must not stay open in the process).
+  hid_t src = -1, dst = -1;
+  auto close_all = [&] {
+    if (dst >= 0) H5Gclose(dst);
+    if (src >= 0) H5Fclose(src);
+    H5Gclose(js);
+    H5Fclose(f);
+  };
+  try {
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     const MergeJob& j = jobs[k];
-    hid_t src = std::filesystem::exists(j.file) ? H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT) : -1;
+    src = std::filesystem::exists(j.file) ? H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT) : -1;
     if (src >= 0) digests[k] = digest_of(src, j.file);
     if (!digests[k].finished) {
       digests[k] = JobDigest{};
       all = false;
       if (src >= 0) H5Fclose(src);
+      src = -1;
       continue;
     }
-    hid_t dst = group(js, j.name.c_str());
+    dst = group(js, j.name.c_str());
     H5G_info_t info;
     H5Gget_info(src, &info);
     for (hsize_t q = 0; q < info.nlinks; ++q) {
@@ -754,7 +765,13 @@ std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& 
     if (!digests[k].error.empty()) attr_string(dst, "foamjam_error", digests[k].error);
     attr_string(dst, "axes", j.axes_json);
     H5Gclose(dst);
+    dst = -1;
     H5Fclose(src);
+    src = -1;
+  }
+  } catch (...) {
+    close_all();
+    throw;
   }
   H5Gclose(js);
   const std::string csv = table(digests);

@@ -277,6 +277,10 @@ LocalRates System::local_rates() const {
     r.B[i] += g;
     r.B[j] += g;
   });
+  // The wall backstop: stiffness kb / R on any mobile bubble that reaches
+  // the line (ForceStart::fy0), so every one is counted.
+  if (fp.backstop > 0)
+    for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += fp.backstop / p.radius[i];
   return r;
 }
 

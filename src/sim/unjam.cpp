@@ -43,7 +43,7 @@ UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F
       const Probe& p = r.probes.back();
       if (p.refused) { why << p.refusal; break; }
       lo = F;
-      if (std::isfinite(p.realised) && std::isfinite(prev) && p.realised < (1 + o.min_growth) * prev) {
+      if (std::isfinite(p.realised) && std::isfinite(prev) && p.realised <= (1 + o.min_growth) * prev) {
         r.saturated = true;
         why << "doubling F_d from " << F / 2 << " to " << F << " took the applied drive from " << prev << " to "
             << p.realised << " (less than " << 100 * o.min_growth << " % more)";

@@ -165,6 +165,14 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   const std::string out = opt.output, dir = jobs_dir(out), csv = csv_path(out);
   int rank = 0, size = 1;
   const bool mpi = mpi_active(rank, size);
+  // Merged with every job complete, job files dropped (keep_job_files
+  // false): a --resume of the same sweep has nothing left to run. Every
+  // rank reads the same files, so all return together.
+  if (opt.resume && !fs::exists(dir) && fs::exists(out) && h5_status(out) == "complete" &&
+      h5_exists(out, "/sweep/sweep") && h5_read_string(out, "/sweep/sweep") == sw.text) {
+    rep.skipped = rep.total;
+    return rep;
+  }
 #ifdef FOAMJAM_MPI
   if (mpi) {
     // Rank 0 checks and prepares the output; every rank learns the verdict.
@@ -235,10 +243,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   }
 #endif
   if (!mpi) check_resumable(out, opt);
-  if (!mpi && opt.resume && !opt.retry_failed && !fs::exists(dir) && fs::exists(out) && h5_status(out) == "complete") {
-    rep.skipped = rep.total;  // merged, job files dropped (keep_job_files false): nothing left to run
-    return rep;
-  }
+
   if (!mpi && fs::exists(out) && !opt.resume && !opt.force)
     throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
   if (!mpi && !opt.resume && fs::exists(dir) && !opt.force)
@@ -337,7 +342,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   }
   // The job files duplicate the merged file: drop them when asked, once
   // the merged file is complete and holds every job with its status.
-  if (all && !sw.keep_job_files) {
+  if (all && rep.failed == 0 && !sw.keep_job_files) {  // failed jobs keep theirs for --retry-failed
     const bool verified = h5_status(out) == "complete" && h5_list(out, "/jobs").size() == sw.jobs.size();
     if (verified) fs::remove_all(dir);
   }

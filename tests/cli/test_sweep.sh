@@ -122,6 +122,11 @@ if [ $rc -eq 0 ] && [ ! -e "$W/drop.h5.jobs" ] && [ "$(h5ls "$W/drop.h5/jobs" | 
   ok "keep_job_files false: job files removed after a verified merge, resume has nothing to do"
 else bad "keep_job_files: rc $rc/$rc2, $(ls "$W" | grep drop), $out"; fi
 
+# ... but not when a job failed: its file stays for --resume --retry-failed.
+printf '%s' '{"base": "base.json", "keep_job_files": false, "jobs": [{"seed": 1}, {"dynamics.mass": 0.001}]}' > "$W/dropf.json"
+"$FJ" sweep "$W/dropf.json" -o "$W/dropf.h5" -q 2>/dev/null; rc=$?
+[ $rc -eq 3 ] && [ -e "$W/dropf.h5.jobs/job_00001.h5" ] && ok "keep_job_files false keeps the files of a sweep with a failed job" || bad "keep_job_files with a failure: rc $rc, $(ls "$W/dropf.h5.jobs" 2>&1)"
+
 # Scale: 5000 tiny jobs complete and merge (the summary table is a dataset:
 # as an HDF5 attribute it failed beyond ~1500 jobs, its 64 KB limit), the
 # CSV has a row per job, and analyze reads the merged file.
