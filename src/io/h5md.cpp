@@ -59,20 +59,17 @@ const Quiet quiet_hdf5;
 // Creation property lists without object modification times: an object
 // header with a time stamp makes two writes of the same data differ in
 // bytes (a re-merged sweep, a rerun). Created once, never closed.
+hid_t untimed(hid_t cls) {
+  hid_t q = H5Pcreate(cls);
+  H5Pset_obj_track_times(q, false);
+  return q;
+}
 hid_t untimed_gcpl() {
-  static const hid_t p = [] {
-    hid_t q = H5Pcreate(H5P_GROUP_CREATE);
-    H5Pset_obj_track_times(q, false);
-    return q;
-  }();
+  static const hid_t p = untimed(H5P_GROUP_CREATE);
   return p;
 }
 hid_t untimed_dcpl() {
-  static const hid_t p = [] {
-    hid_t q = H5Pcreate(H5P_DATASET_CREATE);
-    H5Pset_obj_track_times(q, false);
-    return q;
-  }();
+  static const hid_t p = untimed(H5P_DATASET_CREATE);
   return p;
 }
 
