@@ -338,17 +338,10 @@ class Jam final : public Analysis {
     const bool stuck = v_.last_mean_vx < s_.threshold;
     if (v_.t_first_stuck >= 0) v_.max_mean_vx = std::max(v_.max_mean_vx, v_.last_mean_vx);
     if (stuck && v_.t_first_stuck < 0) v_.t_first_stuck = t;
-    if (!persistent_) {
-      if (stuck && !v_.jammed) {
-        v_.jammed = true;
-        v_.t_jam = t;
-      }
-      return;
-    }
     if (stuck && !v_.jammed) {
       v_.jammed = true;
       v_.t_jam = t;
-    } else if (!stuck && v_.jammed) {
+    } else if (persistent_ && !stuck && v_.jammed) {
       v_.jammed = false;
       v_.t_jam = -1;
       ++v_.slips;
