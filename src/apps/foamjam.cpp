@@ -302,12 +302,12 @@ int main(int argc, char** argv) {
       Sweep sw = load_sweep_file(sweep_path);
       if (dry_run) {
         double total = 0;
-        std::printf("%s: %zu %s jobs\n", sweep_path.c_str(), sw.jobs.size(), sw.kind.c_str());
-        for (const auto& j : sw.jobs) {
-          std::printf("  %s", j.name.c_str());
-          for (const auto& [f, v] : j.axes) std::printf("  %s=%s", f.c_str(), v.c_str());
-          std::printf("  (%.3g bubble-steps)\n", job_cost(j));
-          total += job_cost(j);
+        std::printf("%s: %ld %s jobs\n", sweep_path.c_str(), sw.size(), sw.kind.c_str());
+        for (long k = 0; k < sw.size(); ++k) {
+          std::printf("  %s", sw.name(k).c_str());
+          for (const auto& [f, v] : sw.overrides(k)) std::printf("  %s=%s", f.c_str(), v.c_str());
+          std::printf("  (%.3g bubble-steps)\n", sw.cost(k));
+          total += sw.cost(k);
         }
         const int t = threads > 0 ? threads : omp_get_max_threads();
         std::printf("estimated cost: %.3g bubble-steps%s; about %.0f s on %d threads at 2e7 bubble-steps/s per thread\n",

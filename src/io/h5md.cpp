@@ -718,16 +718,14 @@ JobDigest digest_of(hid_t f, const std::string& path) {
 
 }  // namespace
 
-std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& sweep_text,
-                                     const std::vector<MergeJob>& jobs,
-                                     const std::function<std::string(const std::vector<JobDigest>&)>& table,
-                                     std::string* table_text) {
+void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long count,
+                   const std::function<MergeJob(long)>& job,
+                   const std::function<void(long, const JobDigest&)>& digest, const std::string& table) {
   FOAMJAM_H5_LOCK;
   hid_t f = H5Fcreate(out.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
   attr_string(f, "foamjam_kind", "sweep");
   hid_t js = group(f, "jobs");
-  std::vector<JobDigest> digests(jobs.size());
   bool all = true;
   // On an error every handle is closed before it propagates (the output
   // .tmp file must not stay open in the process).
@@ -739,12 +737,13 @@ std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& 
     H5Fclose(f);
   };
   try {
-  for (std::size_t k = 0; k < jobs.size(); ++k) {
-    const MergeJob& j = jobs[k];
+  for (long k = 0; k < count; ++k) {
+    const MergeJob j = job(k);
     src = std::filesystem::exists(j.file) ? H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT) : -1;
-    if (src >= 0) digests[k] = digest_of(src, j.file);
-    if (!digests[k].finished) {
-      digests[k] = JobDigest{};
+    JobDigest d;
+    if (src >= 0) d = digest_of(src, j.file);
+    if (!d.finished) {
+      digest(k, JobDigest{});
       all = false;
       if (src >= 0) H5Fclose(src);
       src = -1;
@@ -758,28 +757,26 @@ std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& 
       H5Lget_name_by_idx(src, ".", H5_INDEX_NAME, H5_ITER_INC, q, name, sizeof name, H5P_DEFAULT);
       check(H5Ocopy(src, name, dst, name, H5P_DEFAULT, H5P_DEFAULT), name);
     }
-    attr_string(dst, "foamjam_status", digests[k].status);
-    if (!digests[k].error.empty()) attr_string(dst, "foamjam_error", digests[k].error);
+    attr_string(dst, "foamjam_status", d.status);
+    if (!d.error.empty()) attr_string(dst, "foamjam_error", d.error);
     attr_string(dst, "axes", j.axes_json);
     H5Gclose(dst);
     dst = -1;
     H5Fclose(src);
     src = -1;
+    digest(k, d);
   }
   } catch (...) {
     close_all();
     throw;
   }
   H5Gclose(js);
-  const std::string csv = table(digests);
   hid_t sw = group(f, "sweep");
   dataset_string(sw, "sweep", sweep_text);
-  dataset_string(sw, "summary_csv", csv);
+  dataset_string(sw, "summary_csv", table);
   H5Gclose(sw);
   attr_string(f, "foamjam_status", all ? "complete" : "incomplete");
   H5Fclose(f);
-  if (table_text) *table_text = csv;
-  return digests;
 }
 
 }  // namespace foamjam

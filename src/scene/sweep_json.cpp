@@ -1,6 +1,8 @@
 // Sweep files: parsing and expansion into jobs. Axes keep the order they are
 // written in (ordered JSON); the last axis varies fastest, seeds last of all.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -208,79 +210,143 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
       if (!(v > 0)) throw InputError("sweep.ramp." + it.key(), show(it.value()), "expected a number > 0");
     }
   }
-  // Job overrides: an explicit list, or the product of the axes.
-  std::vector<std::vector<std::pair<std::string, ojson>>> overrides;
+  // Job overrides: an explicit list, or the product of the axes; then seeds.
   if (j.contains("jobs")) {
     if (j.contains("axes")) throw InputError("sweep.jobs", "a list", "give either jobs or axes, not both");
     if (!j["jobs"].is_array() || j["jobs"].empty()) throw InputError("sweep.jobs", show(j["jobs"]), "expected a non-empty list of objects");
     for (std::size_t k = 0; k < j["jobs"].size(); ++k) {
       const ojson& o = j["jobs"][k];
       if (!o.is_object()) throw InputError("sweep.jobs[" + std::to_string(k) + "]", show(o), "expected an object of field: value");
-      std::vector<std::pair<std::string, ojson>> row;
-      for (auto it = o.begin(); it != o.end(); ++it) row.emplace_back(it.key(), it.value());
-      overrides.push_back(row);
+      Sweep::Overrides row;
+      for (auto it = o.begin(); it != o.end(); ++it) row.emplace_back(it.key(), it.value().dump());
+      sw.listed.push_back(row);
     }
-  } else {
-    overrides.push_back({});
-    if (j.contains("axes")) {
-      if (!j["axes"].is_object()) throw InputError("sweep.axes", show(j["axes"]), "expected an object of field: values");
-      for (auto it = j["axes"].begin(); it != j["axes"].end(); ++it) {
-        const auto vals = axis_values(it.key(), it.value());
-        std::vector<std::vector<std::pair<std::string, ojson>>> next;
-        for (const auto& row : overrides)
-          for (const auto& v : vals) {
-            auto r = row;
-            r.emplace_back(it.key(), v);
-            next.push_back(r);
-          }
-        overrides.swap(next);
-      }
+  } else if (j.contains("axes")) {
+    if (!j["axes"].is_object()) throw InputError("sweep.axes", show(j["axes"]), "expected an object of field: values");
+    double n = 1;
+    for (auto it = j["axes"].begin(); it != j["axes"].end(); ++it) {
+      Sweep::Axis ax{it.key(), {}};
+      for (const auto& v : axis_values(it.key(), it.value())) ax.values.push_back(v.dump());
+      n *= double(ax.values.size());
+      if (n > 1e6) throw InputError("sweep.axes", "more than 1e6 combinations", "at most 1e6 jobs");
+      sw.axes.push_back(std::move(ax));
     }
   }
   if (j.contains("seeds")) {
     const ojson& s = j["seeds"];
-    std::vector<ojson> seeds;
     if (s.is_number_integer() && s.get<long>() >= 1 && s.get<long>() <= 100000)
-      for (long k = 1; k <= s.get<long>(); ++k) seeds.push_back(k);
+      for (long k = 1; k <= s.get<long>(); ++k) sw.seeds.push_back(std::to_string(k));
     else if (s.is_array() && !s.empty())
       for (const auto& v : s) {
         if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long>() >= 0))
           throw InputError("sweep.seeds", show(v), "expected non-negative integers");
-        seeds.push_back(v);
+        sw.seeds.push_back(v.dump());
       }
     else
       throw InputError("sweep.seeds", show(s), "expected a count 1..1e5 (seeds 1..N) or a list of seeds");
-    std::vector<std::vector<std::pair<std::string, ojson>>> next;
-    for (const auto& row : overrides)
-      for (const auto& v : seeds) {
-        auto r = row;
-        r.emplace_back("seed", v);
-        next.push_back(r);
-      }
-    overrides.swap(next);
   }
-  if (overrides.size() > 1000000) throw InputError("sweep", std::to_string(overrides.size()) + " jobs", "at most 1e6 jobs");
-  for (std::size_t k = 0; k < overrides.size(); ++k) {
-    ojson scene = base;
-    SweepJob job;
-    job.id = long(k);
-    char name[32];
-    std::snprintf(name, sizeof name, "job_%05zu", k);
-    job.name = name;
-    for (const auto& [field, value] : overrides[k]) {
-      set_field(scene, field, value, "sweep job " + std::to_string(k));
-      job.axes.emplace_back(field, value.dump());
-    }
+  if (double(sw.size()) > 1e6 || (!sw.seeds.empty() && double(sw.size()) / double(sw.seeds.size()) > 1e6))
+    throw InputError("sweep", std::to_string(sw.size()) + " jobs", "at most 1e6 jobs");
+  sw.base = base.dump();
+  // Every combination of the non-seed fields is expanded and validated
+  // once, with the first seed: a seed (a non-negative integer, checked
+  // above) cannot make a valid scene invalid, so this validates every job.
+  const long S = std::max<long>(1, long(sw.seeds.size()));
+  const long C = sw.size() / S;
+  sw.info.resize(std::size_t(C));
+  // In parallel (a 1e6-combination sweep has 1e6 scenes to check); the
+  // error reported is the lowest job's, as a serial loop would.
+  long bad = C;
+  std::string bad_msg;
+#pragma omp parallel for schedule(dynamic, 256)
+  for (long c = 0; c < C; ++c) {
+    const long k = c * S;
+    const std::string where = "sweep job " + std::to_string(k);
     try {
-      job.scene = parse_scene_text(scene.dump(), "sweep job " + std::to_string(k));
+      ojson scene = base;
+      for (const auto& [field, value] : sw.overrides(k)) set_field(scene, field, ojson::parse(value), where);
+      Scene sc;
+      try {
+        sc = parse_scene_text(scene.dump(), where);
+      } catch (const InputError& e) {
+        throw InputError(where + ": " + e.what());
+      }
+      if (sw.kind != "run" && !sc.drive.on) throw InputError(where, "no drive", "a " + sw.kind + " sweep needs forces.drive");
+      Sweep::Info& in = sw.info[std::size_t(c)];
+      in.bubbles = sc.bubbles ? double(sc.bubbles->x.size()) : double(sc.geometry.N);
+      in.cost = in.bubbles * double(sc.total_steps());
+      in.drive = sc.drive.on;
+      in.F_d = sc.drive.F_d;
     } catch (const InputError& e) {
-      throw InputError(std::string("sweep job ") + std::to_string(k) + ": " + e.what());
+#pragma omp critical(foamjam_sweep_validate)
+      if (c < bad) {
+        bad = c;
+        bad_msg = e.what();
+      }
     }
-    if (sw.kind != "run" && !job.scene.drive.on)
-      throw InputError("sweep job " + std::to_string(k), "no drive", "a " + sw.kind + " sweep needs forces.drive");
-    sw.jobs.push_back(std::move(job));
   }
+  if (bad < C) throw InputError(bad_msg);
   return sw;
+}
+
+long Sweep::combos() const {
+  if (!listed.empty()) return long(listed.size());
+  long n = 1;
+  for (const auto& a : axes) n *= long(a.values.size());
+  return n;
+}
+
+std::string Sweep::name(long k) const {
+  char s[32];
+  std::snprintf(s, sizeof s, "job_%05ld", k);
+  return s;
+}
+
+Sweep::Overrides Sweep::overrides(long k) const {
+  const long S = std::max<long>(1, long(seeds.size()));
+  long c = k / S;
+  Overrides o;
+  if (!listed.empty()) {
+    o = listed[std::size_t(c)];
+  } else {
+    std::vector<std::size_t> idx(axes.size());
+    for (std::size_t a = axes.size(); a-- > 0;) {  // the last axis fastest
+      const long n = long(axes[a].values.size());
+      idx[a] = std::size_t(c % n);
+      c /= n;
+    }
+    for (std::size_t a = 0; a < axes.size(); ++a) o.emplace_back(axes[a].field, axes[a].values[idx[a]]);
+  }
+  if (!seeds.empty()) o.emplace_back("seed", seeds[std::size_t(k % S)]);
+  return o;
+}
+
+SweepJob Sweep::job(long k) const {
+  SweepJob jb;
+  jb.id = k;
+  jb.name = name(k);
+  jb.axes = overrides(k);
+  const std::string where = "sweep job " + std::to_string(k);
+  ojson scene = ojson::parse(base);
+  for (const auto& [field, value] : jb.axes) set_field(scene, field, ojson::parse(value), where);
+  try {
+    jb.scene = parse_scene_text(scene.dump(), where);
+  } catch (const InputError& e) {
+    throw InputError(where + ": " + e.what());
+  }
+  return jb;
+}
+
+std::vector<std::string> Sweep::fields() const {
+  std::vector<std::string> f;
+  auto add = [&](const std::string& x) {
+    if (std::find(f.begin(), f.end(), x) == f.end()) f.push_back(x);
+  };
+  for (const auto& row : listed)
+    for (const auto& kv : row) add(kv.first);
+  for (const auto& a : axes) add(a.field);
+  if (!seeds.empty()) add("seed");
+  return f;
 }
 
 Sweep load_sweep_file(const std::string& path) {

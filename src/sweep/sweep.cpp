@@ -37,7 +37,7 @@ std::string csv_path(const std::string& out) {
   const fs::path p(out);
   return (p.parent_path() / (p.stem().string() + ".csv")).string();
 }
-std::string job_file(const std::string& out, const SweepJob& j) { return jobs_dir(out) + "/" + j.name + ".h5"; }
+std::string job_file(const std::string& out, const std::string& name) { return jobs_dir(out) + "/" + name + ".h5"; }
 
 // What --resume skips: finished jobs, failed ones too unless retry_failed.
 bool skip_on_resume(const std::string& file, const SweepOptions& opt) {
@@ -60,8 +60,9 @@ void check_resumable(const std::string& out, const SweepOptions& opt) {
 }
 
 // Runs one job into its temporary file, then renames it.
-void run_job(const Sweep& sw, const SweepJob& j, const std::string& out) {
-  const std::string final_name = job_file(out, j), tmp = final_name + ".tmp";
+void run_job(const Sweep& sw, long k, const std::string& out) {
+  const SweepJob j = sw.job(k);
+  const std::string final_name = job_file(out, j.name), tmp = final_name + ".tmp";
   set_job_deadline(sw.job_time_limit);  // this thread's job; 0: none
   struct Clear { ~Clear() { set_job_deadline(0); } } clear;
   fs::remove(tmp);
@@ -98,36 +99,33 @@ std::string csv_field(const std::string& s) {
   return q + "\"";
 }
 
-// One summary row per job, from its digest (read during the merge).
-std::string summary(const Sweep& sw, const std::vector<JobDigest>& digests) {
-  // Columns: every field any job sets, in first-seen order (explicit job
-  // lists may set different fields).
-  std::vector<std::string> fields;
-  for (const auto& j : sw.jobs)
-    for (const auto& [f, v] : j.axes)
-      if (std::find(fields.begin(), fields.end(), f) == fields.end()) fields.push_back(f);
-  std::ostringstream o;
-  o << "job";
-  for (const auto& f : fields) o << "," << csv_field(f);
-  o << ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
-  for (std::size_t k = 0; k < sw.jobs.size(); ++k) {
-    const SweepJob& j = sw.jobs[k];
-    const JobDigest& d = digests[k];
-    o << j.name;
-    for (const auto& f : fields) {
-      std::string v;
-      for (const auto& [g, val] : j.axes) if (g == f) v = val;
-      // JSON text; a string value goes into the CSV without its quotes.
-      if (v.size() >= 2 && v.front() == '"' && v.back() == '"' && v.find('\\') == std::string::npos) v = v.substr(1, v.size() - 2);
-      o << "," << csv_field(v);
-    }
-    char fd[64] = "";
-    if (j.scene.drive.on) std::snprintf(fd, sizeof fd, "%.8g", j.scene.drive.F_d);
-    o << "," << d.status << "," << fd << "," << d.F_d_realised << "," << d.F_d_wall << "," << d.depleted << ","
-      << d.centreline_vx << "," << d.fluctuation << "," << d.jammed << "," << d.F_u << "," << d.runtime_s << ","
-      << csv_field(d.error) << "\n";
+// The summary table: a header, then one row per job from its digest (read
+// during the merge). Columns: every field any job sets, in first-seen order
+// (explicit job lists may set different fields).
+std::string summary_header(const std::vector<std::string>& fields) {
+  std::string o = "job";
+  for (const auto& f : fields) o += "," + csv_field(f);
+  return o + ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
+}
+
+std::string summary_row(const Sweep& sw, const std::vector<std::string>& fields, long k, const JobDigest& d) {
+  const Sweep::Overrides axes = sw.overrides(k);
+  std::string o = sw.name(k);
+  for (const auto& f : fields) {
+    std::string v;
+    for (const auto& [g, val] : axes) if (g == f) v = val;
+    // JSON text; a string value goes into the CSV without its quotes.
+    if (v.size() >= 2 && v.front() == '"' && v.back() == '"' && v.find('\\') == std::string::npos) v = v.substr(1, v.size() - 2);
+    o += "," + csv_field(v);
   }
-  return o.str();
+  char fd[64] = "";
+  if (sw.drive_on(k)) std::snprintf(fd, sizeof fd, "%.8g", sw.F_d(k));
+  for (const std::string* x : {&d.status}) o += "," + *x;
+  o += std::string(",") + fd;
+  for (const std::string* x : {&d.F_d_realised, &d.F_d_wall, &d.depleted, &d.centreline_vx, &d.fluctuation, &d.jammed,
+                               &d.F_u, &d.runtime_s})
+    o += "," + *x;
+  return o + "," + csv_field(d.error) + "\n";
 }
 
 // Rank and size when running under MPI with more than one rank.
@@ -152,16 +150,11 @@ int sweep_rank() {
   return rank;
 }
 
-double job_cost(const SweepJob& j) {
-  const double n = j.scene.bubbles ? double(j.scene.bubbles->x.size()) : double(j.scene.geometry.N);
-  return n * double(j.scene.total_steps());
-}
-
 SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   SweepReport rep;
-  rep.total = long(sw.jobs.size());
+  rep.total = sw.size();
   const std::string out = opt.output, dir = jobs_dir(out), csv = csv_path(out);
   int rank = 0, size = 1;
   const bool mpi = mpi_active(rank, size);
@@ -202,8 +195,8 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     long ran = 0;
     if (rank == 0) {
       std::vector<long> todo;
-      for (const auto& j : sw.jobs)
-        if (!skip_on_resume(job_file(out, j), opt)) todo.push_back(j.id);
+      for (long k = 0; k < sw.size(); ++k)
+        if (!skip_on_resume(job_file(out, sw.name(k)), opt)) todo.push_back(k);
       rep.skipped = rep.total - long(todo.size());
       std::size_t next = 0;
       int stopped = 0;
@@ -228,7 +221,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
         if (id < 0) break;
         last = 0;
         try {
-          run_job(sw, sw.jobs[std::size_t(id)], out);
+          run_job(sw, id, out);
           last = 1;
         } catch (const Interrupted&) {
         }
@@ -254,24 +247,23 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     fs::remove(csv);
   }
   fs::create_directories(dir);
-  std::vector<const SweepJob*> todo;
+  std::vector<long> todo;
   if (!mpi)
-    for (const auto& j : sw.jobs)
-      if (!skip_on_resume(job_file(out, j), opt)) todo.push_back(&j);
+    for (long k = 0; k < sw.size(); ++k)
+      if (!skip_on_resume(job_file(out, sw.name(k)), opt)) todo.push_back(k);
   if (!mpi) rep.skipped = rep.total - long(todo.size());
   // Thread budget: one thread per job for small scenes (all cores busy);
   // large scenes get the whole budget, one job at a time.
   const int budget = opt.threads > 0 ? opt.threads : omp_get_max_threads();
   double largest = 0;
-  for (const auto* j : todo)
-    largest = std::max(largest, j->scene.bubbles ? double(j->scene.bubbles->x.size()) : double(j->scene.geometry.N));
+  for (const long k : todo) largest = std::max(largest, sw.bubbles(k));
   const int per_job = opt.threads_per_job > 0 ? opt.threads_per_job : (largest >= 2e4 ? budget : 1);
   const int concurrent = std::max(1, budget / per_job);
   std::atomic<long> done{0};
   std::atomic<int> running{0};  // jobs started and not yet reported
   std::mutex print;
   auto last = Clock::now();
-  auto report = [&](const SweepJob& j) {
+  auto report = [&](long k) {
     const long d = ++done;
     const int now_running = --running;
     std::lock_guard<std::mutex> g(print);
@@ -282,7 +274,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     last = Clock::now();
     const double rate = double(d) / el;
     std::fprintf(stderr, "%s[%ld/%zu] %s done, %d running, %.3g jobs/s, ETA %.0f s%s", term ? "\r" : "", d,
-                 todo.size(), j.name.c_str(), now_running, rate, double(long(todo.size()) - d) / rate,
+                 todo.size(), sw.name(k).c_str(), now_running, rate, double(long(todo.size()) - d) / rate,
                  term ? "   " : "\n");
   };
   if (concurrent > 1) {
@@ -292,20 +284,20 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
       omp_set_num_threads(per_job);
       ++running;
       try {
-        run_job(sw, *todo[k], out);
-        report(*todo[k]);
+        run_job(sw, todo[k], out);
+        report(todo[k]);
       } catch (const Interrupted&) {
         --running;
       }
     }
   } else {
     omp_set_num_threads(per_job);
-    for (const auto* j : todo) {
+    for (const long k : todo) {
       if (interrupted()) break;
       ++running;
       try {
-        run_job(sw, *j, out);
-        report(*j);
+        run_job(sw, k, out);
+        report(k);
       } catch (const Interrupted&) {
         --running;
         break;
@@ -314,25 +306,24 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   }
   if (opt.progress && !mpi) std::fprintf(stderr, "\n");
   if (!mpi) rep.ran = done.load();
-  // Merge what is finished, in id order, each job file opened once.
-  std::vector<MergeJob> merge;
-  merge.reserve(sw.jobs.size());
-  for (const auto& j : sw.jobs) {
+  // Merge what is finished, in id order, each job file opened once; the
+  // summary grows one row per job as it goes.
+  const std::vector<std::string> fields = sw.fields();
+  std::string table = summary_header(fields);
+  auto job_of = [&](long k) {
+    const Sweep::Overrides ov = sw.overrides(k);
     std::string axes = "{";
-    for (std::size_t k = 0; k < j.axes.size(); ++k)
-      axes += (k ? ", \"" : "\"") + j.axes[k].first + "\": " + j.axes[k].second;
-    axes += "}";
-    merge.push_back({j.name, job_file(out, j), axes});
-  }
+    for (std::size_t q = 0; q < ov.size(); ++q) axes += (q ? ", \"" : "\"") + ov[q].first + "\": " + ov[q].second;
+    const std::string name = sw.name(k);
+    return MergeJob{name, job_file(out, name), axes + "}"};
+  };
   const std::string tmp = out + ".tmp";
-  std::string table;
-  const std::vector<JobDigest> digests = h5_merge_jobs(
-      tmp, sw.text, merge, [&](const std::vector<JobDigest>& d) { return summary(sw, d); }, &table);
   long complete = 0;
-  for (const auto& d : digests) {
+  h5_merge_jobs(tmp, sw.text, sw.size(), job_of, [&](long k, const JobDigest& d) {
     complete += d.finished;
     rep.failed += d.status == "failed";
-  }
+    table += summary_row(sw, fields, k, d);
+  }, table);
   const bool all = complete == rep.total;
   fs::rename(tmp, out);
   if (std::FILE* f = std::fopen((csv + ".tmp").c_str(), "w")) {
@@ -343,7 +334,7 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
   // The job files duplicate the merged file: drop them when asked, once
   // the merged file is complete and holds every job with its status.
   if (all && rep.failed == 0 && !sw.keep_job_files) {  // failed jobs keep theirs for --retry-failed
-    const bool verified = h5_status(out) == "complete" && h5_list(out, "/jobs").size() == sw.jobs.size();
+    const bool verified = h5_status(out) == "complete" && long(h5_list(out, "/jobs").size()) == sw.size();
     if (verified) fs::remove_all(dir);
   }
   rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();

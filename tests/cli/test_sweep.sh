@@ -16,6 +16,16 @@ if [ $rc -eq 0 ] && [ "$n" -eq 12 ] && grep -q 'alpha=0  forces.drive.F_d=0.05  
    && grep -q 'alpha=1  forces.drive.F_d=0.15  seed=2' <<<"$last"; then ok "dry-run: 2 x 3 x 2 jobs, last axis and seeds fastest"
 else bad "dry-run: $rc $n $first / $last"; fi
 [ ! -e "$W/s.h5" ] && ok "dry-run writes nothing" || bad "dry-run wrote output"
+# A job list is held compactly: 10^6 jobs dry-run in well under 1 GB.
+cat > "$W/million.json" <<EOF
+{"base": {"geometry": {"N": 60, "aspect": 1.5}}, "axes": {"F_d": {"from": 0.01, "to": 1.0, "step": 0.01}}, "seeds": 10000}
+EOF
+mem=$( { /usr/bin/time -f "%M" "$FJ" sweep "$W/million.json" --dry-run > "$W/million.txt"; } 2>&1 | tail -1)
+n=$(grep -c '^  job_' "$W/million.txt")
+if [ "$n" = 1000000 ] && grep -q '^  job_999999  F_d=1.0  seed=10000 ' "$W/million.txt" && [ "$mem" -lt 1000000 ]; then
+  ok "dry-run of 10^6 jobs: all listed, last is F_d=1 seed=10000, peak ${mem} KB"
+else bad "dry-run of 10^6 jobs: $n jobs, peak $mem KB, last: $(tail -2 "$W/million.txt" | head -1)"; fi
+rm -f "$W/million.txt"
 
 expect_bad() {  # NAME SWEEP PATTERN
   printf '%s' "$2" > "$W/bad.json"

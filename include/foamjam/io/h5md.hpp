@@ -82,18 +82,19 @@ struct JobDigest {
               depleted;
 };
 
-// Merges job files into one sweep file, streaming: each job file is opened
-// once (its digest read and its groups copied to /jobs/<name>/ with its
-// status, error and axes as attributes), one at a time, in the order given;
-// unfinished ones are skipped. Then /sweep/sweep and /sweep/summary_csv
-// (string datasets: an attribute is limited to 64 KB) get the sweep text
-// and table(digests), and foamjam_status "complete" when every job was
-// finished, else "incomplete". Returns the digests, one per job.
+// Merges job files into one sweep file, streaming: job(k) for k < count
+// names job k's file, which is opened once (its digest read and passed to
+// digest(k, d), its groups copied to /jobs/<name>/ with its status, error
+// and axes as attributes), one at a time, in id order; unfinished ones are
+// skipped (digest status "missing"). Then /sweep/sweep and
+// /sweep/summary_csv (string datasets: an attribute is limited to 64 KB)
+// get the sweep text and `table` as it stands after the last digest (the
+// caller grows it row by row), and foamjam_status "complete" when every
+// job was finished, else "incomplete".
 struct MergeJob { std::string name, file, axes_json; };
-std::vector<JobDigest> h5_merge_jobs(const std::string& out, const std::string& sweep_text,
-                                     const std::vector<MergeJob>& jobs,
-                                     const std::function<std::string(const std::vector<JobDigest>&)>& table,
-                                     std::string* table_text = nullptr);
+void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long count,
+                   const std::function<MergeJob(long)>& job,
+                   const std::function<void(long, const JobDigest&)>& digest, const std::string& table);
 
 // Minimal reader used by tests and tools: a dataset as doubles (any numeric
 // type, flattened), a string dataset, a root attribute.

@@ -13,6 +13,7 @@
 // final name is always a finished job; --resume skips those. At the end the
 // job files are merged in id order into OUT.h5 (/jobs/job_NNNNN/... with a
 // single run's layout) and a summary table is written to OUT.csv.
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -29,14 +30,42 @@ struct SweepJob {
   Scene scene;
 };
 
+// A job list is held compactly: the base scene's text, the axes (or the
+// explicit list) and the seeds; job k is expanded into its scene only
+// when it runs (Sweep::job). Jobs are numbered with the last axis varying
+// fastest and seeds fastest of all, so job k is the combination k / S of
+// the other axes (S seeds) with seed k % S.
 struct Sweep {
+  using Overrides = std::vector<std::pair<std::string, std::string>>;  // field -> JSON text
   std::string kind = "run";   // run | unjam | ramp
   std::string text;           // the sweep file as given (written into the output)
-  std::vector<SweepJob> jobs;
   UnjamOptions unjam;         // sweep.unjam: rel_tol, criterion, max_drive
   double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
   double job_time_limit = 0;  // [s] wall time per job, 0: none; a job past it fails with "timeout"
   bool keep_job_files = true;  // false: remove OUT.h5.jobs/ once a complete merge is verified
+
+  long size() const { return combos() * std::max<long>(1, long(seeds.size())); }
+  std::string name(long k) const;        // job_NNNNN
+  Overrides overrides(long k) const;     // the fields job k sets, in order
+  SweepJob job(long k) const;            // expanded and parsed (validated at load)
+  double bubbles(long k) const { return info[std::size_t(combo_of(k))].bubbles; }
+  double cost(long k) const { return info[std::size_t(combo_of(k))].cost; }  // bubble-steps
+  bool drive_on(long k) const { return info[std::size_t(combo_of(k))].drive; }
+  double F_d(long k) const { return info[std::size_t(combo_of(k))].F_d; }
+  std::vector<std::string> fields() const;  // every field any job sets, first-seen order
+
+  // The compact list (filled by parse_sweep_text).
+  struct Axis { std::string field; std::vector<std::string> values; };
+  struct Info { double bubbles = 0, cost = 0, F_d = 0; bool drive = false; };  // per combination
+  std::string base;                 // base scene, JSON text
+  std::vector<Axis> axes;           // a Cartesian product, first axis slowest ...
+  std::vector<Overrides> listed;    // ... or an explicit list ("jobs")
+  std::vector<std::string> seeds;   // JSON text; empty: no seed axis
+  std::vector<Info> info;           // one per combination, from its validated scene
+
+ private:
+  long combos() const;
+  long combo_of(long k) const { return k / std::max<long>(1, long(seeds.size())); }
 };
 
 // Parses and expands a sweep file; every job's scene is validated. Throws
@@ -59,9 +88,6 @@ struct SweepReport {
   long total = 0, skipped = 0, ran = 0, failed = 0;
   double seconds = 0;
 };
-
-// Estimated cost of a job in bubble-steps (for --dry-run and scheduling).
-double job_cost(const SweepJob& j);
 
 // Under MPI (built with FOAMJAM_MPI, launched by mpirun with more than one
 // rank) rank 0 hands out jobs to the other ranks as they ask and merges at
