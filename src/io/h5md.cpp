@@ -73,6 +73,25 @@ hid_t untimed_dcpl() {
   return p;
 }
 
+// Every file foamjam writes has small chunk-index B-tree nodes (istore_k
+// 4, not 32): a chunk index node then takes ~0.3 KB instead of ~2 KB per
+// dataset, which made a short run's file, and each job of a sweep, mostly
+// index. Run files use the 1.8 format (`newest_format`); the merged sweep
+// file keeps the earliest, whose root group header holds no timestamps,
+// so a merge writes the same bytes every time. Never the 1.10 format: its
+// superblock's write flag makes a file left by a killed run, or one
+// byte-copied while open for a checkpoint, unreadable without h5clear.
+hid_t create_file(const std::string& path, unsigned flags, bool newest_format = true) {
+  hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
+  H5Pset_istore_k(fcpl, 4);
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  if (newest_format) H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  const hid_t f = H5Fcreate(path.c_str(), flags, fcpl, fapl);
+  H5Pclose(fapl);
+  H5Pclose(fcpl);
+  return f;
+}
+
 hid_t group(hid_t parent, const char* name) {
   return checked(H5Gcreate2(parent, name, H5P_DEFAULT, untimed_gcpl(), H5P_DEFAULT), name);
 }
@@ -273,12 +292,7 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
   FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   m.path = path;
-  hid_t fcpl = H5Pcreate(H5P_FILE_CREATE);
-  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-  H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
-  m.file = H5Fcreate(path.c_str(), overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL, fcpl, fapl);
-  H5Pclose(fcpl);
-  H5Pclose(fapl);
+  m.file = create_file(path, overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL);
   if (m.file < 0)
     throw InputError("output", "\"" + path + "\"",
                      "cannot be created (does the directory exist and is it writable? is the file open elsewhere?)");
@@ -678,7 +692,7 @@ std::string h5_read_attr(const std::string& path, const std::string& object, con
 
 void h5_write_failed(const std::string& path, const std::string& scene_json, const std::string& error) {
   FOAMJAM_H5_LOCK;
-  hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t f = create_file(path, H5F_ACC_TRUNC);
   if (f < 0) throw RunError("cannot create " + path);
   attr_string(f, "foamjam_status", "failed");
   attr_string(f, "foamjam_error", error);
@@ -722,7 +736,7 @@ void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long c
                    const std::function<MergeJob(long)>& job,
                    const std::function<void(long, const JobDigest&)>& digest, const std::string& table) {
   FOAMJAM_H5_LOCK;
-  hid_t f = H5Fcreate(out.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t f = create_file(out, H5F_ACC_TRUNC, false);
   if (f < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
   attr_string(f, "foamjam_kind", "sweep");
   hid_t js = group(f, "jobs");
