@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <array>
+#include <functional>
 #include <cstring>
 #include <set>
 
@@ -272,8 +273,18 @@ TEST_CASE("conservative forces are -dU/dr (central differences)") {
     sys.compute_forces_masked(mask, false, false);
     std::vector<double> fx(sys.p.fx), fy(sys.p.fy);
     const double h = 1e-6;
+    // The hard cutoff's force jumps at delta = -eps: a bubble with a pair
+    // within 2h of it (a move of h changes delta by up to h) is skipped;
+    // every other sampled coordinate must match.
+    const double eps = sys.ff.params().attraction.eps;
+    std::set<std::uint32_t> near_cut;
+    if (std::string(cut) == "hard")
+      sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double, double delta, double) {
+        if (std::abs(delta + eps) < 2 * h) { near_cut.insert(i); near_cut.insert(j); }
+      });
     int checked = 0;
     for (std::size_t i = 0; i < sys.p.n_mobile; i += 7) {
+      if (near_cut.count(std::uint32_t(i))) continue;
       for (int axis = 0; axis < 2; ++axis) {
         double& c = axis == 0 ? sys.p.x[i] : sys.p.y[i];
         const double c0 = c;
@@ -282,8 +293,6 @@ TEST_CASE("conservative forces are -dU/dr (central differences)") {
         c = c0;
         const double fd = -(up - um) / (2 * h);
         const double f = axis == 0 ? fx[i] : fy[i];
-        // Skip the rare bubble with a pair within h of the hard cutoff.
-        if (std::abs(fd - f) > 1e-3) continue;
         CHECK(fd == doctest::Approx(f).epsilon(1e-5).scale(1e-3));
         ++checked;
       }
@@ -355,7 +364,7 @@ TEST_CASE("stability bound: the attraction's stiffness is max |dF/d delta| over 
     const auto& at = sys.ff.params().attraction;
     const double inv_Rs = 0.5, d = 2.0 + gap;
     const bool smooth = cutoff == "smooth";
-    auto F = [&](double delta) { return smooth ? at.normal_smooth(delta, inv_Rs) : at.normal_hard(delta, inv_Rs); };
+    auto F = [&](double delta) { return smooth ? at.force<true>(delta, inv_Rs) : at.force<false>(delta, inv_Rs); };
     double kmax = 0;
     const double h = 1e-6;
     for (int q = 0; q <= 1000; ++q) {
@@ -368,4 +377,80 @@ TEST_CASE("stability bound: the attraction's stiffness is max |dF/d delta| over 
     CHECK(k == doctest::Approx(kmax).epsilon(1e-4));
     CHECK(kmax == doctest::Approx((smooth ? 2.0 : 1.0) * 2 * inv_Rs).epsilon(1e-4));  // k_a = alpha F0 / Rs = 1
   }
+}
+
+TEST_CASE("every conservative law: force = dE/d delta through its evaluator, stiffness = max |dF/d delta|") {
+  // F is the normal force on i along n and delta = Rs - d, so F = -dE/dd =
+  // dE/d delta. Central differences err by h^2 |E'''| / 6 (< 1e-12 here:
+  // |E'''| <= 6 k_a eps / eps^2 ~ 25) plus rounding ulp(E) / h (E < 0.05:
+  // < 1e-11); forces are up to ~0.3, so 2e-11 absolute is tight.
+  Repulsion rep{1.3};
+  Attraction att{1.3, 0.7, 0.1};
+  const double inv_Rs = 1 / 2.3, h = 1e-6;
+  struct Law {
+    const char* name;
+    std::function<double(double)> F, E;
+    double lo, hi, stiffness;
+  };
+  const std::vector<Law> laws = {
+      {"repulsion", [&](double d) { return rep.force(d, inv_Rs); }, [&](double d) { return rep.energy(d, inv_Rs); }, 0,
+       0.5, rep.stiffness(inv_Rs)},
+      {"attraction hard", [&](double d) { return att.force<false>(d, inv_Rs); },
+       [&](double d) { return att.energy<false>(d, inv_Rs); }, -att.eps, 0, att.stiffness<false>(inv_Rs)},
+      {"attraction smooth", [&](double d) { return att.force<true>(d, inv_Rs); },
+       [&](double d) { return att.energy<true>(d, inv_Rs); }, -att.eps, 0, att.stiffness<true>(inv_Rs)},
+  };
+  for (const Law& law : laws) {
+    CAPTURE(law.name);
+    double kmax = 0;
+    for (int q = 0; q <= 400; ++q) {
+      const double d = law.lo + 2 * h + (law.hi - law.lo - 4 * h) * q / 400.0;
+      const double dE = (law.E(d + h) - law.E(d - h)) / (2 * h);
+      CHECK(std::abs(law.F(d) - dE) < 2e-11);
+      kmax = std::max(kmax, std::abs(law.F(d + h) - law.F(d - h)) / (2 * h));
+    }
+    // The sampled maximum sits within 2h of the range's ends.
+    CHECK(law.stiffness == doctest::Approx(kmax).epsilon(1e-4));
+  }
+  // The well depth is E at the cutoff, for both cutoffs.
+  CHECK(att.well<false>(inv_Rs) == doctest::Approx(att.energy<false>(-att.eps, inv_Rs)).epsilon(1e-14));
+  CHECK(att.well<true>(inv_Rs) == doctest::Approx(att.energy<true>(-att.eps, inv_Rs)).epsilon(1e-14));
+  // The viscous laws meet at contact: extended = contact value at delta = 0.
+  ViscousContact vc{0.8};
+  ViscousExtended ve{0.8, 0.05, 0.1};
+  CHECK(ve.coefficient(0.0) == doctest::Approx(vc.coefficient(0.0)).epsilon(1e-15));
+  CHECK(ve.coefficient(-0.05) == doctest::Approx(0.4).epsilon(1e-14));  // b eta / (2 eta)
+}
+
+TEST_CASE("the implicit scheme's matrix times a velocity is the pair loop's explicit viscous force") {
+  // Dense packing with both viscous laws (pairs in contact and in the
+  // extended band), random velocities; -B v from implicit_euler's own matrix
+  // against compute_forces with only the viscous terms.
+  Dense d = dense("hard");
+  System& sys = d.sys;
+  Rng rng(11);
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    sys.p.vx[i] = rng.uniform() - 0.5;
+    sys.p.vy[i] = rng.uniform() - 0.5;
+  }
+  Scene s = d.s;
+  s.dynamics.integrator = "implicit_euler";
+  s.dynamics.mass = 0.3;
+  sys.mass = s.dynamics.mass;
+  auto integ = make_integrator(s);
+  const std::vector<double> vx(sys.p.vx.begin(), sys.p.vx.begin() + long(sys.p.n_mobile)),
+      vy(sys.p.vy.begin(), sys.p.vy.begin() + long(sys.p.n_mobile));
+  std::vector<double> ix, iy;
+  REQUIRE(integ->implicit_viscous_force(sys, vx, vy, ix, iy));
+  sys.compute_forces_masked(sys.ff.params().mask & (kViscous | kViscousExtended), false, false);
+  double worst = 0, scale = 0;
+  int coupled = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    worst = std::max({worst, std::abs(ix[i] - sys.p.fx[i]), std::abs(iy[i] - sys.p.fy[i])});
+    scale = std::max(scale, std::abs(sys.p.fx[i]));
+    coupled += sys.p.fx[i] != 0;
+  }
+  CHECK(coupled > int(sys.p.n_mobile) / 2);  // most bubbles have viscous pairs
+  CHECK(scale > 0.1);
+  CHECK(worst < 1e-12 * std::max(1.0, scale) * 10);  // rounding of a sum of ~10 terms
 }

@@ -519,6 +519,20 @@ class ImplicitEuler final : public Integrator {
     pattern_build_ = sys.nl.builds();
   }
 
+  bool implicit_viscous_force(System& sys, const std::vector<double>& vx, const std::vector<double>& vy,
+                              std::vector<double>& fx, std::vector<double>& fy) override {
+    const std::size_t nm = sys.p.n_mobile;
+    if (sys.nl.builds() != pattern_build_ || std::size_t(A_.rows()) != nm) build_pattern(sys);
+    assemble(sys);
+    const Eigen::Map<const Eigen::VectorXd> ux(vx.data(), Eigen::Index(nm)), uy(vy.data(), Eigen::Index(nm));
+    const double md = sys.mass / dt_;  // A = m/dt I + B
+    const Eigen::VectorXd bx = A_ * ux - md * ux, by = A_ * uy - md * uy;
+    fx.assign(nm, 0.0);
+    fy.assign(nm, 0.0);
+    for (std::size_t i = 0; i < nm; ++i) { fx[i] = -bx[Eigen::Index(i)]; fy[i] = -by[Eigen::Index(i)]; }
+    return true;
+  }
+
   // Values of A = m/dt I + B at the current positions. The coefficients
   // are computed per pair in parallel (each pair its own slot); the sums
   // into the diagonal run serially in list order (a fixed order).

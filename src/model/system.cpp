@@ -261,15 +261,10 @@ LocalRates System::local_rates() const {
   r.K.assign(p.size(), 0.0);
   r.B.assign(p.size(), 0.0);
   for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double d, double delta, double Rs) {
-    double k = 0, fn = 0;
-    if ((fp.mask & kRepulsion) && delta > 0) { k += fp.repulsion.F0 / Rs; fn += fp.repulsion.normal(delta, 1 / Rs); }
-    if ((fp.mask & kAttraction) && fp.attraction.active(delta)) {
-      // max |dF/d delta| over the band: k_a for the hard cutoff; for the
-      // smooth one k_a |1 - 3 delta^2/eps^2|, largest (2 k_a) at the edge.
-      const bool smooth = fp.mask & kAttractionSmooth;
-      k += (smooth ? 2.0 : 1.0) * fp.attraction.alpha * fp.attraction.F0 / Rs;
-      fn += smooth ? fp.attraction.normal_smooth(delta, 1 / Rs) : fp.attraction.normal_hard(delta, 1 / Rs);
-    }
+    // The laws' own stiffness bounds (max |dF/d delta| over their range)
+    // and normal force, from the evaluators the pair loop calls.
+    const double inv_Rs = 1 / Rs;
+    const double k = stiffness(fp, fp.mask, delta, inv_Rs), fn = normal_force(fp, fp.mask, delta, inv_Rs);
     const double a = 2 * (k + (d > 0 ? std::abs(fn) / d : 0.0));  // Gershgorin: diagonal + off-diagonal
     r.K[i] += a;
     r.K[j] += a;

@@ -6,6 +6,7 @@
 // pushes i away from j) and its pair energy; a viscous term returns the
 // coefficient g such that the force on i is -g (v_i - v_j).
 // All are symmetric in (i, j), so the force on j is the exact negation.
+#include <algorithm>
 #include <cstdint>
 
 namespace foamjam {
@@ -20,40 +21,57 @@ enum TermBits : unsigned {
   kTermMaskCount = 32u,
 };
 
+// Each law is one evaluator, the single source of its formulas: active(delta)
+// (where it acts), force(delta, inv_Rs) (normal force on i along n) and
+// energy(delta, inv_Rs) for conservative laws, coefficient(delta) for
+// viscous ones, and stiffness(inv_Rs) = max |dF/d delta| over the range it
+// acts in (the stability bounds). The pair loop, the energy path, the
+// stability bounds and the implicit scheme's matrix all call these (through
+// ForceParams below); no other code writes a pair formula. The arithmetic
+// is written in the order the pair loop has always used, so its bits stay.
+
 // Repulsion: F = k_r delta n for delta > 0, k_r = F0/Rs; E = k_r delta^2 / 2.
 struct Repulsion {
   double F0 = 1.0;
   bool active(double delta) const { return delta > 0; }
-  double normal(double delta, double inv_Rs) const { return F0 * inv_Rs * delta; }
+  double force(double delta, double inv_Rs) const { return F0 * inv_Rs * delta; }
   double energy(double delta, double inv_Rs) const { return 0.5 * F0 * inv_Rs * delta * delta; }
+  double stiffness(double inv_Rs) const { return F0 * inv_Rs; }
 };
 
-// Attraction in the band -eps <= delta <= 0, k_a = alpha k_r.
+// Attraction in the band -eps <= delta <= 0, k_a = alpha k_r; the cutoff
+// (template Smooth) is a scene choice.
 //  hard (paper): F = k_a delta n, jumping from -k_a eps to 0 at the cutoff.
 //    E = k_a delta^2 / 2 (the paper's "attractive energy"). The pair
 //    potential U = E - k_a eps^2/2 inside the band, 0 outside, is
 //    continuous, so the force is conservative (-dU/dr) away from the kink.
+//    |dF/d delta| = k_a.
 //  smooth (foamjam's alternative): F = k_a delta (1 - delta^2/eps^2) n,
 //    continuous, equal to the hard force to first order near contact and
 //    tapering to 0 at the cutoff; E = k_a (delta^2/2 - delta^4/(4 eps^2)),
-//    and U = E - k_a eps^2/4 is C^1 at the cutoff.
+//    and U = E - k_a eps^2/4 is C^1 at the cutoff. dF/d delta =
+//    k_a (1 - 3 delta^2/eps^2), largest in size (2 k_a) at the band edge.
 // Both E vanish at contact; well depth W = E(-eps) (hard: k_a eps^2/2,
 // smooth: k_a eps^2/4) is released when a pair leaves the band.
 struct Attraction {
   double F0 = 1.0, alpha = 1.0, eps = 0.1;
-  bool active(double delta) const { return delta <= 0 && delta >= -eps; }
-  double normal_hard(double delta, double inv_Rs) const { return alpha * F0 * inv_Rs * delta; }
-  double energy_hard(double delta, double inv_Rs) const { return 0.5 * alpha * F0 * inv_Rs * delta * delta; }
-  double normal_smooth(double delta, double inv_Rs) const {
-    return alpha * F0 * inv_Rs * delta * (1.0 - delta * delta / (eps * eps));
+  bool active(double delta) const { return (delta <= 0) & (delta >= -eps); }
+  template <bool Smooth>
+  double force(double delta, double inv_Rs) const {
+    double f = alpha * F0 * inv_Rs * delta;
+    if constexpr (Smooth) f *= 1.0 - delta * delta * (1.0 / (eps * eps));
+    return f;
   }
-  double energy_smooth(double delta, double inv_Rs) const {
-    const double d2 = delta * delta;
-    return alpha * F0 * inv_Rs * (0.5 * d2 - 0.25 * d2 * d2 / (eps * eps));
+  template <bool Smooth>
+  double energy(double delta, double inv_Rs) const {
+    const double ka = alpha * F0 * inv_Rs, d2 = delta * delta;
+    if constexpr (Smooth) return ka * (0.5 * d2 - 0.25 * d2 * d2 * (1.0 / (eps * eps)));
+    return 0.5 * ka * d2;
   }
-  double well_depth(bool smooth, double inv_Rs) const {
-    return (smooth ? 0.25 : 0.5) * alpha * F0 * inv_Rs * eps * eps;
-  }
+  template <bool Smooth>
+  double well(double inv_Rs) const { return (Smooth ? 0.25 : 0.5) * (alpha * F0 * inv_Rs) * eps * eps; }
+  template <bool Smooth>
+  double stiffness(double inv_Rs) const { return (Smooth ? 2.0 : 1.0) * (alpha * F0 * inv_Rs); }
 };
 
 // Contact viscosity: F = -b (v_i - v_j) for delta > 0.
@@ -64,11 +82,19 @@ struct ViscousContact {
 };
 
 // Extended viscosity: F = -b (v_i - v_j) eta/(eta - delta) for
-// -eps_v <= delta <= 0 (equal to the contact value at delta = 0).
+// -eps_v <= delta <= 0 (equal to the contact value at delta = 0). The
+// min() keeps the formula finite where the law is inactive (the pair
+// loop evaluates it branch-free and discards it there).
 struct ViscousExtended {
   double b = 1.0, eta = 0.05, eps_v = 0.1;
-  bool active(double delta) const { return delta <= 0 && delta >= -eps_v; }
-  double coefficient(double delta) const { return b * eta / (eta - delta); }
+  bool active(double delta) const { return (delta <= 0) & (delta >= -eps_v); }
+  double coefficient(double delta) const { return b * eta / (eta - std::min(delta, 0.0)); }
+};
+
+// What one pair contributes to the sampled energies (ForceParams::energy).
+struct PairEnergy {
+  double elastic = 0, attractive = 0, well = 0;
+  bool contact = false, band = false;
 };
 
 // The terms of one scene with their parameters: the step context of forces.
@@ -91,13 +117,56 @@ struct ForceParams {
   double backstop = 0;
 };
 
-// The viscous coefficient g of a pair at overlap delta with the scene's
-// terms (0 when no viscous term acts): for estimates and the implicit
-// integrator's coupling matrix, equal to the pair loop's.
-inline double viscous_coefficient(const ForceParams& fp, double delta) {
-  if ((fp.mask & kViscous) && delta > 0) return fp.viscous.b;
-  if ((fp.mask & kViscousExtended) && fp.viscous_extended.active(delta)) return fp.viscous_extended.coefficient(delta);
-  return 0;
+// The sums over the terms enabled in mask m: the one place the laws
+// combine. The pair loop passes its compile-time mask (the tests on m
+// fold away, so only the scene's terms are compiled in); the stability
+// bounds and the implicit matrix pass the scene's mask at run time.
+inline double normal_force(const ForceParams& fp, unsigned m, double delta, double inv_Rs) {
+  double fn = 0;
+  if (m & kRepulsion) fn += fp.repulsion.active(delta) ? fp.repulsion.force(delta, inv_Rs) : 0.0;
+  if (m & kAttraction) {
+    const double fa = (m & kAttractionSmooth) ? fp.attraction.force<true>(delta, inv_Rs)
+                                              : fp.attraction.force<false>(delta, inv_Rs);
+    fn += fp.attraction.active(delta) ? fa : 0.0;
+  }
+  return fn;
+}
+
+// The viscous coefficient g of a pair (0 when no viscous law acts): the
+// force on i is -g (v_i - v_j).
+inline double viscous_coefficient(const ForceParams& fp, unsigned m, double delta) {
+  double g = 0;
+  if (m & kViscous) g = fp.viscous.active(delta) ? fp.viscous.coefficient(delta) : 0.0;
+  if (m & kViscousExtended) {
+    const double ge = fp.viscous_extended.coefficient(delta);
+    g = fp.viscous_extended.active(delta) ? ge : g;  // the ranges do not overlap
+  }
+  return g;
+}
+inline double viscous_coefficient(const ForceParams& fp, double delta) { return viscous_coefficient(fp, fp.mask, delta); }
+
+// max |dF_n/d delta| of the conservative laws acting at delta.
+inline double stiffness(const ForceParams& fp, unsigned m, double delta, double inv_Rs) {
+  double k = 0;
+  if ((m & kRepulsion) && fp.repulsion.active(delta)) k += fp.repulsion.stiffness(inv_Rs);
+  if ((m & kAttraction) && fp.attraction.active(delta))
+    k += (m & kAttractionSmooth) ? fp.attraction.stiffness<true>(inv_Rs) : fp.attraction.stiffness<false>(inv_Rs);
+  return k;
+}
+
+inline PairEnergy pair_energy(const ForceParams& fp, unsigned m, double delta, double inv_Rs) {
+  PairEnergy e;
+  if ((m & kRepulsion) && fp.repulsion.active(delta)) {
+    e.elastic = fp.repulsion.energy(delta, inv_Rs);
+    e.contact = true;
+  }
+  if ((m & kAttraction) && fp.attraction.active(delta)) {
+    const bool sm = m & kAttractionSmooth;
+    e.attractive = sm ? fp.attraction.energy<true>(delta, inv_Rs) : fp.attraction.energy<false>(delta, inv_Rs);
+    e.well = sm ? fp.attraction.well<true>(inv_Rs) : fp.attraction.well<false>(inv_Rs);
+    e.band = true;
+  }
+  return e;
 }
 
 }  // namespace foamjam

@@ -38,6 +38,15 @@ class Integrator {
   // step(sys, false); done = the steps completed. A bad step ends it early
   // (the result says why; the state is where that step stopped). An
   // integrator may run many steps in one parallel region here.
+  // The viscous force the scheme treats implicitly, -B v, from its own
+  // coupling matrix B at the current positions, for the velocity field
+  // (vx, vy) of the mobile bubbles (fixed ones at rest); false when the
+  // scheme has no such matrix (explicit schemes). For checking the matrix
+  // against the pair loop's explicit viscous force.
+  virtual bool implicit_viscous_force(System&, const std::vector<double>&, const std::vector<double>&,
+                                      std::vector<double>&, std::vector<double>&) {
+    return false;
+  }
   virtual StepResult advance(System& sys, long k, long& done) {
     StepResult r;
     for (done = 0; done < k; ++done)
