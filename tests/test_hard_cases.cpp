@@ -32,25 +32,39 @@ struct Health {
   double max_energy = 0;
 };
 
-// Steps and watches: every step's state checks (the integrator's own) and
-// the total energy (kinetic + elastic + attractive) at each sample.
+// Steps and watches the state itself, independently of the integrator's
+// own checks: after every step, every mobile bubble's position and
+// velocity finite and 0 < y < Ly; the total energy (kinetic + elastic +
+// attractive) at each sample. A step the integrator calls bad also fails.
 Health run_steps(Prepared& pr, long steps, long every = 10) {
   Health h;
+  const auto& p = pr.sys.p;
   for (long k = 1; k <= steps; ++k) {
     const bool sample = k % every == 0;
     StepResult r = pr.integrator->step(pr.sys, sample);
-    if (r.bad) {
-      std::string what;
-      pr.sys.find_bad_bubble(1e300, what);
-      h.finite = what.find("finite") == std::string::npos;
-      h.contained = what.find("escaped") == std::string::npos;
-      INFO("step " << k << ": " << what << " " << r.error);
-      CHECK_FALSE(r.bad);
-      return h;
+    for (std::size_t i = 0; i < p.n_mobile; ++i) {
+      h.finite &= std::isfinite(p.x[i]) && std::isfinite(p.y[i]) && std::isfinite(p.vx[i]) && std::isfinite(p.vy[i]);
+      h.contained &= p.y[i] > 0 && p.y[i] < pr.sys.box.Ly;
     }
+    INFO("step " << k << ": " << r.error);
+    CHECK_FALSE(r.bad);
+    if (r.bad || !h.finite || !h.contained) return h;
     if (sample) h.max_energy = std::max(h.max_energy, pr.sys.kinetic_energy() + r.pair.elastic + r.pair.attractive);
   }
   return h;
+}
+
+// A prepared packing is at rest and in force balance: the conservative
+// forces on the mobile bubbles, recomputed here, are below the
+// minimiser's bound (max |F| dt_max < tolerance, dt_max = 0.2).
+void check_relaxed(Prepared& pr, double tolerance) {
+  const unsigned cons = pr.sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
+  pr.sys.compute_forces_masked(cons, false, false);
+  double fmax = 0;
+  for (std::size_t i = 0; i < pr.sys.p.n_mobile; ++i)
+    fmax = std::max(fmax, std::hypot(pr.sys.p.fx[i], pr.sys.p.fy[i]));
+  CHECK(fmax < tolerance / 0.2);
+  pr.sys.compute_forces(false);  // back to the integrator's precondition
 }
 
 void check_healthy(const Health& h, double energy_bound) {
@@ -155,7 +169,7 @@ TEST_CASE("compression: phi = 1.05 and 1.2 prepare and run") {
                                    R"(, "aspect": 3}, "forces": {"repulsion": {}, "attraction": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 1.0}}, "dynamics": {"dt": 0.005}})",
                                "compressed");
     Prepared pr = prepare_scene(s);
-    CHECK(pr.prepare.converged);
+    check_relaxed(pr, s.prepare.tolerance);
     check_healthy(run_steps(pr, 1000), 1e5);
   }
 }

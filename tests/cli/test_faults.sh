@@ -17,6 +17,8 @@ cd "$W"
 wait_for() { for _ in $(seq 2000); do [ -e "$1" ] && return 0; sleep 0.005; done; return 1; }
 
 # --- the corpus ---
+n_scenes=$(ls "$T"/corpus/scenes/*.json 2>/dev/null | wc -l); n_sweeps=$(ls "$T"/corpus/sweeps/*.json 2>/dev/null | wc -l)
+[ "$n_scenes" -ge 30 ] && [ "$n_sweeps" -ge 10 ] || bad "corpus: only $n_scenes scenes and $n_sweeps sweeps found in $T/corpus"
 for f in "$T"/corpus/scenes/*.json; do
   n=$(basename "$f")
   for cmd in validate run; do
@@ -110,11 +112,13 @@ for n in 1 2 3; do
   rm -f k.h5*
   "$FJ" run ck.json -o k.h5 -q & pid=$!
   for _ in $(seq 2000); do
-    if [ -e k.h5.ckpt ] && [ "$(h5dump -d /checkpoint/step k.h5.ckpt 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')" = "$((n * 1000))" ]; then break; fi
+    st=$(h5dump -d /checkpoint/step k.h5.ckpt 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')
+    if [ -n "$st" ] && [ "$st" -ge $((n * 1000)) ]; then break; fi
     sleep 0.005
   done
   kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-  if [ -e k.h5 ]; then ok "kill $n came after the end (a fast machine): skipped"; continue; fi
+  # 10^4 steps, checkpoints every 10^3: the kill lands well before the end.
+  if [ -e k.h5 ]; then bad "kill $n came after the end of the run"; continue; fi
   out=$("$FJ" run ck.json -o k.h5 --resume 2>&1)
   same k.h5 && ok "killed after checkpoint $n, --resume ($(head -1 <<<"$out")): identical" || bad "kill $n: resume differs: $out"
 done
