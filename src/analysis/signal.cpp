@@ -2,6 +2,8 @@
 // FFTW_ESTIMATE (measured plans vary from run to run, per the FFTW FAQ) and
 // under one lock: FFTW's planner is not thread-safe, and sweeps run many
 // realisations in one process.
+#include "foamjam/core/intrinsics.hpp"  // first: see there
+
 #include "foamjam/analysis/signal.hpp"
 
 #include <fftw3.h>

@@ -3,6 +3,8 @@
 // from cache. Why a half list in coloured strips: each pair is evaluated
 // once and applied to both bubbles (Newton's third law exactly), while no
 // two threads ever write the same bubble and every sum has a fixed order.
+#include "foamjam/core/intrinsics.hpp"  // first: see there
+
 #include "foamjam/geometry/neighbours.hpp"
 
 #include <algorithm>

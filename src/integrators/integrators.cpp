@@ -9,6 +9,8 @@
 // b z for z viscous neighbours).
 // Storage: only a = v + dt/(2m) F(r, v) per mobile bubble within a step;
 // r' = r* + dt/2 (v' - v*), so the old position need not be kept.
+#include "foamjam/core/intrinsics.hpp"  // first: see there
+
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <algorithm>

@@ -32,7 +32,9 @@ void validate_scene(Scene& s) {
     need(b.Ly > 0 && b.Ly < inf, "box.Ly", b.Ly, "expected a finite number > 0");
     std::size_t n_mobile = 0;
     for (std::size_t i = 0; i < b.x.size(); ++i) {
-      const std::string at = "[" + std::to_string(i) + "]";
+      std::string at = "[";  // built in steps: GCC 12 warns falsely (-Wrestrict) on "[" + s + "]"
+      at += std::to_string(i);
+      at += ']';
       need(std::isfinite(b.x[i]), "bubbles.x" + at, b.x[i], "expected a finite number");
       need(b.radius[i] > 0 && b.radius[i] < inf, "bubbles.radius" + at, b.radius[i],
            "expected a finite number > 0");

@@ -345,12 +345,12 @@ Scene from_json(const json& j) {
     });
     analysis_term(a, "contact_changes", {"every"}, an.contact_changes,
                   [](Obj& o, ContactChangesSpec& c) { o.integer("every", c.every); });
-    analysis_term(a, "jam", {"window", "threshold", "criterion", "stop", "every"}, an.jam, [](Obj& o, JamSpec& j) {
-      o.num("window", j.window);
-      o.num("threshold", j.threshold);
-      o.str("criterion", j.criterion, {"first", "persistent"});
-      o.boolean("stop", j.stop);
-      o.integer("every", j.every);
+    analysis_term(a, "jam", {"window", "threshold", "criterion", "stop", "every"}, an.jam, [](Obj& o, JamSpec& jam) {
+      o.num("window", jam.window);
+      o.num("threshold", jam.threshold);
+      o.str("criterion", jam.criterion, {"first", "persistent"});
+      o.boolean("stop", jam.stop);
+      o.integer("every", jam.every);
     });
     analysis_term(a, "autocorrelation", {"every", "max_lag"}, an.autocorrelation,
                   [](Obj& o, AutocorrelationSpec& c) {

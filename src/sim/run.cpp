@@ -248,12 +248,12 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   // something (the loop body below): the steps before it are quiet.
   auto next_event = [&](long step) {
     auto mult = [&](long every) { return next_multiple(step, every); };
-    long e = std::min({mult(oe), total, mult(256)});
-    if (fe > 0) e = std::min(e, mult(fe));
-    if (ce > 0) e = std::min(e, mult(ce));
+    long next = std::min({mult(oe), total, mult(256)});
+    if (fe > 0) next = std::min(next, mult(fe));
+    if (ce > 0) next = std::min(next, mult(ce));
     const long from = std::max(step, first_measured);
-    for (const auto& a : analyses) e = std::min(e, a->next_sample(from));
-    return std::max(e, step);
+    for (const auto& a : analyses) next = std::min(next, a->next_sample(from));
+    return std::max(next, step);
   };
   for (long step = step0 + 1; step <= total; ++step) {
     StepResult r;

@@ -1,3 +1,5 @@
+#include "foamjam/core/intrinsics.hpp"  // first: see there
+
 #include "foamjam/sim/unjam.hpp"
 
 #include <Eigen/Dense>

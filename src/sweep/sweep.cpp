@@ -102,10 +102,18 @@ std::string csv_field(const std::string& s) {
 // The summary table: a header, then one row per job from its digest (read
 // during the merge). Columns: every field any job sets, in first-seen order
 // (explicit job lists may set different fields).
+// Appends ",field" (strings built by appending: GCC 12 warns falsely,
+// -Wrestrict, on "," + temporary).
+void cell(std::string& row, const std::string& v) {
+  row += ',';
+  row += v;
+}
+
 std::string summary_header(const std::vector<std::string>& fields) {
   std::string o = "job";
-  for (const auto& f : fields) o += "," + csv_field(f);
-  return o + ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
+  for (const auto& f : fields) cell(o, csv_field(f));
+  o += ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
+  return o;
 }
 
 std::string summary_row(const Sweep& sw, const std::vector<std::string>& fields, long k, const JobDigest& d) {
@@ -116,16 +124,18 @@ std::string summary_row(const Sweep& sw, const std::vector<std::string>& fields,
     for (const auto& [g, val] : axes) if (g == f) v = val;
     // JSON text; a string value goes into the CSV without its quotes.
     if (v.size() >= 2 && v.front() == '"' && v.back() == '"' && v.find('\\') == std::string::npos) v = v.substr(1, v.size() - 2);
-    o += "," + csv_field(v);
+    cell(o, csv_field(v));
   }
   char fd[64] = "";
   if (sw.drive_on(k)) std::snprintf(fd, sizeof fd, "%.8g", sw.F_d(k));
-  for (const std::string* x : {&d.status}) o += "," + *x;
-  o += std::string(",") + fd;
+  cell(o, d.status);
+  cell(o, fd);
   for (const std::string* x : {&d.F_d_realised, &d.F_d_wall, &d.depleted, &d.centreline_vx, &d.fluctuation, &d.jammed,
                                &d.F_u, &d.runtime_s})
-    o += "," + *x;
-  return o + "," + csv_field(d.error) + "\n";
+    cell(o, *x);
+  cell(o, csv_field(d.error));
+  o += '\n';
+  return o;
 }
 
 // Rank and size when running under MPI with more than one rank.
