@@ -605,3 +605,51 @@ TEST_CASE("steps grouped through Integrator::advance write the same file as one 
   std::filesystem::remove(a);
   std::filesystem::remove(b);
 }
+
+TEST_CASE("stress: one overlapping pair and one moving bubble, by hand") {
+  // Bubbles R = 1 at (10, 5) and (11.5, 5.8) in a 40 x 20 periodic box
+  // (no walls), the second moving at v = (0.3, 0): d = 1.7, delta = 0.3,
+  // repulsion f = (F0/Rs) delta = 0.15 along n = (1.5, 0.8)/1.7, contact
+  // viscosity -b dv. sigma_ab = (1/A) sum_pairs f_a r_b, A = 800;
+  // kinetic m v_a v_b with m = 0.1.
+  Scene s = fjt::scene_of(40, 20, {{10, 5, 1}, {11.5, 5.8, 1, 0.3, 0}}, R"({"repulsion": {}, "viscous": {}})",
+                          R"("walls": false)");
+  System sys = build_system(s);
+  sys.mass = 0.1;
+  AnalysisSpec spec;
+  spec.stress = StressSpec{40, 20, 1};
+  auto an = build_analyses(spec, AnalysisContext{40, 20, 0, 0.01, 1});
+  an[0]->sample(1, 0.01, sys, nullptr);
+  const std::string path = write_tmp("stress", an, sys, 40, 20);
+  const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");  // [part][xx, xy, yx, yy]
+  REQUIRE(sig.size() == 16);
+  const double f = 0.15, nx = 1.5 / 1.7, ny = 0.8 / 1.7, d = 1.7, A = 800;
+  const double contact[4] = {f * nx * d * nx, f * nx * d * ny, f * ny * d * nx, f * ny * d * ny};
+  const double viscous[4] = {-0.3 * 1.5, -0.3 * 0.8, 0, 0};
+  const double kinetic[4] = {0.1 * 0.09, 0, 0, 0};
+  for (int c = 0; c < 4; ++c) {
+    CAPTURE(c);
+    CHECK(sig[std::size_t(c)] == doctest::Approx(contact[c] / A).epsilon(1e-12));
+    CHECK(sig[std::size_t(4 + c)] == 0.0);  // no attraction term
+    CHECK(sig[std::size_t(8 + c)] == doctest::Approx(viscous[c] / A).epsilon(1e-12).scale(1e-15));
+    CHECK(sig[std::size_t(12 + c)] == doctest::Approx(kinetic[c] / A).epsilon(1e-12).scale(1e-15));
+  }
+  CHECK(std::stod(h5_read_attr(path, "/analysis/stress", "pressure")) ==
+        doctest::Approx(0.5 * (contact[0] + contact[3] + viscous[0] + kinetic[0]) / A).epsilon(1e-9));
+  // Across the channel (bins of 0.5): the segment y = 5 .. 5.8 lies 0.5 in
+  // bin 10 and 0.3 in bin 11: sigma_xy = W_xy (0.5/0.8) / (Lx h) and
+  // W_xy (0.3/0.8) / (Lx h), h = 0.5. The kinetic part sits in y = 5.8's bin.
+  const auto sy = h5_read_doubles(path, "/analysis/stress/sigma_y");  // [part][bin][comp]
+  REQUIRE(sy.size() == 4 * 40 * 4);
+  auto at = [&](int part, int bin, int comp) { return sy[std::size_t((part * 40 + bin) * 4 + comp)]; };
+  CHECK(at(0, 10, 1) == doctest::Approx(contact[1] * 0.625 / 20).epsilon(1e-12));
+  CHECK(at(0, 11, 1) == doctest::Approx(contact[1] * 0.375 / 20).epsilon(1e-12));
+  CHECK(at(0, 9, 1) == 0.0);
+  CHECK(at(0, 12, 1) == 0.0);
+  CHECK(at(3, 11, 0) == doctest::Approx(kinetic[0] / 20).epsilon(1e-12));
+  // The y-profile integrates to the total: sum_b sigma_b (Lx h) = sigma A.
+  double sum = 0;
+  for (int b = 0; b < 40; ++b) sum += at(2, b, 1) * 20;
+  CHECK(sum == doctest::Approx(viscous[1]).epsilon(1e-12));
+  std::filesystem::remove(path);
+}

@@ -117,7 +117,7 @@ TEST_CASE("plug drive: the N_d bubbles with the smallest x mod Lx, whatever the 
   CHECK(inl.drive_sample().force == doctest::Approx(0.5 * 0.1 * Ly).epsilon(1e-14));
 }
 
-TEST_CASE("force balance: in a steady run the walls take the drive actually applied (2 %)") {
+TEST_CASE("force balance: in a steady run the walls take the drive actually applied (2 %), and so does the stress") {
   // Newton's third law through the walls: in a steady state the mobile
   // bubbles' momentum does not grow, so the time mean of the force on the
   // fixed bubbles equals the time mean of the applied drive. Checked where
@@ -125,9 +125,26 @@ TEST_CASE("force balance: in a steady run the walls take the drive actually appl
   // nominal) and with the two modes that hold it.
   for (const char* mode : {"inlet", "plug", "body"}) {
     CAPTURE(mode);
-    const RunSummary r = run_to(small_channel(0.3, mode, 50, 150), mode);
+    Scene s = small_channel(0.3, mode, 50, 150);
+    s.analysis.stress = StressSpec{200, 20, 10};  // h = Ly/200 ~ 0.1: no mobile centre that close to a wall line
+    const RunSummary r = run_to(s, mode);
     REQUIRE(r.drive.samples > 1000);
     CHECK(std::abs(r.drive.wall - r.drive.realised) < 0.02 * r.drive.realised);
+    // The same balance through the stress: 2 Lx <tau_wall> (from the
+    // fixed bubbles) is the drive applied; and the virial sigma_xy of the
+    // outermost y-bins, whose planes only wall-mobile pairs cross, is
+    // -tau at the bottom and +tau at the top (the wall's pull on the foam
+    // and the foam's push on the wall), sample by sample.
+    const std::string f = tmp_file(mode), g = "/analysis/stress";
+    auto at = [&](const char* k) { return std::stod(h5_read_attr(f, g, k)); };
+    const double unit = std::stod(h5_read_attr(f, "/drive", "unit"));
+    CHECK(std::abs(at("wall_force_x") / unit - r.drive.realised) < 0.02 * r.drive.realised);
+    CHECK(at("sigma_xy_bottom_bin") == doctest::Approx(-at("wall_shear_bottom")).epsilon(1e-9));
+    CHECK(at("sigma_xy_top_bin") == doctest::Approx(at("wall_shear_top")).epsilon(1e-9));
+    CHECK(at("pressure") > 0);
+    CHECK(at("wall_normal_bottom") > 0);
+    CHECK(at("wall_normal_top") > 0);
+    CHECK(at("mu_wall") > 0);
     if (std::string(mode) == "inlet") {
       // Saturated: a second, independent reading of the same depletion.
       CHECK(r.drive.realised < 0.9 * 0.3);

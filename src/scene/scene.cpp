@@ -185,6 +185,11 @@ void validate_scene(Scene& s) {
     need(c.min_overlap >= 0 && c.min_overlap < 1, "analysis.contact_network.min_overlap", c.min_overlap,
          "expected 0 <= min_overlap < 1 (fraction of R_i + R_j)");
   }
+  if (an.stress) {
+    for (const auto& [v, f] : {std::pair{an.stress->bins, "analysis.stress.bins"}, std::pair{an.stress->x_bins, "analysis.stress.x_bins"}})
+      if (v < 1 || v > 100000) throw InputError(f, std::to_string(v), "expected 1 <= bins <= 1e5");
+    every(an.stress->every, "analysis.stress.every");
+  }
   if (an.spectrum && an.spectrum->of == "attractive_energy" && !s.attraction.on)
     throw InputError("analysis.spectrum.of", "\"attractive_energy\"", "needs forces.attraction");
 }

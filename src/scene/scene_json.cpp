@@ -317,7 +317,7 @@ Scene from_json(const json& j) {
   if (top.has("analysis")) {
     Obj a(top.raw("analysis"), "analysis");
     a.keys({"velocity_profile", "centreline", "flux", "spectrum", "contact_changes", "jam", "autocorrelation",
-            "contact_network"});
+            "contact_network", "stress"});
     auto& an = s.analysis;
     analysis_term(a, "velocity_profile", {"bins", "x_from", "x_to", "every", "fit"}, an.velocity_profile,
                   [](Obj& o, VelocityProfileSpec& v) {
@@ -362,6 +362,11 @@ Scene from_json(const json& j) {
                     if (o.has("times")) o.numbers("times", c.times);
                     o.num("min_overlap", c.min_overlap);
                   });
+    analysis_term(a, "stress", {"bins", "x_bins", "every"}, an.stress, [](Obj& o, StressSpec& st) {
+      o.integer("bins", st.bins);
+      o.integer("x_bins", st.x_bins);
+      o.integer("every", st.every);
+    });
     a.finish();
   }
   top.finish();
@@ -456,6 +461,7 @@ std::string scene_to_json(const Scene& s) {
     an["autocorrelation"] = {{"every", a.autocorrelation->every}, {"max_lag", a.autocorrelation->max_lag}};
   if (a.contact_network)
     an["contact_network"] = {{"times", a.contact_network->times}, {"min_overlap", a.contact_network->min_overlap}};
+  if (a.stress) an["stress"] = {{"bins", a.stress->bins}, {"x_bins", a.stress->x_bins}, {"every", a.stress->every}};
   if (a.jam)
     an["jam"] = {{"window", a.jam->window}, {"threshold", a.jam->threshold}, {"criterion", a.jam->criterion},
                  {"stop", a.jam->stop},

@@ -113,6 +113,20 @@ int analyze_file(const std::string& path) {
       const auto off = h5_read_doubles(path, g + "/offset");
       for (std::size_t k = 0; k < t.size(); ++k)
         std::printf("    t = %-8g %g pairs above the overlap threshold\n", t[k], off[k + 1] - off[k]);
+    } else if (a == "stress") {
+      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
+      std::printf("    pressure %s, sigma_xy %s F0/<R> (virial, %s samples)\n", at("pressure").c_str(), at("sigma_xy").c_str(),
+                  at("samples").c_str());
+      std::printf("    walls: shear %s / %s, normal %s / %s F0/<R> (bottom / top), mu_wall = %s\n",
+                  at("wall_shear_bottom").c_str(), at("wall_shear_top").c_str(), at("wall_normal_bottom").c_str(),
+                  at("wall_normal_top").c_str(), at("mu_wall").c_str());
+      // Force balance: the x-force the walls take, 2 Lx <tau_wall>, against
+      // the drive applied (both as F_d: per F0 Ly).
+      if (h5_exists(path, "/drive")) {
+        const double unit = std::stod(h5_read_attr(path, "/drive", "unit"));
+        std::printf("    force balance: 2 Lx <tau_wall> = %.6g, drive applied %s (as F_d, in F0 Ly)\n",
+                    std::stod(at("wall_force_x")) / unit, h5_read_attr(path, "/drive", "F_d_realised").c_str());
+      }
     } else if (a == "jam") {
       const bool j = h5_read_attr(path, g, "jammed") == "1";
       std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",

@@ -74,6 +74,12 @@ struct ContactNetworkSpec {   // snapshots of the strongly compressed contacts
   double min_overlap = 0.05;  // pairs with delta > min_overlap (R_i + R_j)
 };
 
+struct StressSpec {           // virial stress: totals, profiles across (y) and along (x), wall stresses
+  long bins = 25;             // y-bins across the channel (Irving-Kirkwood: each pair split along its segment)
+  long x_bins = 20;           // x-bins along the box (each pair at its midpoint)
+  long every = 10;            // steps between samples
+};
+
 struct AnalysisSpec {
   std::optional<VelocityProfileSpec> velocity_profile;
   std::optional<CentrelineSpec> centreline;
@@ -83,9 +89,10 @@ struct AnalysisSpec {
   std::optional<JamSpec> jam;
   std::optional<AutocorrelationSpec> autocorrelation;
   std::optional<ContactNetworkSpec> contact_network;
+  std::optional<StressSpec> stress;
   bool empty() const {
     return !velocity_profile && !centreline && !flux && !spectrum && !contact_changes && !jam && !autocorrelation &&
-           !contact_network;
+           !contact_network && !stress;
   }
 };
 
