@@ -739,7 +739,13 @@ void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long c
   hid_t f = create_file(out, H5F_ACC_TRUNC, false);
   if (f < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
   attr_string(f, "foamjam_kind", "sweep");
-  hid_t js = group(f, "jobs");
+  // /jobs holds one group per job: the new-style (dense) link storage, a
+  // fractal heap and a B-tree of names, grows without rewriting its name
+  // heap (the old-style group's local heap is one block).
+  hid_t jobs_gcpl = untimed(H5P_GROUP_CREATE);
+  H5Pset_link_creation_order(jobs_gcpl, H5P_CRT_ORDER_TRACKED);
+  hid_t js = checked(H5Gcreate2(f, "jobs", H5P_DEFAULT, jobs_gcpl, H5P_DEFAULT), "jobs");
+  H5Pclose(jobs_gcpl);
   bool all = true;
   // On an error every handle is closed before it propagates (the output
   // .tmp file must not stay open in the process).
