@@ -381,9 +381,10 @@ TEST_CASE("stability bound: the attraction's stiffness is max |dF/d delta| over 
 
 TEST_CASE("every conservative law: force = dE/d delta through its evaluator, stiffness = max |dF/d delta|") {
   // F is the normal force on i along n and delta = Rs - d, so F = -dE/dd =
-  // dE/d delta. Central differences err by h^2 |E'''| / 6 (< 1e-12 here:
-  // |E'''| <= 6 k_a eps / eps^2 ~ 25) plus rounding ulp(E) / h (E < 0.05:
-  // < 1e-11); forces are up to ~0.3, so 2e-11 absolute is tight.
+  // dE/d delta. Central differences err by h^2 |E'''| / 6 (< 1e-11 here:
+  // |E'''| <= 6 k_a / eps ~ 25) plus a few roundings of ulp(E) / (2h)
+  // (E < 0.08: ~7e-12 each); forces are up to ~0.3, so 1e-10 absolute is
+  // tight (3e-10 relative).
   Repulsion rep{1.3};
   Attraction att{1.3, 0.7, 0.1};
   const double inv_Rs = 1 / 2.3, h = 1e-6;
@@ -406,7 +407,7 @@ TEST_CASE("every conservative law: force = dE/d delta through its evaluator, sti
     for (int q = 0; q <= 400; ++q) {
       const double d = law.lo + 2 * h + (law.hi - law.lo - 4 * h) * q / 400.0;
       const double dE = (law.E(d + h) - law.E(d - h)) / (2 * h);
-      CHECK(std::abs(law.F(d) - dE) < 2e-11);
+      CHECK(std::abs(law.F(d) - dE) < 1e-10);
       kmax = std::max(kmax, std::abs(law.F(d + h) - law.F(d - h)) / (2 * h));
     }
     // The sampled maximum sits within 2h of the range's ends.

@@ -56,14 +56,16 @@ Health run_steps(Prepared& pr, long steps, long every = 10) {
 
 // A prepared packing is at rest and in force balance: the conservative
 // forces on the mobile bubbles, recomputed here, are below the
-// minimiser's bound (max |F| dt_max < tolerance, dt_max = 0.2).
+// minimiser's bound (max |F| dt_max < tolerance, dt_max = 0.2, on the
+// force before its last move) plus what that last move (< tolerance) can
+// add: ~K tolerance with K ~ 10 (a bubble's summed contact stiffness).
 void check_relaxed(Prepared& pr, double tolerance) {
   const unsigned cons = pr.sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
   pr.sys.compute_forces_masked(cons, false, false);
   double fmax = 0;
   for (std::size_t i = 0; i < pr.sys.p.n_mobile; ++i)
     fmax = std::max(fmax, std::hypot(pr.sys.p.fx[i], pr.sys.p.fy[i]));
-  CHECK(fmax < tolerance / 0.2);
+  CHECK(fmax < tolerance / 0.2 + 10 * tolerance);
   pr.sys.compute_forces(false);  // back to the integrator's precondition
 }
 

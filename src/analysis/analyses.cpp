@@ -544,9 +544,6 @@ JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses) {
 
 namespace {
 
-// Sums at the observables cadence over the measured window; the run's
-// observables hold the time series (driven_bubbles, drive_force, drive_F_d,
-// wall_force_x).
 // Virial stress sigma_ab = (1/A) sum_pairs f_a r_b (f the force on i from
 // j, r = r_i - r_j; compressive positive, so the pressure of repelling
 // bubbles is > 0) in four parts: contact (repulsion, and the wall
@@ -595,7 +592,7 @@ class Stress final : public Analysis {
         const double fy = st.fy0(p.y[i], p.radius[i]);
         if (fy == 0) continue;
         const double line = fy > 0 ? 0.0 : Ly;
-        add(0, 0.0, fy, 0.0, p.y[i] - line, line, p.x[i]);
+        add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.box.wrap_x(p.x[i]));
         wall_[fy > 0 ? 1 : 3] += fy > 0 ? fy : -fy;  // the reaction on that wall
       }
     }
@@ -696,6 +693,9 @@ class Stress final : public Analysis {
   long samples_ = 0;
 };
 
+// Sums at the observables cadence over the measured window; the run's
+// observables hold the time series (driven_bubbles, drive_force, drive_F_d,
+// wall_force_x).
 class DriveBalanceAnalysis final : public Analysis {
  public:
   DriveBalanceAnalysis(const AnalysisContext& c, double nominal, double unit) : c_(c), unit_(unit) {

@@ -28,6 +28,19 @@ std::recursive_mutex& h5_mutex() {
 }
 #define FOAMJAM_H5_LOCK std::lock_guard<std::recursive_mutex> h5_guard_(h5_mutex())
 
+// An HDF5 handle closed (by its close function) when it leaves scope.
+struct Handle {
+  hid_t id;
+  herr_t (*close)(hid_t);
+  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
+  ~Handle() {
+    if (id >= 0) close(id);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  operator hid_t() const { return id; }
+};
+
 // A failed write names the cause when the system reported one that
 // matters to the user (no space, file size limit, I/O error, quota).
 std::string os_cause() {
@@ -727,6 +740,8 @@ JobDigest digest_of(hid_t f, const std::string& path) {
   d.F_d_realised = attr_in(f, "/drive", "F_d_realised");
   d.F_d_wall = attr_in(f, "/drive", "F_d_wall");
   d.depleted = attr_in(f, "/drive", "depleted");
+  d.pressure = attr_in(f, "/analysis/stress", "pressure");
+  d.mu_wall = attr_in(f, "/analysis/stress", "mu_wall");
   return d;
 }
 
@@ -736,40 +751,29 @@ void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long c
                    const std::function<MergeJob(long)>& job,
                    const std::function<void(long, const JobDigest&)>& digest, const std::string& table) {
   FOAMJAM_H5_LOCK;
-  hid_t f = create_file(out, H5F_ACC_TRUNC, false);
-  if (f < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
+  // Every handle closes when it leaves scope, also when an error
+  // propagates (the output .tmp file must not stay open in the process).
+  Handle f(create_file(out, H5F_ACC_TRUNC, false), H5Fclose);
+  if (f.id < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
   attr_string(f, "foamjam_kind", "sweep");
   // /jobs holds one group per job: the new-style (dense) link storage, a
   // fractal heap and a B-tree of names, grows without rewriting its name
   // heap (the old-style group's local heap is one block).
-  hid_t jobs_gcpl = untimed(H5P_GROUP_CREATE);
+  Handle jobs_gcpl(untimed(H5P_GROUP_CREATE), H5Pclose);
   H5Pset_link_creation_order(jobs_gcpl, H5P_CRT_ORDER_TRACKED);
-  hid_t js = checked(H5Gcreate2(f, "jobs", H5P_DEFAULT, jobs_gcpl, H5P_DEFAULT), "jobs");
-  H5Pclose(jobs_gcpl);
+  Handle js(checked(H5Gcreate2(f, "jobs", H5P_DEFAULT, jobs_gcpl, H5P_DEFAULT), "jobs"), H5Gclose);
   bool all = true;
-  // On an error every handle is closed before it propagates (the output
-  // .tmp file must not stay open in the process).
-  hid_t src = -1, dst = -1;
-  auto close_all = [&] {
-    if (dst >= 0) H5Gclose(dst);
-    if (src >= 0) H5Fclose(src);
-    H5Gclose(js);
-    H5Fclose(f);
-  };
-  try {
   for (long k = 0; k < count; ++k) {
     const MergeJob j = job(k);
-    src = std::filesystem::exists(j.file) ? H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT) : -1;
+    Handle src(std::filesystem::exists(j.file) ? H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT) : -1, H5Fclose);
     JobDigest d;
-    if (src >= 0) d = digest_of(src, j.file);
+    if (src.id >= 0) d = digest_of(src, j.file);
     if (!d.finished) {
       digest(k, JobDigest{});
       all = false;
-      if (src >= 0) H5Fclose(src);
-      src = -1;
       continue;
     }
-    dst = group(js, j.name.c_str());
+    Handle dst(group(js, j.name.c_str()), H5Gclose);
     H5G_info_t info;
     H5Gget_info(src, &info);
     for (hsize_t q = 0; q < info.nlinks; ++q) {
@@ -780,23 +784,14 @@ void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long c
     attr_string(dst, "foamjam_status", d.status);
     if (!d.error.empty()) attr_string(dst, "foamjam_error", d.error);
     attr_string(dst, "axes", j.axes_json);
-    H5Gclose(dst);
-    dst = -1;
-    H5Fclose(src);
-    src = -1;
     digest(k, d);
   }
-  } catch (...) {
-    close_all();
-    throw;
+  {
+    Handle sw(group(f, "sweep"), H5Gclose);
+    dataset_string(sw, "sweep", sweep_text);
+    dataset_string(sw, "summary_csv", table);
   }
-  H5Gclose(js);
-  hid_t sw = group(f, "sweep");
-  dataset_string(sw, "sweep", sweep_text);
-  dataset_string(sw, "summary_csv", table);
-  H5Gclose(sw);
   attr_string(f, "foamjam_status", all ? "complete" : "incomplete");
-  H5Fclose(f);
 }
 
 }  // namespace foamjam

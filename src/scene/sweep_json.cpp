@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -245,7 +246,7 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
     else
       throw InputError("sweep.seeds", show(s), "expected a count 1..1e5 (seeds 1..N) or a list of seeds");
   }
-  if (double(sw.size()) > 1e6 || (!sw.seeds.empty() && double(sw.size()) / double(sw.seeds.size()) > 1e6))
+  if (double(sw.size()) > 1e6)
     throw InputError("sweep", std::to_string(sw.size()) + " jobs", "at most 1e6 jobs");
   sw.base = base.dump();
   // Every combination of the non-seed fields is expanded and validated
@@ -257,7 +258,7 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   // In parallel (a 1e6-combination sweep has 1e6 scenes to check); the
   // error reported is the lowest job's, as a serial loop would.
   long bad = C;
-  std::string bad_msg;
+  std::exception_ptr bad_error;  // nothing may escape the parallel region
 #pragma omp parallel for schedule(dynamic, 256)
   for (long c = 0; c < C; ++c) {
     const long k = c * S;
@@ -277,15 +278,15 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
       in.cost = in.bubbles * double(sc.total_steps());
       in.drive = sc.drive.on;
       in.F_d = sc.drive.F_d;
-    } catch (const InputError& e) {
+    } catch (...) {
 #pragma omp critical(foamjam_sweep_validate)
       if (c < bad) {
         bad = c;
-        bad_msg = e.what();
+        bad_error = std::current_exception();
       }
     }
   }
-  if (bad < C) throw InputError(bad_msg);
+  if (bad_error) std::rethrow_exception(bad_error);
   return sw;
 }
 
@@ -338,12 +339,17 @@ SweepJob Sweep::job(long k) const {
 }
 
 std::vector<std::string> Sweep::fields() const {
+  // First-seen order over the jobs: each listed row's fields then the
+  // seed (an explicit list's rows may set different fields), or the axes
+  // then the seed.
   std::vector<std::string> f;
   auto add = [&](const std::string& x) {
     if (std::find(f.begin(), f.end(), x) == f.end()) f.push_back(x);
   };
-  for (const auto& row : listed)
+  for (const auto& row : listed) {
     for (const auto& kv : row) add(kv.first);
+    if (!seeds.empty()) add("seed");
+  }
   for (const auto& a : axes) add(a.field);
   if (!seeds.empty()) add("seed");
   return f;

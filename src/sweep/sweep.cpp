@@ -61,8 +61,15 @@ void check_resumable(const std::string& out, const SweepOptions& opt) {
 
 // Runs one job into its temporary file, then renames it.
 void run_job(const Sweep& sw, long k, const std::string& out) {
-  const SweepJob j = sw.job(k);
-  const std::string final_name = job_file(out, j.name), tmp = final_name + ".tmp";
+  const std::string final_name = job_file(out, sw.name(k)), tmp = final_name + ".tmp";
+  SweepJob j;
+  try {
+    j = sw.job(k);  // validated when the sweep was read: this does not fail ...
+  } catch (const std::exception& e) {  // ... but if it did, the job fails, not the sweep
+    h5_write_failed(tmp, sw.base, e.what());
+    fs::rename(tmp, final_name);
+    return;
+  }
   set_job_deadline(sw.job_time_limit);  // this thread's job; 0: none
   struct Clear { ~Clear() { set_job_deadline(0); } } clear;
   fs::remove(tmp);
@@ -112,7 +119,7 @@ void cell(std::string& row, const std::string& v) {
 std::string summary_header(const std::vector<std::string>& fields) {
   std::string o = "job";
   for (const auto& f : fields) cell(o, csv_field(f));
-  o += ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,runtime_s,error\n";
+  o += ",status,F_d,F_d_realised,F_d_wall,depleted,centreline_vx,fluctuation,jammed,F_u,pressure,mu_wall,runtime_s,error\n";
   return o;
 }
 
@@ -131,7 +138,7 @@ std::string summary_row(const Sweep& sw, const std::vector<std::string>& fields,
   cell(o, d.status);
   cell(o, fd);
   for (const std::string* x : {&d.F_d_realised, &d.F_d_wall, &d.depleted, &d.centreline_vx, &d.fluctuation, &d.jammed,
-                               &d.F_u, &d.runtime_s})
+                               &d.F_u, &d.pressure, &d.mu_wall, &d.runtime_s})
     cell(o, *x);
   cell(o, csv_field(d.error));
   o += '\n';

@@ -90,7 +90,7 @@ kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
 python3 - "$T/scenes/small.json" ck.json <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
-s["run"]["measure"] = 100
+s["run"]["measure"] = 300  # 3e4 steps (~1.6 s here): the kills below land well before the end
 s["output"]["checkpoint_every"] = 1000
 s["analysis"] = {"centreline": {}, "velocity_profile": {}, "contact_changes": {}, "jam": {}, "autocorrelation": {},
                  "spectrum": {}, "flux": {}, "contact_network": {}}
@@ -117,7 +117,7 @@ for n in 1 2 3; do
     sleep 0.005
   done
   kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-  # 10^4 steps, checkpoints every 10^3: the kill lands well before the end.
+  # 3e4 steps, checkpoints every 10^3: the kill lands well before the end.
   if [ -e k.h5 ]; then bad "kill $n came after the end of the run"; continue; fi
   out=$("$FJ" run ck.json -o k.h5 --resume 2>&1)
   same k.h5 && ok "killed after checkpoint $n, --resume ($(head -1 <<<"$out")): identical" || bad "kill $n: resume differs: $out"
