@@ -455,3 +455,47 @@ TEST_CASE("the implicit scheme's matrix times a velocity is the pair loop's expl
   CHECK(scale > 0.1);
   CHECK(worst < 1e-12 * std::max(1.0, scale) * 10);  // rounding of a sum of ~10 terms
 }
+
+TEST_CASE("the pair loop computes the evaluators' laws, for every term set") {
+  // The pair loop keeps its own inlined copy of the laws (pair_loop.hpp
+  // says why); here it must agree with the evaluators of terms.hpp, summed
+  // by normal_force / viscous_coefficient / pair_energy, for every subset
+  // of the terms and both cutoffs, across contact, the attraction and
+  // extended-viscosity bands and beyond. Tolerance: the loop forms 1/Rs as
+  // d / (Rs d) and its own d, each a rounding away from this test's: 1e-14
+  // relative, plus the stiffness (< 2) times a rounding of d (~4e-16) for
+  // forces and the force (< 0.5) times it for energies.
+  for (const std::string cutoff : {"hard", "smooth"}) {
+    for (int q = 0; q <= 80; ++q) {
+      const double delta_set = 0.6 - 0.8 * q / 80.0;  // 0.6 .. -0.2
+      const double Rs = 2.2, dist = Rs - delta_set, th = 0.3;
+      const B a{10, 10, 1.0, 0.3, -0.1}, b{10 + dist * std::cos(th), 10 + dist * std::sin(th), 1.2, 0.0, 0.2};
+      System sys = two(a, b, R"({"repulsion": {}, "attraction": {"alpha": 1.3, "eps": 0.1, "cutoff": ")" + cutoff +
+                                 R"("}, "viscous": {"b": 0.7}, "viscous_extended": {"eta": 0.05, "eps_v": 0.12}})");
+      const ForceParams& fp = sys.ff.params();
+      for (unsigned m = 0; m < kTermMaskCount; ++m) {
+        if ((m & fp.mask) != m) continue;  // a subset of the scene's terms
+        CAPTURE(cutoff);
+        CAPTURE(delta_set);
+        CAPTURE(m);
+        const PairSums e = sys.compute_forces_masked(m, false, true);
+        // The mobile bubble at (10, 10) is whichever has x = 10.
+        const std::size_t i = std::abs(sys.p.x[0] - 10) < 1e-12 ? 0 : 1, j = 1 - i;
+        const double dx = sys.p.x[i] - sys.p.x[j], dy = sys.p.y[i] - sys.p.y[j], d = std::sqrt(dx * dx + dy * dy);
+        const double delta = sys.p.radius[i] + sys.p.radius[j] - d, inv_Rs = 1 / (sys.p.radius[i] + sys.p.radius[j]);
+        const double fn = normal_force(fp, m, delta, inv_Rs), g = viscous_coefficient(fp, m, delta);
+        const double fx = fn * dx / d - g * (sys.p.vx[i] - sys.p.vx[j]), fy = fn * dy / d - g * (sys.p.vy[i] - sys.p.vy[j]);
+        const double scale = 1e-14 * (std::abs(fn) + std::abs(g)) + 1e-15;
+        CHECK(std::abs(sys.p.fx[i] - fx) <= scale);
+        CHECK(std::abs(sys.p.fy[i] - fy) <= scale);
+        CHECK(sys.p.fx[j] == -sys.p.fx[i]);  // and the third law (values: +0 and -0 are equal)
+        const PairEnergy pe = pair_energy(fp, m, delta, inv_Rs);
+        CHECK(std::abs(e.elastic - pe.elastic) <= 1e-14 * pe.elastic + 2e-16);
+        CHECK(std::abs(e.attractive - pe.attractive) <= 1e-14 * pe.attractive + 2e-16);
+        CHECK(std::abs(e.well - pe.well) <= 1e-14 * pe.well + 2e-16);
+        CHECK(e.contacts == long(pe.contact));
+        CHECK(e.band_pairs == long(pe.band));
+      }
+    }
+  }
+}

@@ -25,10 +25,11 @@ enum TermBits : unsigned {
 // (where it acts), force(delta, inv_Rs) (normal force on i along n) and
 // energy(delta, inv_Rs) for conservative laws, coefficient(delta) for
 // viscous ones, and stiffness(inv_Rs) = max |dF/d delta| over the range it
-// acts in (the stability bounds). The pair loop, the energy path, the
-// stability bounds and the implicit scheme's matrix all call these (through
-// ForceParams below); no other code writes a pair formula. The arithmetic
-// is written in the order the pair loop has always used, so its bits stay.
+// acts in (the stability bounds). The stability bounds, the implicit
+// scheme's matrix and the stress analysis call these (through the sums
+// below). The pair loop (src/forces/pair_loop.hpp) keeps one inlined copy
+// for speed, in the same arithmetic order, and a test pins it to these
+// (tests/test_forces.cpp, "the pair loop computes the evaluators' laws").
 
 // Repulsion: F = k_r delta n for delta > 0, k_r = F0/Rs; E = k_r delta^2 / 2.
 struct Repulsion {
