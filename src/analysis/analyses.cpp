@@ -29,6 +29,11 @@ std::string list(const std::vector<double>& v) {
   return s.str();
 }
 
+// The bin of u in [0, 1) among n equal bins, values outside in the end bins.
+std::size_t bin_of(double u, long n) {
+  return std::size_t(std::min(std::max(long(std::floor(u * double(n))), 0L), n - 1));
+}
+
 struct Channel {
   AnalysisContext c;
   double xprime(const Box& box, double x) const { return (box.wrap_x(x) - c.H) / (c.Lx - c.H); }
@@ -47,10 +52,9 @@ class VelocityProfile final : public Analysis {
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       const double xp = ch_.xprime(sys.box, p.x[i]);
       if (xp < s_.x_from || xp > s_.x_to) continue;
-      long b = long(std::floor(p.y[i] / Ly * double(s_.bins)));
-      b = std::min(std::max(b, 0L), s_.bins - 1);
-      sum_[std::size_t(b)] += p.vx[i];
-      count_[std::size_t(b)] += 1;
+      const std::size_t b = bin_of(p.y[i] / Ly, s_.bins);
+      sum_[b] += p.vx[i];
+      count_[b] += 1;
     }
     ++samples_;
   }
@@ -599,7 +603,7 @@ class Stress final : public Analysis {
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       const double mv[4] = {sys.mass * p.vx[i] * p.vx[i], sys.mass * p.vx[i] * p.vy[i], sys.mass * p.vy[i] * p.vx[i],
                             sys.mass * p.vy[i] * p.vy[i]};
-      const std::size_t by = bin(p.y[i] / Ly, s_.bins), bx = bin(sys.box.wrap_x(p.x[i]) / ch_.c.Lx, s_.x_bins);
+      const std::size_t by = bin_of(p.y[i] / Ly, s_.bins), bx = bin_of(sys.box.wrap_x(p.x[i]) / ch_.c.Lx, s_.x_bins);
       for (int c = 0; c < kComps; ++c) {
         total_[std::size_t(3 * kComps + c)] += mv[c];
         y_[idx(3, by, c, s_.bins)] += mv[c];
@@ -661,9 +665,6 @@ class Stress final : public Analysis {
   }
 
  private:
-  static std::size_t bin(double u, long n) {
-    return std::size_t(std::min(std::max(long(std::floor(u * double(n))), 0L), n - 1));
-  }
   static std::size_t idx(int part, std::size_t b, int c, long n) {
     return (std::size_t(part) * std::size_t(n) + b) * kComps + std::size_t(c);
   }
@@ -672,12 +673,12 @@ class Stress final : public Analysis {
   void add(int q, double fx, double fy, double dx, double dy, double yj, double xm) {
     const double w4[4] = {fx * dx, fx * dy, fy * dx, fy * dy};
     for (int c = 0; c < kComps; ++c) total_[std::size_t(q * kComps + c)] += w4[c];
-    const std::size_t bx = bin(xm / ch_.c.Lx, s_.x_bins);
+    const std::size_t bx = bin_of(xm / ch_.c.Lx, s_.x_bins);
     for (int c = 0; c < kComps; ++c) x_[idx(q, bx, c, s_.x_bins)] += w4[c];
     // Irving-Kirkwood in y: the fraction of the segment in each bin.
     const double h = ch_.c.Ly / double(s_.bins);
     const double lo = std::min(yj, yj + dy), hi = std::max(yj, yj + dy);
-    const std::size_t b0 = bin(lo / ch_.c.Ly, s_.bins), b1 = bin(hi / ch_.c.Ly, s_.bins);
+    const std::size_t b0 = bin_of(lo / ch_.c.Ly, s_.bins), b1 = bin_of(hi / ch_.c.Ly, s_.bins);
     const std::size_t last = std::size_t(s_.bins) - 1;
     for (std::size_t b = b0; b <= b1; ++b) {
       // The end bins reach past 0 and Ly (a wall bubble's centre sits on them).

@@ -111,6 +111,18 @@ void set_field(ojson& scene, const std::string& alias, const ojson& value, const
   }
 }
 
+// The scene of one job: the base with the job's overrides (JSON text),
+// parsed and validated; errors name the job.
+Scene expand(const ojson& base, const Sweep::Overrides& overrides, const std::string& where) {
+  ojson scene = base;
+  for (const auto& [field, value] : overrides) set_field(scene, field, ojson::parse(value), where);
+  try {
+    return parse_scene_text(scene.dump(), where);
+  } catch (const InputError& e) {
+    throw InputError(where + ": " + e.what());
+  }
+}
+
 }  // namespace
 
 Scene load_scene_file(const std::string& path, const std::vector<std::string>& sets, std::optional<std::uint64_t> seed) {
@@ -264,14 +276,7 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
     const long k = c * S;
     const std::string where = "sweep job " + std::to_string(k);
     try {
-      ojson scene = base;
-      for (const auto& [field, value] : sw.overrides(k)) set_field(scene, field, ojson::parse(value), where);
-      Scene sc;
-      try {
-        sc = parse_scene_text(scene.dump(), where);
-      } catch (const InputError& e) {
-        throw InputError(where + ": " + e.what());
-      }
+      const Scene sc = expand(base, sw.overrides(k), where);
       if (sw.kind != "run" && !sc.drive.on) throw InputError(where, "no drive", "a " + sw.kind + " sweep needs forces.drive");
       Sweep::Info& in = sw.info[std::size_t(c)];
       in.bubbles = sc.bubbles ? double(sc.bubbles->x.size()) : double(sc.geometry.N);
@@ -327,14 +332,7 @@ SweepJob Sweep::job(long k) const {
   jb.id = k;
   jb.name = name(k);
   jb.axes = overrides(k);
-  const std::string where = "sweep job " + std::to_string(k);
-  ojson scene = ojson::parse(base);
-  for (const auto& [field, value] : jb.axes) set_field(scene, field, ojson::parse(value), where);
-  try {
-    jb.scene = parse_scene_text(scene.dump(), where);
-  } catch (const InputError& e) {
-    throw InputError(where + ": " + e.what());
-  }
+  jb.scene = expand(ojson::parse(base), jb.axes, "sweep job " + std::to_string(k));
   return jb;
 }
 
