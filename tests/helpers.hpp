@@ -90,7 +90,7 @@ inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys)
       if (s.repulsion.on && delta > 0) { fn += kr * delta; if (count) r.elastic += 0.5 * kr * delta * delta; }
       if (s.attraction.on && delta <= 0 && delta >= -s.attraction.eps) {
         const double ka = s.attraction.alpha * kr, e = s.attraction.eps;
-        if (s.attraction.cutoff == foamjam::Cutoff::hard) {
+        if (!s.attraction.smooth()) {
           fn += ka * delta;
           if (count) { r.attractive += 0.5 * ka * delta * delta; r.well += 0.5 * ka * e * e; }
         } else {

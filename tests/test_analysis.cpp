@@ -80,11 +80,11 @@ TEST_CASE("autocorrelation: an AR(1) process decays with its known time") {
 namespace {
 
 // A channel of fixed-size bubbles on a grid with a prescribed v_x(y).
-struct Field {
+struct FlowField {
   Scene s;
   System sys;
 };
-Field prescribed(double (*vx)(double y, double Ly)) {
+FlowField prescribed(double (*vx)(double y, double Ly)) {
   const double Lx = 60, Ly = 20;
   std::vector<fjt::B> bs;
   for (int i = 0; i < 60; ++i)
@@ -120,7 +120,7 @@ std::string write_tmp(const std::string& tag, const std::vector<std::unique_ptr<
 }  // namespace
 
 TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
-  Field f = prescribed(poiseuille);
+  FlowField f = prescribed(poiseuille);
   AnalysisSpec spec;
   spec.velocity_profile = VelocityProfileSpec{};
   spec.velocity_profile->bins = 20;  // one bin per grid row
@@ -151,7 +151,7 @@ TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
 }
 
 TEST_CASE("flux of a plug: phi_line Ly U at every section") {
-  Field f = prescribed(plug);
+  FlowField f = prescribed(plug);
   AnalysisSpec spec;
   spec.flux = FluxSpec{};
   spec.flux->every = 1;

@@ -3,6 +3,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/scene/scene.hpp"
@@ -59,7 +61,7 @@ TEST_CASE("the resolved scene reads back as the same scene") {
   const std::string j = scene_to_json(s);
   Scene t = parse_scene_text(j, "resolved");
   CHECK(scene_to_json(t) == j);
-  CHECK(t.attraction.cutoff == Cutoff::smooth);
+  CHECK(t.attraction.smooth());
   CHECK(t.seed == 4);
 }
 
@@ -181,4 +183,83 @@ TEST_CASE("compact sweep job list: job k is the k-th of the nested product, seed
   } catch (const InputError& e) {
     CHECK(std::string(e.what()).rfind("sweep job 4:", 0) == 0);
   }
+}
+
+namespace {
+// {"forces": {"drive": {"F_d": V}}} for path "forces.drive", key "F_d".
+std::string scene_with(const std::string& path, const std::string& key, const std::string& value) {
+  std::string open, close;
+  for (std::size_t pos = 0;;) {
+    const std::size_t dot = path.find('.', pos);
+    open += "{\"" + path.substr(pos, dot == std::string::npos ? std::string::npos : dot - pos) + "\": ";
+    close += "}";
+    if (dot == std::string::npos) break;
+    pos = dot + 1;
+  }
+  return open + "{\"" + key + "\": " + value + "}" + close;
+}
+}  // namespace
+
+TEST_CASE("every registered field is parsed and range-checked under its own name") {
+  const Scene d;
+  int checked = 0;
+  visit_sections(d, [&](const std::string& path, SectionKind, const auto& spec, const char*) {
+    using T = std::decay_t<decltype(spec)>;
+    using S = typename decltype([] {
+      if constexpr (requires { std::declval<T>().has_value(); }) return std::type_identity<typename T::value_type>{};
+      else return std::type_identity<T>{};
+    }())::type;
+    for (const auto& f : S::fields()) {
+      if (f.applies || !f.range.bounded() || !f.choices.empty()) continue;
+      const bool list = std::holds_alternative<std::vector<double> S::*>(f.member);
+      const bool integer = std::holds_alternative<long S::*>(f.member);
+      if (!list && !integer && !std::holds_alternative<double S::*>(f.member)) continue;
+      double v = std::isfinite(f.range.lo) ? (f.range.lo_open ? f.range.lo : f.range.lo - 1)
+                                           : (f.range.hi_open ? f.range.hi : f.range.hi + 1);
+      const std::string text = fmt_num(v);
+      const std::string e = error_of(scene_with(path, f.key, list ? "[" + text + "]" : text));
+      INFO(path << "." << f.key << " = " << text << ": " << e);
+      CHECK(has(e, path + "." + f.key + (list ? "[0]" : "") + ": got "));
+      CHECK(has(e, "expected"));
+      ++checked;
+    }
+  });
+  CHECK(checked > 40);
+  // A value inside the range is read into the member.
+  CHECK(parse_scene_text(R"({"forces": {"attraction": {"eps": 0.25}}})", "t").attraction.eps == 0.25);
+  CHECK(parse_scene_text(R"({"analysis": {"stress": {"x_bins": 7}}})", "t").analysis.stress->x_bins == 7);
+}
+
+TEST_CASE("a scene with every section on reads back as the same scene") {
+  std::string all = R"({"forces": {"repulsion": {}, "attraction": {"cutoff": "smooth"}, "viscous": {}, "viscous_extended": {}, "drive": {"mode": "plug"}},
+    "dynamics": {"integrator": "implicit_euler", "cg_tolerance": 1e-8}, "walls": {"backstop": true}, "analysis": {)";
+  bool first = true;
+  const AnalysisSpec none;
+  AnalysisSpec::visit(none, [&](const char* key, const auto&, const char*) {
+    all += std::string(first ? "" : ", ") + "\"" + key + "\": {}";
+    first = false;
+  });
+  all += R"(, "spectrum": {"of": "kinetic_energy"}}})";
+  const Scene s = parse_scene_text(all, "t");
+  CHECK(s.analysis.stress.has_value());
+  CHECK(s.analysis.spectrum->of == "kinetic_energy");
+  CHECK(s.dynamics.cg_tolerance == 1e-8);
+  const std::string j = scene_to_json(s);
+  CHECK(has(j, "\"cg_tolerance\""));
+  CHECK(scene_to_json(parse_scene_text(j, "resolved")) == j);
+}
+
+TEST_CASE("docs/scene.md's table is the registry's") {
+  std::ifstream in(std::string(FOAMJAM_TEST_DIR) + "/../docs/scene.md");
+  REQUIRE(in);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  const std::string begin = "<!-- fields:begin -->\n", end = "<!-- fields:end -->";
+  const std::size_t a = doc.find(begin), b = doc.find(end);
+  REQUIRE(a != std::string::npos);
+  REQUIRE(b != std::string::npos);
+  const std::string table = doc.substr(a + begin.size(), b - a - begin.size());
+  INFO("regenerate with: foamjam fields (and paste between the markers)");
+  CHECK(table == scene_fields_markdown());
 }

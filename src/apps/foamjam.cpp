@@ -26,7 +26,7 @@ std::string terms_of(const Scene& s) {
   std::string t;
   auto add = [&](bool on, const char* n) { if (on) t += (t.empty() ? "" : ", ") + std::string(n); };
   add(s.repulsion.on, "repulsion");
-  add(s.attraction.on, s.attraction.cutoff == Cutoff::hard ? "attraction (hard cutoff)" : "attraction (smooth cutoff)");
+  add(s.attraction.on, s.attraction.smooth() ? "attraction (smooth cutoff)" : "attraction (hard cutoff)");
   add(s.viscous.on, "viscous");
   add(s.viscous_extended.on, "viscous_extended");
   add(s.drive.on, "drive");
@@ -94,6 +94,8 @@ int main(int argc, char** argv) {
   val->add_flag("--prepare", deep, "also prepare the packing (minimise) and run the stability checks");
   add_threads(val);
   add_overrides(val);
+
+  CLI::App* fld = app.add_subcommand("fields", "Print every scene field (key, default, unit, allowed, meaning) as a Markdown table: docs/scene.md's");
 
   CLI::App* run = app.add_subcommand("run", "Run one realisation of a scene into an H5MD file");
   run->add_option("scene", scene_path, "scene JSON file")->required();
@@ -188,6 +190,10 @@ int main(int argc, char** argv) {
   if (threads > 0) omp_set_num_threads(threads);
 
   try {
+    if (*fld) {
+      std::fputs(scene_fields_markdown().c_str(), stdout);
+      return 0;
+    }
     if (*val) {
       Scene s = scene_of();
       System sys = build_system(s);

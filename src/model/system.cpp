@@ -15,7 +15,7 @@ namespace {
 ForceParams force_params(const Scene& s) {
   ForceParams fp;
   if (s.repulsion.on) fp.mask |= kRepulsion;
-  if (s.attraction.on) fp.mask |= kAttraction | (s.attraction.cutoff == Cutoff::smooth ? kAttractionSmooth : 0u);
+  if (s.attraction.on) fp.mask |= kAttraction | (s.attraction.smooth() ? kAttractionSmooth : 0u);
   if (s.viscous.on) fp.mask |= kViscous;
   if (s.viscous_extended.on) fp.mask |= kViscousExtended;
   fp.repulsion.F0 = s.repulsion.F0;

@@ -4,6 +4,7 @@
 // what is allowed.
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -102,40 +103,46 @@ class Obj {
   std::vector<std::string> known_;
 };
 
-// A sub-object `k` of `parent` with the given keys, read by `fn` when
-// present; unknown keys in it are refused.
-template <class F>
-void section(Obj& parent, const std::string& k, std::vector<std::string> keys, F&& fn) {
-  if (!parent.has(k)) return;
-  Obj o(parent.raw(k), parent.field(k));
-  o.keys(std::move(keys));
-  fn(o);
-  o.finish();
+// One registered field of `spec`, if the object has it: type checked here,
+// the range or choices too (validate_scene checks them again on the
+// resolved scene).
+template <class S>
+void read_field(Obj& o, const Field<S>& f, S& spec) {
+  if (!o.has(f.key)) return;
+  std::visit(
+      [&](auto m) {
+        using T = std::decay_t<decltype(spec.*m)>;
+        T& out = spec.*m;
+        if constexpr (std::is_same_v<T, double>) {
+          o.num(f.key, out);
+          if (!f.range.contains(out)) throw InputError(o.field(f.key), show(o.raw(f.key)), allowed(f));
+        } else if constexpr (std::is_same_v<T, long>) {
+          o.integer(f.key, out);
+          if (!f.range.contains(double(out))) throw InputError(o.field(f.key), show(o.raw(f.key)), allowed(f));
+        } else if constexpr (std::is_same_v<T, bool>) {
+          o.boolean(f.key, out);
+        } else if constexpr (std::is_same_v<T, std::optional<bool>>) {
+          bool b = false;
+          o.boolean(f.key, b);
+          out = b;
+        } else if constexpr (std::is_same_v<T, std::string>) {
+          o.str(f.key, out, f.choices);
+        } else {
+          o.numbers(f.key, out);
+          for (std::size_t k = 0; k < out.size(); ++k)
+            if (!f.range.contains(out[k]))
+              throw InputError(o.field(f.key) + "[" + std::to_string(k) + "]", show(o.raw(f.key)[k]), allowed(f));
+        }
+      },
+      f.member);
 }
 
-// A term's sub-object: absent = off, false = off, an object = on (read by
-// `fn`). Returns whether the term is on.
-template <class F>
-bool term(Obj& parent, const std::string& k, std::vector<std::string> keys, F&& fn) {
-  if (!parent.has(k)) return false;
-  const json& v = parent.raw(k);
-  if (v.is_boolean()) return v.get<bool>();
-  if (!v.is_object()) throw InputError(parent.field(k), show(v), "expected an object (term on) or false (off)");
-  section(parent, k, std::move(keys), fn);
-  return true;
-}
+// What a section checks before its fields are read (the geometry's sizing
+// mode); nothing for the others.
+template <class S>
+void before_fields(Obj&, S&) {}
 
-// An analysis's sub-object: absent or false = not asked for; true or an
-// object = asked for, with its defaults and then the object's keys (read by
-// fn into the spec).
-template <class Spec, class F>
-void analysis_term(Obj& parent, const std::string& k, std::vector<std::string> keys, std::optional<Spec>& spec, F&& fn) {
-  if (term(parent, k, std::move(keys), [&](Obj& o) { fn(o, spec.emplace()); }) && !spec) spec.emplace();
-}
-
-void read_geometry(Obj o, Scene& s) {
-  o.keys({"N", "phi", "aspect", "Lx", "Ly", "w"});
-  auto& g = s.geometry;
+void before_fields(Obj& o, GeometrySpec& g) {
   const bool has_box = o.has("Lx") || o.has("Ly");
   if (has_box) {
     if (o.has("N"))
@@ -145,19 +152,63 @@ void read_geometry(Obj o, Scene& s) {
       throw InputError(o.field("aspect"), show(o.raw("aspect")),
                        "aspect applies only when N is given; with Lx and Ly it is Lx/Ly");
     if (!o.has("Lx") || !o.has("Ly"))
-      throw InputError(o.field(o.has("Lx") ? "Ly" : "Lx"), "nothing",
-                       "Lx and Ly must be given together");
-    g.size_from = "box_phi";
-    o.num("Lx", g.Lx);
-    o.num("Ly", g.Ly);
-  } else {
-    g.size_from = "N_phi";
-    o.integer("N", g.N);
-    o.num("aspect", g.aspect);
+      throw InputError(o.field(o.has("Lx") ? "Ly" : "Lx"), "nothing", "Lx and Ly must be given together");
   }
-  o.num("phi", g.phi);
-  o.num("w", g.w);
+  g.size_from = has_box ? "box_phi" : "N_phi";
+}
+
+template <class S>
+void read_object(Obj& parent, const std::string& k, S& spec) {
+  Obj o(parent.raw(k), parent.field(k));
+  std::vector<std::string> keys;
+  for (const auto& f : S::fields()) keys.push_back(f.key);
+  o.keys(std::move(keys));
+  before_fields(o, spec);
+  for (const auto& f : S::fields()) read_field(o, f, spec);
   o.finish();
+}
+
+// A section `k` of `parent` by its kind (core/fields.hpp): always (an
+// object, defaults when absent), term and toggle (false = off, true or an
+// object = on).
+template <class S>
+void read_section(Obj& parent, const std::string& k, SectionKind kind, S& spec) {
+  if (kind == SectionKind::always) {
+    if (parent.has(k)) read_object(parent, k, spec);
+    return;
+  }
+  if (!parent.has(k)) {
+    if constexpr (requires { spec.on; }) if (kind == SectionKind::term) spec.on = false;
+    return;
+  }
+  if constexpr (requires { spec.on; }) {
+    const json& v = parent.raw(k);
+    if (v.is_boolean()) { spec.on = v.get<bool>(); return; }
+    if (!v.is_object()) throw InputError(parent.field(k), show(v), "expected an object (on) or false (off)");
+    spec.on = true;
+    read_object(parent, k, spec);
+  }
+}
+
+// An optional section (an analysis): absent or false = not asked for; true
+// or an object = asked for, with its defaults and then the object's keys.
+template <class S>
+void read_section(Obj& parent, const std::string& k, SectionKind, std::optional<S>& spec) {
+  if (!parent.has(k)) return;
+  const json& v = parent.raw(k);
+  if (v.is_boolean()) {
+    if (v.get<bool>()) spec.emplace(); else spec.reset();
+    return;
+  }
+  if (!v.is_object()) throw InputError(parent.field(k), show(v), "expected an object (on) or false (off)");
+  read_object(parent, k, spec.emplace());
+}
+
+// "forces.drive" -> {"forces", "drive"}; "run" -> {"", "run"}.
+std::pair<std::string, std::string> split_path(const std::string& path) {
+  const std::size_t dot = path.find('.');
+  if (dot == std::string::npos) return {"", path};
+  return {path.substr(0, dot), path.substr(dot + 1)};
 }
 
 void read_bubbles(const json& box, const json& bub, Scene& s) {
@@ -204,9 +255,17 @@ void read_bubbles(const json& box, const json& bub, Scene& s) {
 Scene from_json(const json& j) {
   Scene s;
   Obj top(j, "");
-  top.keys({"schema", "seed", "geometry", "box", "bubbles", "walls", "forces", "dynamics",
-            "run", "output", "prepare", "neighbours", "stability", "analysis", "description",
-            "derived"});
+  // The keys of the top level and of its parents (forces, analysis), from
+  // the sections' paths.
+  std::vector<std::string> top_keys = {"schema", "seed", "box", "bubbles", "description", "derived"};
+  std::map<std::string, std::vector<std::string>> child_keys;
+  visit_sections(s, [&](const std::string& path, SectionKind, auto&, const char*) {
+    const auto [parent, key] = split_path(path);
+    if (parent.empty()) { top_keys.push_back(key); return; }
+    if (!child_keys.count(parent)) top_keys.push_back(parent);
+    child_keys[parent].push_back(key);
+  });
+  top.keys(top_keys);
   // "derived" is what foamjam computed when it resolved a scene; it is
   // recomputed from the inputs, so it is accepted and ignored.
   if (top.has("derived")) top.raw("derived");
@@ -226,149 +285,25 @@ Scene from_json(const json& j) {
       throw InputError("seed", show(v), "expected a non-negative integer");
     s.seed = v.get<std::uint64_t>();
   }
-  const bool explicit_bubbles = top.has("bubbles") || top.has("box");
-  if (explicit_bubbles) {
+  if (top.has("bubbles") || top.has("box")) {
     if (top.has("geometry"))
       throw InputError("geometry", show(top.raw("geometry")),
                        "a scene gives either geometry (generated packing) or box + bubbles, not both");
     if (!top.has("bubbles") || !top.has("box"))
       throw InputError(top.has("box") ? "bubbles" : "box", "nothing", "explicit bubbles need both box and bubbles");
-    const json& box = top.raw("box");
-    read_bubbles(box, top.raw("bubbles"), s);
+    read_bubbles(top.raw("box"), top.raw("bubbles"), s);
     s.walls.on = false;  // no wall rows unless asked
-  } else if (top.has("geometry")) {
-    read_geometry(Obj(top.raw("geometry"), "geometry"), s);
   }
-  if (top.has("walls")) {
-    const json& w = top.raw("walls");
-    if (w.is_boolean()) {
-      s.walls.on = w.get<bool>();
-    } else {
-      Obj o(w, "walls");
-      o.keys({"radius", "backstop", "backstop_stiffness"});
-      s.walls.on = true;
-      o.num("radius", s.walls.radius);
-      if (o.has("backstop")) { bool b = true; o.boolean("backstop", b); s.walls.backstop = b; }
-      o.num("backstop_stiffness", s.walls.backstop_stiffness);
-      o.finish();
-    }
-  }
-  if (top.has("forces")) {
-    Obj f(top.raw("forces"), "forces");
-    f.keys({"repulsion", "attraction", "viscous", "viscous_extended", "drive"});
-    s.repulsion.on = term(f, "repulsion", {"F0"}, [&](Obj& o) { o.num("F0", s.repulsion.F0); });
-    s.attraction.on = term(f, "attraction", {"alpha", "eps", "cutoff"}, [&](Obj& o) {
-      o.num("alpha", s.attraction.alpha);
-      o.num("eps", s.attraction.eps);
-      std::string c = "hard";
-      o.str("cutoff", c, {"hard", "smooth"});
-      s.attraction.cutoff = c == "hard" ? Cutoff::hard : Cutoff::smooth;
-    });
-    s.viscous.on = term(f, "viscous", {"b"}, [&](Obj& o) { o.num("b", s.viscous.b); });
-    s.viscous_extended.on = term(f, "viscous_extended", {"b", "eta", "eps_v"}, [&](Obj& o) {
-      o.num("b", s.viscous_extended.b);
-      o.num("eta", s.viscous_extended.eta);
-      o.num("eps_v", s.viscous_extended.eps_v);
-    });
-    s.drive.on = term(f, "drive", {"F_d", "H", "mode", "N_d"}, [&](Obj& o) {
-      o.num("F_d", s.drive.F_d);
-      if (o.has("H")) {
-        o.num("H", s.drive.H);
-        if (!(s.drive.H > 0)) throw InputError(o.field("H"), show(o.raw("H")), "expected H > 0 (inlet length in <R>)");
-      }
-      o.str("mode", s.drive.mode, {"inlet", "body", "plug"});
-      o.str("N_d", s.drive.N_d, {"initial", "instantaneous"});
-      if (s.drive.mode != "inlet" && s.drive.N_d != "initial")
-        throw InputError(o.field("N_d"), show(o.raw("N_d")),
-                         "only the \"inlet\" mode recounts N_d; mode \"" + s.drive.mode +
-                             "\" holds its total by construction: drop N_d or use mode \"inlet\"");
-    });
-    f.finish();
-  }
-  section(top, "dynamics", {"integrator", "dt", "mass", "cg_tolerance", "cg_max_iterations"}, [&](Obj& o) {
-    o.str("integrator", s.dynamics.integrator, {"crank_nicolson_pc", "euler", "implicit_euler"});
-    o.num("dt", s.dynamics.dt);
-    o.num("mass", s.dynamics.mass);
-    o.num("cg_tolerance", s.dynamics.cg_tolerance);
-    o.integer("cg_max_iterations", s.dynamics.cg_max_iterations);
+  std::map<std::string, Obj> parents;
+  for (const auto& [p, keys] : child_keys)
+    if (top.has(p)) parents.emplace(p, Obj(top.raw(p), p)).first->second.keys(keys);
+  visit_sections(s, [&](const std::string& path, SectionKind kind, auto& spec, const char*) {
+    const auto [parent, key] = split_path(path);
+    if (parent.empty()) { read_section(top, key, kind, spec); return; }
+    // Without a `forces` (or `analysis`) object the defaults stay.
+    if (auto it = parents.find(parent); it != parents.end()) read_section(it->second, key, kind, spec);
   });
-  section(top, "run", {"transient", "measure"}, [&](Obj& o) {
-    o.num("transient", s.run.transient);
-    o.num("measure", s.run.measure);
-  });
-  section(top, "output", {"frames_every", "observables_every", "checkpoint_every"}, [&](Obj& o) {
-    o.integer("checkpoint_every", s.output.checkpoint_every);
-    o.integer("frames_every", s.output.frames_every);
-    o.integer("observables_every", s.output.observables_every);
-  });
-  section(top, "prepare", {"minimize", "tolerance", "max_iterations"}, [&](Obj& o) {
-    if (o.has("minimize")) { bool m = true; o.boolean("minimize", m); s.prepare.minimize = m; }
-    o.num("tolerance", s.prepare.tolerance);
-    o.integer("max_iterations", s.prepare.max_iterations);
-  });
-  section(top, "neighbours", {"skin", "sort_every"}, [&](Obj& o) {
-    o.num("skin", s.neighbours.skin);
-    o.integer("sort_every", s.neighbours.sort_every);
-  });
-  section(top, "stability", {"v_max", "margin"}, [&](Obj& o) {
-    o.num("v_max", s.stability.v_max);
-    o.num("margin", s.stability.margin);
-  });
-  if (top.has("analysis")) {
-    Obj a(top.raw("analysis"), "analysis");
-    a.keys({"velocity_profile", "centreline", "flux", "spectrum", "contact_changes", "jam", "autocorrelation",
-            "contact_network", "stress"});
-    auto& an = s.analysis;
-    analysis_term(a, "velocity_profile", {"bins", "x_from", "x_to", "every", "fit"}, an.velocity_profile,
-                  [](Obj& o, VelocityProfileSpec& v) {
-                    o.integer("bins", v.bins);
-                    o.num("x_from", v.x_from);
-                    o.num("x_to", v.x_to);
-                    o.integer("every", v.every);
-                    o.boolean("fit", v.fit);
-                  });
-    analysis_term(a, "centreline", {"x_prime", "half_width", "band", "every"}, an.centreline,
-                  [](Obj& o, CentrelineSpec& c) {
-                    if (o.has("x_prime")) o.numbers("x_prime", c.x_prime);
-                    o.num("half_width", c.half_width);
-                    o.num("band", c.band);
-                    o.integer("every", c.every);
-                  });
-    analysis_term(a, "flux", {"x_prime", "half_width", "every"}, an.flux, [](Obj& o, FluxSpec& f) {
-      if (o.has("x_prime")) o.numbers("x_prime", f.x_prime);
-      o.num("half_width", f.half_width);
-      o.integer("every", f.every);
-    });
-    analysis_term(a, "spectrum", {"of", "window"}, an.spectrum, [](Obj& o, SpectrumSpec& sp) {
-      o.str("of", sp.of, {"elastic_energy", "kinetic_energy", "attractive_energy"});
-      o.str("window", sp.window, {"hann", "none"});
-    });
-    analysis_term(a, "contact_changes", {"every"}, an.contact_changes,
-                  [](Obj& o, ContactChangesSpec& c) { o.integer("every", c.every); });
-    analysis_term(a, "jam", {"window", "threshold", "criterion", "stop", "every"}, an.jam, [](Obj& o, JamSpec& jam) {
-      o.num("window", jam.window);
-      o.num("threshold", jam.threshold);
-      o.str("criterion", jam.criterion, {"first", "persistent"});
-      o.boolean("stop", jam.stop);
-      o.integer("every", jam.every);
-    });
-    analysis_term(a, "autocorrelation", {"every", "max_lag"}, an.autocorrelation,
-                  [](Obj& o, AutocorrelationSpec& c) {
-                    o.integer("every", c.every);
-                    o.num("max_lag", c.max_lag);
-                  });
-    analysis_term(a, "contact_network", {"times", "min_overlap"}, an.contact_network,
-                  [](Obj& o, ContactNetworkSpec& c) {
-                    if (o.has("times")) o.numbers("times", c.times);
-                    o.num("min_overlap", c.min_overlap);
-                  });
-    analysis_term(a, "stress", {"bins", "x_bins", "every"}, an.stress, [](Obj& o, StressSpec& st) {
-      o.integer("bins", st.bins);
-      o.integer("x_bins", st.x_bins);
-      o.integer("every", st.every);
-    });
-    a.finish();
-  }
+  for (const auto& [p, o] : parents) o.finish();
   top.finish();
   validate_scene(s);
   return s;
@@ -396,6 +331,44 @@ Scene load_scene_file(const std::string& path) {
   return parse_scene_text(ss.str(), path);
 }
 
+namespace {
+
+template <class S>
+json fields_json(const S& spec) {
+  json o = json::object();
+  for (const auto& f : S::fields()) {
+    if (f.applies && !f.applies(spec)) continue;
+    std::visit(
+        [&](auto m) {
+          using T = std::decay_t<decltype(spec.*m)>;
+          if constexpr (std::is_same_v<T, std::optional<bool>>) {
+            if (spec.*m) o[f.key] = *(spec.*m);
+          } else {
+            o[f.key] = spec.*m;
+          }
+        },
+        f.member);
+  }
+  return o;
+}
+
+template <class S>
+void write_section(json& slot, SectionKind kind, const S& spec) {
+  if constexpr (requires { spec.on; }) {
+    if (!spec.on) {
+      if (kind == SectionKind::toggle) slot = false;
+      return;
+    }
+  }
+  slot = fields_json(spec);
+}
+template <class S>
+void write_section(json& slot, SectionKind, const std::optional<S>& spec) {
+  if (spec) slot = fields_json(*spec);
+}
+
+}  // namespace
+
 std::string scene_to_json(const Scene& s) {
   json j;
   j["schema"] = s.schema;
@@ -406,67 +379,23 @@ std::string scene_to_json(const Scene& s) {
     j["bubbles"] = {{"x", b.x}, {"y", b.y}, {"radius", b.radius}, {"vx", b.vx}, {"vy", b.vy},
                     {"fixed", b.fixed}};
   } else {
+    // The inputs of the sizing mode (the fields that apply), so the
+    // resolved scene reads back as the same scene; what was derived from
+    // them goes under "derived".
     const auto& g = s.geometry;
-    // The inputs of the sizing mode, so the resolved scene reads back as the
-    // same scene; what was derived from them goes under "derived".
-    if (g.size_from == "N_phi") {
-      j["geometry"] = {{"N", g.N}, {"phi", g.phi}, {"aspect", g.aspect}, {"w", g.w}};
-      j["derived"] = {{"Lx", g.Lx}, {"Ly", g.Ly}};
-    } else {
-      j["geometry"] = {{"Lx", g.Lx}, {"Ly", g.Ly}, {"phi", g.phi}, {"w", g.w}};
-      j["derived"] = {{"N", g.N}};
-    }
+    if (g.from_N()) j["derived"] = {{"Lx", g.Lx}, {"Ly", g.Ly}};
+    else j["derived"] = {{"N", g.N}};
   }
-  if (s.walls.on)
-    j["walls"] = {{"radius", s.walls.radius}, {"backstop", s.walls.backstop.value_or(false)},
-                  {"backstop_stiffness", s.walls.backstop_stiffness}};
-  else j["walls"] = false;
-  json f = json::object();
-  if (s.repulsion.on) f["repulsion"] = {{"F0", s.repulsion.F0}};
-  if (s.attraction.on)
-    f["attraction"] = {{"alpha", s.attraction.alpha}, {"eps", s.attraction.eps},
-                       {"cutoff", s.attraction.cutoff == Cutoff::hard ? "hard" : "smooth"}};
-  if (s.viscous.on) f["viscous"] = {{"b", s.viscous.b}};
-  if (s.viscous_extended.on)
-    f["viscous_extended"] = {{"b", s.viscous_extended.b}, {"eta", s.viscous_extended.eta},
-                             {"eps_v", s.viscous_extended.eps_v}};
-  if (s.drive.on) f["drive"] = {{"F_d", s.drive.F_d}, {"H", s.drive.H}, {"mode", s.drive.mode}, {"N_d", s.drive.N_d}};
-  j["forces"] = f;
-  j["dynamics"] = {{"integrator", s.dynamics.integrator}, {"dt", s.dynamics.dt}, {"mass", s.dynamics.mass}};
-  if (s.dynamics.integrator == "implicit_euler") {
-    j["dynamics"]["cg_tolerance"] = s.dynamics.cg_tolerance;
-    j["dynamics"]["cg_max_iterations"] = s.dynamics.cg_max_iterations;
-  }
-  j["run"] = {{"transient", s.run.transient}, {"measure", s.run.measure}};
-  j["output"] = {{"frames_every", s.output.frames_every}, {"observables_every", s.output.observables_every}};
-  if (s.output.checkpoint_every > 0) j["output"]["checkpoint_every"] = s.output.checkpoint_every;
-  j["prepare"] = {{"minimize", s.prepare.minimize.value_or(true)}, {"tolerance", s.prepare.tolerance},
-                  {"max_iterations", s.prepare.max_iterations}};
-  j["neighbours"] = {{"skin", s.neighbours.skin}, {"sort_every", s.neighbours.sort_every}};
-  j["stability"] = {{"v_max", s.stability.v_max}, {"margin", s.stability.margin}};
-  json an = json::object();
-  const auto& a = s.analysis;
-  if (a.velocity_profile)
-    an["velocity_profile"] = {{"bins", a.velocity_profile->bins}, {"x_from", a.velocity_profile->x_from},
-                              {"x_to", a.velocity_profile->x_to}, {"every", a.velocity_profile->every},
-                              {"fit", a.velocity_profile->fit}};
-  if (a.centreline)
-    an["centreline"] = {{"x_prime", a.centreline->x_prime}, {"half_width", a.centreline->half_width},
-                        {"band", a.centreline->band}, {"every", a.centreline->every}};
-  if (a.flux)
-    an["flux"] = {{"x_prime", a.flux->x_prime}, {"half_width", a.flux->half_width}, {"every", a.flux->every}};
-  if (a.spectrum) an["spectrum"] = {{"of", a.spectrum->of}, {"window", a.spectrum->window}};
-  if (a.contact_changes) an["contact_changes"] = {{"every", a.contact_changes->every}};
-  if (a.autocorrelation)
-    an["autocorrelation"] = {{"every", a.autocorrelation->every}, {"max_lag", a.autocorrelation->max_lag}};
-  if (a.contact_network)
-    an["contact_network"] = {{"times", a.contact_network->times}, {"min_overlap", a.contact_network->min_overlap}};
-  if (a.stress) an["stress"] = {{"bins", a.stress->bins}, {"x_bins", a.stress->x_bins}, {"every", a.stress->every}};
-  if (a.jam)
-    an["jam"] = {{"window", a.jam->window}, {"threshold", a.jam->threshold}, {"criterion", a.jam->criterion},
-                 {"stop", a.jam->stop},
-                 {"every", a.jam->every}};
-  j["analysis"] = an;
+  j["forces"] = json::object();
+  j["analysis"] = json::object();
+  visit_sections(s, [&](const std::string& path, SectionKind kind, const auto& spec, const char*) {
+    if (s.bubbles && path == "geometry") return;
+    const auto [parent, key] = split_path(path);
+    json tmp;
+    write_section(tmp, kind, spec);
+    if (tmp.is_null()) return;
+    (parent.empty() ? j : j[parent])[key] = std::move(tmp);
+  });
   return j.dump(2);
 }
 

@@ -84,11 +84,10 @@ std::string resolve_alias(const std::string& path) {
 ojson default_forces() {
   const Scene d;
   ojson f = ojson::object();
-  if (d.repulsion.on) f["repulsion"] = ojson::object();
-  if (d.attraction.on) f["attraction"] = ojson::object();
-  if (d.viscous.on) f["viscous"] = ojson::object();
-  if (d.viscous_extended.on) f["viscous_extended"] = ojson::object();
-  if (d.drive.on) f["drive"] = ojson::object();
+  visit_sections(d, [&](const std::string& path, SectionKind kind, const auto& spec, const char*) {
+    if constexpr (requires { spec.on; })
+      if (kind == SectionKind::term && spec.on && path.rfind("forces.", 0) == 0) f[path.substr(7)] = ojson::object();
+  });
   return f;
 }
 

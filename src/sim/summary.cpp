@@ -45,7 +45,7 @@ int analyze_file(const std::string& path) {
               s.Ly(), (unsigned long long)s.seed);
   std::printf("  terms:");
   if (s.repulsion.on) std::printf(" repulsion");
-  if (s.attraction.on) std::printf(" attraction(alpha=%g, %s)", s.attraction.alpha, s.attraction.cutoff == Cutoff::hard ? "hard" : "smooth");
+  if (s.attraction.on) std::printf(" attraction(alpha=%g, %s)", s.attraction.alpha, s.attraction.cutoff.c_str());
   if (s.viscous.on) std::printf(" viscous");
   if (s.viscous_extended.on) std::printf(" viscous_extended");
   if (s.drive.on) std::printf(" drive(F_d=%g)", s.drive.F_d);

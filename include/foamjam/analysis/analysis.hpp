@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 #include "foamjam/core/state_io.hpp"
+#include "foamjam/scene/analysis_specs.hpp"
 
 namespace foamjam {
 
@@ -20,81 +21,6 @@ inline constexpr double kNaNd = __builtin_nan("");
 class System;
 class H5mdWriter;
 struct Energies;
-
-struct VelocityProfileSpec {  // time-averaged v_x(y), in y-bins across the channel
-  long bins = 25;             // odd, so one bin sits on the centreline
-  double x_from = 0.0, x_to = 1.0;  // x' range of bubbles included (default: all but the inlet)
-  long every = 10;            // steps between samples
-  bool fit = false;           // fit the plug form V - A (e^{-y/l} + e^{-(Ly-y)/l})
-};
-
-struct CentrelineSpec {       // v_x on the centreline at several x', and its fluctuation
-  std::vector<double> x_prime = {0.25, 0.5, 0.75};
-  double half_width = 0.05;   // |x' - x'_k| <= half_width
-  double band = 0.1;          // |y - Ly/2| <= band Ly
-  long every = 10;
-};
-
-struct FluxSpec {             // area flux through cross-sections at several x'
-  std::vector<double> x_prime = {0.25, 0.5, 0.75};
-  double half_width = 0.05;   // slab |x' - x'_k| <= half_width
-  long every = 10;
-};
-
-struct SpectrumSpec {         // power spectrum of an energy's fluctuations
-  std::string of = "elastic_energy";  // or "kinetic_energy", "attractive_energy"
-  std::string window = "hann";        // or "none"
-};
-
-struct ContactChangesSpec {   // contacts (delta > 0) broken and formed per step
-  long every = 1;             // steps between comparisons (1: per time step, as the paper)
-};
-
-struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
-  double window = 20.0;       // [tau] trailing window
-  double threshold = 2.5e-3;  // [<R>/tau] a window is "stuck" when its mean v_x is below
-                              // (default: the foam advances less than 0.05 <R> in 20 tau)
-  // "first": jammed at the first stuck window (first passage; the run may
-  // stop there). "persistent": jammed only when every window from a stuck
-  // one to the end of the run stays stuck, so the stick phase of a
-  // stick-slip flow that slips again is not a jam; it never stops a run
-  // early. `foamjam unjam` probes use "persistent" unless told otherwise.
-  std::string criterion = "first";
-  bool stop = true;           // end the run once jammed ("first" only)
-  long every = 10;            // steps between samples of mean v_x
-};
-
-struct AutocorrelationSpec {  // velocity autocorrelation of the bubbles' fluctuations
-  long every = 10;            // steps between samples
-  double max_lag = 50.0;      // [tau] longest lag
-};
-
-struct ContactNetworkSpec {   // snapshots of the strongly compressed contacts
-  std::vector<double> times = {};  // [tau] snapshot at the first step with t >= each (default: end of run)
-  double min_overlap = 0.05;  // pairs with delta > min_overlap (R_i + R_j)
-};
-
-struct StressSpec {           // virial stress: totals, profiles across (y) and along (x), wall stresses
-  long bins = 25;             // y-bins across the channel (Irving-Kirkwood: each pair split along its segment)
-  long x_bins = 20;           // x-bins along the box (each pair at its midpoint)
-  long every = 10;            // steps between samples
-};
-
-struct AnalysisSpec {
-  std::optional<VelocityProfileSpec> velocity_profile;
-  std::optional<CentrelineSpec> centreline;
-  std::optional<FluxSpec> flux;
-  std::optional<SpectrumSpec> spectrum;
-  std::optional<ContactChangesSpec> contact_changes;
-  std::optional<JamSpec> jam;
-  std::optional<AutocorrelationSpec> autocorrelation;
-  std::optional<ContactNetworkSpec> contact_network;
-  std::optional<StressSpec> stress;
-  bool empty() const {
-    return !velocity_profile && !centreline && !flux && !spectrum && !contact_changes && !jam && !autocorrelation &&
-           !contact_network && !stress;
-  }
-};
 
 // The first multiple of every at or after step (steps are >= 0): the
 // cadence arithmetic of sample() and of the run's output schedule.

@@ -1,6 +1,6 @@
 #pragma once
 // A scene: everything one realisation needs, as plain structs. Every default
-// lives here, in one place; docs/scene.md documents each field. Units are the
+// lives here, in one place, with the field's registry entry. Units are the
 // model's reduced units (<R> = F0 = b = tau = 1) unless a comment says
 // otherwise. A term is on when its sub-object is present in the JSON
 // (`on = true` here); its parameters then take these defaults.
@@ -9,22 +9,41 @@
 #include <string>
 #include <vector>
 
-#include "foamjam/analysis/analysis.hpp"
+#include "foamjam/core/fields.hpp"
+#include "foamjam/scene/analysis_specs.hpp"
 
 namespace foamjam {
 
 inline constexpr int kSceneSchema = 1;
 
+// Each section's fields: the member (with its default) and, in fields(),
+// its key, unit, range or choices and doc (core/fields.hpp). docs/scene.md's
+// table is generated from these (`foamjam fields`) and a test holds it equal.
+
 struct GeometrySpec {
   // How the box is sized: "N_phi" (keep N and phi, box aspect Lx/Ly = aspect;
   // MODEL.md's default) or "box_phi" (keep Lx, Ly and phi, derive N; the
-  // paper's literal 150 x 50 reading). Resolved values are filled in.
+  // paper's literal 150 x 50 reading). Set by which keys the scene gives;
+  // the derived values are filled in.
   std::string size_from = "N_phi";
-  long N = 1000;          // mobile bubbles
-  double phi = 0.95;      // gas (area) fraction pi N <R^2> / (Lx Ly)
-  double aspect = 3.0;    // Lx / Ly for size_from = "N_phi"
-  double Lx = 0, Ly = 0;  // [<R>] given for "box_phi", derived otherwise
-  double w = 0.75;        // triangular polydispersity, radii in [1-w, 1+w]
+  long N = 1000;
+  double phi = 0.95;
+  double aspect = 3.0;
+  double Lx = 0, Ly = 0;
+  double w = 0.75;
+  bool from_N() const { return size_from == "N_phi"; }
+  static const Fields<GeometrySpec>& fields() {
+    using S = GeometrySpec;
+    static const Fields<S> f = {
+        {"N", &S::N, "", Range::of(1, 1e8, "[]"), {}, "mobile bubbles; with phi and aspect sizes the box (MODEL.md's default reading)", "1000", [](const S& g) { return g.from_N(); }},
+        {"aspect", &S::aspect, "", Range::of(0, 1e6, "(]"), {}, "Lx/Ly when N is given", "3", [](const S& g) { return g.from_N(); }},
+        {"Lx", &S::Lx, "<R>", Range::of(0, 1e7, "()"), {}, "give Lx and Ly (and no N) to fix the box; N = round(phi Lx Ly / (pi <R^2>)) (the paper's literal 150 x 50 gives N = 2074)", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
+        {"Ly", &S::Ly, "<R>", Range::of(0, 1e7, "()"), {}, "see Lx", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
+        {"phi", &S::phi, "", Range::of(0, 1.5, "(]"), {}, "area fraction pi N <R^2> / (Lx Ly), wall bubbles not counted"},
+        {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6"},
+    };
+    return f;
+  }
 };
 
 // Explicit bubbles (instead of a generated packing).
@@ -35,81 +54,189 @@ struct BubbleList {
 };
 
 struct WallsSpec {
-  bool on = true;        // rows of fixed bubbles at y = 0 and y = Ly
-  double radius = 1.0;   // [<R>]
+  bool on = true;
+  double radius = 1.0;
   // A stiff line at each row's centres that no mobile bubble's disc may
   // cross (ForceStart::fy0): walls of soft bubbles can otherwise leak a
   // small bubble. Off by default: it also acts on small bubbles that sit
   // deep in a wall pocket without leaking, so it changes existing results
   // (docs/model-choices.md).
   std::optional<bool> backstop;
-  double backstop_stiffness = 10.0;  // kb [F0]: push kb (R - y)/R at depth R - y
+  double backstop_stiffness = 10.0;
+  static const Fields<WallsSpec>& fields() {
+    using S = WallsSpec;
+    static const Fields<S> f = {
+        {"radius", &S::radius, "<R>", Range::of(0, 1e3, "()"), {}, "wall bubble radius; ceil(Lx/(2 radius)) per row, evenly spaced (touching or slightly overlapping, never a gap)"},
+        {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md)", "false"},
+        {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"},
+    };
+    return f;
+  }
 };
 
-struct RepulsionSpec { bool on = true; double F0 = 1.0; };  // k_r = F0/(R_i+R_j)
+struct RepulsionSpec {
+  bool on = true;
+  double F0 = 1.0;
+  static const Fields<RepulsionSpec>& fields() {
+    using S = RepulsionSpec;
+    static const Fields<S> f = {
+        {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"},
+    };
+    return f;
+  }
+};
 
-enum class Cutoff { hard, smooth };
 struct AttractionSpec {
   bool on = false;
-  double alpha = 1.0;          // k_a = alpha k_r
-  double eps = 0.1;            // band -eps <= delta <= 0 [<R>]
-  Cutoff cutoff = Cutoff::hard;
+  double alpha = 1.0;
+  double eps = 0.1;
+  std::string cutoff = "hard";
+  bool smooth() const { return cutoff == "smooth"; }
+  static const Fields<AttractionSpec>& fields() {
+    using S = AttractionSpec;
+    static const Fields<S> f = {
+        {"alpha", &S::alpha, "", Range::of(0, 1e3, "[)"), {}, "attraction relative to repulsion, k_a = alpha k_r"},
+        {"eps", &S::eps, "<R>", Range::of(0, 1, "(]"), {}, "band width -eps <= delta <= 0 (paper: a tenth of <R>)"},
+        {"cutoff", &S::cutoff, "", {}, {"hard", "smooth"}, "\"hard\": the paper's jump to 0 at -eps; \"smooth\": k_a delta (1 - delta^2/eps^2) (docs/model-choices.md)"},
+    };
+    return f;
+  }
 };
 
-struct ViscousSpec { bool on = true; double b = 1.0; };  // contact: -b (v_i - v_j)
-
-struct ViscousExtendedSpec {   // -b (v_i - v_j) eta/(eta - delta), -eps_v <= delta <= 0
+struct ViscousSpec {
   bool on = true;
   double b = 1.0;
-  double eta = 0.05;           // [<R>] "a small non-zero parameter" (Choice)
-  double eps_v = 0.1;          // reach [<R>] (Choice: = eps)
+  static const Fields<ViscousSpec>& fields() {
+    using S = ViscousSpec;
+    static const Fields<S> f = {
+        {"b", &S::b, "", Range::positive(), {}, "viscous constant of -b (v_i - v_j) for delta > 0"},
+    };
+    return f;
+  }
+};
+
+struct ViscousExtendedSpec {
+  bool on = true;
+  double b = 1.0;
+  double eta = 0.05;
+  double eps_v = 0.1;
+  static const Fields<ViscousExtendedSpec>& fields() {
+    using S = ViscousExtendedSpec;
+    static const Fields<S> f = {
+        {"b", &S::b, "", Range::positive(), {}, "its viscous constant"},
+        {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (Choice)"},
+        {"eps_v", &S::eps_v, "<R>", Range::of(0, 1, "[]"), {}, "its reach (Choice: = eps)"},
+    };
+    return f;
+  }
 };
 
 struct DriveSpec {
   bool on = true;
-  double F_d = 0.5;            // total drive F_d F0 Ly/<R>: (F^p N_d / Ly) / (F0/<R>)
-  double H = -1;               // inlet length [<R>]; < 0 means 0.1 Lx (Choice)
-  // Which bubbles feel F^p (System's DriveMode): "inlet" (the paper's,
-  // 0 <= x mod Lx < H), "body" (every mobile bubble: a pressure gradient),
-  // "plug" (the N_d bubbles with the smallest x mod Lx: holds its total).
+  double F_d = 0.5;
+  double H = -1;  // < 0: 0.1 Lx (validate_scene fills it in)
+  // Which bubbles feel F^p (System's DriveMode).
   std::string mode = "inlet";
-  std::string N_d = "initial"; // inlet only. "initial": F^p fixed from the prepared count;
-                               // "instantaneous": F^p = F_d Ly / N_d(t) each step
+  std::string N_d = "initial";
+  static const Fields<DriveSpec>& fields() {
+    using S = DriveSpec;
+    static const Fields<S> f = {
+        {"F_d", &S::F_d, "", Range::of(0, 1e6, "[)"), {}, "dimensionless drive (F^p N_d / Ly)/(F0/<R>); the applied total is recorded (/drive)"},
+        {"H", &S::H, "<R>", Range::positive(), {}, "inlet length, at most Lx (Choice); the resolved value is written", "0.1 Lx"},
+        {"mode", &S::mode, "", {}, {"inlet", "body", "plug"}, "who is driven: \"inlet\" (the paper's: x mod Lx < H), \"body\" (every mobile bubble, F^p = F_d F0 Ly / N_mobile: a pressure gradient), \"plug\" (the N_d bubbles with the smallest x mod Lx: the total holds when the inlet thins); docs/model-choices.md"},
+        {"N_d", &S::N_d, "", {}, {"initial", "instantaneous"}, "mode \"inlet\" only. \"initial\": F^p = F_d F0 Ly / N_d with N_d counted once after preparation; \"instantaneous\": recomputed every evaluation"},
+    };
+    return f;
+  }
 };
 
 struct DynamicsSpec {
   std::string integrator = "crank_nicolson_pc";
-  double dt = 0.01;            // [tau]
-  double mass = 0.1;           // [b tau] uniform bubble mass (Choice; docs/model-choices.md)
-  double cg_tolerance = 1e-10;  // implicit_euler: relative residual of the viscous solve
+  double dt = 0.01;
+  double mass = 0.1;
+  double cg_tolerance = 1e-10;
   long cg_max_iterations = 1000;
+  bool implicit() const { return integrator == "implicit_euler"; }
+  static const Fields<DynamicsSpec>& fields() {
+    using S = DynamicsSpec;
+    static const Fields<S> f = {
+        {"integrator", &S::integrator, "", {}, {"crank_nicolson_pc", "euler", "implicit_euler"}, "the paper's Crank-Nicolson predictor-corrector (two force evaluations a step, second order); \"euler\": explicit forward Euler (one evaluation, first order); \"implicit_euler\": viscous coupling implicit by conjugate gradient, conservative forces explicit (stable for any m/dt, allows mass 0). Which to pick: docs/accuracy.md"},
+        {"dt", &S::dt, "tau", Range::of(0, 1, "(]"), {}, "time step"},
+        {"mass", &S::mass, "b tau", Range::of(0, 1e6, "[)"), {}, "uniform bubble mass (Choice; 0, Durian's massless model, only with \"implicit_euler\")"},
+        {"cg_tolerance", &S::cg_tolerance, "", Range::of(0, 1, "()"), {}, "implicit_euler only: relative residual of the viscous solve", "", [](const S& d) { return d.implicit(); }},
+        {"cg_max_iterations", &S::cg_max_iterations, "", Range::of(1, 1e8, "[]"), {}, "implicit_euler only: a solve that needs more stops the run with a message", "", [](const S& d) { return d.implicit(); }},
+    };
+    return f;
+  }
 };
 
 struct RunSpec {
-  double transient = 100.0;    // [tau] before the measured window
-  double measure = 400.0;      // [tau] measured window
+  double transient = 100.0;
+  double measure = 400.0;
+  static const Fields<RunSpec>& fields() {
+    using S = RunSpec;
+    static const Fields<S> f = {
+        {"transient", &S::transient, "tau", Range::of(0, 1e9, "[)"), {}, "time before the measured window"},
+        {"measure", &S::measure, "tau", Range::of(0, 1e9, "[)"), {}, "measured window; the run has (transient + measure)/dt steps (--steps overrides)"},
+    };
+    return f;
+  }
 };
 
 struct OutputSpec {
-  long frames_every = 1000;    // steps between position/velocity/force frames (0: first and last only)
-  long checkpoint_every = 0;   // steps between checkpoints (0: none)
-  long observables_every = 10; // steps between energy samples
+  long frames_every = 1000;
+  long checkpoint_every = 0;
+  long observables_every = 10;
+  static const Fields<OutputSpec>& fields() {
+    using S = OutputSpec;
+    static const Fields<S> f = {
+        {"frames_every", &S::frames_every, "steps", Range::at_least(0), {}, "steps between position/velocity/force frames (0: first and last only); the last step always gets a frame"},
+        {"checkpoint_every", &S::checkpoint_every, "steps", Range::at_least(0), {}, "steps between checkpoints (OUT.h5.ckpt, for foamjam run --resume; 0: none); docs/faults.md"},
+        {"observables_every", &S::observables_every, "steps", Range::at_least(1), {}, "steps between energy samples"},
+    };
+    return f;
+  }
 };
 
 struct PrepareSpec {
   std::optional<bool> minimize;  // default: true for generated packings, false for explicit bubbles
-  double tolerance = 1e-10;      // [<R>] max displacement per iteration at convergence
+  double tolerance = 1e-10;
   long max_iterations = 2000000;
+  static const Fields<PrepareSpec>& fields() {
+    using S = PrepareSpec;
+    static const Fields<S> f = {
+        {"minimize", &S::minimize, "", {}, {}, "FIRE minimisation of the conservative terms before the run", "true for geometry, false for bubbles"},
+        {"tolerance", &S::tolerance, "<R>", Range::of(0, 1, "()"), {}, "converged when every displacement in an iteration is below this (and every force below tolerance/0.2)"},
+        {"max_iterations", &S::max_iterations, "", Range::at_least(0), {}, "the run fails (nothing written) if not converged by then"},
+    };
+    return f;
+  }
 };
 
 struct NeighbourSpec {
-  double skin = 0.5;     // [<R>] Verlet skin
-  long sort_every = 8;   // re-sort bubbles by cell at every k-th list build
+  double skin = 0.5;
+  long sort_every = 8;
+  static const Fields<NeighbourSpec>& fields() {
+    using S = NeighbourSpec;
+    static const Fields<S> f = {
+        {"skin", &S::skin, "<R>", Range::of(0, 10, "[]"), {}, "Verlet skin; affects speed only, and the bits of a trajectory through summation order (docs/determinism.md)"},
+        {"sort_every", &S::sort_every, "", Range::of(1, 1e6, "[]"), {}, "re-sort the bubbles by cell at every k-th list build; affects speed only, and the bits through summation order"},
+    };
+    return f;
+  }
 };
 
 struct StabilitySpec {
-  double v_max = 100.0;        // [<R>/tau] any faster bubble stops the run (runaway)
-  double margin = 1.25;        // dt*lambda_max/m must stay below 2/margin
+  double v_max = 100.0;
+  double margin = 1.25;
+  static const Fields<StabilitySpec>& fields() {
+    using S = StabilitySpec;
+    static const Fields<S> f = {
+        {"v_max", &S::v_max, "<R>/tau", Range::above(0), {}, "a mobile bubble faster than this stops the run (runaway)"},
+        {"margin", &S::margin, "", Range::of(1, 100, "[)"), {}, "stability numbers times this must stay below their limits (covers neighbours gained during flow)"},
+    };
+    return f;
+  }
 };
 
 struct Scene {
@@ -136,6 +263,31 @@ struct Scene {
   double Ly() const { return bubbles ? bubbles->Ly : geometry.Ly; }
 };
 
+// Every section of a scene with registered fields, in the order of the docs:
+// v(path, kind, spec, doc), spec a Spec& (always, term: its `on` says
+// whether the term is on) or a std::optional<Spec>& (optional). The
+// parser, the resolved-scene writer, the range checks and the docs table
+// walk this one list.
+template <class Sc, class V>
+void visit_sections(Sc& s, V&& v) {
+  v("geometry", SectionKind::always, s.geometry, "a generated packing (excludes box and bubbles)");
+  v("walls", SectionKind::toggle, s.walls, "rows of fixed bubbles at y = 0 and y = Ly; on for geometry, off for bubbles; false for none");
+  v("forces.repulsion", SectionKind::term, s.repulsion, "F = k_r delta n, k_r = F0/(R_i+R_j), for delta > 0");
+  v("forces.attraction", SectionKind::term, s.attraction, "F = k_a delta n in the band -eps <= delta <= 0, k_a = alpha k_r");
+  v("forces.viscous", SectionKind::term, s.viscous, "contact viscosity -b (v_i - v_j) for delta > 0");
+  v("forces.viscous_extended", SectionKind::term, s.viscous_extended, "-b (v_i - v_j) eta/(eta - delta) for -eps_v <= delta <= 0");
+  v("forces.drive", SectionKind::term, s.drive, "F^p x_hat on the driven bubbles (mode); total F_d F0 Ly/<R> nominal");
+  v("dynamics", SectionKind::always, s.dynamics, "the integrator and its parameters");
+  v("run", SectionKind::always, s.run, "how long");
+  v("output", SectionKind::always, s.output, "what is written, how often");
+  v("prepare", SectionKind::always, s.prepare, "the packing's preparation");
+  v("neighbours", SectionKind::always, s.neighbours, "the Verlet list");
+  v("stability", SectionKind::always, s.stability, "the run's guards");
+  AnalysisSpec::visit(s.analysis, [&](const char* key, auto& spec, const char* doc) {
+    v((std::string("analysis.") + key).c_str(), SectionKind::optional, spec, doc);
+  });
+}
+
 // JSON <-> Scene (src/scene/scene_json.cpp, the only file that sees JSON).
 // parse_scene checks types, unknown keys, ranges and consistency, fills the
 // derived values (box size, N, H, minimize) and throws InputError.
@@ -151,6 +303,10 @@ std::string scene_to_json(const Scene& s);  // resolved scene, every field
 
 // Range and consistency checks on a parsed scene (src/scene/scene.cpp).
 void validate_scene(Scene& s);
+// The table of every registered field (key, default, unit, allowed values,
+// meaning) as Markdown: docs/scene.md's table, printed by `foamjam fields`.
+std::string scene_fields_markdown();
+
 // What is valid but likely not meant (attraction without repulsion, a drive
 // without dissipation, ...): one line each; `validate` and `run` print them.
 std::vector<std::string> scene_warnings(const Scene& s);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "foamjam/analysis/analysis.hpp"
 #include "foamjam/integrators/integrator.hpp"
 #include "foamjam/model/prepare.hpp"
 #include "foamjam/scene/scene.hpp"

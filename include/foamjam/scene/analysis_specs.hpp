@@ -1,0 +1,183 @@
+#pragma once
+// The parameters of each in-process analysis a scene may name (its
+// "analysis" object; what each computes and writes: docs/analysis.md),
+// with their field registries (core/fields.hpp). Scene data only: the
+// analyses themselves live in analysis/.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "foamjam/core/fields.hpp"
+
+namespace foamjam {
+
+struct VelocityProfileSpec {  // time-averaged v_x(y), in y-bins across the channel
+  long bins = 25;
+  double x_from = 0.0, x_to = 1.0;
+  long every = 10;
+  bool fit = false;
+  static const Fields<VelocityProfileSpec>& fields() {
+    using S = VelocityProfileSpec;
+    static const Fields<S> f = {
+        {"bins", &S::bins, "", Range::of(1, 1e5, "[]"), {}, "y-bins across [0, Ly] (odd: one bin sits on the centreline)"},
+        {"x_from", &S::x_from, "", Range::of(0, 1, "[]"), {}, "bubbles with x_from <= x' <= x_to are sampled (x_from < x_to)"},
+        {"x_to", &S::x_to, "", Range::of(0, 1, "[]"), {}, "see x_from"},
+        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+        {"fit", &S::fit, "", {}, {}, "fit the plug form V - A (e^{-y/l} + e^{-(Ly-y)/l})"},
+    };
+    return f;
+  }
+};
+
+struct CentrelineSpec {       // v_x on the centreline at several x', and its fluctuation
+  std::vector<double> x_prime = {0.25, 0.5, 0.75};
+  double half_width = 0.05;
+  double band = 0.1;
+  long every = 10;
+  static const Fields<CentrelineSpec>& fields() {
+    using S = CentrelineSpec;
+    static const Fields<S> f = {
+        {"x_prime", &S::x_prime, "", Range::of(0, 1, "[]"), {}, "positions x' along the channel (at least one)"},
+        {"half_width", &S::half_width, "", Range::of(0, 0.5, "(]"), {}, "bubbles with |x' - x'_k| <= half_width"},
+        {"band", &S::band, "Ly", Range::of(0, 0.5, "(]"), {}, "and |y - Ly/2| <= band Ly"},
+        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+    };
+    return f;
+  }
+};
+
+struct FluxSpec {             // area flux through cross-sections at several x'
+  std::vector<double> x_prime = {0.25, 0.5, 0.75};
+  double half_width = 0.05;
+  long every = 10;
+  static const Fields<FluxSpec>& fields() {
+    using S = FluxSpec;
+    static const Fields<S> f = {
+        {"x_prime", &S::x_prime, "", Range::of(0, 1, "[]"), {}, "sections x' along the channel (at least one)"},
+        {"half_width", &S::half_width, "", Range::of(0, 0.5, "(]"), {}, "the slab |x' - x'_k| <= half_width"},
+        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+    };
+    return f;
+  }
+};
+
+struct SpectrumSpec {         // power spectrum of an energy's fluctuations
+  std::string of = "elastic_energy";
+  std::string window = "hann";
+  static const Fields<SpectrumSpec>& fields() {
+    using S = SpectrumSpec;
+    static const Fields<S> f = {
+        {"of", &S::of, "", {}, {"elastic_energy", "kinetic_energy", "attractive_energy"}, "the energy whose fluctuations are analysed (attractive_energy needs forces.attraction)"},
+        {"window", &S::window, "", {}, {"hann", "none"}, "window of the periodogram"},
+    };
+    return f;
+  }
+};
+
+struct ContactChangesSpec {   // contacts (delta > 0) broken and formed per step
+  long every = 1;
+  static const Fields<ContactChangesSpec>& fields() {
+    using S = ContactChangesSpec;
+    static const Fields<S> f = {
+        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between comparisons (1: per time step, as the paper)"},
+    };
+    return f;
+  }
+};
+
+struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
+  double window = 20.0;
+  double threshold = 2.5e-3;
+  // "first": jammed at the first stuck window (first passage; the run may
+  // stop there). "persistent": jammed only when every window from a stuck
+  // one to the end of the run stays stuck, so the stick phase of a
+  // stick-slip flow that slips again is not a jam; it never stops a run
+  // early. `foamjam unjam` probes use "persistent" unless told otherwise.
+  std::string criterion = "first";
+  bool stop = true;
+  long every = 10;
+  static const Fields<JamSpec>& fields() {
+    using S = JamSpec;
+    static const Fields<S> f = {
+        {"window", &S::window, "tau", Range::of(0, 1e9, "()"), {}, "trailing window"},
+        {"threshold", &S::threshold, "<R>/tau", Range::above(0), {}, "a window is stuck when its mean v_x is below this (default: the foam advances less than 0.05 <R> in 20 tau)"},
+        {"criterion", &S::criterion, "", {}, {"first", "persistent"}, "\"first\": jammed at the first stuck window; \"persistent\": only when every window from a stuck one to the end stays stuck"},
+        {"stop", &S::stop, "", {}, {}, "end the run once jammed (\"first\" only)"},
+        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples of mean v_x"},
+    };
+    return f;
+  }
+};
+
+struct AutocorrelationSpec {  // velocity autocorrelation of the bubbles' fluctuations
+  long every = 10;
+  double max_lag = 50.0;
+  static const Fields<AutocorrelationSpec>& fields() {
+    using S = AutocorrelationSpec;
+    static const Fields<S> f = {
+        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+        {"max_lag", &S::max_lag, "tau", Range::above(0), {}, "longest lag"},
+    };
+    return f;
+  }
+};
+
+struct ContactNetworkSpec {   // snapshots of the strongly compressed contacts
+  std::vector<double> times = {};
+  double min_overlap = 0.05;
+  static const Fields<ContactNetworkSpec>& fields() {
+    using S = ContactNetworkSpec;
+    static const Fields<S> f = {
+        {"times", &S::times, "tau", Range::at_least(0), {}, "a snapshot at the first step with t >= each, in increasing order", "[] (the end of the run)"},
+        {"min_overlap", &S::min_overlap, "R_i + R_j", Range::of(0, 1, "[)"), {}, "pairs with delta > min_overlap (R_i + R_j)"},
+    };
+    return f;
+  }
+};
+
+struct StressSpec {           // virial stress: totals, profiles across (y) and along (x), wall stresses
+  long bins = 25;
+  long x_bins = 20;
+  long every = 10;
+  static const Fields<StressSpec>& fields() {
+    using S = StressSpec;
+    static const Fields<S> f = {
+        {"bins", &S::bins, "", Range::of(1, 1e5, "[]"), {}, "y-bins across the channel (Irving-Kirkwood: each pair split along its segment)"},
+        {"x_bins", &S::x_bins, "", Range::of(1, 1e5, "[]"), {}, "x-bins along the box (each pair at its midpoint)"},
+        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+    };
+    return f;
+  }
+};
+
+struct AnalysisSpec {
+  std::optional<VelocityProfileSpec> velocity_profile;
+  std::optional<CentrelineSpec> centreline;
+  std::optional<FluxSpec> flux;
+  std::optional<SpectrumSpec> spectrum;
+  std::optional<ContactChangesSpec> contact_changes;
+  std::optional<JamSpec> jam;
+  std::optional<AutocorrelationSpec> autocorrelation;
+  std::optional<ContactNetworkSpec> contact_network;
+  std::optional<StressSpec> stress;
+  bool empty() const {
+    bool none = true;
+    visit(*this, [&](const char*, const auto& spec, const char*) { none = none && !spec; });
+    return none;
+  }
+  // Every analysis with its key (visit_sections in scene.hpp).
+  template <class A, class V>
+  static void visit(A& a, V&& v) {
+    v("velocity_profile", a.velocity_profile, "time-averaged v_x(y) across the channel");
+    v("centreline", a.centreline, "v_x on the centreline at several x', and its fluctuation");
+    v("flux", a.flux, "area flux through cross-sections at several x'");
+    v("spectrum", a.spectrum, "power spectrum of an energy's fluctuations");
+    v("contact_changes", a.contact_changes, "contacts broken and formed per comparison");
+    v("jam", a.jam, "jam detection on the mean v_x of mobile bubbles");
+    v("autocorrelation", a.autocorrelation, "velocity autocorrelation of the bubbles' fluctuations");
+    v("contact_network", a.contact_network, "snapshots of the strongly compressed contacts");
+    v("stress", a.stress, "virial stress: totals, profiles, wall stresses");
+  }
+};
+
+}  // namespace foamjam
