@@ -22,17 +22,6 @@ using namespace foamjam;
 
 namespace {
 
-std::string terms_of(const Scene& s) {
-  std::string t;
-  auto add = [&](bool on, const char* n) { if (on) t += (t.empty() ? "" : ", ") + std::string(n); };
-  add(s.repulsion.on, "repulsion");
-  add(s.attraction.on, s.attraction.smooth() ? "attraction (smooth cutoff)" : "attraction (hard cutoff)");
-  add(s.viscous.on, "viscous");
-  add(s.viscous_extended.on, "viscous_extended");
-  add(s.drive.on, "drive");
-  return t.empty() ? "none" : t;
-}
-
 void check_output_path(const std::string& out, bool force) {
   if (out.empty()) throw InputError("-o/--output", "nothing", "an output file is required");
   const fs::path p(out);

@@ -111,11 +111,13 @@ void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size
   const double* x = p.x.data();
   const double* y = p.y.data();
   const double* r = p.radius.data();
+  const double* vx = p.vx.data();
+  const double* vy = p.vy.data();
   const ForceStart st = start(box, drive);
-  for (std::size_t i = m0; i < m1; ++i) {
-    fx[i] = st.fx0(x[i]);
-    fy[i] = st.fy0(y[i], r[i]);
-  }
+  if (st.body_on)
+    for (std::size_t i = m0; i < m1; ++i) st.set<true>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
+  else
+    for (std::size_t i = m0; i < m1; ++i) st.set<false>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
 }
 
 void ForceField::start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const {
@@ -150,6 +152,16 @@ double ForceField::backstop_fy(const Particles& p, const Box& box) const {
   const ForceStart st = start(box, false);
   double s = 0;  // serial: a fixed order (observables cadence)
   for (std::size_t i = 0; i < p.n_mobile; ++i) s += st.fy0(p.y[i], p.radius[i]);
+  return s;
+}
+
+std::array<double, kBodyTerms> ForceField::body_power(const Particles& p, const Box& box) const {
+  std::array<double, kBodyTerms> s{};
+  if (!any_on(p_.body)) return s;
+  for (std::size_t i = 0; i < p.n_mobile; ++i) {  // serial: a fixed order (observables cadence)
+    const auto f = body_forces(p_.body, p.y[i] - 0.5 * box.Ly, p.vx[i], p.vy[i]);
+    for (std::size_t k = 0; k < kBodyTerms; ++k) s[k] += f[k][0] * p.vx[i] + f[k][1] * p.vy[i];
+  }
   return s;
 }
 

@@ -69,11 +69,14 @@ StepResult end_step(System& sys, const Top2& disp2, bool energy) {
 // An update loop's post(i) (lane_top2): the start value of bubble i's force
 // for the next evaluation (ForceStart). Built per thread by value inside the
 // team's phase, so the loop vectorises.
+// Body: the scene has one-body terms (ForceStart::body_on); each scheme's
+// step is compiled both ways and picks at run time, once per region.
+template <bool Body>
 struct StartForce {
   ForceStart st;
   double *fx, *fy;
-  const double *x, *y, *r;
-  void operator()(std::size_t i) const { fx[i] = st.fx0(x[i]); fy[i] = st.fy0(y[i], r[i]); }
+  const double *x, *y, *r, *vx, *vy;
+  void operator()(std::size_t i) const { st.set<Body>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]); }
 };
 
 // Per-thread partial results of a team step, one cache line each (two
@@ -194,7 +197,7 @@ class CrankNicolsonPC final : public Integrator {
     // One step on this thread, from its predictor (or, with !predict, from
     // the force evaluation at r* after a rebuild in place). Every thread
     // returns the same Stop: it is decided from the team's combined slots.
-    auto phases = [&](const Team& tm, bool predict, bool energy) -> Stop {
+    auto phases = [&](const Team& tm, bool predict, bool energy, auto body) -> Stop {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
       double* fx = p.fx.data(); double* fy = p.fy.data();
@@ -208,7 +211,7 @@ class CrankNicolsonPC final : public Integrator {
       // evaluation's forces, before the barrier it needs anyway (so the
       // evaluation has none of its own; EvalRequest::started).
       const double* rad = p.radius.data();
-      const StartForce start{st0, fx, fy, x, y, rad};
+      const StartForce<decltype(body)::value> start{st0, fx, fy, x, y, rad, vx, vy};
       if (predict) {
         // Predictor, tracking the (squared) displacement since the last build.
         const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
@@ -270,7 +273,8 @@ class CrankNicolsonPC final : public Integrator {
         long d = done;  // steps completed; every thread counts the same
         bool pr = predict;
         for (;;) {
-          const Stop s = phases(tm, pr, energy_at_end && d + 1 == k);
+          const bool e = energy_at_end && d + 1 == k;
+          const Stop s = st0.body_on ? phases(tm, pr, e, std::true_type{}) : phases(tm, pr, e, std::false_type{});
           if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
           pr = true;
           if (++d == k) break;
@@ -358,14 +362,14 @@ class ExplicitEuler final : public Integrator {
     sys.prepare_forces(energy_at_end);
     BusySlot* busy = sys.nl.busy_slots(nt);
     sys.nl.rebalance();  // between steps (no team running): cheap until 20 ms of busy time
-    team_run([&](const Team& tm) {
+    auto update = [&](const Team& tm, auto body) {
       double* x = p.x.data(); double* y = p.y.data();
       double* vx = p.vx.data(); double* vy = p.vy.data();
       double* fx = p.fx.data(); double* fy = p.fy.data();
       const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
       const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
       const double* rad = p.radius.data();
-      const StartForce start{st0, fx, fy, x, y, rad};
+      const StartForce<decltype(body)::value> start{st0, fx, fy, x, y, rad, vx, vy};
       const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
         x[i] += dt * vx[i];
         y[i] += dt * vy[i];
@@ -383,7 +387,8 @@ class ExplicitEuler final : public Integrator {
         return;
       }
       sys.compute_forces_team(tm, energy_at_end, true);
-    }, busy);
+    };
+    team_run([&](const Team& tm) { st0.body_on ? update(tm, std::true_type{}) : update(tm, std::false_type{}); }, busy);
     if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
     StepResult r;
     if (energy_at_end) r.pair = sys.force_sums();
@@ -553,8 +558,8 @@ class ImplicitEuler final : public Integrator {
     });
     double* val = A_.valuePtr();
     std::fill(val, val + A_.nonZeros(), 0.0);
-    const double md = sys.mass / dt_;
-    for (std::size_t i = 0; i < nm; ++i) val[diag_[i]] = md;
+    const double md = sys.mass / dt_, d0 = md + body_coefficient(fp.body);  // one-body viscous terms on the diagonal
+    for (std::size_t i = 0; i < nm; ++i) val[diag_[i]] = d0;
     for (std::size_t q = 0; q < np; ++q) {
       const std::uint32_t i = pi[q], j = pj[q];
       if (i < nm) val[diag_[i]] += g[q];

@@ -32,6 +32,7 @@ ForceParams force_params(const Scene& s) {
   fp.drive = s.drive.on;
   fp.H = s.drive.H;
   fp.backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+  fp.body = s.body;
   fp.edge = drive_mode_of(s) == DriveMode::body ? std::numeric_limits<double>::infinity() : s.drive.H;
   return fp;
 }
@@ -218,6 +219,7 @@ Energies System::energies() {
   e.kinetic = kinetic_energy();
   e.drive_power = ff.drive_power(p, box);
   e.drive = drive_sample();
+  e.body_power = ff.body_power(p, box);
   return e;
 }
 
@@ -247,12 +249,13 @@ double System::damping_lambda_max(int iterations) const {
     }
     double nv = 0, nw = 0;
     for (std::size_t i = 0; i < nm; ++i) { nv += v[i] * v[i]; nw += w[i] * w[i]; }
-    if (nw == 0) return 0;
+    if (nw == 0) return body_coefficient(fp.body);
     lambda = std::sqrt(nw / nv);
     const double inv = 1.0 / std::sqrt(nw);
     for (std::size_t i = 0; i < nm; ++i) v[i] = w[i] * inv;
   }
-  return lambda;
+  // The one-body viscous terms add c I: every eigenvalue shifts by c.
+  return lambda + body_coefficient(fp.body);
 }
 
 LocalRates System::local_rates() const {
@@ -276,6 +279,8 @@ LocalRates System::local_rates() const {
   // the line (ForceStart::fy0), so every one is counted.
   if (fp.backstop > 0)
     for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += fp.backstop / p.radius[i];
+  if (const double c = body_coefficient(fp.body); c > 0)
+    for (std::size_t i = 0; i < p.n_mobile; ++i) r.B[i] += c;
   return r;
 }
 

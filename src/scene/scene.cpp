@@ -164,9 +164,23 @@ std::string scene_fields_markdown() {
   return out;
 }
 
+std::string terms_of(const Scene& s) {
+  std::string t;
+  visit_sections(s, [&](const std::string& path, SectionKind, const auto& spec, const char*) {
+    if constexpr (requires { spec.on; }) {
+      if (!spec.on || path.rfind("forces.", 0) != 0) return;
+      t += (t.empty() ? "" : ", ") + path.substr(7);
+      if constexpr (std::is_same_v<std::decay_t<decltype(spec)>, AttractionSpec>)
+        t += " (alpha = " + fmt_num(spec.alpha) + ", " + spec.cutoff + " cutoff)";
+      if constexpr (std::is_same_v<std::decay_t<decltype(spec)>, DriveSpec>) t += " (F_d = " + fmt_num(spec.F_d) + ")";
+    }
+  });
+  return t.empty() ? "none" : t;
+}
+
 std::vector<std::string> scene_warnings(const Scene& s) {
   std::vector<std::string> w;
-  const bool dissipation = s.viscous.on || s.viscous_extended.on;
+  const bool dissipation = s.viscous.on || s.viscous_extended.on || body_coefficient(s.body) > 0;
   if (s.attraction.on && !s.repulsion.on)
     w.push_back("forces: attraction without repulsion: nothing keeps bubbles from collapsing onto each other (add forces.repulsion)");
   if (!dissipation && (s.drive.on || s.attraction.on))

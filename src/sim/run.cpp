@@ -23,9 +23,11 @@ double seconds_since(Clock::time_point t0) {
 
 // Which observables a scene's terms give (nothing for a term it lacks).
 // The drive's columns: the driven count, the applied total and its F_d
-// equivalent; the walls': the total force on the fixed bubbles.
+// equivalent; the walls': the total force on the fixed bubbles; each
+// one-body term's power F . v summed over mobile bubbles (<key>_power).
 struct ObservableSet {
   std::vector<std::string> names;
+  std::vector<std::size_t> body;  // the one-body terms that are on (BodyTerms order)
   bool att = false, visc = false, drive = false, walls = false;
   double unit = 1;  // F0 Ly
   explicit ObservableSet(const System& sys) {
@@ -40,6 +42,8 @@ struct ObservableSet {
     if (visc) names.push_back("dissipation_rate");
     if (drive) for (const char* n : {"drive_power", "driven_bubbles", "drive_force", "drive_F_d"}) names.push_back(n);
     if (walls) for (const char* n : {"wall_force_x", "wall_force_y"}) names.push_back(n);
+    std::size_t k = 0;
+    std::apply([&](const auto&... t) { ((t.on ? (body.push_back(k), names.push_back(std::string(t.key) + "_power")) : void(), ++k), ...); }, fp.body);
   }
   std::vector<double> row(const Energies& e) const {
     std::vector<double> r = {e.kinetic, e.pair.elastic, double(e.pair.contacts)};
@@ -47,6 +51,7 @@ struct ObservableSet {
     if (visc) r.push_back(e.pair.dissipation);
     if (drive) for (double v : {e.drive_power, double(e.drive.driven), e.drive.force, e.drive.force / unit}) r.push_back(v);
     if (walls) { r.push_back(e.drive.wall_fx); r.push_back(e.drive.wall_fy); }
+    for (std::size_t k : body) r.push_back(e.body_power[k]);
     return r;
   }
 };

@@ -43,12 +43,7 @@ int analyze_file(const std::string& path) {
   for (double f : fixed) nf += f != 0;
   std::printf("  bubbles: %zu mobile, %zu fixed; box %.6g x %.6g; seed %llu\n", radius.size() - nf, nf, s.Lx(),
               s.Ly(), (unsigned long long)s.seed);
-  std::printf("  terms:");
-  if (s.repulsion.on) std::printf(" repulsion");
-  if (s.attraction.on) std::printf(" attraction(alpha=%g, %s)", s.attraction.alpha, s.attraction.cutoff.c_str());
-  if (s.viscous.on) std::printf(" viscous");
-  if (s.viscous_extended.on) std::printf(" viscous_extended");
-  if (s.drive.on) std::printf(" drive(F_d=%g)", s.drive.F_d);
+  std::printf("  terms: %s", terms_of(s).c_str());
   std::printf("\n  %s, dt = %g, mass = %g", s.dynamics.integrator.c_str(), s.dynamics.dt, s.dynamics.mass);
   const std::string done = h5_read_attr(path, "/parameters", "steps_done");
   if (!done.empty()) std::printf("; steps done: %s of %ld", done.c_str(), s.total_steps());

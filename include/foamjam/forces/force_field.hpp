@@ -33,21 +33,32 @@ struct PairSums {
 // disc crosses a wall row's centre line (y < R, or y > Ly - R) is pushed
 // back by kb (R - y) / R (mirror of the bubble-bubble law, kb times
 // stiffer); 0 (exactly) for every other bubble, and when kb = 0.
+// The one-body terms (BodyTerms) follow when body_on; loops then run the
+// set<true> variant, so a scene without them computes exactly as before.
 struct ForceStart {
   double Fp = 0, edge = 0;
   Box box;
   double kb = 0;
+  BodyTerms body;
+  bool body_on = false;
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
   double fy0(double y, double r) const {
     if (kb == 0) return 0.0;
     const double lo = r - y, hi = y - (box.Ly - r);
     return lo > 0 ? kb * lo / r : (hi > 0 ? -kb * hi / r : 0.0);
   }
+  // The start of one mobile bubble's force.
+  template <bool Body>
+  void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
+    fx = fx0(x);
+    fy = fy0(y, r);
+    if constexpr (Body) body_force(body, y - 0.5 * box.Ly, vx, vy, fx, fy);
+  }
 };
 
 struct EvalRequest {
   unsigned mask;          // which pair terms (normally params.mask)
-  bool drive = true;      // add the drive on inlet bubbles
+  bool drive = true;      // add the drive on inlet bubbles, and the one-body terms
   bool energy = false;    // also fill PairSums
   // evaluate_team only: the team has already set its share of the start
   // values (start_team, or an integrator's own loop with start(), and
@@ -80,7 +91,10 @@ class ForceField {
   // unless EvalRequest::started says the team has: the integrators set
   // their mobile bubbles' with start() in their update loops and call
   // start_fixed_team, before the barrier those loops end with anyway.
-  ForceStart start(const Box& box, bool drive) const { return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop}; }
+  // With drive false (the minimiser) neither the drive nor the one-body terms act.
+  ForceStart start(const Box& box, bool drive) const {
+    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, drive && any_on(p_.body)};
+  }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
   PairSums energy_total() const;
@@ -94,6 +108,9 @@ class ForceField {
   // Total y-force of the backstop on the mobile bubbles (the walls take
   // its negative).
   double backstop_fy(const Particles& p, const Box& box) const;
+  // Power sum F_k . v_i of each one-body term k over the mobile bubbles
+  // (0 for a term that is off).
+  std::array<double, kBodyTerms> body_power(const Particles& p, const Box& box) const;
 
 
  private:

@@ -7,7 +7,11 @@
 // coefficient g such that the force on i is -g (v_i - v_j).
 // All are symmetric in (i, j), so the force on j is the exact negation.
 #include <algorithm>
+#include <array>
 #include <cstdint>
+#include <tuple>
+
+#include "foamjam/core/fields.hpp"
 
 namespace foamjam {
 
@@ -92,6 +96,40 @@ struct ViscousExtended {
   double coefficient(double delta) const { return b * eta / (eta - std::min(delta, 0.0)); }
 };
 
+// One-body terms: a force on each mobile bubble from its own state, not
+// from a pair. Each is one struct: its scene section (key, doc, `on`, its
+// parameters with their registry, as a scene section's), force() added to
+// the bubble's force start and coefficient(), its share of the diagonal of
+// the viscous coupling (the stability bounds and the implicit scheme's
+// matrix; 0 for a term that does not depend on v). BodyTerms lists them:
+// the scene (forces.<key>), the force start (ForceStart), the stability
+// bounds, the implicit matrix and the observables (<key>_power) walk that
+// list, so a new one-body term is its struct and its entry in the list.
+// They act only where the drive does (EvalRequest::drive: runs, not the
+// minimiser), and a scene without one compiles the start loops without them.
+
+using BodyTerms = std::tuple<>;
+inline constexpr std::size_t kBodyTerms = std::tuple_size_v<BodyTerms>;
+
+inline bool any_on(const BodyTerms& b) {
+  return std::apply([](const auto&... t) { return (t.on || ...); }, b);
+}
+// Sum of the terms' coefficients (0 when none is on).
+inline double body_coefficient(const BodyTerms& b) {
+  return std::apply([](const auto&... t) { return ((t.on ? t.coefficient() : 0.0) + ... + 0.0); }, b);
+}
+// Adds the force of every term that is on to (fx, fy).
+inline void body_force(const BodyTerms& b, double y_mid, double vx, double vy, double& fx, double& fy) {
+  std::apply([&](const auto&... t) { ((t.on ? t.force(y_mid, vx, vy, fx, fy) : void()), ...); }, b);
+}
+// Each term's force on one bubble (0 for a term that is off), in list order.
+inline std::array<std::array<double, 2>, kBodyTerms> body_forces(const BodyTerms& b, double y_mid, double vx, double vy) {
+  std::array<std::array<double, 2>, kBodyTerms> out{};
+  std::size_t k = 0;
+  std::apply([&](const auto&... t) { ((t.on ? t.force(y_mid, vx, vy, out[k][0], out[k][1]) : void(), ++k), ...); }, b);
+  return out;
+}
+
 // What one pair contributes to the sampled energies (ForceParams::energy).
 struct PairEnergy {
   double elastic = 0, attractive = 0, well = 0;
@@ -116,6 +154,7 @@ struct ForceParams {
   double edge = 0;        // driven where x mod Lx < edge [<R>]
   // Wall backstop stiffness kb [F0] (0: off): ForceStart::fy0.
   double backstop = 0;
+  BodyTerms body;  // the one-body terms, as the scene gives them
 };
 
 // The sums over the terms enabled in mask m: the one place the laws

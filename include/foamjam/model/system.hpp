@@ -2,6 +2,7 @@
 // One realisation's state and the machinery that evaluates it: bubbles, box,
 // force field, neighbour list. Built from a scene once (build_system); the
 // step context (ForceParams) is derived here and never sees JSON.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -27,6 +28,7 @@ struct Energies {
   PairSums pair;
   double drive_power = 0;
   DriveSample drive;
+  std::array<double, kBodyTerms> body_power{};  // F_k . v summed over mobile bubbles, per one-body term
 };
 
 // How the drive picks its bubbles and sets F_p (forces.drive.mode, N_d):

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "foamjam/core/fields.hpp"
+#include "foamjam/forces/terms.hpp"
 #include "foamjam/scene/analysis_specs.hpp"
 
 namespace foamjam {
@@ -250,6 +251,7 @@ struct Scene {
   ViscousSpec viscous;
   ViscousExtendedSpec viscous_extended;
   DriveSpec drive;
+  BodyTerms body;  // the one-body terms (forces/terms.hpp), each under forces.<key>
   DynamicsSpec dynamics;
   RunSpec run;
   OutputSpec output;
@@ -277,6 +279,7 @@ void visit_sections(Sc& s, V&& v) {
   v("forces.viscous", SectionKind::term, s.viscous, "contact viscosity -b (v_i - v_j) for delta > 0");
   v("forces.viscous_extended", SectionKind::term, s.viscous_extended, "-b (v_i - v_j) eta/(eta - delta) for -eps_v <= delta <= 0");
   v("forces.drive", SectionKind::term, s.drive, "F^p x_hat on the driven bubbles (mode); total F_d F0 Ly/<R> nominal");
+  std::apply([&](auto&... t) { (v((std::string("forces.") + t.key).c_str(), SectionKind::term, t, t.doc), ...); }, s.body);
   v("dynamics", SectionKind::always, s.dynamics, "the integrator and its parameters");
   v("run", SectionKind::always, s.run, "how long");
   v("output", SectionKind::always, s.output, "what is written, how often");
@@ -306,6 +309,10 @@ void validate_scene(Scene& s);
 // The table of every registered field (key, default, unit, allowed values,
 // meaning) as Markdown: docs/scene.md's table, printed by `foamjam fields`.
 std::string scene_fields_markdown();
+
+// The force terms that are on, in the scene's order, e.g. "repulsion,
+// attraction (alpha = 1, hard cutoff), viscous, drive (F_d = 0.5)".
+std::string terms_of(const Scene& s);
 
 // What is valid but likely not meant (attraction without repulsion, a drive
 // without dissipation, ...): one line each; `validate` and `run` print them.
