@@ -499,3 +499,106 @@ TEST_CASE("the pair loop computes the evaluators' laws, for every term set") {
     }
   }
 }
+
+// ---- Plate drag (one-body): F_i = -b_p (v_i - v_bg(y_i)) ----
+
+TEST_CASE("plate drag: hand-computed force and power on lone bubbles, a sheared background, nothing in the minimiser") {
+  // Ly = 20, so y_mid = y - 10. v_bg = (0.2 + 0.04 y_mid, -0.1).
+  const std::string F = R"({"plate_drag": {"b_p": 0.5, "vx_bg": 0.2, "vy_bg": -0.1, "shear_rate": 0.04}})";
+  System sys = two({10, 10, 1.0, 0.3, -0.2}, {20, 15, 1.0, -0.1, 0.1}, F);
+  auto f = fjt::forces_by_id(sys);
+  CHECK(f[0][0] == doctest::Approx(-0.5 * (0.3 - 0.2)).epsilon(1e-14));
+  CHECK(f[0][1] == doctest::Approx(-0.5 * (-0.2 + 0.1)).epsilon(1e-14));
+  CHECK(f[1][0] == doctest::Approx(-0.5 * (-0.1 - (0.2 + 0.04 * 5))).epsilon(1e-14));
+  CHECK(f[1][1] == doctest::Approx(-0.5 * (0.1 + 0.1)).epsilon(1e-14));
+  // Its power F . v, summed: the observable plate_drag_power.
+  double power = 0;
+  for (std::size_t k = 0; k < 2; ++k) power += sys.p.fx[k] * sys.p.vx[k] + sys.p.fy[k] * sys.p.vy[k];
+  CHECK(sys.energies().body_power[0] == doctest::Approx(power).epsilon(1e-14));
+  // The minimiser's evaluation (no drive) has no one-body terms either.
+  sys.compute_forces_masked(sys.ff.params().mask, false, false);
+  CHECK(sys.p.fx[0] == 0.0);
+  CHECK(sys.p.fy[1] == 0.0);
+  // Off unless named, and refused out of range, naming the field.
+  CHECK_FALSE(std::get<PlateDrag>(parse_scene_text("{}", "t").body).on);
+  try {
+    parse_scene_text(R"({"forces": {"plate_drag": {"b_p": 0}}})", "t");
+    FAIL("expected an error");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("forces.plate_drag.b_p: got 0") != std::string::npos);
+  }
+}
+
+namespace {
+// 24 interacting bubbles (overlapping neighbours, repulsion and contact
+// viscosity), no walls, a body force on each and the plate drag.
+Scene drag_cluster(const char* integrator) {
+  std::vector<B> bs;
+  Rng rng(11);
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 4; ++j)
+      bs.push_back({5 + 1.9 * i + 0.3 * (j % 2), 12 + 1.8 * j, 0.9 + 0.2 * rng.uniform(), 0.4 * (rng.uniform() - 0.5),
+                    0.4 * (rng.uniform() - 0.5)});
+  return fjt::scene_of(40, 30, bs,
+                       R"({"repulsion": {}, "viscous": {}, "drive": {"mode": "body", "F_d": 0.01},
+                           "plate_drag": {"b_p": 0.5, "vx_bg": 0.15, "vy_bg": -0.05}})",
+                       std::string(R"("dynamics": {"dt": 0.01, "mass": 0.1, "cg_tolerance": 1e-14, "integrator": ")") +
+                           integrator + "\"}");
+}
+}  // namespace
+
+TEST_CASE("plate drag: the centre of mass relaxes to F_p/b_p + v_bg at each scheme's exact discrete rate") {
+  // Pair forces cancel in the sum over bubbles (no walls), so the mean
+  // velocity V obeys m dV/dt = F_p - b_p (V - v_bg) whatever the bubbles
+  // do: V - v_t shrinks by the scheme's amplification factor per step,
+  // a = b_p dt/m: Heun 1 - a + a^2/2, forward Euler 1 - a, the implicit
+  // scheme 1/(1 + a). A drag left out of any evaluation, or a wrong
+  // coefficient in the implicit matrix, breaks it at the first step.
+  const double b_p = 0.5, dt = 0.01, m = 0.1, a = b_p * dt / m;
+  for (const auto& [integ, g] : {std::pair{"crank_nicolson_pc", 1 - a + a * a / 2}, std::pair{"euler", 1 - a},
+                                 std::pair{"implicit_euler", 1 / (1 + a)}}) {
+    INFO(integ);
+    Prepared pr = prepare_scene(drag_cluster(integ));
+    System& sys = pr.sys;
+    const std::size_t n = sys.p.n_mobile;
+    REQUIRE(n == 24);
+    const double Fp = sys.ff.params().F_p, vtx = Fp / b_p + 0.15, vty = -0.05;
+    auto mean = [&](const std::vector<double>& v) {
+      double s = 0;
+      for (std::size_t i = 0; i < n; ++i) s += v[i];
+      return s / double(n);
+    };
+    double ex = mean(sys.p.vx) - vtx, ey = mean(sys.p.vy) - vty;
+    double contacts = 0;
+    for (int k = 0; k < 60; ++k) {
+      const StepResult r = pr.integrator->step(sys, true);
+      REQUIRE_FALSE(r.bad);
+      contacts += double(r.pair.contacts);
+      ex *= g;
+      ey *= g;
+      CHECK(mean(sys.p.vx) - vtx == doctest::Approx(ex).epsilon(1e-9).scale(1e-12));
+      CHECK(mean(sys.p.vy) - vty == doctest::Approx(ey).epsilon(1e-9).scale(1e-12));
+    }
+    CHECK(contacts > 60 * 10);  // the bubbles do interact all along
+  }
+}
+
+TEST_CASE("plate drag: the stability bounds gain b_p on the viscous diagonal; 1 and 2 threads give the same bits") {
+  Scene with = drag_cluster("crank_nicolson_pc");
+  Scene without = with;
+  std::get<PlateDrag>(without.body).on = false;
+  System a = build_system(with), b = build_system(without);
+  a.compute_forces(false);
+  b.compute_forces(false);
+  CHECK(a.damping_lambda_max() == doctest::Approx(b.damping_lambda_max() + 0.5).epsilon(1e-14));
+  const LocalRates ra = a.local_rates(), rb = b.local_rates();
+  for (std::size_t i = 0; i < a.p.n_mobile; ++i) {
+    CHECK(ra.B[i] == doctest::Approx(rb.B[i] + 0.5).epsilon(1e-14));
+    CHECK(ra.K[i] == rb.K[i]);
+  }
+  for (const char* integ : {"crank_nicolson_pc", "euler", "implicit_euler"}) {
+    INFO(integ);
+    const Scene s = drag_cluster(integ);
+    CHECK(fjt::hash_after_steps(s, 1, 80) == fjt::hash_after_steps(s, 2, 80));
+  }
+}

@@ -108,7 +108,34 @@ struct ViscousExtended {
 // They act only where the drive does (EvalRequest::drive: runs, not the
 // minimiser), and a scene without one compiles the start loops without them.
 
-using BodyTerms = std::tuple<>;
+// Plate drag: F_i = -b_p (v_i - v_bg(y_i)), the friction of a quasi-2D foam
+// against its confining plates; with a background flow v_bg it is the
+// mean-field (drag against an imposed affine flow) variant of the bubble
+// model. v_bg = (vx_bg + shear_rate (y - Ly/2), vy_bg).
+struct PlateDrag {
+  static constexpr const char* key = "plate_drag";
+  static constexpr const char* doc = "one-body drag -b_p (v_i - v_bg) against the confining plates, v_bg = (vx_bg + shear_rate (y - Ly/2), vy_bg)";
+  bool on = false;
+  double b_p = 1.0, vx_bg = 0.0, vy_bg = 0.0, shear_rate = 0.0;
+  double coefficient() const { return b_p; }
+  // y_mid = y - Ly/2.
+  void force(double y_mid, double vx, double vy, double& fx, double& fy) const {
+    fx -= b_p * (vx - (vx_bg + shear_rate * y_mid));
+    fy -= b_p * (vy - vy_bg);
+  }
+  static const Fields<PlateDrag>& fields() {
+    using S = PlateDrag;
+    static const Fields<S> f = {
+        {"b_p", &S::b_p, "b", Range::positive(), {}, "drag coefficient per bubble"},
+        {"vx_bg", &S::vx_bg, "<R>/tau", Range::finite(), {}, "background velocity along x (at y = Ly/2)"},
+        {"vy_bg", &S::vy_bg, "<R>/tau", Range::finite(), {}, "background velocity along y"},
+        {"shear_rate", &S::shear_rate, "1/tau", Range::finite(), {}, "background shear d v_bg,x / dy"},
+    };
+    return f;
+  }
+};
+
+using BodyTerms = std::tuple<PlateDrag>;
 inline constexpr std::size_t kBodyTerms = std::tuple_size_v<BodyTerms>;
 
 inline bool any_on(const BodyTerms& b) {
