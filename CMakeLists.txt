@@ -33,6 +33,7 @@ set(FOAMJAM_WARN -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
 add_library(foamjam_core STATIC
   src/scene/scene_json.cpp
   src/scene/scene.cpp
+  src/geometry/domain.cpp
   src/geometry/neighbours.cpp
   src/forces/force_field.cpp
   src/integrators/integrators.cpp

@@ -37,17 +37,17 @@ int main(int argc, char** argv) {
   std::fprintf(f, "foamjam packing: N = %ld mobile, phi = 0.95 (atom_style sphere: id type diameter density x y z)\n\n", N);
   std::fprintf(f, "%zu atoms\n2 atom types\n\n", sys.p.size());
   // y: walls are bubbles inside [0, Ly]; LAMMPS's fixed boundary gets a margin.
-  std::fprintf(f, "0 %.17g xlo xhi\n%.17g %.17g ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n", sys.box.Lx,
-               -2.0, sys.box.Ly + 2.0);
+  std::fprintf(f, "0 %.17g xlo xhi\n%.17g %.17g ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n", sys.domain.Lx,
+               -2.0, sys.domain.Ly + 2.0);
   for (std::size_t k = 0; k < sys.p.size(); ++k) {
     const double r = sys.p.radius[k];
     const double density = m / (M_PI * r * r);  // LAMMPS 2d: mass = density * pi r^2
     std::fprintf(f, "%u %d %.17g %.17g %.17g %.17g 0\n", sys.p.id[k] + 1, k < sys.p.n_mobile ? 1 : 2, 2 * r, density,
-                 sys.box.wrap_x(sys.p.x[k]), sys.p.y[k]);
+                 sys.domain.wrap_x(sys.p.x[k]), sys.p.y[k]);
   }
   std::fclose(f);
   std::printf("atoms %zu\nmobile %zu\nLx %.17g\nLy %.17g\nH %.17g\nF_p %.17g\nmass %g\ndt %g\nskin %g\n", sys.p.size(),
-              sys.p.n_mobile, sys.box.Lx, sys.box.Ly, s.drive.H, sys.ff.params().F_p, m, s.dynamics.dt, s.neighbours.skin);
+              sys.p.n_mobile, sys.domain.Lx, sys.domain.Ly, s.drive.H, sys.ff.params().F_p, m, s.dynamics.dt, s.neighbours.skin);
   std::printf("ready\n");
   std::fflush(stdout);
   int threads = 0;

@@ -8,6 +8,7 @@ add_executable(foamjam_tests
   test_integrators.cpp
   test_hard_cases.cpp
   test_drive.cpp
+  test_domain.cpp
 )
 target_link_libraries(foamjam_tests PRIVATE foamjam_core doctest::doctest)
 target_compile_definitions(foamjam_tests PRIVATE FOAMJAM_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

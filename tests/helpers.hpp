@@ -74,7 +74,7 @@ inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys)
   const std::size_t n = p.size();
   Ref r;
   r.fx.assign(n, 0); r.fy.assign(n, 0);
-  const double Lx = sys.box.Lx;
+  const double Lx = sys.domain.Lx;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j) {
       if (i == j || (p.is_fixed(i) && p.is_fixed(j))) continue;

@@ -182,7 +182,7 @@ TEST_CASE("drive options: bad values are refused with the field named") {
 }
 
 TEST_CASE("wall backstop: hand-computed push, zero outside the wall rows, holds a small bubble thrown at a pocket") {
-  // Box 20 x 10, wall rows of radius 1 at y = 0 and y = 10 (10 bubbles
+  // Domain 20 x 10, wall rows of radius 1 at y = 0 and y = 10 (10 bubbles
   // each, touching: x = 1, 3, ...). kb = 10: a bubble of R = 0.5 at
   // y = 0.2 is pushed up by 10 (0.5 - 0.2)/0.5 = 6; at y = 9.8, down by 6.
   const std::string walls = R"("walls": {"radius": 1, "backstop": true}, "dynamics": {"mass": 0.2})";

@@ -49,7 +49,7 @@ TEST_CASE("preparation: lattice with walls, minimised below the tolerance") {
   // Walls: two rows spaced <= 2 <R>, touching or overlapping (no gaps).
   const std::size_t nw = sys.p.size() - sys.p.n_mobile;
   CHECK(nw % 2 == 0);
-  CHECK(sys.box.Lx / double(nw / 2) <= 2.0);
+  CHECK(sys.domain.Lx / double(nw / 2) <= 2.0);
   // Every mobile bubble is in force balance to the tolerance's force scale.
   sys.compute_forces_masked(kRepulsion | kAttraction, false, false);
   double fmax = 0;
@@ -57,7 +57,7 @@ TEST_CASE("preparation: lattice with walls, minimised below the tolerance") {
   CHECK(fmax < 1e-9);
   for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
     CHECK(sys.p.y[i] > 0);
-    CHECK(sys.p.y[i] < sys.box.Ly);
+    CHECK(sys.p.y[i] < sys.domain.Ly);
   }
 }
 
@@ -197,7 +197,7 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   for (int k = 0; k < 200; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
   System& sys = pr.sys;
   sys.refresh_neighbours(true, true);
-  if (sys.nl.builds_since_sort() != 0) sys.nl.rebuild_sorted(sys.p, sys.box, sys.ff.params().range, sys.skin);
+  if (sys.nl.builds_since_sort() != 0) sys.nl.rebuild_sorted(sys.p, sys.domain, sys.ff.params().range, sys.skin);
   const NeighbourList& nl = sys.nl;
   REQUIRE(nl.strips() >= 8);
   const std::uint32_t nitems = std::uint32_t(sys.p.size()), nm = std::uint32_t(sys.p.n_mobile);

@@ -193,7 +193,7 @@ TEST_CASE("the list stays complete while bubbles move: sorted and unsorted rebui
   CHECK(worst < 1e-11);
   for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) {  // x stays wrapped into the box (within a skin)
     CHECK(d.sys.p.x[i] >= -d.sys.skin);
-    CHECK(d.sys.p.x[i] < d.sys.box.Lx + d.sys.skin);
+    CHECK(d.sys.p.x[i] < d.sys.domain.Lx + d.sys.skin);
   }
 }
 
@@ -242,7 +242,7 @@ TEST_CASE("the list's layout: each pair once, grouped by i, strips of whole grou
     for (std::uint32_t i = 0; i < p.size(); ++i)
       for (std::uint32_t j = i + 1; j < p.size(); ++j) {
         if (p.is_fixed(i) && p.is_fixed(j)) continue;
-        const double dx = d.sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+        const double dx = d.sys.domain.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
         if (std::hypot(dx, dy) >= p.radius[i] + p.radius[j] + reach) continue;
         ++within;
         missing += seen.count({i, j}) == 0;

@@ -44,7 +44,7 @@ Health run_steps(Prepared& pr, long steps, long every = 10) {
     StepResult r = pr.integrator->step(pr.sys, sample);
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       h.finite &= std::isfinite(p.x[i]) && std::isfinite(p.y[i]) && std::isfinite(p.vx[i]) && std::isfinite(p.vy[i]);
-      h.contained &= p.y[i] > 0 && p.y[i] < pr.sys.box.Ly;
+      h.contained &= p.y[i] > 0 && p.y[i] < pr.sys.domain.Ly;
     }
     INFO("step " << k << ": " << r.error);
     CHECK_FALSE(r.bad);
@@ -82,15 +82,15 @@ void check_healthy(const Health& h, double energy_bound) {
 double energy_residual(const Scene& s, long steps) {
   Prepared pr = prepare_scene(s);
   auto total = [&](const PairSums& ps) { return pr.sys.kinetic_energy() + ps.elastic + ps.attractive - ps.well; };
-  auto power = [&](const PairSums& ps) { return pr.sys.ff.drive_power(pr.sys.p, pr.sys.box) - ps.dissipation; };
+  auto power = [&](const PairSums& ps) { return pr.sys.ff.drive_power(pr.sys.p, pr.sys.domain) - ps.dissipation; };
   PairSums ps = pr.sys.compute_forces(true);
   const double e0 = total(ps);
-  double p_prev = power(ps), work = 0, drive_work = 0, d_prev = pr.sys.ff.drive_power(pr.sys.p, pr.sys.box);
+  double p_prev = power(ps), work = 0, drive_work = 0, d_prev = pr.sys.ff.drive_power(pr.sys.p, pr.sys.domain);
   const double dt = s.dynamics.dt;
   for (long k = 0; k < steps; ++k) {
     StepResult r = pr.integrator->step(pr.sys, true);
     REQUIRE_FALSE(r.bad);
-    const double p = power(r.pair), d = pr.sys.ff.drive_power(pr.sys.p, pr.sys.box);
+    const double p = power(r.pair), d = pr.sys.ff.drive_power(pr.sys.p, pr.sys.domain);
     work += 0.5 * dt * (p + p_prev);
     drive_work += 0.5 * dt * (std::abs(d) + std::abs(d_prev));
     p_prev = p;

@@ -36,7 +36,7 @@ std::size_t bin_of(double u, long n) {
 
 struct Channel {
   AnalysisContext c;
-  double xprime(const Box& box, double x) const { return (box.wrap_x(x) - c.H) / (c.Lx - c.H); }
+  double xprime(const Domain& box, double x) const { return (box.wrap_x(x) - c.H) / (c.Lx - c.H); }
 };
 
 class VelocityProfile final : public Analysis {
@@ -50,7 +50,7 @@ class VelocityProfile final : public Analysis {
     const auto& p = sys.p;
     const double Ly = ch_.c.Ly;
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
-      const double xp = ch_.xprime(sys.box, p.x[i]);
+      const double xp = ch_.xprime(sys.domain, p.x[i]);
       if (xp < s_.x_from || xp > s_.x_to) continue;
       const std::size_t b = bin_of(p.y[i] / Ly, s_.bins);
       sum_[b] += p.vx[i];
@@ -175,7 +175,7 @@ class Centreline final : public PerSection {
     const double yc = 0.5 * ch_.c.Ly, dy = band_ * ch_.c.Ly;
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       if (std::abs(p.y[i] - yc) > dy) continue;
-      if (std::abs(ch_.xprime(sys.box, p.x[i]) - xp_[k]) > hw_) continue;
+      if (std::abs(ch_.xprime(sys.domain, p.x[i]) - xp_[k]) > hw_) continue;
       s += p.vx[i];
       n += 1;
     }
@@ -203,7 +203,7 @@ class Flux final : public PerSection {
     const auto& p = sys.p;
     double s = 0;
     for (std::size_t i = 0; i < p.n_mobile; ++i)
-      if (std::abs(ch_.xprime(sys.box, p.x[i]) - xp_[k]) <= hw_) s += M_PI * p.radius[i] * p.radius[i] * p.vx[i];
+      if (std::abs(ch_.xprime(sys.domain, p.x[i]) - xp_[k]) <= hw_) s += M_PI * p.radius[i] * p.radius[i] * p.vx[i];
     return s / (2 * hw_ * (ch_.c.Lx - ch_.c.H));
   }
   std::string units() const override { return "<R>^2/tau"; }
@@ -515,7 +515,7 @@ class ContactNetwork final : public Analysis {
       const bool flip = p.id[i] > p.id[j];
       const std::uint32_t a = flip ? j : i;
       const double sx = flip ? -dx : dx, sy = flip ? -dy : dy;
-      const double xa = sys.box.wrap_x(p.x[a]);
+      const double xa = sys.domain.wrap_x(p.x[a]);
       rows.push_back(Row{p.id[a], p.id[flip ? i : j], delta, delta / Rs, {xa, p.y[a], xa - sx, p.y[a] - sy}});
     });
     // Ordered by id pair: the file does not depend on memory order.
@@ -585,25 +585,25 @@ class Stress final : public Analysis {
       const double f[3][2] = {{fc * nx, fc * ny}, {fa * nx, fa * ny}, {-g * (p.vx[i] - p.vx[j]), -g * (p.vy[i] - p.vy[j])}};
       for (int q = 0; q < 3; ++q) {
         if (f[q][0] == 0 && f[q][1] == 0) continue;
-        add(q, f[q][0], f[q][1], dx, dy, p.y[j], sys.box.wrap_x(p.x[j] + 0.5 * dx));
+        add(q, f[q][0], f[q][1], dx, dy, p.y[j], sys.domain.wrap_x(p.x[j] + 0.5 * dx));
       }
     });
     // The backstop pushes a bubble from the wall line (y = 0 or Ly) below
     // or above it: a contact segment from the line to the centre.
     if (fp.backstop > 0) {
-      const ForceStart st = sys.ff.start(sys.box, false);
+      const ForceStart st = sys.ff.start(sys.domain, false);
       for (std::size_t i = 0; i < p.n_mobile; ++i) {
         const double fy = st.fy0(p.y[i], p.radius[i]);
         if (fy == 0) continue;
-        const double line = fy > 0 ? 0.0 : Ly;
-        add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.box.wrap_x(p.x[i]));
+        const double line = fy > 0 ? sys.domain.wall_lo() : sys.domain.wall_hi();
+        add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.domain.wrap_x(p.x[i]));
         wall_[fy > 0 ? 1 : 3] += fy > 0 ? fy : -fy;  // the reaction on that wall
       }
     }
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       const double mv[4] = {sys.mass * p.vx[i] * p.vx[i], sys.mass * p.vx[i] * p.vy[i], sys.mass * p.vy[i] * p.vx[i],
                             sys.mass * p.vy[i] * p.vy[i]};
-      const std::size_t by = bin_of(p.y[i] / Ly, s_.bins), bx = bin_of(sys.box.wrap_x(p.x[i]) / ch_.c.Lx, s_.x_bins);
+      const std::size_t by = bin_of(p.y[i] / Ly, s_.bins), bx = bin_of(sys.domain.wrap_x(p.x[i]) / ch_.c.Lx, s_.x_bins);
       for (int c = 0; c < kComps; ++c) {
         total_[std::size_t(3 * kComps + c)] += mv[c];
         y_[idx(3, by, c, s_.bins)] += mv[c];
@@ -611,7 +611,7 @@ class Stress final : public Analysis {
       }
     }
     for (std::size_t i = p.n_mobile; i < p.size(); ++i) {
-      const bool bottom = p.y[i] < 0.5 * Ly;
+      const bool bottom = p.y[i] < sys.domain.mid_y();
       wall_[bottom ? 0 : 2] += p.fx[i];
       wall_[bottom ? 1 : 3] += bottom ? -p.fy[i] : p.fy[i];
     }

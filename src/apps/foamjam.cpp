@@ -188,7 +188,7 @@ int main(int argc, char** argv) {
       System sys = build_system(s);
       std::printf("%s: valid scene\n", scene_path.c_str());
       std::printf("  bubbles: %zu mobile, %zu fixed; box %.6g x %.6g\n", sys.p.n_mobile,
-                  sys.p.size() - sys.p.n_mobile, sys.box.Lx, sys.box.Ly);
+                  sys.p.size() - sys.p.n_mobile, sys.domain.Lx, sys.domain.Ly);
       std::printf("  terms: %s\n", terms_of(s).c_str());
       std::printf("  %s, dt = %g, mass = %g, %ld steps\n", s.dynamics.integrator.c_str(), s.dynamics.dt,
                   s.dynamics.mass, s.total_steps());

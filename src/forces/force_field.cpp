@@ -39,13 +39,13 @@ PairSums ForceField::energy_total() const {
   return total;
 }
 
-PairSums ForceField::evaluate(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq) const {
+PairSums ForceField::evaluate(Particles& p, const Domain& box, const NeighbourList& nl, const EvalRequest& rq) const {
   prepare(nl, rq.energy);
   team_run([&](const Team& tm) { evaluate_team(p, box, nl, rq, tm); });
   return rq.energy ? energy_total() : PairSums{};
 }
 
-void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq,
+void ForceField::evaluate_team(Particles& p, const Domain& box, const NeighbourList& nl, const EvalRequest& rq,
                                const Team& tm) const {
   detail::LoopCtx c{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.radius.data(),
                     nl.pair_i(), nl.pair_j(), p.fx.data(), p.fy.data(), p.n_mobile, box, &p_};
@@ -105,7 +105,7 @@ void ForceField::evaluate_team(Particles& p, const Box& box, const NeighbourList
 // the fixed ones (start_fixed_team). With more than one thread a barrier
 // then separates them from the pair phases, since an index range is not
 // exactly the owned strips' bubbles between sorts.
-void ForceField::start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1) const {
+void ForceField::start_range(Particles& p, const Domain& box, bool drive, std::size_t m0, std::size_t m1) const {
   double* fx = p.fx.data();
   double* fy = p.fy.data();
   const double* x = p.x.data();
@@ -127,14 +127,14 @@ void ForceField::start_fixed_team(Particles& p, const NeighbourList& nl, const T
   for (std::size_t i = nm + f0; i < nm + f1; ++i) { p.fx[i] = 0.0; p.fy[i] = 0.0; }
 }
 
-void ForceField::start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const {
+void ForceField::start_team(Particles& p, const Domain& box, const NeighbourList& nl, bool drive, const Team& tm) const {
   if (nl.strips() == 1) return;  // evaluate_team's one-strip path sets them all
   const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
   start_range(p, box, drive, own.m0, own.m1);
   start_fixed_team(p, nl, tm);
 }
 
-double ForceField::drive_power(const Particles& p, const Box& box) const {
+double ForceField::drive_power(const Particles& p, const Domain& box) const {
   if (!p_.drive) return 0;
   double s = 0;  // serial: a fixed order (called only at observable cadence)
   for (std::size_t i = 0; i < p.n_mobile; ++i)
@@ -142,30 +142,30 @@ double ForceField::drive_power(const Particles& p, const Box& box) const {
   return s;
 }
 
-long ForceField::driven_count(const Particles& p, const Box& box) const {
+long ForceField::driven_count(const Particles& p, const Domain& box) const {
   long n = 0;
   for (std::size_t i = 0; i < p.n_mobile; ++i) n += box.wrap_x(p.x[i]) < p_.edge;
   return n;
 }
 
-double ForceField::backstop_fy(const Particles& p, const Box& box) const {
+double ForceField::backstop_fy(const Particles& p, const Domain& box) const {
   const ForceStart st = start(box, false);
   double s = 0;  // serial: a fixed order (observables cadence)
   for (std::size_t i = 0; i < p.n_mobile; ++i) s += st.fy0(p.y[i], p.radius[i]);
   return s;
 }
 
-std::array<double, kBodyTerms> ForceField::body_power(const Particles& p, const Box& box) const {
+std::array<double, kBodyTerms> ForceField::body_power(const Particles& p, const Domain& box) const {
   std::array<double, kBodyTerms> s{};
   if (!any_on(p_.body)) return s;
   for (std::size_t i = 0; i < p.n_mobile; ++i) {  // serial: a fixed order (observables cadence)
-    const auto f = body_forces(p_.body, p.y[i] - 0.5 * box.Ly, p.vx[i], p.vy[i]);
+    const auto f = body_forces(p_.body, p.y[i] - box.mid_y(), p.vx[i], p.vy[i]);
     for (std::size_t k = 0; k < kBodyTerms; ++k) s[k] += f[k][0] * p.vx[i] + f[k][1] * p.vy[i];
   }
   return s;
 }
 
-long ForceField::inlet_count(const Particles& p, const Box& box) const {
+long ForceField::inlet_count(const Particles& p, const Domain& box) const {
   long n = 0;
   for (std::size_t i = 0; i < p.n_mobile; ++i) n += box.wrap_x(p.x[i]) < p_.H;
   return n;

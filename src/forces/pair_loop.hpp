@@ -30,7 +30,7 @@ struct LoopCtx {
   const std::uint32_t *pi, *pj;
   double *fx, *fy;
   std::size_t n_mobile;
-  Box box;
+  Domain box;
   const ForceParams* p;
 };
 
@@ -64,7 +64,7 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
   constexpr bool kRep = M & kRepulsion, kAtt = M & kAttraction, kSmooth = M & kAttractionSmooth;
   constexpr bool kVis = M & kViscous, kExt = M & kViscousExtended;
   PairOut o;
-  dx -= k.Lx * std::nearbyint(dx * k.inv_Lx);
+  dx = Domain::min_image(dx, k.Lx, k.inv_Lx);
   const double r2 = dx * dx + dy * dy;
   const double reach = Rs + k.range;
   o.in = r2 <= reach * reach;

@@ -61,8 +61,7 @@ inline std::uint32_t collect_candidates(const float* cx, const float* cy, const 
                                         bool fi, std::uint32_t* out) {
   std::uint32_t m = 0;
   for (std::uint32_t u = 0; u < len; ++u) {
-    float dx = xi - cx[u];
-    dx -= Lx * std::nearbyint(dx * inv_Lx);
+    const float dx = Domain::min_image(xi - cx[u], Lx, inv_Lx);
     const float dy = yi - cy[u];
     const float cut = ri + std::fabs(cr[u]);
     const bool ok = (dx * dx + dy * dy < cut * cut) & !(fi & (cr[u] < 0.0f));
@@ -75,7 +74,7 @@ inline std::uint32_t collect_candidates(const float* cx, const float* cy, const 
 
 }  // namespace
 
-void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) {
+void NeighbourList::build_grid(const Particles& p, const Domain& box, double cell) {
   // One parallel region: the y extent, each bubble's cell, a counting sort
   // with one histogram per thread (thread t's bubbles, an ascending index
   // range, go after those of threads < t in every cell, so each cell's
@@ -192,7 +191,7 @@ void NeighbourList::build_grid(const Particles& p, const Box& box, double cell) 
   });
 }
 
-void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, double skin) {
+void NeighbourList::rebuild_sorted(Particles& p, const Domain& box, double range, double skin) {
   const std::size_t n = p.size();
   parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); });
   double rmax = 0;
@@ -230,21 +229,21 @@ void NeighbourList::rebuild_sorted(Particles& p, const Box& box, double range, d
   sorted_at_ = builds_;
 }
 
-void NeighbourList::rebuild(const Particles& p, const Box& box, double range, double skin) {
+void NeighbourList::rebuild(const Particles& p, const Domain& box, double range, double skin) {
   double rmax = 0;
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);
   finish_build(p, box, range, skin);
 }
 
-void NeighbourList::finish_build(const Particles& p, const Box& box, double range, double skin) {
+void NeighbourList::finish_build(const Particles& p, const Domain& box, double range, double skin) {
   skin_ = skin;
   fill(p, box, range + skin);  // also records the reference positions
   built_ = true;
   ++builds_;
 }
 
-void NeighbourList::fill(const Particles& p, const Box& box, double extra) {
+void NeighbourList::fill(const Particles& p, const Domain& box, double extra) {
   const std::size_t n = p.size();
   const int ncx = ncx_, ncy = ncy_;
   const std::size_t ncell = std::size_t(ncx) * ncy;

@@ -50,9 +50,9 @@ StabilityCheck viscous_check(const System& sys, const Scene& s, double dt, const
 constexpr double kBad = std::numeric_limits<double>::infinity();
 // Written with comparisons only (|x| <= DBL_MAX is "x finite"), so that it
 // vectorises in the integrators' loops.
-inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, double Ly) {
+inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, const Domain& dom) {
   const double v2 = vx * vx + vy * vy;
-  return !(v2 <= vmax2) | !(y > 0) | !(y < Ly) | !(std::abs(x) <= std::numeric_limits<double>::max());
+  return !(v2 <= vmax2) | dom.escaped(y) | !(std::abs(x) <= std::numeric_limits<double>::max());
 }
 
 // The common end of a step: stop on a bad bubble, otherwise refresh the
@@ -191,7 +191,8 @@ class CrankNicolsonPC final : public Integrator {
     const int nt = team_threads();
     slots_.resize(2 * std::size_t(nt));
     const double dt = dt_, h = dt / sys.mass, hh = 0.5 * h, hdt = 0.5 * dt;
-    const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
+    const double vmax2 = v_max_ * v_max_;
+    const Domain dom = sys.domain;
     Top2 disp_end;
     const ForceStart st0 = sys.force_start();
     // One step on this thread, from its predictor (or, with !predict, from
@@ -241,7 +242,7 @@ class CrankNicolsonPC final : public Integrator {
         vx[i] = vnx;
         vy[i] = vny;
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-        return bad_bubble(x[i], y[i], vnx, vny, vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+        return bad_bubble(x[i], y[i], vnx, vny, vmax2, dom) ? kBad : ddx * ddx + ddy * ddy;
       }, start);
       sys.start_fixed_team(tm);
       slots_[std::size_t(nt + tm.t)].v = mine;
@@ -355,7 +356,8 @@ class ExplicitEuler final : public Integrator {
     const double dt = dt_, h = dt / sys.mass;
     const int nt = team_threads();
     slots_.resize(std::size_t(nt));
-    const double vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
+    const double vmax2 = v_max_ * v_max_;
+    const Domain dom = sys.domain;
     Stop stop = Stop::kDone;
     Top2 disp_end;
     const ForceStart st0 = sys.force_start();
@@ -376,7 +378,7 @@ class ExplicitEuler final : public Integrator {
         vx[i] += h * fx[i];
         vy[i] += h * fy[i];
         const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-        return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+        return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, dom) ? kBad : ddx * ddx + ddy * ddy;
       }, start);
       sys.start_fixed_team(tm);
       slots_[std::size_t(tm.t)].v = mine;
@@ -480,7 +482,8 @@ class ImplicitEuler final : public Integrator {
     double* x = p.x.data(); double* y = p.y.data();
     double* wx = p.vx.data(); double* wy = p.vy.data();
     const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
-    const double dt = dt_, vmax2 = v_max_ * v_max_, Ly = sys.box.Ly;
+    const double dt = dt_, vmax2 = v_max_ * v_max_;
+    const Domain dom = sys.domain;
     const double* sx = sx_.data(); const double* sy = sy_.data();
     const Top2 disp = parallel_top2(nm, [&](std::size_t i) {
       wx[i] = sx[i];
@@ -488,7 +491,7 @@ class ImplicitEuler final : public Integrator {
       x[i] += dt * wx[i];
       y[i] += dt * wy[i];
       const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-      return bad_bubble(x[i], y[i], wx[i], wy[i], vmax2, Ly) ? kBad : ddx * ddx + ddy * ddy;
+      return bad_bubble(x[i], y[i], wx[i], wy[i], vmax2, dom) ? kBad : ddx * ddx + ddy * ddy;
     });
     return end_step(sys, disp, energy_at_end);
   }
@@ -552,7 +555,7 @@ class ImplicitEuler final : public Integrator {
     double* g = g_.data();
     parallel_for(np, [&](std::size_t q) {
       const std::uint32_t i = pi[q], j = pj[q];
-      const double dx = sys.box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double dx = sys.domain.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
       const double delta = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy);
       g[q] = viscous_coefficient(fp, delta);
     });

@@ -7,27 +7,7 @@
 
 namespace foamjam {
 
-void append_walls(Particles& p, const Scene& s) {
-  const double Lx = s.Lx(), Ly = s.Ly(), r = s.walls.radius;
-  const std::size_t nw = std::max<std::size_t>(1, std::size_t(std::ceil(Lx / (2 * r) - 1e-12)));
-  const double spacing = Lx / double(nw);
-  std::uint32_t next_id = 0;
-  for (auto v : p.id) next_id = std::max(next_id, v + 1);
-  const std::size_t n0 = p.size();
-  p.resize(n0 + 2 * nw);
-  for (std::size_t row = 0; row < 2; ++row) {
-    for (std::size_t k = 0; k < nw; ++k) {
-      const std::size_t i = n0 + row * nw + k;
-      p.x[i] = (double(k) + 0.5) * spacing;
-      p.y[i] = row == 0 ? 0.0 : Ly;
-      p.radius[i] = r;
-      p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
-      p.id[i] = next_id++;
-    }
-  }
-}
-
-Particles make_packing(const Scene& s) {
+Particles make_packing(const Scene& s, const Domain& dom) {
   const auto& g = s.geometry;
   const std::size_t N = std::size_t(g.N);
   Particles p;
@@ -50,7 +30,7 @@ Particles make_packing(const Scene& s) {
     p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
     p.id[i] = std::uint32_t(i);
   }
-  if (s.walls.on) append_walls(p, s);
+  if (s.walls.on) dom.append_wall_bubbles(p, s.walls.radius);
   return p;
 }
 

@@ -64,11 +64,13 @@ DriveMode drive_mode_of(const Scene& s) {
   return s.drive.N_d == "instantaneous" ? DriveMode::inlet_instantaneous : DriveMode::inlet;
 }
 
+Domain domain_of(const Scene& s) { return Domain(s.Lx(), s.Ly()); }
+
 System build_system(const Scene& s) {
   System sys;
-  sys.box = Box(s.Lx(), s.Ly());
-  sys.p = s.bubbles ? from_list(*s.bubbles) : make_packing(s);
-  if (s.bubbles && s.walls.on) append_walls(sys.p, s);  // asked for explicitly
+  sys.domain = domain_of(s);
+  sys.p = s.bubbles ? from_list(*s.bubbles) : make_packing(s, sys.domain);
+  if (s.bubbles && s.walls.on) sys.domain.append_wall_bubbles(sys.p, s.walls.radius);  // asked for explicitly
   sys.ff = ForceField(force_params(s));
   sys.mass = s.dynamics.mass;
   sys.skin = s.neighbours.skin;
@@ -77,15 +79,15 @@ System build_system(const Scene& s) {
   double rmax = 0;
   for (double r : sys.p.radius) rmax = std::max(rmax, r);
   const double cutoff = 2 * rmax + sys.ff.params().range + sys.skin;
-  if (sys.box.Lx < 2 * cutoff) {
+  if (sys.domain.Lx < 2 * cutoff) {
     std::ostringstream a;
     a << "the periodic length must be at least 2 (2 R_max + range + skin) = " << 2 * cutoff
       << " for the minimum image (R_max = " << rmax << "); enlarge the box or lower neighbours.skin";
     std::ostringstream v;
-    v << sys.box.Lx;
+    v << sys.domain.Lx;
     throw InputError(s.bubbles ? "box.Lx" : "geometry (Lx)", v.str(), a.str());
   }
-  sys.nl.rebuild_sorted(sys.p, sys.box, sys.ff.params().range, sys.skin);
+  sys.nl.rebuild_sorted(sys.p, sys.domain, sys.ff.params().range, sys.skin);
   return sys;
 }
 
@@ -94,7 +96,7 @@ void set_drive_from_count(System& sys, const Scene& s) {
   if (sys.drive_mode == DriveMode::body) {
     sys.driven_initial = long(sys.p.n_mobile);
   } else {
-    sys.driven_initial = sys.ff.inlet_count(sys.p, sys.box);
+    sys.driven_initial = sys.ff.inlet_count(sys.p, sys.domain);
     if (sys.driven_initial == 0) {
       std::ostringstream v;
       v << s.drive.H;
@@ -106,7 +108,7 @@ void set_drive_from_count(System& sys, const Scene& s) {
 
 void set_drive(System& sys, double F_d) {
   auto& fp = sys.ff.params();
-  sys.drive_total = F_d * fp.repulsion.F0 * sys.box.Ly;  // F_d = (F_p N_d / Ly)/(F0/<R>)
+  sys.drive_total = F_d * fp.repulsion.F0 * sys.domain.Ly;  // F_d = (F_p N_d / Ly)/(F0/<R>)
   fp.F_p = sys.driven_initial > 0 ? sys.drive_total / double(sys.driven_initial) : 0.0;
   sys.update_drive();
 }
@@ -121,7 +123,7 @@ void System::update_drive() {
   auto& fp = ff.params();
   if (!fp.drive) return;
   if (drive_mode == DriveMode::inlet_instantaneous) {
-    const long n = ff.driven_count(p, box);
+    const long n = ff.driven_count(p, domain);
     fp.F_p = n > 0 ? drive_total / double(n) : 0.0;
   } else if (drive_mode == DriveMode::plug) {
     // The edge is the (N_d + 1)-th smallest wrapped x: exactly N_d bubbles
@@ -133,7 +135,7 @@ void System::update_drive() {
       return;
     }
     plug_x_.resize(nm);
-    for (std::size_t i = 0; i < nm; ++i) plug_x_[i] = box.wrap_x(p.x[i]);
+    for (std::size_t i = 0; i < nm; ++i) plug_x_[i] = domain.wrap_x(p.x[i]);
     std::nth_element(plug_x_.begin(), plug_x_.begin() + long(k), plug_x_.end());
     fp.edge = plug_x_[k];
   }
@@ -142,27 +144,27 @@ void System::update_drive() {
 DriveSample System::drive_sample() const {
   DriveSample d;  // serial: a fixed order (observables cadence)
   if (ff.params().drive) {
-    d.driven = ff.driven_count(p, box);
+    d.driven = ff.driven_count(p, domain);
     d.force = ff.params().F_p * double(d.driven);
   }
   for (std::size_t i = p.n_mobile; i < p.size(); ++i) {
     d.wall_fx += p.fx[i];
     d.wall_fy += p.fy[i];
   }
-  if (ff.params().backstop > 0) d.wall_fy -= ff.backstop_fy(p, box);  // the backstop's reaction
+  if (ff.params().backstop > 0) d.wall_fy -= ff.backstop_fy(p, domain);  // the backstop's reaction
   return d;
 }
 
 bool System::refresh_neighbours(bool sort, bool force) {
   if (!force && !nl.needs_rebuild(p)) return false;
   if (sort && nl.builds_since_sort() + 1 >= sort_every) {
-    nl.rebuild_sorted(p, box, ff.params().range, skin);
+    nl.rebuild_sorted(p, domain, ff.params().range, skin);
   } else {
     // Between sorts, still wrap x into [0, Lx) at every build, so positions
     // stay in the box (within a skin) as after a sorted build. A wrap is a
     // translation by Lx: integrators never keep positions across a rebuild.
-    parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); });
-    nl.rebuild(p, box, ff.params().range, skin);
+    parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = domain.wrap_x(p.x[i]); });
+    nl.rebuild(p, domain, ff.params().range, skin);
   }
   return true;
 }
@@ -184,11 +186,11 @@ void System::compute_forces_team(const Team& tm, bool energy, bool started) {
     tm.sync();
     started = false;
   }
-  ff.evaluate_team(p, box, nl, EvalRequest{ff.params().mask, true, energy, started}, tm);
+  ff.evaluate_team(p, domain, nl, EvalRequest{ff.params().mask, true, energy, started}, tm);
 }
 
 PairSums System::compute_forces_masked(unsigned mask, bool drive, bool energy) {
-  return ff.evaluate(p, box, nl, EvalRequest{mask, drive, energy});
+  return ff.evaluate(p, domain, nl, EvalRequest{mask, drive, energy});
 }
 
 std::size_t System::bytes() const {
@@ -217,9 +219,9 @@ Energies System::energies() {
   Energies e;
   e.pair = compute_forces(true);
   e.kinetic = kinetic_energy();
-  e.drive_power = ff.drive_power(p, box);
+  e.drive_power = ff.drive_power(p, domain);
   e.drive = drive_sample();
-  e.body_power = ff.body_power(p, box);
+  e.body_power = ff.body_power(p, domain);
   return e;
 }
 
@@ -298,8 +300,8 @@ long System::find_bad_bubble(double v_max, std::string& what) const {
     std::string why;
     const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(v2)) why = "its position or velocity is not finite";
-    else if (!(p.y[i] > 0 && p.y[i] < box.Ly))
-      why = "it escaped the channel (y = " + std::to_string(p.y[i]) + ", walls at 0 and " + std::to_string(box.Ly) + ")" +
+    else if (domain.escaped(p.y[i]))
+      why = domain.escape_reason(p.y[i]) +
             (ff.params().backstop > 0
                  ? "; the wall backstop did not hold it: raise walls.backstop_stiffness"
                  : "; walls of soft bubbles can leak a small bubble between two wall bubbles: set walls.backstop to true");

@@ -7,6 +7,7 @@
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/format.hpp"
+#include "foamjam/geometry/domain.hpp"
 #include "foamjam/scene/scene.hpp"
 
 namespace foamjam {
@@ -55,10 +56,11 @@ void validate_scene(Scene& s) {
     check_fields("geometry", g);
     const double R2 = 1.0 + g.w * g.w / 6.0;  // <R^2> of the triangular distribution
     if (g.from_N()) {
-      g.Ly = std::sqrt(M_PI * double(g.N) * R2 / (g.phi * g.aspect));
-      g.Lx = g.aspect * g.Ly;
+      const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect);
+      g.Lx = d.Lx;
+      g.Ly = d.Ly;
     } else {
-      const double n = std::round(g.phi * g.Lx * g.Ly / (M_PI * R2));
+      const double n = std::round(Domain(g.Lx, g.Ly).gas_area(g.phi) / (M_PI * R2));
       if (n < 1 || n > 1e8)
         throw InputError("geometry", "Lx=" + num(g.Lx) + ", Ly=" + num(g.Ly) + ", phi=" + num(g.phi),
                          "these give N = " + num(n) + " bubbles; allowed 1 <= N <= 1e8");

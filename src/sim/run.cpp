@@ -178,7 +178,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   const long total = opt.steps ? *opt.steps : s.total_steps();
   const double dt = s.dynamics.dt;
   ObservableSet obs(sys);
-  const AnalysisContext actx{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt, s.output.observables_every,
+  const AnalysisContext actx{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt, s.output.observables_every,
                              s.run.transient, double(total) * dt};
   auto analyses = build_analyses(s.analysis, actx);
   if (s.drive.on) analyses.push_back(make_drive_balance(actx, s.drive.F_d, sys.drive_unit()));
@@ -199,7 +199,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   if (resuming) {
     writer->load_checkpoint(state);
   } else {
-    writer = std::make_unique<H5mdWriter>(part, true, sys.box.Lx, sys.box.Ly, sys.p, scene_json);
+    writer = std::make_unique<H5mdWriter>(part, true, sys.domain.Lx, sys.domain.Ly, sys.p, scene_json);
     writer->set_parameter("prepare_iterations", double(pr.prepare.iterations));
     writer->set_parameter("prepare_last_displacement", pr.prepare.last_displacement);
     writer->set_parameter("driven_initial", double(sys.driven_initial));
@@ -293,7 +293,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     if (sample) {
       e.pair = r.pair;
       e.kinetic = sys.kinetic_energy();
-      e.drive_power = sys.ff.drive_power(sys.p, sys.box);
+      e.drive_power = sys.ff.drive_power(sys.p, sys.domain);
       e.drive = sys.drive_sample();
       w.append_observables(step, step * dt, obs.row(e));
     }

@@ -98,7 +98,7 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d, const std::stri
   spec.jam->criterion = criterion;
   spec.jam->stop = true;
   const double dt = s.dynamics.dt;
-  auto an = build_analyses(spec, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
+  auto an = build_analyses(spec, AnalysisContext{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt,
                                                  s.output.observables_every, s.run.transient});
   const long total_steps = s.total_steps();
   const long first = std::lround(s.run.transient / dt) + 1;
@@ -155,7 +155,7 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   if (!(o.F_max > 0)) throw InputError("--max-drive", std::to_string(o.F_max), "expected a drive > 0");
   const auto t0 = std::chrono::steady_clock::now();
   const Prepared base = prepare_scene(s);
-  H5mdWriter w(output, overwrite, base.sys.box.Lx, base.sys.box.Ly, base.sys.p, scene_to_json(s));
+  H5mdWriter w(output, overwrite, base.sys.domain.Lx, base.sys.domain.Ly, base.sys.p, scene_to_json(s));
   w.write_frame(0, 0.0, base.sys.p);
   w.set_parameter("prepare_iterations", double(base.prepare.iterations));
   w.set_parameter("driven_initial", double(base.sys.driven_initial));
@@ -213,7 +213,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   const auto t0 = std::chrono::steady_clock::now();
   Prepared pr = prepare_scene(s);
   System& sys = pr.sys;
-  H5mdWriter w(output, overwrite, sys.box.Lx, sys.box.Ly, sys.p, scene_to_json(s));
+  H5mdWriter w(output, overwrite, sys.domain.Lx, sys.domain.Ly, sys.p, scene_to_json(s));
   w.write_frame(0, 0.0, sys.p);
   w.flush();
   const double dt = s.dynamics.dt;
@@ -246,7 +246,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   AnalysisSpec spec;
   spec.jam = js;
   spec.jam->stop = true;
-  auto an = build_analyses(spec, AnalysisContext{sys.box.Lx, sys.box.Ly, sys.ff.params().H, dt,
+  auto an = build_analyses(spec, AnalysisContext{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt,
                                                  s.output.observables_every, s.run.transient});
   const long first = std::lround(s.run.transient / dt) + 1;
   long step = 1;

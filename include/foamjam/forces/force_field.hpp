@@ -37,14 +37,14 @@ struct PairSums {
 // set<true> variant, so a scene without them computes exactly as before.
 struct ForceStart {
   double Fp = 0, edge = 0;
-  Box box;
+  Domain box;
   double kb = 0;
   BodyTerms body;
   bool body_on = false;
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
   double fy0(double y, double r) const {
     if (kb == 0) return 0.0;
-    const double lo = r - y, hi = y - (box.Ly - r);
+    const double lo = r - (y - box.wall_lo()), hi = y - (box.wall_hi() - r);
     return lo > 0 ? kb * lo / r : (hi > 0 ? -kb * hi / r : 0.0);
   }
   // The start of one mobile bubble's force.
@@ -52,7 +52,7 @@ struct ForceStart {
   void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
     fx = fx0(x);
     fy = fy0(y, r);
-    if constexpr (Body) body_force(body, y - 0.5 * box.Ly, vx, vy, fx, fy);
+    if constexpr (Body) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
   }
 };
 
@@ -76,7 +76,7 @@ class ForceField {
   // Overwrites fx, fy of every bubble (fixed ones feel only mobile
   // neighbours and no drive). Deterministic: the result does not depend on
   // the number of threads.
-  PairSums evaluate(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq) const;
+  PairSums evaluate(Particles& p, const Domain& box, const NeighbourList& nl, const EvalRequest& rq) const;
 
   // The same evaluation as a phase of a step that runs in one parallel
   // region: every thread of the team calls it, and the forces are complete
@@ -84,7 +84,7 @@ class ForceField {
   // region, prepare(nl, energy) once; after it, energy_total() gives the
   // sums of an evaluation with energy. Same bits as evaluate().
   void prepare(const NeighbourList& nl, bool energy) const;
-  void evaluate_team(Particles& p, const Box& box, const NeighbourList& nl, const EvalRequest& rq,
+  void evaluate_team(Particles& p, const Domain& box, const NeighbourList& nl, const EvalRequest& rq,
                      const Team& tm) const;
   // The start values of the forces (the drive on inlet bubbles, else 0).
   // evaluate_team sets them itself, then meets the team at a barrier,
@@ -92,7 +92,7 @@ class ForceField {
   // their mobile bubbles' with start() in their update loops and call
   // start_fixed_team, before the barrier those loops end with anyway.
   // With drive false (the minimiser) neither the drive nor the one-body terms act.
-  ForceStart start(const Box& box, bool drive) const {
+  ForceStart start(const Domain& box, bool drive) const {
     return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, drive && any_on(p_.body)};
   }
   // This thread's share of the fixed bubbles' start values (0).
@@ -100,22 +100,22 @@ class ForceField {
   PairSums energy_total() const;
 
   // Sum over mobile bubbles of F_p v_x for driven ones: the drive's power.
-  double drive_power(const Particles& p, const Box& box) const;
+  double drive_power(const Particles& p, const Domain& box) const;
   // Mobile bubbles in the driven region (wrapped x < edge).
-  long driven_count(const Particles& p, const Box& box) const;
+  long driven_count(const Particles& p, const Domain& box) const;
   // Mobile bubbles with wrapped x < H (the inlet, whatever the drive mode).
-  long inlet_count(const Particles& p, const Box& box) const;
+  long inlet_count(const Particles& p, const Domain& box) const;
   // Total y-force of the backstop on the mobile bubbles (the walls take
   // its negative).
-  double backstop_fy(const Particles& p, const Box& box) const;
+  double backstop_fy(const Particles& p, const Domain& box) const;
   // Power sum F_k . v_i of each one-body term k over the mobile bubbles
   // (0 for a term that is off).
-  std::array<double, kBodyTerms> body_power(const Particles& p, const Box& box) const;
+  std::array<double, kBodyTerms> body_power(const Particles& p, const Domain& box) const;
 
 
  private:
-  void start_range(Particles& p, const Box& box, bool drive, std::size_t m0, std::size_t m1) const;
-  void start_team(Particles& p, const Box& box, const NeighbourList& nl, bool drive, const Team& tm) const;
+  void start_range(Particles& p, const Domain& box, bool drive, std::size_t m0, std::size_t m1) const;
+  void start_team(Particles& p, const Domain& box, const NeighbourList& nl, bool drive, const Team& tm) const;
   ForceParams p_;
   mutable std::vector<PairSums> partial_;
 };

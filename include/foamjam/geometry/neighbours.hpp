@@ -1,7 +1,7 @@
 #pragma once
 // Channel box, cell grid and Verlet neighbour list.
 //
-// Box: periodic in x with length Lx, open in y (walls are bubbles). The
+// Domain: periodic in x with length Lx, open in y (walls are bubbles). The
 // minimum-image difference uses std::nearbyint, which is odd-symmetric, so
 // wrap(x_i - x_j) == -wrap(x_j - x_i) to the bit (Newton's third law holds
 // exactly for every pair).
@@ -29,34 +29,17 @@
 #include "foamjam/core/parallel.hpp"
 #include "foamjam/core/particles.hpp"
 #include "foamjam/core/state_io.hpp"
+#include "foamjam/geometry/domain.hpp"
 
 namespace foamjam {
-
-// floor(v), bit for bit (checked against std::floor on 1e8 values:
-// uniform, half-integers, neighbours of integers and random bit patterns,
-// NaN and -0 included), written with nearbyint so that loops using it
-// vectorise: GCC 12 leaves a loop with std::floor scalar.
-inline double floor_exact(double v) {
-  const double r = std::nearbyint(v);
-  return r > v ? r - 1.0 : r;
-}
-
-struct Box {
-  double Lx = 1, Ly = 1;
-  double inv_Lx = 1;
-  Box() = default;
-  Box(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx) {}
-  double wrap_dx(double dx) const { return dx - Lx * std::nearbyint(dx * inv_Lx); }
-  double wrap_x(double x) const { return x - Lx * floor_exact(x * inv_Lx); }
-};
 
 class NeighbourList {
  public:
   // Cell-sort the bubbles (mobile among mobile, fixed among fixed), wrap
   // mobile x into [0, Lx), and rebuild the list. Particle order changes.
-  void rebuild_sorted(Particles& p, const Box& box, double range, double skin);
+  void rebuild_sorted(Particles& p, const Domain& box, double range, double skin);
   // Rebuild without reordering (used mid-step, when a state must not move).
-  void rebuild(const Particles& p, const Box& box, double range, double skin);
+  void rebuild(const Particles& p, const Domain& box, double range, double skin);
   // The two largest squared displacements of mobile bubbles since the last
   // build (squares: no square root per bubble; the order is the same).
   Top2 max_displacements2(const Particles& p) const;
@@ -126,9 +109,9 @@ class NeighbourList {
   void state(StateIO& a);
 
  private:
-  void build_grid(const Particles& p, const Box& box, double cell);
-  void fill(const Particles& p, const Box& box, double cutoff_extra);
-  void finish_build(const Particles& p, const Box& box, double range, double skin);
+  void build_grid(const Particles& p, const Domain& box, double cell);
+  void fill(const Particles& p, const Domain& box, double cutoff_extra);
+  void finish_build(const Particles& p, const Domain& box, double range, double skin);
 
   std::vector<std::uint32_t> pi_, pj_, strip_pairs_;
   // Build scratch: pairs per cell-item position, per-thread collected

@@ -7,13 +7,8 @@ namespace foamjam {
 
 // Generated packing: N mobile bubbles on a triangular lattice filling the
 // channel, radii from the triangular distribution (seeded by the scene's
-// seed only), ids 0..N-1; wall rows get ids N.. .
-Particles make_packing(const Scene& s);
-
-// Rows of fixed bubbles of radius walls.radius at y = 0 and y = Ly, evenly
-// spaced at Lx/ceil(Lx/(2 radius)) <= 2 radius (touching or slightly
-// overlapping, no gaps), periodic in x. Ids continue after the last id.
-void append_walls(Particles& p, const Scene& s);
+// seed only), ids 0..N-1; the domain's wall bubbles (walls.on) get ids N.. .
+Particles make_packing(const Scene& s, const Domain& dom);
 
 struct MinimizeResult {
   long iterations = 0;

@@ -1,5 +1,5 @@
 #pragma once
-// One realisation's state and the machinery that evaluates it: bubbles, box,
+// One realisation's state and the machinery that evaluates it: bubbles, domain,
 // force field, neighbour list. Built from a scene once (build_system); the
 // step context (ForceParams) is derived here and never sees JSON.
 #include <array>
@@ -51,7 +51,7 @@ struct LocalRates { std::vector<double> K, B; };
 class System {
  public:
   Particles p;
-  Box box;
+  Domain domain;
   ForceField ff;
   NeighbourList nl;
   double mass = 1;
@@ -69,7 +69,7 @@ class System {
   // current positions; serial, deterministic.
   void update_drive();
   // F0 Ly: the drive's unit, so that F_d = total / drive_unit().
-  double drive_unit() const { return ff.params().repulsion.F0 * box.Ly; }
+  double drive_unit() const { return ff.params().repulsion.F0 * domain.Ly; }
   // The drive and the wall forces at the current state; the forces must be
   // evaluated there.
   DriveSample drive_sample() const;
@@ -107,7 +107,7 @@ class System {
   // owned mobile bubbles (force_start()) and start_fixed_team. Ignored with
   // a drive that follows the state (drive_follows_state()).
   void compute_forces_team(const Team& tm, bool energy, bool started = false);
-  ForceStart force_start() const { return ff.start(box, true); }
+  ForceStart force_start() const { return ff.start(domain, true); }
   void start_fixed_team(const Team& tm) { ff.start_fixed_team(p, nl, tm); }
   PairSums force_sums() const { return ff.energy_total(); }
   // Forces with a chosen term set and no drive (used by the minimiser).
@@ -135,7 +135,7 @@ class System {
     const auto* pj = nl.pair_j();
     for (std::size_t q = 0; q < nl.pairs(); ++q) {
       const std::uint32_t i = pi[q], j = pj[q];
-      const double dx = box.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double dx = domain.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
       const double d = std::sqrt(dx * dx + dy * dy);
       const double Rs = p.radius[i] + p.radius[j];
       f(i, j, dx, dy, d, Rs - d, Rs);
@@ -149,6 +149,9 @@ class System {
  private:
   std::vector<double> plug_x_;  // plug drive only: scratch of wrapped x
 };
+
+// The scene's domain (its box, as resolved by validate_scene).
+Domain domain_of(const Scene& s);
 
 // Bubbles of the scene (generated lattice and walls, or the explicit list),
 // the force field, and a neighbour list; no minimisation. Throws InputError

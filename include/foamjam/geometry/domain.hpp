@@ -1,0 +1,75 @@
+#pragma once
+// The domain: the region the bubbles live in, and the one owner of its
+// geometry. Today one kind, the straight channel of the paper: periodic in
+// x with length Lx, bounded in y by two rows of fixed wall bubbles centred
+// on y = 0 and y = Ly. Everything that depends on the shape asks the
+// domain:
+//  * the periodic images: wrap_dx (minimum image of a pair's x-difference;
+//    std::nearbyint is odd-symmetric, so wrap_dx(x_i - x_j) ==
+//    -wrap_dx(x_j - x_i) to the bit and Newton's third law holds exactly)
+//    and wrap_x (a position into [0, Lx)). The pair loop and the
+//    neighbour list's candidate search take these as min_image<T>, in
+//    double and in float (the list's SIMD search is its vector form);
+//  * containment: escaped(y) for the integrators' fused state checks,
+//    escape_reason() for the message;
+//  * the walls: wall_bubbles(radius), the fixed bubbles lining them, and
+//    the wall lines the backstop acts at (y = 0 and y = Ly);
+//  * the area: sized_for(gas area, phi, aspect) gives the channel that
+//    holds the bubbles at phi, gas_area(phi) what a given one holds (the
+//    area phi is counted over is Lx Ly, the wall bubbles' half discs in it:
+//    docs/model-choices.md);
+//  * the coordinates the analyses use: mid_y() (the centreline) and wrap_x.
+// A new geometry (constriction, obstacle, periodic box, sheared walls) is a
+// new kind here, not edits across the engine (docs/architecture.md).
+#include <cmath>
+#include <string>
+
+#include "foamjam/core/particles.hpp"
+
+namespace foamjam {
+
+// floor(v), bit for bit (checked against std::floor on 1e8 values:
+// uniform, half-integers, neighbours of integers and random bit patterns,
+// NaN and -0 included), written with nearbyint so that loops using it
+// vectorise: GCC 12 leaves a loop with std::floor scalar.
+inline double floor_exact(double v) {
+  const double r = std::nearbyint(v);
+  return r > v ? r - 1.0 : r;
+}
+
+struct Domain {
+  double Lx = 1, Ly = 1;
+  double inv_Lx = 1;
+  Domain() = default;
+  Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx) {}
+  // The channel of aspect Lx/Ly whose area holds gas area A (the bubbles'
+  // pi sum R^2) at area fraction phi; and the gas area it holds at phi.
+  static Domain sized_for(double gas_area, double phi, double aspect) {
+    const double ly = std::sqrt(gas_area / (phi * aspect));
+    return Domain(aspect * ly, ly);
+  }
+  double gas_area(double phi) const { return phi * Lx * Ly; }
+
+  // Minimum image of a difference d in a period L (inv_L = 1/L), in the
+  // precision of the caller.
+  template <class T>
+  static T min_image(T d, T L, T inv_L) { return d - L * std::nearbyint(d * inv_L); }
+  double wrap_dx(double dx) const { return min_image(dx, Lx, inv_Lx); }
+  double wrap_x(double x) const { return x - Lx * floor_exact(x * inv_Lx); }
+
+  // A mobile bubble whose centre is not strictly inside has left the
+  // domain. Comparisons only, so that the integrators' loops vectorise; a
+  // NaN counts as escaped.
+  bool escaped(double y) const { return !(y > 0) | !(y < Ly); }
+  std::string escape_reason(double y) const;
+  double mid_y() const { return 0.5 * Ly; }
+  // The lines the wall rows sit on and the backstop acts at.
+  double wall_lo() const { return 0.0; }
+  double wall_hi() const { return Ly; }
+  // Append the fixed bubbles of radius r lining the walls: each row
+  // ceil(Lx/(2 r)) bubbles, evenly spaced (touching or slightly
+  // overlapping, never a gap), ids after the largest in p.
+  void append_wall_bubbles(Particles& p, double r) const;
+};
+
+}  // namespace foamjam
