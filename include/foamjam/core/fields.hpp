@@ -81,6 +81,15 @@ struct Field {
 template <class S>
 using Fields = std::vector<Field<S>>;
 
+// Declares a section's registry inside its struct: fields() returns the
+// list (built once), whose entries name members as &S::member.
+#define FOAMJAM_FIELDS(Self, ...)                      \
+  static const ::foamjam::Fields<Self>& fields() {     \
+    using S = Self;                                    \
+    static const ::foamjam::Fields<S> f = {__VA_ARGS__}; \
+    return f;                                          \
+  }
+
 // How a section of the scene is switched on:
 //  always: an object of parameters, defaults when absent;
 //  term: absent or false = off, an object = on with `on` set (a force term:

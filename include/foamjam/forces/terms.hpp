@@ -123,16 +123,11 @@ struct PlateDrag {
     fx -= b_p * (vx - (vx_bg + shear_rate * y_mid));
     fy -= b_p * (vy - vy_bg);
   }
-  static const Fields<PlateDrag>& fields() {
-    using S = PlateDrag;
-    static const Fields<S> f = {
-        {"b_p", &S::b_p, "b", Range::positive(), {}, "drag coefficient per bubble"},
-        {"vx_bg", &S::vx_bg, "<R>/tau", Range::finite(), {}, "background velocity along x (at y = Ly/2)"},
-        {"vy_bg", &S::vy_bg, "<R>/tau", Range::finite(), {}, "background velocity along y"},
-        {"shear_rate", &S::shear_rate, "1/tau", Range::finite(), {}, "background shear d v_bg,x / dy"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(PlateDrag,
+      {"b_p", &S::b_p, "b", Range::positive(), {}, "drag coefficient per bubble"},
+      {"vx_bg", &S::vx_bg, "<R>/tau", Range::finite(), {}, "background velocity along x (at y = Ly/2)"},
+      {"vy_bg", &S::vy_bg, "<R>/tau", Range::finite(), {}, "background velocity along y"},
+      {"shear_rate", &S::shear_rate, "1/tau", Range::finite(), {}, "background shear d v_bg,x / dy"})
 };
 
 using BodyTerms = std::tuple<PlateDrag>;

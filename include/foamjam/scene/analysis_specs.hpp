@@ -16,17 +16,12 @@ struct VelocityProfileSpec {  // time-averaged v_x(y), in y-bins across the chan
   double x_from = 0.0, x_to = 1.0;
   long every = 10;
   bool fit = false;
-  static const Fields<VelocityProfileSpec>& fields() {
-    using S = VelocityProfileSpec;
-    static const Fields<S> f = {
-        {"bins", &S::bins, "", Range::of(1, 1e5, "[]"), {}, "y-bins across [0, Ly] (odd: one bin sits on the centreline)"},
-        {"x_from", &S::x_from, "", Range::of(0, 1, "[]"), {}, "bubbles with x_from <= x' <= x_to are sampled (x_from < x_to)"},
-        {"x_to", &S::x_to, "", Range::of(0, 1, "[]"), {}, "see x_from"},
-        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
-        {"fit", &S::fit, "", {}, {}, "fit the plug form V - A (e^{-y/l} + e^{-(Ly-y)/l})"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(VelocityProfileSpec,
+      {"bins", &S::bins, "", Range::of(1, 1e5, "[]"), {}, "y-bins across [0, Ly] (odd: one bin sits on the centreline)"},
+      {"x_from", &S::x_from, "", Range::of(0, 1, "[]"), {}, "bubbles with x_from <= x' <= x_to are sampled (x_from < x_to)"},
+      {"x_to", &S::x_to, "", Range::of(0, 1, "[]"), {}, "see x_from"},
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+      {"fit", &S::fit, "", {}, {}, "fit the plug form V - A (e^{-y/l} + e^{-(Ly-y)/l})"})
 };
 
 struct CentrelineSpec {       // v_x on the centreline at several x', and its fluctuation
@@ -34,55 +29,35 @@ struct CentrelineSpec {       // v_x on the centreline at several x', and its fl
   double half_width = 0.05;
   double band = 0.1;
   long every = 10;
-  static const Fields<CentrelineSpec>& fields() {
-    using S = CentrelineSpec;
-    static const Fields<S> f = {
-        {"x_prime", &S::x_prime, "", Range::of(0, 1, "[]"), {}, "positions x' along the channel (at least one)"},
-        {"half_width", &S::half_width, "", Range::of(0, 0.5, "(]"), {}, "bubbles with |x' - x'_k| <= half_width"},
-        {"band", &S::band, "Ly", Range::of(0, 0.5, "(]"), {}, "and |y - Ly/2| <= band Ly"},
-        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(CentrelineSpec,
+      {"x_prime", &S::x_prime, "", Range::of(0, 1, "[]"), {}, "positions x' along the channel (at least one)"},
+      {"half_width", &S::half_width, "", Range::of(0, 0.5, "(]"), {}, "bubbles with |x' - x'_k| <= half_width"},
+      {"band", &S::band, "Ly", Range::of(0, 0.5, "(]"), {}, "and |y - Ly/2| <= band Ly"},
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"})
 };
 
 struct FluxSpec {             // area flux through cross-sections at several x'
   std::vector<double> x_prime = {0.25, 0.5, 0.75};
   double half_width = 0.05;
   long every = 10;
-  static const Fields<FluxSpec>& fields() {
-    using S = FluxSpec;
-    static const Fields<S> f = {
-        {"x_prime", &S::x_prime, "", Range::of(0, 1, "[]"), {}, "sections x' along the channel (at least one)"},
-        {"half_width", &S::half_width, "", Range::of(0, 0.5, "(]"), {}, "the slab |x' - x'_k| <= half_width"},
-        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(FluxSpec,
+      {"x_prime", &S::x_prime, "", Range::of(0, 1, "[]"), {}, "sections x' along the channel (at least one)"},
+      {"half_width", &S::half_width, "", Range::of(0, 0.5, "(]"), {}, "the slab |x' - x'_k| <= half_width"},
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"})
 };
 
 struct SpectrumSpec {         // power spectrum of an energy's fluctuations
   std::string of = "elastic_energy";
   std::string window = "hann";
-  static const Fields<SpectrumSpec>& fields() {
-    using S = SpectrumSpec;
-    static const Fields<S> f = {
-        {"of", &S::of, "", {}, {"elastic_energy", "kinetic_energy", "attractive_energy"}, "the energy whose fluctuations are analysed (attractive_energy needs forces.attraction)"},
-        {"window", &S::window, "", {}, {"hann", "none"}, "window of the periodogram"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(SpectrumSpec,
+      {"of", &S::of, "", {}, {"elastic_energy", "kinetic_energy", "attractive_energy"}, "the energy whose fluctuations are analysed (attractive_energy needs forces.attraction)"},
+      {"window", &S::window, "", {}, {"hann", "none"}, "window of the periodogram"})
 };
 
 struct ContactChangesSpec {   // contacts (delta > 0) broken and formed per step
   long every = 1;
-  static const Fields<ContactChangesSpec>& fields() {
-    using S = ContactChangesSpec;
-    static const Fields<S> f = {
-        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between comparisons (1: per time step, as the paper)"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(ContactChangesSpec,
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between comparisons (1: per time step, as the paper)"})
 };
 
 struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
@@ -96,58 +71,38 @@ struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
   std::string criterion = "first";
   bool stop = true;
   long every = 10;
-  static const Fields<JamSpec>& fields() {
-    using S = JamSpec;
-    static const Fields<S> f = {
-        {"window", &S::window, "tau", Range::of(0, 1e9, "()"), {}, "trailing window"},
-        {"threshold", &S::threshold, "<R>/tau", Range::above(0), {}, "a window is stuck when its mean v_x is below this (default: the foam advances less than 0.05 <R> in 20 tau)"},
-        {"criterion", &S::criterion, "", {}, {"first", "persistent"}, "\"first\": jammed at the first stuck window; \"persistent\": only when every window from a stuck one to the end stays stuck"},
-        {"stop", &S::stop, "", {}, {}, "end the run once jammed (\"first\" only)"},
-        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples of mean v_x"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(JamSpec,
+      {"window", &S::window, "tau", Range::of(0, 1e9, "()"), {}, "trailing window"},
+      {"threshold", &S::threshold, "<R>/tau", Range::above(0), {}, "a window is stuck when its mean v_x is below this (default: the foam advances less than 0.05 <R> in 20 tau)"},
+      {"criterion", &S::criterion, "", {}, {"first", "persistent"}, "\"first\": jammed at the first stuck window; \"persistent\": only when every window from a stuck one to the end stays stuck"},
+      {"stop", &S::stop, "", {}, {}, "end the run once jammed (\"first\" only)"},
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples of mean v_x"})
 };
 
 struct AutocorrelationSpec {  // velocity autocorrelation of the bubbles' fluctuations
   long every = 10;
   double max_lag = 50.0;
-  static const Fields<AutocorrelationSpec>& fields() {
-    using S = AutocorrelationSpec;
-    static const Fields<S> f = {
-        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
-        {"max_lag", &S::max_lag, "tau", Range::above(0), {}, "longest lag"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(AutocorrelationSpec,
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+      {"max_lag", &S::max_lag, "tau", Range::above(0), {}, "longest lag"})
 };
 
 struct ContactNetworkSpec {   // snapshots of the strongly compressed contacts
   std::vector<double> times = {};
   double min_overlap = 0.05;
-  static const Fields<ContactNetworkSpec>& fields() {
-    using S = ContactNetworkSpec;
-    static const Fields<S> f = {
-        {"times", &S::times, "tau", Range::at_least(0), {}, "a snapshot at the first step with t >= each, in increasing order", "[] (the end of the run)"},
-        {"min_overlap", &S::min_overlap, "R_i + R_j", Range::of(0, 1, "[)"), {}, "pairs with delta > min_overlap (R_i + R_j)"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(ContactNetworkSpec,
+      {"times", &S::times, "tau", Range::at_least(0), {}, "a snapshot at the first step with t >= each, in increasing order", "[] (the end of the run)"},
+      {"min_overlap", &S::min_overlap, "R_i + R_j", Range::of(0, 1, "[)"), {}, "pairs with delta > min_overlap (R_i + R_j)"})
 };
 
 struct StressSpec {           // virial stress: totals, profiles across (y) and along (x), wall stresses
   long bins = 25;
   long x_bins = 20;
   long every = 10;
-  static const Fields<StressSpec>& fields() {
-    using S = StressSpec;
-    static const Fields<S> f = {
-        {"bins", &S::bins, "", Range::of(1, 1e5, "[]"), {}, "y-bins across the channel (Irving-Kirkwood: each pair split along its segment)"},
-        {"x_bins", &S::x_bins, "", Range::of(1, 1e5, "[]"), {}, "x-bins along the box (each pair at its midpoint)"},
-        {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(StressSpec,
+      {"bins", &S::bins, "", Range::of(1, 1e5, "[]"), {}, "y-bins across the channel (Irving-Kirkwood: each pair split along its segment)"},
+      {"x_bins", &S::x_bins, "", Range::of(1, 1e5, "[]"), {}, "x-bins along the box (each pair at its midpoint)"},
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"})
 };
 
 struct AnalysisSpec {

@@ -33,18 +33,13 @@ struct GeometrySpec {
   double Lx = 0, Ly = 0;
   double w = 0.75;
   bool from_N() const { return size_from == "N_phi"; }
-  static const Fields<GeometrySpec>& fields() {
-    using S = GeometrySpec;
-    static const Fields<S> f = {
-        {"N", &S::N, "", Range::of(1, 1e8, "[]"), {}, "mobile bubbles; with phi and aspect sizes the box (MODEL.md's default reading)", "1000", [](const S& g) { return g.from_N(); }},
-        {"aspect", &S::aspect, "", Range::of(0, 1e6, "(]"), {}, "Lx/Ly when N is given", "3", [](const S& g) { return g.from_N(); }},
-        {"Lx", &S::Lx, "<R>", Range::of(0, 1e7, "()"), {}, "give Lx and Ly (and no N) to fix the box; N = round(phi Lx Ly / (pi <R^2>)) (the paper's literal 150 x 50 gives N = 2074)", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
-        {"Ly", &S::Ly, "<R>", Range::of(0, 1e7, "()"), {}, "see Lx", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
-        {"phi", &S::phi, "", Range::of(0, 1.5, "(]"), {}, "area fraction pi N <R^2> / (Lx Ly), wall bubbles not counted"},
-        {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(GeometrySpec,
+      {"N", &S::N, "", Range::of(1, 1e8, "[]"), {}, "mobile bubbles; with phi and aspect sizes the box (MODEL.md's default reading)", "1000", [](const S& g) { return g.from_N(); }},
+      {"aspect", &S::aspect, "", Range::of(0, 1e6, "(]"), {}, "Lx/Ly when N is given", "3", [](const S& g) { return g.from_N(); }},
+      {"Lx", &S::Lx, "<R>", Range::of(0, 1e7, "()"), {}, "give Lx and Ly (and no N) to fix the box; N = round(phi Lx Ly / (pi <R^2>)) (the paper's literal 150 x 50 gives N = 2074)", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
+      {"Ly", &S::Ly, "<R>", Range::of(0, 1e7, "()"), {}, "see Lx", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
+      {"phi", &S::phi, "", Range::of(0, 1.5, "(]"), {}, "area fraction pi N <R^2> / (Lx Ly), wall bubbles not counted"},
+      {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6"})
 };
 
 // Explicit bubbles (instead of a generated packing).
@@ -64,27 +59,17 @@ struct WallsSpec {
   // (docs/model-choices.md).
   std::optional<bool> backstop;
   double backstop_stiffness = 10.0;
-  static const Fields<WallsSpec>& fields() {
-    using S = WallsSpec;
-    static const Fields<S> f = {
-        {"radius", &S::radius, "<R>", Range::of(0, 1e3, "()"), {}, "wall bubble radius; ceil(Lx/(2 radius)) per row, evenly spaced (touching or slightly overlapping, never a gap)"},
-        {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md)", "false"},
-        {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(WallsSpec,
+      {"radius", &S::radius, "<R>", Range::of(0, 1e3, "()"), {}, "wall bubble radius; ceil(Lx/(2 radius)) per row, evenly spaced (touching or slightly overlapping, never a gap)"},
+      {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md)", "false"},
+      {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"})
 };
 
 struct RepulsionSpec {
   bool on = true;
   double F0 = 1.0;
-  static const Fields<RepulsionSpec>& fields() {
-    using S = RepulsionSpec;
-    static const Fields<S> f = {
-        {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(RepulsionSpec,
+      {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"})
 };
 
 struct AttractionSpec {
@@ -93,27 +78,17 @@ struct AttractionSpec {
   double eps = 0.1;
   std::string cutoff = "hard";
   bool smooth() const { return cutoff == "smooth"; }
-  static const Fields<AttractionSpec>& fields() {
-    using S = AttractionSpec;
-    static const Fields<S> f = {
-        {"alpha", &S::alpha, "", Range::of(0, 1e3, "[)"), {}, "attraction relative to repulsion, k_a = alpha k_r"},
-        {"eps", &S::eps, "<R>", Range::of(0, 1, "(]"), {}, "band width -eps <= delta <= 0 (paper: a tenth of <R>)"},
-        {"cutoff", &S::cutoff, "", {}, {"hard", "smooth"}, "\"hard\": the paper's jump to 0 at -eps; \"smooth\": k_a delta (1 - delta^2/eps^2) (docs/model-choices.md)"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(AttractionSpec,
+      {"alpha", &S::alpha, "", Range::of(0, 1e3, "[)"), {}, "attraction relative to repulsion, k_a = alpha k_r"},
+      {"eps", &S::eps, "<R>", Range::of(0, 1, "(]"), {}, "band width -eps <= delta <= 0 (paper: a tenth of <R>)"},
+      {"cutoff", &S::cutoff, "", {}, {"hard", "smooth"}, "\"hard\": the paper's jump to 0 at -eps; \"smooth\": k_a delta (1 - delta^2/eps^2) (docs/model-choices.md)"})
 };
 
 struct ViscousSpec {
   bool on = true;
   double b = 1.0;
-  static const Fields<ViscousSpec>& fields() {
-    using S = ViscousSpec;
-    static const Fields<S> f = {
-        {"b", &S::b, "", Range::positive(), {}, "viscous constant of -b (v_i - v_j) for delta > 0"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(ViscousSpec,
+      {"b", &S::b, "", Range::positive(), {}, "viscous constant of -b (v_i - v_j) for delta > 0"})
 };
 
 struct ViscousExtendedSpec {
@@ -121,15 +96,10 @@ struct ViscousExtendedSpec {
   double b = 1.0;
   double eta = 0.05;
   double eps_v = 0.1;
-  static const Fields<ViscousExtendedSpec>& fields() {
-    using S = ViscousExtendedSpec;
-    static const Fields<S> f = {
-        {"b", &S::b, "", Range::positive(), {}, "its viscous constant"},
-        {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (Choice)"},
-        {"eps_v", &S::eps_v, "<R>", Range::of(0, 1, "[]"), {}, "its reach (Choice: = eps)"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(ViscousExtendedSpec,
+      {"b", &S::b, "", Range::positive(), {}, "its viscous constant"},
+      {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (Choice)"},
+      {"eps_v", &S::eps_v, "<R>", Range::of(0, 1, "[]"), {}, "its reach (Choice: = eps)"})
 };
 
 struct DriveSpec {
@@ -139,16 +109,11 @@ struct DriveSpec {
   // Which bubbles feel F^p (System's DriveMode).
   std::string mode = "inlet";
   std::string N_d = "initial";
-  static const Fields<DriveSpec>& fields() {
-    using S = DriveSpec;
-    static const Fields<S> f = {
-        {"F_d", &S::F_d, "", Range::of(0, 1e6, "[)"), {}, "dimensionless drive (F^p N_d / Ly)/(F0/<R>); the applied total is recorded (/drive)"},
-        {"H", &S::H, "<R>", Range::positive(), {}, "inlet length, at most Lx (Choice); the resolved value is written", "0.1 Lx"},
-        {"mode", &S::mode, "", {}, {"inlet", "body", "plug"}, "who is driven: \"inlet\" (the paper's: x mod Lx < H), \"body\" (every mobile bubble, F^p = F_d F0 Ly / N_mobile: a pressure gradient), \"plug\" (the N_d bubbles with the smallest x mod Lx: the total holds when the inlet thins); docs/model-choices.md"},
-        {"N_d", &S::N_d, "", {}, {"initial", "instantaneous"}, "mode \"inlet\" only. \"initial\": F^p = F_d F0 Ly / N_d with N_d counted once after preparation; \"instantaneous\": recomputed every evaluation"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(DriveSpec,
+      {"F_d", &S::F_d, "", Range::of(0, 1e6, "[)"), {}, "dimensionless drive (F^p N_d / Ly)/(F0/<R>); the applied total is recorded (/drive)"},
+      {"H", &S::H, "<R>", Range::positive(), {}, "inlet length, at most Lx (Choice); the resolved value is written", "0.1 Lx"},
+      {"mode", &S::mode, "", {}, {"inlet", "body", "plug"}, "who is driven: \"inlet\" (the paper's: x mod Lx < H), \"body\" (every mobile bubble, F^p = F_d F0 Ly / N_mobile: a pressure gradient), \"plug\" (the N_d bubbles with the smallest x mod Lx: the total holds when the inlet thins); docs/model-choices.md"},
+      {"N_d", &S::N_d, "", {}, {"initial", "instantaneous"}, "mode \"inlet\" only. \"initial\": F^p = F_d F0 Ly / N_d with N_d counted once after preparation; \"instantaneous\": recomputed every evaluation"})
 };
 
 struct DynamicsSpec {
@@ -158,86 +123,56 @@ struct DynamicsSpec {
   double cg_tolerance = 1e-10;
   long cg_max_iterations = 1000;
   bool implicit() const { return integrator == "implicit_euler"; }
-  static const Fields<DynamicsSpec>& fields() {
-    using S = DynamicsSpec;
-    static const Fields<S> f = {
-        {"integrator", &S::integrator, "", {}, {"crank_nicolson_pc", "euler", "implicit_euler"}, "the paper's Crank-Nicolson predictor-corrector (two force evaluations a step, second order); \"euler\": explicit forward Euler (one evaluation, first order); \"implicit_euler\": viscous coupling implicit by conjugate gradient, conservative forces explicit (stable for any m/dt, allows mass 0). Which to pick: docs/accuracy.md"},
-        {"dt", &S::dt, "tau", Range::of(0, 1, "(]"), {}, "time step"},
-        {"mass", &S::mass, "b tau", Range::of(0, 1e6, "[)"), {}, "uniform bubble mass (Choice; 0, Durian's massless model, only with \"implicit_euler\")"},
-        {"cg_tolerance", &S::cg_tolerance, "", Range::of(0, 1, "()"), {}, "implicit_euler only: relative residual of the viscous solve", "", [](const S& d) { return d.implicit(); }},
-        {"cg_max_iterations", &S::cg_max_iterations, "", Range::of(1, 1e8, "[]"), {}, "implicit_euler only: a solve that needs more stops the run with a message", "", [](const S& d) { return d.implicit(); }},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(DynamicsSpec,
+      {"integrator", &S::integrator, "", {}, {"crank_nicolson_pc", "euler", "implicit_euler"}, "the paper's Crank-Nicolson predictor-corrector (two force evaluations a step, second order); \"euler\": explicit forward Euler (one evaluation, first order); \"implicit_euler\": viscous coupling implicit by conjugate gradient, conservative forces explicit (stable for any m/dt, allows mass 0). Which to pick: docs/accuracy.md"},
+      {"dt", &S::dt, "tau", Range::of(0, 1, "(]"), {}, "time step"},
+      {"mass", &S::mass, "b tau", Range::of(0, 1e6, "[)"), {}, "uniform bubble mass (Choice; 0, Durian's massless model, only with \"implicit_euler\")"},
+      {"cg_tolerance", &S::cg_tolerance, "", Range::of(0, 1, "()"), {}, "implicit_euler only: relative residual of the viscous solve", "", [](const S& d) { return d.implicit(); }},
+      {"cg_max_iterations", &S::cg_max_iterations, "", Range::of(1, 1e8, "[]"), {}, "implicit_euler only: a solve that needs more stops the run with a message", "", [](const S& d) { return d.implicit(); }})
 };
 
 struct RunSpec {
   double transient = 100.0;
   double measure = 400.0;
-  static const Fields<RunSpec>& fields() {
-    using S = RunSpec;
-    static const Fields<S> f = {
-        {"transient", &S::transient, "tau", Range::of(0, 1e9, "[)"), {}, "time before the measured window"},
-        {"measure", &S::measure, "tau", Range::of(0, 1e9, "[)"), {}, "measured window; the run has (transient + measure)/dt steps (--steps overrides)"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(RunSpec,
+      {"transient", &S::transient, "tau", Range::of(0, 1e9, "[)"), {}, "time before the measured window"},
+      {"measure", &S::measure, "tau", Range::of(0, 1e9, "[)"), {}, "measured window; the run has (transient + measure)/dt steps (--steps overrides)"})
 };
 
 struct OutputSpec {
   long frames_every = 1000;
   long checkpoint_every = 0;
   long observables_every = 10;
-  static const Fields<OutputSpec>& fields() {
-    using S = OutputSpec;
-    static const Fields<S> f = {
-        {"frames_every", &S::frames_every, "steps", Range::at_least(0), {}, "steps between position/velocity/force frames (0: first and last only); the last step always gets a frame"},
-        {"checkpoint_every", &S::checkpoint_every, "steps", Range::at_least(0), {}, "steps between checkpoints (OUT.h5.ckpt, for foamjam run --resume; 0: none); docs/faults.md"},
-        {"observables_every", &S::observables_every, "steps", Range::at_least(1), {}, "steps between energy samples"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(OutputSpec,
+      {"frames_every", &S::frames_every, "steps", Range::at_least(0), {}, "steps between position/velocity/force frames (0: first and last only); the last step always gets a frame"},
+      {"checkpoint_every", &S::checkpoint_every, "steps", Range::at_least(0), {}, "steps between checkpoints (OUT.h5.ckpt, for foamjam run --resume; 0: none); docs/faults.md"},
+      {"observables_every", &S::observables_every, "steps", Range::at_least(1), {}, "steps between energy samples"})
 };
 
 struct PrepareSpec {
   std::optional<bool> minimize;  // default: true for generated packings, false for explicit bubbles
   double tolerance = 1e-10;
   long max_iterations = 2000000;
-  static const Fields<PrepareSpec>& fields() {
-    using S = PrepareSpec;
-    static const Fields<S> f = {
-        {"minimize", &S::minimize, "", {}, {}, "FIRE minimisation of the conservative terms before the run", "true for geometry, false for bubbles"},
-        {"tolerance", &S::tolerance, "<R>", Range::of(0, 1, "()"), {}, "converged when every displacement in an iteration is below this (and every force below tolerance/0.2)"},
-        {"max_iterations", &S::max_iterations, "", Range::at_least(0), {}, "the run fails (nothing written) if not converged by then"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(PrepareSpec,
+      {"minimize", &S::minimize, "", {}, {}, "FIRE minimisation of the conservative terms before the run", "true for geometry, false for bubbles"},
+      {"tolerance", &S::tolerance, "<R>", Range::of(0, 1, "()"), {}, "converged when every displacement in an iteration is below this (and every force below tolerance/0.2)"},
+      {"max_iterations", &S::max_iterations, "", Range::at_least(0), {}, "the run fails (nothing written) if not converged by then"})
 };
 
 struct NeighbourSpec {
   double skin = 0.5;
   long sort_every = 8;
-  static const Fields<NeighbourSpec>& fields() {
-    using S = NeighbourSpec;
-    static const Fields<S> f = {
-        {"skin", &S::skin, "<R>", Range::of(0, 10, "[]"), {}, "Verlet skin; affects speed only, and the bits of a trajectory through summation order (docs/determinism.md)"},
-        {"sort_every", &S::sort_every, "", Range::of(1, 1e6, "[]"), {}, "re-sort the bubbles by cell at every k-th list build; affects speed only, and the bits through summation order"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(NeighbourSpec,
+      {"skin", &S::skin, "<R>", Range::of(0, 10, "[]"), {}, "Verlet skin; affects speed only, and the bits of a trajectory through summation order (docs/determinism.md)"},
+      {"sort_every", &S::sort_every, "", Range::of(1, 1e6, "[]"), {}, "re-sort the bubbles by cell at every k-th list build; affects speed only, and the bits through summation order"})
 };
 
 struct StabilitySpec {
   double v_max = 100.0;
   double margin = 1.25;
-  static const Fields<StabilitySpec>& fields() {
-    using S = StabilitySpec;
-    static const Fields<S> f = {
-        {"v_max", &S::v_max, "<R>/tau", Range::above(0), {}, "a mobile bubble faster than this stops the run (runaway)"},
-        {"margin", &S::margin, "", Range::of(1, 100, "[)"), {}, "stability numbers times this must stay below their limits (covers neighbours gained during flow)"},
-    };
-    return f;
-  }
+  FOAMJAM_FIELDS(StabilitySpec,
+      {"v_max", &S::v_max, "<R>/tau", Range::above(0), {}, "a mobile bubble faster than this stops the run (runaway)"},
+      {"margin", &S::margin, "", Range::of(1, 100, "[)"), {}, "stability numbers times this must stay below their limits (covers neighbours gained during flow)"})
 };
 
 struct Scene {
