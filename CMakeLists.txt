@@ -41,6 +41,7 @@ add_library(foamjam_core STATIC
   src/model/prepare.cpp
   src/io/h5md.cpp
   src/io/export.cpp
+  src/sim/driver.cpp
   src/sim/run.cpp
   src/sim/unjam.cpp
   src/sim/summary.cpp

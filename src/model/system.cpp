@@ -215,9 +215,11 @@ double System::kinetic_energy() const {
   return 0.5 * mass * e;
 }
 
-Energies System::energies() {
+Energies System::energies() { return sampled_energies(compute_forces(true)); }
+
+Energies System::sampled_energies(const PairSums& pair) const {
   Energies e;
-  e.pair = compute_forces(true);
+  e.pair = pair;
   e.kinetic = kinetic_energy();
   e.drive_power = ff.drive_power(p, domain);
   e.drive = drive_sample();

@@ -12,6 +12,7 @@
 #include "foamjam/core/format.hpp"
 #include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
+#include "foamjam/sim/driver.hpp"
 
 namespace foamjam {
 namespace {
@@ -238,110 +239,76 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     fs::remove(ckpt + ".tmp", ec);  // a checkpoint a kill interrupted
   };
 
-  Energies e;
   if (!resuming) {
-    e = sys.energies();  // forces on every bubble, energies at step 0
+    const Energies e = sys.energies();  // forces on every bubble, energies at step 0
     w.write_frame(0, 0.0, sys.p);
     w.append_observables(0, 0.0, obs.row(e));
     w.flush();
   }
 
+  // The run's observers, in the order they act after a step: the
+  // observables, the analyses (the measured window), frames (also at the
+  // step the analyses stop the run), checkpoints, the progress line.
   const long fe = s.output.frames_every, oe = s.output.observables_every, ce = s.output.checkpoint_every;
   const auto ts = Clock::now();
   auto last_report = ts;
-  // The first step at or after `step` that writes, samples or checks
-  // something (the loop body below): the steps before it are quiet.
-  auto next_event = [&](long step) {
-    auto mult = [&](long every) { return next_multiple(step, every); };
-    long next = std::min({mult(oe), total, mult(256)});
-    if (fe > 0) next = std::min(next, mult(fe));
-    if (ce > 0) next = std::min(next, mult(ce));
-    const long from = std::max(step, first_measured);
-    for (const auto& a : analyses) next = std::min(next, a->next_sample(from));
-    return std::max(next, step);
-  };
-  for (long step = step0 + 1; step <= total; ++step) {
-    StepResult r;
-    if (opt.group_steps) {
-      const long quiet = next_event(step) - step;
-      if (quiet > 0) {
-        long done = 0;
-        r = integ.advance(sys, quiet, done);
-        step += done;
+  EveryObserver observables(0, oe, [&](long step, double t, const System&, const Energies* e) {
+    w.append_observables(step, t, obs.row(*e));
+  }, true);
+  AnalysesObserver measured(analyses, first_measured);
+  struct Frames final : StepObserver {
+    long fe, total;
+    H5mdWriter& w;
+    const StepObserver& stopper;
+    Frames(long f, long t, H5mdWriter& wr, const StepObserver& st) : fe(f), total(t), w(wr), stopper(st) {}
+    long next_event(long step) const override { return fe > 0 ? std::min(next_multiple(step, fe), total) : total; }
+    void observe(long step, double t, const System& sys, const Energies*) override {
+      if ((fe > 0 && step % fe == 0) || step == total || stopper.stop_requested()) {
+        w.write_frame(step, t, sys.p);
+        w.flush();
       }
     }
-    const bool sample = step % oe == 0;
-    const bool frame = (fe > 0 && step % fe == 0) || step == total;
-    if (!r.bad) r = integ.step(sys, sample);
-    last_step = step;
-    if (r.bad) {
-      std::string what;
-      const long id = sys.find_bad_bubble(s.stability.v_max, what);
-      std::ostringstream m;
-      if (!r.error.empty()) m << "step " << step << " (t = " << step * dt << "): " << r.error
-                              << "; the run stopped and the file keeps everything written before it";
-      else {
-        m << "step " << step << " (t = " << step * dt << "): bubble " << id << " " << what
-          << "; the run stopped and the file keeps everything written before it";
-        if (what.find("escaped") == std::string::npos)
-          m << " (a numerical instability: try a smaller dynamics.dt or a larger dynamics.mass; a scene without viscous terms has nothing that stops the drive)";
-      }
-      write_analyses();
-      close_out("failed", m.str());
-      throw RunError(m.str());
-    }
-    if (sample) {
-      e.pair = r.pair;
-      e.kinetic = sys.kinetic_energy();
-      e.drive_power = sys.ff.drive_power(sys.p, sys.domain);
-      e.drive = sys.drive_sample();
-      w.append_observables(step, step * dt, obs.row(e));
-    }
-    bool stop = false;
-    if (step >= first_measured)
-      for (const auto& a : analyses) {
-        a->sample(step, step * dt, sys, sample ? &e : nullptr);
-        stop |= a->stop_requested();
-      }
-    if (frame || stop) {
-      w.write_frame(step, step * dt, sys.p);
-      w.flush();
-    }
-    if (ce > 0 && step % ce == 0 && step < total) {
+  } frames(fe, total, w, measured);
+  EveryObserver checkpoints(0, ce > 0 ? ce : total + 1, [&](long step, double, const System&, const Energies*) {
+    if (ce > 0 && step > 0 && step < total) {
       step0 = step;
       w.snapshot(ckpt, state);
     }
-    if ((step & 255) == 0 && job_deadline_passed()) {
-      const std::string m = "timeout: the job ran longer than its limit of " + fmt_num(job_time_limit(), 6) +
-                            " s (sweep job_time_limit); stopped at step " + std::to_string(step) +
-                            "; the file keeps everything written before it";
-      write_analyses();
-      close_out("failed", m);
-      throw RunError(m);
-    }
-    if ((step & 255) == 0 && interrupted()) {
-      const std::string m = "interrupted at step " + std::to_string(step) +
-                            " (SIGINT or SIGTERM); run again with --resume to continue from the last checkpoint";
-      write_analyses();
-      close_out("interrupted", m);
-      throw Interrupted(m);
-    }
-    if (opt.progress && (step & 255) == 0 && seconds_since(last_report) > 0.5) {
-      last_report = Clock::now();
-      const double el = seconds_since(ts);
-      const double rate = double(step) / el;
-      std::fprintf(stderr, "\r  %5.1f%%  step %ld/%ld  %.3g bubble-steps/s  ETA %.0f s   ", 100.0 * step / total,
-                   step, total, rate * double(sys.p.n_mobile), double(total - step) / rate);
-      std::fflush(stderr);
-    }
-    if (stop) {  // jammed: the run ends here, with a last frame
-      sum.steps = step;
-      sum.stopped_early = true;
-      break;
-    }
+  });
+  EveryObserver progress(0, 256, [&](long step, double, const System&, const Energies*) {
+    if (!opt.progress || seconds_since(last_report) <= 0.5) return;
+    last_report = Clock::now();
+    const double rate = double(step) / seconds_since(ts);
+    std::fprintf(stderr, "\r  %5.1f%%  step %ld/%ld  %.3g bubble-steps/s  ETA %.0f s   ", 100.0 * double(step) / double(total),
+                 step, total, rate * double(sys.p.n_mobile), double(total - step) / rate);
+    std::fflush(stderr);
+  });
+  std::vector<StepObserver*> observers = {&observables, &measured, &frames, &checkpoints};
+  if (opt.progress) observers.push_back(&progress);
+  LoopSpec ls;
+  ls.from = step0;
+  ls.to = total;
+  ls.dt = dt;
+  ls.v_max = s.stability.v_max;
+  ls.group_steps = opt.group_steps;
+  ls.kept = "; the run stopped and the file keeps everything written before it";
+  ls.on_interrupt = "; run again with --resume to continue from the last checkpoint";
+  LoopEnd end;
+  try {
+    end = run_loop(sys, integ, observers, ls, &last_step);
+  } catch (const Interrupted& e) {
+    write_analyses();
+    close_out("interrupted", e.what());
+    throw;
+  } catch (const StepFailure& e) {
+    write_analyses();
+    close_out("failed", e.what());
+    throw;
   }
+  last_step = end.step;
+  sum.steps = end.step;
+  sum.stopped_early = end.stopped;
   if (opt.progress && total > 0) std::fprintf(stderr, "\r%70s\r", "");
-  if (!sum.stopped_early) sum.steps = total;
   sum.jam = jam_verdict(analyses);
   w.set_parameter("steps_done", double(sum.steps));
   sum.step_seconds = seconds_since(ts);

@@ -116,6 +116,10 @@ class System {
   // The state a restart needs (bubbles, list, drive bookkeeping).
   void state(StateIO& a);
   Energies energies();  // evaluates forces with energy sums
+  // The energies at the current state given its pair sums (from the
+  // evaluation that ended a step with energies): everything else of
+  // Energies, computed here.
+  Energies sampled_energies(const PairSums& pair) const;
 
   // Stability estimates at the current state:
   //  largest eigenvalue of the viscous coupling matrix (power iteration),
