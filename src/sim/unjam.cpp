@@ -8,8 +8,9 @@
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
-#include "foamjam/core/interrupt.hpp"
+#include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
+#include "foamjam/sim/driver.hpp"
 #include "foamjam/sim/run.hpp"
 
 namespace foamjam {
@@ -74,6 +75,18 @@ UnjamResult bisect_threshold(const std::function<Probe(double)>& probe, double F
 
 namespace {
 
+// The loop of a probe or ramp stage: its steps, the scene's guards, its
+// name in messages (the output is written by the caller).
+LoopSpec loop_spec(const Scene& s, long to, const std::string& context, long from = 0) {
+  LoopSpec ls;
+  ls.from = from;
+  ls.to = to;
+  ls.dt = s.dynamics.dt;
+  ls.v_max = s.stability.v_max;
+  ls.context = context;
+  return ls;
+}
+
 // One probe: a copy of the prepared packing driven at F_d, with the jam
 // detector under the given criterion; the realised drive is averaged over
 // the measured window at the detector's cadence. A drive the pre-check
@@ -102,30 +115,16 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d, const std::stri
                                                  s.output.observables_every, s.run.transient});
   const long total_steps = s.total_steps();
   const long first = std::lround(s.run.transient / dt) + 1;
-  const long every = spec.jam->every;
   double applied = 0;
   long samples = 0;
-  long step = 1;
-  for (; step <= total_steps; ++step) {
-    if ((step & 255) == 0 && interrupted()) throw Interrupted("interrupted during an unjamming probe");
-    if ((step & 255) == 0 && job_deadline_passed())
-      throw RunError("timeout: the job ran longer than its limit of " + std::to_string(job_time_limit()) +
-                     " s (sweep job_time_limit), in the probe at F_d = " + std::to_string(F_d));
-    if (integ->step(sys, false).bad) {
-      std::string what;
-      const long id = sys.find_bad_bubble(s.stability.v_max, what);
-      throw RunError("unjamming probe at F_d = " + std::to_string(F_d) + ", step " + std::to_string(step) +
-                     ": bubble " + std::to_string(id) + " " + what);
-    }
-    if (step >= first) {
-      if (step % every == 0) {
-        applied += sys.drive_sample().force;
-        ++samples;
-      }
-      an[0]->sample(step, double(step) * dt, sys, nullptr);
-      if (an[0]->stop_requested()) break;
-    }
-  }
+  EveryObserver drive(first + (spec.jam->every - first % spec.jam->every) % spec.jam->every, spec.jam->every,
+                      [&](long, double, const System& sy, const Energies*) {
+                        applied += sy.drive_sample().force;
+                        ++samples;
+                      });
+  AnalysesObserver jam(an, first);
+  const LoopEnd end = run_loop(sys, *integ, {&drive, &jam}, loop_spec(s, total_steps, "unjamming probe at F_d = " + fmt_num(F_d, 6) + ": "));
+  const long step = end.step;
   const JamVerdict v = jam_verdict(an);
   pr.flowed = !v.jammed;
   pr.mean_vx = v.last_mean_vx;
@@ -135,7 +134,7 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d, const std::stri
   pr.slips = v.slips;
   pr.max_mean_vx = v.max_mean_vx;
   if (samples > 0) pr.realised = applied / double(samples) / sys.drive_unit();
-  pr.steps = std::min(step, total_steps);
+  pr.steps = step;
   return pr;
 }
 
@@ -221,25 +220,6 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
     set_drive(sys, F);
     sys.compute_forces(false);
   };
-  auto step_or_throw = [&](long step) {
-    if ((step & 255) == 0 && interrupted()) {
-      w.finish("failed", "interrupted");
-      throw Interrupted("interrupted during the ramp");
-    }
-    if ((step & 255) == 0 && job_deadline_passed()) {
-      const std::string m = "timeout: the job ran longer than its limit of " + std::to_string(job_time_limit()) +
-                            " s (sweep job_time_limit), at ramp step " + std::to_string(step);
-      w.finish("failed", m);
-      throw RunError(m);
-    }
-    if (pr.integrator->step(sys, false).bad) {
-      std::string what;
-      const long id = sys.find_bad_bubble(s.stability.v_max, what);
-      const std::string m = "ramp, step " + std::to_string(step) + ": bubble " + std::to_string(id) + " " + what;
-      w.finish("failed", m);
-      throw RunError(m);
-    }
-  };
   RampResult r;
   // 1. Jam at the scene's drive.
   set_stage_drive(s.drive.F_d);
@@ -249,38 +229,37 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   auto an = build_analyses(spec, AnalysisContext{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt,
                                                  s.output.observables_every, s.run.transient});
   const long first = std::lround(s.run.transient / dt) + 1;
-  long step = 1;
-  for (; step <= s.total_steps(); ++step) {
-    step_or_throw(step);
-    if (step >= first) {
-      an[0]->sample(step, double(step) * dt, sys, nullptr);
-      if (an[0]->stop_requested()) break;
-    }
-  }
-  const JamVerdict v0 = jam_verdict(an);
-  r.jammed_first = v0.jammed;
-  r.t_jam = v0.t_jam;
-  // 2. Raise the drive stage by stage, from the jammed state.
-  const long stage_steps = std::max(1L, std::lround(duration / dt));
-  const long window = std::max(1L, std::lround(std::min(js.window, duration) / (dt * double(js.every))));
-  for (double F = s.drive.F_d + dF; r.jammed_first && F <= F_max + 1e-12; F += dF) {
-    set_stage_drive(F);
-    std::vector<double> mean_vx;
-    for (long k = 1; k <= stage_steps; ++k, ++step) {
-      step_or_throw(step);
-      if (k % js.every == 0) {
+  long step = 0;
+  try {
+    AnalysesObserver jam(an, first);
+    step = run_loop(sys, *pr.integrator, {&jam}, loop_spec(s, s.total_steps(), "ramp: ")).step;
+    const JamVerdict v0 = jam_verdict(an);
+    r.jammed_first = v0.jammed;
+    r.t_jam = v0.t_jam;
+    // 2. Raise the drive stage by stage, from the jammed state.
+    const long stage_steps = std::max(1L, std::lround(duration / dt));
+    const long window = std::max(1L, std::lround(std::min(js.window, duration) / (dt * double(js.every))));
+    for (double F = s.drive.F_d + dF; r.jammed_first && F <= F_max + 1e-12; F += dF) {
+      set_stage_drive(F);
+      std::vector<double> mean_vx;
+      EveryObserver sampler(step + js.every, js.every, [&](long, double, const System& sy, const Energies*) {
         double sum = 0;
-        for (std::size_t i = 0; i < sys.p.n_mobile; ++i) sum += sys.p.vx[i];
-        mean_vx.push_back(sum / double(sys.p.n_mobile));
-      }
+        for (std::size_t i = 0; i < sy.p.n_mobile; ++i) sum += sy.p.vx[i];
+        mean_vx.push_back(sum / double(sy.p.n_mobile));
+      });
+      step = run_loop(sys, *pr.integrator, {&sampler},
+                      loop_spec(s, step + stage_steps, "ramp stage F_d = " + fmt_num(F, 6) + ": ", step)).step;
+      double acc = 0;
+      const std::size_t n = std::min<std::size_t>(mean_vx.size(), std::size_t(window));
+      for (std::size_t k = mean_vx.size() - n; k < mean_vx.size(); ++k) acc += mean_vx[k];
+      RampStage st{F, n ? acc / double(n) : 0.0, false};
+      st.flowed = st.mean_vx > js.threshold;
+      r.stages.push_back(st);
+      if (st.flowed) { r.F_ramp = F; break; }
     }
-    double acc = 0;
-    const std::size_t n = std::min<std::size_t>(mean_vx.size(), std::size_t(window));
-    for (std::size_t k = mean_vx.size() - n; k < mean_vx.size(); ++k) acc += mean_vx[k];
-    RampStage st{F, n ? acc / double(n) : 0.0, false};
-    st.flowed = st.mean_vx > js.threshold;
-    r.stages.push_back(st);
-    if (st.flowed) { r.F_ramp = F; break; }
+  } catch (const RunError& e) {
+    w.finish("failed", e.what());
+    throw;
   }
   w.write_frame(step, double(step) * dt, sys.p);
   std::vector<double> F, vx, fl;
