@@ -39,7 +39,10 @@ add_library(foamjam_core STATIC
   src/integrators/integrators.cpp
   src/model/system.cpp
   src/model/prepare.cpp
-  src/io/h5md.cpp
+  src/io/h5md_writer.cpp
+  src/io/h5_checkpoint.cpp
+  src/io/h5_read.cpp
+  src/io/sweep_merge.cpp
   src/io/export.cpp
   src/sim/driver.cpp
   src/sim/run.cpp

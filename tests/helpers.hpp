@@ -12,6 +12,8 @@
 #include <doctest/doctest.h>
 #include <omp.h>
 
+#include "foamjam/core/rng.hpp"
+#include "foamjam/model/prepare.hpp"
 #include "foamjam/model/system.hpp"
 #include "foamjam/sim/run.hpp"
 #include "foamjam/scene/scene.hpp"
@@ -65,6 +67,32 @@ inline std::vector<std::array<double, 2>> forces_by_id(foamjam::System& sys) {
   std::vector<std::array<double, 2>> f(sys.p.size());
   for (std::size_t k = 0; k < sys.p.size(); ++k) f[sys.p.id[k]] = {sys.p.fx[k], sys.p.fy[k]};
   return f;
+}
+
+
+// A random dense packing with walls, prepared by the engine, then given
+// random velocities; all terms on.
+struct Dense {
+  foamjam::Scene s;
+  foamjam::System sys;
+};
+inline Dense dense(const std::string& cutoff, bool minimize = true) {
+  foamjam::Scene s = foamjam::parse_scene_text(
+      R"({"seed": 7, "geometry": {"N": 300, "phi": 0.95, "aspect": 2},
+          "forces": {"repulsion": {}, "attraction": {"alpha": 1.3, "cutoff": ")" + cutoff + R"("},
+                     "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.4}},
+          "prepare": {"tolerance": 1e-6}})",
+      "dense");
+  foamjam::System sys = foamjam::build_system(s);
+  if (minimize) foamjam::minimize_fire(sys, 1e-6, 100000);
+  foamjam::set_drive_from_count(sys, s);
+  foamjam::Rng rng(99);
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    sys.p.vx[i] = rng.uniform() - 0.5;
+    sys.p.vy[i] = rng.uniform() - 0.5;
+  }
+  sys.refresh_neighbours(true, true);
+  return {s, std::move(sys)};
 }
 
 // Independent reference: every pair, minimum image, terms from MODEL.md.

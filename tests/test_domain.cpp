@@ -71,3 +71,34 @@ TEST_CASE("domain: sized for a gas area at phi, it holds that gas area at phi") 
   CHECK(d.Lx / d.Ly == doctest::Approx(aspect).epsilon(1e-14));
   CHECK(d.gas_area(phi) == doctest::Approx(gas).epsilon(1e-14));
 }
+
+TEST_CASE("floor_exact is std::floor bit for bit (the periodic wrap depends on it)") {
+  // Uniform values, half-integers (nearbyint rounds them to even), the
+  // neighbours of integers, random bit patterns (NaN, inf, subnormals, huge
+  // values), and signed zeros.
+  std::uint64_t st = 0x9e3779b97f4a7c15ull;
+  auto next = [&] { st ^= st << 13; st ^= st >> 7; st ^= st << 17; return st; };
+  long mismatches = 0, checked = 0;
+  auto check = [&](double v) {
+    const double a = std::floor(v), b = floor_exact(v);
+    ++checked;
+    if (std::isnan(a) && std::isnan(b)) return;
+    if (std::memcmp(&a, &b, sizeof a) != 0) ++mismatches;
+  };
+  check(0.0); check(-0.0); check(0.5); check(-0.5); check(1.5); check(-1.5); check(2.5); check(-2.5);
+  for (int k = 0; k < 1000000; ++k) {
+    const double u = double(next() >> 11) * 0x1p-53;
+    const double n = double(std::int64_t(next() % 2001) - 1000);
+    check(2000 * u - 1000);
+    check(n + 0.5);
+    check(n - 0.5);
+    check(std::nextafter(n, 1e300));
+    check(std::nextafter(n, -1e300));
+    std::uint64_t bits = next();
+    double r;
+    std::memcpy(&r, &bits, sizeof r);
+    check(r);
+  }
+  CHECK(checked == 6000008);
+  CHECK(mismatches == 0);
+}

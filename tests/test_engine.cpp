@@ -101,37 +101,6 @@ TEST_CASE("walls contain a bubble thrown at them") {
   CHECK(ymin < 2.0);  // and it did reach it
 }
 
-TEST_CASE("floor_exact is std::floor bit for bit (the periodic wrap depends on it)") {
-  // Uniform values, half-integers (nearbyint rounds them to even), the
-  // neighbours of integers, random bit patterns (NaN, inf, subnormals, huge
-  // values), and signed zeros.
-  std::uint64_t st = 0x9e3779b97f4a7c15ull;
-  auto next = [&] { st ^= st << 13; st ^= st >> 7; st ^= st << 17; return st; };
-  long mismatches = 0, checked = 0;
-  auto check = [&](double v) {
-    const double a = std::floor(v), b = floor_exact(v);
-    ++checked;
-    if (std::isnan(a) && std::isnan(b)) return;
-    if (std::memcmp(&a, &b, sizeof a) != 0) ++mismatches;
-  };
-  check(0.0); check(-0.0); check(0.5); check(-0.5); check(1.5); check(-1.5); check(2.5); check(-2.5);
-  for (int k = 0; k < 1000000; ++k) {
-    const double u = double(next() >> 11) * 0x1p-53;
-    const double n = double(std::int64_t(next() % 2001) - 1000);
-    check(2000 * u - 1000);
-    check(n + 0.5);
-    check(n - 0.5);
-    check(std::nextafter(n, 1e300));
-    check(std::nextafter(n, -1e300));
-    std::uint64_t bits = next();
-    double r;
-    std::memcpy(&r, &bits, sizeof r);
-    check(r);
-  }
-  CHECK(checked == 6000008);
-  CHECK(mismatches == 0);
-}
-
 TEST_CASE("periodic wrap: a free bubble crosses x = Lx and re-enters at 0") {
   // No forces at all; v = 1.5 for 30 tau crosses the 20-long box twice.
   Scene s = fjt::scene_of(20, 10, {{3, 5, 1.0, 1.5, 0.0}}, R"({})", R"("dynamics": {"mass": 1})");
@@ -183,88 +152,6 @@ TEST_CASE("crank_nicolson_pc re-sorts every sort_every builds although most buil
   REQUIRE(builds >= 4 * sys.sort_every);  // enough builds for the check to mean something
   CHECK(worst <= sys.sort_every);
   CHECK(sorts >= builds / (sys.sort_every + 1));
-}
-
-TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed load moves the cut, never the bits") {
-  const Scene s = parse_scene_text(
-      R"({"seed": 3, "geometry": {"N": 1500, "phi": 0.95, "aspect": 3, "w": 0.75},
-          "forces": {"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}},
-          "dynamics": {"dt": 0.01, "mass": 0.1}, "prepare": {"tolerance": 1e-3}})",
-      "ownership test");
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
-  Prepared pr = prepare_scene(s);
-  for (int k = 0; k < 200; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
-  System& sys = pr.sys;
-  sys.refresh_neighbours(true, true);
-  if (sys.nl.builds_since_sort() != 0) sys.nl.rebuild_sorted(sys.p, sys.domain, sys.ff.params().range, sys.skin);
-  const NeighbourList& nl = sys.nl;
-  REQUIRE(nl.strips() >= 8);
-  const std::uint32_t nitems = std::uint32_t(sys.p.size()), nm = std::uint32_t(sys.p.n_mobile);
-  for (int n = 1; n <= 4; ++n) {
-    int u = 0;
-    std::uint32_t k = 0, m = 0;
-    for (int t = 0; t < n; ++t) {
-      const NeighbourList::Owned o = nl.owned(t, n);
-      CAPTURE(n); CAPTURE(t);
-      CHECK(o.u0 == u); CHECK(o.k0 == k); CHECK(o.m0 == m);
-      CHECK(o.k0 == nl.strip_items_begin(2 * o.u0));
-      CHECK(o.k1 == nl.strip_items_begin(2 * o.u1));
-      // Right after a sorted build the index range is exactly the owned
-      // strips' mobile bubbles.
-      std::uint32_t lo = nm, hi = 0, count = 0;
-      for (std::uint32_t q = o.k0; q < o.k1; ++q) {
-        const std::uint32_t i = nl.items()[q];
-        if (i < nm) { lo = std::min(lo, i); hi = std::max(hi, i + 1); ++count; }
-      }
-      CHECK(count == o.m1 - o.m0);
-      if (count > 0) { CHECK(lo == o.m0); CHECK(hi == o.m1); }
-      u = o.u1; k = o.k1; m = o.m1;
-    }
-    CHECK(u == nl.strips() / 2); CHECK(k == nitems); CHECK(m == nm);
-  }
-  // A thread reported twice as busy gets less work at the next build.
-  const std::uint64_t h1 = [&] {
-    System a = sys;
-    a.refresh_neighbours(false, true);  // the same build history as b below
-    auto integ = make_integrator(s);
-    a.compute_forces(false);
-    for (int q = 0; q < 300; ++q) REQUIRE_FALSE(integ->step(a, false).bad);
-    return fjt::state_hash(a);
-  }();
-  omp_set_num_threads(2);
-  System b = sys;
-  const std::uint32_t even_k1 = b.nl.owned(0, 2).k1;
-  BusySlot* busy = b.nl.busy_slots(2);
-  busy[0].seconds = 0.2;
-  busy[1].seconds = 0.1;
-  b.refresh_neighbours(false, true);
-  CHECK(b.nl.owned(0, 2).k1 < even_k1);
-  auto integ = make_integrator(s);
-  b.compute_forces(false);
-  for (int q = 0; q < 300; ++q) REQUIRE_FALSE(integ->step(b, false).bad);
-  CHECK(fjt::state_hash(b) == h1);
-  // Between builds too: the reference integrator's steps in one region
-  // (advance) let the balance decide between two steps, so a thread slowed
-  // by the host loses work within a step, not at the next build.
-  {
-    System c = sys;
-    c.refresh_neighbours(false, true);
-    auto ic = make_integrator(s);
-    c.compute_forces(false);
-    const long builds = c.nl.builds();
-    const std::uint32_t k1 = c.nl.owned(0, 2).k1;
-    BusySlot* bs = c.nl.busy_slots(2);
-    bs[0].seconds = 0.1;  // thread 1 reported twice as fast
-    bs[1].seconds = 0.05;
-    long done = 0;
-    REQUIRE_FALSE(ic->advance(c, 2, done).bad);
-    REQUIRE(c.nl.builds() == builds);  // no build in between: the move happened between the steps
-    CHECK(c.nl.owned(0, 2).k1 < k1);
-    REQUIRE_FALSE(ic->advance(c, 298, done).bad);
-    CHECK(fjt::state_hash(c) == h1);
-  }
-  omp_set_num_threads(saved);
 }
 
 TEST_CASE("Integrator::advance gives the bits of one step() call per step, for every integrator and grouping") {

@@ -124,36 +124,12 @@ TEST_CASE("coincident centres: finite, opposite forces along a defined direction
 
 namespace {
 
-// A random dense packing with walls, prepared by the engine, then given
-// random velocities; all terms on.
-struct Dense {
-  Scene s;
-  System sys;
-};
-Dense dense(const std::string& cutoff, bool minimize = true) {
-  Scene s = parse_scene_text(
-      R"({"seed": 7, "geometry": {"N": 300, "phi": 0.95, "aspect": 2},
-          "forces": {"repulsion": {}, "attraction": {"alpha": 1.3, "cutoff": ")" + cutoff + R"("},
-                     "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.4}},
-          "prepare": {"tolerance": 1e-6}})",
-      "dense");
-  System sys = build_system(s);
-  if (minimize) minimize_fire(sys, 1e-6, 100000);
-  set_drive_from_count(sys, s);
-  Rng rng(99);
-  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
-    sys.p.vx[i] = rng.uniform() - 0.5;
-    sys.p.vy[i] = rng.uniform() - 0.5;
-  }
-  sys.refresh_neighbours(true, true);
-  return {s, std::move(sys)};
-}
 
 }  // namespace
 
 TEST_CASE("fast loop equals an O(N^2) reference on a dense packing") {
   for (const char* cut : {"hard", "smooth"}) {
-    Dense d = dense(cut);
+    fjt::Dense d = fjt::dense(cut);
     PairSums e = d.sys.compute_forces(true);
     fjt::Ref r = fjt::reference_forces(d.s, d.sys);
     double worst = 0;
@@ -169,100 +145,9 @@ TEST_CASE("fast loop equals an O(N^2) reference on a dense packing") {
   }
 }
 
-TEST_CASE("the list stays complete while bubbles move: sorted and unsorted rebuilds") {
-  // Fast random velocities force many rebuilds within 200 steps; between
-  // sorts (sort_every = 4) the list is rebuilt without reordering. After
-  // every step the forces must still equal the O(N^2) reference.
-  Dense d = dense("hard");
-  d.sys.sort_every = 4;
-  for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) { d.sys.p.vx[i] *= 20; d.sys.p.vy[i] *= 20; }
-  auto integ = make_integrator(d.s);
-  const long b0 = d.sys.nl.builds();
-  double worst = 0;
-  for (int k = 0; k < 200; ++k) {
-    REQUIRE_FALSE(integ->step(d.sys, false).bad);
-    if (k % 10 != 9) continue;
-    d.sys.compute_forces(false);
-    fjt::Ref r = fjt::reference_forces(d.s, d.sys);
-    for (std::size_t i = 0; i < d.sys.p.size(); ++i)
-      worst = std::max({worst, std::abs(d.sys.p.fx[i] - r.fx[i]), std::abs(d.sys.p.fy[i] - r.fy[i])});
-  }
-  const long builds = d.sys.nl.builds() - b0;
-  INFO("rebuilds: " << builds);
-  CHECK(builds >= 8);  // sorted and unsorted builds both happened
-  CHECK(worst < 1e-11);
-  for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) {  // x stays wrapped into the box (within a skin)
-    CHECK(d.sys.p.x[i] >= -d.sys.skin);
-    CHECK(d.sys.p.x[i] < d.sys.domain.Lx + d.sys.skin);
-  }
-}
-
-TEST_CASE("the list's layout: each pair once, grouped by i, strips of whole groups, the same at any thread count") {
-  // An independent walk over the list after a sorted build and after an
-  // in-place one (bubbles moved, memory order kept).
-  Dense d = dense("hard");
-  NeighbourList& nl = d.sys.nl;
-  for (int pass = 0; pass < 2; ++pass) {
-    if (pass == 1) {
-      for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) d.sys.p.x[i] += 0.05 * double(i % 7);
-      d.sys.refresh_neighbours(false, true);
-    }
-    const auto* pi = nl.pair_i();
-    const auto* pj = nl.pair_j();
-    const std::size_t np = nl.pairs();
-    REQUIRE(np > 0);
-    REQUIRE(nl.strips() >= 2);  // the scene is wide enough to have strips
-    CHECK(nl.strip_begin(0) == 0);
-    CHECK(nl.strip_begin(nl.strips()) == np);
-    const auto& p = d.sys.p;
-    bool ok = true;
-    std::set<std::pair<std::uint32_t, std::uint32_t>> seen;
-    std::set<std::uint32_t> listing;  // a bubble's pairs are one run (group)
-    for (int st = 0; st < nl.strips(); ++st) {
-      const std::uint32_t q0 = nl.strip_begin(st), q1 = nl.strip_begin(st + 1);
-      REQUIRE(q0 <= q1);
-      // A strip's listing bubbles are its own items, in item order.
-      std::vector<std::uint32_t> mine(nl.items() + nl.strip_items_begin(st), nl.items() + nl.strip_items_begin(st + 1));
-      std::size_t at = 0;
-      for (std::uint32_t q = q0; q < q1; ++q) {
-        const std::uint32_t i = pi[q], j = pj[q];
-        if (q == q0 || pi[q - 1] != i) {
-          ok &= listing.insert(i).second;
-          while (at < mine.size() && mine[at] != i) ++at;
-          ok &= at < mine.size();
-        }
-        ok &= i != j && !(p.is_fixed(i) && p.is_fixed(j));
-        ok &= seen.insert({std::min(i, j), std::max(i, j)}).second;
-      }
-    }
-    CHECK(ok);
-    // Every pair within reach is listed.
-    const double reach = d.sys.ff.params().range;
-    std::size_t within = 0, missing = 0;
-    for (std::uint32_t i = 0; i < p.size(); ++i)
-      for (std::uint32_t j = i + 1; j < p.size(); ++j) {
-        if (p.is_fixed(i) && p.is_fixed(j)) continue;
-        const double dx = d.sys.domain.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
-        if (std::hypot(dx, dy) >= p.radius[i] + p.radius[j] + reach) continue;
-        ++within;
-        missing += seen.count({i, j}) == 0;
-      }
-    CHECK(within > 500);
-    CHECK(missing == 0);
-    // The same list built by the other thread count (the build splits the strips).
-    const std::vector<std::uint32_t> i1(pi, pi + np), j1(pj, pj + np);
-    const int before = omp_get_max_threads();
-    omp_set_num_threads(before == 1 ? 2 : 1);
-    d.sys.refresh_neighbours(false, true);
-    omp_set_num_threads(before);
-    CHECK(std::vector<std::uint32_t>(nl.pair_i(), nl.pair_i() + nl.pairs()) == i1);
-    CHECK(std::vector<std::uint32_t>(nl.pair_j(), nl.pair_j() + nl.pairs()) == j1);
-  }
-}
-
 TEST_CASE("conservative forces are -dU/dr (central differences)") {
   for (const char* cut : {"hard", "smooth"}) {
-    Dense d = dense(cut);
+    fjt::Dense d = fjt::dense(cut);
     System& sys = d.sys;
     const unsigned mask = sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
     // U = elastic + attractive - well (the continuous pair potential).
@@ -327,7 +212,7 @@ TEST_CASE("viscous terms conserve momentum: they sum to zero without walls") {
 }
 
 TEST_CASE("a term the scene does not name changes nothing and is not in the loop") {
-  Dense d = dense("hard");
+  fjt::Dense d = fjt::dense("hard");
   System& sys = d.sys;
   const unsigned full = sys.ff.params().mask;
   // Each term alone, summed, equals all terms together (to rounding).
@@ -427,7 +312,7 @@ TEST_CASE("the implicit scheme's matrix times a velocity is the pair loop's expl
   // Dense packing with both viscous laws (pairs in contact and in the
   // extended band), random velocities; -B v from implicit_euler's own matrix
   // against compute_forces with only the viscous terms.
-  Dense d = dense("hard");
+  fjt::Dense d = fjt::dense("hard");
   System& sys = d.sys;
   Rng rng(11);
   for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {

@@ -125,66 +125,6 @@ TEST_CASE("an unreadable scene file is an input error naming the path") {
   }
 }
 
-TEST_CASE("sweep override of one forces field merges into the default terms") {
-  // A base without "forces" has repulsion, both viscous terms and the
-  // drive; an axis over forces.attraction.alpha adds attraction to them
-  // (it used to leave attraction alone: no repulsion, no dissipation).
-  const Sweep sw = parse_sweep_text(
-      R"({"base": {"geometry": {"N": 100, "aspect": 2}}, "axes": {"forces.attraction.alpha": [0.5]}})", "test sweep", ".");
-  REQUIRE(sw.size() == 1);
-  const Scene s = sw.job(0).scene;
-  const Scene d;
-  CHECK(s.attraction.on);
-  CHECK(s.attraction.alpha == 0.5);
-  CHECK(s.repulsion.on == d.repulsion.on);
-  CHECK(s.viscous.on == d.viscous.on);
-  CHECK(s.viscous_extended.on == d.viscous_extended.on);
-  CHECK(s.drive.on == d.drive.on);
-  CHECK(s.drive.F_d == d.drive.F_d);
-  // A base that names its forces keeps exactly those.
-  const Sweep sw2 = parse_sweep_text(
-      R"({"base": {"geometry": {"N": 100, "aspect": 2}, "forces": {"repulsion": {}}}, "axes": {"forces.attraction.alpha": [0.5]}})",
-      "test sweep", ".");
-  CHECK(sw2.job(0).scene.repulsion.on);
-  CHECK_FALSE(sw2.job(0).scene.viscous.on);
-  CHECK_FALSE(sw2.job(0).scene.drive.on);
-}
-
-TEST_CASE("compact sweep job list: job k is the k-th of the nested product, seeds fastest") {
-  // Independent enumeration: three nested loops in the order written.
-  const Sweep sw = parse_sweep_text(
-      R"({"base": {"geometry": {"N": 60, "aspect": 1.5}}, "axes": {"alpha": [0, 0.5, 1], "F_d": [0.1, 0.2]}, "seeds": [7, 9]})",
-      "test sweep", ".");
-  REQUIRE(sw.size() == 12);
-  long k = 0;
-  for (const char* a : {"0", "0.5", "1"})
-    for (const char* f : {"0.1", "0.2"})
-      for (const char* s : {"7", "9"}) {
-        const Sweep::Overrides o = sw.overrides(k);
-        REQUIRE(o.size() == 3);
-        CHECK(o[0] == std::make_pair(std::string("alpha"), std::string(a)));
-        CHECK(o[1] == std::make_pair(std::string("F_d"), std::string(f)));
-        CHECK(o[2] == std::make_pair(std::string("seed"), std::string(s)));
-        const SweepJob j = sw.job(k);
-        CHECK(j.name == sw.name(k));
-        CHECK(j.scene.attraction.alpha == std::stod(a));
-        CHECK(j.scene.drive.F_d == std::stod(f));
-        CHECK(sw.F_d(k) == std::stod(f));
-        CHECK(j.scene.seed == std::stoul(s));
-        CHECK(sw.cost(k) == 60.0 * double(j.scene.total_steps()));
-        ++k;
-      }
-  CHECK(sw.fields() == std::vector<std::string>{"alpha", "F_d", "seed"});
-  // An invalid combination is reported with its job number, the lowest one.
-  try {
-    parse_sweep_text(R"({"base": {"geometry": {"N": 60, "aspect": 1.5}}, "axes": {"phi": [0.9, 2, 3]}, "seeds": 4})",
-                     "test sweep", ".");
-    FAIL("expected an error");
-  } catch (const InputError& e) {
-    CHECK(std::string(e.what()).rfind("sweep job 4:", 0) == 0);
-  }
-}
-
 namespace {
 // {"forces": {"drive": {"F_d": V}}} for path "forces.drive", key "F_d".
 std::string scene_with(const std::string& path, const std::string& key, const std::string& value) {

@@ -20,6 +20,7 @@
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
+#include "foamjam/io/sweep_merge.hpp"
 #include "foamjam/sim/run.hpp"
 #include "foamjam/sim/unjam.hpp"
 

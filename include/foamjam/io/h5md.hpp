@@ -1,6 +1,6 @@
 #pragma once
 // H5MD 1.1 output (dimension 2) for one realisation. hdf5.h stays in
-// src/io/h5md.cpp. Layout:
+// src/io/. Layout:
 //   /h5md                      version, author, creator
 //   /particles/bubbles/box     dimension=2, boundary=[periodic, none], edges=[Lx, Ly]
 //   /particles/bubbles/{position,velocity,force}/{step,time,value[T][N][2]}
@@ -12,8 +12,10 @@
 // Rows are bubble ids (files do not depend on memory order). The root
 // attribute foamjam_status is "running", "complete" or "failed" (with
 // foamjam_error); a reader trusts a file only when it is "complete".
-// Every HDF5 call of foamjam goes through one lock (h5md.cpp): the serial
-// HDF5 library is not thread-safe, and sweeps run jobs concurrently.
+// Every HDF5 call of foamjam goes through one lock (src/io/h5_util.hpp):
+// the serial HDF5 library is not thread-safe, and sweeps run jobs
+// concurrently. Reading files: io/h5_read.hpp; a sweep's merged file:
+// io/sweep_merge.hpp.
 #include <functional>
 #include <memory>
 #include <string>
@@ -21,6 +23,7 @@
 
 #include "foamjam/core/particles.hpp"
 #include "foamjam/core/state_io.hpp"
+#include "foamjam/io/h5_read.hpp"
 
 namespace foamjam {
 
@@ -69,44 +72,5 @@ class H5mdWriter {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// A job that failed before it could write a run file: root attributes
-// foamjam_status = "failed", foamjam_error, and /parameters/scene.
-void h5_write_failed(const std::string& path, const std::string& scene_json, const std::string& error);
-
-// One job's headline values, read from its file while it is merged (""
-// when the file lacks them; status "missing" when it is not finished).
-struct JobDigest {
-  bool finished = false;  // status complete or failed
-  std::string status = "missing", error, centreline_vx, fluctuation, jammed, F_u, runtime_s, F_d_realised, F_d_wall,
-              depleted, pressure, mu_wall;
-};
-
-// Merges job files into one sweep file, streaming: job(k) for k < count
-// names job k's file, which is opened once (its digest read and passed to
-// digest(k, d), its groups copied to /jobs/<name>/ with its status, error
-// and axes as attributes), one at a time, in id order; unfinished ones are
-// skipped (digest status "missing"). Then /sweep/sweep and
-// /sweep/summary_csv (string datasets: an attribute is limited to 64 KB)
-// get the sweep text and `table` as it stands after the last digest (the
-// caller grows it row by row), and foamjam_status "complete" when every
-// job was finished, else "incomplete".
-struct MergeJob { std::string name, file, axes_json; };
-void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long count,
-                   const std::function<MergeJob(long)>& job,
-                   const std::function<void(long, const JobDigest&)>& digest, const std::string& table);
-
-// Minimal reader used by tests and tools: a dataset as doubles (any numeric
-// type, flattened), a string dataset, a root attribute.
-std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset);
-std::string h5_read_string(const std::string& path, const std::string& dataset);
-std::string h5_read_root_attr(const std::string& path, const std::string& name);
-// A foamjam file's foamjam_status; "" when the file is missing, unreadable
-// or has none (a reader's "is this finished?" without exceptions).
-std::string h5_status(const std::string& path);
-bool h5_exists(const std::string& path, const std::string& object);
-std::string h5_read_attr(const std::string& path, const std::string& object, const std::string& name);
-// Names of the members of a group (empty if it does not exist).
-std::vector<std::string> h5_list(const std::string& path, const std::string& group);
 
 }  // namespace foamjam

@@ -1,0 +1,101 @@
+// A sweep's merged file: every finished job file copied under /jobs, with
+// the sweep text and its summary table; and the file of a job that failed
+// before it could write one.
+#include "foamjam/io/sweep_merge.hpp"
+
+#include "io/h5_util.hpp"
+
+namespace foamjam {
+
+using namespace h5;
+
+void h5_write_failed(const std::string& path, const std::string& scene_json, const std::string& error) {
+  FOAMJAM_H5_LOCK;
+  Handle f(create_file(path, H5F_ACC_TRUNC), H5Fclose);
+  if (f < 0) throw RunError("cannot create " + path);
+  attr_string(f, "foamjam_status", "failed");
+  attr_string(f, "foamjam_error", error);
+  Handle g(group(f, "parameters"), H5Gclose);
+  dataset_string(g, "scene", scene_json);
+}
+
+namespace {
+
+std::string middle_of(hid_t f, const std::string& dataset, const std::string& path) {
+  if (!exists_in(f, dataset)) return "";
+  const auto v = doubles_in(f, dataset, path);
+  if (v.empty()) return "";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.8g", v[v.size() / 2]);
+  return b;
+}
+
+JobDigest digest_of(hid_t f, const std::string& path) {
+  JobDigest d;
+  d.status = attr_in(f, "/", "foamjam_status");
+  d.finished = d.status == "complete" || d.status == "failed";
+  d.error = attr_in(f, "/", "foamjam_error");
+  d.centreline_vx = middle_of(f, "/analysis/centreline/mean", path);
+  d.fluctuation = middle_of(f, "/analysis/centreline/fluctuation", path);
+  d.jammed = attr_in(f, "/analysis/jam", "jammed");
+  d.F_u = attr_in(f, "/analysis/unjamming", "F_u");
+  if (d.F_u.empty()) d.F_u = attr_in(f, "/analysis/ramp", "F_ramp");
+  d.runtime_s = attr_in(f, "/run_info", "wall_seconds");
+  d.F_d_realised = attr_in(f, "/drive", "F_d_realised");
+  d.F_d_wall = attr_in(f, "/drive", "F_d_wall");
+  d.depleted = attr_in(f, "/drive", "depleted");
+  d.pressure = attr_in(f, "/analysis/stress", "pressure");
+  d.mu_wall = attr_in(f, "/analysis/stress", "mu_wall");
+  return d;
+}
+
+}  // namespace
+
+void h5_merge_jobs(const std::string& out, const std::string& sweep_text, long count,
+                   const std::function<MergeJob(long)>& job,
+                   const std::function<void(long, const JobDigest&)>& digest, const std::string& table) {
+  FOAMJAM_H5_LOCK;
+  // Every handle closes when it leaves scope, also when an error
+  // propagates (the output .tmp file must not stay open in the process).
+  Handle f(create_file(out, H5F_ACC_TRUNC, false), H5Fclose);
+  if (f.id < 0) throw InputError("output", "\"" + out + "\"", "cannot be created");
+  attr_string(f, "foamjam_kind", "sweep");
+  // /jobs holds one group per job: the new-style (dense) link storage, a
+  // fractal heap and a B-tree of names, grows without rewriting its name
+  // heap (the old-style group's local heap is one block).
+  Handle jobs_gcpl(untimed(H5P_GROUP_CREATE), H5Pclose);
+  H5Pset_link_creation_order(jobs_gcpl, H5P_CRT_ORDER_TRACKED);
+  Handle js(checked(H5Gcreate2(f, "jobs", H5P_DEFAULT, jobs_gcpl, H5P_DEFAULT), "jobs"), H5Gclose);
+  bool all = true;
+  for (long k = 0; k < count; ++k) {
+    const MergeJob j = job(k);
+    Handle src(std::filesystem::exists(j.file) ? H5Fopen(j.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT) : -1, H5Fclose);
+    JobDigest d;
+    if (src.id >= 0) d = digest_of(src, j.file);
+    if (!d.finished) {
+      digest(k, JobDigest{});
+      all = false;
+      continue;
+    }
+    Handle dst(group(js, j.name.c_str()), H5Gclose);
+    H5G_info_t info;
+    H5Gget_info(src, &info);
+    for (hsize_t q = 0; q < info.nlinks; ++q) {
+      char name[256] = {0};
+      H5Lget_name_by_idx(src, ".", H5_INDEX_NAME, H5_ITER_INC, q, name, sizeof name, H5P_DEFAULT);
+      check(H5Ocopy(src, name, dst, name, H5P_DEFAULT, H5P_DEFAULT), name);
+    }
+    attr_string(dst, "foamjam_status", d.status);
+    if (!d.error.empty()) attr_string(dst, "foamjam_error", d.error);
+    attr_string(dst, "axes", j.axes_json);
+    digest(k, d);
+  }
+  {
+    Handle sw(group(f, "sweep"), H5Gclose);
+    dataset_string(sw, "sweep", sweep_text);
+    dataset_string(sw, "summary_csv", table);
+  }
+  attr_string(f, "foamjam_status", all ? "complete" : "incomplete");
+}
+
+}  // namespace foamjam
