@@ -5,7 +5,7 @@
 // and loads, so a member cannot be saved and forgotten on load. Values are
 // stored exactly (doubles as doubles, integers as 64-bit), which is what
 // makes "run N, checkpoint, restart, run N" bit-identical to "run 2N".
-// The HDF5 implementation lives in src/io/h5md.cpp.
+// The HDF5 implementation lives in src/io/h5_util.hpp (H5State).
 #include <cstdint>
 #include <cstring>
 #include <string>
