@@ -28,6 +28,13 @@
 # velocity only (the bubble model damps the whole relative velocity), and
 # it has neither attraction nor the extended viscosity beyond contact.
 # Writes bench/results/lammps.csv and prints the table with the ratios.
+#
+# Then the end-to-end row (N = 1000 only, one core): `foamjam run
+# sweeps/scenes/paper.json` as a user runs it (its default observables and
+# frames, written to an HDF5 file), the preparation excluded by differencing
+# two lengths (--steps 2000 and 12000; best of 5 each, alternating), per
+# step against LAMMPS's one-rank rate at N = 1000 from the table.
+# Writes bench/results/lammps_end_to_end.csv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sizes=("$@")
@@ -102,6 +109,7 @@ EOF
       rf = a * s / f; rl = a * s / l; printf "%.6g,%.6g,%.6g,%.6g,%.4g,%.4g", f, l, rf, rl, rf / rl, 2 * rf / rl }')
     echo "$N,$atoms,$steps,$thr,$line" >>"$csv"
     IFS=, read -r f l rf rl r1 r2 <<<"$line"
+    [[ $N -eq 1000 && $thr -eq 1 ]] && lammps_1000=$rl
     printf "%8s %7s %6s %3s %14.4g %14.4g %10.3g %12.3g\n" "$N" "$atoms" "$steps" "$thr" "$rf" "$rl" "$r1" "$r2"
   done
   exec {FJ[1]}>&-  # end of input: lammps_packing exits
@@ -109,3 +117,32 @@ EOF
 done
 mv "$csv" bench/results/lammps.csv
 echo "wrote bench/results/lammps.csv"
+
+if [[ -n "${lammps_1000:-}" ]]; then
+  scene=sweeps/scenes/paper.json
+  atoms=$(build/foamjam validate "$scene" | awk '/bubbles:/ {print $2 + $4}')
+  short=2000 long=12000
+  run_s() {  # wall seconds of one `foamjam run` of $1 steps on core 0
+    local t0 t1
+    rm -f "$work/e2e.h5"
+    t0=$(date +%s.%N)
+    OMP_PROC_BIND=true OMP_PLACES=cores taskset -c 0 build/foamjam run "$scene" -o "$work/e2e.h5" --steps "$1" --threads 1 -q 2>/dev/null
+    t1=$(date +%s.%N)
+    awk -v a="$t0" -v b="$t1" 'BEGIN {print b - a}'
+  }
+  ts="" tl=""
+  for rep in 1 2 3 4 5; do
+    ts=$(min "$ts" "$(run_s $short)")
+    tl=$(min "$tl" "$(run_s $long)")
+  done
+  line=$(awk -v a="$atoms" -v s="$short" -v l="$long" -v ts="$ts" -v tl="$tl" -v r="$lammps_1000" 'BEGIN {
+    rate = a * (l - s) / (tl - ts); printf "%.6g,%.6g,%.6g,%.4g", ts, tl, rate, rate / r }')
+  IFS=, read -r a b rate ratio <<<"$line"
+  echo "scene,atoms,steps_short,steps_long,foamjam_run_s_short,foamjam_run_s_long,foamjam_atom_steps_per_s,lammps_atom_steps_per_s,ratio_per_step" \
+    >bench/results/lammps_end_to_end.csv
+  echo "$scene,$atoms,$short,$long,$line" | awk -F, -v r="$lammps_1000" 'BEGIN {OFS=","} {print $1,$2,$3,$4,$5,$6,$7,r,$8}' \
+    >>bench/results/lammps_end_to_end.csv
+  printf "end to end, one core: foamjam run %s: %.4g atom-steps/s (runs of %s and %s steps: %.3g s, %.3g s); LAMMPS %.4g; ratio per step %.3g\n" \
+    "$scene" "$rate" "$short" "$long" "$a" "$b" "$lammps_1000" "$ratio"
+  echo "wrote bench/results/lammps_end_to_end.csv"
+fi
