@@ -168,110 +168,40 @@ int sweep_rank() {
   return rank;
 }
 
-SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
-  SweepReport rep;
-  rep.total = sw.size();
-  const std::string out = opt.output, dir = jobs_dir(out), csv = csv_path(out);
-  int rank = 0, size = 1;
-  const bool mpi = mpi_active(rank, size);
-  // Merged with every job complete, job files dropped (keep_job_files
-  // false): a --resume of the same sweep has nothing left to run. Every
-  // rank reads the same files, so all return together.
-  if (opt.resume && !fs::exists(dir) && fs::exists(out) && h5_status(out) == "complete" &&
-      h5_exists(out, "/sweep/sweep") && h5_read_string(out, "/sweep/sweep") == sw.text) {
-    rep.skipped = rep.total;
-    return rep;
-  }
-#ifdef FOAMJAM_MPI
-  if (mpi) {
-    // Rank 0 checks and prepares the output; every rank learns the verdict.
-    std::string err;
-    if (rank == 0) {
-      try {
-        check_resumable(out, opt);
-        if (fs::exists(out) && !opt.resume && !opt.force)
-          throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
-        if (!opt.resume && fs::exists(dir) && !opt.force)
-          throw InputError("-o/--output", "\"" + out + "\"", "has job files in " + dir + "; pass --resume or --force");
-        if (opt.force && !opt.resume) { fs::remove(out); fs::remove_all(dir); fs::remove(csv); }
-        fs::create_directories(dir);
-      } catch (const InputError& e) {
-        err = e.what();
-      }
-    }
-    int n = int(err.size());
-    MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    err.resize(std::size_t(n));
-    MPI_Bcast(err.data(), n, MPI_CHAR, 0, MPI_COMM_WORLD);
-    if (!err.empty()) throw InputError(err);
-    // Dynamic load balancing: rank 0 hands out job indices to whichever
-    // rank asks; a job (a bisection with all its probes) stays on one rank.
-    const int budget = opt.threads > 0 ? opt.threads : omp_get_max_threads();
-    omp_set_num_threads(opt.threads_per_job > 0 ? opt.threads_per_job : budget);
-    long ran = 0;
-    if (rank == 0) {
-      std::vector<long> todo;
-      for (long k = 0; k < sw.size(); ++k)
-        if (!skip_on_resume(job_file(out, sw.name(k)), opt)) todo.push_back(k);
-      rep.skipped = rep.total - long(todo.size());
-      std::size_t next = 0;
-      int stopped = 0;
-      while (stopped < size - 1) {
-        int msg = 0;
-        MPI_Status st;
-        MPI_Recv(&msg, 1, MPI_INT, MPI_ANY_SOURCE, 1, MPI_COMM_WORLD, &st);
-        if (msg > 0) ran += msg;
-        long give = -1;
-        if (!interrupted() && next < todo.size()) give = todo[next++];
-        MPI_Send(&give, 1, MPI_LONG, st.MPI_SOURCE, 2, MPI_COMM_WORLD);
-        if (give < 0) ++stopped;
-        if (opt.log && msg > 0)
-          std::fprintf(stderr, "[%ld/%zu] jobs done on %d worker ranks\n", ran, todo.size(), size - 1);
-      }
-    } else {
-      int last = 0;
-      while (true) {
-        MPI_Send(&last, 1, MPI_INT, 0, 1, MPI_COMM_WORLD);
-        long id = -1;
-        MPI_Recv(&id, 1, MPI_LONG, 0, 2, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        if (id < 0) break;
-        last = 0;
-        try {
-          run_job(sw, id, out);
-          last = 1;
-        } catch (const Interrupted&) {
-        }
-      }
-    }
-    MPI_Barrier(MPI_COMM_WORLD);
-    rep.ran = ran;
-    if (rank != 0) {
-      rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      return rep;
-    }
-  }
-#endif
-  if (!mpi) check_resumable(out, opt);
+namespace {
 
-  if (!mpi && fs::exists(out) && !opt.resume && !opt.force)
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The output may be written: resumable when resuming, otherwise new
+// unless --force (which clears it); the job directory exists after.
+void prepare_output(const std::string& out, const SweepOptions& opt) {
+  const std::string dir = jobs_dir(out), csv = csv_path(out);
+  check_resumable(out, opt);
+  if (fs::exists(out) && !opt.resume && !opt.force)
     throw InputError("-o/--output", "\"" + out + "\"", "exists already; pass --resume to finish it or --force to start over");
-  if (!mpi && !opt.resume && fs::exists(dir) && !opt.force)
+  if (!opt.resume && fs::exists(dir) && !opt.force)
     throw InputError("-o/--output", "\"" + out + "\"", "has job files in " + dir + "; pass --resume to finish them or --force to start over");
-  if (!mpi && opt.force && !opt.resume) {
+  if (opt.force && !opt.resume) {
     fs::remove(out);
     fs::remove_all(dir);
     fs::remove(csv);
   }
   fs::create_directories(dir);
+}
+
+// The jobs this run does, in id order (a resume skips the finished ones).
+std::vector<long> jobs_to_run(const Sweep& sw, const std::string& out, const SweepOptions& opt) {
   std::vector<long> todo;
-  if (!mpi)
-    for (long k = 0; k < sw.size(); ++k)
-      if (!skip_on_resume(job_file(out, sw.name(k)), opt)) todo.push_back(k);
-  if (!mpi) rep.skipped = rep.total - long(todo.size());
-  // Thread budget: one thread per job for small scenes (all cores busy);
-  // large scenes get the whole budget, one job at a time.
+  for (long k = 0; k < sw.size(); ++k)
+    if (!skip_on_resume(job_file(out, sw.name(k)), opt)) todo.push_back(k);
+  return todo;
+}
+
+// The jobs on this process's threads: one thread per job for small scenes
+// (all cores busy), the whole budget one job at a time for large ones.
+// Returns the jobs finished.
+long run_local(const Sweep& sw, const SweepOptions& opt, const std::vector<long>& todo, Clock::time_point t0) {
   const int budget = opt.threads > 0 ? opt.threads : omp_get_max_threads();
   double largest = 0;
   for (const long k : todo) largest = std::max(largest, sw.bubbles(k));
@@ -285,47 +215,105 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     const long d = ++done;
     const int now_running = --running;
     std::lock_guard<std::mutex> g(print);
-    const double el = std::chrono::duration<double>(Clock::now() - t0).count();
     const bool term = opt.progress;
     if (!term && !opt.log) return;
-    if (!term && std::chrono::duration<double>(Clock::now() - last).count() < 10 && d != long(todo.size())) return;
+    if (!term && since(last) < 10 && d != long(todo.size())) return;
     last = Clock::now();
-    const double rate = double(d) / el;
+    const double rate = double(d) / since(t0);
     std::fprintf(stderr, "%s[%ld/%zu] %s done, %d running, %.3g jobs/s, ETA %.0f s%s", term ? "\r" : "", d,
                  todo.size(), sw.name(k).c_str(), now_running, rate, double(long(todo.size()) - d) / rate,
                  term ? "   " : "\n");
+  };
+  // One job; false when it was interrupted (the others stop too).
+  auto one = [&](long k) {
+    ++running;
+    try {
+      run_job(sw, k, opt.output);
+      report(k);
+      return true;
+    } catch (const Interrupted&) {
+      --running;
+      return false;
+    }
   };
   if (concurrent > 1) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(concurrent)
     for (std::size_t k = 0; k < todo.size(); ++k) {
       if (interrupted()) continue;
       omp_set_num_threads(per_job);
-      ++running;
-      try {
-        run_job(sw, todo[k], out);
-        report(todo[k]);
-      } catch (const Interrupted&) {
-        --running;
-      }
+      one(todo[k]);
     }
   } else {
     omp_set_num_threads(per_job);
-    for (const long k : todo) {
-      if (interrupted()) break;
-      ++running;
+    for (const long k : todo)
+      if (interrupted() || !one(k)) break;
+  }
+  if (opt.progress) std::fprintf(stderr, "\n");
+  return done.load();
+}
+
+#ifdef FOAMJAM_MPI
+// Rank 0 prepares the output (every rank learns the verdict), then hands
+// out job indices to whichever worker rank asks (dynamic load balancing;
+// a job, a bisection with all its probes, stays on one rank). Returns the
+// jobs finished (counted on rank 0).
+long run_mpi(const Sweep& sw, const SweepOptions& opt, int rank, int size, SweepReport& rep) {
+  std::string err;
+  if (rank == 0) {
+    try {
+      prepare_output(opt.output, opt);
+    } catch (const InputError& e) {
+      err = e.what();
+    }
+  }
+  int n = int(err.size());
+  MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  err.resize(std::size_t(n));
+  MPI_Bcast(err.data(), n, MPI_CHAR, 0, MPI_COMM_WORLD);
+  if (!err.empty()) throw InputError(err);
+  const int budget = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+  omp_set_num_threads(opt.threads_per_job > 0 ? opt.threads_per_job : budget);
+  long ran = 0;
+  if (rank == 0) {
+    const std::vector<long> todo = jobs_to_run(sw, opt.output, opt);
+    rep.skipped = rep.total - long(todo.size());
+    std::size_t next = 0;
+    int stopped = 0;
+    while (stopped < size - 1) {
+      int msg = 0;
+      MPI_Status st;
+      MPI_Recv(&msg, 1, MPI_INT, MPI_ANY_SOURCE, 1, MPI_COMM_WORLD, &st);
+      if (msg > 0) ran += msg;
+      long give = -1;
+      if (!interrupted() && next < todo.size()) give = todo[next++];
+      MPI_Send(&give, 1, MPI_LONG, st.MPI_SOURCE, 2, MPI_COMM_WORLD);
+      if (give < 0) ++stopped;
+      if (opt.log && msg > 0) std::fprintf(stderr, "[%ld/%zu] jobs done on %d worker ranks\n", ran, todo.size(), size - 1);
+    }
+  } else {
+    int last = 0;
+    while (true) {
+      MPI_Send(&last, 1, MPI_INT, 0, 1, MPI_COMM_WORLD);
+      long id = -1;
+      MPI_Recv(&id, 1, MPI_LONG, 0, 2, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      if (id < 0) break;
+      last = 0;
       try {
-        run_job(sw, k, out);
-        report(k);
+        run_job(sw, id, opt.output);
+        last = 1;
       } catch (const Interrupted&) {
-        --running;
-        break;
       }
     }
   }
-  if (opt.progress && !mpi) std::fprintf(stderr, "\n");
-  if (!mpi) rep.ran = done.load();
-  // Merge what is finished, in id order, each job file opened once; the
-  // summary grows one row per job as it goes.
+  MPI_Barrier(MPI_COMM_WORLD);
+  return ran;
+}
+#endif
+
+// Merges what is finished, in id order, each job file opened once; the
+// summary grows one row per job as it goes. Returns the finished count.
+long merge(const Sweep& sw, const std::string& out, SweepReport& rep) {
+  const std::string dir = jobs_dir(out), csv = csv_path(out);
   const std::vector<std::string> fields = sw.fields();
   std::string table = summary_header(fields);
   auto job_of = [&](long k) {
@@ -342,7 +330,6 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     rep.failed += d.status == "failed";
     table += summary_row(sw, fields, k, d);
   }, table);
-  const bool all = complete == rep.total;
   fs::rename(tmp, out);
   if (std::FILE* f = std::fopen((csv + ".tmp").c_str(), "w")) {
     std::fputs(table.c_str(), f);
@@ -350,14 +337,51 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     fs::rename(csv + ".tmp", csv);
   }
   // The job files duplicate the merged file: drop them when asked, once
-  // the merged file is complete and holds every job with its status.
-  if (all && rep.failed == 0 && !sw.keep_job_files) {  // failed jobs keep theirs for --retry-failed
+  // the merged file is complete and holds every job with its status
+  // (failed jobs keep theirs for --retry-failed).
+  if (complete == rep.total && rep.failed == 0 && !sw.keep_job_files) {
     const bool verified = h5_status(out) == "complete" && long(h5_list(out, "/jobs").size()) == sw.size();
     if (verified) fs::remove_all(dir);
   }
-  rep.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  if (!all) throw Interrupted("stopped with " + std::to_string(complete) + " of " + std::to_string(rep.total) +
-                              " jobs finished; " + out + " holds them; run again with --resume to finish");
+  return complete;
+}
+
+}  // namespace
+
+SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
+  const auto t0 = Clock::now();
+  SweepReport rep;
+  rep.total = sw.size();
+  const std::string& out = opt.output;
+  int rank = 0, size = 1;
+  const bool mpi = mpi_active(rank, size);
+  // Merged with every job complete, job files dropped (keep_job_files
+  // false): a --resume of the same sweep has nothing left to run. Every
+  // rank reads the same files, so all return together.
+  if (opt.resume && !fs::exists(jobs_dir(out)) && fs::exists(out) && h5_status(out) == "complete" &&
+      h5_exists(out, "/sweep/sweep") && h5_read_string(out, "/sweep/sweep") == sw.text) {
+    rep.skipped = rep.total;
+    return rep;
+  }
+  if (mpi) {
+#ifdef FOAMJAM_MPI
+    rep.ran = run_mpi(sw, opt, rank, size, rep);
+    if (rank != 0) {
+      rep.seconds = since(t0);
+      return rep;
+    }
+#endif
+  } else {
+    prepare_output(out, opt);
+    const std::vector<long> todo = jobs_to_run(sw, out, opt);
+    rep.skipped = rep.total - long(todo.size());
+    rep.ran = run_local(sw, opt, todo, t0);
+  }
+  const long complete = merge(sw, out, rep);
+  rep.seconds = since(t0);
+  if (complete != rep.total)
+    throw Interrupted("stopped with " + std::to_string(complete) + " of " + std::to_string(rep.total) +
+                      " jobs finished; " + out + " holds them; run again with --resume to finish");
   return rep;
 }
 
