@@ -16,7 +16,7 @@ if ! command -v clang++ >/dev/null || [ -z "$archer" ]; then
 fi
 mkdir -p build-tsan
 clang++ -std=c++20 -O1 -g -fopenmp -fsanitize=thread -Iinclude -Isrc -I/usr/include/eigen3 -DFOAMJAM_VERSION='"tsan"' \
-  tests/tsan/tsan_engine.cpp src/scene/scene.cpp src/scene/scene_json.cpp src/geometry/neighbours.cpp \
+  tests/tsan/tsan_engine.cpp src/scene/scene.cpp src/scene/scene_json.cpp src/geometry/domain.cpp src/geometry/neighbours.cpp \
   src/forces/force_field.cpp src/model/system.cpp src/model/prepare.cpp src/integrators/integrators.cpp \
   -o build-tsan/tsan_engine
 # ignore_noninstrumented_modules: libomp itself is not instrumented (its
