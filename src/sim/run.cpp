@@ -269,8 +269,8 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       }
     }
   } frames(fe, total, w, measured);
-  EveryObserver checkpoints(0, ce > 0 ? ce : total + 1, [&](long step, double, const System&, const Energies*) {
-    if (ce > 0 && step > 0 && step < total) {
+  EveryObserver checkpoints(ce, std::max(ce, 1L), [&](long step, double, const System&, const Energies*) {
+    if (step < total) {
       step0 = step;
       w.snapshot(ckpt, state);
     }
@@ -283,7 +283,8 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
                  step, total, rate * double(sys.p.n_mobile), double(total - step) / rate);
     std::fflush(stderr);
   });
-  std::vector<StepObserver*> observers = {&observables, &measured, &frames, &checkpoints};
+  std::vector<StepObserver*> observers = {&observables, &measured, &frames};
+  if (ce > 0) observers.push_back(&checkpoints);
   if (opt.progress) observers.push_back(&progress);
   LoopSpec ls;
   ls.from = step0;

@@ -117,7 +117,7 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d, const std::stri
   const long first = std::lround(s.run.transient / dt) + 1;
   double applied = 0;
   long samples = 0;
-  EveryObserver drive(first + (spec.jam->every - first % spec.jam->every) % spec.jam->every, spec.jam->every,
+  EveryObserver drive(next_multiple(first, spec.jam->every), spec.jam->every,
                       [&](long, double, const System& sy, const Energies*) {
                         applied += sy.drive_sample().force;
                         ++samples;

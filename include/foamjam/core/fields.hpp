@@ -36,8 +36,7 @@ struct Range {
   double hi = std::numeric_limits<double>::infinity();
   bool lo_open = true, hi_open = true;
 
-  static Range any() { return {}; }
-  static Range finite() { return {}; }
+  static Range any() { return {}; }  // any finite number
   static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, true}; }
   static Range at_least(double a) { return {a, std::numeric_limits<double>::infinity(), false, true}; }
   static Range above(double a) { return {a, std::numeric_limits<double>::infinity(), true, true}; }

@@ -125,9 +125,9 @@ struct PlateDrag {
   }
   FOAMJAM_FIELDS(PlateDrag,
       {"b_p", &S::b_p, "b", Range::positive(), {}, "drag coefficient per bubble"},
-      {"vx_bg", &S::vx_bg, "<R>/tau", Range::finite(), {}, "background velocity along x (at y = Ly/2)"},
-      {"vy_bg", &S::vy_bg, "<R>/tau", Range::finite(), {}, "background velocity along y"},
-      {"shear_rate", &S::shear_rate, "1/tau", Range::finite(), {}, "background shear d v_bg,x / dy"})
+      {"vx_bg", &S::vx_bg, "<R>/tau", Range::any(), {}, "background velocity along x (at y = Ly/2)"},
+      {"vy_bg", &S::vy_bg, "<R>/tau", Range::any(), {}, "background velocity along y"},
+      {"shear_rate", &S::shear_rate, "1/tau", Range::any(), {}, "background shear d v_bg,x / dy"})
 };
 
 using BodyTerms = std::tuple<PlateDrag>;
