@@ -342,9 +342,11 @@ TEST_CASE("the implicit scheme's matrix times a velocity is the pair loop's expl
 }
 
 TEST_CASE("the pair loop computes the evaluators' laws, for every term set") {
-  // The pair loop keeps its own inlined copy of the laws (pair_loop.hpp
-  // says why); here it must agree with the evaluators of terms.hpp, summed
-  // by normal_force / viscous_coefficient / pair_energy, for every subset
+  // The pair loop assembles each pair (wrap, 1/d and 1/Rs from one
+  // division, the direction, the reach mask, the chunked sums) around the
+  // evaluators; here its forces and energies must agree with the
+  // evaluators of terms.hpp, summed by normal_force / viscous_coefficient /
+  // pair_energy from this test's own geometry, for every subset
   // of the terms and both cutoffs, across contact, the attraction and
   // extended-viscosity bands and beyond. Tolerance: the loop forms 1/Rs as
   // d / (Rs d) and its own d, each a rounding away from this test's: 1e-14

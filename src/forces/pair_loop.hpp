@@ -3,12 +3,10 @@
 // evaluates the enabled terms (template mask M) and applies each pair's
 // force to both bubbles.
 //
-// The laws here are the evaluators of forces/terms.hpp written out inline
-// with the constants hoisted (PairConsts): calling the evaluators from this
-// loop measured 4-9 % slower per step (bench_engine, interleaved runs;
-// GCC 12 schedules the inlined calls worse), so this is the one copy kept,
-// and tests/test_forces.cpp pins it to the evaluators for every term set
-// ("the pair loop computes the evaluators' laws").
+// The laws are the evaluators of forces/terms.hpp, called through their
+// sums (normal_force, viscous_coefficient, pair_energy) on a local copy
+// that carries their derived constants (PairConsts), so the loop has no
+// formula of its own.
 //
 // Why it is exact: each pair is evaluated once and applied as +f and -f
 // (Newton's third law to the bit); the difference uses an odd-symmetric
@@ -34,19 +32,13 @@ struct LoopCtx {
   const ForceParams* p;
 };
 
-// Constants of the enabled terms, hoisted out of the loop.
+// The step's constants: a local copy of the laws (evaluators with their
+// derived constants) and the box, so nothing in the loop is reloaded
+// through a pointer the force stores might alias.
 struct PairConsts {
-  double range, F0, ka0, eps, inv_eps2, bc, be, eta, eps_v, Lx, inv_Lx;
-  explicit PairConsts(const LoopCtx& c) {
-    const ForceParams& p = *c.p;
-    range = p.range;
-    F0 = p.repulsion.F0;
-    ka0 = p.attraction.alpha * p.attraction.F0;
-    eps = p.attraction.eps; inv_eps2 = 1.0 / (eps * eps);
-    bc = p.viscous.b;
-    be = p.viscous_extended.b; eta = p.viscous_extended.eta; eps_v = p.viscous_extended.eps_v;
-    Lx = c.box.Lx; inv_Lx = c.box.inv_Lx;
-  }
+  PairLaws laws;
+  double range, Lx, inv_Lx;
+  explicit PairConsts(const LoopCtx& c) : laws(*c.p), range(c.p->range), Lx(c.box.Lx), inv_Lx(c.box.inv_Lx) {}
 };
 
 // Pair force on i from j given the difference r_i - r_j (wrapped here),
@@ -61,8 +53,6 @@ struct PairOut {
 
 template <unsigned M>
 inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, double dvx, double dvy) {
-  constexpr bool kRep = M & kRepulsion, kAtt = M & kAttraction, kSmooth = M & kAttractionSmooth;
-  constexpr bool kVis = M & kViscous, kExt = M & kViscousExtended;
   PairOut o;
   dx = Domain::min_image(dx, k.Lx, k.inv_Lx);
   const double r2 = dx * dx + dy * dy;
@@ -79,21 +69,10 @@ inline PairOut pair_force(const PairConsts& k, double dx, double dy, double Rs, 
   o.inv_Rs = ds * q;
   const double nx = pos ? dx * inv_d : 1.0;
   const double ny = pos ? dy * inv_d : 0.0;
-  double fn = 0;
-  if constexpr (kRep) fn += delta > 0 ? k.F0 * o.inv_Rs * delta : 0.0;
-  if constexpr (kAtt) {
-    const bool band = (delta <= 0) & (delta >= -k.eps);
-    double fa = k.ka0 * o.inv_Rs * delta;
-    if constexpr (kSmooth) fa *= 1.0 - delta * delta * k.inv_eps2;
-    fn += band ? fa : 0.0;
-  }
-  double g = 0;
-  if constexpr (kVis) g = delta > 0 ? k.bc : 0.0;
-  if constexpr (kExt) {
-    const bool band = (delta <= 0) & (delta >= -k.eps_v);
-    const double ge = k.be * k.eta / (k.eta - std::min(delta, 0.0));
-    g = band ? ge : g;
-  }
+  // The laws: the evaluators' sums with the compile-time mask M, so only
+  // the scene's terms are compiled in.
+  const double fn = normal_force(k.laws, M, delta, o.inv_Rs);
+  const double g = viscous_coefficient(k.laws, M, delta);
   o.g = g;
   const double fx = fn * nx - g * dvx;
   const double fy = fn * ny - g * dvy;
@@ -124,6 +103,20 @@ __attribute__((optimize("no-tree-vectorize"))) inline void load_chunk(const Loop
   }
 }
 
+// Phase 2: the pair formula over lanes 0..n of a chunk.
+template <unsigned M, bool E>
+__attribute__((always_inline)) inline void eval_lanes(const PairConsts& k, Chunk& ch, std::size_t n) {
+#pragma omp simd
+  for (std::size_t t = 0; t < n; ++t) {
+    const PairOut o = pair_force<M>(k, ch.dx[t], ch.dy[t], ch.Rs[t], ch.dvx[t], ch.dvy[t]);
+    ch.fx[t] = o.fx;
+    ch.fy[t] = o.fy;
+    if constexpr (E) {
+      ch.delta[t] = o.delta; ch.inv_Rs[t] = o.inv_Rs; ch.g[t] = o.g; ch.in[t] = o.in ? 1.0 : 0.0;
+    }
+  }
+}
+
 template <unsigned M, bool E>
 void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc) {
   // Pairs q0..q1 of one strip, grouped by i, in chunks: (1) differences
@@ -133,10 +126,8 @@ void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc)
   // all three phases, so forces have the same bits whether or not energies
   // are sampled. Strips of one colour never share a bubble (neighbours.hpp).
   if (q0 >= q1) return;
-  constexpr bool kAtt = M & kAttraction, kSmooth = M & kAttractionSmooth;
   constexpr bool kVel = (M & kViscous) || (M & kViscousExtended);
   const PairConsts k(c);
-  const double w_att = kSmooth ? 0.25 : 0.5;
   double* fx = c.fx;
   double* fy = c.fy;
   PairSums s;
@@ -146,15 +137,9 @@ void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc)
   for (std::size_t a = q0; a < q1; a += Chunk::kSize) {
     const std::size_t n = std::min(Chunk::kSize, q1 - a);
     load_chunk<kVel>(c, a, n, ch);
-#pragma omp simd
-    for (std::size_t t = 0; t < n; ++t) {
-      const PairOut o = pair_force<M>(k, ch.dx[t], ch.dy[t], ch.Rs[t], ch.dvx[t], ch.dvy[t]);
-      ch.fx[t] = o.fx;
-      ch.fy[t] = o.fy;
-      if constexpr (E) {
-        ch.delta[t] = o.delta; ch.inv_Rs[t] = o.inv_Rs; ch.g[t] = o.g; ch.in[t] = o.in ? 1.0 : 0.0;
-      }
-    }
+    // Full chunks with the trip count known at compile time (no epilogue).
+    if (n == Chunk::kSize) eval_lanes<M, E>(k, ch, Chunk::kSize);
+    else eval_lanes<M, E>(k, ch, n);
     for (std::size_t t = 0; t < n; ++t) {
       const std::uint32_t i = c.pi[a + t], j = c.pj[a + t];
       if (i != ci) {
@@ -166,15 +151,14 @@ void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc)
       fx[j] -= ch.fx[t]; fy[j] -= ch.fy[t];
       if constexpr (E) {
         if (ch.in[t] == 0.0) continue;
-        const double delta = ch.delta[t], inv_Rs = ch.inv_Rs[t];
-        if ((M & kRepulsion) && delta > 0) {
-          s.elastic += 0.5 * k.F0 * inv_Rs * delta * delta;
+        const PairEnergy pe = pair_energy(k.laws, M, ch.delta[t], ch.inv_Rs[t]);
+        if (pe.contact) {
+          s.elastic += pe.elastic;
           ++s.contacts;
         }
-        if (kAtt && delta <= 0 && delta >= -k.eps) {
-          const double ka = k.ka0 * inv_Rs, d2 = delta * delta;
-          s.attractive += kSmooth ? ka * (0.5 * d2 - 0.25 * d2 * d2 * k.inv_eps2) : 0.5 * ka * d2;
-          s.well += w_att * ka * k.eps * k.eps;
+        if (pe.band) {
+          s.attractive += pe.attractive;
+          s.well += pe.well;
           ++s.band_pairs;
         }
         if (kVel) s.dissipation += ch.g[t] * (ch.dvx[t] * ch.dvx[t] + ch.dvy[t] * ch.dvy[t]);

@@ -19,13 +19,9 @@ ForceParams force_params(const Scene& s) {
   if (s.viscous.on) fp.mask |= kViscous;
   if (s.viscous_extended.on) fp.mask |= kViscousExtended;
   fp.repulsion.F0 = s.repulsion.F0;
-  fp.attraction.F0 = s.repulsion.F0;  // k_a = alpha k_r, k_r = F0/Rs
-  fp.attraction.alpha = s.attraction.alpha;
-  fp.attraction.eps = s.attraction.eps;
+  fp.attraction = Attraction(s.repulsion.F0, s.attraction.alpha, s.attraction.eps);  // k_a = alpha k_r, k_r = F0/Rs
   fp.viscous.b = s.viscous.b;
-  fp.viscous_extended.b = s.viscous_extended.b;
-  fp.viscous_extended.eta = s.viscous_extended.eta;
-  fp.viscous_extended.eps_v = s.viscous_extended.eps_v;
+  fp.viscous_extended = ViscousExtended(s.viscous_extended.b, s.viscous_extended.eta, s.viscous_extended.eps_v);
   fp.range = 0;
   if (s.attraction.on) fp.range = std::max(fp.range, s.attraction.eps);
   if (s.viscous_extended.on) fp.range = std::max(fp.range, s.viscous_extended.eps_v);

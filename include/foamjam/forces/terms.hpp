@@ -29,11 +29,10 @@ enum TermBits : unsigned {
 // (where it acts), force(delta, inv_Rs) (normal force on i along n) and
 // energy(delta, inv_Rs) for conservative laws, coefficient(delta) for
 // viscous ones, and stiffness(inv_Rs) = max |dF/d delta| over the range it
-// acts in (the stability bounds). The stability bounds, the implicit
-// scheme's matrix and the stress analysis call these (through the sums
-// below). The pair loop (src/forces/pair_loop.hpp) keeps one inlined copy
-// for speed, in the same arithmetic order, and a test pins it to these
-// (tests/test_forces.cpp, "the pair loop computes the evaluators' laws").
+// acts in (the stability bounds). The pair loop (src/forces/pair_loop.hpp),
+// the stability bounds, the implicit scheme's matrix and the stress
+// analysis call these, through the sums below. An evaluator carries the
+// constants derived from its parameters, so a caller's arithmetic is its.
 
 // Repulsion: F = k_r delta n for delta > 0, k_r = F0/Rs; E = k_r delta^2 / 2.
 struct Repulsion {
@@ -60,23 +59,29 @@ struct Repulsion {
 // smooth: k_a eps^2/4) is released when a pair leaves the band.
 struct Attraction {
   double F0 = 1.0, alpha = 1.0, eps = 0.1;
+  // Derived constants, set by the constructor (set the parameters through
+  // it, not one by one): alpha F0 and 1/eps^2.
+  double ka0 = 1.0, inv_eps2 = 100.0;
+  Attraction() = default;
+  Attraction(double F0_, double alpha_, double eps_)
+      : F0(F0_), alpha(alpha_), eps(eps_), ka0(alpha_ * F0_), inv_eps2(1.0 / (eps_ * eps_)) {}
   bool active(double delta) const { return (delta <= 0) & (delta >= -eps); }
   template <bool Smooth>
   double force(double delta, double inv_Rs) const {
-    double f = alpha * F0 * inv_Rs * delta;
-    if constexpr (Smooth) f *= 1.0 - delta * delta * (1.0 / (eps * eps));
+    double f = ka0 * inv_Rs * delta;
+    if constexpr (Smooth) f *= 1.0 - delta * delta * inv_eps2;
     return f;
   }
   template <bool Smooth>
   double energy(double delta, double inv_Rs) const {
-    const double ka = alpha * F0 * inv_Rs, d2 = delta * delta;
-    if constexpr (Smooth) return ka * (0.5 * d2 - 0.25 * d2 * d2 * (1.0 / (eps * eps)));
+    const double ka = ka0 * inv_Rs, d2 = delta * delta;
+    if constexpr (Smooth) return ka * (0.5 * d2 - 0.25 * d2 * d2 * inv_eps2);
     return 0.5 * ka * d2;
   }
   template <bool Smooth>
-  double well(double inv_Rs) const { return (Smooth ? 0.25 : 0.5) * (alpha * F0 * inv_Rs) * eps * eps; }
+  double well(double inv_Rs) const { return (Smooth ? 0.25 : 0.5) * (ka0 * inv_Rs) * eps * eps; }
   template <bool Smooth>
-  double stiffness(double inv_Rs) const { return (Smooth ? 2.0 : 1.0) * (alpha * F0 * inv_Rs); }
+  double stiffness(double inv_Rs) const { return (Smooth ? 2.0 : 1.0) * (ka0 * inv_Rs); }
 };
 
 // Contact viscosity: F = -b (v_i - v_j) for delta > 0.
@@ -92,8 +97,11 @@ struct ViscousContact {
 // loop evaluates it branch-free and discards it there).
 struct ViscousExtended {
   double b = 1.0, eta = 0.05, eps_v = 0.1;
+  double b_eta = 0.05;  // derived, set by the constructor: b eta
+  ViscousExtended() = default;
+  ViscousExtended(double b_, double eta_, double eps_v_) : b(b_), eta(eta_), eps_v(eps_v_), b_eta(b_ * eta_) {}
   bool active(double delta) const { return (delta <= 0) & (delta >= -eps_v); }
-  double coefficient(double delta) const { return b * eta / (eta - std::min(delta, 0.0)); }
+  double coefficient(double delta) const { return b_eta / (eta - std::min(delta, 0.0)); }
 };
 
 // One-body terms: a force on each mobile bubble from its own state, not
@@ -158,13 +166,18 @@ struct PairEnergy {
   bool contact = false, band = false;
 };
 
-// The terms of one scene with their parameters: the step context of forces.
-struct ForceParams {
-  unsigned mask = 0;
+// The pair laws' evaluators with their parameters (the pair loop keeps a
+// local copy of these, the sums below take them).
+struct PairLaws {
   Repulsion repulsion;
   Attraction attraction;
   ViscousContact viscous;
   ViscousExtended viscous_extended;
+};
+
+// The terms of one scene with their parameters: the step context of forces.
+struct ForceParams : PairLaws {
+  unsigned mask = 0;
   double range = 0;       // max interaction reach beyond contact: delta >= -range
   // Drive: F_p x_hat on mobile bubbles with 0 <= x mod Lx < edge. The
   // paper's inlet drive has edge = H; the body force edge = +inf (every
@@ -183,20 +196,23 @@ struct ForceParams {
 // combine. The pair loop passes its compile-time mask (the tests on m
 // fold away, so only the scene's terms are compiled in); the stability
 // bounds and the implicit matrix pass the scene's mask at run time.
-inline double normal_force(const ForceParams& fp, unsigned m, double delta, double inv_Rs) {
+inline double normal_force(const PairLaws& fp, unsigned m, double delta, double inv_Rs) {
+  // The laws' ranges do not overlap (repulsion delta > 0, attraction
+  // delta <= 0), so at most one acts: a select, not a sum (one masked
+  // blend in the pair loop's SIMD lanes, not two adds).
   double fn = 0;
-  if (m & kRepulsion) fn += fp.repulsion.active(delta) ? fp.repulsion.force(delta, inv_Rs) : 0.0;
   if (m & kAttraction) {
     const double fa = (m & kAttractionSmooth) ? fp.attraction.force<true>(delta, inv_Rs)
                                               : fp.attraction.force<false>(delta, inv_Rs);
-    fn += fp.attraction.active(delta) ? fa : 0.0;
+    fn = fp.attraction.active(delta) ? fa : 0.0;
   }
+  if (m & kRepulsion) fn = fp.repulsion.active(delta) ? fp.repulsion.force(delta, inv_Rs) : fn;
   return fn;
 }
 
 // The viscous coefficient g of a pair (0 when no viscous law acts): the
 // force on i is -g (v_i - v_j).
-inline double viscous_coefficient(const ForceParams& fp, unsigned m, double delta) {
+inline double viscous_coefficient(const PairLaws& fp, unsigned m, double delta) {
   double g = 0;
   if (m & kViscous) g = fp.viscous.active(delta) ? fp.viscous.coefficient(delta) : 0.0;
   if (m & kViscousExtended) {
@@ -208,7 +224,7 @@ inline double viscous_coefficient(const ForceParams& fp, unsigned m, double delt
 inline double viscous_coefficient(const ForceParams& fp, double delta) { return viscous_coefficient(fp, fp.mask, delta); }
 
 // max |dF_n/d delta| of the conservative laws acting at delta.
-inline double stiffness(const ForceParams& fp, unsigned m, double delta, double inv_Rs) {
+inline double stiffness(const PairLaws& fp, unsigned m, double delta, double inv_Rs) {
   double k = 0;
   if ((m & kRepulsion) && fp.repulsion.active(delta)) k += fp.repulsion.stiffness(inv_Rs);
   if ((m & kAttraction) && fp.attraction.active(delta))
@@ -216,7 +232,7 @@ inline double stiffness(const ForceParams& fp, unsigned m, double delta, double 
   return k;
 }
 
-inline PairEnergy pair_energy(const ForceParams& fp, unsigned m, double delta, double inv_Rs) {
+inline PairEnergy pair_energy(const PairLaws& fp, unsigned m, double delta, double inv_Rs) {
   PairEnergy e;
   if ((m & kRepulsion) && fp.repulsion.active(delta)) {
     e.elastic = fp.repulsion.energy(delta, inv_Rs);
