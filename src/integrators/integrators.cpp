@@ -22,9 +22,16 @@
 #include "foamjam/core/format.hpp"
 #include "foamjam/core/parallel.hpp"
 #include "foamjam/integrators/integrator.hpp"
+#include "integrators/executor.hpp"
 
 namespace foamjam {
 namespace {
+
+using detail::bad_bubble;
+using detail::end_step;
+using detail::kBad;
+using detail::StepState;
+using detail::TeamStepper;
 
 std::string fmt(double v) { return fmt_num(v, 4); }
 
@@ -44,112 +51,56 @@ StabilityCheck viscous_check(const System& sys, const Scene& s, double dt, const
   return v;
 }
 
-// A bad bubble (non-finite, escaped or faster than v_max) reports an
-// infinite displacement from its step's fused loop: the largest value is
-// exact, so the flag survives any reduction order.
-constexpr double kBad = std::numeric_limits<double>::infinity();
-// Written with comparisons only (|x| <= DBL_MAX is "x finite"), so that it
-// vectorises in the integrators' loops.
-inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, const Domain& dom) {
-  const double v2 = vx * vx + vy * vy;
-  return !(v2 <= vmax2) | dom.escaped(y) | !(std::abs(x) <= std::numeric_limits<double>::max());
-}
-
-// The common end of a step: stop on a bad bubble, otherwise refresh the
-// list (re-sorting when due) and evaluate forces at the new state.
-StepResult end_step(System& sys, const Top2& disp2, bool energy) {
-  StepResult r;
-  r.bad = disp2.a == kBad;
-  if (r.bad) return r;
-  sys.refresh_neighbours_known(disp2);
-  r.pair = sys.compute_forces(energy);
-  return r;
-}
-
-// An update loop's post(i) (lane_top2): the start value of bubble i's force
-// for the next evaluation (ForceStart). Built per thread by value inside the
-// team's phase, so the loop vectorises.
-// Body: the scene has one-body terms (ForceStart::body_on); each scheme's
-// step is compiled both ways and picks at run time, once per region.
-template <bool Body>
-struct StartForce {
-  ForceStart st;
-  double *fx, *fy;
-  const double *x, *y, *r, *vx, *vy;
-  void operator()(std::size_t i) const { st.set<Body>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]); }
-};
-
-// Per-thread partial results of a team step, one cache line each (two
-// threads writing neighbouring slots would share a line).
-struct alignas(64) Top2Slot { Top2 v; };
-
-// The two largest values over the team's slots [k0, k0 + n): exact in any
-// order, so every thread computes the same result.
-inline Top2 combine(const std::vector<Top2Slot>& slots, int k0, int n) {
-  Top2 all;
-  for (int k = k0; k < k0 + n; ++k) { all.add(slots[std::size_t(k)].v.a); all.add(slots[std::size_t(k)].v.b); }
-  return all;
-}
-
-// Top2 of a contiguous loop kept in 8 lanes (value k goes to lane k mod 8),
-// so the loop body vectorises: each lane keeps the two largest of its
-// values, branch-free, and merge() gives the two largest of all (the
-// two largest of a set are among the two largest of the lane that holds
-// them). A NaN counts as 0, as Top2::add ignores it.
-struct LaneTop2 {
-  static constexpr int kW = 8;
-  alignas(64) double a[kW] = {}, b[kW] = {};
-  void add(int l, double v) {
-    v = v > 0 ? v : 0.0;
-    const double lo = v < a[l] ? v : a[l];
-    b[l] = lo > b[l] ? lo : b[l];
-    a[l] = v > a[l] ? v : a[l];
+// The paper's scheme as kernels (executor.hpp): the predictor, then the
+// corrector, each followed by a force evaluation (at r*, then at r').
+struct CrankNicolsonScheme {
+  static constexpr int kStages = 2;
+  double dt = 0, h = 0, hh = 0, hdt = 0;
+  std::vector<double> ax, ay;  // a = v + dt/(2m) F(r, v) within a step
+  void bind(const System& sys) {
+    ax.resize(sys.p.n_mobile);
+    ay.resize(sys.p.n_mobile);
+    h = dt / sys.mass;
+    hh = 0.5 * h;
+    hdt = 0.5 * dt;
   }
-  void add_all(const double* v) {
-#pragma omp simd
-    for (int l = 0; l < kW; ++l) add(l, v[l]);
-  }
-  Top2 merge() const {
-    Top2 t;
-    for (int l = 0; l < kW; ++l) { t.add(a[l]); t.add(b[l]); }
-    return t;
+  template <int S>
+  auto kernel(const StepState& st) {
+    double* x = st.x; double* y = st.y; double* vx = st.vx; double* vy = st.vy;
+    const double* fx = st.fx; const double* fy = st.fy;
+    double* a_x = ax.data();
+    double* a_y = ay.data();
+    const double h_ = h, hh_ = hh, hdt_ = hdt;
+    if constexpr (S == 0) {
+      // Predictor: a, v*, r*.
+      return [=](std::size_t i) {
+        a_x[i] = vx[i] + hh_ * fx[i];
+        a_y[i] = vy[i] + hh_ * fy[i];
+        const double vsx = vx[i] + h_ * fx[i], vsy = vy[i] + h_ * fy[i];
+        x[i] += hdt_ * (vx[i] + vsx);
+        y[i] += hdt_ * (vy[i] + vsy);
+        vx[i] = vsx;
+        vy[i] = vsy;
+      };
+    } else {
+      // Corrector: v' = a + dt/(2m) F(r*, v*), r' = r* + dt/2 (v' - v*).
+      return [=](std::size_t i) {
+        const double vnx = a_x[i] + hh_ * fx[i], vny = a_y[i] + hh_ * fy[i];
+        x[i] += hdt_ * (vnx - vx[i]);
+        y[i] += hdt_ * (vny - vy[i]);
+        vx[i] = vnx;
+        vy[i] = vny;
+      };
+    }
   }
 };
-
-// Runs body(i) -> squared displacement over the mobile range [m0, m1) in
-// lanes of 8 and returns the two largest values. Each chunk of 8 is a SIMD
-// loop: a body touches only its own index i, so its iterations are
-// independent, which the compiler cannot prove through the arrays'
-// pointers (it left this loop scalar when only unrolled: the predictor and
-// corrector took 20 % of a step at N = 1e3).
-// post(i) runs after body(i), in a SIMD loop of its own over the chunk
-// (the integrators set the next evaluation's force start values there).
-template <class F, class G>
-inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body, G&& post) {
-  LaneTop2 lt;
-  std::size_t i = m0;
-  for (; i + LaneTop2::kW <= m1; i += LaneTop2::kW) {
-    alignas(64) double d[LaneTop2::kW];
-#pragma omp simd
-    for (int l = 0; l < LaneTop2::kW; ++l) d[l] = body(i + std::size_t(l));
-#pragma omp simd
-    for (int l = 0; l < LaneTop2::kW; ++l) post(i + std::size_t(l));
-    lt.add_all(d);
-  }
-  for (; i < m1; ++i) { lt.add(0, body(i)); post(i); }
-  return lt.merge();
-}
-
-// Where a team step left the region: finished, or at a point that needs
-// the serial machinery (a list rebuild, or a bad bubble).
-enum class Stop { kDone, kRebuildPredicted, kEndStep };
 
 class CrankNicolsonPC final : public Integrator {
  public:
-  CrankNicolsonPC(double dt, double v_max) : dt_(dt), v_max_(v_max) {}
+  CrankNicolsonPC(double dt, double v_max) : dt_(dt), v_max_(v_max) { scheme_.dt = dt; }
   std::string name() const override { return "crank_nicolson_pc"; }
   int force_evaluations_per_step() const override { return 2; }
-  std::size_t bytes() const override { return 8 * (ax_.capacity() + ay_.capacity()) + sizeof(Top2Slot) * slots_.capacity(); }
+  std::size_t bytes() const override { return 8 * (scheme_.ax.capacity() + scheme_.ay.capacity()) + exec_.bytes(); }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_)};
@@ -168,152 +119,34 @@ class CrankNicolsonPC final : public Integrator {
 
   StepResult step(System& sys, bool energy_at_end) override {
     long done = 0;
-    return run_steps(sys, 1, energy_at_end, done);
+    return exec_.run(sys, scheme_, 1, energy_at_end, done, v_max_);
   }
-  StepResult advance(System& sys, long k, long& done) override { return run_steps(sys, k, false, done); }
+  StepResult advance(System& sys, long k, long& done) override { return exec_.run(sys, scheme_, k, false, done, v_max_); }
 
  private:
-  // k steps in as few parallel regions (Team) as the list allows: in each
-  // step predictor, barrier, force evaluation at r*, corrector, barrier,
-  // force evaluation at r', and a barrier before the next step. A region is
-  // left only when the list must be rebuilt (or a bubble is bad); the
-  // rebuild runs outside, then the steps continue. One region for many
-  // steps saves a fork and a join per step (measured 3-5 us on this VM
-  // when its cores are far apart). Each bubble's update is the same formula
-  // whichever thread runs it, so the bits depend neither on the team nor on
-  // how the steps are grouped. Energy sums (energy_at_end) come from the
-  // last step's final evaluation.
-  StepResult run_steps(System& sys, long k, bool energy_at_end, long& done) {
-    auto& p = sys.p;
-    const std::size_t nm = p.n_mobile;
-    ax_.resize(nm);
-    ay_.resize(nm);
-    const int nt = team_threads();
-    slots_.resize(2 * std::size_t(nt));
-    const double dt = dt_, h = dt / sys.mass, hh = 0.5 * h, hdt = 0.5 * dt;
-    const double vmax2 = v_max_ * v_max_;
-    const Domain dom = sys.domain;
-    Top2 disp_end;
-    const ForceStart st0 = sys.force_start();
-    // One step on this thread, from its predictor (or, with !predict, from
-    // the force evaluation at r* after a rebuild in place). Every thread
-    // returns the same Stop: it is decided from the team's combined slots.
-    auto phases = [&](const Team& tm, bool predict, bool energy, auto body) -> Stop {
-      double* x = p.x.data(); double* y = p.y.data();
-      double* vx = p.vx.data(); double* vy = p.vy.data();
-      double* fx = p.fx.data(); double* fy = p.fy.data();
-      double* ax = ax_.data(); double* ay = ay_.data();
-      const double* xr = sys.nl.ref_x();
-      const double* yr = sys.nl.ref_y();
-      // The mobile bubbles this thread owns (a contiguous index range,
-      // close to those whose forces it sums).
-      const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
-      // Each update loop also sets the start values of the next
-      // evaluation's forces, before the barrier it needs anyway (so the
-      // evaluation has none of its own; EvalRequest::started).
-      const double* rad = p.radius.data();
-      const StartForce<decltype(body)::value> start{st0, fx, fy, x, y, rad, vx, vy};
-      if (predict) {
-        // Predictor, tracking the (squared) displacement since the last build.
-        const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
-          ax[i] = vx[i] + hh * fx[i];
-          ay[i] = vy[i] + hh * fy[i];
-          const double vsx = vx[i] + h * fx[i], vsy = vy[i] + h * fy[i];
-          x[i] += hdt * (vx[i] + vsx);
-          y[i] += hdt * (vy[i] + vsy);
-          vx[i] = vsx;
-          vy[i] = vsy;
-          const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-          return ddx * ddx + ddy * ddy;
-        }, start);
-        sys.start_fixed_team(tm);
-        slots_[std::size_t(tm.t)].v = mine;
-        tm.sync();
-        // The list must cover r* too.
-        if (!sys.nl.valid_for_squared(combine(slots_, 0, tm.n))) return Stop::kRebuildPredicted;
-      }
-      sys.compute_forces_team(tm, false, true);
-      tm.sync();
-      // Corrector, with the state checks fused in.
-      const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
-        const double vnx = ax[i] + hh * fx[i], vny = ay[i] + hh * fy[i];
-        x[i] += hdt * (vnx - vx[i]);
-        y[i] += hdt * (vny - vy[i]);
-        vx[i] = vnx;
-        vy[i] = vny;
-        const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-        return bad_bubble(x[i], y[i], vnx, vny, vmax2, dom) ? kBad : ddx * ddx + ddy * ddy;
-      }, start);
-      sys.start_fixed_team(tm);
-      slots_[std::size_t(nt + tm.t)].v = mine;
-      tm.sync();
-      const Top2 disp = combine(slots_, nt, tm.n);
-      // Rebuilds mid-step (at r*) cannot reorder the bubbles; when they have
-      // kept the sort from happening, the step ends with a sorted rebuild
-      // (System::keeps_list).
-      if (disp.a == kBad || !sys.keeps_list(disp)) {
-        if (tm.t == 0) disp_end = disp;
-        return Stop::kEndStep;
-      }
-      sys.compute_forces_team(tm, energy, true);
-      return Stop::kDone;
-    };
-    BusySlot* busy = sys.nl.busy_slots(nt);
-    done = 0;
-    bool predict = true;  // false: resume the step at r* after a rebuild in place
-    // Set by thread 0 before the barrier between two steps, read by all
-    // after it: the load balance may decide there (NeighbourList::rebalance),
-    // so a thread slowed by the host loses work within a few steps instead
-    // of at the next build.
-    bool decide = false;
-    while (done < k) {
-      Stop stop = Stop::kDone;
-      long made = done;
-      sys.prepare_forces(energy_at_end);
-      team_run([&](const Team& tm) {
-        long d = done;  // steps completed; every thread counts the same
-        bool pr = predict;
-        for (;;) {
-          const bool e = energy_at_end && d + 1 == k;
-          const Stop s = st0.body_on ? phases(tm, pr, e, std::true_type{}) : phases(tm, pr, e, std::false_type{});
-          if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
-          pr = true;
-          if (++d == k) break;
-          if (tm.t == 0) decide = tm.n > 1 && sys.nl.rebalance_may_decide();
-          tm.sync();  // the next predictor reads forces that other threads' strips summed
-          if (decide) {
-            // Every slot is final until the next sync(): thread 0 reads them
-            // all, maybe moves the cut, and the next step runs with it.
-            if (tm.t == 0) sys.nl.rebalance();
-            tm.sync_quiet();
-          }
-        }
-        if (tm.t == 0) made = d;
-      }, busy);
-      done = made;
-      predict = true;
-      if (stop == Stop::kRebuildPredicted) {
-        // Rebuild in place (no reordering), then continue from the force
-        // evaluation at r*; the forces keep the start values the predictor
-        // set (an in-place build moves no bubble).
-        sys.refresh_neighbours(false, true);
-        predict = false;
-      } else if (stop == Stop::kEndStep) {
-        StepResult r = end_step(sys, disp_end, energy_at_end && done + 1 == k);
-        if (r.bad) return r;
-        if (++done == k) return r;
-      }
-    }
-    StepResult r;
-    if (energy_at_end) r.pair = sys.force_sums();
-    return r;
-  }
-
   double dt_, v_max_;
-  std::vector<double> ax_, ay_;
-  std::vector<Top2Slot> slots_;
+  CrankNicolsonScheme scheme_;
+  TeamStepper<CrankNicolsonScheme> exec_;
 };
 
+// Forward Euler as one kernel (executor.hpp).
+struct EulerScheme {
+  static constexpr int kStages = 1;
+  double dt = 0, h = 0;
+  void bind(const System& sys) { h = dt / sys.mass; }
+  template <int S>
+  auto kernel(const StepState& st) const {
+    double* x = st.x; double* y = st.y; double* vx = st.vx; double* vy = st.vy;
+    const double* fx = st.fx; const double* fy = st.fy;
+    const double dt_ = dt, h_ = h;
+    return [=](std::size_t i) {
+      x[i] += dt_ * vx[i];
+      y[i] += dt_ * vy[i];
+      vx[i] += h_ * fx[i];
+      vy[i] += h_ * fy[i];
+    };
+  }
+};
 
 // Explicit (forward) Euler, the cheap baseline: one force evaluation a step,
 //   r' = r + dt v,   v' = v + dt/m F(r, v).
@@ -324,10 +157,10 @@ class CrankNicolsonPC final : public Integrator {
 // unstable at any dt.
 class ExplicitEuler final : public Integrator {
  public:
-  ExplicitEuler(double dt, double v_max) : dt_(dt), v_max_(v_max) {}
+  ExplicitEuler(double dt, double v_max) : dt_(dt), v_max_(v_max) { scheme_.dt = dt; }
   std::string name() const override { return "euler"; }
   int force_evaluations_per_step() const override { return 1; }
-  std::size_t bytes() const override { return 0; }
+  std::size_t bytes() const override { return exec_.bytes(); }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_, ", or use dynamics.integrator \"implicit_euler\"")};
@@ -349,57 +182,16 @@ class ExplicitEuler final : public Integrator {
     return out;
   }
 
-  // One parallel region per step (as CrankNicolsonPC): update, barrier,
-  // force evaluation; left early only for a rebuild or a bad bubble.
   StepResult step(System& sys, bool energy_at_end) override {
-    auto& p = sys.p;
-    const double dt = dt_, h = dt / sys.mass;
-    const int nt = team_threads();
-    slots_.resize(std::size_t(nt));
-    const double vmax2 = v_max_ * v_max_;
-    const Domain dom = sys.domain;
-    Stop stop = Stop::kDone;
-    Top2 disp_end;
-    const ForceStart st0 = sys.force_start();
-    sys.prepare_forces(energy_at_end);
-    BusySlot* busy = sys.nl.busy_slots(nt);
-    sys.nl.rebalance();  // between steps (no team running): cheap until 20 ms of busy time
-    auto update = [&](const Team& tm, auto body) {
-      double* x = p.x.data(); double* y = p.y.data();
-      double* vx = p.vx.data(); double* vy = p.vy.data();
-      double* fx = p.fx.data(); double* fy = p.fy.data();
-      const double* xr = sys.nl.ref_x(); const double* yr = sys.nl.ref_y();
-      const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
-      const double* rad = p.radius.data();
-      const StartForce<decltype(body)::value> start{st0, fx, fy, x, y, rad, vx, vy};
-      const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
-        x[i] += dt * vx[i];
-        y[i] += dt * vy[i];
-        vx[i] += h * fx[i];
-        vy[i] += h * fy[i];
-        const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-        return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, dom) ? kBad : ddx * ddx + ddy * ddy;
-      }, start);
-      sys.start_fixed_team(tm);
-      slots_[std::size_t(tm.t)].v = mine;
-      tm.sync();
-      const Top2 disp = combine(slots_, 0, tm.n);
-      if (disp.a == kBad || !sys.keeps_list(disp)) {
-        if (tm.t == 0) { stop = Stop::kEndStep; disp_end = disp; }
-        return;
-      }
-      sys.compute_forces_team(tm, energy_at_end, true);
-    };
-    team_run([&](const Team& tm) { st0.body_on ? update(tm, std::true_type{}) : update(tm, std::false_type{}); }, busy);
-    if (stop == Stop::kEndStep) return end_step(sys, disp_end, energy_at_end);
-    StepResult r;
-    if (energy_at_end) r.pair = sys.force_sums();
-    return r;
+    long done = 0;
+    return exec_.run(sys, scheme_, 1, energy_at_end, done, v_max_);
   }
+  StepResult advance(System& sys, long k, long& done) override { return exec_.run(sys, scheme_, k, false, done, v_max_); }
 
  private:
   double dt_, v_max_;
-  std::vector<Top2Slot> slots_;
+  EulerScheme scheme_;
+  TeamStepper<EulerScheme> exec_;
 };
 
 // Implicit viscous coupling, explicit conservative forces (semi-implicit

@@ -47,9 +47,10 @@ struct ForceStart {
     const double lo = r - (y - box.wall_lo()), hi = y - (box.wall_hi() - r);
     return lo > 0 ? kb * lo / r : (hi > 0 ? -kb * hi / r : 0.0);
   }
-  // The start of one mobile bubble's force.
+  // The start of one mobile bubble's force. Inlined always: it runs inside
+  // the integrators' SIMD update loops, which a call would keep scalar.
   template <bool Body>
-  void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
+  __attribute__((always_inline)) void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
     fx = fx0(x);
     fy = fy0(y, r);
     if constexpr (Body) body_force(body, y - box.mid_y(), vx, vy, fx, fy);

@@ -1,0 +1,290 @@
+#pragma once
+// Private: the executor of the explicit schemes. A scheme is a list of
+// per-bubble kernels, each followed by one force evaluation; everything
+// else a step needs is here, written once for every scheme: the team
+// region across many steps, the start values of each evaluation's forces
+// (set in the kernels' own loops), each bubble's displacement since the
+// list was built, the bad-bubble check, the neighbour-list decisions
+// (rebuild in place mid-step, or at the end of the step), the energy sums
+// and the load balance between the team's threads.
+//
+// A scheme provides
+//   static constexpr int kStages;            // kernels (= force evaluations) a step
+//   void bind(const System& sys);            // before a run: scratch sized, constants set
+//   template <int S> auto kernel(const StepState& st) const;
+//     // a functor k(i) that updates mobile bubble i from the forces the
+//     // previous evaluation left (and the scheme's scratch); it touches
+//     // index i only, so the executor runs it in SIMD lanes.
+// The last kernel ends the step: the bad-bubble check follows it and the
+// list may be rebuilt (System::keeps_list). An earlier kernel's positions
+// must stay within the list's skin (NeighbourList::valid_for_squared);
+// when they do not, the list is rebuilt in place (no bubble moves, so the
+// start values already set stay right) and the step resumes at that
+// kernel's force evaluation.
+//
+// Why it is exact for any team and grouping: each bubble's update is its
+// kernel's formula whichever thread runs it, the force evaluation has a
+// fixed summation order (neighbours.hpp), and every decision is taken
+// from values combined exactly (the two largest displacements), so every
+// thread takes it alike.
+#include <limits>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "foamjam/core/parallel.hpp"
+#include "foamjam/integrators/integrator.hpp"
+
+namespace foamjam::detail {
+
+// A bad bubble (non-finite, escaped or faster than v_max) reports an
+// infinite displacement from its step's fused loop: the largest value is
+// exact, so the flag survives any reduction order.
+inline constexpr double kBad = std::numeric_limits<double>::infinity();
+// Written with comparisons only (|x| <= DBL_MAX is "x finite"), so that it
+// vectorises in the update loops.
+inline bool bad_bubble(double x, double y, double vx, double vy, double vmax2, const Domain& dom) {
+  const double v2 = vx * vx + vy * vy;
+  return !(v2 <= vmax2) | dom.escaped(y) | !(std::abs(x) <= std::numeric_limits<double>::max());
+}
+
+// The common end of a step outside a team: stop on a bad bubble, otherwise
+// refresh the list (re-sorting when due) and evaluate forces at the new
+// state.
+inline StepResult end_step(System& sys, const Top2& disp2, bool energy) {
+  StepResult r;
+  r.bad = disp2.a == kBad;
+  if (r.bad) return r;
+  sys.refresh_neighbours_known(disp2);
+  r.pair = sys.compute_forces(energy);
+  return r;
+}
+
+// An update loop's post(i) (lane_top2): the start value of bubble i's force
+// for the next evaluation (ForceStart). Built per thread by value inside the
+// team's phase, so the loop vectorises.
+// Body: the scene has one-body terms (ForceStart::body_on); each step is
+// compiled both ways and picks at run time, once per region.
+template <bool Body>
+struct StartForce {
+  ForceStart st;
+  double *fx, *fy;
+  const double *x, *y, *r, *vx, *vy;
+  // Inlined always: a call left in the post loop keeps it scalar.
+  __attribute__((always_inline)) void operator()(std::size_t i) const {
+    st.set<Body>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
+  }
+};
+
+// Per-thread partial results of a team step, one cache line each (two
+// threads writing neighbouring slots would share a line).
+struct alignas(64) Top2Slot { Top2 v; };
+
+// The two largest values over the team's slots [k0, k0 + n): exact in any
+// order, so every thread computes the same result.
+inline Top2 combine(const std::vector<Top2Slot>& slots, int k0, int n) {
+  Top2 all;
+  for (int k = k0; k < k0 + n; ++k) { all.add(slots[std::size_t(k)].v.a); all.add(slots[std::size_t(k)].v.b); }
+  return all;
+}
+
+// Top2 of a contiguous loop kept in 8 lanes (value k goes to lane k mod 8),
+// so the loop body vectorises: each lane keeps the two largest of its
+// values, branch-free, and merge() gives the two largest of all (the
+// two largest of a set are among the two largest of the lane that holds
+// them). A NaN counts as 0, as Top2::add ignores it.
+struct LaneTop2 {
+  static constexpr int kW = 8;
+  alignas(64) double a[kW] = {}, b[kW] = {};
+  void add(int l, double v) {
+    v = v > 0 ? v : 0.0;
+    const double lo = v < a[l] ? v : a[l];
+    b[l] = lo > b[l] ? lo : b[l];
+    a[l] = v > a[l] ? v : a[l];
+  }
+  void add_all(const double* v) {
+#pragma omp simd
+    for (int l = 0; l < kW; ++l) add(l, v[l]);
+  }
+  Top2 merge() const {
+    Top2 t;
+    for (int l = 0; l < kW; ++l) { t.add(a[l]); t.add(b[l]); }
+    return t;
+  }
+};
+
+// Runs body(i) -> squared displacement over the mobile range [m0, m1) in
+// lanes of 8 and returns the two largest values. Each chunk of 8 is a SIMD
+// loop: a body touches only its own index i, so its iterations are
+// independent, which the compiler cannot prove through the arrays'
+// pointers (it left this loop scalar when only unrolled: the update loops
+// took 20 % of a step at N = 1e3).
+// post(i) runs after body(i), in a SIMD loop of its own over the chunk
+// (the executor sets the next evaluation's force start values there).
+template <class F, class G>
+inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body, G&& post) {
+  LaneTop2 lt;
+  std::size_t i = m0;
+  for (; i + LaneTop2::kW <= m1; i += LaneTop2::kW) {
+    alignas(64) double d[LaneTop2::kW];
+#pragma omp simd
+    for (int l = 0; l < LaneTop2::kW; ++l) d[l] = body(i + std::size_t(l));
+#pragma omp simd
+    for (int l = 0; l < LaneTop2::kW; ++l) post(i + std::size_t(l));
+    lt.add_all(d);
+  }
+  for (; i < m1; ++i) { lt.add(0, body(i)); post(i); }
+  return lt.merge();
+}
+
+// The arrays a kernel updates (the mobile bubbles come first).
+struct StepState {
+  double *x, *y, *vx, *vy, *fx, *fy;
+};
+
+template <class Scheme>
+class TeamStepper {
+ public:
+  std::size_t bytes() const { return sizeof(Top2Slot) * slots_.capacity(); }
+
+  // Up to k steps of the scheme, the same bits as k runs of one step;
+  // done = the steps completed. Energy sums (energy_at_end) come from the
+  // last step's final evaluation. A bad bubble ends it early.
+  StepResult run(System& sys, Scheme& sc, long k, bool energy_at_end, long& done, double v_max) {
+    constexpr int kS = Scheme::kStages;
+    static_assert(kS >= 1);
+    auto& p = sys.p;
+    sc.bind(sys);
+    const int nt = team_threads();
+    slots_.resize(std::size_t(kS) * std::size_t(nt));
+    const double vmax2 = v_max * v_max;
+    const Domain dom = sys.domain;
+    const ForceStart st0 = sys.force_start();
+    Top2 disp_end;
+    int stop_stage = 0;  // with Stop::kRebuild: the kernel whose positions left the skin
+
+    // One step on this thread from kernel `first` (0; after a rebuild in
+    // place at kernel R, R + 1: kernels up to R are done, R's evaluation
+    // is next). Every thread returns the same Stop: it is decided from the
+    // team's combined slots.
+    auto one_step = [&](const Team& tm, int first, bool energy, auto body) -> Stop {
+      const StepState st{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.fx.data(), p.fy.data()};
+      const double* xr = sys.nl.ref_x();
+      const double* yr = sys.nl.ref_y();
+      // The mobile bubbles this thread owns (a contiguous index range,
+      // close to those whose forces it sums).
+      const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
+      // Each kernel's loop also sets the start values of the next
+      // evaluation's forces, before the barrier it needs anyway (so the
+      // evaluation has none of its own; EvalRequest::started).
+      const StartForce<decltype(body)::value> start{st0, st.fx, st.fy, st.x, st.y, p.radius.data(), st.vx, st.vy};
+      Stop s = Stop::kDone;
+      auto stage = [&](auto stage_index) -> bool {
+        constexpr int S = decltype(stage_index)::value;
+        constexpr bool last = S + 1 == kS;
+        if (S >= first) {
+          // Local copies (the kernel, the start values' pointers), which
+          // the compiler keeps in registers: through the closure they
+          // would be reloaded each iteration and the loop left scalar.
+          const auto kern = sc.template kernel<S>(st);
+          const auto post = start;
+          const double *x = st.x, *y = st.y, *vx = st.vx, *vy = st.vy;
+          const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
+            kern(i);
+            const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+            const double d2 = ddx * ddx + ddy * ddy;
+            if constexpr (last) return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, dom) ? kBad : d2;
+            else return d2;
+          }, post);
+          sys.start_fixed_team(tm);
+          slots_[std::size_t(S * nt + tm.t)].v = mine;
+          tm.sync();
+          const Top2 disp = combine(slots_, S * nt, tm.n);
+          if constexpr (!last) {
+            // The list must cover these positions too.
+            if (!sys.nl.valid_for_squared(disp)) {
+              if (tm.t == 0) stop_stage = S;
+              s = Stop::kRebuild;
+              return false;
+            }
+          } else if (disp.a == kBad || !sys.keeps_list(disp)) {
+            // Rebuilds mid-step cannot reorder the bubbles; when they
+            // have kept the sort from happening, the step ends with a
+            // sorted rebuild (System::keeps_list).
+            if (tm.t == 0) disp_end = disp;
+            s = Stop::kEndStep;
+            return false;
+          }
+        } else if (S + 1 != first) {
+          return true;  // done before the rebuild
+        }
+        sys.compute_forces_team(tm, last && energy, true);
+        if constexpr (!last) tm.sync();  // the next kernel reads forces that other threads' strips summed
+        return true;
+      };
+      [&]<int... S>(std::integer_sequence<int, S...>) {
+        (stage(std::integral_constant<int, S>{}) && ...);
+      }(std::make_integer_sequence<int, kS>{});
+      return s;
+    };
+
+    BusySlot* busy = sys.nl.busy_slots(nt);
+    done = 0;
+    int first = 0;
+    // Set by thread 0 before the barrier between two steps, read by all
+    // after it: the load balance may decide there (NeighbourList::rebalance),
+    // so a thread slowed by the host loses work within a few steps instead
+    // of at the next build.
+    bool decide = false;
+    while (done < k) {
+      Stop stop = Stop::kDone;
+      long made = done;
+      sys.prepare_forces(energy_at_end);
+      team_run([&](const Team& tm) {
+        long d = done;  // steps completed; every thread counts the same
+        int f = first;
+        for (;;) {
+          const bool e = energy_at_end && d + 1 == k;
+          const Stop s = st0.body_on ? one_step(tm, f, e, std::true_type{}) : one_step(tm, f, e, std::false_type{});
+          if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
+          f = 0;
+          if (++d == k) break;
+          if (tm.t == 0) decide = tm.n > 1 && sys.nl.rebalance_may_decide();
+          tm.sync();  // the next kernel reads forces that other threads' strips summed
+          if (decide) {
+            // Every slot is final until the next sync(): thread 0 reads them
+            // all, maybe moves the cut, and the next step runs with it.
+            if (tm.t == 0) sys.nl.rebalance();
+            tm.sync_quiet();
+          }
+        }
+        if (tm.t == 0) made = d;
+      }, busy);
+      done = made;
+      first = 0;
+      if (stop == Stop::kRebuild) {
+        // Rebuild in place (no reordering), then continue from that
+        // kernel's force evaluation; the forces keep the start values its
+        // loop set (an in-place build moves no bubble).
+        sys.refresh_neighbours(false, true);
+        first = stop_stage + 1;
+      } else if (stop == Stop::kEndStep) {
+        StepResult r = end_step(sys, disp_end, energy_at_end && done + 1 == k);
+        if (r.bad) return r;
+        if (++done == k) return r;
+      }
+    }
+    StepResult r;
+    if (energy_at_end) r.pair = sys.force_sums();
+    return r;
+  }
+
+ private:
+  // Where a team step left the region: finished, at a kernel whose
+  // positions need a rebuild in place, or at a step end that needs the
+  // serial machinery (a list rebuild, or a bad bubble).
+  enum class Stop { kDone, kRebuild, kEndStep };
+  std::vector<Top2Slot> slots_;
+};
+
+}  // namespace foamjam::detail
