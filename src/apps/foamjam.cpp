@@ -71,13 +71,35 @@ struct Options {
   std::string export_path, export_format = "extxyz", export_job;
   double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
   std::string sweep_path;
-  bool dry_run = false, retry_failed = false;
-  int threads_per_job = 0;
+  bool dry_run = false;
+  SweepOptions sweep;  // its flags bind here
 
   Scene scene() const { return load_scene_file(scene_path, sets, seed_override); }
   void add_threads(CLI::App* c) {
     c->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
         ->check(CLI::Range(1, 4096));
+  }
+  void add_output(CLI::App* c, const char* help, bool required = true) {
+    CLI::Option* opt = c->add_option("-o,--output", output, help);
+    if (required) opt->required();
+  }
+  void add_force(CLI::App* c, const char* help = "overwrite an existing output file") { c->add_flag("--force", force, help); }
+  void add_quiet(CLI::App* c, const char* help) { c->add_flag("-q,--quiet", quiet, help); }
+  // A command that runs a scene into an output file (run, unjam, ramp):
+  // the scene, the output, --force, --quiet, --threads and the overrides.
+  void add_scene_job(CLI::App* c, const char* scene_help, const char* output_help, const char* quiet_help) {
+    c->add_option("scene", scene_path, scene_help)->required();
+    add_output(c, output_help);
+    add_force(c);
+    add_quiet(c, quiet_help);
+    add_threads(c);
+    add_overrides(c);
+  }
+  // Its scene, after checking that the output may be written.
+  Scene scene_for_output(bool existing_ok) const {
+    Scene s = scene();
+    check_output_path(output, existing_ok);
+    return s;
   }
   void add_overrides(CLI::App* c) {
     c->add_option("--set", sets, "KEY=VALUE: set a dotted scene field (repeatable), e.g. --set forces.drive.F_d=0.3");
@@ -128,17 +150,12 @@ int exec_fields(Options&) {
 
 // run -----------------------------------------------------------------------
 void add_run(CLI::App* c, Options& o) {
-  c->add_option("scene", o.scene_path, "scene JSON file")->required();
-  c->add_option("-o,--output", o.output, "output H5MD file")->required();
-  c->add_flag("--force", o.force, "overwrite an existing output file");
+  o.add_scene_job(c, "scene JSON file", "output H5MD file", "no progress line and no summary");
   c->add_option("--steps", o.steps, "number of steps, overriding the scene (0: prepare and evaluate forces only)")
       ->check(CLI::Range(0L, 1000000000000L));
-  c->add_flag("-q,--quiet", o.quiet, "no progress line and no summary");
   c->add_flag("--resume", o.resume,
               "continue an interrupted or killed run from OUTPUT.ckpt (scene output.checkpoint_every); "
               "without a checkpoint start over; a complete OUTPUT is left alone");
-  o.add_threads(c);
-  o.add_overrides(c);
 }
 void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
@@ -157,8 +174,7 @@ void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   std::printf("\n");
 }
 int exec_run(Options& o) {
-  Scene s = o.scene();
-  check_output_path(o.output, o.force || o.resume);
+  const Scene s = o.scene_for_output(o.force || o.resume);
   RunOptions ro;
   ro.output = o.output;
   ro.overwrite = o.force;
@@ -190,21 +206,16 @@ int exec_run(Options& o) {
 
 // unjam ---------------------------------------------------------------------
 void add_unjam(CLI::App* c, Options& o) {
-  c->add_option("scene", o.scene_path, "scene JSON file (its F_d is the first probe)")->required();
-  c->add_option("-o,--output", o.output, "output H5MD file (probes under /analysis/unjamming)")->required();
+  o.add_scene_job(c, "scene JSON file (its F_d is the first probe)", "output H5MD file (probes under /analysis/unjamming)",
+                  "no summary");
   c->add_option("--rel-tol", o.rel_tol, "relative width of the final bracket (default 0.01)")->check(CLI::Range(1e-6, 0.5));
   c->add_option("--criterion", o.unj.criterion,
                 "jam criterion of the probes: persistent (default; jammed only if it stays stuck to the end) or first")
       ->check(CLI::IsMember({"persistent", "first"}));
   c->add_option("--max-drive", o.unj.F_max, "no probe above this F_d (default 10)")->check(CLI::PositiveNumber);
-  c->add_flag("--force", o.force, "overwrite an existing output file");
-  c->add_flag("-q,--quiet", o.quiet, "no summary");
-  o.add_threads(c);
-  o.add_overrides(c);
 }
 int exec_unjam(Options& o) {
-  Scene s = o.scene();
-  check_output_path(o.output, o.force);
+  const Scene s = o.scene_for_output(o.force);
   o.unj.rel_tol = o.rel_tol;
   UnjamResult r = run_unjam(s, o.unj, o.output, o.force);
   if (o.quiet) return 0;
@@ -234,8 +245,8 @@ void add_export(CLI::App* c, Options& o) {
   c->add_option("file", o.export_path, "foamjam run file (H5MD)")->required();
   c->add_option("--format", o.export_format, "output format: extxyz (default)");
   c->add_option("--job", o.export_job, "a sweep file's job: its index (0, 1, ...) or name (job_00000)");
-  c->add_option("-o,--output", o.output, "output file (default: the run file with .xyz)");
-  c->add_flag("--force", o.force, "overwrite an existing output file");
+  o.add_output(c, "output file (default: the run file with .xyz)", false);
+  o.add_force(c);
 }
 int exec_export(Options& o) {
   if (!fs::exists(o.export_path)) throw InputError("file", "\"" + o.export_path + "\"", "does not exist");
@@ -269,20 +280,15 @@ int exec_analyze(Options& o) {
 
 // ramp ----------------------------------------------------------------------
 void add_ramp(CLI::App* c, Options& o) {
-  c->add_option("scene", o.scene_path, "scene JSON file (its F_d should be below F_d^u)")->required();
-  c->add_option("-o,--output", o.output, "output H5MD file (stages under /analysis/ramp)")->required();
+  o.add_scene_job(c, "scene JSON file (its F_d should be below F_d^u)", "output H5MD file (stages under /analysis/ramp)",
+                  "no summary");
   c->add_option("--step", o.ramp_step, "drive increment per stage (default 0.01)");
   c->add_option("--duration", o.ramp_duration,
                 "stage duration in tau (default 60: three jam windows; a stage flows when its last window does)");
   c->add_option("--max-drive", o.ramp_max, "largest drive to try (default 10)");
-  c->add_flag("--force", o.force, "overwrite an existing output file");
-  c->add_flag("-q,--quiet", o.quiet, "no summary");
-  o.add_threads(c);
-  o.add_overrides(c);
 }
 int exec_ramp(Options& o) {
-  Scene s = o.scene();
-  check_output_path(o.output, o.force);
+  const Scene s = o.scene_for_output(o.force);
   RampResult r = run_ramp(s, o.ramp_step, o.ramp_duration, o.ramp_max, o.output, o.force);
   if (o.quiet) return 0;
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
@@ -301,14 +307,14 @@ int exec_ramp(Options& o) {
 // sweep ---------------------------------------------------------------------
 void add_sweep(CLI::App* c, Options& o) {
   c->add_option("sweep", o.sweep_path, "sweep JSON file")->required();
-  c->add_option("-o,--output", o.output, "output HDF5 file (job files go to OUTPUT.jobs/, the summary to OUTPUT's .csv)");
+  o.add_output(c, "output HDF5 file (job files go to OUTPUT.jobs/, the summary to OUTPUT's .csv)", false);
   c->add_flag("--dry-run", o.dry_run, "list the expanded jobs and their estimated cost; run nothing");
-  c->add_flag("--resume", o.resume, "finish an interrupted sweep: run only jobs without a finished file");
-  c->add_flag("--retry-failed", o.retry_failed, "with --resume: run the failed jobs (a timeout, say) again too");
-  c->add_flag("--force", o.force, "discard an existing output and its job files");
-  c->add_option("--threads-per-job", o.threads_per_job, "threads inside each job (default: 1 below 2e4 bubbles, else all)")
+  c->add_flag("--resume", o.sweep.resume, "finish an interrupted sweep: run only jobs without a finished file");
+  c->add_flag("--retry-failed", o.sweep.retry_failed, "with --resume: run the failed jobs (a timeout, say) again too");
+  c->add_flag("--force", o.sweep.force, "discard an existing output and its job files");
+  c->add_option("--threads-per-job", o.sweep.threads_per_job, "threads inside each job (default: 1 below 2e4 bubbles, else all)")
       ->check(CLI::Range(1, 4096));
-  c->add_flag("-q,--quiet", o.quiet, "no progress lines and no summary");
+  o.add_quiet(c, "no progress lines and no summary");
   o.add_threads(c);
 }
 int print_dry_run(const Options& o, const Sweep& sw) {
@@ -333,16 +339,12 @@ int exec_sweep(Options& o) {
   const fs::path dir = op.has_parent_path() ? op.parent_path() : fs::path(".");
   if (!fs::is_directory(dir))
     throw InputError("-o/--output", "\"" + o.output + "\"", "its directory " + dir.string() + " does not exist");
-  if (o.retry_failed && !o.resume)
+  SweepOptions so = o.sweep;
+  if (so.retry_failed && !so.resume)
     throw InputError("--retry-failed", "given", "only with --resume (it re-runs a finished sweep's failed jobs)");
   install_interrupt_handlers();
-  SweepOptions so;
   so.output = o.output;
-  so.resume = o.resume;
-  so.retry_failed = o.retry_failed;
-  so.force = o.force;
   so.threads = o.threads;
-  so.threads_per_job = o.threads_per_job;
   so.progress = !o.quiet && isatty(STDERR_FILENO);
   so.log = !o.quiet;
   try {

@@ -11,7 +11,8 @@
 // A scheme provides
 //   static constexpr int kStages;            // kernels (= force evaluations) a step
 //   void bind(const System& sys);            // before a run: scratch sized, constants set
-//   template <int S> auto kernel(const StepState& st) const;
+//   std::size_t bytes() const;               // its scratch memory
+//   template <int S> auto kernel(const StepState& st);
 //     // a functor k(i) that updates mobile bubble i from the forces the
 //     // previous evaluation left (and the scheme's scratch); it touches
 //     // index i only, so the executor runs it in SIMD lanes.

@@ -57,6 +57,7 @@ struct CrankNicolsonScheme {
   static constexpr int kStages = 2;
   double dt = 0, h = 0, hh = 0, hdt = 0;
   std::vector<double> ax, ay;  // a = v + dt/(2m) F(r, v) within a step
+  std::size_t bytes() const { return 8 * (ax.capacity() + ay.capacity()); }
   void bind(const System& sys) {
     ax.resize(sys.p.n_mobile);
     ay.resize(sys.p.n_mobile);
@@ -95,12 +96,30 @@ struct CrankNicolsonScheme {
   }
 };
 
-class CrankNicolsonPC final : public Integrator {
+// An explicit scheme as an Integrator: its steps run by the executor.
+// A scheme's class adds its name and its stability checks.
+template <class Scheme>
+class ExplicitIntegrator : public Integrator {
  public:
-  CrankNicolsonPC(double dt, double v_max) : dt_(dt), v_max_(v_max) { scheme_.dt = dt; }
+  ExplicitIntegrator(double dt, double v_max) : dt_(dt), v_max_(v_max) { scheme_.dt = dt; }
+  int force_evaluations_per_step() const override { return Scheme::kStages; }
+  std::size_t bytes() const override { return scheme_.bytes() + exec_.bytes(); }
+  StepResult step(System& sys, bool energy_at_end) override {
+    long done = 0;
+    return exec_.run(sys, scheme_, 1, energy_at_end, done, v_max_);
+  }
+  StepResult advance(System& sys, long k, long& done) override { return exec_.run(sys, scheme_, k, false, done, v_max_); }
+
+ protected:
+  double dt_, v_max_;
+  Scheme scheme_;
+  TeamStepper<Scheme> exec_;
+};
+
+class CrankNicolsonPC final : public ExplicitIntegrator<CrankNicolsonScheme> {
+ public:
+  using ExplicitIntegrator::ExplicitIntegrator;
   std::string name() const override { return "crank_nicolson_pc"; }
-  int force_evaluations_per_step() const override { return 2; }
-  std::size_t bytes() const override { return 8 * (scheme_.ax.capacity() + scheme_.ay.capacity()) + exec_.bytes(); }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_)};
@@ -116,23 +135,13 @@ class CrankNicolsonPC final : public Integrator {
     out.push_back(k);
     return out;
   }
-
-  StepResult step(System& sys, bool energy_at_end) override {
-    long done = 0;
-    return exec_.run(sys, scheme_, 1, energy_at_end, done, v_max_);
-  }
-  StepResult advance(System& sys, long k, long& done) override { return exec_.run(sys, scheme_, k, false, done, v_max_); }
-
- private:
-  double dt_, v_max_;
-  CrankNicolsonScheme scheme_;
-  TeamStepper<CrankNicolsonScheme> exec_;
 };
 
 // Forward Euler as one kernel (executor.hpp).
 struct EulerScheme {
   static constexpr int kStages = 1;
   double dt = 0, h = 0;
+  std::size_t bytes() const { return 0; }
   void bind(const System& sys) { h = dt / sys.mass; }
   template <int S>
   auto kernel(const StepState& st) const {
@@ -155,12 +164,10 @@ struct EulerScheme {
 // underdamped contact mode (stiffness k, damping c) needs dt < c/k, checked
 // per bubble as dt*K_i/B_ii < 1. A contact with no damping at all is
 // unstable at any dt.
-class ExplicitEuler final : public Integrator {
+class ExplicitEuler final : public ExplicitIntegrator<EulerScheme> {
  public:
-  ExplicitEuler(double dt, double v_max) : dt_(dt), v_max_(v_max) { scheme_.dt = dt; }
+  using ExplicitIntegrator::ExplicitIntegrator;
   std::string name() const override { return "euler"; }
-  int force_evaluations_per_step() const override { return 1; }
-  std::size_t bytes() const override { return exec_.bytes(); }
 
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_, ", or use dynamics.integrator \"implicit_euler\"")};
@@ -181,17 +188,6 @@ class ExplicitEuler final : public Integrator {
     out.push_back(k);
     return out;
   }
-
-  StepResult step(System& sys, bool energy_at_end) override {
-    long done = 0;
-    return exec_.run(sys, scheme_, 1, energy_at_end, done, v_max_);
-  }
-  StepResult advance(System& sys, long k, long& done) override { return exec_.run(sys, scheme_, k, false, done, v_max_); }
-
- private:
-  double dt_, v_max_;
-  EulerScheme scheme_;
-  TeamStepper<EulerScheme> exec_;
 };
 
 // Implicit viscous coupling, explicit conservative forces (semi-implicit
