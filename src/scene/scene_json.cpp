@@ -63,15 +63,16 @@ class Obj {
     if (!v.is_boolean()) throw InputError(field(k), show(v), "expected true or false");
     out = v.get<bool>();
   }
-  void str(const std::string& k, std::string& out, const std::vector<std::string>& allowed) {
+  // A string, one of `choices` when there are any; `expected` is the
+  // registry's message (allowed()).
+  void str(const std::string& k, std::string& out, const std::vector<std::string>& choices, const std::string& expected) {
     if (!has(k)) return;
     const json& v = raw(k);
-    std::string list;
-    for (auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
-    if (!v.is_string()) throw InputError(field(k), show(v), "expected one of " + list);
+    if (!v.is_string()) throw InputError(field(k), show(v), choices.empty() ? "expected a string" : expected);
     out = v.get<std::string>();
-    for (auto& a : allowed) if (a == out) return;
-    throw InputError(field(k), show(v), "expected one of " + list);
+    if (choices.empty()) return;
+    for (auto& a : choices) if (a == out) return;
+    throw InputError(field(k), show(v), expected);
   }
   void numbers(const std::string& k, std::vector<double>& out) {
     const json& v = raw(k);
@@ -126,7 +127,7 @@ void read_field(Obj& o, const Field<S>& f, S& spec) {
           o.boolean(f.key, b);
           out = b;
         } else if constexpr (std::is_same_v<T, std::string>) {
-          o.str(f.key, out, f.choices);
+          o.str(f.key, out, f.choices, allowed(f));
         } else {
           o.numbers(f.key, out);
           for (std::size_t k = 0; k < out.size(); ++k)
