@@ -118,8 +118,7 @@ struct LaneTop2 {
 // lanes of 8 and returns the two largest values. Each chunk of 8 is a SIMD
 // loop: a body touches only its own index i, so its iterations are
 // independent, which the compiler cannot prove through the arrays'
-// pointers (it left this loop scalar when only unrolled: the update loops
-// took 20 % of a step at N = 1e3).
+// pointers (it leaves the loop scalar when only unrolled).
 // post(i) runs after body(i), in a SIMD loop of its own over the chunk
 // (the executor sets the next evaluation's force start values there).
 template <class F, class G>

@@ -85,8 +85,7 @@ class System {
   // mid-step, which must not reorder): sort_every builds without a sort.
   // The step then ends with a sorted rebuild, else the memory order drifts
   // from the cell order without bound as the foam flows, and with it each
-  // thread's index range from its strips (a two-thread step at N = 1e4
-  // after 3e4 steps: 354 us unsorted against 250 us sorted).
+  // thread's index range from its strips (the step slows as it drifts).
   bool sort_overdue() const { return nl.builds_since_sort() >= sort_every; }
   // Whether a step may end with the current list, given the two largest
   // squared displacements since its build: still valid, no sort overdue.
