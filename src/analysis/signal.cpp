@@ -88,11 +88,17 @@ Spectrum power_spectrum(const std::vector<double>& x, double dt, Window w) {
   return sp;
 }
 
-std::vector<double> autocorrelation(const std::vector<double>& x, std::size_t max_lag) {
-  std::vector<double> c = autocovariance(x, max_lag);
+namespace {
+// C(l) / C(0) (all 0 when C(0) is not positive: a constant signal).
+std::vector<double> normalised(std::vector<double> c) {
   const double c0 = c.empty() ? 0.0 : c[0];
   for (auto& v : c) v = c0 > 0 ? v / c0 : 0.0;
   return c;
+}
+}  // namespace
+
+std::vector<double> autocorrelation(const std::vector<double>& x, std::size_t max_lag) {
+  return normalised(autocovariance(x, max_lag));
 }
 
 std::vector<double> autocovariance(const std::vector<double>& x, std::size_t max_lag) {
@@ -137,9 +143,7 @@ std::vector<double> autocorrelation_direct(const std::vector<double>& x, std::si
     for (std::size_t k = 0; k + l < n; ++k) s += (x[k] - m) * (x[k + l] - m);
     c[l] = s / double(n - l);
   }
-  const double c0 = c[0];
-  for (auto& v : c) v = c0 > 0 ? v / c0 : 0.0;
-  return c;
+  return normalised(c);
 }
 
 PlugFit fit_plug_profile(const std::vector<double>& y, const std::vector<double>& v, double Ly) {
