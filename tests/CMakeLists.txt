@@ -9,6 +9,7 @@ add_executable(foamjam_tests
   test_hard_cases.cpp
   test_drive.cpp
   test_domain.cpp
+  test_geometries.cpp
   test_neighbours.cpp
   test_sweep.cpp
   test_h5md.cpp

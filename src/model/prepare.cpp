@@ -1,11 +1,38 @@
 #include "foamjam/model/prepare.hpp"
 
 #include <algorithm>
+#include <array>
+#include <vector>
 #include <cmath>
 
 #include "foamjam/core/rng.hpp"
 
 namespace foamjam {
+
+namespace {
+
+// Triangular lattice of spacing a over the Lx x Ly box: rows spaced
+// a sqrt(3)/2, alternate rows shifted by half a column. Its sites in row
+// order, those that dom leaves open (at least `margin` from an obstacle's
+// centre line), at most n of them.
+std::vector<std::array<double, 2>> lattice_sites(const Domain& dom, double a, std::size_t n_fill, std::size_t n,
+                                                 double margin) {
+  const double Lx = dom.Lx, Ly = dom.Ly;
+  const std::size_t rows = std::max<std::size_t>(1, std::size_t(std::lround(Ly / (a * std::sqrt(3.0) / 2))));
+  const std::size_t cols = (n_fill + rows - 1) / rows;
+  const double dx = Lx / double(cols), dy = Ly / double(rows);
+  std::vector<std::array<double, 2>> out;
+  for (std::size_t i = 0; i < rows * cols && out.size() < n; ++i) {
+    const std::size_t r = i / cols, c = i % cols;
+    double x = (double(c) + 0.5 + 0.5 * double(r % 2)) * dx;
+    if (x >= Lx) x -= Lx;
+    const double y = (double(r) + 0.5) * dy;
+    if (!dom.blocked(x, y, margin)) out.push_back({x, y});
+  }
+  return out;
+}
+
+}  // namespace
 
 Particles make_packing(const Scene& s, const Domain& dom) {
   const auto& g = s.geometry;
@@ -13,24 +40,26 @@ Particles make_packing(const Scene& s, const Domain& dom) {
   Particles p;
   p.resize(N);
   p.n_mobile = N;
-  // Triangular lattice: rows spaced a sqrt(3)/2, alternate rows shifted by
-  // half a column; a chosen so the lattice fills the Lx x Ly channel.
-  const double a = std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(N)));
-  const std::size_t rows = std::max<std::size_t>(1, std::size_t(std::lround(g.Ly / (a * std::sqrt(3.0) / 2))));
-  const std::size_t cols = (N + rows - 1) / rows;
-  const double dx = g.Lx / double(cols), dy = g.Ly / double(rows);
+  // A lattice that fills the channel with N sites (a chosen from the box's
+  // area). With an obstacle, the sites within 1 <R> of its bubbles' circle
+  // or inside it are left out, and the lattice is refined (a shrunk by
+  // 1 %) until N sites remain; the minimiser then spreads the bubbles.
+  std::size_t n_fill = N;
+  std::vector<std::array<double, 2>> sites = lattice_sites(dom, std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(N))), N, N, 0);
+  const double margin = s.obstacle ? s.obstacle->bubble_radius + 1.0 : 0.0;
+  while (dom.has_obstacle && (sites = lattice_sites(dom, std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(n_fill))),
+                                                    n_fill, N, margin)).size() < N)
+    n_fill = std::size_t(double(n_fill) * 1.01) + 1;
   Rng rng(s.seed);
   for (std::size_t i = 0; i < N; ++i) {
-    const std::size_t r = i / cols, c = i % cols;
-    double x = (double(c) + 0.5 + 0.5 * double(r % 2)) * dx;
-    if (x >= g.Lx) x -= g.Lx;
-    p.x[i] = x;
-    p.y[i] = (double(r) + 0.5) * dy;
+    p.x[i] = sites[i][0];
+    p.y[i] = sites[i][1];
     p.radius[i] = rng.triangular(1.0, g.w);
     p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
     p.id[i] = std::uint32_t(i);
   }
   if (s.walls.on) dom.append_wall_bubbles(p, s.walls.radius);
+  if (s.obstacle) dom.append_obstacle_bubbles(p, s.obstacle->bubble_radius);
   return p;
 }
 

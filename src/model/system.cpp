@@ -28,6 +28,7 @@ ForceParams force_params(const Scene& s) {
   fp.drive = s.drive.on;
   fp.H = s.drive.H;
   fp.backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+  fp.obstacle_backstop = s.obstacle && s.obstacle->backstop ? s.obstacle->backstop_stiffness : 0.0;
   fp.body = s.body;
   fp.edge = drive_mode_of(s) == DriveMode::body ? std::numeric_limits<double>::infinity() : s.drive.H;
   return fp;
@@ -60,7 +61,11 @@ DriveMode drive_mode_of(const Scene& s) {
   return s.drive.N_d == "instantaneous" ? DriveMode::inlet_instantaneous : DriveMode::inlet;
 }
 
-Domain domain_of(const Scene& s) { return Domain(s.Lx(), s.Ly()); }
+Domain domain_of(const Scene& s) {
+  const Domain d(s.Lx(), s.Ly());
+  if (!s.obstacle) return d;
+  return d.with_obstacle(Obstacle{s.obstacle->x * s.Lx(), s.obstacle->y * s.Ly(), s.obstacle->radius});
+}
 
 System build_system(const Scene& s) {
   System sys;
@@ -147,7 +152,25 @@ DriveSample System::drive_sample() const {
     d.wall_fx += p.fx[i];
     d.wall_fy += p.fy[i];
   }
-  if (ff.params().backstop > 0) d.wall_fy -= ff.backstop_fy(p, domain);  // the backstop's reaction
+  const ForceParams& fp = ff.params();
+  if (fp.backstop > 0 || fp.obstacle_backstop > 0) {  // the backstops' reaction
+    const std::array<double, 2> b = ff.backstop_force(p, domain);
+    d.wall_fx -= b[0];
+    d.wall_fy -= b[1];
+  }
+  if (domain.has_obstacle) {
+    // The obstacle's share: its bubbles' pair forces and its backstop's
+    // reaction (drag along x, lift along y).
+    for (std::size_t i = p.n_mobile; i < p.size(); ++i)
+      if (domain.on_obstacle(p.x[i], p.y[i])) { d.obstacle_fx += p.fx[i]; d.obstacle_fy += p.fy[i]; }
+    if (fp.obstacle_backstop > 0)
+      for (std::size_t i = 0; i < p.n_mobile; ++i) {
+        double fx = 0, fy = 0;
+        domain.obstacle_push(p.x[i], p.y[i], p.radius[i], fp.obstacle_backstop, fx, fy);
+        d.obstacle_fx -= fx;
+        d.obstacle_fy -= fy;
+      }
+  }
   return d;
 }
 
@@ -279,6 +302,11 @@ LocalRates System::local_rates() const {
   // the line (ForceStart::fy0), so every one is counted.
   if (fp.backstop > 0)
     for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += fp.backstop / p.radius[i];
+  // The obstacle's backstop: kb / R along the radius, and its tangential
+  // part |F|/d <= kb / R while the bubble's centre is outside the circle
+  // (Gershgorin, as for a pair).
+  if (fp.obstacle_backstop > 0 && domain.has_obstacle)
+    for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += 2 * fp.obstacle_backstop / p.radius[i];
   if (const double c = body_coefficient(fp.body); c > 0)
     for (std::size_t i = 0; i < p.n_mobile; ++i) r.B[i] += c;
   return r;

@@ -55,12 +55,15 @@ void validate_scene(Scene& s) {
     auto& g = s.geometry;
     check_fields("geometry", g);
     const double R2 = 1.0 + g.w * g.w / 6.0;  // <R^2> of the triangular distribution
+    // An obstacle's disc is not open area (Domain::open_area).
+    const double blocked = s.obstacle ? Obstacle{0, 0, s.obstacle->radius}.area() : 0.0;
+    if (s.obstacle) check_fields("obstacle", *s.obstacle);
     if (g.from_N()) {
-      const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect);
+      const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect, blocked);
       g.Lx = d.Lx;
       g.Ly = d.Ly;
     } else {
-      const double n = std::round(Domain(g.Lx, g.Ly).gas_area(g.phi) / (M_PI * R2));
+      const double n = std::round(g.phi * (g.Lx * g.Ly - blocked) / (M_PI * R2));
       if (n < 1 || n > 1e8)
         throw InputError("geometry", "Lx=" + num(g.Lx) + ", Ly=" + num(g.Ly) + ", phi=" + num(g.phi),
                          "these give N = " + num(n) + " bubbles; allowed 1 <= N <= 1e8");
@@ -69,8 +72,25 @@ void validate_scene(Scene& s) {
     }
     if (!s.prepare.minimize) s.prepare.minimize = true;
   }
-  // Defaults that depend on other values.
-  if (!s.walls.backstop) s.walls.backstop = false;  // opt-in: docs/model-choices.md
+  if (s.obstacle) {
+    if (s.bubbles)
+      throw InputError("obstacle", "given with box + bubbles",
+                       "an obstacle is generated with geometry; with explicit bubbles list its bubbles as fixed ones");
+    const auto& o = *s.obstacle;
+    const double Ly = s.geometry.Ly, Lx = s.geometry.Lx, reach = o.radius + o.bubble_radius;
+    const double cy = o.y * Ly;
+    if (!(cy - reach > 0 && cy + reach < Ly))
+      throw InputError("obstacle", "y = " + num(o.y) + ", radius = " + num(o.radius) + ", bubble_radius = " + num(o.bubble_radius),
+                       "the obstacle must lie inside the channel: 0 < y Ly - (radius + bubble_radius) and y Ly + radius + "
+                       "bubble_radius < Ly = " + num(Ly) + " (here " + num(cy - reach) + " and " + num(cy + reach) + ")");
+    if (!(2 * reach < Lx))
+      throw InputError("obstacle.radius", num(o.radius),
+                       "the obstacle must be shorter than the channel: 2 (radius + bubble_radius) < Lx = " + num(Lx));
+  }
+  // Defaults that depend on other values. The walls' backstop is opt-in
+  // for the paper's channel (its results stay as they were) and on by
+  // default with an obstacle (docs/model-choices.md).
+  if (!s.walls.backstop) s.walls.backstop = s.obstacle.has_value();
   const double Lx = s.Lx();
   if (s.drive.H < 0) s.drive.H = 0.1 * Lx;  // the parser rejects a given H <= 0
   // Every registered field's range or choices (core/fields.hpp).

@@ -25,11 +25,12 @@ double seconds_since(Clock::time_point t0) {
 // Which observables a scene's terms give (nothing for a term it lacks).
 // The drive's columns: the driven count, the applied total and its F_d
 // equivalent; the walls': the total force on the fixed bubbles; each
-// one-body term's power F . v summed over mobile bubbles (<key>_power).
+// one-body term's power F . v summed over mobile bubbles (<key>_power);
+// the obstacle's: the force on it along x (drag) and y (lift).
 struct ObservableSet {
   std::vector<std::string> names;
   std::vector<std::size_t> body;  // the one-body terms that are on (BodyTerms order)
-  bool att = false, visc = false, drive = false, walls = false;
+  bool att = false, visc = false, drive = false, walls = false, obstacle = false;
   double unit = 1;  // F0 Ly
   explicit ObservableSet(const System& sys) {
     const ForceParams& fp = sys.ff.params();
@@ -37,12 +38,14 @@ struct ObservableSet {
     visc = fp.mask & (kViscous | kViscousExtended);
     drive = fp.drive;
     walls = sys.p.size() > sys.p.n_mobile;
+    obstacle = sys.domain.has_obstacle;
     unit = sys.drive_unit();
     names = {"kinetic_energy", "elastic_energy", "contacts"};
     if (att) for (const char* n : {"attractive_energy", "attraction_well", "band_pairs"}) names.push_back(n);
     if (visc) names.push_back("dissipation_rate");
     if (drive) for (const char* n : {"drive_power", "driven_bubbles", "drive_force", "drive_F_d"}) names.push_back(n);
     if (walls) for (const char* n : {"wall_force_x", "wall_force_y"}) names.push_back(n);
+    if (obstacle) for (const char* n : {"obstacle_drag", "obstacle_lift"}) names.push_back(n);
     std::size_t k = 0;
     std::apply([&](const auto&... t) { ((t.on ? (body.push_back(k), names.push_back(std::string(t.key) + "_power")) : void(), ++k), ...); }, fp.body);
   }
@@ -52,6 +55,7 @@ struct ObservableSet {
     if (visc) r.push_back(e.pair.dissipation);
     if (drive) for (double v : {e.drive_power, double(e.drive.driven), e.drive.force, e.drive.force / unit}) r.push_back(v);
     if (walls) { r.push_back(e.drive.wall_fx); r.push_back(e.drive.wall_fy); }
+    if (obstacle) { r.push_back(e.drive.obstacle_fx); r.push_back(e.drive.obstacle_fy); }
     for (std::size_t k : body) r.push_back(e.body_power[k]);
     return r;
   }

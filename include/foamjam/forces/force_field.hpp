@@ -33,14 +33,17 @@ struct PairSums {
 // disc crosses a wall row's centre line (y < R, or y > Ly - R) is pushed
 // back by kb (R - y) / R (mirror of the bubble-bubble law, kb times
 // stiffer); 0 (exactly) for every other bubble, and when kb = 0.
-// The one-body terms (BodyTerms) follow when body_on; loops then run the
+// The one-body terms (BodyTerms, with the drive) and the obstacle's
+// backstop (Domain::obstacle_push) follow when body_on; loops then run the
 // set<true> variant, so a scene without them computes exactly as before.
 struct ForceStart {
   double Fp = 0, edge = 0;
   Domain box;
   double kb = 0;
   BodyTerms body;
-  bool body_on = false;
+  bool terms_on = false;   // the one-body terms act (with the drive: runs, not the minimiser)
+  double kb_obstacle = 0;  // the obstacle's backstop (always, as the walls')
+  bool body_on = false;    // either: the loops run set<true>
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
   double fy0(double y, double r) const {
     if (kb == 0) return 0.0;
@@ -53,7 +56,10 @@ struct ForceStart {
   __attribute__((always_inline)) void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
     fx = fx0(x);
     fy = fy0(y, r);
-    if constexpr (Body) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
+    if constexpr (Body) {
+      if (terms_on) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
+      if (kb_obstacle > 0) box.obstacle_push(x, y, r, kb_obstacle, fx, fy);
+    }
   }
 };
 
@@ -94,7 +100,9 @@ class ForceField {
   // start_fixed_team, before the barrier those loops end with anyway.
   // With drive false (the minimiser) neither the drive nor the one-body terms act.
   ForceStart start(const Domain& box, bool drive) const {
-    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, drive && any_on(p_.body)};
+    const bool terms = drive && any_on(p_.body);
+    const double kbo = box.has_obstacle ? p_.obstacle_backstop : 0.0;
+    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, terms, kbo, terms || kbo > 0};
   }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
@@ -106,9 +114,9 @@ class ForceField {
   long driven_count(const Particles& p, const Domain& box) const;
   // Mobile bubbles with wrapped x < H (the inlet, whatever the drive mode).
   long inlet_count(const Particles& p, const Domain& box) const;
-  // Total y-force of the backstop on the mobile bubbles (the walls take
-  // its negative).
-  double backstop_fy(const Particles& p, const Domain& box) const;
+  // Total force of the backstops (the walls' and the obstacle's) on the
+  // mobile bubbles (the fixed bubbles take its negative).
+  std::array<double, 2> backstop_force(const Particles& p, const Domain& box) const;
   // Power sum F_k . v_i of each one-body term k over the mobile bubbles
   // (0 for a term that is off).
   std::array<double, kBodyTerms> body_power(const Particles& p, const Domain& box) const;

@@ -189,6 +189,9 @@ struct ForceParams : PairLaws {
   double edge = 0;        // driven where x mod Lx < edge [<R>]
   // Wall backstop stiffness kb [F0] (0: off): ForceStart::fy0.
   double backstop = 0;
+  // The obstacle's backstop stiffness [F0] (0: off, or no obstacle):
+  // Domain::obstacle_push, in ForceStart::set<true>.
+  double obstacle_backstop = 0;
   BodyTerms body;  // the one-body terms, as the scene gives them
 };
 

@@ -19,8 +19,14 @@
 //    area phi is counted over is Lx Ly, the wall bubbles' half discs in it:
 //    docs/model-choices.md);
 //  * the coordinates the analyses use: mid_y() (the centreline) and wrap_x.
-// A new geometry (constriction, obstacle, periodic box, sheared walls) is a
-// new kind here, not edits across the engine (docs/architecture.md).
+// An obstacle (docs/geometries.md) is a ring of fixed bubbles inside the
+// channel: its centre line is the circle of radius R about (x, y); the
+// area it blocks (pi R^2) is not counted in phi's area, as the walls' half
+// discs are (the area is counted up to the fixed bubbles' centre lines);
+// its backstop pushes a mobile bubble whose disc crosses that circle out
+// again (obstacle_push).
+// A new geometry (constriction, periodic box, sheared walls) is a new kind
+// here, not edits across the engine (docs/architecture.md).
 #include <cmath>
 #include <string>
 
@@ -37,18 +43,35 @@ inline double floor_exact(double v) {
   return r > v ? r - 1.0 : r;
 }
 
+// A circular obstacle: centre (x, y) and the radius R of its bubbles'
+// centre line.
+struct Obstacle {
+  double x = 0, y = 0, R = 0;
+  double area() const { return M_PI * R * R; }
+};
+
 struct Domain {
   double Lx = 1, Ly = 1;
   double inv_Lx = 1;
+  bool has_obstacle = false;
+  Obstacle obstacle;
   Domain() = default;
   Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx) {}
-  // The channel of aspect Lx/Ly whose area holds gas area A (the bubbles'
-  // pi sum R^2) at area fraction phi; and the gas area it holds at phi.
-  static Domain sized_for(double gas_area, double phi, double aspect) {
-    const double ly = std::sqrt(gas_area / (phi * aspect));
+  // The channel of aspect Lx/Ly whose open area (the box less `blocked`,
+  // an obstacle's) holds gas area A (the bubbles' pi sum R^2) at area
+  // fraction phi; and the gas area it holds at phi.
+  static Domain sized_for(double gas_area, double phi, double aspect, double blocked = 0) {
+    const double ly = std::sqrt((gas_area / phi + blocked) / aspect);
     return Domain(aspect * ly, ly);
   }
-  double gas_area(double phi) const { return phi * Lx * Ly; }
+  double open_area() const { return Lx * Ly - (has_obstacle ? obstacle.area() : 0.0); }
+  double gas_area(double phi) const { return phi * open_area(); }
+  Domain with_obstacle(const Obstacle& o) const {
+    Domain d = *this;
+    d.has_obstacle = true;
+    d.obstacle = o;
+    return d;
+  }
 
   // Minimum image of a difference d in a period L (inv_L = 1/L), in the
   // precision of the caller.
@@ -70,6 +93,37 @@ struct Domain {
   // ceil(Lx/(2 r)) bubbles, evenly spaced (touching or slightly
   // overlapping, never a gap), ids after the largest in p.
   void append_wall_bubbles(Particles& p, double r) const;
+
+  // The obstacle. Distance of (x, y) from its centre (periodic in x).
+  double obstacle_distance(double x, double y) const {
+    const double dx = wrap_dx(x - obstacle.x), dy = y - obstacle.y;
+    return std::sqrt(dx * dx + dy * dy);
+  }
+  // Whether a point lies within `margin` of the obstacle's centre line or
+  // inside it (the packing leaves it free).
+  bool blocked(double x, double y, double margin) const {
+    return has_obstacle && obstacle_distance(x, y) < obstacle.R + margin;
+  }
+  // A fixed bubble on the obstacle (not a wall bubble).
+  bool on_obstacle(double x, double y) const {
+    return has_obstacle && std::abs(obstacle_distance(x, y) - obstacle.R) < 1e-6 * (1 + obstacle.R);
+  }
+  // The obstacle's backstop on a mobile bubble of radius r at (x, y): a
+  // disc crossing the centre line (d < R + r) is pushed out along the
+  // radius by kb (R + r - d)/r (the walls' backstop law, about a circle);
+  // 0 elsewhere. Branch-free (it runs in the integrators' SIMD loops).
+  void obstacle_push(double x, double y, double r, double kb, double& fx, double& fy) const {
+    const double dx = wrap_dx(x - obstacle.x), dy = y - obstacle.y;
+    const double d = std::sqrt(dx * dx + dy * dy);
+    const double s = obstacle.R + r - d;
+    const double f = (s > 0) & (d > 0) ? kb * s / (r * (d > 0 ? d : 1.0)) : 0.0;
+    fx += f * dx;
+    fy += f * dy;
+  }
+  // Append the obstacle's fixed bubbles of radius r on its centre line:
+  // ceil(pi R / r) bubbles evenly spaced in angle (touching or slightly
+  // overlapping, never a gap), ids after the largest in p.
+  void append_obstacle_bubbles(Particles& p, double r) const;
 };
 
 }  // namespace foamjam

@@ -21,6 +21,8 @@ struct DriveSample {
   long driven = 0;                  // mobile bubbles the drive acts on
   double force = 0;                 // total applied drive, F_p * driven [F0]
   double wall_fx = 0, wall_fy = 0;  // total force on the fixed bubbles [F0]
+  // The obstacle's part of it (0 without one): drag (x) and lift (y).
+  double obstacle_fx = 0, obstacle_fy = 0;
 };
 
 struct Energies {

@@ -61,8 +61,25 @@ struct WallsSpec {
   double backstop_stiffness = 10.0;
   FOAMJAM_FIELDS(WallsSpec,
       {"radius", &S::radius, "<R>", Range::of(0, 1e3, "()"), {}, "wall bubble radius; ceil(Lx/(2 radius)) per row, evenly spaced (touching or slightly overlapping, never a gap)"},
-      {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md)", "false"},
+      {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md)", "false (true with an obstacle)"},
       {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"})
+};
+
+// A circular obstacle in the channel (docs/geometries.md): a ring of fixed
+// bubbles with a backstop, the packing generated around it.
+struct ObstacleSpec {
+  double x = 0.5, y = 0.5;  // centre, as fractions of Lx and Ly
+  double radius = 5.0;      // of the ring's centre line [<R>]
+  double bubble_radius = 1.0;
+  bool backstop = true;
+  double backstop_stiffness = 10.0;
+  FOAMJAM_FIELDS(ObstacleSpec,
+      {"x", &S::x, "Lx", Range::of(0, 1, "[)"), {}, "centre along the channel, a fraction of Lx"},
+      {"y", &S::y, "Ly", Range::of(0, 1, "()"), {}, "centre across the channel, a fraction of Ly (0.5: centred)"},
+      {"radius", &S::radius, "<R>", Range::of(0, 1e6, "()"), {}, "radius of the circle the obstacle's bubbles are centred on; the disc it bounds is not counted in phi's area"},
+      {"bubble_radius", &S::bubble_radius, "<R>", Range::of(0, 1e3, "()"), {}, "radius of the obstacle's fixed bubbles; ceil(pi radius / bubble_radius) of them, evenly spaced (touching or overlapping, never a gap)"},
+      {"backstop", &S::backstop, "", {}, {}, "push a mobile bubble whose disc crosses the circle back out by backstop_stiffness (radius + R - d)/R, so none leaks into the obstacle (docs/model-choices.md)"},
+      {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb of the obstacle's backstop"})
 };
 
 struct RepulsionSpec {
@@ -181,6 +198,7 @@ struct Scene {
   GeometrySpec geometry;
   std::optional<BubbleList> bubbles;  // explicit bubbles replace geometry
   WallsSpec walls;
+  std::optional<ObstacleSpec> obstacle;  // generated geometries only
   RepulsionSpec repulsion;
   AttractionSpec attraction;
   ViscousSpec viscous;
@@ -209,6 +227,7 @@ template <class Sc, class V>
 void visit_sections(Sc& s, V&& v) {
   v("geometry", SectionKind::always, s.geometry, "a generated packing (excludes box and bubbles)");
   v("walls", SectionKind::toggle, s.walls, "rows of fixed bubbles at y = 0 and y = Ly; on for geometry, off for bubbles; false for none");
+  v("obstacle", SectionKind::optional, s.obstacle, "a circular obstacle of fixed bubbles in the channel (generated geometry only; docs/geometries.md)");
   v("forces.repulsion", SectionKind::term, s.repulsion, "F = k_r delta n, k_r = F0/(R_i+R_j), for delta > 0");
   v("forces.attraction", SectionKind::term, s.attraction, "F = k_a delta n in the band -eps <= delta <= 0, k_a = alpha k_r");
   v("forces.viscous", SectionKind::term, s.viscous, "contact viscosity -b (v_i - v_j) for delta > 0");

@@ -1,0 +1,167 @@
+// Domains beyond the straight channel (docs/geometries.md): the obstacle.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/model/prepare.hpp"
+#include "foamjam/scene/scene.hpp"
+#include "helpers.hpp"
+
+using namespace foamjam;
+
+namespace {
+
+// A small channel (N mobile, the paper's terms at alpha) with a centred
+// obstacle of radius R, driven by the body force at F_d.
+std::string obstacle_text(long N, double R, double F_d, double alpha, const std::string& obstacle_extra = "") {
+  return R"({"geometry": {"N": )" + std::to_string(N) + R"(, "phi": 0.95, "aspect": 3, "w": 0.75},
+    "obstacle": {"x": 0.5, "y": 0.5, "radius": )" + std::to_string(R) + obstacle_extra + R"(},
+    "forces": {"repulsion": {}, "attraction": {"alpha": )" + std::to_string(alpha) + R"(}, "viscous": {},
+               "viscous_extended": {}, "drive": {"F_d": )" + std::to_string(F_d) + R"(, "mode": "body"}},
+    "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10}})";
+}
+
+}  // namespace
+
+TEST_CASE("obstacle: the ring has no gap, the packing leaves it free, phi counts the open area") {
+  const Scene s = parse_scene_text(obstacle_text(400, 4.0, 0.1, 0.5), "obstacle");
+  const System sys = build_system(s);
+  REQUIRE(sys.domain.has_obstacle);
+  const Obstacle& o = sys.domain.obstacle;
+  CHECK(o.x == doctest::Approx(0.5 * sys.domain.Lx));
+  CHECK(o.y == doctest::Approx(0.5 * sys.domain.Ly));
+  // phi over the open area: pi sum R^2 / (Lx Ly - pi R_o^2) is the scene's
+  // phi up to the sampling of the radii (400 draws: <R^2> within ~3 %).
+  double gas = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) gas += M_PI * sys.p.radius[i] * sys.p.radius[i];
+  CHECK(gas / sys.domain.open_area() == doctest::Approx(0.95).epsilon(0.05));
+  CHECK(sys.domain.open_area() == doctest::Approx(sys.domain.Lx * sys.domain.Ly - M_PI * 16.0));
+  // The ring: ceil(pi R / r) fixed bubbles on the circle, neighbours at
+  // most 2 r apart (touching or overlapping: nothing passes between them).
+  std::vector<double> angles;
+  for (std::size_t i = sys.p.n_mobile; i < sys.p.size(); ++i)
+    if (sys.domain.on_obstacle(sys.p.x[i], sys.p.y[i]))
+      angles.push_back(std::atan2(sys.p.y[i] - o.y, sys.domain.wrap_dx(sys.p.x[i] - o.x)));
+  CHECK(angles.size() == std::size_t(std::ceil(M_PI * 4.0 / 1.0)));
+  std::sort(angles.begin(), angles.end());
+  for (std::size_t k = 0; k < angles.size(); ++k) {
+    const double a = angles[k], b = k + 1 < angles.size() ? angles[k + 1] : angles[0] + 2 * M_PI;
+    CHECK(2 * o.R * std::sin(0.5 * (b - a)) <= 2.0 + 1e-12);  // chord between neighbours
+  }
+  // No mobile bubble starts inside the ring.
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) CHECK(sys.domain.obstacle_distance(sys.p.x[i], sys.p.y[i]) > o.R);
+}
+
+TEST_CASE("obstacle backstop: the hand-computed push, and F = -dU/dr by central differences") {
+  Domain d = Domain(40, 20).with_obstacle(Obstacle{20, 10, 5});
+  const double kb = 10, r = 0.8;
+  // A bubble at distance 5.3 from the centre along (3, 4)/5: its disc
+  // crosses the circle by s = 5 + 0.8 - 5.3 = 0.5; push kb s / r = 6.25
+  // outward.
+  double fx = 0, fy = 0;
+  d.obstacle_push(20 + 0.6 * 5.3, 10 + 0.8 * 5.3, r, kb, fx, fy);
+  CHECK(fx == doctest::Approx(6.25 * 0.6).epsilon(1e-12));
+  CHECK(fy == doctest::Approx(6.25 * 0.8).epsilon(1e-12));
+  // Out of reach: exactly zero.
+  fx = fy = 0;
+  d.obstacle_push(20 + 5.81, 10, r, kb, fx, fy);
+  CHECK(fx == 0.0);
+  CHECK(fy == 0.0);
+  // U = kb s^2 / (2 r): the force is its negative gradient.
+  auto U = [&](double x, double y) {
+    const double s = 5 + r - d.obstacle_distance(x, y);
+    return s > 0 ? kb * s * s / (2 * r) : 0.0;
+  };
+  const double h = 1e-6;
+  for (double a : {0.3, 1.7, 3.0, 4.4}) {
+    const double x = 20 + 5.4 * std::cos(a), y = 10 + 5.4 * std::sin(a);
+    fx = fy = 0;
+    d.obstacle_push(x, y, r, kb, fx, fy);
+    CHECK(fx == doctest::Approx(-(U(x + h, y) - U(x - h, y)) / (2 * h)).epsilon(1e-6));
+    CHECK(fy == doctest::Approx(-(U(x, y + h) - U(x, y - h)) / (2 * h)).epsilon(1e-6));
+  }
+  // Periodic in x: an obstacle near x = 0 pushes a bubble at x near Lx.
+  Domain e = Domain(40, 20).with_obstacle(Obstacle{1, 10, 5});
+  fx = fy = 0;
+  e.obstacle_push(40 - 4.5, 10, r, kb, fx, fy);  // 5.5 from the centre through x = 0
+  CHECK(fx == doctest::Approx(-kb * 0.3 / r).epsilon(1e-12));
+}
+
+TEST_CASE("obstacle in a flowing foam: drag along the flow, zero mean lift, nothing enters, the walls take the drive") {
+  // Flowing (F_d = 0.3 with the body drive, well above jamming at alpha
+  // 0.5), four seeds of 300 tau each after 50 tau: the drag is a large
+  // positive share of the drive in every run; the lift of a centred
+  // obstacle averages to zero over the seeds within 3 standard errors of
+  // that mean (from the seeds' scatter: one run's blocks underrate it, the
+  // packing's asymmetry persisting for ~100 tau); the backstop keeps every
+  // centre outside the ring; the fixed bubbles (walls and obstacle) take
+  // the drive applied (2 %).
+  std::vector<double> lifts;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    CAPTURE(seed);
+    Scene s = parse_scene_text(obstacle_text(400, 4.0, 0.3, 0.5), "obstacle");
+    s.seed = seed;
+    Prepared pr = prepare_scene(s);
+    System& sys = pr.sys;
+    const double R = sys.domain.obstacle.R;
+    double drag = 0, lift = 0, wall = 0, drive = 0, closest = 1e300;
+    long n = 0;
+    for (long k = 1; k <= 35000; ++k) {
+      const bool sample = k % 10 == 0;
+      REQUIRE_FALSE(pr.integrator->step(sys, sample).bad);
+      if (!sample) continue;
+      for (std::size_t i = 0; i < sys.p.n_mobile; ++i)
+        closest = std::min(closest, sys.domain.obstacle_distance(sys.p.x[i], sys.p.y[i]));
+      if (k <= 5000) continue;  // transient
+      const DriveSample d = sys.drive_sample();
+      drag += d.obstacle_fx;
+      lift += d.obstacle_fy;
+      wall += d.wall_fx;
+      drive += d.force;
+      ++n;
+    }
+    drag /= double(n); lift /= double(n); wall /= double(n); drive /= double(n);
+    CAPTURE(drag);
+    CHECK(drag > 0.2 * drive);
+    CHECK(std::abs(wall - drive) < 0.02 * drive);
+    CHECK(closest > R);
+    lifts.push_back(lift / drive);
+  }
+  double m = 0, v = 0;
+  for (double l : lifts) m += l / double(lifts.size());
+  for (double l : lifts) v += (l - m) * (l - m) / double(lifts.size() - 1);
+  const double sem = std::sqrt(v / double(lifts.size()));
+  CAPTURE(m);
+  CAPTURE(sem);
+  CHECK(std::abs(m) < 3 * sem);
+  CHECK(sem < 0.05);  // and the lift is small: a few % of the drive
+}
+
+TEST_CASE("obstacle: 1 and 2 threads give the same bits") {
+  const Scene s = parse_scene_text(obstacle_text(400, 4.0, 0.3, 0.5), "obstacle");
+  CHECK(fjt::hash_after_steps(s, 1, 400) == fjt::hash_after_steps(s, 2, 400));
+}
+
+TEST_CASE("obstacle: bad geometry is refused with the field named") {
+  auto err = [](const std::string& t) {
+    try {
+      parse_scene_text(t, "t");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  // Wider than the channel allows at y = 0.5 (Ly ~ 21 for N = 400 with R = 12).
+  CHECK(err(obstacle_text(400, 12.0, 0.1, 0.5)).find("obstacle: got y = 0.5, radius = 12") != std::string::npos);
+  // Off centre so far that it crosses the wall.
+  CHECK(err(obstacle_text(400, 4.0, 0.1, 0.5, R"(, "y": 0.9)")).find("must lie inside the channel") != std::string::npos);
+  CHECK(err(obstacle_text(400, 4.0, 0.1, 0.5, R"(, "y": 1.2)")).find("obstacle.y: got 1.2") != std::string::npos);
+  CHECK(err(obstacle_text(400, -1.0, 0.1, 0.5)).find("obstacle.radius: got -1") != std::string::npos);
+  // Not with explicit bubbles.
+  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "obstacle": {}})")
+            .find("obstacle: got given with box + bubbles") != std::string::npos);
+}
