@@ -699,8 +699,9 @@ class Stress final : public Analysis {
 // wall_force_x).
 class DriveBalanceAnalysis final : public Analysis {
  public:
-  DriveBalanceAnalysis(const AnalysisContext& c, double nominal, double unit) : c_(c), unit_(unit) {
+  DriveBalanceAnalysis(const AnalysisContext& c, double nominal, double unit, bool obstacle) : c_(c), unit_(unit) {
     b_.nominal = nominal;
+    b_.obstacle = obstacle;
   }
   std::string name() const override { return "drive"; }
   long next_sample(long step) const override { return next_multiple(step, c_.observables_every); }
@@ -709,6 +710,8 @@ class DriveBalanceAnalysis final : public Analysis {
     force_ += e->drive.force;
     wall_ += e->drive.wall_fx;
     driven_ += double(e->drive.driven);
+    drag_ += e->drive.obstacle_fx;
+    lift_ += e->drive.obstacle_fy;
     n_ += 1;
   }
   void finish(long, double, const System&) override {
@@ -717,6 +720,10 @@ class DriveBalanceAnalysis final : public Analysis {
       b_.realised = force_ / n_ / unit_;
       b_.wall = wall_ / n_ / unit_;
       b_.driven = driven_ / n_;
+      if (b_.obstacle) {
+        b_.drag = drag_ / n_ / unit_;
+        b_.lift = lift_ / n_ / unit_;
+      }
     }
   }
   // Under /drive (not /analysis: the scene did not name it).
@@ -729,23 +736,29 @@ class DriveBalanceAnalysis final : public Analysis {
     w.set_group_attr("drive", "samples", double(b_.samples));
     w.set_group_attr("drive", "depleted", b_.depleted() ? 1.0 : 0.0);
     w.set_group_attr("drive", "unit", unit_);  // F0 Ly: a force of F_d = 1
+    if (b_.obstacle) {
+      w.set_group_attr("drive", "obstacle_drag", b_.drag);
+      w.set_group_attr("drive", "obstacle_lift", b_.lift);
+    }
   }
   const DriveBalance& balance() const { return b_; }
   void state(StateIO& a) override {
     a.io("force", force_); a.io("wall", wall_); a.io("driven", driven_); a.io("n", n_);
+    if (b_.obstacle) { a.io("drag", drag_); a.io("lift", lift_); }
   }
 
  private:
   AnalysisContext c_;
   double unit_;
-  double force_ = 0, wall_ = 0, driven_ = 0, n_ = 0;
+  double force_ = 0, wall_ = 0, driven_ = 0, n_ = 0, drag_ = 0, lift_ = 0;
   DriveBalance b_;
 };
 
 }  // namespace
 
-std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit) {
-  return std::make_unique<DriveBalanceAnalysis>(ctx, F_d_nominal, drive_unit);
+std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit,
+                                             bool obstacle) {
+  return std::make_unique<DriveBalanceAnalysis>(ctx, F_d_nominal, drive_unit, obstacle);
 }
 
 DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyses) {

@@ -43,6 +43,7 @@ JobDigest digest_of(hid_t f, const std::string& path) {
   d.runtime_s = attr_in(f, "/run_info", "wall_seconds");
   d.F_d_realised = attr_in(f, "/drive", "F_d_realised");
   d.F_d_wall = attr_in(f, "/drive", "F_d_wall");
+  d.obstacle_drag = attr_in(f, "/drive", "obstacle_drag");
   d.depleted = attr_in(f, "/drive", "depleted");
   d.pressure = attr_in(f, "/analysis/stress", "pressure");
   d.mu_wall = attr_in(f, "/analysis/stress", "mu_wall");

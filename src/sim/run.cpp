@@ -186,7 +186,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   const AnalysisContext actx{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt, s.output.observables_every,
                              s.run.transient, double(total) * dt};
   auto analyses = build_analyses(s.analysis, actx);
-  if (s.drive.on) analyses.push_back(make_drive_balance(actx, s.drive.F_d, sys.drive_unit()));
+  if (s.drive.on) analyses.push_back(make_drive_balance(actx, s.drive.F_d, sys.drive_unit(), sys.domain.has_obstacle));
   // The whole restart state: step, system, analyses (in build order).
   auto state = [&](StateIO& a) {
     a.io("step", step0);

@@ -54,6 +54,10 @@ int analyze_file(const std::string& path) {
                 h5_read_attr(path, "/drive", "F_d_nominal").c_str(), r.c_str(), f.c_str(),
                 h5_read_attr(path, "/drive", "F_d_wall").c_str(),
                 h5_read_attr(path, "/drive", "depleted") == "1" ? "  DEPLETED: below 90 % of the nominal" : "");
+    const std::string drag = h5_read_attr(path, "/drive", "obstacle_drag");
+    if (!drag.empty())
+      std::printf("  obstacle: drag %s, lift %s (time means, as F_d: force / (F0 Ly))\n", drag.c_str(),
+                  h5_read_attr(path, "/drive", "obstacle_lift").c_str());
   }
   if (h5_exists(path, "/observables/kinetic_energy/time")) {
     const auto t = h5_read_doubles(path, "/observables/kinetic_energy/time");

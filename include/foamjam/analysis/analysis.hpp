@@ -76,12 +76,15 @@ struct DriveBalance {
   double realised = kNaNd;  // time mean of the applied total / (F0 Ly)
   double wall = kNaNd;      // time mean of the x-force on the fixed bubbles / (F0 Ly)
   double driven = kNaNd;    // time mean of the number of driven bubbles
+  bool obstacle = false;    // the domain has one: its drag and lift
+  double drag = kNaNd, lift = kNaNd;  // time means of the force on it along x and y / (F0 Ly)
   long samples = 0;
   double ratio() const { return nominal > 0 ? realised / nominal : kNaNd; }
   // Below 90 % of the nominal drive over the measured window: the inlet thinned.
   bool depleted() const { return samples > 0 && nominal > 0 && realised < 0.9 * nominal; }
 };
-std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit);
+std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit,
+                                             bool obstacle = false);
 // The drive balance among `analyses` (samples = 0 if none).
 DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyses);
 

@@ -14,7 +14,7 @@ void h5_write_failed(const std::string& path, const std::string& scene_json, con
 // when the file lacks them; status "missing" when it is not finished).
 struct JobDigest {
   bool finished = false;  // status complete or failed
-  std::string status = "missing", error, centreline_vx, fluctuation, jammed, F_u, runtime_s, F_d_realised, F_d_wall,
+  std::string status = "missing", error, centreline_vx, fluctuation, jammed, F_u, runtime_s, F_d_realised, F_d_wall, obstacle_drag,
               depleted, pressure, mu_wall;
 };
 

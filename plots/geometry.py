@@ -1,0 +1,117 @@
+#!/usr/bin/python3
+"""Figures of the domains beyond the straight channel (docs/geometries.md).
+
+    /usr/bin/python3 plots/geometry.py drag SWEEP.csv OUT.png
+        the mean drag on the obstacle (CSV column obstacle_drag, as F_d:
+        force / (F0 Ly)) against the drive, one line per alpha (seed means,
+        each seed a dot), and the drag's share of the drive.
+    /usr/bin/python3 plots/geometry.py field RUN.h5 OUT.png [--from T] [--cells NX]
+        the bubbles of the last frame (fixed ones grey) under the velocity
+        field averaged over the stored frames at t >= T: the mean velocity of
+        the mobile bubbles in each grid cell (NX cells along x, square
+        cells), as arrows. A picture from the frames, not the engine's
+        analysis: its resolution is the frames' cadence.
+"""
+import csv
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import EllipseCollection  # noqa: E402
+
+
+def drag(src, dst):
+    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("obstacle_drag")]
+    if not rows:
+        sys.exit(f"geometry.py: {src} has no complete run with an obstacle_drag")
+    alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
+    cmap = plt.get_cmap("viridis")
+    for k, al in enumerate(alphas):
+        c = cmap(k / max(1, len(alphas) - 1))
+        sel = [r for r in rows if float(r.get("forces.attraction.alpha") or 0) == al]
+        by_F = {}
+        for r in sel:
+            by_F.setdefault(float(r["F_d_realised"] or r["F_d"]), []).append(float(r["obstacle_drag"]))
+        F = sorted(by_F)
+        m = [np.mean(by_F[f]) for f in F]
+        a.plot(F, m, "-o", color=c, ms=3, label=f"alpha = {al:g}")
+        b.plot(F, [v / f for v, f in zip(m, F)], "-o", color=c, ms=3)
+        for f in F:
+            a.plot([f] * len(by_F[f]), by_F[f], ".", color=c, ms=2)
+    a.set_xlabel("realised F_d")
+    a.set_ylabel("drag on the obstacle (force / (F0 Ly))")
+    a.legend(fontsize=8)
+    b.set_xlabel("realised F_d")
+    b.set_ylabel("drag / drive")
+    for ax in (a, b):
+        ax.set_xscale("log")
+    a.set_yscale("log")
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"wrote {dst}")
+
+
+def field(run, dst, t_from, nx):
+    import h5py
+
+    with h5py.File(run, "r") as f:
+        pos = f["particles/bubbles/position/value"][:]
+        vel = f["particles/bubbles/velocity/value"][:]
+        time = f["particles/bubbles/position/time"][:]
+        R = f["particles/bubbles/radius"][:]
+        fixed = f["particles/bubbles/fixed"][:].astype(bool)
+        Lx, Ly = f["particles/bubbles/box/edges"][:]
+    keep = np.nonzero(time >= t_from)[0]
+    if len(keep) == 0:
+        sys.exit(f"geometry.py: {run}: no frame at t >= {t_from}")
+    h = Lx / nx
+    ny = max(1, int(round(Ly / h)))
+    sx, sy, n = np.zeros((ny, nx)), np.zeros((ny, nx)), np.zeros((ny, nx))
+    mob = ~fixed
+    for t in keep:
+        x = np.mod(pos[t, mob, 0], Lx)
+        y = pos[t, mob, 1]
+        i = np.clip((x / h).astype(int), 0, nx - 1)
+        j = np.clip((y / (Ly / ny)).astype(int), 0, ny - 1)
+        np.add.at(sx, (j, i), vel[t, mob, 0])
+        np.add.at(sy, (j, i), vel[t, mob, 1])
+        np.add.at(n, (j, i), 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ux, uy = sx / n, sy / n
+    fig, ax = plt.subplots(figsize=(10, 10 * Ly / Lx + 0.8))
+    last = keep[-1]
+    x = np.mod(pos[last, :, 0], Lx)
+    col = np.where(fixed[:, None], [[0.35, 0.35, 0.35, 1]], [[0.75, 0.82, 0.95, 1]])
+    ax.add_collection(EllipseCollection(2 * R, 2 * R, np.zeros_like(R), offsets=np.c_[x, pos[last, :, 1]], units="xy",
+                                        offset_transform=ax.transData, facecolors=col, edgecolors="none"))
+    gx, gy = np.meshgrid((np.arange(nx) + 0.5) * h, (np.arange(ny) + 0.5) * Ly / ny)
+    ok = n > 0
+    ax.quiver(gx[ok], gy[ok], ux[ok], uy[ok], np.hypot(ux[ok], uy[ok]), cmap="magma", angles="xy", scale_units="xy",
+              scale=np.nanmax(np.hypot(ux, uy)) / (0.9 * h) if np.any(ok) else 1)
+    ax.set_xlim(0, Lx)
+    ax.set_ylim(-1, Ly + 1)
+    ax.set_aspect("equal")
+    ax.set_title(f"{run}: mean velocity over {len(keep)} frames (t >= {time[keep[0]]:.0f}), bubbles at t = {time[last]:.0f}",
+                 fontsize=8)
+    fig.tight_layout()
+    fig.savefig(dst, dpi=60)
+    print(f"wrote {dst}")
+
+
+def main():
+    a = sys.argv[1:]
+    if len(a) >= 3 and a[0] == "drag":
+        return drag(a[1], a[2])
+    if len(a) >= 3 and a[0] == "field":
+        t_from = float(a[a.index("--from") + 1]) if "--from" in a else 0.0
+        nx = int(a[a.index("--cells") + 1]) if "--cells" in a else 40
+        return field(a[1], a[2], t_from, nx)
+    sys.exit(__doc__)
+
+
+if __name__ == "__main__":
+    main()
