@@ -166,4 +166,18 @@ kill -KILL $pid 2>/dev/null; wait $pid 2>/dev/null
 "$FJ" sweep "$W/many.json" -o "$W/many.h5" --resume -q; rc=$?
 if [ $in_merge -eq 1 ] && [ $rc -eq 0 ] && cmp -s "$W/many.h5" "$W/many_ref.h5"; then ok "SIGKILL during the merge, --resume: the same bits"
 else bad "kill during merge: in_merge $in_merge, rc $rc, $(cmp "$W/many.h5" "$W/many_ref.h5" 2>&1)"; fi
+# Every sweep the project ships expands and validates (every job's scene).
+# And every scene it ships validates.
+n=0; m=0; broken=""
+for f in "$T"/../sweeps/*.json "$T"/../sweeps/*/*.json; do
+  if grep -q '"axes"\|"jobs"' "$f"; then
+    n=$((n + 1))
+    "$FJ" sweep "$f" --dry-run >/dev/null 2>"$W/dry.err" || broken="$broken $f: $(cat "$W/dry.err")"
+  else
+    m=$((m + 1))
+    "$FJ" validate "$f" >/dev/null 2>"$W/dry.err" || broken="$broken $f: $(cat "$W/dry.err")"
+  fi
+done
+if [ -z "$broken" ] && [ $n -gt 20 ] && [ $m -gt 3 ]; then ok "every shipped sweep expands and validates ($n files), every shipped scene validates ($m)"
+else bad "shipped sweeps ($n) and scenes ($m):$broken"; fi
 exit $fail
