@@ -11,7 +11,10 @@
 // thread count, the one- and two-thread runs alternating. No output or
 // observables are written in the timed loop.
 //
-// Usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis]
+// Then what a domain costs: the channel with an obstacle against the plain
+// channel (docs/geometries.md).
+//
+// Usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis|geometry]
 //                     [--sizes N,N,..] [--warm STEPS]
 //   --quick: N <= 1e5; --only: one part (its CSV only, no JSON);
 //   --sizes A,B,..: engine rows for these N only (for profiling; writes
@@ -20,6 +23,7 @@
 //   flowed far from its prepared order (memory order, list re-sorts).
 #include <omp.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -141,10 +145,10 @@ int main(int argc, char** argv) {
       warm_arg = std::strtol(argv[++i], &end, 10);
       if (*end || warm_arg < 0) { std::fprintf(stderr, "bench_engine: --warm: got %s; expected an integer >= 0\n", argv[i]); return 2; }
     }
-    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis] [--sizes N,N,..] [--warm STEPS]\n"); return 2; }
+    else { std::fprintf(stderr, "usage: bench_engine [--quick] [--out DIR] [--only engine|terms|analysis|geometry] [--sizes N,N,..] [--warm STEPS]\n"); return 2; }
   }
-  if (!only.empty() && only != "engine" && only != "terms" && only != "analysis") {
-    std::fprintf(stderr, "bench_engine: --only: got %s; expected engine, terms or analysis\n", only.c_str());
+  if (!only.empty() && only != "engine" && only != "terms" && only != "analysis" && only != "geometry") {
+    std::fprintf(stderr, "bench_engine: --only: got %s; expected engine, terms, analysis or geometry\n", only.c_str());
     return 2;
   }
   auto want = [&](const char* part) { return only.empty() || only == part; };
@@ -253,6 +257,40 @@ int main(int argc, char** argv) {
   }
   }
   std::fprintf(js, "\n  ],\n");
+  // What a domain costs per step: the channel with a centred obstacle
+  // (radius 6, its ring and backstop) against the same channel without,
+  // N = 1000, the body drive at F_d = 0.3 (both flow), alpha = 0.5, one
+  // thread; prepared, warmed 1000 steps, then best of 5 x 5000 steps, the
+  // two alternating.
+  if (want("geometry")) {
+    const char* forces = R"({"repulsion": {}, "attraction": {"alpha": 0.5}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.3, "mode": "body"}})";
+    std::string plain_t = scene_text(1000, forces), obst_t = plain_t;
+    obst_t.insert(obst_t.size() - 1, R"(, "obstacle": {"x": 0.5, "y": 0.5, "radius": 6.0})");
+    const Scene sc[2] = {parse_scene_text(plain_t, "bench channel"), parse_scene_text(obst_t, "bench obstacle")};
+    std::vector<System> ready;
+    for (const Scene& s : sc) {
+      omp_set_num_threads(2);
+      Prepared pr = prepare_scene(s);
+      for (int k = 0; k < 1000; ++k) pr.integrator->step(pr.sys, false);
+      ready.push_back(pr.sys);
+    }
+    double best[2] = {1e300, 1e300};
+    for (int r = 0; r < 5; ++r)
+      for (int k = 0; k < 2; ++k)
+        best[k] = std::min(best[k], bench::time_advance(sc[k], ready[std::size_t(k)], 5000, 1, "bench_engine").seconds);
+    const double n = 5000.0 * 1000.0;
+    std::printf("\ndomain cost: N = 1000, body drive F_d = 0.3, alpha = 0.5, 1 thread\n");
+    std::printf("  channel                          %8.2f ns per bubble-step\n", best[0] / n * 1e9);
+    std::printf("  channel with obstacle (radius 6) %8.2f ns per bubble-step (x%.3f)\n", best[1] / n * 1e9, best[1] / best[0]);
+    if (std::FILE* g = std::fopen((out + "/geometry.csv").c_str(), "w")) {
+      std::fprintf(g, "domain,ns_per_bubble_step,ratio_to_channel\nchannel,%.4g,1\nobstacle,%.4g,%.4g\n", best[0] / n * 1e9,
+                   best[1] / n * 1e9, best[1] / best[0]);
+      std::fclose(g);
+    }
+    std::fprintf(js, "  \"domain_cost\": {\"channel_ns\": %.4g, \"obstacle_ns\": %.4g},\n", best[0] / n * 1e9, best[1] / n * 1e9);
+  } else {
+    std::fprintf(js, "  \"domain_cost\": null,\n");
+  }
   if (!want("analysis")) std::fprintf(js, "  \"analysis_cost\": null\n}\n");
   // What analyses cost: the paper scene run (5000 steps, output as in the
   // scene) without analyses, with the cheap ones, and with every one;
@@ -293,7 +331,7 @@ int main(int argc, char** argv) {
   if (js != devnull) std::fclose(js);
   std::fclose(devnull);
   if (tcsv) std::fclose(tcsv);
-  std::printf("\nwrote the CSV files of the parts run (engine, terms, analysis)%s in %s\n",
+  std::printf("\nwrote the CSV files of the parts run (engine, terms, geometry, analysis)%s in %s\n",
               only.empty() ? " and engine.json" : "", out.c_str());
   return 0;
 }
