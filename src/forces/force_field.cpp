@@ -114,10 +114,9 @@ void ForceField::start_range(Particles& p, const Domain& box, bool drive, std::s
   const double* vx = p.vx.data();
   const double* vy = p.vy.data();
   const ForceStart st = start(box, drive);
-  if (st.body_on)
-    for (std::size_t i = m0; i < m1; ++i) st.set<true>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
-  else
-    for (std::size_t i = m0; i < m1; ++i) st.set<false>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
+  with_extras(st, [&](auto extras) {
+    for (std::size_t i = m0; i < m1; ++i) st.set<decltype(extras)::value>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
+  });
 }
 
 void ForceField::start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const {

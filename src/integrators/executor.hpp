@@ -64,16 +64,17 @@ inline StepResult end_step(System& sys, const Top2& disp2, bool energy) {
 // An update loop's post(i) (lane_top2): the start value of bubble i's force
 // for the next evaluation (ForceStart). Built per thread by value inside the
 // team's phase, so the loop vectorises.
-// Body: the scene has one-body terms (ForceStart::body_on); each step is
-// compiled both ways and picks at run time, once per region.
-template <bool Body>
+// E: the extras of the force start (ForceStart::extras: one-body terms,
+// the obstacle's backstop); each step is compiled per mask and picks at
+// run time, once per region.
+template <unsigned E>
 struct StartForce {
   ForceStart st;
   double *fx, *fy;
   const double *x, *y, *r, *vx, *vy;
   // Inlined always: a call left in the post loop keeps it scalar.
   __attribute__((always_inline)) void operator()(std::size_t i) const {
-    st.set<Body>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
+    st.set<E>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
   }
 };
 
@@ -167,7 +168,7 @@ class TeamStepper {
     // place at kernel R, R + 1: kernels up to R are done, R's evaluation
     // is next). Every thread returns the same Stop: it is decided from the
     // team's combined slots.
-    auto one_step = [&](const Team& tm, int first, bool energy, auto body) -> Stop {
+    auto one_step = [&](const Team& tm, int first, bool energy, auto extras) -> Stop {
       const StepState st{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.fx.data(), p.fy.data()};
       const double* xr = sys.nl.ref_x();
       const double* yr = sys.nl.ref_y();
@@ -177,7 +178,7 @@ class TeamStepper {
       // Each kernel's loop also sets the start values of the next
       // evaluation's forces, before the barrier it needs anyway (so the
       // evaluation has none of its own; EvalRequest::started).
-      const StartForce<decltype(body)::value> start{st0, st.fx, st.fy, st.x, st.y, p.radius.data(), st.vx, st.vy};
+      const StartForce<decltype(extras)::value> start{st0, st.fx, st.fy, st.x, st.y, p.radius.data(), st.vx, st.vy};
       Stop s = Stop::kDone;
       auto stage = [&](auto stage_index) -> bool {
         constexpr int S = decltype(stage_index)::value;
@@ -245,7 +246,7 @@ class TeamStepper {
         int f = first;
         for (;;) {
           const bool e = energy_at_end && d + 1 == k;
-          const Stop s = st0.body_on ? one_step(tm, f, e, std::true_type{}) : one_step(tm, f, e, std::false_type{});
+          const Stop s = with_extras(st0, [&](auto extras) { return one_step(tm, f, e, extras); });
           if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
           f = 0;
           if (++d == k) break;

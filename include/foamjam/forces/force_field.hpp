@@ -1,4 +1,5 @@
 #pragma once
+#include <type_traits>
 // The force field of one scene: the enabled terms (a bit mask), their
 // parameters, and one evaluation entry point. The pair loop is compiled
 // once per term set (a template over the mask, src/forces/pair_loop.hpp), so
@@ -34,8 +35,7 @@ struct PairSums {
 // back by kb (R - y) / R (mirror of the bubble-bubble law, kb times
 // stiffer); 0 (exactly) for every other bubble, and when kb = 0.
 // The one-body terms (BodyTerms, with the drive) and the obstacle's
-// backstop (Domain::obstacle_push) follow when body_on; loops then run the
-// set<true> variant, so a scene without them computes exactly as before.
+// backstop (Domain::obstacle_push) follow, as the extras of set<E>.
 struct ForceStart {
   double Fp = 0, edge = 0;
   Domain box;
@@ -43,25 +43,41 @@ struct ForceStart {
   BodyTerms body;
   bool terms_on = false;   // the one-body terms act (with the drive: runs, not the minimiser)
   double kb_obstacle = 0;  // the obstacle's backstop (always, as the walls')
-  bool body_on = false;    // either: the loops run set<true>
+  // Which extras a loop compiles in: set<extras()>.
+  static constexpr unsigned kTerms = 1, kObstacle = 2;
+  unsigned extras() const { return (terms_on ? kTerms : 0u) | (kb_obstacle > 0 ? kObstacle : 0u); }
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
   double fy0(double y, double r) const {
     if (kb == 0) return 0.0;
     const double lo = r - (y - box.wall_lo()), hi = y - (box.wall_hi() - r);
     return lo > 0 ? kb * lo / r : (hi > 0 ? -kb * hi / r : 0.0);
   }
-  // The start of one mobile bubble's force. Inlined always: it runs inside
-  // the integrators' SIMD update loops, which a call would keep scalar.
-  template <bool Body>
+  // The start of one mobile bubble's force, with the extras E (a mask of
+  // kTerms, kObstacle) compiled in: each loop is compiled per mask and
+  // picks at run time, once per loop, so a scene without them computes
+  // exactly as before and the SIMD loops have no branch. Inlined always:
+  // it runs inside the integrators' SIMD update loops, which a call would
+  // keep scalar.
+  template <unsigned E>
   __attribute__((always_inline)) void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
     fx = fx0(x);
     fy = fy0(y, r);
-    if constexpr (Body) {
-      if (terms_on) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
-      if (kb_obstacle > 0) box.obstacle_push(x, y, r, kb_obstacle, fx, fy);
-    }
+    if constexpr ((E & kTerms) != 0) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
+    if constexpr ((E & kObstacle) != 0) box.obstacle_push(x, y, r, kb_obstacle, fx, fy);
   }
 };
+
+// Calls f(std::integral_constant<unsigned, E>{}) with E = st.extras(): one
+// instantiation per mask.
+template <class F>
+decltype(auto) with_extras(const ForceStart& st, F&& f) {
+  switch (st.extras()) {
+    case 0: return f(std::integral_constant<unsigned, 0>{});
+    case ForceStart::kTerms: return f(std::integral_constant<unsigned, ForceStart::kTerms>{});
+    case ForceStart::kObstacle: return f(std::integral_constant<unsigned, ForceStart::kObstacle>{});
+    default: return f(std::integral_constant<unsigned, ForceStart::kTerms | ForceStart::kObstacle>{});
+  }
+}
 
 struct EvalRequest {
   unsigned mask;          // which pair terms (normally params.mask)
@@ -102,7 +118,7 @@ class ForceField {
   ForceStart start(const Domain& box, bool drive) const {
     const bool terms = drive && any_on(p_.body);
     const double kbo = box.has_obstacle ? p_.obstacle_backstop : 0.0;
-    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, terms, kbo, terms || kbo > 0};
+    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, terms, kbo};
   }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;

@@ -190,7 +190,7 @@ struct ForceParams : PairLaws {
   // Wall backstop stiffness kb [F0] (0: off): ForceStart::fy0.
   double backstop = 0;
   // The obstacle's backstop stiffness [F0] (0: off, or no obstacle):
-  // Domain::obstacle_push, in ForceStart::set<true>.
+  // Domain::obstacle_push, an extra of ForceStart::set.
   double obstacle_backstop = 0;
   BodyTerms body;  // the one-body terms, as the scene gives them
 };
