@@ -165,3 +165,36 @@ TEST_CASE("obstacle: bad geometry is refused with the field named") {
   CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "obstacle": {}})")
             .find("obstacle: got given with box + bubbles") != std::string::npos);
 }
+
+TEST_CASE("walls that cannot leak: the paper packing that leaked holds with the backstop") {
+  // sweeps/scenes/paper_flow.json, seed 2, alpha = 0, F_d = 0.5 (the
+  // paper's inlet drive): without the backstop bubble 957 squeezes between
+  // two wall bubbles and leaves the channel at step 17845 (REPRODUCTION.md's
+  // leaking runs); with walls.backstop the same packing runs past that
+  // step with every mobile centre inside 0 < y < Ly (the same scene and
+  // seed; the backstop also acts in the preparation). The bubble-against-a-
+  // gap case is in test_drive.cpp ("wall backstop: ...").
+  for (const bool backstop : {false, true}) {
+    CAPTURE(backstop);
+    Scene s = load_scene_file(std::string(FOAMJAM_TEST_DIR) + "/../sweeps/scenes/paper_flow.json",
+                              {"forces.attraction.alpha=0", "forces.drive.F_d=0.5",
+                               std::string("walls.backstop=") + (backstop ? "true" : "false")},
+                              2);
+    Prepared pr = prepare_scene(s);
+    System& sys = pr.sys;
+    long escaped_at = -1;
+    for (long k = 1; k <= 20000 && escaped_at < 0; ++k) {
+      if (pr.integrator->step(sys, false).bad) escaped_at = k;
+    }
+    double lo = 1e300, hi = -1e300;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) { lo = std::min(lo, sys.p.y[i]); hi = std::max(hi, sys.p.y[i]); }
+    if (backstop) {
+      CHECK(escaped_at == -1);
+      CHECK(lo > 0);
+      CHECK(hi < sys.domain.Ly);
+    } else {
+      CHECK(escaped_at > 0);  // the leak this test is about is still there without the backstop
+      CHECK((lo <= 0 || hi >= sys.domain.Ly));
+    }
+  }
+}
