@@ -409,6 +409,79 @@ TEST_CASE("velocity autocorrelation of prescribed oscillating bubbles is cos(ome
   std::filesystem::remove(path);
 }
 
+TEST_CASE("velocity autocorrelation: per_bubble keeps a shared motion that instantaneous_mean removes, per component") {
+  // 200 bubbles, v_x,i = a_i(t) + U(t), v_y,i = b_i(t): a_i, b_i
+  // independent AR(1) processes per bubble (per-sample correlation
+  // rho_a = 0.9, rho_b = 0.6, unit variance) and U a shared AR(1)
+  // (rho_U = 0.99, variance 1). instantaneous_mean removes U (and the
+  // bubbles' mean, O(1/200) of the variance): C_x(l) = rho_a^l,
+  // C_y(l) = rho_b^l. per_bubble keeps it: C_x(l) = (rho_a^l + rho_U^l)/2
+  // (equal variances), C_y unchanged, C the variance-weighted mix of both.
+  // Tolerance 0.03: the sampling error of a correlation summed over 200
+  // bubbles x 4000 samples is ~0.01 at these lags, that of U (one process,
+  // 4000 samples, correlation time 100 samples) ~0.1 of its half: 0.05
+  // on C_x with per_bubble, where the tolerance is 0.08.
+  std::vector<fjt::B> bs;
+  for (int i = 0; i < 200; ++i) bs.push_back({1.0 + 0.45 * i, 5.0, 0.2});
+  Scene s = fjt::scene_of(100, 10, bs, R"({"drive": {"F_d": 0.1, "H": 3}})");
+  System sys = build_system(s);
+  const double ra = 0.9, rb = 0.6, ru = 0.99, dts = 0.1;
+  for (const std::string fl : {"instantaneous_mean", "per_bubble"}) {
+    CAPTURE(fl);
+    AnalysisSpec spec;
+    spec.autocorrelation = AutocorrelationSpec{};
+    spec.autocorrelation->every = 1;
+    spec.autocorrelation->max_lag = 10.0;  // 100 samples
+    spec.autocorrelation->fluctuation = fl;
+    auto an = build_analyses(spec, AnalysisContext{100, 10, 3, dts, 1});
+    Rng rng(7);
+    auto normal = [&] {  // Box-Muller
+      const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
+      return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+    };
+    std::vector<double> a(200, 0.0), b(200, 0.0);
+    double U = 0;
+    for (std::size_t i = 0; i < 200; ++i) { a[i] = normal(); b[i] = normal(); }
+    U = normal();
+    for (long k = 1; k <= 4000; ++k) {
+      U = ru * U + std::sqrt(1 - ru * ru) * normal();
+      for (std::size_t i = 0; i < 200; ++i) {
+        a[i] = ra * a[i] + std::sqrt(1 - ra * ra) * normal();
+        b[i] = rb * b[i] + std::sqrt(1 - rb * rb) * normal();
+      }
+      for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+        sys.p.vx[i] = a[sys.p.id[i]] + U;
+        sys.p.vy[i] = b[sys.p.id[i]];
+      }
+      an[0]->sample(k, double(k) * dts, sys, nullptr);
+    }
+    const std::string path = write_tmp("acf_" + fl, an, sys, 100, 10);
+    const auto Cx = h5_read_doubles(path, "/analysis/autocorrelation/C_x");
+    const auto Cy = h5_read_doubles(path, "/analysis/autocorrelation/C_y");
+    const auto C = h5_read_doubles(path, "/analysis/autocorrelation/C");
+    REQUIRE(Cx.size() == 101);
+    const bool keep = fl == "per_bubble";
+    for (std::size_t l : {1u, 3u, 5u, 10u, 20u}) {
+      CAPTURE(l);
+      const double cx = keep ? 0.5 * (std::pow(ra, l) + std::pow(ru, l)) : std::pow(ra, l);
+      const double cy = std::pow(rb, l);
+      CHECK(std::abs(Cx[l] - cx) < (keep ? 0.08 : 0.03));
+      CHECK(std::abs(Cy[l] - cy) < 0.03);
+      // C weights the components by their variances (2 and 1 with U kept, 1 and 1 without).
+      const double wx = keep ? 2.0 : 1.0;
+      CHECK(C[l] == doctest::Approx((wx * Cx[l] + Cy[l]) / (wx + 1.0)).epsilon(0.05));
+    }
+    // The decay times: -1/ln(rho) samples for an exponential.
+    const double tx = std::stod(h5_read_attr(path, "/analysis/autocorrelation", "decay_time_x"));
+    const double ty = std::stod(h5_read_attr(path, "/analysis/autocorrelation", "decay_time_y"));
+    CHECK(ty == doctest::Approx(-dts / std::log(rb)).epsilon(0.1));
+    if (!keep) CHECK(tx == doctest::Approx(-dts / std::log(ra)).epsilon(0.1));
+    else CHECK(tx > 1.5 * (-dts / std::log(ra)));  // the shared slow motion lengthens it
+    CHECK(h5_read_attr(path, "/analysis/autocorrelation", "fluctuation") == fl);
+    std::filesystem::remove(path);
+  }
+}
+
 TEST_CASE("contact network snapshot: pairs above 5 % overlap, by id, with minimum-image segments") {
   // A-B overlap 0.3 of Rs = 2 (15 %): kept. B-C overlap 0.05 (2.5 %): left
   // out. D-E across x = 0 overlap 0.2 (10 %): kept, segment through the wrap.

@@ -386,12 +386,16 @@ class Jam final : public Analysis {
   }
 };
 
-// Velocity autocorrelation: for every mobile bubble, its velocity relative
-// to the instantaneous mean of all mobile bubbles, dv_i(t) = v_i(t) - <v>(t),
-// sampled every `every` steps (memory: 16 bytes x bubbles x samples). At the
-// end each bubble's autocovariance (its own time mean removed; FFT, zero
-// padded) is summed over bubbles and both components and normalised:
-// C(lag) = sum_i <dv_i(t) . dv_i(t + lag)> / sum_i <|dv_i|^2>.
+// Velocity autocorrelation: for every mobile bubble, its velocity
+// fluctuation dv_i(t), sampled every `every` steps (memory: 16 bytes x
+// bubbles x samples): fluctuation "instantaneous_mean" takes v_i(t) - <v>(t),
+// the mean of all mobile bubbles at that sample removed; "per_bubble" takes
+// v_i(t) as it is, so a motion all bubbles share (the stick-slip of the
+// whole foam) stays in. At the end each bubble's autocovariance (its own
+// time mean removed, in both forms; FFT, zero padded) is summed over
+// bubbles, per component and for both, and normalised:
+// C(lag) = sum_i <dv_i(t) . dv_i(t + lag)> / sum_i <|dv_i|^2>, C_x and C_y
+// likewise with one component; a 1/e decay time for each.
 class VelocityAutocorrelation final : public Analysis {
  public:
   VelocityAutocorrelation(const AutocorrelationSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
@@ -411,8 +415,10 @@ class VelocityAutocorrelation final : public Analysis {
       n_ = nm;
     }
     double mx = 0, my = 0;
-    for (std::size_t i = 0; i < nm; ++i) { mx += p.vx[i]; my += p.vy[i]; }
-    mx /= double(nm); my /= double(nm);
+    if (s_.fluctuation == "instantaneous_mean") {
+      for (std::size_t i = 0; i < nm; ++i) { mx += p.vx[i]; my += p.vy[i]; }
+      mx /= double(nm); my /= double(nm);
+    }
     const std::size_t base = vx_.size();
     vx_.resize(base + nm);
     vy_.resize(base + nm);
@@ -426,28 +432,43 @@ class VelocityAutocorrelation final : public Analysis {
     const double dts = c_.dt * double(s_.every);
     const std::size_t L = std::min<std::size_t>(std::size_t(std::lround(s_.max_lag / dts)),
                                                 samples_ > 0 ? samples_ - 1 : 0);
-    std::vector<double> sum(L + 1, 0.0), series(samples_);
-    for (std::size_t i = 0; i < n_ && samples_ > 1; ++i) {
-      for (const auto* comp : {&vx_, &vy_}) {
+    // Per component: the sum over bubbles of each bubble's autocovariance.
+    std::vector<double> sum[2], series(samples_);
+    int k = 0;
+    for (const auto* comp : {&vx_, &vy_}) {
+      sum[k].assign(L + 1, 0.0);
+      for (std::size_t i = 0; i < n_ && samples_ > 1; ++i) {
         for (std::size_t t = 0; t < samples_; ++t) series[t] = (*comp)[t * n_ + i];
         const auto c = autocovariance(series, L);
-        for (std::size_t l = 0; l <= L && l < c.size(); ++l) sum[l] += c[l];
+        for (std::size_t l = 0; l <= L && l < c.size(); ++l) sum[k][l] += c[l];
       }
+      ++k;
     }
-    std::vector<double> C(L + 1), lag(L + 1);
+    std::vector<double> C(L + 1), Cx(L + 1), Cy(L + 1), lag(L + 1);
+    const double s0 = sum[0][0] + sum[1][0];
     for (std::size_t l = 0; l <= L; ++l) {
       lag[l] = double(l) * dts;
-      C[l] = sum[0] > 0 ? sum[l] / sum[0] : 0.0;
+      C[l] = s0 > 0 ? (sum[0][l] + sum[1][l]) / s0 : 0.0;
+      Cx[l] = sum[0][0] > 0 ? sum[0][l] / sum[0][0] : 0.0;
+      Cy[l] = sum[1][0] > 0 ? sum[1][l] / sum[1][0] : 0.0;
     }
     w.write_analysis(name(), "lag", lag, {L + 1}, "tau");
     w.write_analysis(name(), "C", C, {L + 1}, "1 (normalised)");
+    w.write_analysis(name(), "C_x", Cx, {L + 1}, "1 (normalised)");
+    w.write_analysis(name(), "C_y", Cy, {L + 1}, "1 (normalised)");
     w.set_analysis_attr(name(), "decay_time", decay_time(C, dts));
+    w.set_analysis_attr(name(), "decay_time_x", decay_time(Cx, dts));
+    w.set_analysis_attr(name(), "decay_time_y", decay_time(Cy, dts));
     w.set_analysis_attr(name(), "samples", double(samples_));
     w.set_analysis_attr(name(), "bubbles", double(n_));
     std::ostringstream p;
-    p << "{\"every\": " << s_.every << ", \"max_lag\": " << s_.max_lag
-      << ", \"fluctuation\": \"v_i - instantaneous mean of mobile bubbles, each bubble's time mean removed\"}";
+    p << "{\"every\": " << s_.every << ", \"max_lag\": " << s_.max_lag << ", \"fluctuation\": \"" << s_.fluctuation
+      << "\", \"meaning\": \""
+      << (s_.fluctuation == "per_bubble" ? "v_i, each bubble's time mean removed"
+                                         : "v_i - instantaneous mean of mobile bubbles, each bubble's time mean removed")
+      << "\"}";
     w.set_analysis_attr(name(), "parameters", p.str());
+    w.set_analysis_attr(name(), "fluctuation", s_.fluctuation);
   }
 
  private:

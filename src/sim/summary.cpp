@@ -105,7 +105,10 @@ int analyze_file(const std::string& path) {
                   h5_read_attr(path, g, "mean_broken").c_str(), h5_read_attr(path, g, "std_broken").c_str(),
                   h5_read_attr(path, g, "mean_formed").c_str());
     } else if (a == "autocorrelation") {
-      std::printf("    1/e decay time %s tau (%s bubbles, %s samples)\n", h5_read_attr(path, g, "decay_time").c_str(),
+      const std::string fl = h5_read_attr(path, g, "fluctuation");
+      std::printf("    1/e decay time %s tau (x: %s, y: %s; fluctuation %s; %s bubbles, %s samples)\n",
+                  h5_read_attr(path, g, "decay_time").c_str(), h5_read_attr(path, g, "decay_time_x").c_str(),
+                  h5_read_attr(path, g, "decay_time_y").c_str(), fl.empty() ? "instantaneous_mean" : fl.c_str(),
                   h5_read_attr(path, g, "bubbles").c_str(), h5_read_attr(path, g, "samples").c_str());
     } else if (a == "contact_network") {
       const auto t = h5_read_doubles(path, g + "/time");

@@ -82,9 +82,11 @@ struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
 struct AutocorrelationSpec {  // velocity autocorrelation of the bubbles' fluctuations
   long every = 10;
   double max_lag = 50.0;
+  std::string fluctuation = "instantaneous_mean";
   FOAMJAM_FIELDS(AutocorrelationSpec,
       {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
-      {"max_lag", &S::max_lag, "tau", Range::above(0), {}, "longest lag"})
+      {"max_lag", &S::max_lag, "tau", Range::above(0), {}, "longest lag"},
+      {"fluctuation", &S::fluctuation, "", {}, {"instantaneous_mean", "per_bubble"}, "what is correlated: v_i - <v>(t), the mean of all mobile bubbles at each sample removed (removes the collective stick-slip motion), or v_i with only each bubble's own time mean removed (keeps it); both remove each bubble's time mean"})
 };
 
 struct ContactNetworkSpec {   // snapshots of the strongly compressed contacts
