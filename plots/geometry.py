@@ -22,6 +22,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 
+from frames import read_frames  # noqa: E402
+
 
 def drag(src, dst):
     rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("obstacle_drag")]
@@ -56,15 +58,7 @@ def drag(src, dst):
 
 
 def field(run, dst, t_from, nx):
-    import h5py
-
-    with h5py.File(run, "r") as f:
-        pos = f["particles/bubbles/position/value"][:]
-        vel = f["particles/bubbles/velocity/value"][:]
-        time = f["particles/bubbles/position/time"][:]
-        R = f["particles/bubbles/radius"][:]
-        fixed = f["particles/bubbles/fixed"][:].astype(bool)
-        Lx, Ly = f["particles/bubbles/box/edges"][:]
+    pos, vel, time, R, fixed, Lx, Ly = read_frames(run, "geometry.py")
     keep = np.nonzero(time >= t_from)[0]
     if len(keep) == 0:
         sys.exit(f"geometry.py: {run}: no frame at t >= {t_from}")

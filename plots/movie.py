@@ -10,13 +10,14 @@ Assemble with ffmpeg (plots/make_movies.sh does both).
 import os
 import sys
 
-import h5py
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
+
+from frames import read_frames  # noqa: E402
 
 
 def main():
@@ -27,17 +28,7 @@ def main():
     max_frames = int(args[args.index("--max-frames") + 1]) if "--max-frames" in args else 10**9
     t_from = float(args[args.index("--from") + 1]) if "--from" in args else -1.0
     os.makedirs(out, exist_ok=True)
-    with h5py.File(run, "r") as f:
-        for d in ("particles/bubbles/position/value", "particles/bubbles/velocity/value", "particles/bubbles/radius",
-                  "particles/bubbles/fixed", "particles/bubbles/box/edges"):
-            if d not in f:
-                sys.exit(f"movie: {run}: /{d} is missing")
-        pos = f["particles/bubbles/position/value"][:]
-        vel = f["particles/bubbles/velocity/value"][:]
-        time = f["particles/bubbles/position/time"][:]
-        R = f["particles/bubbles/radius"][:]
-        fixed = f["particles/bubbles/fixed"][:].astype(bool)
-        Lx, Ly = f["particles/bubbles/box/edges"][:]
+    pos, vel, time, R, fixed, Lx, Ly = read_frames(run, "movie")
     keep = np.nonzero(time >= t_from)[0][:max_frames]
     pos, vel, time = pos[keep], vel[keep], time[keep]
     T = len(time)
