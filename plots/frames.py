@@ -1,4 +1,5 @@
 """Reading a foamjam run's frames (H5MD /particles/bubbles), for the plots."""
+import os
 import sys
 
 import h5py
@@ -8,6 +9,8 @@ def read_frames(run, who):
     """Positions, velocities and times of the stored frames, the radii, the
     fixed flags and the box (Lx, Ly) of a run file; exits naming `who` and
     the missing dataset when the file lacks one."""
+    if not os.path.isfile(run):
+        sys.exit(f"{who}: {run}: no such file")
     with h5py.File(run, "r") as f:
         for d in ("particles/bubbles/position/value", "particles/bubbles/velocity/value", "particles/bubbles/radius",
                   "particles/bubbles/fixed", "particles/bubbles/box/edges"):

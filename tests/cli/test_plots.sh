@@ -56,4 +56,23 @@ after=$(git -C "$ROOT" status --porcelain 2>/dev/null)
 n=$(ls "$W"/qfigs/fig_*.png 2>/dev/null | wc -l)
 if [ $rc -eq 0 ] && [ "$n" -ge 10 ] && [ "$before" = "$after" ]; then ok "make_figures.sh quick: $n figures in the named folder, git status unchanged"
 else bad "make_figures.sh: rc $rc, $n figures, status changed: $(diff <(echo "$before") <(echo "$after"))"; fi
+# The geometry figures: the obstacle's drag from a tiny obstacle sweep, and
+# the velocity field from its run file; a run without frames fails naming
+# the dataset.
+/usr/bin/python3 - "$ROOT/sweeps/geometry/obstacle_quick.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["base"]["geometry"]["N"] = 200
+s["base"]["run"] = {"transient": 2, "measure": 8}
+s["base"]["output"]["frames_every"] = 100
+s["axes"] = {"forces.attraction.alpha": [0, 1.0], "forces.drive.F_d": [0.1, 0.3]}
+json.dump(s, open("obstacle.json", "w"))
+PY
+"$FJ" sweep obstacle.json -o runs/obstacle.h5 -q >/dev/null 2>&1 || bad "tiny obstacle sweep"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" drag runs/obstacle.csv figs/drag.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/drag.png ] && ok "geometry.py drag: $out" || bad "geometry.py drag: exit $rc: $out"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" field runs/obstacle.h5.jobs/job_00000.h5 figs/field.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/field.png ] && ok "geometry.py field: $out" || bad "geometry.py field: exit $rc: $out"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" field runs/nothing.h5 figs/none.png 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q 'nothing.h5: no such file' <<<"$out" && ok "geometry.py: a missing run file fails loudly" || bad "geometry.py missing file: exit $rc: $out"
 exit $fail
