@@ -150,6 +150,49 @@ TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
   std::filesystem::remove(path);
 }
 
+TEST_CASE("centreline: bubbles per sample and the sampling noise floor of the fluctuation") {
+  // The plug field (v_x = 0.7) with independent noise on each bubble at
+  // each sample (Gaussian, std 0.2): the centreline mean then fluctuates
+  // only by sampling, std/mean = 0.2 / (sqrt(n) 0.7), and the noise floor
+  // must say so (within 10 %: 2000 samples give the std to ~2 %, the
+  // floor's s^2 to ~1 %). n: the rows |y - 10| <= 2 (4 rows) times the
+  // columns with |x' - x'_k| <= 0.05 (54 columns downstream of H = 6, x'
+  // spacing 1/54: the 5 or 6 columns within 0.05 of x'_k).
+  // Adding a motion all bubbles share (U(t) = 0.7 + 0.3 sin(t)) lifts the
+  // fluctuation far above the floor, which stays as it was.
+  for (const bool shared : {false, true}) {
+    CAPTURE(shared);
+    FlowField f = prescribed(plug);
+    AnalysisSpec spec;
+    spec.centreline = CentrelineSpec{};
+    spec.centreline->every = 1;
+    auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
+    Rng rng(3);
+    auto normal = [&] {
+      const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
+      return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+    };
+    for (long step = 1; step <= 2000; ++step) {
+      const double U = shared ? 0.7 + 0.3 * std::sin(0.05 * double(step)) : 0.7;
+      for (std::size_t i = 0; i < f.sys.p.n_mobile; ++i) f.sys.p.vx[i] = U + 0.2 * normal();
+      an[0]->sample(step, step * 0.01, f.sys, nullptr);
+    }
+    const std::string path = write_tmp("centreline_noise", an, f.sys, 60, 20);
+    const auto n = h5_read_doubles(path, "/analysis/centreline/bubbles_per_sample");
+    const auto floor = h5_read_doubles(path, "/analysis/centreline/noise_floor");
+    const auto fl = h5_read_doubles(path, "/analysis/centreline/fluctuation");
+    REQUIRE(n.size() == 3);
+    for (std::size_t k = 0; k < 3; ++k) {
+      CAPTURE(k);
+      CHECK((n[k] == 20.0 || n[k] == 24.0));  // 5 or 6 columns x 4 rows
+      CHECK(floor[k] == doctest::Approx(0.2 / (std::sqrt(n[k]) * 0.7)).epsilon(0.03));
+      if (!shared) CHECK(fl[k] == doctest::Approx(floor[k]).epsilon(0.1));
+      else CHECK(fl[k] > 4 * floor[k]);
+    }
+    std::filesystem::remove(path);
+  }
+}
+
 TEST_CASE("flux of a plug: phi_line Ly U at every section") {
   FlowField f = prescribed(plug);
   AnalysisSpec spec;

@@ -117,9 +117,13 @@ class PerSection : public Analysis {
  protected:
   PerSection(std::vector<double> xp, double hw, long every, const AnalysisContext& c)
       : xp_(std::move(xp)), hw_(hw), every_(every), ch_{c}, series_(xp_.size()) {}
-  virtual double value(std::size_t k, const System& sys) const = 0;
+  // The value at section k (it may keep per-sample statistics of its own).
+  virtual double value(std::size_t k, const System& sys) = 0;
   virtual std::string units() const = 0;
   virtual std::string extra_parameters() const { return ""; }
+  // Datasets beyond the series and its moments; means[k] the time means.
+  virtual void write_extra(H5mdWriter&, const std::vector<double>&) const {}
+  virtual void state_extra(StateIO&) {}
 
  public:
   long next_sample(long step) const override { return next_multiple(step, every_); }
@@ -142,6 +146,7 @@ class PerSection : public Analysis {
     w.write_analysis(name(), "mean", mean, {nk}, units());
     w.write_analysis(name(), "std", sd, {nk}, units());
     w.write_analysis(name(), "fluctuation", fluct, {nk}, "1 (std/mean)");
+    write_extra(w, mean);
     std::ostringstream p;
     p << "{\"x_prime\": " << list(xp_) << ", \"half_width\": " << hw_ << ", \"every\": " << every_
       << extra_parameters() << "}";
@@ -157,30 +162,56 @@ class PerSection : public Analysis {
   std::vector<std::vector<double>> series_;
 
  public:
-  void state(StateIO& a) override { a.io("time", time_); a.io("series", series_); }
+  void state(StateIO& a) override {
+    a.io("time", time_); a.io("series", series_);
+    state_extra(a);
+  }
 };
 
 // Mean v_x of mobile bubbles with |x' - x'_k| <= half_width and
-// |y - Ly/2| <= band Ly (NaN at a sample with no such bubble).
+// |y - Ly/2| <= band Ly (NaN at a sample with no such bubble). Each sample
+// averages n bubbles, so its std/mean over time has a sampling floor: with
+// s^2 the spread of the bubbles' v_x within a sample, the mean's own noise
+// is s^2/n. Written next to the fluctuation: n per sample (its time mean)
+// and noise_floor = sqrt(<s^2/n>) / |<v>|, the fluctuation a steady flow
+// with independent bubbles would show.
 class Centreline final : public PerSection {
  public:
   Centreline(const CentrelineSpec& s, const AnalysisContext& c)
-      : PerSection(s.x_prime, s.half_width, s.every, c), band_(s.band) {}
+      : PerSection(s.x_prime, s.half_width, s.every, c), band_(s.band), n_sum_(xp_.size(), 0.0),
+        noise_sum_(xp_.size(), 0.0), samples_(xp_.size(), 0.0) {}
   std::string name() const override { return "centreline"; }
 
  private:
-  double value(std::size_t k, const System& sys) const override {
+  double value(std::size_t k, const System& sys) override {
     const auto& p = sys.p;
-    double s = 0, n = 0;
+    double s = 0, q = 0, n = 0;
     const double yc = 0.5 * ch_.c.Ly, dy = band_ * ch_.c.Ly;
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       if (std::abs(p.y[i] - yc) > dy) continue;
       if (std::abs(ch_.xprime(sys.domain, p.x[i]) - xp_[k]) > hw_) continue;
       s += p.vx[i];
+      q += p.vx[i] * p.vx[i];
       n += 1;
     }
-    return n > 0 ? s / n : kNaN;
+    if (n == 0) return kNaN;
+    const double m = s / n;
+    n_sum_[k] += n;
+    if (n > 1) noise_sum_[k] += std::max(0.0, q - n * m * m) / (n - 1) / n;  // s^2 / n
+    samples_[k] += 1;
+    return m;
   }
+  void write_extra(H5mdWriter& w, const std::vector<double>& mean) const override {
+    const std::size_t nk = xp_.size();
+    std::vector<double> n(nk), floor(nk);
+    for (std::size_t k = 0; k < nk; ++k) {
+      n[k] = samples_[k] > 0 ? n_sum_[k] / samples_[k] : kNaN;
+      floor[k] = samples_[k] > 0 ? std::sqrt(noise_sum_[k] / samples_[k]) / std::abs(mean[k]) : kNaN;
+    }
+    w.write_analysis(name(), "bubbles_per_sample", n, {nk}, "1 (time mean of n)");
+    w.write_analysis(name(), "noise_floor", floor, {nk}, "1 (sqrt(<s^2/n>)/|mean|)");
+  }
+  void state_extra(StateIO& a) override { a.io("n_sum", n_sum_); a.io("noise_sum", noise_sum_); a.io("samples", samples_); }
   std::string units() const override { return "<R>/tau"; }
   std::string extra_parameters() const override {
     std::ostringstream p;
@@ -188,6 +219,7 @@ class Centreline final : public PerSection {
     return p.str();
   }
   double band_;
+  std::vector<double> n_sum_, noise_sum_, samples_;
 };
 
 // Area flux through the slab |x' - x'_k| <= half_width:
@@ -199,7 +231,7 @@ class Flux final : public PerSection {
   std::string name() const override { return "flux"; }
 
  private:
-  double value(std::size_t k, const System& sys) const override {
+  double value(std::size_t k, const System& sys) override {
     const auto& p = sys.p;
     double s = 0;
     for (std::size_t i = 0; i < p.n_mobile; ++i)

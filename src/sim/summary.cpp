@@ -78,8 +78,16 @@ int analyze_file(const std::string& path) {
       const auto xp = h5_read_doubles(path, g + "/x_prime");
       const auto m = h5_read_doubles(path, g + "/mean");
       const auto f = h5_read_doubles(path, g + "/fluctuation");
-      for (std::size_t k = 0; k < xp.size(); ++k)
-        std::printf("    x' = %-5g mean %-12.6g std/mean %.4g\n", xp[k], m[k], f[k]);
+      // The centreline's sampling floor (files written before it have none).
+      const bool floor = h5_exists(path, g + "/noise_floor");
+      const auto nf = floor ? h5_read_doubles(path, g + "/noise_floor") : std::vector<double>{};
+      const auto nb = floor ? h5_read_doubles(path, g + "/bubbles_per_sample") : std::vector<double>{};
+      for (std::size_t k = 0; k < xp.size(); ++k) {
+        std::printf("    x' = %-5g mean %-12.6g std/mean %.4g", xp[k], m[k], f[k]);
+        if (floor && k < nf.size() && k < nb.size())
+          std::printf("  (sampling floor %.3g from %.1f bubbles per sample)", nf[k], nb[k]);
+        std::printf("\n");
+      }
     } else if (a == "velocity_profile") {
       const auto y = h5_read_doubles(path, g + "/y");
       const auto v = h5_read_doubles(path, g + "/vx_scaled");
