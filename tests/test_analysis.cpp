@@ -47,6 +47,65 @@ TEST_CASE("spectrum: two sinusoids land in their bins with their mean squares (P
   CHECK(th == doctest::Approx(A1 * A1 / 2 + A2 * A2 / 2).epsilon(1e-3));
 }
 
+TEST_CASE("welch: a sine in noise, its frequency, Parseval, errors that shrink with averaging, and a trend removed") {
+  // x = 3 + A sin(2 pi f t) + white noise (std sigma), dt = 0.1, 20000
+  // samples; segments of 400 samples (df = 0.025), 50 % overlap, Hann:
+  // 99 segments. f = 0.5 is bin 20.
+  const double dt = 0.1, A = 1.0, f = 0.5, sigma = 0.7;
+  const std::size_t n = 20000;
+  Rng rng(11);
+  auto normal = [&] {
+    const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
+    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+  };
+  std::vector<double> x(n);
+  for (std::size_t k = 0; k < n; ++k) x[k] = 3.0 + A * std::sin(2 * M_PI * f * double(k) * dt) + sigma * normal();
+  const WelchSpectrum ws = welch_spectrum(x, dt, 400, 0.5, Window::hann, false);
+  CHECK(ws.segments == 99);
+  const double df = ws.frequency[1];
+  CHECK(df == doctest::Approx(0.025));
+  // The peak: bin 20, in every segment (its scatter is then 0).
+  CHECK(ws.peak == doctest::Approx(f));
+  CHECK(ws.peak_err < 1e-12);
+  // Parseval: sum P df = the signal's variance A^2/2 + sigma^2 (the window's
+  // mean square divided out), within the estimate's own error (~1 %).
+  double total = 0;
+  for (double p : ws.power) total += p * df;
+  CHECK(total == doctest::Approx(A * A / 2 + sigma * sigma).epsilon(0.02));
+  // The noise floor: white noise has P = 2 sigma^2 dt per unit frequency
+  // (one-sided); away from the peak the mean over bins is that within 3 %,
+  // and each bin's error is ~P / sqrt(segments) (independent Hann segments
+  // with 50 % overlap are nearly independent: within a factor 1.5).
+  double pm = 0, em = 0;
+  int nb = 0;
+  for (std::size_t k = 60; k < 180; ++k) { pm += ws.power[k]; em += ws.power_err[k]; ++nb; }
+  pm /= nb; em /= nb;
+  CHECK(pm == doctest::Approx(2 * sigma * sigma * dt).epsilon(0.03));
+  CHECK(em > pm / std::sqrt(99.0) / 1.5);
+  CHECK(em < pm / std::sqrt(99.0) * 1.5);
+  // The one periodogram of the whole record scatters by ~100 % per bin;
+  // Welch by ~1/sqrt(99).
+  const Spectrum one = power_spectrum(x, dt, Window::hann);
+  double q = 0, m1 = 0;
+  int n1 = 0;
+  for (std::size_t k = 3000; k < 9000; ++k) { m1 += one.power[k]; ++n1; }
+  m1 /= n1;
+  for (std::size_t k = 3000; k < 9000; ++k) q += (one.power[k] - m1) * (one.power[k] - m1);
+  CHECK(std::sqrt(q / n1) / m1 > 0.8);
+  // Centroid: between the sine and the flat noise, with a small error.
+  CHECK(ws.centroid > 0.5);
+  CHECK(ws.centroid_err > 0);
+  CHECK(ws.centroid_err < 0.05 * ws.centroid);
+  // A linear trend leaks into the low bins unless it is detrended.
+  std::vector<double> tr(x);
+  for (std::size_t k = 0; k < n; ++k) tr[k] += 0.01 * double(k);
+  const WelchSpectrum lin = welch_spectrum(tr, dt, 400, 0.5, Window::none, true);
+  const WelchSpectrum mean_only = welch_spectrum(tr, dt, 400, 0.5, Window::none, false);
+  const WelchSpectrum clean = welch_spectrum(x, dt, 400, 0.5, Window::none, true);
+  CHECK(lin.power[1] == doctest::Approx(clean.power[1]).epsilon(1e-6));
+  CHECK(mean_only.power[1] > 100 * clean.power[1]);
+}
+
 TEST_CASE("autocorrelation: FFT with zero padding equals the direct sum") {
   Rng rng(3);
   std::vector<double> x(777);

@@ -255,14 +255,34 @@ class EnergySpectrum final : public Analysis {
   }
   void write(H5mdWriter& w) const override {
     const double dts = c_.dt * double(c_.observables_every);
-    const Spectrum sp = power_spectrum(x_, dts, s_.window == "hann" ? Window::hann : Window::none);
-    w.write_analysis(name(), "frequency", sp.frequency, {sp.frequency.size()}, "1/tau");
-    w.write_analysis(name(), "power", sp.power, {sp.power.size()}, "F0^2 <R>^2 tau (energy^2 per unit frequency)");
+    const Window win = s_.window == "hann" ? Window::hann : Window::none;
+    const char* unit = "F0^2 <R>^2 tau (energy^2 per unit frequency)";
+    std::string params = "{\"of\": \"" + s_.of + "\", \"window\": \"" + s_.window + "\", \"method\": \"" + s_.method;
+    if (s_.welch()) {
+      const std::size_t seg = std::size_t(std::max(2L, std::lround(s_.segment / dts)));
+      const WelchSpectrum ws = welch_spectrum(x_, dts, seg, s_.overlap, win, s_.detrend == "linear");
+      w.write_analysis(name(), "frequency", ws.frequency, {ws.frequency.size()}, "1/tau");
+      w.write_analysis(name(), "power", ws.power, {ws.power.size()}, unit);
+      w.write_analysis(name(), "power_err", ws.power_err, {ws.power_err.size()}, unit);
+      w.set_analysis_attr(name(), "segments", double(ws.segments));
+      w.set_analysis_attr(name(), "centroid", ws.centroid);
+      w.set_analysis_attr(name(), "centroid_err", ws.centroid_err);
+      w.set_analysis_attr(name(), "peak_frequency", ws.peak);
+      w.set_analysis_attr(name(), "peak_frequency_err", ws.peak_err);
+      std::ostringstream p;
+      p << "\", \"segment\": " << s_.segment << ", \"segment_samples\": " << seg << ", \"overlap\": " << s_.overlap
+        << ", \"detrend\": \"" << s_.detrend << "\", \"sides\": \"one\"}";
+      params += p.str();
+    } else {
+      const Spectrum sp = power_spectrum(x_, dts, win);
+      w.write_analysis(name(), "frequency", sp.frequency, {sp.frequency.size()}, "1/tau");
+      w.write_analysis(name(), "power", sp.power, {sp.power.size()}, unit);
+      w.set_analysis_attr(name(), "centroid", spectral_centroid(sp));
+      params += "\", \"mean\": \"removed\", \"sides\": \"one\"}";
+    }
     w.set_analysis_attr(name(), "samples", double(x_.size()));
     w.set_analysis_attr(name(), "sample_interval", dts);
-    w.set_analysis_attr(name(), "parameters",
-                        "{\"of\": \"" + s_.of + "\", \"window\": \"" + s_.window +
-                            "\", \"mean\": \"removed\", \"sides\": \"one\"}");
+    w.set_analysis_attr(name(), "parameters", params);
   }
 
  private:

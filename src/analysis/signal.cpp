@@ -9,6 +9,7 @@
 #include <fftw3.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 
@@ -86,6 +87,71 @@ Spectrum power_spectrum(const std::vector<double>& x, double dt, Window w) {
     sp.power[k] = (single ? 1.0 : 2.0) * a[k] / (double(n) * double(n) * w2 * df);
   }
   return sp;
+}
+
+double spectral_centroid(const Spectrum& s) {
+  double num = 0, den = 0;
+  for (std::size_t k = 1; k < s.power.size(); ++k) { num += s.frequency[k] * s.power[k]; den += s.power[k]; }
+  return den > 0 ? num / den : 0.0;
+}
+
+namespace {
+// The bin above DC with the largest power (0 when there is none).
+double peak_frequency(const Spectrum& s) {
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < s.power.size(); ++k) if (best == 0 || s.power[k] > s.power[best]) best = k;
+  return best > 0 ? s.frequency[best] : 0.0;
+}
+// Mean and standard error of the mean of v.
+void mean_err(const std::vector<double>& v, double& m, double& e) {
+  m = 0;
+  for (double x : v) m += x / double(v.size());
+  double q = 0;
+  for (double x : v) q += (x - m) * (x - m);
+  e = v.size() > 1 ? std::sqrt(q / double(v.size() - 1) / double(v.size())) : 0.0;
+}
+}  // namespace
+
+WelchSpectrum welch_spectrum(const std::vector<double>& x, double dt, std::size_t segment, double overlap, Window w,
+                             bool linear_detrend) {
+  WelchSpectrum r;
+  const std::size_t n = x.size();
+  if (segment < 2 || n < segment) return r;
+  const std::size_t hop = std::max<std::size_t>(1, std::size_t(std::floor(double(segment) * (1.0 - overlap))));
+  std::vector<Spectrum> seg;
+  std::vector<double> y(segment), cents, peaks;
+  for (std::size_t a = 0; a + segment <= n; a += hop) {
+    // Detrend: remove the segment's least-squares line (its mean when
+    // linear_detrend is false; power_spectrum removes the mean again, a
+    // no-op then).
+    double mt = 0, my = 0;
+    for (std::size_t k = 0; k < segment; ++k) { mt += double(k); my += x[a + k]; }
+    mt /= double(segment); my /= double(segment);
+    double stt = 0, sty = 0;
+    for (std::size_t k = 0; k < segment; ++k) { stt += (double(k) - mt) * (double(k) - mt); sty += (double(k) - mt) * (x[a + k] - my); }
+    const double slope = linear_detrend && stt > 0 ? sty / stt : 0.0;
+    for (std::size_t k = 0; k < segment; ++k) y[k] = x[a + k] - my - slope * (double(k) - mt);
+    seg.push_back(power_spectrum(y, dt, w));
+    cents.push_back(spectral_centroid(seg.back()));
+    peaks.push_back(peak_frequency(seg.back()));
+  }
+  r.segments = seg.size();
+  const std::size_t nb = seg[0].power.size();
+  r.frequency = seg[0].frequency;
+  r.power.assign(nb, 0.0);
+  r.power_err.assign(nb, 0.0);
+  std::vector<double> col(seg.size());
+  for (std::size_t k = 0; k < nb; ++k) {
+    for (std::size_t s = 0; s < seg.size(); ++s) col[s] = seg[s].power[k];
+    mean_err(col, r.power[k], r.power_err[k]);
+  }
+  Spectrum avg{r.frequency, r.power};
+  r.centroid = spectral_centroid(avg);
+  r.peak = peak_frequency(avg);
+  double m = 0;
+  mean_err(cents, m, r.centroid_err);
+  mean_err(peaks, m, r.peak_err);
+  return r;
 }
 
 namespace {

@@ -128,6 +128,13 @@ void validate_scene(Scene& s) {
     throw InputError("analysis.centreline.x_prime", "[]", "expected at least one x' position in [0, 1]");
   if (an.flux && an.flux->x_prime.empty())
     throw InputError("analysis.flux.x_prime", "[]", "expected at least one x' position in [0, 1]");
+  if (an.spectrum && an.spectrum->welch()) {
+    const double sample = s.dynamics.dt * double(s.output.observables_every);
+    need(an.spectrum->segment <= s.run.measure, "analysis.spectrum.segment", an.spectrum->segment,
+         "expected a segment no longer than the measured window, run.measure = " + num(s.run.measure));
+    need(an.spectrum->segment >= 4 * sample, "analysis.spectrum.segment", an.spectrum->segment,
+         "expected at least 4 energy samples per segment: segment >= 4 dt observables_every = " + num(4 * sample));
+  }
   if (an.contact_network) {
     const auto& t = an.contact_network->times;
     for (std::size_t k = 1; k < t.size(); ++k)

@@ -108,6 +108,13 @@ int analyze_file(const std::string& path) {
       std::size_t kmax = 1;
       for (std::size_t k = 1; k < p.size(); ++k) if (p[k] > p[kmax]) kmax = k;
       if (p.size() > 1) std::printf("    peak at f = %.4g /tau (%s samples)\n", f[kmax], h5_read_attr(path, g, "samples").c_str());
+      const std::string segs = h5_read_attr(path, g, "segments");
+      if (!segs.empty())
+        std::printf("    welch over %s segments: peak %s +- %s /tau, centroid %s +- %s /tau\n", segs.c_str(),
+                    h5_read_attr(path, g, "peak_frequency").c_str(), h5_read_attr(path, g, "peak_frequency_err").c_str(),
+                    h5_read_attr(path, g, "centroid").c_str(), h5_read_attr(path, g, "centroid_err").c_str());
+      else if (const std::string c = h5_read_attr(path, g, "centroid"); !c.empty())
+        std::printf("    centroid %s /tau (one periodogram: no error)\n", c.c_str());
     } else if (a == "contact_changes") {
       std::printf("    broken per comparison: mean %s, std %s; formed: mean %s\n",
                   h5_read_attr(path, g, "mean_broken").c_str(), h5_read_attr(path, g, "std_broken").c_str(),

@@ -18,6 +18,26 @@ struct Spectrum {
 // signal divided by the mean square of the window (Parseval; df = 1/(n dt)).
 Spectrum power_spectrum(const std::vector<double>& x, double dt, Window w);
 
+// Welch's estimate: the mean of the periodograms (power_spectrum's
+// normalisation) of segments of `segment` samples overlapping by the
+// fraction `overlap` (0 <= overlap < 1), each detrended (its mean, or its
+// least-squares line, removed) and windowed. power_err is the standard
+// error of that mean from the segments' scatter (overlapping segments are
+// correlated: with 50 % overlap it understates the error by up to ~1.2x).
+// The centroid sum f P / sum P (above DC) and the frequency of the largest
+// bin above DC (the low-frequency peak), each with the standard error of
+// the same quantity over the segments.
+struct WelchSpectrum {
+  std::vector<double> frequency, power, power_err;
+  std::size_t segments = 0;
+  double centroid = 0, centroid_err = 0, peak = 0, peak_err = 0;
+};
+WelchSpectrum welch_spectrum(const std::vector<double>& x, double dt, std::size_t segment, double overlap, Window w,
+                             bool linear_detrend);
+
+// Spectral centroid sum_k f_k P_k / sum_k P_k over k >= 1 (0 when empty).
+double spectral_centroid(const Spectrum& s);
+
 // Autocorrelation C(lag) / C(0) of the mean-free signal for lags
 // 0 .. max_lag, by FFT with zero padding to avoid wrap-around (Wiener-
 // Khinchin), with the unbiased normalisation 1/(n - lag).

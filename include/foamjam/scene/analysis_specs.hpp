@@ -49,9 +49,18 @@ struct FluxSpec {             // area flux through cross-sections at several x'
 struct SpectrumSpec {         // power spectrum of an energy's fluctuations
   std::string of = "elastic_energy";
   std::string window = "hann";
+  std::string method = "periodogram";
+  double segment = 100.0;
+  double overlap = 0.5;
+  std::string detrend = "mean";
+  bool welch() const { return method == "welch"; }
   FOAMJAM_FIELDS(SpectrumSpec,
       {"of", &S::of, "", {}, {"elastic_energy", "kinetic_energy", "attractive_energy"}, "the energy whose fluctuations are analysed (attractive_energy needs forces.attraction)"},
-      {"window", &S::window, "", {}, {"hann", "none"}, "window of the periodogram"})
+      {"window", &S::window, "", {}, {"hann", "none"}, "window of the periodogram (of each segment with welch)"},
+      {"method", &S::method, "", {}, {"periodogram", "welch"}, "one periodogram of the whole measured window (each bin scatters by ~100 %), or Welch's average over overlapping segments, with errors"},
+      {"segment", &S::segment, "tau", Range::above(0), {}, "with welch: segment length (the frequency resolution is 1/segment)", "100", [](const S& s) { return s.welch(); }},
+      {"overlap", &S::overlap, "", Range::of(0, 1, "[)"), {}, "with welch: overlap of consecutive segments, a fraction of segment", "0.5", [](const S& s) { return s.welch(); }},
+      {"detrend", &S::detrend, "", {}, {"mean", "linear"}, "with welch: what each segment has removed before its window", "mean", [](const S& s) { return s.welch(); }})
 };
 
 struct ContactChangesSpec {   // contacts (delta > 0) broken and formed per step
