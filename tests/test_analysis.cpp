@@ -584,6 +584,53 @@ TEST_CASE("velocity autocorrelation: per_bubble keeps a shared motion that insta
   }
 }
 
+TEST_CASE("contact changes: hysteresis stops a pair jittering at the threshold from counting; the band counts attraction") {
+  // Two bubbles (R = 1, Rs = 2) whose overlap delta is set at each sample:
+  // 10 samples at c + 0.1 (a contact under every definition below but
+  // case C's), 200 samples of jitter c + 0.02 cos(2 pi k / 20) (10
+  // periods), then 20 samples pulled apart to delta = -0.5 (one real
+  // break). Around c = 0 without hysteresis ("overlap", the paper's
+  // definition) each period breaks and re-forms the contact once: 10
+  // formed, 11 broken with the real one; with hysteresis 0.05 the jitter
+  // is not counted, only the real break. Around c = -eps = -0.1 "overlap"
+  // sees no contact at all; "band" counts the jitter without hysteresis
+  // and only the real break with it.
+  struct Case { double c; const char* contact; double h; long broken; long formed; };
+  const Case cases[] = {{0.0, "overlap", 0.0, 11, 10}, {0.0, "overlap", 0.05, 1, 0},
+                        {-0.1, "overlap", 0.0, 0, 0},  {-0.1, "band", 0.0, 11, 10},
+                        {-0.1, "band", 0.05, 1, 0}};
+  for (const Case& k : cases) {
+    CAPTURE(k.c);
+    CAPTURE(std::string(k.contact));
+    CAPTURE(k.h);
+    Scene s = fjt::scene_of(40, 20, {{10, 10, 1.0}, {12, 10, 1.0}}, R"({"repulsion": {}, "attraction": {"alpha": 1, "eps": 0.1}})");
+    System sys = build_system(s);
+    AnalysisSpec spec;
+    spec.contact_changes = ContactChangesSpec{};
+    spec.contact_changes->contact = k.contact;
+    spec.contact_changes->hysteresis = k.h;
+    auto an = build_analyses(spec, AnalysisContext{40, 20, 3, 0.01, 1});
+    for (long step = 1; step <= 230; ++step) {
+      const double delta = step <= 10    ? k.c + 0.1
+                           : step <= 210 ? k.c + 0.02 * std::cos(2 * M_PI * double(step - 11) / 20.0)
+                                         : -0.5;
+      for (std::size_t i = 0; i < sys.p.size(); ++i)
+        if (sys.p.id[i] == 1) sys.p.x[i] = 10 + 2 - delta;
+      sys.refresh_neighbours(true, true);
+      an[0]->sample(step, double(step) * 0.01, sys, nullptr);
+    }
+    const std::string path = write_tmp("contact_hyst", an, sys, 40, 20);
+    const auto b = h5_read_doubles(path, "/analysis/contact_changes/broken");
+    const auto f = h5_read_doubles(path, "/analysis/contact_changes/formed");
+    double nb = 0, nf = 0;
+    for (double v : b) nb += v;
+    for (double v : f) nf += v;
+    CHECK(long(nb) == k.broken);
+    CHECK(long(nf) == k.formed);
+    std::filesystem::remove(path);
+  }
+}
+
 TEST_CASE("contact network snapshot: pairs above 5 % overlap, by id, with minimum-image segments") {
   // A-B overlap 0.3 of Rs = 2 (15 %): kept. B-C overlap 0.05 (2.5 %): left
   // out. D-E across x = 0 overlap 0.2 (10 %): kept, segment through the wrap.

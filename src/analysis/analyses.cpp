@@ -306,10 +306,24 @@ class ContactChanges final : public Analysis {
     if (step % s_.every) return;
     cur_.clear();
     const auto& p = sys.p;
+    // The threshold (0, or -eps for the band) and the hysteresis h: a pair
+    // that was a contact at the previous sample stays one while delta >=
+    // threshold - h, a pair that was not becomes one when delta >
+    // threshold + h. Without either, a contact is delta > 0, as before.
+    const bool band = s_.contact == "band";
+    const double thr = band ? -sys.ff.params().attraction.eps : 0.0, h = s_.hysteresis;
+    const bool plain = !band && h == 0;
     sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double, double delta, double) {
-      if (!(delta > 0)) return;
       const std::uint64_t a = p.id[i], b = p.id[j];
-      cur_.push_back(a < b ? (a << 32 | b) : (b << 32 | a));
+      const std::uint64_t key = a < b ? (a << 32 | b) : (b << 32 | a);
+      bool on;
+      if (plain) {
+        on = delta > 0;
+      } else {
+        const bool was = have_prev_ && std::binary_search(prev_.begin(), prev_.end(), key);
+        on = was ? delta >= thr - h : delta > thr + h;
+      }
+      if (on) cur_.push_back(key);
     });
     std::sort(cur_.begin(), cur_.end());
     if (have_prev_) {
@@ -348,7 +362,9 @@ class ContactChanges final : public Analysis {
     for (std::size_t k = 0; k < edges.size(); ++k) edges[k] = double(k);
     w.write_analysis(name(), "histogram_value", edges, {edges.size()}, "broken contacts per comparison");
     w.write_analysis(name(), "histogram_count", hist, {hist.size()}, "comparisons");
-    w.set_analysis_attr(name(), "parameters", "{\"every\": " + std::to_string(s_.every) + "}");
+    std::ostringstream par;
+    par << "{\"every\": " << s_.every << ", \"contact\": \"" << s_.contact << "\", \"hysteresis\": " << s_.hysteresis << "}";
+    w.set_analysis_attr(name(), "parameters", par.str());
   }
 
  private:

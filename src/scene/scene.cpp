@@ -128,6 +128,9 @@ void validate_scene(Scene& s) {
     throw InputError("analysis.centreline.x_prime", "[]", "expected at least one x' position in [0, 1]");
   if (an.flux && an.flux->x_prime.empty())
     throw InputError("analysis.flux.x_prime", "[]", "expected at least one x' position in [0, 1]");
+  if (an.contact_changes && an.contact_changes->contact == "band" && !s.attraction.on)
+    throw InputError("analysis.contact_changes.contact", "\"band\"",
+                     "the attraction band delta >= -eps needs forces.attraction; use \"overlap\" without it");
   if (an.spectrum && an.spectrum->welch()) {
     const double sample = s.dynamics.dt * double(s.output.observables_every);
     need(an.spectrum->segment <= s.run.measure, "analysis.spectrum.segment", an.spectrum->segment,

@@ -63,10 +63,14 @@ struct SpectrumSpec {         // power spectrum of an energy's fluctuations
       {"detrend", &S::detrend, "", {}, {"mean", "linear"}, "with welch: what each segment has removed before its window", "mean", [](const S& s) { return s.welch(); }})
 };
 
-struct ContactChangesSpec {   // contacts (delta > 0) broken and formed per step
+struct ContactChangesSpec {   // contacts broken and formed per step
   long every = 1;
+  std::string contact = "overlap";
+  double hysteresis = 0.0;
   FOAMJAM_FIELDS(ContactChangesSpec,
-      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between comparisons (1: per time step, as the paper)"})
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between comparisons (1: per time step, as the paper)"},
+      {"contact", &S::contact, "", {}, {"overlap", "band"}, "what a contact is: an overlap, delta > 0 (the paper's), or a pair in the attraction band or overlapping, delta >= -eps (needs forces.attraction)"},
+      {"hysteresis", &S::hysteresis, "<R>", Range::of(0, 1, "[)"), {}, "a pair becomes a contact when delta passes the threshold (0 or -eps) by more than this, and stops being one when it falls below the threshold by more than this, so a pair jittering at the threshold is not counted; 0: no hysteresis"})
 };
 
 struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
