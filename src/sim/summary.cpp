@@ -80,12 +80,12 @@ int analyze_file(const std::string& path) {
       const auto f = h5_read_doubles(path, g + "/fluctuation");
       // The centreline's sampling floor (files written before it have none).
       const bool floor = h5_exists(path, g + "/noise_floor");
-      const auto nf = floor ? h5_read_doubles(path, g + "/noise_floor") : std::vector<double>{};
+      const auto noise = floor ? h5_read_doubles(path, g + "/noise_floor") : std::vector<double>{};
       const auto nb = floor ? h5_read_doubles(path, g + "/bubbles_per_sample") : std::vector<double>{};
       for (std::size_t k = 0; k < xp.size(); ++k) {
         std::printf("    x' = %-5g mean %-12.6g std/mean %.4g", xp[k], m[k], f[k]);
-        if (floor && k < nf.size() && k < nb.size())
-          std::printf("  (sampling floor %.3g from %.1f bubbles per sample)", nf[k], nb[k]);
+        if (floor && k < noise.size() && k < nb.size())
+          std::printf("  (sampling floor %.3g from %.1f bubbles per sample)", noise[k], nb[k]);
         std::printf("\n");
       }
     } else if (a == "velocity_profile") {
