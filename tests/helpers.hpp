@@ -42,6 +42,12 @@ inline std::string bubbles_json(double Lx, double Ly, const std::vector<B>& bs) 
   return o.str();
 }
 
+// A standard normal deviate from rng (Box-Muller), for synthetic signals.
+inline double normal(foamjam::Rng& rng) {
+  const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
+  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+}
+
 // A scene with explicit bubbles and the given "forces" object (JSON text).
 inline foamjam::Scene scene_of(double Lx, double Ly, const std::vector<B>& bs, const std::string& forces,
                                const std::string& extra = "") {

@@ -54,10 +54,7 @@ TEST_CASE("welch: a sine in noise, its frequency, Parseval, errors that shrink w
   const double dt = 0.1, A = 1.0, f = 0.5, sigma = 0.7;
   const std::size_t n = 20000;
   Rng rng(11);
-  auto normal = [&] {
-    const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
-    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
-  };
+  auto normal = [&] { return fjt::normal(rng); };
   std::vector<double> x(n);
   for (std::size_t k = 0; k < n; ++k) x[k] = 3.0 + A * std::sin(2 * M_PI * f * double(k) * dt) + sigma * normal();
   const WelchSpectrum ws = welch_spectrum(x, dt, 400, 0.5, Window::hann, false);
@@ -227,10 +224,7 @@ TEST_CASE("centreline: bubbles per sample and the sampling noise floor of the fl
     spec.centreline->every = 1;
     auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
     Rng rng(3);
-    auto normal = [&] {
-      const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
-      return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
-    };
+    auto normal = [&] { return fjt::normal(rng); };
     for (long step = 1; step <= 2000; ++step) {
       const double U = shared ? 0.7 + 0.3 * std::sin(0.05 * double(step)) : 0.7;
       for (std::size_t i = 0; i < f.sys.p.n_mobile; ++i) f.sys.p.vx[i] = U + 0.2 * normal();
@@ -537,10 +531,7 @@ TEST_CASE("velocity autocorrelation: per_bubble keeps a shared motion that insta
     spec.autocorrelation->fluctuation = fl;
     auto an = build_analyses(spec, AnalysisContext{100, 10, 3, dts, 1});
     Rng rng(7);
-    auto normal = [&] {  // Box-Muller
-      const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
-      return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
-    };
+    auto normal = [&] { return fjt::normal(rng); };
     std::vector<double> a(200, 0.0), b(200, 0.0);
     double U = 0;
     for (std::size_t i = 0; i < 200; ++i) { a[i] = normal(); b[i] = normal(); }

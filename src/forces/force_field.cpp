@@ -147,12 +147,12 @@ long ForceField::driven_count(const Particles& p, const Domain& box) const {
   return n;
 }
 
-std::array<double, 2> ForceField::backstop_force(const Particles& p, const Domain& box) const {
+ForceField::BackstopForce ForceField::backstop_force(const Particles& p, const Domain& box) const {
   const ForceStart st = start(box, false);
-  std::array<double, 2> s{};  // serial: a fixed order (observables cadence)
+  BackstopForce s;  // serial: a fixed order (observables cadence)
   for (std::size_t i = 0; i < p.n_mobile; ++i) {
-    s[1] += st.fy0(p.y[i], p.radius[i]);
-    if (st.kb_obstacle > 0) box.obstacle_push(p.x[i], p.y[i], p.radius[i], st.kb_obstacle, s[0], s[1]);
+    s.wall_fy += st.fy0(p.y[i], p.radius[i]);
+    if (st.kb_obstacle > 0) box.obstacle_push(p.x[i], p.y[i], p.radius[i], st.kb_obstacle, s.obstacle_fx, s.obstacle_fy);
   }
   return s;
 }

@@ -44,12 +44,13 @@ Particles make_packing(const Scene& s, const Domain& dom) {
   // area). With an obstacle, the sites within 1 <R> of its bubbles' circle
   // or inside it are left out, and the lattice is refined (a shrunk by
   // 1 %) until N sites remain; the minimiser then spreads the bubbles.
-  std::size_t n_fill = N;
-  std::vector<std::array<double, 2>> sites = lattice_sites(dom, std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(N))), N, N, 0);
   const double margin = s.obstacle ? s.obstacle->bubble_radius + 1.0 : 0.0;
-  while (dom.has_obstacle && (sites = lattice_sites(dom, std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(n_fill))),
-                                                    n_fill, N, margin)).size() < N)
-    n_fill = std::size_t(double(n_fill) * 1.01) + 1;
+  auto fill = [&](std::size_t n_fill) {
+    return lattice_sites(dom, std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(n_fill))), n_fill, N, margin);
+  };
+  std::size_t n_fill = N;
+  std::vector<std::array<double, 2>> sites = fill(n_fill);
+  while (sites.size() < N) sites = fill(n_fill = std::size_t(double(n_fill) * 1.01) + 1);
   Rng rng(s.seed);
   for (std::size_t i = 0; i < N; ++i) {
     p.x[i] = sites[i][0];

@@ -153,23 +153,18 @@ DriveSample System::drive_sample() const {
     d.wall_fy += p.fy[i];
   }
   const ForceParams& fp = ff.params();
-  if (fp.backstop > 0 || fp.obstacle_backstop > 0) {  // the backstops' reaction
-    const std::array<double, 2> b = ff.backstop_force(p, domain);
-    d.wall_fx -= b[0];
-    d.wall_fy -= b[1];
-  }
+  ForceField::BackstopForce b;  // the backstops' reaction
+  if (fp.backstop > 0 || fp.obstacle_backstop > 0) b = ff.backstop_force(p, domain);
+  if (fp.backstop > 0) d.wall_fy -= b.wall_fy;
   if (domain.has_obstacle) {
     // The obstacle's share: its bubbles' pair forces and its backstop's
-    // reaction (drag along x, lift along y).
+    // reaction (drag along x, lift along y), also in the walls' total.
     for (std::size_t i = p.n_mobile; i < p.size(); ++i)
       if (domain.on_obstacle(p.x[i], p.y[i])) { d.obstacle_fx += p.fx[i]; d.obstacle_fy += p.fy[i]; }
-    if (fp.obstacle_backstop > 0)
-      for (std::size_t i = 0; i < p.n_mobile; ++i) {
-        double fx = 0, fy = 0;
-        domain.obstacle_push(p.x[i], p.y[i], p.radius[i], fp.obstacle_backstop, fx, fy);
-        d.obstacle_fx -= fx;
-        d.obstacle_fy -= fy;
-      }
+    d.obstacle_fx -= b.obstacle_fx;
+    d.obstacle_fy -= b.obstacle_fy;
+    d.wall_fx -= b.obstacle_fx;
+    d.wall_fy -= b.obstacle_fy;
   }
   return d;
 }

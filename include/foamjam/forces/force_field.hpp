@@ -130,9 +130,10 @@ class ForceField {
   long driven_count(const Particles& p, const Domain& box) const;
   // Mobile bubbles with wrapped x < H (the inlet, whatever the drive mode).
   long inlet_count(const Particles& p, const Domain& box) const;
-  // Total force of the backstops (the walls' and the obstacle's) on the
-  // mobile bubbles (the fixed bubbles take its negative).
-  std::array<double, 2> backstop_force(const Particles& p, const Domain& box) const;
+  // Total force of the backstops on the mobile bubbles, the walls' (along
+  // y) and the obstacle's (the fixed bubbles take their negative).
+  struct BackstopForce { double wall_fy = 0, obstacle_fx = 0, obstacle_fy = 0; };
+  BackstopForce backstop_force(const Particles& p, const Domain& box) const;
   // Power sum F_k . v_i of each one-body term k over the mobile bubbles
   // (0 for a term that is off).
   std::array<double, kBodyTerms> body_power(const Particles& p, const Domain& box) const;
