@@ -101,7 +101,8 @@ inline Dense dense(const std::string& cutoff, bool minimize = true) {
   return {s, std::move(sys)};
 }
 
-// Independent reference: every pair, minimum image, terms from MODEL.md.
+// Independent reference: every pair, minimum image (in y too in a periodic
+// box), terms from MODEL.md.
 struct Ref { std::vector<double> fx, fy; double elastic = 0, attractive = 0, well = 0; };
 inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys) {
   const auto& p = sys.p;
@@ -114,7 +115,8 @@ inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys)
       if (i == j || (p.is_fixed(i) && p.is_fixed(j))) continue;
       double dx = p.x[i] - p.x[j];
       dx -= Lx * std::round(dx / Lx);
-      const double dy = p.y[i] - p.y[j];
+      double dy = p.y[i] - p.y[j];
+      if (sys.domain.periodic_y) dy -= sys.domain.Ly * std::round(dy / sys.domain.Ly);
       const double d = std::hypot(dx, dy);
       const double Rs = p.radius[i] + p.radius[j];
       const double delta = Rs - d;

@@ -866,3 +866,34 @@ TEST_CASE("stress: one overlapping pair and one moving bubble, by hand") {
   CHECK(sum == doctest::Approx(viscous[1]).epsilon(1e-12));
   std::filesystem::remove(path);
 }
+
+TEST_CASE("stress in a periodic box: a pair across y = Ly, by hand, split over the boundary") {
+  // The pair of the test above moved so that it straddles y = 20 of a
+  // 40 x 20 box periodic in y: (10, 19.6) and (11.5, 0.4) are 0.8 apart
+  // in y by the minimum image, so the virial totals are those above, and
+  // the segment y = 19.6 .. 20.4 lies 0.4 in the top bin (39) and 0.4 in
+  // bin 0 (the part past Ly wrapped): half of W_xy / (Lx h) in each.
+  Scene s = fjt::scene_of(40, 20, {{10, 19.6, 1}, {11.5, 0.4, 1}}, R"({"repulsion": {}})",
+                          R"("domain": {"kind": "periodic_box"})");
+  System sys = build_system(s);
+  AnalysisSpec spec;
+  spec.stress = StressSpec{40, 20, 1};
+  auto an = build_analyses(spec, AnalysisContext{40, 20, 0, 0.01, 1});
+  an[0]->sample(1, 0.01, sys, nullptr);
+  const std::string path = write_tmp("stress_periodic", an, sys, 40, 20);
+  const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");
+  const double f = 0.15, nx = 1.5 / 1.7, ny = 0.8 / 1.7, d = 1.7, A = 800;
+  const double contact[4] = {f * nx * d * nx, f * nx * d * ny, f * ny * d * nx, f * ny * d * ny};
+  for (int c = 0; c < 4; ++c) CHECK(sig[std::size_t(c)] == doctest::Approx(contact[c] / A).epsilon(1e-12));
+  const auto sy = h5_read_doubles(path, "/analysis/stress/sigma_y");
+  auto at = [&](int part, int bin, int comp) { return sy[std::size_t((part * 40 + bin) * 4 + comp)]; };
+  CHECK(at(0, 39, 1) == doctest::Approx(contact[1] * 0.5 / 20).epsilon(1e-12));
+  CHECK(at(0, 0, 1) == doctest::Approx(contact[1] * 0.5 / 20).epsilon(1e-12));
+  double sum = 0;
+  for (int b = 0; b < 40; ++b) sum += at(0, b, 3) * 20;
+  CHECK(sum == doctest::Approx(contact[3]).epsilon(1e-12));
+  // No walls: no wall stresses are written.
+  CHECK(h5_read_attr(path, "/analysis/stress", "wall_shear_top").empty());
+  CHECK_FALSE(h5_read_attr(path, "/analysis/stress", "pressure").empty());
+  std::filesystem::remove(path);
+}

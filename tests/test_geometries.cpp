@@ -198,3 +198,135 @@ TEST_CASE("walls that cannot leak: the paper packing that leaked holds with the 
     }
   }
 }
+
+// ---- The periodic box: no walls, periodic in x and y ----
+
+namespace {
+
+std::string box_text(long N, double phi, const std::string& forces, const std::string& extra = "") {
+  return R"({"seed": 5, "domain": {"kind": "periodic_box"}, "geometry": {"N": )" + std::to_string(N) +
+         R"(, "phi": )" + std::to_string(phi) + R"(, "aspect": 1.5, "w": 0.75}, "forces": )" + forces +
+         R"(, "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10})" + extra + "}";
+}
+const char* kAllTerms = R"({"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}})";
+
+}  // namespace
+
+TEST_CASE("periodic box: a pair across y = 0 feels the hand-computed force, through the list") {
+  // Radii 1 and 1 at y = 0.3 and y = Ly - 0.5: the minimum image puts them
+  // 0.8 apart across the boundary, overlap 1.2, k_r = F0/2: the lower one
+  // is pushed up by 0.6, the upper one down (Newton's third law).
+  const double Ly = 20;
+  Scene s = fjt::scene_of(20, Ly, {{5, 0.3, 1.0}, {5, Ly - 0.5, 1.0}}, R"({"repulsion": {}})",
+                          R"("domain": {"kind": "periodic_box"})");
+  System sys = build_system(s);
+  REQUIRE(sys.domain.periodic_y);
+  CHECK(sys.p.size() == 2);  // no wall bubbles
+  sys.compute_forces(false);
+  const auto f = fjt::forces_by_id(sys);
+  CHECK(f[0][1] == doctest::Approx(0.6).epsilon(1e-12));
+  CHECK(f[1][1] == doctest::Approx(-0.6).epsilon(1e-12));
+  CHECK(f[0][0] == doctest::Approx(0.0));
+  // The same pair in a channel box (no periodicity in y) does not touch.
+  Scene c = fjt::scene_of(20, Ly, {{5, 0.3, 1.0}, {5, Ly - 0.5, 1.0}}, R"({"repulsion": {}})");
+  System cs = build_system(c);
+  cs.compute_forces(false);
+  CHECK(fjt::forces_by_id(cs)[0][1] == 0.0);
+}
+
+TEST_CASE("periodic box: the list stays complete across both boundaries while bubbles move") {
+  // A dense box with fast random velocities (many sorted and unsorted
+  // rebuilds): after every 10th step the forces equal the O(N^2)
+  // reference with the minimum image in x and y.
+  Scene s = parse_scene_text(box_text(300, 0.95, kAllTerms), "box");
+  Prepared pr = prepare_scene(s);
+  System& sys = pr.sys;
+  sys.sort_every = 4;
+  Rng rng(3);
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) { sys.p.vx[i] = 20 * (rng.uniform() - 0.5); sys.p.vy[i] = 20 * (rng.uniform() - 0.5); }
+  const long b0 = sys.nl.builds();
+  double worst = 0, scale = 0;
+  for (int k = 0; k < 200; ++k) {
+    REQUIRE_FALSE(pr.integrator->step(sys, false).bad);
+    if (k % 10 != 9) continue;
+    sys.compute_forces(false);
+    const fjt::Ref r = fjt::reference_forces(s, sys);
+    for (std::size_t i = 0; i < sys.p.size(); ++i) {
+      worst = std::max({worst, std::abs(sys.p.fx[i] - r.fx[i]), std::abs(sys.p.fy[i] - r.fy[i])});
+      scale = std::max({scale, std::abs(r.fx[i]), std::abs(r.fy[i])});
+    }
+  }
+  CHECK(sys.nl.builds() - b0 >= 8);
+  CAPTURE(scale);
+  CHECK(worst < 1e-11);
+  // y, like x, stays wrapped into the box (within a skin) by the sorts.
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    CHECK(sys.p.y[i] >= -sys.skin);
+    CHECK(sys.p.y[i] < sys.domain.Ly + sys.skin);
+  }
+}
+
+TEST_CASE("periodic box: with no drive the momentum stays what it was, to round-off") {
+  // Every term is a pair force applied as +f and -f and there are no
+  // walls, so sum m v is constant; in floating point each step's force sum
+  // is a rounding error of order 1e-16 sum |f| (sum |f| ~ 1e2 here), so
+  // over 3000 steps of dt 0.01 the drift is of order 1e-12. The check
+  // allows 1e-10 of the bubbles' total |m v|. In a channel the walls take
+  // momentum: the same foam between walls loses most of its drift in the
+  // same time (the contrast shows the check can fail).
+  auto run = [](const std::string& text) {
+    Scene s = parse_scene_text(text, "box");
+    Prepared pr = prepare_scene(s);
+    System& sys = pr.sys;
+    Rng rng(11);
+    double P0x = 0, P0y = 0, scale = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+      sys.p.vx[i] = 0.2 + 0.5 * fjt::normal(rng);
+      sys.p.vy[i] = -0.1 + 0.5 * fjt::normal(rng);
+      P0x += sys.mass * sys.p.vx[i];
+      P0y += sys.mass * sys.p.vy[i];
+      scale += sys.mass * std::hypot(sys.p.vx[i], sys.p.vy[i]);
+    }
+    for (long k = 0; k < 3000; ++k) REQUIRE_FALSE(pr.integrator->step(sys, k % 10 == 0).bad);
+    double Px = 0, Py = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) { Px += sys.mass * sys.p.vx[i]; Py += sys.mass * sys.p.vy[i]; }
+    return std::array<double, 4>{Px - P0x, Py - P0y, P0x, scale};
+  };
+  const auto box = run(box_text(300, 0.95, kAllTerms));
+  CAPTURE(box[0]);
+  CAPTURE(box[1]);
+  CHECK(std::abs(box[0]) < 1e-10 * box[3]);
+  CHECK(std::abs(box[1]) < 1e-10 * box[3]);
+  const auto channel = run(R"({"seed": 5, "geometry": {"N": 300, "phi": 0.95, "aspect": 1.5, "w": 0.75}, "forces": )" +
+                           std::string(kAllTerms) + R"(, "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10}})");
+  CHECK(std::abs(channel[0]) > 0.5 * std::abs(channel[2]));
+}
+
+TEST_CASE("periodic box: 1 and 2 threads give the same bits") {
+  const Scene s = parse_scene_text(box_text(400, 0.9, kAllTerms), "box");
+  CHECK(fjt::hash_after_steps(s, 1, 400) == fjt::hash_after_steps(s, 2, 400));
+}
+
+TEST_CASE("periodic box: what it cannot have is refused with the field named") {
+  auto err = [](const std::string& t) {
+    try {
+      parse_scene_text(t, "t");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "walls": {})")).find("walls: got {}") != std::string::npos);
+  CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "walls": false)")) == "accepted");
+  CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "obstacle": {})")).find("obstacle: got given in a periodic box") != std::string::npos);
+  CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "analysis": {"centreline": {}})")).find("analysis.centreline") != std::string::npos);
+  CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "analysis": {"velocity_profile": {}})")).find("analysis.velocity_profile") != std::string::npos);
+  CHECK(err(R"({"domain": {"kind": "torus"}})").find("domain.kind: got \"torus\"") != std::string::npos);
+  // Too short for three rows of cells.
+  try {
+    build_system(fjt::scene_of(20, 6, {{5, 3, 1.0}}, R"({"repulsion": {}})", R"("domain": {"kind": "periodic_box"})"));
+    FAIL("accepted");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("box.Ly: got 6") != std::string::npos);
+  }
+}

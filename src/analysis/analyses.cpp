@@ -665,6 +665,7 @@ class Stress final : public Analysis {
     const auto& p = sys.p;
     const unsigned m = fp.mask;
     const double Ly = ch_.c.Ly;
+    periodic_ = sys.domain.periodic_y;
     sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double dx, double dy, double d, double delta, double Rs) {
       if (!(d > 0) || delta < -fp.range) return;  // coincident centres carry no virial (r = 0)
       const double inv_Rs = 1 / Rs, nx = dx / d, ny = dy / d;
@@ -692,7 +693,7 @@ class Stress final : public Analysis {
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       const double mv[4] = {sys.mass * p.vx[i] * p.vx[i], sys.mass * p.vx[i] * p.vy[i], sys.mass * p.vy[i] * p.vx[i],
                             sys.mass * p.vy[i] * p.vy[i]};
-      const std::size_t by = bin_of(p.y[i] / Ly, s_.bins), bx = bin_of(sys.domain.wrap_x(p.x[i]) / ch_.c.Lx, s_.x_bins);
+      const std::size_t by = bin_of(sys.domain.wrap_y(p.y[i]) / Ly, s_.bins), bx = bin_of(sys.domain.wrap_x(p.x[i]) / ch_.c.Lx, s_.x_bins);
       for (int c = 0; c < kComps; ++c) {
         total_[std::size_t(3 * kComps + c)] += mv[c];
         y_[idx(3, by, c, s_.bins)] += mv[c];
@@ -726,21 +727,24 @@ class Stress final : public Analysis {
     auto sum = [&](int c) { double s = 0; for (int q = 0; q < kParts; ++q) s += tot[std::size_t(q * kComps + c)]; return s; };
     w.set_analysis_attr(name(), "pressure", 0.5 * (sum(0) + sum(3)));
     w.set_analysis_attr(name(), "sigma_xy", sum(1));
-    const double tb = wall_[0] / (n * Lx), nb_ = wall_[1] / (n * Lx), tt = wall_[2] / (n * Lx), nt = wall_[3] / (n * Lx);
-    w.set_analysis_attr(name(), "wall_shear_bottom", tb);
-    w.set_analysis_attr(name(), "wall_shear_top", tt);
-    w.set_analysis_attr(name(), "wall_normal_bottom", nb_);
-    w.set_analysis_attr(name(), "wall_normal_top", nt);
-    w.set_analysis_attr(name(), "mu_wall", (tb + tt) / (nb_ + nt));
-    w.set_analysis_attr(name(), "wall_force_x", (tb + tt) * Lx);  // = 2 Lx <tau_wall>
-    // The same from the stress next to each wall (the outermost y-bins).
-    double sb = 0, st = 0;
-    for (int q = 0; q < kParts; ++q) {
-      sb += sy[idx(q, 0, 1, s_.bins)];
-      st += sy[idx(q, nb - 1, 1, s_.bins)];
+    // The walls' stresses (a periodic box has none).
+    if (!periodic_) {
+      const double tb = wall_[0] / (n * Lx), nb_ = wall_[1] / (n * Lx), tt = wall_[2] / (n * Lx), nt = wall_[3] / (n * Lx);
+      w.set_analysis_attr(name(), "wall_shear_bottom", tb);
+      w.set_analysis_attr(name(), "wall_shear_top", tt);
+      w.set_analysis_attr(name(), "wall_normal_bottom", nb_);
+      w.set_analysis_attr(name(), "wall_normal_top", nt);
+      w.set_analysis_attr(name(), "mu_wall", (tb + tt) / (nb_ + nt));
+      w.set_analysis_attr(name(), "wall_force_x", (tb + tt) * Lx);  // = 2 Lx <tau_wall>
+      // The same from the stress next to each wall (the outermost y-bins).
+      double sb = 0, st = 0;
+      for (int q = 0; q < kParts; ++q) {
+        sb += sy[idx(q, 0, 1, s_.bins)];
+        st += sy[idx(q, nb - 1, 1, s_.bins)];
+      }
+      w.set_analysis_attr(name(), "sigma_xy_bottom_bin", sb);
+      w.set_analysis_attr(name(), "sigma_xy_top_bin", st);
     }
-    w.set_analysis_attr(name(), "sigma_xy_bottom_bin", sb);
-    w.set_analysis_attr(name(), "sigma_xy_top_bin", st);
     w.set_analysis_attr(name(), "samples", double(samples_));
     w.set_analysis_attr(name(), "parameters", "{\"bins\": " + std::to_string(s_.bins) + ", \"x_bins\": " +
                                                   std::to_string(s_.x_bins) + ", \"every\": " + std::to_string(s_.every) + "}");
@@ -764,21 +768,38 @@ class Stress final : public Analysis {
     for (int c = 0; c < kComps; ++c) total_[std::size_t(q * kComps + c)] += w4[c];
     const std::size_t bx = bin_of(xm / ch_.c.Lx, s_.x_bins);
     for (int c = 0; c < kComps; ++c) x_[idx(q, bx, c, s_.x_bins)] += w4[c];
-    // Irving-Kirkwood in y: the fraction of the segment in each bin.
+    const double Ly = ch_.c.Ly;
+    if (!periodic_) {
+      spread(q, std::min(yj, yj + dy), std::max(yj, yj + dy), 0.0, w4);
+      return;
+    }
+    // Periodic in y: from the j end in [0, Ly), a segment crossing y = 0
+    // or Ly is split there, each piece weighted by its share.
+    const double y0 = yj - Ly * std::floor(yj / Ly);
+    const double lo = std::min(y0, y0 + dy), hi = std::max(y0, y0 + dy), len = hi - lo;
+    if (lo < 0) { spread(q, lo + Ly, Ly, len, w4); spread(q, 0.0, hi, len, w4); }
+    else if (hi > Ly) { spread(q, lo, Ly, len, w4); spread(q, 0.0, hi - Ly, len, w4); }
+    else spread(q, lo, hi, 0.0, w4);
+  }
+  // Irving-Kirkwood in y: the fraction of the segment [lo, hi] in each
+  // bin; for a piece of a segment of length len, its share of it (len = 0:
+  // the whole segment).
+  void spread(int q, double lo, double hi, double len, const double* w4) {
     const double h = ch_.c.Ly / double(s_.bins);
-    const double lo = std::min(yj, yj + dy), hi = std::max(yj, yj + dy);
     const std::size_t b0 = bin_of(lo / ch_.c.Ly, s_.bins), b1 = bin_of(hi / ch_.c.Ly, s_.bins);
     const std::size_t last = std::size_t(s_.bins) - 1;
+    const double whole = len > 0 ? len : hi - lo;
     for (std::size_t b = b0; b <= b1; ++b) {
       // The end bins reach past 0 and Ly (a wall bubble's centre sits on them).
       const double a = b == 0 ? lo : std::max(lo, double(b) * h), z = b == last ? hi : std::min(hi, double(b + 1) * h);
-      const double frac = b1 > b0 ? (z - a) / (hi - lo) : 1.0;
+      const double frac = b1 > b0 ? (z - a) / whole : (len > 0 ? (hi - lo) / len : 1.0);
       for (int c = 0; c < kComps; ++c) y_[idx(q, b, c, s_.bins)] += frac * w4[c];
     }
   }
 
   StressSpec s_;
   Channel ch_;
+  bool periodic_ = false;  // the domain is periodic in y (no walls)
   std::vector<double> y_, x_, total_, wall_;  // wall_: bottom tau, bottom normal, top tau, top normal (sums of forces)
   long samples_ = 0;
 };

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <type_traits>
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #endif
@@ -18,6 +19,9 @@
 
 namespace foamjam {
 namespace {
+
+// The box's periods in single precision (the candidate test's).
+struct FloatBox { float Lx, inv_Lx, Ly, inv_Ly; };
 
 // Appends to out the items of one stencil range (cell-ordered positions
 // [0, len) of the copies cx, cy, cr and items it) that are listed
@@ -31,11 +35,14 @@ namespace {
 // Sixteen candidates per instruction: masked loads (no read past the
 // range), a compare into a mask, and a compress of the items in a
 // register (a compress straight to memory is microcoded on AMD Zen 4).
+// kPy: the y-difference is a minimum image too (a periodic box).
+template <bool kPy>
 inline std::uint32_t collect_candidates(const float* cx, const float* cy, const float* cr, const std::uint32_t* it,
-                                        std::uint32_t len, float xi, float yi, float ri, float Lx, float inv_Lx,
-                                        bool fi, std::uint32_t* out) {
+                                        std::uint32_t len, float xi, float yi, float ri, const FloatBox& b, bool fi,
+                                        std::uint32_t* out) {
   const __m512 vxi = _mm512_set1_ps(xi), vyi = _mm512_set1_ps(yi), vri = _mm512_set1_ps(ri);
-  const __m512 vLx = _mm512_set1_ps(Lx), vinv = _mm512_set1_ps(inv_Lx), zero = _mm512_setzero_ps();
+  const __m512 vLx = _mm512_set1_ps(b.Lx), vinv = _mm512_set1_ps(b.inv_Lx), zero = _mm512_setzero_ps();
+  const __m512 vLy = _mm512_set1_ps(b.Ly), vinvy = _mm512_set1_ps(b.inv_Ly);
   std::uint32_t m = 0;
   for (std::uint32_t u = 0; u < len; u += 16) {
     const std::uint32_t rem = len - u;
@@ -43,7 +50,11 @@ inline std::uint32_t collect_candidates(const float* cx, const float* cy, const 
     __m512 dx = _mm512_sub_ps(vxi, _mm512_maskz_loadu_ps(valid, cx + u));
     const __m512 w = _mm512_roundscale_ps(_mm512_mul_ps(dx, vinv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
     dx = _mm512_sub_ps(dx, _mm512_mul_ps(vLx, w));
-    const __m512 dy = _mm512_sub_ps(vyi, _mm512_maskz_loadu_ps(valid, cy + u));
+    __m512 dy = _mm512_sub_ps(vyi, _mm512_maskz_loadu_ps(valid, cy + u));
+    if constexpr (kPy) {
+      const __m512 wy = _mm512_roundscale_ps(_mm512_mul_ps(dy, vinvy), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+      dy = _mm512_sub_ps(dy, _mm512_mul_ps(vLy, wy));
+    }
     const __m512 r = _mm512_maskz_loadu_ps(valid, cr + u);
     const __m512 cut = _mm512_add_ps(vri, _mm512_abs_ps(r));
     const __m512 d2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
@@ -56,13 +67,14 @@ inline std::uint32_t collect_candidates(const float* cx, const float* cy, const 
   return m;
 }
 #else
+template <bool kPy>
 inline std::uint32_t collect_candidates(const float* cx, const float* cy, const float* cr, const std::uint32_t* it,
-                                        std::uint32_t len, float xi, float yi, float ri, float Lx, float inv_Lx,
-                                        bool fi, std::uint32_t* out) {
+                                        std::uint32_t len, float xi, float yi, float ri, const FloatBox& b, bool fi,
+                                        std::uint32_t* out) {
   std::uint32_t m = 0;
   for (std::uint32_t u = 0; u < len; ++u) {
-    const float dx = Domain::min_image(xi - cx[u], Lx, inv_Lx);
-    const float dy = yi - cy[u];
+    const float dx = Domain::min_image(xi - cx[u], b.Lx, b.inv_Lx);
+    const float dy = kPy ? Domain::min_image(yi - cy[u], b.Ly, b.inv_Ly) : yi - cy[u];
     const float cut = ri + std::fabs(cr[u]);
     const bool ok = (dx * dx + dy * dy < cut * cut) & !(fi & (cr[u] < 0.0f));
     out[m] = it[u];
@@ -101,13 +113,18 @@ void NeighbourList::build_grid(const Particles& p, const Domain& box, double cel
     if (tm.t == 0) {
       double up = 0, down = 0;  // max is exact in any order
       for (int u = 0; u < tm.n; ++u) { up = std::max(up, ext[std::size_t(u)].up); down = std::max(down, ext[std::size_t(u)].down); }
-      const double ymax = py[0] + up, ymin = py[0] - down;
+      // A channel's grid spans the bubbles' y extent; a periodic box's is
+      // the period, at least 3 rows (build_system refuses a box too
+      // short for them).
+      const double ymax = box.periodic_y ? box.Ly : py[0] + up, ymin = box.periodic_y ? 0.0 : py[0] - down;
+      const int min_rows = box.periodic_y ? 3 : 1;
       ncx_ = std::max(1, static_cast<int>(box.Lx / cell));
-      ncy_ = std::max(1, static_cast<int>((ymax - ymin) / cell));
+      ncy_ = std::max(min_rows, static_cast<int>((ymax - ymin) / cell));
       // Bubbles far apart in y (a sparse scene) must not make a huge grid.
       while (static_cast<double>(ncx_) * ncy_ > 4.0 * double(n) + 64) {
-        if (ncy_ > 1) ncy_ = std::max(1, ncy_ / 2);
-        else ncx_ = std::max(1, ncx_ / 2);
+        if (ncy_ > min_rows) ncy_ = std::max(min_rows, ncy_ / 2);
+        else if (ncx_ > 1) ncx_ = std::max(1, ncx_ / 2);
+        else break;
       }
       cwx_ = box.Lx / ncx_;
       y0_ = ymin;
@@ -135,7 +152,7 @@ void NeighbourList::build_grid(const Particles& p, const Domain& box, double cel
     const double cwx = cwx_, cwy = cwy_, y0 = y0_;
     for (std::size_t i = a; i < b; ++i) {
       int cx = static_cast<int>(box.wrap_x(p.x[i]) / cwx);
-      int cy = static_cast<int>((p.y[i] - y0) / cwy);
+      int cy = static_cast<int>((box.wrap_y(p.y[i]) - y0) / cwy);
       cx = std::clamp(cx, 0, ncx - 1);
       cy = std::clamp(cy, 0, ncy - 1);
       cell_of_[i] = std::uint32_t(cx * ncy + cy);
@@ -193,7 +210,7 @@ void NeighbourList::build_grid(const Particles& p, const Domain& box, double cel
 
 void NeighbourList::rebuild_sorted(Particles& p, const Domain& box, double range, double skin) {
   const std::size_t n = p.size();
-  parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); });
+  parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); p.y[i] = box.wrap_y(p.y[i]); });
   double rmax = 0;
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);
@@ -263,7 +280,8 @@ void NeighbourList::fill(const Particles& p, const Domain& box, double extra) {
   const float tol = float((box.Lx + box.Ly + 2 * extra) * 0x1p-19);
   fx_.resize(n); fy_.resize(n); fr_.resize(n);
   float* fx = fx_.data(); float* fy = fy_.data(); float* fr = fr_.data();
-  const float fLx = float(box.Lx), finv = float(1.0 / box.Lx), fextra = float(extra) + tol;
+  const FloatBox fbox{float(box.Lx), float(1.0 / box.Lx), float(box.Ly), float(1.0 / box.Ly)};
+  const float fextra = float(extra) + tol;
   cnt_.resize(n);
   std::uint32_t* cnt = cnt_.data();
   const int nt = team_threads();
@@ -304,31 +322,53 @@ void NeighbourList::fill(const Particles& p, const Domain& box, double extra) {
     std::vector<std::uint32_t> out;
     out.swap(thread_pairs_[std::size_t(tm.t)]);
     out.clear();
-    for (std::size_t c = c0; c < c_end; ++c) {
-      // Forward stencil of cell (cx, cy): the cell itself (later items
-      // only), (cx, cy+1), and (cx+1, cy-1..cy+1) with periodic cx. Cells
-      // are in x-major order, so it is two contiguous ranges of items. A
-      // grid of one or two columns must not meet the same column pair
-      // twice.
-      const int cx = int(c) / ncy, cy = int(c) % ncy;
-      const std::uint32_t a_end = start[std::size_t(cx * ncy + std::min(cy + 1, ncy - 1)) + 1];
-      const bool next_col = ncx >= 3 || (ncx == 2 && cx == 0);
-      const int nx = (cx + 1) % ncx;
-      const std::uint32_t b0 = next_col ? start[std::size_t(nx * ncy + std::max(cy - 1, 0))] : 0;
-      const std::uint32_t b1 = next_col ? start[std::size_t(nx * ncy + std::min(cy + 1, ncy - 1)) + 1] : 0;
-      for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
-        const bool fi = fr[k] < 0.0f;
-        const float ri = std::fabs(fr[k]) + fextra;
-        // Within a cell the items ascend, so "after i in its own cell" is
-        // "after position k".
-        std::uint32_t m = collect_candidates(fx + k + 1, fy + k + 1, fr + k + 1, items + k + 1, a_end - k - 1, fx[k],
-                                             fy[k], ri, fLx, finv, fi, buf.data());
-        m += collect_candidates(fx + b0, fy + b0, fr + b0, items + b0, b1 - b0, fx[k], fy[k], ri, fLx, finv, fi,
-                                buf.data() + m);
-        cnt[k] = m;
-        out.insert(out.end(), buf.begin(), buf.begin() + m);
+    // Forward stencil of cell (cx, cy): the cell itself (later items
+    // only), (cx, cy+1), and (cx+1, cy-1..cy+1) with periodic cx. Cells
+    // are in x-major order, so in a channel it is two contiguous ranges of
+    // items. A grid of one or two columns must not meet the same column
+    // pair twice. Periodic in y (a grid of at least 3 rows, so no cell is
+    // met twice), the rows wrap: the top cell's (cx, cy+1) is (cx, 0), and
+    // the next column's row -1 or ncy is a third range.
+    auto cells = [&](auto py) {
+      constexpr bool kPy = decltype(py)::value;
+      for (std::size_t c = c0; c < c_end; ++c) {
+        const int cx = int(c) / ncy, cy = int(c) % ncy;
+        const std::uint32_t a_end = start[std::size_t(cx * ncy + std::min(cy + 1, ncy - 1)) + 1];
+        const bool next_col = ncx >= 3 || (ncx == 2 && cx == 0);
+        const int nx = (cx + 1) % ncx;
+        const std::uint32_t b0 = next_col ? start[std::size_t(nx * ncy + std::max(cy - 1, 0))] : 0;
+        const std::uint32_t b1 = next_col ? start[std::size_t(nx * ncy + std::min(cy + 1, ncy - 1)) + 1] : 0;
+        // The wrapped ranges (empty in a channel, and away from the rows 0
+        // and ncy - 1): (cx, 0) above the top row, and the next column's
+        // row ncy - 1 below row 0 or its row 0 above the top row.
+        std::uint32_t e0 = 0, e1 = 0, w0 = 0, w1 = 0;
+        if constexpr (kPy) {
+          if (cy == ncy - 1) { e0 = start[std::size_t(cx * ncy)]; e1 = start[std::size_t(cx * ncy) + 1]; }
+          const int wy = cy == 0 ? ncy - 1 : (cy == ncy - 1 ? 0 : -1);
+          if (next_col && wy >= 0) { w0 = start[std::size_t(nx * ncy + wy)]; w1 = start[std::size_t(nx * ncy + wy) + 1]; }
+        }
+        for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
+          const bool fi = fr[k] < 0.0f;
+          const float ri = std::fabs(fr[k]) + fextra;
+          // Within a cell the items ascend, so "after i in its own cell" is
+          // "after position k".
+          std::uint32_t m = collect_candidates<kPy>(fx + k + 1, fy + k + 1, fr + k + 1, items + k + 1, a_end - k - 1,
+                                                    fx[k], fy[k], ri, fbox, fi, buf.data());
+          m += collect_candidates<kPy>(fx + b0, fy + b0, fr + b0, items + b0, b1 - b0, fx[k], fy[k], ri, fbox, fi,
+                                       buf.data() + m);
+          if constexpr (kPy) {
+            m += collect_candidates<kPy>(fx + e0, fy + e0, fr + e0, items + e0, e1 - e0, fx[k], fy[k], ri, fbox, fi,
+                                         buf.data() + m);
+            m += collect_candidates<kPy>(fx + w0, fy + w0, fr + w0, items + w0, w1 - w0, fx[k], fy[k], ri, fbox, fi,
+                                         buf.data() + m);
+          }
+          cnt[k] = m;
+          out.insert(out.end(), buf.begin(), buf.begin() + m);
+        }
       }
-    }
+    };
+    if (box.periodic_y) cells(std::true_type{});
+    else cells(std::false_type{});
     totals_[std::size_t(tm.t) + 1] = std::uint32_t(out.size());
     out.swap(thread_pairs_[std::size_t(tm.t)]);
     tm.sync();

@@ -343,7 +343,7 @@ class ImplicitEuler final : public Integrator {
     double* g = g_.data();
     parallel_for(np, [&](std::size_t q) {
       const std::uint32_t i = pi[q], j = pj[q];
-      const double dx = sys.domain.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double dx = sys.domain.wrap_dx(p.x[i] - p.x[j]), dy = sys.domain.wrap_dy(p.y[i] - p.y[j]);
       const double delta = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy);
       g[q] = viscous_coefficient(fp, delta);
     });

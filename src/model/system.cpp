@@ -63,6 +63,7 @@ DriveMode drive_mode_of(const Scene& s) {
 
 Domain domain_of(const Scene& s) {
   const Domain d(s.Lx(), s.Ly());
+  if (s.domain.periodic_box()) return d.periodic_in_y();
   if (!s.obstacle) return d;
   return d.with_obstacle(Obstacle{s.obstacle->x * s.Lx(), s.obstacle->y * s.Ly(), s.obstacle->radius});
 }
@@ -87,6 +88,16 @@ System build_system(const Scene& s) {
     std::ostringstream v;
     v << sys.domain.Lx;
     throw InputError(s.bubbles ? "box.Lx" : "geometry (Lx)", v.str(), a.str());
+  }
+  // Periodic in y, the neighbour grid needs 3 rows of cells at least (its
+  // stencil must not meet a cell twice), which also gives the minimum image.
+  if (sys.domain.periodic_y && sys.domain.Ly < 3 * cutoff) {
+    std::ostringstream a;
+    a << "a periodic box's Ly must be at least 3 (2 R_max + range + skin) = " << 3 * cutoff << " (R_max = " << rmax
+      << "); enlarge the box or lower neighbours.skin";
+    std::ostringstream v;
+    v << sys.domain.Ly;
+    throw InputError(s.bubbles ? "box.Ly" : "geometry (Ly)", v.str(), a.str());
   }
   sys.nl.rebuild_sorted(sys.p, sys.domain, sys.ff.params().range, sys.skin);
   return sys;

@@ -72,6 +72,17 @@ void validate_scene(Scene& s) {
     }
     if (!s.prepare.minimize) s.prepare.minimize = true;
   }
+  if (s.domain.periodic_box()) {
+    if (s.obstacle)
+      throw InputError("obstacle", "given in a periodic box",
+                       "an obstacle needs domain.kind \"channel\" (a periodic box has no obstacle yet)");
+    if (s.analysis.centreline)
+      throw InputError("analysis.centreline", "given in a periodic box",
+                       "the centreline is a channel's line y = Ly/2 between its walls; a periodic box has none (use flux or autocorrelation)");
+    if (s.analysis.velocity_profile)
+      throw InputError("analysis.velocity_profile", "given in a periodic box",
+                       "the profile across a channel and its plug fit need walls; a periodic box has none (use flux or stress)");
+  }
   if (s.obstacle) {
     if (s.bubbles)
       throw InputError("obstacle", "given with box + bubbles",

@@ -304,6 +304,12 @@ Scene from_json(const json& j) {
     // Without a `forces` (or `analysis`) object the defaults stay.
     if (auto it = parents.find(parent); it != parents.end()) read_section(it->second, key, kind, spec);
   });
+  // A periodic box has no walls: off unless given, refused if given on.
+  if (s.domain.periodic_box()) {
+    if (top.has("walls") && s.walls.on)
+      throw InputError("walls", show(top.raw("walls")), "a periodic box (domain.kind \"periodic_box\") has no walls: drop walls or set it false");
+    s.walls.on = false;
+  }
   for (const auto& [p, o] : parents) o.finish();
   top.finish();
   validate_scene(s);

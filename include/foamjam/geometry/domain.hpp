@@ -25,9 +25,17 @@
 // discs are (the area is counted up to the fixed bubbles' centre lines);
 // its backstop pushes a mobile bubble whose disc crosses that circle out
 // again (obstacle_push).
-// A new geometry (constriction, periodic box, sheared walls) is a new kind
-// here, not edits across the engine (docs/architecture.md).
+// A periodic box (docs/geometries.md) has no walls and is periodic in y as
+// well: wrap_dy and wrap_y are then the minimum image and the wrap in Ly,
+// escaped() never fires (a NaN still does), and the neighbour list's grid
+// and stencil wrap in y. In a channel wrap_dy is the identity and costs
+// nothing: the loops that would pay for it (the pair loop's loads, the
+// list's candidate search) are compiled in two forms and pick one per
+// call, outside their inner loops.
+// A new geometry (constriction, sheared walls) is a new kind here, not
+// edits across the engine (docs/architecture.md).
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "foamjam/core/particles.hpp"
@@ -52,11 +60,23 @@ struct Obstacle {
 
 struct Domain {
   double Lx = 1, Ly = 1;
-  double inv_Lx = 1;
+  double inv_Lx = 1, inv_Ly = 1;
+  bool periodic_y = false;
+  // The band a mobile centre must stay strictly inside: (0, Ly) in a
+  // channel, all of the reals in a periodic box.
+  double y_lo = 0, y_hi = 1;
   bool has_obstacle = false;
   Obstacle obstacle;
   Domain() = default;
-  Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx) {}
+  Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx), inv_Ly(1.0 / ly), y_hi(ly) {}
+  // The same box periodic in y (no walls).
+  Domain periodic_in_y() const {
+    Domain d = *this;
+    d.periodic_y = true;
+    d.y_lo = -std::numeric_limits<double>::infinity();
+    d.y_hi = std::numeric_limits<double>::infinity();
+    return d;
+  }
   // The channel of aspect Lx/Ly whose open area (the box less `blocked`,
   // an obstacle's) holds gas area A (the bubbles' pi sum R^2) at area
   // fraction phi; and the gas area it holds at phi.
@@ -79,11 +99,15 @@ struct Domain {
   static T min_image(T d, T L, T inv_L) { return d - L * std::nearbyint(d * inv_L); }
   double wrap_dx(double dx) const { return min_image(dx, Lx, inv_Lx); }
   double wrap_x(double x) const { return x - Lx * floor_exact(x * inv_Lx); }
+  // The y-difference of a pair: its minimum image in a periodic box, as
+  // given in a channel; a position into [0, Ly) in a periodic box.
+  double wrap_dy(double dy) const { return periodic_y ? min_image(dy, Ly, inv_Ly) : dy; }
+  double wrap_y(double y) const { return periodic_y ? y - Ly * floor_exact(y * inv_Ly) : y; }
 
   // A mobile bubble whose centre is not strictly inside has left the
   // domain. Comparisons only, so that the integrators' loops vectorise; a
   // NaN counts as escaped.
-  bool escaped(double y) const { return !(y > 0) | !(y < Ly); }
+  bool escaped(double y) const { return !(y > y_lo) | !(y < y_hi); }
   std::string escape_reason(double y) const;
   double mid_y() const { return 0.5 * Ly; }
   // The lines the wall rows sit on and the backstop acts at.

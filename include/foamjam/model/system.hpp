@@ -140,7 +140,7 @@ class System {
     const auto* pj = nl.pair_j();
     for (std::size_t q = 0; q < nl.pairs(); ++q) {
       const std::uint32_t i = pi[q], j = pj[q];
-      const double dx = domain.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+      const double dx = domain.wrap_dx(p.x[i] - p.x[j]), dy = domain.wrap_dy(p.y[i] - p.y[j]);
       const double d = std::sqrt(dx * dx + dy * dy);
       const double Rs = p.radius[i] + p.radius[j];
       f(i, j, dx, dy, d, Rs - d, Rs);

@@ -42,6 +42,16 @@ struct GeometrySpec {
       {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6"})
 };
 
+// The domain's kind (docs/geometries.md): the paper's channel (periodic in
+// x, walls at y = 0 and Ly), or a periodic box (periodic in x and y, no
+// walls: bulk foam).
+struct DomainSpec {
+  std::string kind = "channel";
+  bool periodic_box() const { return kind == "periodic_box"; }
+  FOAMJAM_FIELDS(DomainSpec,
+      {"kind", &S::kind, "", {}, {"channel", "periodic_box"}, "\"channel\": periodic in x, walls of fixed bubbles at y = 0 and Ly; \"periodic_box\": periodic in x and y, no walls (walls off, no obstacle; the centreline and velocity_profile analyses are refused)"})
+};
+
 // Explicit bubbles (instead of a generated packing).
 struct BubbleList {
   double Lx = 0, Ly = 0;
@@ -196,6 +206,7 @@ struct Scene {
   int schema = kSceneSchema;
   std::uint64_t seed = 1;
   GeometrySpec geometry;
+  DomainSpec domain;
   std::optional<BubbleList> bubbles;  // explicit bubbles replace geometry
   WallsSpec walls;
   std::optional<ObstacleSpec> obstacle;  // generated geometries only
@@ -226,6 +237,7 @@ struct Scene {
 template <class Sc, class V>
 void visit_sections(Sc& s, V&& v) {
   v("geometry", SectionKind::always, s.geometry, "a generated packing (excludes box and bubbles)");
+  v("domain", SectionKind::always, s.domain, "the domain's kind: a channel or a periodic box (docs/geometries.md)");
   v("walls", SectionKind::toggle, s.walls, "rows of fixed bubbles at y = 0 and y = Ly; on for geometry, off for bubbles; false for none");
   v("obstacle", SectionKind::optional, s.obstacle, "a circular obstacle of fixed bubbles in the channel (generated geometry only; docs/geometries.md)");
   v("forces.repulsion", SectionKind::term, s.repulsion, "F = k_r delta n, k_r = F0/(R_i+R_j), for delta > 0");
