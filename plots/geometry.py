@@ -11,6 +11,12 @@
         the mobile bubbles in each grid cell (NX cells along x, square
         cells), as arrows. A picture from the frames, not the engine's
         analysis: its resolution is the frames' cadence.
+    /usr/bin/python3 plots/geometry.py jamming SWEEP.csv OUT.png
+        the virial pressure of static packings (CSV column pressure) against
+        phi (geometry.phi), one colour per seed, and for each seed the line
+        P = a (phi - phi_c) fitted by least squares to its jammed packings
+        (P > 1e-6) within 0.04 of its lowest jammed phi; prints phi_c per
+        seed and their mean with its standard error.
 """
 import csv
 import sys
@@ -96,10 +102,49 @@ def field(run, dst, t_from, nx):
     print(f"wrote {dst}")
 
 
+def jamming(src, dst):
+    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("pressure")]
+    if not rows:
+        sys.exit(f"geometry.py: {src} has no complete run with a pressure (analysis.stress)")
+    seeds = {}
+    for r in rows:
+        seeds.setdefault(r["seed"], []).append((float(r["geometry.phi"]), float(r["pressure"])))
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    cmap = plt.get_cmap("viridis")
+    fits = []
+    for k, (seed, pts) in enumerate(sorted(seeds.items())):
+        pts.sort()
+        phi = np.array([p for p, _ in pts])
+        P = np.array([v for _, v in pts])
+        c = cmap(k / max(1, len(seeds) - 1))
+        ax.plot(phi, P, "o", color=c, ms=3)
+        jammed = phi[P > 1e-6]
+        sel = (P > 1e-6) & (phi <= (jammed.min() if len(jammed) else 0) + 0.04 + 1e-9)
+        if sel.sum() < 2:
+            continue
+        a, b = np.polyfit(phi[sel], P[sel], 1)
+        fits.append(-b / a)
+        xs = np.linspace(-b / a, phi.max(), 20)
+        ax.plot(xs, a * (xs - fits[-1]), "-", color=c, lw=0.8)
+    if not fits:
+        sys.exit(f"geometry.py: no seed in {src} has two jammed packings; cannot fit phi_c")
+    m = float(np.mean(fits))
+    sem = float(np.std(fits, ddof=1) / np.sqrt(len(fits))) if len(fits) > 1 else float("nan")
+    ax.set_title(f"phi_c = {m:.3f} +- {sem:.3f} (mean of {len(fits)} seeds +- s.e.)", fontsize=9)
+    ax.set_xlabel("phi")
+    ax.set_ylabel("pressure (F0/<R>)")
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"phi_c = {m:.4f} +- {sem:.4f} over {len(fits)} seeds: " + ", ".join(f"{v:.4f}" for v in fits))
+    print(f"wrote {dst}")
+
+
 def main():
     a = sys.argv[1:]
     if len(a) >= 3 and a[0] == "drag":
         return drag(a[1], a[2])
+    if len(a) >= 3 and a[0] == "jamming":
+        return jamming(a[1], a[2])
     if len(a) >= 3 and a[0] == "field":
         t_from = float(a[a.index("--from") + 1]) if "--from" in a else 0.0
         nx = int(a[a.index("--cells") + 1]) if "--cells" in a else 40

@@ -330,3 +330,16 @@ TEST_CASE("periodic box: what it cannot have is refused with the field named") {
     CHECK(std::string(e.what()).find("box.Ly: got 6") != std::string::npos);
   }
 }
+
+TEST_CASE("FIRE declares a packing with no forces at all relaxed (an unjammed periodic box)") {
+  // Two bubbles that do not touch: every force is exactly 0, so FIRE's
+  // power P = F.v is 0 at every iteration (a restart each time); the
+  // packing is relaxed and must be reported so at once.
+  Scene s = fjt::scene_of(20, 20, {{5, 5, 1.0}, {15, 12, 1.0}}, R"({"repulsion": {}})",
+                          R"("domain": {"kind": "periodic_box"})");
+  System sys = build_system(s);
+  const MinimizeResult r = minimize_fire(sys, 1e-10, 100);
+  CHECK(r.converged);
+  CHECK(r.iterations == 1);
+  CHECK(r.max_force == 0.0);
+}

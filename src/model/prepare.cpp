@@ -124,7 +124,9 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
     res.last_displacement = std::sqrt(dmax2);
     sys.refresh_neighbours(true);
     sys.compute_forces_masked(mask, false, false);
-    if (!restart && res.last_displacement < tol && res.max_force * dt_max < tol) {
+    // A packing with no force at all (an unjammed one whose bubbles no
+    // longer touch) has P = 0 and restarts every iteration: it is relaxed.
+    if ((!restart || fn == 0) && res.last_displacement < tol && res.max_force * dt_max < tol) {
       res.converged = true;
       break;
     }
