@@ -17,6 +17,12 @@
         P = a (phi - phi_c) fitted by least squares to its jammed packings
         (P > 1e-6) within 0.04 of its lowest jammed phi; prints phi_c per
         seed and their mean with its standard error.
+    /usr/bin/python3 plots/geometry.py flow SWEEP.csv OUT.png
+        the flow curve of a plane-Couette sweep: the wall shear stress (CSV
+        column shear_stress) against the bulk shear rate (shear_rate), each
+        run a dot, one colour per alpha, with the Herschel-Bulkley fit
+        sigma = sigma_y + K gamma_dot^n of that alpha's runs (the grid search
+        of `foamjam analyze`: n on 0.05 .. 2 by 1e-3, a line in gamma_dot^n).
 """
 import csv
 import sys
@@ -139,10 +145,54 @@ def jamming(src, dst):
     print(f"wrote {dst}")
 
 
+def fit_hb(g, s):
+    best = None
+    for q in range(50, 2001):
+        n = q * 1e-3
+        x = g ** n
+        K, sy = np.polyfit(x, s, 1)
+        res = float(np.sum((K * x + sy - s) ** 2))
+        if best is None or res < best[0]:
+            best = (res, sy, K, n)
+    return best[1:]
+
+
+def flow(src, dst):
+    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("shear_stress")]
+    if not rows:
+        sys.exit(f"geometry.py: {src} has no complete run with a shear_stress (walls.speed)")
+    alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
+    fig, ax = plt.subplots(figsize=(5, 3.8))
+    cmap = plt.get_cmap("viridis")
+    for k, al in enumerate(alphas):
+        c = cmap(k / max(1, len(alphas) - 1))
+        sel = [r for r in rows if float(r.get("forces.attraction.alpha") or 0) == al]
+        g = np.array([float(r["shear_rate"]) for r in sel])
+        s = np.array([float(r["shear_stress"]) for r in sel])
+        ok = g > 0
+        ax.plot(g[ok], s[ok], "o", color=c, ms=3)
+        if ok.sum() >= 3:
+            sy, K, n = fit_hb(g[ok], s[ok])
+            xs = np.geomspace(g[ok].min(), g[ok].max(), 60)
+            ax.plot(xs, sy + K * xs ** n, "-", color=c, lw=1,
+                    label=f"alpha = {al:g}: sigma_y = {sy:.3g}, n = {n:.2f}")
+            print(f"alpha {al:g}: sigma_y = {sy:.6g}, K = {K:.6g}, n = {n:.3f} ({int(ok.sum())} runs)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("bulk shear rate (1/tau)")
+    ax.set_ylabel("wall shear stress (F0/<R>)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"wrote {dst}")
+
+
 def main():
     a = sys.argv[1:]
     if len(a) >= 3 and a[0] == "drag":
         return drag(a[1], a[2])
+    if len(a) >= 3 and a[0] == "flow":
+        return flow(a[1], a[2])
     if len(a) >= 3 and a[0] == "jamming":
         return jamming(a[1], a[2])
     if len(a) >= 3 and a[0] == "field":

@@ -663,6 +663,28 @@ TEST_CASE("line fit: exact on a line, R^2 from its definition on noisy data") {
   CHECK(g.r2 == doctest::Approx(1 - 0.7 / 4.75));
 }
 
+TEST_CASE("Herschel-Bulkley fit: recovers an exact flow curve, and a Newtonian one as n = 1") {
+  // sigma = 0.012 + 0.3 gamma_dot^0.45 on gamma_dot = 1e-3 .. 1: the grid
+  // holds n = 0.45 exactly, so the fit is exact to rounding.
+  std::vector<double> g, sg, lin;
+  for (double v : {1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0}) {
+    g.push_back(v);
+    sg.push_back(0.012 + 0.3 * std::pow(v, 0.45));
+    lin.push_back(2.5 * v);
+  }
+  const HBFit f = fit_herschel_bulkley(g, sg);
+  REQUIRE(f.ok);
+  CHECK(f.n == doctest::Approx(0.45).epsilon(1e-9));
+  CHECK(f.sigma_y == doctest::Approx(0.012).epsilon(1e-6));
+  CHECK(f.K == doctest::Approx(0.3).epsilon(1e-6));
+  const HBFit l = fit_herschel_bulkley(g, lin);
+  CHECK(l.n == doctest::Approx(1.0).epsilon(1e-9));
+  CHECK(l.sigma_y == doctest::Approx(0.0).scale(1.0).epsilon(1e-9));
+  CHECK(l.K == doctest::Approx(2.5).epsilon(1e-9));
+  // Too few usable points (a zero rate is dropped).
+  CHECK_FALSE(fit_herschel_bulkley({0.0, 0.1, 0.2}, {0.1, 0.2, 0.3}).ok);
+}
+
 TEST_CASE("ramp: jams first, then every stage but the last stays jammed") {
   Scene s = unjam_scene(0.5);
   s.drive.F_d = 0.02;

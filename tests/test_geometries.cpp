@@ -1,8 +1,11 @@
 // Domains beyond the straight channel (docs/geometries.md): the obstacle.
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -342,4 +345,106 @@ TEST_CASE("FIRE declares a packing with no forces at all relaxed (an unjammed pe
   CHECK(r.converged);
   CHECK(r.iterations == 1);
   CHECK(r.max_force == 0.0);
+}
+
+// ---- Sheared walls (plane Couette) ----
+
+namespace {
+
+std::string couette_text(long N, double U, const std::string& extra = "") {
+  return R"({"seed": 3, "geometry": {"N": )" + std::to_string(N) + R"(, "phi": 0.95, "aspect": 2, "w": 0.75},
+    "walls": {"speed": )" + std::to_string(U) + R"(, "backstop": true},
+    "forces": {"repulsion": {}, "viscous": {}, "viscous_extended": {}},
+    "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 100, "measure": 200},
+    "output": {"observables_every": 10})" + extra + "}";
+}
+
+}  // namespace
+
+TEST_CASE("sheared walls: the rows move at +-U/2, and the list stays complete with them") {
+  // U = 2 (fast, so the walls cross many skins): after 300 steps every
+  // wall bubble has moved by +-U/2 * 3 tau along x (mod Lx), and after every
+  // 10th step the forces equal the O(N^2) reference, whose viscous terms
+  // see the walls' velocities.
+  Scene s = parse_scene_text(couette_text(300, 2.0), "couette");
+  Prepared pr = prepare_scene(s);
+  System& sys = pr.sys;
+  REQUIRE(sys.nl.tracks_fixed());
+  std::vector<double> x0(sys.p.size()), y0(sys.p.size());
+  for (std::size_t k = 0; k < sys.p.size(); ++k) { x0[sys.p.id[k]] = sys.p.x[k]; y0[sys.p.id[k]] = sys.p.y[k]; }
+  const long b0 = sys.nl.builds();
+  double worst = 0;
+  for (int k = 0; k < 300; ++k) {
+    REQUIRE_FALSE(pr.integrator->step(sys, false).bad);
+    if (k % 10 != 9) continue;
+    sys.compute_forces(false);
+    const fjt::Ref r = fjt::reference_forces(s, sys);
+    for (std::size_t i = 0; i < sys.p.size(); ++i)
+      worst = std::max({worst, std::abs(sys.p.fx[i] - r.fx[i]), std::abs(sys.p.fy[i] - r.fy[i])});
+  }
+  CHECK(worst < 1e-11);
+  CHECK(sys.nl.builds() - b0 >= 5);  // 3 <R> of wall travel: several rebuilds forced by the walls
+  const double Lx = sys.domain.Lx;
+  for (std::size_t k = sys.p.n_mobile; k < sys.p.size(); ++k) {
+    const std::uint32_t id = sys.p.id[k];
+    const double v = y0[id] > sys.domain.mid_y() ? 1.0 : -1.0;
+    CHECK(sys.p.vx[k] == v);
+    CHECK(sys.p.y[k] == y0[id]);
+    const double moved = Domain::min_image(sys.p.x[k] - (x0[id] + v * 3.0), Lx, 1 / Lx);
+    CHECK(std::abs(moved) < 1e-9);
+  }
+}
+
+TEST_CASE("plane Couette in a steady state: equal wall stresses, the walls' power dissipated, a linear profile") {
+  // 400 bubbles of a repulsive foam (phi 0.95) sheared at U = 0.2 for
+  // 100 tau, then 200 tau measured, two seeds: the two walls' shear stresses
+  // agree within 3 standard errors of the block means (momentum balance:
+  // what one wall puts in the other takes), the power the walls put in
+  // equals the viscous dissipation rate within 3 % (energy balance; the
+  // stored energy does not grow), and the bulk shear rate is positive and
+  // at most the nominal U/Ly (slip at the walls can only lower it).
+  for (std::uint64_t seed : {3u, 4u}) {
+    CAPTURE(seed);
+    Scene s = parse_scene_text(couette_text(400, 0.2), "couette");
+    s.seed = seed;
+    RunOptions opt;
+    opt.output = (std::filesystem::temp_directory_path() /
+                  ("foamjam_couette_" + std::to_string(getpid()) + "_" + std::to_string(seed) + ".h5")).string();
+    opt.overwrite = true;
+    const ShearBalance b = run_scene(s, opt).shear;
+    std::filesystem::remove(opt.output);
+    CAPTURE(b.stress_top);
+    CAPTURE(b.stress_bottom);
+    CAPTURE(b.stress_err);
+    REQUIRE(b.samples == 2000);
+    CHECK(b.stress > 0);
+    CHECK(std::abs(b.stress_top - b.stress_bottom) < 3 * b.stress_err + 1e-3 * b.stress);
+    CHECK(b.power_in == doctest::Approx(b.dissipation).epsilon(0.03));
+    CHECK(b.shear_rate > 0.3 * b.shear_rate_nominal);
+    CHECK(b.shear_rate <= b.shear_rate_nominal * 1.02);
+  }
+}
+
+TEST_CASE("plane Couette: 1 and 2 threads give the same bits") {
+  const Scene s = parse_scene_text(couette_text(400, 0.5), "couette");
+  CHECK(fjt::hash_after_steps(s, 1, 400) == fjt::hash_after_steps(s, 2, 400));
+}
+
+TEST_CASE("plane Couette: what it cannot have is refused with the field named") {
+  auto err = [](const std::string& t) {
+    try {
+      parse_scene_text(t, "t");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK(err(couette_text(300, 0.2)) == "accepted");
+  CHECK(err(couette_text(300, 0.2, R"(, "obstacle": {})")).find("walls.speed: got 0.2") != std::string::npos);
+  std::string implicit = couette_text(300, 0.2);
+  implicit.replace(implicit.find(R"("dt": 0.01)"), 10, R"("integrator": "implicit_euler", "dt": 0.01)");
+  CHECK(err(implicit).find("explicit integrator") != std::string::npos);
+  // U with no walls: explicit bubbles without walls, and a periodic box.
+  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "walls": {"speed": 0.1}})") == "accepted");
+  CHECK(err(R"({"domain": {"kind": "periodic_box"}, "walls": {"speed": 0.1}})").find("walls: got") != std::string::npos);
 }

@@ -24,7 +24,8 @@ void Domain::append_wall_bubbles(Particles& p, double r) const {
       p.x[i] = (double(k) + 0.5) * spacing;
       p.y[i] = row == 0 ? wall_lo() : wall_hi();
       p.radius[i] = r;
-      p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
+      p.vx[i] = wall_velocity(p.y[i]);
+      p.vy[i] = p.fx[i] = p.fy[i] = 0;
       p.id[i] = next_id++;
     }
   }

@@ -211,6 +211,8 @@ void NeighbourList::build_grid(const Particles& p, const Domain& box, double cel
 void NeighbourList::rebuild_sorted(Particles& p, const Domain& box, double range, double skin) {
   const std::size_t n = p.size();
   parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); p.y[i] = box.wrap_y(p.y[i]); });
+  if (track_fixed_)
+    for (std::size_t i = p.n_mobile; i < n; ++i) p.x[i] = box.wrap_x(p.x[i]);
   double rmax = 0;
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);
@@ -256,6 +258,7 @@ void NeighbourList::rebuild(const Particles& p, const Domain& box, double range,
 void NeighbourList::finish_build(const Particles& p, const Domain& box, double range, double skin) {
   skin_ = skin;
   fill(p, box, range + skin);  // also records the reference positions
+  if (track_fixed_ && p.size() > p.n_mobile) fixed_ref_x_ = p.x[p.n_mobile];
   built_ = true;
   ++builds_;
 }
@@ -496,7 +499,9 @@ Top2 NeighbourList::max_displacements2(const Particles& p) const {
 
 bool NeighbourList::needs_rebuild(const Particles& p) const {
   if (!built_) return true;
-  return !valid_for_squared(max_displacements2(p));
+  Top2 t = max_displacements2(p);
+  if (track_fixed_) t.add(fixed_displacement2(p));
+  return !valid_for_squared(t);
 }
 
 void NeighbourList::state(StateIO& a) {
@@ -506,6 +511,7 @@ void NeighbourList::state(StateIO& a) {
   a.io("nl.cell_start", cell_start_); a.io("nl.cell_items", cell_items_); a.io("nl.cell_of", cell_of_);
   a.io("nl.ncx", ncx_); a.io("nl.ncy", ncy_); a.io("nl.y0", y0_); a.io("nl.cwx", cwx_); a.io("nl.cwy", cwy_);
   a.io("nl.skin", skin_); a.io("nl.built", built_); a.io("nl.builds", builds_); a.io("nl.sorted_at", sorted_at_);
+  if (track_fixed_) a.io("nl.fixed_ref_x", fixed_ref_x_);  // track_fixed is set by the scene before a restore
   // cnt_, totals_, thread_pairs_ and the scratch vectors are rebuilt by the
   // next build; they carry nothing between builds.
 }

@@ -161,6 +161,8 @@ class TeamStepper {
     const double vmax2 = v_max * v_max;
     const Domain dom = sys.domain;
     const ForceStart st0 = sys.force_start();
+    const bool moving = sys.nl.tracks_fixed();
+    const std::size_t nm = p.n_mobile, nfixed = p.size() - p.n_mobile;
     Top2 disp_end;
     int stop_stage = 0;  // with Stop::kRebuild: the kernel whose positions left the skin
 
@@ -198,9 +200,18 @@ class TeamStepper {
             else return d2;
           }, post);
           sys.start_fixed_team(tm);
+          // Sheared walls: the first kernel moves the fixed bubbles to
+          // the time of the step's evaluations (t + dt for both schemes),
+          // each thread its share; their displacement joins the mobile
+          // ones' after the barrier.
+          if (moving && S == 0) {
+            const auto [f0, f1] = tm.range(nfixed);
+            for (std::size_t i = nm + f0; i < nm + f1; ++i) st.x[i] += sc.dt * st.vx[i];
+          }
           slots_[std::size_t(S * nt + tm.t)].v = mine;
           tm.sync();
-          const Top2 disp = combine(slots_, S * nt, tm.n);
+          Top2 disp = combine(slots_, S * nt, tm.n);
+          if (moving) disp.add(sys.nl.fixed_displacement2(p));
           if constexpr (!last) {
             // The list must cover these positions too.
             if (!sys.nl.valid_for_squared(disp)) {

@@ -47,6 +47,8 @@ JobDigest digest_of(hid_t f, const std::string& path) {
   d.depleted = attr_in(f, "/drive", "depleted");
   d.pressure = attr_in(f, "/analysis/stress", "pressure");
   d.mu_wall = attr_in(f, "/analysis/stress", "mu_wall");
+  d.shear_stress = attr_in(f, "/analysis/shear", "shear_stress");
+  d.shear_rate = attr_in(f, "/analysis/shear", "shear_rate");
   return d;
 }
 

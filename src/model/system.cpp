@@ -62,7 +62,8 @@ DriveMode drive_mode_of(const Scene& s) {
 }
 
 Domain domain_of(const Scene& s) {
-  const Domain d(s.Lx(), s.Ly());
+  Domain d(s.Lx(), s.Ly());
+  d.wall_speed = s.walls.speed;
   if (s.domain.periodic_box()) return d.periodic_in_y();
   if (!s.obstacle) return d;
   return d.with_obstacle(Obstacle{s.obstacle->x * s.Lx(), s.obstacle->y * s.Ly(), s.obstacle->radius});
@@ -99,6 +100,7 @@ System build_system(const Scene& s) {
     v << sys.domain.Ly;
     throw InputError(s.bubbles ? "box.Ly" : "geometry (Ly)", v.str(), a.str());
   }
+  sys.nl.track_fixed(sys.domain.wall_speed != 0);
   sys.nl.rebuild_sorted(sys.p, sys.domain, sys.ff.params().range, sys.skin);
   return sys;
 }
@@ -163,6 +165,8 @@ DriveSample System::drive_sample() const {
     d.wall_fx += p.fx[i];
     d.wall_fy += p.fy[i];
   }
+  if (domain.wall_speed != 0)
+    for (std::size_t i = p.n_mobile; i < p.size(); ++i) (p.y[i] > domain.mid_y() ? d.top_fx : d.bottom_fx) += p.fx[i];
   const ForceParams& fp = ff.params();
   ForceField::BackstopForce b;  // the backstops' reaction
   if (fp.backstop > 0 || fp.obstacle_backstop > 0) b = ff.backstop_force(p, domain);

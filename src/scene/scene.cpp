@@ -72,6 +72,16 @@ void validate_scene(Scene& s) {
     }
     if (!s.prepare.minimize) s.prepare.minimize = true;
   }
+  if (s.walls.speed != 0) {
+    if (!s.walls.on)
+      throw InputError("walls.speed", num(s.walls.speed), "sheared walls need walls: the scene has none (walls false, or a periodic box)");
+    if (s.obstacle)
+      throw InputError("walls.speed", num(s.walls.speed), "sheared walls with an obstacle are not supported: drop the obstacle or set walls.speed to 0");
+    if (s.dynamics.implicit())
+      throw InputError("walls.speed", num(s.walls.speed),
+                       "sheared walls need an explicit integrator (dynamics.integrator \"crank_nicolson_pc\" or \"euler\"), not \"" +
+                           s.dynamics.integrator + "\"");
+  }
   if (s.domain.periodic_box()) {
     if (s.obstacle)
       throw InputError("obstacle", "given in a periodic box",

@@ -30,7 +30,8 @@ double seconds_since(Clock::time_point t0) {
 struct ObservableSet {
   std::vector<std::string> names;
   std::vector<std::size_t> body;  // the one-body terms that are on (BodyTerms order)
-  bool att = false, visc = false, drive = false, walls = false, obstacle = false;
+  bool att = false, visc = false, drive = false, walls = false, obstacle = false, shear = false;
+  double Lx = 1;
   double unit = 1;  // F0 Ly
   explicit ObservableSet(const System& sys) {
     const ForceParams& fp = sys.ff.params();
@@ -39,6 +40,8 @@ struct ObservableSet {
     drive = fp.drive;
     walls = sys.p.size() > sys.p.n_mobile;
     obstacle = sys.domain.has_obstacle;
+    shear = sys.domain.wall_speed != 0;
+    Lx = sys.domain.Lx;
     unit = sys.drive_unit();
     names = {"kinetic_energy", "elastic_energy", "contacts"};
     if (att) for (const char* n : {"attractive_energy", "attraction_well", "band_pairs"}) names.push_back(n);
@@ -46,6 +49,7 @@ struct ObservableSet {
     if (drive) for (const char* n : {"drive_power", "driven_bubbles", "drive_force", "drive_F_d"}) names.push_back(n);
     if (walls) for (const char* n : {"wall_force_x", "wall_force_y"}) names.push_back(n);
     if (obstacle) for (const char* n : {"obstacle_drag", "obstacle_lift"}) names.push_back(n);
+    if (shear) for (const char* n : {"shear_stress_top", "shear_stress_bottom"}) names.push_back(n);
     std::size_t k = 0;
     std::apply([&](const auto&... t) { ((t.on ? (body.push_back(k), names.push_back(std::string(t.key) + "_power")) : void(), ++k), ...); }, fp.body);
   }
@@ -56,6 +60,7 @@ struct ObservableSet {
     if (drive) for (double v : {e.drive_power, double(e.drive.driven), e.drive.force, e.drive.force / unit}) r.push_back(v);
     if (walls) { r.push_back(e.drive.wall_fx); r.push_back(e.drive.wall_fy); }
     if (obstacle) { r.push_back(e.drive.obstacle_fx); r.push_back(e.drive.obstacle_fy); }
+    if (shear) { r.push_back(-e.drive.top_fx / Lx); r.push_back(e.drive.bottom_fx / Lx); }
     for (std::size_t k : body) r.push_back(e.body_power[k]);
     return r;
   }
@@ -187,6 +192,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
                              s.run.transient, double(total) * dt};
   auto analyses = build_analyses(s.analysis, actx);
   if (s.drive.on) analyses.push_back(make_drive_balance(actx, s.drive.F_d, sys.drive_unit(), sys.domain.has_obstacle));
+  if (sys.domain.wall_speed != 0) analyses.push_back(make_shear_balance(actx, sys.domain.wall_speed));
   // The whole restart state: step, system, analyses (in build order).
   auto state = [&](StateIO& a) {
     a.io("step", step0);
@@ -322,6 +328,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   sum.wall_seconds = seconds_since(t0);
   write_analyses();
   sum.drive = drive_balance(analyses);
+  sum.shear = shear_balance(analyses);
   w.set_run_info("wall_seconds", sum.wall_seconds);
   w.set_run_info("step_seconds", sum.step_seconds);
   close_out("complete", "");

@@ -134,16 +134,25 @@ int analyze_file(const std::string& path) {
       auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
       std::printf("    pressure %s, sigma_xy %s F0/<R> (virial, %s samples)\n", at("pressure").c_str(), at("sigma_xy").c_str(),
                   at("samples").c_str());
-      std::printf("    walls: shear %s / %s, normal %s / %s F0/<R> (bottom / top), mu_wall = %s\n",
-                  at("wall_shear_bottom").c_str(), at("wall_shear_top").c_str(), at("wall_normal_bottom").c_str(),
-                  at("wall_normal_top").c_str(), at("mu_wall").c_str());
+      if (!at("wall_shear_bottom").empty())
+        std::printf("    walls: shear %s / %s, normal %s / %s F0/<R> (bottom / top), mu_wall = %s\n",
+                    at("wall_shear_bottom").c_str(), at("wall_shear_top").c_str(), at("wall_normal_bottom").c_str(),
+                    at("wall_normal_top").c_str(), at("mu_wall").c_str());
       // Force balance: the x-force the walls take, 2 Lx <tau_wall>, against
       // the drive applied (both as F_d: per F0 Ly).
-      if (h5_exists(path, "/drive")) {
+      if (h5_exists(path, "/drive") && !at("wall_force_x").empty()) {
         const double unit = std::stod(h5_read_attr(path, "/drive", "unit"));
         std::printf("    force balance: 2 Lx <tau_wall> = %.6g, drive applied %s (as F_d, in F0 Ly)\n",
                     std::stod(at("wall_force_x")) / unit, h5_read_attr(path, "/drive", "F_d_realised").c_str());
       }
+    } else if (a == "shear") {
+      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
+      std::printf("    plane Couette, U = %s: shear stress %s +- %s F0/<R> (top %s, bottom %s; %s samples)\n",
+                  at("wall_speed").c_str(), at("shear_stress").c_str(), at("shear_stress_err").c_str(),
+                  at("shear_stress_top").c_str(), at("shear_stress_bottom").c_str(), at("samples").c_str());
+      std::printf("    shear rate in the bulk %s (nominal U/Ly %s) 1/tau; power in %s, dissipation %s F0 <R>/tau\n",
+                  at("shear_rate").c_str(), at("shear_rate_nominal").c_str(), at("power_in").c_str(),
+                  at("dissipation_rate").c_str());
     } else if (a == "jam") {
       const bool j = h5_read_attr(path, g, "jammed") == "1";
       std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",
@@ -172,8 +181,11 @@ struct Across {
   struct U { double alpha; double F_u; std::uint64_t seed; };
   struct Rn { double alpha, F_d, v, fl; std::uint64_t seed; };
   bool per_seed = false;  // the collapse divides by the same seed's F_d^u (else the seed mean)
+  void print_flow_curve() const;
+  struct Sh { double alpha, U, rate, stress, err; };
   std::vector<U> unj;
   std::vector<Rn> runs;
+  std::vector<Sh> shear;
   // One run's results: the file's root (prefix "") or a sweep job's group.
   void collect(const std::string& path, const std::string& prefix) {
     if (!h5_exists(path, prefix + "/parameters/scene")) return;
@@ -183,6 +195,10 @@ struct Across {
       const std::string F = h5_read_attr(path, prefix + "/analysis/unjamming", "F_u");
       if (!F.empty() && std::stod(F) > 0) unj.push_back({alpha, std::stod(F), s.seed});
     }
+    if (h5_exists(path, prefix + "/analysis/shear")) {
+      auto at = [&](const char* k) { const std::string v = h5_read_attr(path, prefix + "/analysis/shear", k); return v.empty() ? NAN : std::stod(v); };
+      shear.push_back({alpha, at("wall_speed"), at("shear_rate"), at("shear_stress"), at("shear_stress_err")});
+    }
     if (h5_exists(path, prefix + "/analysis/centreline/mean") && s.drive.on) {
       const auto m = h5_read_doubles(path, prefix + "/analysis/centreline/mean");
       const auto f = h5_read_doubles(path, prefix + "/analysis/centreline/fluctuation");
@@ -190,6 +206,7 @@ struct Across {
     }
   }
   void print() const {
+    print_flow_curve();
     std::map<double, std::vector<double>> by_alpha;
     for (const auto& u : unj) by_alpha[u.alpha].push_back(u.F_u);
     if (!by_alpha.empty()) {
@@ -232,6 +249,33 @@ struct Across {
     }
   }
 };
+
+// Plane Couette runs: the flow curve per alpha (the seed mean of the wall
+// shear stress against the bulk shear rate at each wall speed U) and its
+// Herschel-Bulkley fit over the runs (fit_herschel_bulkley).
+void Across::print_flow_curve() const {
+  if (shear.empty()) return;
+  std::map<double, std::map<double, std::vector<const Sh*>>> by;
+  for (const auto& r : shear) by[r.alpha][r.U].push_back(&r);
+  std::printf("across runs: flow curve of the sheared walls (sigma: wall shear stress, seed mean; gamma_dot: bulk "
+              "shear rate)\n  %8s %10s %6s %12s %12s %12s\n", "alpha", "U", "seeds", "gamma_dot", "sigma", "sigma_err");
+  for (const auto& [a, byU] : by) {
+    std::vector<double> g, sg;
+    for (const auto& [speed, rs] : byU) {
+      double mg = 0, ms = 0, e2 = 0;
+      for (const Sh* r : rs) { mg += r->rate / double(rs.size()); ms += r->stress / double(rs.size()); e2 += r->err * r->err; }
+      const double err = std::sqrt(e2) / double(rs.size());
+      std::printf("  %8g %10g %6zu %12.6g %12.6g %12.4g\n", a, speed, rs.size(), mg, ms, err);
+      for (const Sh* r : rs) { g.push_back(r->rate); sg.push_back(r->stress); }
+    }
+    const HBFit f = fit_herschel_bulkley(g, sg);
+    if (f.ok)
+      std::printf("  alpha %g: Herschel-Bulkley sigma = sigma_y + K gamma_dot^n: sigma_y = %.6g, K = %.6g, n = %.3f "
+                  "(R^2 = %.4f, %zu runs)\n", a, f.sigma_y, f.K, f.n, f.r2, g.size());
+    else
+      std::printf("  alpha %g: fewer than 3 runs with a positive shear rate: no Herschel-Bulkley fit\n", a);
+  }
+}
 
 // A sweep file: status, the summary table, the across-run analyses.
 int analyze_sweep(const std::string& path, Across& acc) {

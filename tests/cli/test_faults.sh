@@ -7,10 +7,10 @@
 #    an output open in another run;
 #  - checkpoints: a run killed (SIGKILL) before its first checkpoint, after
 #    one, and stopped by SIGTERM, then --resume, gives a file identical to
-#    an uninterrupted run (h5diff, run_info excluded); a file under the
-#    output's name is always a closed one.
+#    an uninterrupted run (h5diff, run_info excluded), also with sheared
+#    walls; a file under the output's name is always a closed one.
 set -u
-FJ=$(readlink -f "$1"); T=$(readlink -f "$2")
+FJ=$(readlink -f "$1"); T=$(readlink -f "$2"); ROOT=$(readlink -f "$T/..")
 . "$(dirname "$0")/lib.sh"
 cd "$W"
 # wait_for FILE: until FILE exists (at most ~10 s).
@@ -131,6 +131,31 @@ st=$(h5dump -a /foamjam_status t.h5 2>/dev/null | grep -o '"[a-z]*"' | head -1)
 [ $rc -eq 130 ] && [ "$st" = '"interrupted"' ] && ok "SIGTERM: exit 130, status interrupted" || bad "SIGTERM: exit $rc, status $st"
 "$FJ" run ck.json -o t.h5 -q --resume && same t.h5 && [ ! -e t.h5.ckpt ] && ok "SIGTERM, --resume: identical, checkpoint removed" \
   || bad "SIGTERM resume differs or left its checkpoint"
+# Sheared walls: the walls' positions and the list's record of them, and
+# the shear analysis, survive a kill: the resumed run is identical.
+python3 - "$ROOT/sweeps/geometry/couette_base.json" cu.json <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["geometry"]["N"] = 300
+s["walls"]["speed"] = 0.5
+s["run"] = {"transient": 50, "measure": 250}
+s["output"]["checkpoint_every"] = 1000
+json.dump(s, open(sys.argv[2], "w"))
+PY
+"$FJ" run cu.json -o cufull.h5 -q --force || bad "uninterrupted Couette run"
+rm -f cu.h5*
+"$FJ" run cu.json -o cu.h5 -q & pid=$!
+for _ in $(seq 2000); do
+  st=$(h5dump -d /checkpoint/step cu.h5.ckpt 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')
+  if [ -n "$st" ] && [ "$st" -ge 2000 ]; then break; fi
+  sleep 0.005
+done
+kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+if [ -e cu.h5 ]; then bad "Couette kill came after the end of the run"
+else
+  "$FJ" run cu.json -o cu.h5 -q --resume && h5diff -c --exclude-path /run_info cufull.h5 cu.h5 >/dev/null 2>&1 \
+    && ok "sheared walls: killed after a checkpoint, --resume: identical" || bad "sheared walls: resume differs"
+fi
 # A complete output is left alone; a checkpoint of another scene is refused.
 out=$("$FJ" run ck.json -o t.h5 --resume 2>&1); rc=$?
 [ $rc -eq 0 ] && grep -q 'complete already' <<<"$out" && ok "resume of a complete run: nothing to do" || bad "resume complete: $rc $out"

@@ -85,6 +85,23 @@ struct DriveBalance {
 };
 std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit,
                                              bool obstacle = false);
+// Plane Couette (sheared walls at speed U), built for every run with
+// walls.speed != 0, under /analysis/shear (docs/geometries.md): over the
+// measured window at the observables cadence, the wall shear stresses
+// sigma_top = -F_top,x / Lx and sigma_bottom = F_bottom,x / Lx (equal in a
+// steady state), their mean shear_stress, the power the walls put in,
+// (U/2)(F_bottom,x - F_top,x), against the viscous dissipation rate, and
+// the mean v_x(y) of the mobile bubbles in 20 bins with its least-squares
+// slope over the central half of the gap, the bulk shear rate (the
+// nominal one is U/Ly).
+std::unique_ptr<Analysis> make_shear_balance(const AnalysisContext& ctx, double wall_speed);
+struct ShearBalance {
+  double U = 0, stress = 0, stress_top = 0, stress_bottom = 0, stress_err = 0, power_in = 0, dissipation = 0,
+         shear_rate = 0, shear_rate_nominal = 0;
+  long samples = 0;
+};
+ShearBalance shear_balance(const std::vector<std::unique_ptr<Analysis>>& analyses);
+
 // The drive balance among `analyses` (samples = 0 if none).
 DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyses);
 

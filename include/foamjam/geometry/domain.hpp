@@ -67,6 +67,9 @@ struct Domain {
   double y_lo = 0, y_hi = 1;
   bool has_obstacle = false;
   Obstacle obstacle;
+  // Sheared walls (plane Couette, docs/geometries.md): the top row moves
+  // at +wall_speed/2 along x, the bottom row at -wall_speed/2; 0: fixed.
+  double wall_speed = 0;
   Domain() = default;
   Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx), inv_Ly(1.0 / ly), y_hi(ly) {}
   // The same box periodic in y (no walls).
@@ -113,9 +116,16 @@ struct Domain {
   // The lines the wall rows sit on and the backstop acts at.
   double wall_lo() const { return 0.0; }
   double wall_hi() const { return Ly; }
+  // The velocity along x of the wall row at y (y = 0 or Ly).
+  // Exactly +0 for fixed walls (not -0: the state's bits stay as they were).
+  double wall_velocity(double y) const {
+    if (wall_speed == 0) return 0.0;
+    return y > mid_y() ? 0.5 * wall_speed : -0.5 * wall_speed;
+  }
   // Append the fixed bubbles of radius r lining the walls: each row
   // ceil(Lx/(2 r)) bubbles, evenly spaced (touching or slightly
-  // overlapping, never a gap), ids after the largest in p.
+  // overlapping, never a gap), ids after the largest in p, moving at
+  // wall_velocity.
   void append_wall_bubbles(Particles& p, double r) const;
 
   // The obstacle. Distance of (x, y) from its centre (periodic in x).

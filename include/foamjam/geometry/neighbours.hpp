@@ -50,6 +50,18 @@ class NeighbourList {
   bool valid_for_squared(const Top2& t2) const { return valid_for(std::sqrt(t2.a), std::sqrt(t2.b)); }
   bool needs_rebuild(const Particles& p) const;
   bool built() const { return built_; }
+  // Moving fixed bubbles (sheared walls, all at the same speed |U/2|): the
+  // list then also tracks their displacement since the build, through the
+  // first fixed bubble's, and the validity checks include it as one more
+  // candidate for the two largest (fixed-fixed pairs are never listed).
+  // Sorted builds wrap the fixed bubbles' x into [0, Lx) too.
+  void track_fixed(bool on) { track_fixed_ = on; }
+  bool tracks_fixed() const { return track_fixed_; }
+  double fixed_displacement2(const Particles& p) const {
+    if (!track_fixed_ || p.size() == p.n_mobile) return 0.0;
+    const double d = p.x[p.n_mobile] - fixed_ref_x_;
+    return d * d;
+  }
   // Positions at the last build and the squared displacement that triggers
   // a rebuild, for loops that track displacement themselves.
   const double* ref_x() const { return x_ref_.data(); }
@@ -134,6 +146,8 @@ class NeighbourList {
   int ncx_ = 1, ncy_ = 1;
   double y0_ = 0, cwx_ = 1, cwy_ = 1;
   double skin_ = 0;
+  bool track_fixed_ = false;
+  double fixed_ref_x_ = 0;  // the first fixed bubble's x at the build (track_fixed)
   bool built_ = false;
   long builds_ = 0;
   long sorted_at_ = 0;  // builds_ after the last sorted build

@@ -23,6 +23,9 @@ struct DriveSample {
   double wall_fx = 0, wall_fy = 0;  // total force on the fixed bubbles [F0]
   // The obstacle's part of it (0 without one): drag (x) and lift (y).
   double obstacle_fx = 0, obstacle_fy = 0;
+  // Sheared walls only (0 otherwise): the x-force on the top and on the
+  // bottom row.
+  double top_fx = 0, bottom_fx = 0;
 };
 
 struct Energies {

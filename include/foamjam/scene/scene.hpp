@@ -69,7 +69,9 @@ struct WallsSpec {
   // (docs/model-choices.md).
   std::optional<bool> backstop;
   double backstop_stiffness = 10.0;
+  double speed = 0.0;
   FOAMJAM_FIELDS(WallsSpec,
+      {"speed", &S::speed, "<R>/tau", Range::of(-1e3, 1e3, "[]"), {}, "U of plane Couette: the top row moves at +U/2 along x, the bottom row at -U/2 (the nominal shear rate U/Ly; docs/geometries.md); 0: fixed walls"},
       {"radius", &S::radius, "<R>", Range::of(0, 1e3, "()"), {}, "wall bubble radius; ceil(Lx/(2 radius)) per row, evenly spaced (touching or slightly overlapping, never a gap)"},
       {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md)", "false (true with an obstacle)"},
       {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"})

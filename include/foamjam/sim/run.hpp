@@ -43,6 +43,7 @@ struct RunSummary {
   long resumed_from = -1;         // the checkpoint's step, -1 when it started from step 0
   JamVerdict jam;
   DriveBalance drive;  // the realised drive over the measured window
+  ShearBalance shear;  // sheared walls only: the stresses and rates over the measured window
 };
 
 // Prepared state, checks passed: what `run` does before opening output.
