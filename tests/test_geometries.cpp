@@ -401,8 +401,10 @@ TEST_CASE("plane Couette in a steady state: equal wall stresses, the walls' powe
   // agree within 3 standard errors of the block means (momentum balance:
   // what one wall puts in the other takes), the power the walls put in
   // equals the viscous dissipation rate within 3 % (energy balance; the
-  // stored energy does not grow), and the bulk shear rate is positive and
-  // at most the nominal U/Ly (slip at the walls can only lower it).
+  // stored energy does not grow), and the gap is sheared through its bulk:
+  // the central half's shear rate is between 0.3 and 1.2 of the nominal
+  // U/Ly (0.83-0.89 measured at this U with 1000 bubbles; a plug between
+  // slipping walls would give ~0, shear localised in the middle more).
   for (std::uint64_t seed : {3u, 4u}) {
     CAPTURE(seed);
     Scene s = parse_scene_text(couette_text(400, 0.2), "couette");
@@ -421,7 +423,7 @@ TEST_CASE("plane Couette in a steady state: equal wall stresses, the walls' powe
     CHECK(std::abs(b.stress_top - b.stress_bottom) < 3 * b.stress_err + 1e-3 * b.stress);
     CHECK(b.power_in == doctest::Approx(b.dissipation).epsilon(0.03));
     CHECK(b.shear_rate > 0.3 * b.shear_rate_nominal);
-    CHECK(b.shear_rate <= b.shear_rate_nominal * 1.02);
+    CHECK(b.shear_rate < 1.2 * b.shear_rate_nominal);
   }
 }
 
