@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/io/h5md.hpp"
 #include "foamjam/model/prepare.hpp"
 #include "foamjam/scene/scene.hpp"
 #include "helpers.hpp"
@@ -449,4 +450,211 @@ TEST_CASE("plane Couette: what it cannot have is refused with the field named") 
   // U with no walls: explicit bubbles without walls, and a periodic box.
   CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "walls": {"speed": 0.1}})") == "accepted");
   CHECK(err(R"({"domain": {"kind": "periodic_box"}, "walls": {"speed": 0.1}})").find("walls: got") != std::string::npos);
+}
+
+// ---- The constriction ----
+
+namespace {
+
+std::string constriction_text(long N, double F_d, double taper, const std::string& extra = "") {
+  return R"({"seed": 1, "geometry": {"N": )" + std::to_string(N) + R"(, "phi": 0.95, "aspect": 3, "w": 0.75},
+    "constriction": {"x": 0.5, "width_ratio": 0.5, "length": 0.3, "taper": )" + std::to_string(taper) + R"(},
+    "forces": {"repulsion": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": )" + std::to_string(F_d) +
+         R"(, "mode": "body"}},
+    "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10})" + extra + "}";
+}
+
+// Signed distance of (x, y) to the nearest wall polyline (> 0: open side).
+double wall_distance(const Domain& d, double x, double y) {
+  double best = 1e300;
+  for (int w = 0; w < 2; ++w) {
+    const Domain::Nearest q = d.nearest_on_wall(x, w == 0 ? y : d.Ly - y);
+    const double s = q.side >= 0 ? std::sqrt(q.d2) : -std::sqrt(q.d2);
+    best = std::min(best, s);
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST_CASE("constriction: the rows follow the polylines with no gap, the packing fills the open region at phi") {
+  for (double taper : {0.0, 0.1}) {
+    CAPTURE(taper);
+    const Scene s = parse_scene_text(constriction_text(600, 0.1, taper), "constriction");
+    const System sys = build_system(s);
+    const Domain& d = sys.domain;
+    REQUIRE(d.has_constriction);
+    const Constriction& c = d.constriction;
+    CHECK(c.depth == doctest::Approx(0.25 * d.Ly));
+    CHECK(c.xb - c.xa == doctest::Approx(0.3 * d.Lx));
+    // The open area: the box less the two bumps, 2 depth (L - taper).
+    CHECK(d.open_area() == doctest::Approx(d.Lx * d.Ly - 2 * c.depth * (0.3 * d.Lx - taper * d.Lx)));
+    double gas = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) gas += M_PI * sys.p.radius[i] * sys.p.radius[i];
+    CHECK(gas / d.open_area() == doctest::Approx(0.95).epsilon(0.05));
+    // Each row: its bubbles on the polyline, neighbours (in arc order, the
+    // order they were placed) at most 2 r apart.
+    const std::size_t nf = sys.p.size() - sys.p.n_mobile;
+    REQUIRE(nf % 2 == 0);
+    std::vector<std::array<double, 3>> lo, hi;  // id, x, y
+    for (std::size_t k = sys.p.n_mobile; k < sys.p.size(); ++k) {
+      const std::uint32_t id = sys.p.id[k];
+      (id < sys.p.n_mobile + nf / 2 ? lo : hi).push_back({double(id), sys.p.x[k], sys.p.y[k]});
+      CHECK(std::abs(wall_distance(d, sys.p.x[k], sys.p.y[k])) < 1e-9);
+    }
+    REQUIRE(lo.size() == nf / 2);
+    for (auto* row : {&lo, &hi}) {
+      std::sort(row->begin(), row->end());  // by id: the order of placement along the polyline
+      for (std::size_t k = 0; k < row->size(); ++k) {
+        const auto& a = (*row)[k];
+        const auto& b = (*row)[(k + 1) % row->size()];
+        const double gap = std::hypot(d.wrap_dx(b[1] - a[1]), b[2] - a[2]);
+        CHECK(gap <= 2.0 + 1e-9);
+      }
+    }
+    // No mobile bubble starts inside a bump or within walls.radius of it.
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) CHECK(wall_distance(d, sys.p.x[i], sys.p.y[i]) > 0);
+  }
+}
+
+TEST_CASE("constriction backstop: the hand-computed push at a ramp and a corner, and F = -dU/dr") {
+  // A 100 x 40 channel narrowed to half over x in [30, 70] with tapers of
+  // 10: depth 10, the bottom ramp from (30, 0) to (40, 10), normal
+  // (-10, 10)/sqrt(200) into the channel.
+  const Domain d = Domain(100, 40).with_constriction(30, 70, 10, 0.5);
+  const double kb = 10, r = 0.8;
+  // A bubble 0.3 from the ramp's middle (35, 5), on the open side: pushed
+  // by kb (r - 0.3)/r = 6.25 along the normal.
+  const double nx = -1 / std::sqrt(2.0), ny = 1 / std::sqrt(2.0);
+  double fx = 0, fy = 0;
+  d.constriction_push(35 + 0.3 * nx, 5 + 0.3 * ny, r, kb, fx, fy);
+  CHECK(fx == doctest::Approx(6.25 * nx).epsilon(1e-12));
+  CHECK(fy == doctest::Approx(6.25 * ny).epsilon(1e-12));
+  // 0.2 beyond the line (inside the bump): kb (r + 0.2)/r = 12.5, outward.
+  fx = fy = 0;
+  d.constriction_push(35 - 0.2 * nx, 5 - 0.2 * ny, r, kb, fx, fy);
+  CHECK(fx == doctest::Approx(12.5 * nx).epsilon(1e-12));
+  CHECK(fy == doctest::Approx(12.5 * ny).epsilon(1e-12));
+  // 0.4 below the top wall's plateau (y = 40 - 10 = 30): pushed down by
+  // kb (r - 0.4)/r = 5, nothing along x.
+  fx = fy = 0;
+  d.constriction_push(50, 30 - 0.4, r, kb, fx, fy);
+  CHECK(fy == doctest::Approx(-5.0).epsilon(1e-12));
+  CHECK(fx == doctest::Approx(0.0).scale(1.0).epsilon(1e-12));
+  // Far from every wall: exactly zero.
+  fx = fy = 0;
+  d.constriction_push(50, 20, r, kb, fx, fy);
+  CHECK(fx == 0.0);
+  CHECK(fy == 0.0);
+  // U = kb (r - s)^2 / (2 r) for s < r: the force is its negative
+  // gradient (central differences), at the ramp, the plateau, a convex
+  // corner (30, 0) and across the periodic boundary of the flat part.
+  auto U = [&](double x, double y) {
+    double u = 0;
+    for (int w = 0; w < 2; ++w) {
+      const Domain::Nearest q = d.nearest_on_wall(x, w == 0 ? y : d.Ly - y);
+      const double s = q.side >= 0 ? std::sqrt(q.d2) : -std::sqrt(q.d2);
+      if (s < r) u += kb * (r - s) * (r - s) / (2 * r);
+    }
+    return u;
+  };
+  const double h = 1e-6;
+  for (const auto& pt : std::vector<std::array<double, 2>>{{35.2, 5.1}, {50, 10.5}, {29.8, 0.5}, {40.3, 10.2}, {99.9, 0.4}, {0.2, 39.7}}) {
+    CAPTURE(pt[0]);
+    CAPTURE(pt[1]);
+    fx = fy = 0;
+    d.constriction_push(pt[0], pt[1], r, kb, fx, fy);
+    const double gx = -(U(pt[0] + h, pt[1]) - U(pt[0] - h, pt[1])) / (2 * h);
+    const double gy = -(U(pt[0], pt[1] + h) - U(pt[0], pt[1] - h)) / (2 * h);
+    CHECK(fx == doctest::Approx(gx).epsilon(1e-6).scale(1.0));
+    CHECK(fy == doctest::Approx(gy).epsilon(1e-6).scale(1.0));
+    CHECK(std::hypot(fx, fy) > 0);
+  }
+}
+
+TEST_CASE("constriction in a steady flow: the flux is the same through every section, nothing enters the walls") {
+  // 400 bubbles driven by the body force at F_d = 0.3 (flowing), tapered
+  // constriction to half the width, 300 tau transient (the pressure behind
+  // the constriction builds over ~100 tau: after 50 tau the sections still
+  // differ by 25 %), then 1000 tau measured. Mass conservation: the mean
+  // flux through sections before, inside and after the constriction agree
+  // within 2 %: the time means differ by (change of the area between two
+  // sections) / T plus sampling noise, measured at under 1 %. No mobile
+  // centre crosses a wall's polyline (the backstop); the fixed bubbles
+  // take the drive applied (2 %).
+  Scene s = parse_scene_text(constriction_text(400, 0.3, 0.1,
+                                               R"(, "analysis": {"flux": {"x_prime": [0.05, 0.25, 0.3333, 0.4444, 0.5556, 0.7, 0.9], "half_width": 0.02}})"),
+                             "constriction");
+  s.run.transient = 300;
+  s.run.measure = 1000;
+  Prepared pr = prepare_scene(s);
+  System& sys = pr.sys;
+  AnalysisContext ctx{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, s.dynamics.dt, 10, s.run.transient};
+  auto an = build_analyses(s.analysis, ctx);
+  double closest = 1e300, wall = 0, drive = 0;
+  long n = 0;
+  const long steps = s.total_steps(), first = std::lround(s.run.transient / s.dynamics.dt) + 1;
+  for (long k = 1; k <= steps; ++k) {
+    const bool sample = k % 10 == 0;
+    const StepResult r = pr.integrator->step(sys, sample);
+    REQUIRE_FALSE(r.bad);
+    if (!sample) continue;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) closest = std::min(closest, wall_distance(sys.domain, sys.p.x[i], sys.p.y[i]));
+    if (k < first) continue;
+    for (auto& a : an) a->sample(k, double(k) * s.dynamics.dt, sys, nullptr);
+    const DriveSample d = sys.drive_sample();
+    wall += d.wall_fx;
+    drive += d.force;
+    ++n;
+  }
+  CHECK(closest > 0);
+  CHECK(std::abs(wall - drive) < 0.02 * std::abs(drive));
+  const std::string path = (std::filesystem::temp_directory_path() / ("foamjam_constriction_" + std::to_string(getpid()) + ".h5")).string();
+  {
+    H5mdWriter w(path, true, sys.domain.Lx, sys.domain.Ly, sys.p, "{}");
+    for (const auto& a : an) a->write(w);
+    w.finish("complete");
+  }
+  const auto m = h5_read_doubles(path, "/analysis/flux/mean");
+  std::filesystem::remove(path);
+  REQUIRE(m.size() == 7);
+  const double lo = *std::min_element(m.begin(), m.end()), hi = *std::max_element(m.begin(), m.end());
+  CAPTURE(lo);
+  CAPTURE(hi);
+  CHECK(lo > 0);
+  CHECK(hi - lo < 0.02 * lo);
+}
+
+TEST_CASE("constriction: 1 and 2 threads give the same bits") {
+  const Scene s = parse_scene_text(constriction_text(500, 0.3, 0.05), "constriction");
+  CHECK(fjt::hash_after_steps(s, 1, 400) == fjt::hash_after_steps(s, 2, 400));
+}
+
+TEST_CASE("constriction: bad geometry is refused with the field named") {
+  auto err = [](const std::string& t) {
+    try {
+      parse_scene_text(t, "t");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK(err(constriction_text(400, 0.1, 0.1)) == "accepted");
+  // The constriction object replaced by `c`.
+  auto with = [](const std::string& c) {
+    std::string t = constriction_text(400, 0.1, 0.1);
+    const std::size_t a = t.find(R"("constriction": {)"), b = t.find('}', a);
+    return t.replace(a, b + 1 - a, R"("constriction": )" + c);
+  };
+  // Wider than the channel, too narrow for a bubble, tapers longer than
+  // the constriction, out of the periodic length.
+  CHECK(err(with(R"({"width_ratio": 1.2})")).find("constriction.width_ratio: got 1.2") != std::string::npos);
+  CHECK(err(with(R"({"width_ratio": 0.05})")).find("constriction.width_ratio: got 0.05") != std::string::npos);
+  CHECK(err(with(R"({"length": 0.3, "taper": 0.2})")).find("constriction.taper: got 0.2") != std::string::npos);
+  CHECK(err(with(R"({"x": 0.9, "length": 0.3})")).find("must lie inside the periodic length") != std::string::npos);
+  CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "obstacle": {})")).find("constriction: got given with an obstacle") != std::string::npos);
+  CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "walls": false)")).find("constriction: got given without walls") != std::string::npos);
+  CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "analysis": {"stress": {}})")).find("analysis.stress") != std::string::npos);
+  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "constriction": {}})")
+            .find("constriction: got given with box + bubbles") != std::string::npos);
 }

@@ -11,7 +11,58 @@ std::string Domain::escape_reason(double y) const {
   return "it escaped the channel (y = " + fmt_num(y, 6) + ", walls at 0 and " + fmt_num(Ly, 6) + ")";
 }
 
+Domain Domain::with_constriction(double xa, double xb, double taper, double width_ratio) const {
+  Domain d = *this;
+  d.has_constriction = true;
+  Constriction& c = d.constriction;
+  c.xa = xa; c.xb = xb; c.taper = taper; c.depth = 0.5 * (1.0 - width_ratio) * Ly;
+  c.seg[0] = WallSeg::from(xb, 0.0, xa + Lx, 0.0);
+  c.seg[1] = WallSeg::from(xa, 0.0, xa + taper, c.depth);
+  c.seg[2] = WallSeg::from(xa + taper, c.depth, xb - taper, c.depth);
+  c.seg[3] = WallSeg::from(xb - taper, c.depth, xb, 0.0);
+  return d;
+}
+
+double Domain::wall_profile(double x) const {
+  if (!has_constriction) return 0.0;
+  const Constriction& c = constriction;
+  const double u = wrap_x(x);
+  if (u <= c.xa || u >= c.xb) return 0.0;
+  if (c.taper > 0 && u < c.xa + c.taper) return c.depth * (u - c.xa) / c.taper;
+  if (c.taper > 0 && u > c.xb - c.taper) return c.depth * (c.xb - u) / c.taper;
+  return c.depth;
+}
+
 void Domain::append_wall_bubbles(Particles& p, double r) const {
+  if (has_constriction) {
+    const Constriction& c = constriction;
+    double len[4], total = 0;
+    for (int k = 0; k < 4; ++k) total += len[k] = c.seg[k].length();
+    const std::size_t nw = std::max<std::size_t>(1, std::size_t(std::ceil(total / (2 * r) - 1e-12)));
+    const double spacing = total / double(nw);
+    std::uint32_t next_id = 0;
+    for (auto v : p.id) next_id = std::max(next_id, v + 1);
+    const std::size_t n0 = p.size();
+    p.resize(n0 + 2 * nw);
+    for (std::size_t k = 0; k < nw; ++k) {
+      // Arc length (k + 1/2) spacing along seg[0], seg[1], ...
+      double a = (double(k) + 0.5) * spacing;
+      int g = 0;
+      while (g < 3 && a > len[g]) a -= len[g++];
+      const WallSeg& sgm = c.seg[g];
+      const double t = std::min(1.0, a / len[g]);
+      const double x = wrap_x(sgm.ax + t * sgm.ex), y = sgm.ay + t * sgm.ey;
+      for (std::size_t row = 0; row < 2; ++row) {
+        const std::size_t i = n0 + row * nw + k;
+        p.x[i] = x;
+        p.y[i] = row == 0 ? y : Ly - y;
+        p.radius[i] = r;
+        p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
+      }
+    }
+    for (std::size_t i = n0; i < p.size(); ++i) p.id[i] = next_id++;
+    return;
+  }
   const std::size_t nw = std::max<std::size_t>(1, std::size_t(std::ceil(Lx / (2 * r) - 1e-12)));
   const double spacing = Lx / double(nw);
   std::uint32_t next_id = 0;

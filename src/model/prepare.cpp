@@ -44,7 +44,9 @@ Particles make_packing(const Scene& s, const Domain& dom) {
   // area). With an obstacle, the sites within 1 <R> of its bubbles' circle
   // or inside it are left out, and the lattice is refined (a shrunk by
   // 1 %) until N sites remain; the minimiser then spreads the bubbles.
-  const double margin = s.obstacle ? s.obstacle->bubble_radius + 1.0 : 0.0;
+  // With a constriction, those inside its bumps or within walls.radius of
+  // their centre lines.
+  const double margin = s.obstacle ? s.obstacle->bubble_radius + 1.0 : (s.constriction ? s.walls.radius : 0.0);
   auto fill = [&](std::size_t n_fill) {
     return lattice_sites(dom, std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(n_fill))), n_fill, N, margin);
   };

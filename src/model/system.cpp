@@ -27,7 +27,9 @@ ForceParams force_params(const Scene& s) {
   if (s.viscous_extended.on) fp.range = std::max(fp.range, s.viscous_extended.eps_v);
   fp.drive = s.drive.on;
   fp.H = s.drive.H;
-  fp.backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+  const bool walls_backstop = s.walls.on && s.walls.backstop.value_or(false);
+  fp.backstop = walls_backstop && !s.constriction ? s.walls.backstop_stiffness : 0.0;
+  fp.constriction_backstop = walls_backstop && s.constriction ? s.walls.backstop_stiffness : 0.0;
   fp.obstacle_backstop = s.obstacle && s.obstacle->backstop ? s.obstacle->backstop_stiffness : 0.0;
   fp.body = s.body;
   fp.edge = drive_mode_of(s) == DriveMode::body ? std::numeric_limits<double>::infinity() : s.drive.H;
@@ -65,6 +67,11 @@ Domain domain_of(const Scene& s) {
   Domain d(s.Lx(), s.Ly());
   d.wall_speed = s.walls.speed;
   if (s.domain.periodic_box()) return d.periodic_in_y();
+  if (s.constriction) {
+    const auto& c = *s.constriction;
+    const double Lx = s.Lx();
+    return d.with_constriction((c.x - 0.5 * c.length) * Lx, (c.x + 0.5 * c.length) * Lx, c.taper * Lx, c.width_ratio);
+  }
   if (!s.obstacle) return d;
   return d.with_obstacle(Obstacle{s.obstacle->x * s.Lx(), s.obstacle->y * s.Ly(), s.obstacle->radius});
 }
@@ -169,8 +176,9 @@ DriveSample System::drive_sample() const {
     for (std::size_t i = p.n_mobile; i < p.size(); ++i) (p.y[i] > domain.mid_y() ? d.top_fx : d.bottom_fx) += p.fx[i];
   const ForceParams& fp = ff.params();
   ForceField::BackstopForce b;  // the backstops' reaction
-  if (fp.backstop > 0 || fp.obstacle_backstop > 0) b = ff.backstop_force(p, domain);
-  if (fp.backstop > 0) d.wall_fy -= b.wall_fy;
+  if (fp.backstop > 0 || fp.obstacle_backstop > 0 || fp.constriction_backstop > 0) b = ff.backstop_force(p, domain);
+  d.wall_fx -= b.wall_fx;  // exactly 0 without a constriction
+  if (fp.backstop > 0 || fp.constriction_backstop > 0) d.wall_fy -= b.wall_fy;
   if (domain.has_obstacle) {
     // The obstacle's share: its bubbles' pair forces and its backstop's
     // reaction (drag along x, lift along y), also in the walls' total.
@@ -317,6 +325,9 @@ LocalRates System::local_rates() const {
   // (Gershgorin, as for a pair).
   if (fp.obstacle_backstop > 0 && domain.has_obstacle)
     for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += 2 * fp.obstacle_backstop / p.radius[i];
+  // The constriction's walls: the same bound about each wall's polyline.
+  if (fp.constriction_backstop > 0 && domain.has_constriction)
+    for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += 2 * fp.constriction_backstop / p.radius[i];
   if (const double c = body_coefficient(fp.body); c > 0)
     for (std::size_t i = 0; i < p.n_mobile; ++i) r.B[i] += c;
   return r;

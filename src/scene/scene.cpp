@@ -58,12 +58,25 @@ void validate_scene(Scene& s) {
     // An obstacle's disc is not open area (Domain::open_area).
     const double blocked = s.obstacle ? Obstacle{0, 0, s.obstacle->radius}.area() : 0.0;
     if (s.obstacle) check_fields("obstacle", *s.obstacle);
+    // A constriction's bumps: 2 depth (L - taper) = (1 - ratio)(length - taper) Lx Ly.
+    double blocked_fraction = 0;
+    if (s.constriction) {
+      check_fields("constriction", *s.constriction);
+      const auto& c = *s.constriction;
+      if (!(2 * c.taper <= c.length))
+        throw InputError("constriction.taper", num(c.taper),
+                         "two tapers must fit in the constriction: expected taper <= length / 2 = " + num(0.5 * c.length));
+      if (!(c.x - 0.5 * c.length > 0 && c.x + 0.5 * c.length < 1))
+        throw InputError("constriction", "x = " + num(c.x) + ", length = " + num(c.length),
+                         "the constriction must lie inside the periodic length: 0 < x - length/2 and x + length/2 < 1");
+      blocked_fraction = (1 - c.width_ratio) * (c.length - c.taper);
+    }
     if (g.from_N()) {
-      const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect, blocked);
+      const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect, blocked, blocked_fraction);
       g.Lx = d.Lx;
       g.Ly = d.Ly;
     } else {
-      const double n = std::round(g.phi * (g.Lx * g.Ly - blocked) / (M_PI * R2));
+      const double n = std::round(g.phi * (g.Lx * g.Ly * (1 - blocked_fraction) - blocked) / (M_PI * R2));
       if (n < 1 || n > 1e8)
         throw InputError("geometry", "Lx=" + num(g.Lx) + ", Ly=" + num(g.Ly) + ", phi=" + num(g.phi),
                          "these give N = " + num(n) + " bubbles; allowed 1 <= N <= 1e8");
@@ -72,11 +85,29 @@ void validate_scene(Scene& s) {
     }
     if (!s.prepare.minimize) s.prepare.minimize = true;
   }
+  if (s.constriction) {
+    if (s.bubbles)
+      throw InputError("constriction", "given with box + bubbles",
+                       "a constriction is generated with geometry; with explicit bubbles list its wall bubbles as fixed ones");
+    if (!s.walls.on) throw InputError("constriction", "given without walls", "a constriction is a shape of the walls: turn walls on");
+    if (s.obstacle) throw InputError("constriction", "given with an obstacle", "a channel has an obstacle or a constriction, not both");
+    if (s.domain.periodic_box()) throw InputError("constriction", "given in a periodic box", "a constriction needs domain.kind \"channel\"");
+    if (s.analysis.stress)
+      throw InputError("analysis.stress", "given with a constriction",
+                       "the stress's wall parts and profiles assume straight walls; drop it or the constriction");
+    // The narrowed gap must hold the walls' bubbles and a mobile one.
+    const double wc = s.constriction->width_ratio * s.geometry.Ly;
+    if (!(wc > 2 * s.walls.radius + 2.0))
+      throw InputError("constriction.width_ratio", num(s.constriction->width_ratio),
+                       "the gap w_c = width_ratio Ly = " + num(wc) + " must exceed 2 walls.radius + 2 <R> = " +
+                           num(2 * s.walls.radius + 2.0) + " (room for the rows and one bubble)");
+  }
   if (s.walls.speed != 0) {
     if (!s.walls.on)
       throw InputError("walls.speed", num(s.walls.speed), "sheared walls need walls: the scene has none (walls false, or a periodic box)");
-    if (s.obstacle)
-      throw InputError("walls.speed", num(s.walls.speed), "sheared walls with an obstacle are not supported: drop the obstacle or set walls.speed to 0");
+    if (s.obstacle || s.constriction)
+      throw InputError("walls.speed", num(s.walls.speed),
+                       "sheared walls are straight rows: drop the obstacle or constriction, or set walls.speed to 0");
     if (s.dynamics.implicit())
       throw InputError("walls.speed", num(s.walls.speed),
                        "sheared walls need an explicit integrator (dynamics.integrator \"crank_nicolson_pc\" or \"euler\"), not \"" +
@@ -111,7 +142,7 @@ void validate_scene(Scene& s) {
   // Defaults that depend on other values. The walls' backstop is opt-in
   // for the paper's channel (its results stay as they were) and on by
   // default with an obstacle (docs/model-choices.md).
-  if (!s.walls.backstop) s.walls.backstop = s.obstacle.has_value();
+  if (!s.walls.backstop) s.walls.backstop = s.obstacle.has_value() || s.constriction.has_value();
   const double Lx = s.Lx();
   if (s.drive.H < 0) s.drive.H = 0.1 * Lx;  // the parser rejects a given H <= 0
   // Every registered field's range or choices (core/fields.hpp).

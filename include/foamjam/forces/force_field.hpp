@@ -43,9 +43,13 @@ struct ForceStart {
   BodyTerms body;
   bool terms_on = false;   // the one-body terms act (with the drive: runs, not the minimiser)
   double kb_obstacle = 0;  // the obstacle's backstop (always, as the walls')
-  // Which extras a loop compiles in: set<extras()>.
-  static constexpr unsigned kTerms = 1, kObstacle = 2;
-  unsigned extras() const { return (terms_on ? kTerms : 0u) | (kb_obstacle > 0 ? kObstacle : 0u); }
+  double kb_constriction = 0;  // the constriction's walls' backstop (in place of kb)
+  // Which extras a loop compiles in: set<extras()>. An obstacle and a
+  // constriction never come together (the scene refuses it).
+  static constexpr unsigned kTerms = 1, kObstacle = 2, kConstriction = 4;
+  unsigned extras() const {
+    return (terms_on ? kTerms : 0u) | (kb_obstacle > 0 ? kObstacle : 0u) | (kb_constriction > 0 ? kConstriction : 0u);
+  }
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
   double fy0(double y, double r) const {
     if (kb == 0) return 0.0;
@@ -64,6 +68,7 @@ struct ForceStart {
     fy = fy0(y, r);
     if constexpr ((E & kTerms) != 0) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
     if constexpr ((E & kObstacle) != 0) box.obstacle_push(x, y, r, kb_obstacle, fx, fy);
+    if constexpr ((E & kConstriction) != 0) box.constriction_push(x, y, r, kb_constriction, fx, fy);
   }
 };
 
@@ -75,7 +80,10 @@ decltype(auto) with_extras(const ForceStart& st, F&& f) {
     case 0: return f(std::integral_constant<unsigned, 0>{});
     case ForceStart::kTerms: return f(std::integral_constant<unsigned, ForceStart::kTerms>{});
     case ForceStart::kObstacle: return f(std::integral_constant<unsigned, ForceStart::kObstacle>{});
-    default: return f(std::integral_constant<unsigned, ForceStart::kTerms | ForceStart::kObstacle>{});
+    case ForceStart::kTerms | ForceStart::kObstacle:
+      return f(std::integral_constant<unsigned, ForceStart::kTerms | ForceStart::kObstacle>{});
+    case ForceStart::kConstriction: return f(std::integral_constant<unsigned, ForceStart::kConstriction>{});
+    default: return f(std::integral_constant<unsigned, ForceStart::kTerms | ForceStart::kConstriction>{});
   }
 }
 
@@ -118,7 +126,8 @@ class ForceField {
   ForceStart start(const Domain& box, bool drive) const {
     const bool terms = drive && any_on(p_.body);
     const double kbo = box.has_obstacle ? p_.obstacle_backstop : 0.0;
-    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, terms, kbo};
+    const double kbc = box.has_constriction ? p_.constriction_backstop : 0.0;
+    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, terms, kbo, kbc};
   }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
@@ -132,7 +141,7 @@ class ForceField {
   long inlet_count(const Particles& p, const Domain& box) const;
   // Total force of the backstops on the mobile bubbles, the walls' (along
   // y) and the obstacle's (the fixed bubbles take their negative).
-  struct BackstopForce { double wall_fy = 0, obstacle_fx = 0, obstacle_fy = 0; };
+  struct BackstopForce { double wall_fx = 0, wall_fy = 0, obstacle_fx = 0, obstacle_fy = 0; };
   BackstopForce backstop_force(const Particles& p, const Domain& box) const;
   // Power sum F_k . v_i of each one-body term k over the mobile bubbles
   // (0 for a term that is off).

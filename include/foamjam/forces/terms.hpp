@@ -192,6 +192,10 @@ struct ForceParams : PairLaws {
   // The obstacle's backstop stiffness [F0] (0: off, or no obstacle):
   // Domain::obstacle_push, an extra of ForceStart::set.
   double obstacle_backstop = 0;
+  // The constriction's backstop stiffness [F0] (0: off, or no
+  // constriction): Domain::constriction_push, an extra of ForceStart::set,
+  // in place of the straight walls' (backstop is then 0).
+  double constriction_backstop = 0;
   BodyTerms body;  // the one-body terms, as the scene gives them
 };
 

@@ -58,6 +58,36 @@ struct Obstacle {
   double area() const { return M_PI * R * R; }
 };
 
+// A straight segment of a wall's centre line: from (ax, ay) along (ex, ey)
+// (inv_len2 = 1/|e|^2, (mx, ay + ey/2) its midpoint's x), with the unit
+// normal (nx, ny) pointing into the open channel.
+struct WallSeg {
+  double ax = 0, ay = 0, ex = 1, ey = 0, inv_len2 = 1, mx = 0, nx = 0, ny = 1;
+  static WallSeg from(double ax, double ay, double bx, double by) {
+    WallSeg g;
+    g.ax = ax; g.ay = ay; g.ex = bx - ax; g.ey = by - ay;
+    const double l2 = g.ex * g.ex + g.ey * g.ey, l = std::sqrt(l2);
+    g.inv_len2 = 1.0 / l2;
+    g.mx = ax + 0.5 * g.ex;
+    g.nx = -g.ey / l; g.ny = g.ex / l;  // left of the direction of travel (+x): the open side of the bottom wall
+    return g;
+  }
+  double length() const { return std::sqrt(ex * ex + ey * ey); }
+};
+
+// A symmetric constriction (docs/geometries.md): both walls' centre lines
+// step in by `depth` over x in [xa, xb], with linear tapers of length
+// `taper` at each end (0: sharp steps). The bottom wall is the polyline
+// seg[0..3]: the flat part from xb round the periodic box to xa + Lx, the
+// ramp up, the plateau at y = depth, the ramp down; the top wall is its
+// mirror image about y = Ly/2.
+struct Constriction {
+  double xa = 0, xb = 0, taper = 0, depth = 0;
+  WallSeg seg[4];
+  // The area inside one wall's bump (below its polyline, above y = 0).
+  double bump_area() const { return depth * ((xb - xa) - taper); }
+};
+
 struct Domain {
   double Lx = 1, Ly = 1;
   double inv_Lx = 1, inv_Ly = 1;
@@ -67,6 +97,8 @@ struct Domain {
   double y_lo = 0, y_hi = 1;
   bool has_obstacle = false;
   Obstacle obstacle;
+  bool has_constriction = false;
+  Constriction constriction;
   // Sheared walls (plane Couette, docs/geometries.md): the top row moves
   // at +wall_speed/2 along x, the bottom row at -wall_speed/2; 0: fixed.
   double wall_speed = 0;
@@ -83,12 +115,20 @@ struct Domain {
   // The channel of aspect Lx/Ly whose open area (the box less `blocked`,
   // an obstacle's) holds gas area A (the bubbles' pi sum R^2) at area
   // fraction phi; and the gas area it holds at phi.
-  static Domain sized_for(double gas_area, double phi, double aspect, double blocked = 0) {
-    const double ly = std::sqrt((gas_area / phi + blocked) / aspect);
+  // `blocked_fraction` is a share of Lx Ly blocked as well (a
+  // constriction's bumps, which scale with the box).
+  static Domain sized_for(double gas_area, double phi, double aspect, double blocked = 0, double blocked_fraction = 0) {
+    const double ly = std::sqrt((gas_area / phi + blocked) / (aspect * (1.0 - blocked_fraction)));
     return Domain(aspect * ly, ly);
   }
-  double open_area() const { return Lx * Ly - (has_obstacle ? obstacle.area() : 0.0); }
+  double open_area() const {
+    return Lx * Ly - (has_obstacle ? obstacle.area() : 0.0) - (has_constriction ? 2.0 * constriction.bump_area() : 0.0);
+  }
   double gas_area(double phi) const { return phi * open_area(); }
+  // The same channel with a constriction: the gap between the walls'
+  // centre lines narrows to width_ratio Ly over [xa, xb] (0 <= xa < xb <
+  // Lx, no wrap), with tapers of length `taper` (2 taper <= xb - xa).
+  Domain with_constriction(double xa, double xb, double taper, double width_ratio) const;
   Domain with_obstacle(const Obstacle& o) const {
     Domain d = *this;
     d.has_obstacle = true;
@@ -125,8 +165,52 @@ struct Domain {
   // Append the fixed bubbles of radius r lining the walls: each row
   // ceil(Lx/(2 r)) bubbles, evenly spaced (touching or slightly
   // overlapping, never a gap), ids after the largest in p, moving at
-  // wall_velocity.
+  // wall_velocity. With a constriction each row follows its wall's
+  // polyline: ceil(S/(2 r)) bubbles evenly spaced in arc length S.
   void append_wall_bubbles(Particles& p, double r) const;
+
+  // The constriction. Height of the bottom wall's centre line at x (the
+  // top one is at Ly minus it).
+  double wall_profile(double x) const;
+  // The nearest point of the bottom wall's polyline to (x, yb) (the top
+  // wall: yb = Ly - y, mirrored): q = P - Q, its squared length and the
+  // side (q . n >= 0: the open side), over the segments [k0, 4).
+  struct Nearest { double qx, qy, d2, side, nx, ny; };
+  __attribute__((always_inline)) Nearest nearest_on_wall(double x, double yb, int k0 = 0) const {
+    Nearest best{0, 0, std::numeric_limits<double>::infinity(), 0, 0, 1};
+    for (int k = k0; k < 4; ++k) {
+      const WallSeg& g = constriction.seg[k];
+      const double px = wrap_dx(x - g.mx) + (g.mx - g.ax), py = yb - g.ay;
+      double t = (px * g.ex + py * g.ey) * g.inv_len2;
+      t = t < 0 ? 0.0 : (t > 1 ? 1.0 : t);
+      const double qx = px - t * g.ex, qy = py - t * g.ey, d2 = qx * qx + qy * qy;
+      const bool closer = d2 < best.d2;
+      best.qx = closer ? qx : best.qx; best.qy = closer ? qy : best.qy; best.d2 = closer ? d2 : best.d2;
+      best.nx = closer ? g.nx : best.nx; best.ny = closer ? g.ny : best.ny;
+    }
+    best.side = best.qx * best.nx + best.qy * best.ny;
+    return best;
+  }
+  // The constriction's backstop on a mobile bubble of radius r at (x, y),
+  // the walls' backstop law about each wall's polyline: with s the signed
+  // distance to the nearest point of the polyline (> 0 on the open side),
+  // a push kb (r - s)/r along the direction that increases s, for s < r;
+  // 0 elsewhere. Branch-free (it runs in the integrators' SIMD loops).
+  __attribute__((always_inline)) void constriction_push(double x, double y, double r, double kb, double& fx, double& fy) const {
+    for (int w = 0; w < 2; ++w) {
+      const double sg = w == 0 ? 1.0 : -1.0;
+      const Nearest q = nearest_on_wall(x, w == 0 ? y : Ly - y);
+      const double d = std::sqrt(q.d2);
+      const bool open = q.side >= 0;
+      const double s = open ? d : -d;
+      const bool has_dir = d > 0;
+      const double inv = has_dir ? (open ? 1.0 : -1.0) / (has_dir ? d : 1.0) : 0.0;
+      const double ux = has_dir ? q.qx * inv : q.nx, uy = has_dir ? q.qy * inv : q.ny;
+      const double f = s < r ? kb * (r - s) / r : 0.0;
+      fx += f * ux;
+      fy += sg * f * uy;
+    }
+  }
 
   // The obstacle. Distance of (x, y) from its centre (periodic in x).
   double obstacle_distance(double x, double y) const {
@@ -135,7 +219,14 @@ struct Domain {
   }
   // Whether a point lies within `margin` of the obstacle's centre line or
   // inside it (the packing leaves it free).
+  // With a constriction: inside a wall's bump or within `margin` of it.
   bool blocked(double x, double y, double margin) const {
+    if (has_constriction) {
+      const double b = wall_profile(x);
+      if (y < b || y > Ly - b) return true;
+      const Nearest lo = nearest_on_wall(x, y, 1), hi = nearest_on_wall(x, Ly - y, 1);
+      if (lo.d2 < margin * margin || hi.d2 < margin * margin) return true;
+    }
     return has_obstacle && obstacle_distance(x, y) < obstacle.R + margin;
   }
   // A fixed bubble on the obstacle (not a wall bubble).

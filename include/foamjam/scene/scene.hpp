@@ -94,6 +94,21 @@ struct ObstacleSpec {
       {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb of the obstacle's backstop"})
 };
 
+// A symmetric constriction of the channel (docs/geometries.md): both walls
+// step in so that the gap narrows to width_ratio Ly over a length of the
+// channel, with tapered or sharp ends; the walls' rows follow it.
+struct ConstrictionSpec {
+  double x = 0.5;            // centre along the channel, a fraction of Lx
+  double width_ratio = 0.5;  // w_c / Ly
+  double length = 0.3;       // of the narrowed part with its tapers, a fraction of Lx
+  double taper = 0.0;        // of each end's ramp, a fraction of Lx (0: sharp)
+  FOAMJAM_FIELDS(ConstrictionSpec,
+      {"x", &S::x, "Lx", Range::of(0, 1, "()"), {}, "centre of the constriction along the channel, a fraction of Lx"},
+      {"width_ratio", &S::width_ratio, "", Range::of(0, 1, "()"), {}, "w_c / Ly: the gap between the walls' centre lines in the constriction over the channel's"},
+      {"length", &S::length, "Lx", Range::of(0, 1, "()"), {}, "length of the narrowed part, its tapers included, a fraction of Lx"},
+      {"taper", &S::taper, "Lx", Range::of(0, 0.5, "[]"), {}, "length of each end's linear ramp, a fraction of Lx (0: sharp steps; at most length/2: the converging-diverging channel)"})
+};
+
 struct RepulsionSpec {
   bool on = true;
   double F0 = 1.0;
@@ -212,6 +227,7 @@ struct Scene {
   std::optional<BubbleList> bubbles;  // explicit bubbles replace geometry
   WallsSpec walls;
   std::optional<ObstacleSpec> obstacle;  // generated geometries only
+  std::optional<ConstrictionSpec> constriction;  // generated geometries only
   RepulsionSpec repulsion;
   AttractionSpec attraction;
   ViscousSpec viscous;
@@ -242,6 +258,7 @@ void visit_sections(Sc& s, V&& v) {
   v("domain", SectionKind::always, s.domain, "the domain's kind: a channel or a periodic box (docs/geometries.md)");
   v("walls", SectionKind::toggle, s.walls, "rows of fixed bubbles at y = 0 and y = Ly; on for geometry, off for bubbles; false for none");
   v("obstacle", SectionKind::optional, s.obstacle, "a circular obstacle of fixed bubbles in the channel (generated geometry only; docs/geometries.md)");
+  v("constriction", SectionKind::optional, s.constriction, "a symmetric constriction of the channel, its wall rows following it (generated geometry only; docs/geometries.md)");
   v("forces.repulsion", SectionKind::term, s.repulsion, "F = k_r delta n, k_r = F0/(R_i+R_j), for delta > 0");
   v("forces.attraction", SectionKind::term, s.attraction, "F = k_a delta n in the band -eps <= delta <= 0, k_a = alpha k_r");
   v("forces.viscous", SectionKind::term, s.viscous, "contact viscosity -b (v_i - v_j) for delta > 0");
