@@ -259,14 +259,27 @@ int main(int argc, char** argv) {
   std::fprintf(js, "\n  ],\n");
   // What a domain costs per step: the channel with a centred obstacle
   // (radius 6, its ring and backstop) against the same channel without,
-  // N = 1000, the body drive at F_d = 0.3 (both flow), alpha = 0.5, one
-  // thread; prepared, warmed 1000 steps, then best of 5 x 5000 steps, the
-  // two alternating.
+  // What a domain costs per mobile bubble-step against the straight
+  // channel: N = 1000, alpha = 0.5, one thread; the driven domains with the
+  // body drive at F_d = 0.3 (all flow), the periodic box and plane Couette
+  // undriven; prepared, warmed 1000 steps, then best of 5 x 5000 steps,
+  // the rows alternating.
   if (want("geometry")) {
     const char* forces = R"({"repulsion": {}, "attraction": {"alpha": 0.5}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.3, "mode": "body"}})";
-    std::string plain_t = scene_text(1000, forces), obst_t = plain_t;
-    obst_t.insert(obst_t.size() - 1, R"(, "obstacle": {"x": 0.5, "y": 0.5, "radius": 6.0})");
-    const Scene sc[2] = {parse_scene_text(plain_t, "bench channel"), parse_scene_text(obst_t, "bench obstacle")};
+    const char* no_drive = R"({"repulsion": {}, "attraction": {"alpha": 0.5}, "viscous": {}, "viscous_extended": {}})";
+    const std::string plain_t = scene_text(1000, forces);
+    auto with = [&](std::string t, const char* extra) { t.insert(t.size() - 1, extra); return t; };
+    struct Row { const char* key; const char* label; std::string text; };
+    const std::vector<Row> rows = {
+        {"channel", "channel", plain_t},
+        {"obstacle", "channel with obstacle (radius 6)", with(plain_t, R"(, "obstacle": {"x": 0.5, "y": 0.5, "radius": 6.0})")},
+        {"constriction", "constriction (half width, tapered)",
+         with(plain_t, R"(, "constriction": {"x": 0.5, "width_ratio": 0.5, "length": 0.3, "taper": 0.1})")},
+        {"periodic_box", "periodic box (no drive)", with(scene_text(1000, no_drive), R"(, "domain": {"kind": "periodic_box"})")},
+        {"couette", "plane Couette (U = 0.2, no drive)", with(scene_text(1000, no_drive), R"(, "walls": {"speed": 0.2, "backstop": true})")},
+    };
+    std::vector<Scene> sc;
+    for (const Row& r : rows) sc.push_back(parse_scene_text(r.text, std::string("bench ") + r.key));
     std::vector<System> ready;
     for (const Scene& s : sc) {
       omp_set_num_threads(2);
@@ -274,20 +287,23 @@ int main(int argc, char** argv) {
       for (int k = 0; k < 1000; ++k) pr.integrator->step(pr.sys, false);
       ready.push_back(pr.sys);
     }
-    double best[2] = {1e300, 1e300};
+    std::vector<double> best(rows.size(), 1e300);
     for (int r = 0; r < 5; ++r)
-      for (int k = 0; k < 2; ++k)
-        best[k] = std::min(best[k], bench::time_advance(sc[k], ready[std::size_t(k)], 5000, 1, "bench_engine").seconds);
-    const double n = 5000.0 * 1000.0;
-    std::printf("\ndomain cost: N = 1000, body drive F_d = 0.3, alpha = 0.5, 1 thread\n");
-    std::printf("  channel                          %8.2f ns per bubble-step\n", best[0] / n * 1e9);
-    std::printf("  channel with obstacle (radius 6) %8.2f ns per bubble-step (x%.3f)\n", best[1] / n * 1e9, best[1] / best[0]);
-    if (std::FILE* g = std::fopen((out + "/geometry.csv").c_str(), "w")) {
-      std::fprintf(g, "domain,ns_per_bubble_step,ratio_to_channel\nchannel,%.4g,1\nobstacle,%.4g,%.4g\n", best[0] / n * 1e9,
-                   best[1] / n * 1e9, best[1] / best[0]);
-      std::fclose(g);
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        best[k] = std::min(best[k], bench::time_advance(sc[k], ready[k], 5000, 1, "bench_engine").seconds);
+    std::printf("\ndomain cost: N = 1000 mobile, alpha = 0.5, 1 thread (the channel, obstacle and constriction with the\n"
+                "body drive at F_d = 0.3; ratios to the channel; best of 5 x 5000 steps, the rows alternating)\n");
+    std::FILE* g = std::fopen((out + "/geometry.csv").c_str(), "w");
+    if (g) std::fprintf(g, "domain,ns_per_bubble_step,ratio_to_channel\n");
+    std::fprintf(js, "  \"domain_cost\": {");
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const double ns = best[k] / (5000.0 * double(ready[k].p.n_mobile)) * 1e9, ratio = best[k] / best[0];
+      std::printf("  %-36s %8.2f ns per bubble-step (x%.3f)\n", rows[k].label, ns, ratio);
+      if (g) std::fprintf(g, "%s,%.4g,%.4g\n", rows[k].key, ns, ratio);
+      std::fprintf(js, "%s\"%s_ns\": %.4g", k ? ", " : "", rows[k].key, ns);
     }
-    std::fprintf(js, "  \"domain_cost\": {\"channel_ns\": %.4g, \"obstacle_ns\": %.4g},\n", best[0] / n * 1e9, best[1] / n * 1e9);
+    std::fprintf(js, "},\n");
+    if (g) std::fclose(g);
   } else {
     std::fprintf(js, "  \"domain_cost\": null,\n");
   }

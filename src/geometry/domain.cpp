@@ -16,6 +16,7 @@ Domain Domain::with_constriction(double xa, double xb, double taper, double widt
   d.has_constriction = true;
   Constriction& c = d.constriction;
   c.xa = xa; c.xb = xb; c.taper = taper; c.depth = 0.5 * (1.0 - width_ratio) * Ly;
+  c.xm = 0.5 * (xa + xb);
   c.seg[0] = WallSeg::from(xb, 0.0, xa + Lx, 0.0);
   c.seg[1] = WallSeg::from(xa, 0.0, xa + taper, c.depth);
   c.seg[2] = WallSeg::from(xa + taper, c.depth, xb - taper, c.depth);

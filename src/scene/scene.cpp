@@ -95,6 +95,13 @@ void validate_scene(Scene& s) {
     if (s.analysis.stress)
       throw InputError("analysis.stress", "given with a constriction",
                        "the stress's wall parts and profiles assume straight walls; drop it or the constriction");
+    // The straight part must keep the two ends of the constriction apart
+    // across the periodic boundary (Domain::wall_x: a bubble near one end
+    // never sees the other's image within reach).
+    const double flat = (1 - s.constriction->length) * s.geometry.Lx;
+    if (!(flat >= 8.0))
+      throw InputError("constriction.length", num(s.constriction->length),
+                       "the straight part (1 - length) Lx = " + num(flat) + " must be at least 8 <R>");
     // The narrowed gap must hold the walls' bubbles and a mobile one.
     const double wc = s.constriction->width_ratio * s.geometry.Ly;
     if (!(wc > 2 * s.walls.radius + 2.0))

@@ -83,6 +83,7 @@ struct WallSeg {
 // mirror image about y = Ly/2.
 struct Constriction {
   double xa = 0, xb = 0, taper = 0, depth = 0;
+  double xm = 0;  // (xa + xb)/2
   WallSeg seg[4];
   // The area inside one wall's bump (below its polyline, above y = 0).
   double bump_area() const { return depth * ((xb - xa) - taper); }
@@ -174,13 +175,24 @@ struct Domain {
   double wall_profile(double x) const;
   // The nearest point of the bottom wall's polyline to (x, yb) (the top
   // wall: yb = Ly - y, mirrored): q = P - Q, its squared length and the
-  // side (q . n >= 0: the open side), over the segments [k0, 4).
+  // side (q . n >= 0: the open side), over the segments [k0, 4). x enters
+  // through its images xf (for the flat segment, nearest its midpoint) and
+  // xc (nearest the constriction's centre, for the others: they lie within
+  // [xa, xb], less than Lx/2 from it), so both walls share two wraps.
   struct Nearest { double qx, qy, d2, side, nx, ny; };
-  __attribute__((always_inline)) Nearest nearest_on_wall(double x, double yb, int k0 = 0) const {
+  struct WallX { double xf, xc; };
+  WallX wall_x(double x) const {
+    const WallSeg& f = constriction.seg[0];
+    const double c = constriction.xm;
+    return {wrap_dx(x - f.mx) + f.mx, wrap_dx(x - c) + c};
+  }
+  __attribute__((always_inline)) Nearest nearest_on_wall(const WallX& wx, double yb, int k0 = 0) const {
     Nearest best{0, 0, std::numeric_limits<double>::infinity(), 0, 0, 1};
+    // Unrolled: a loop left here keeps the integrators' loops scalar.
+#pragma GCC unroll 4
     for (int k = k0; k < 4; ++k) {
       const WallSeg& g = constriction.seg[k];
-      const double px = wrap_dx(x - g.mx) + (g.mx - g.ax), py = yb - g.ay;
+      const double px = (k == 0 ? wx.xf : wx.xc) - g.ax, py = yb - g.ay;
       double t = (px * g.ex + py * g.ey) * g.inv_len2;
       t = t < 0 ? 0.0 : (t > 1 ? 1.0 : t);
       const double qx = px - t * g.ex, qy = py - t * g.ey, d2 = qx * qx + qy * qy;
@@ -191,15 +203,18 @@ struct Domain {
     best.side = best.qx * best.nx + best.qy * best.ny;
     return best;
   }
+  Nearest nearest_on_wall(double x, double yb, int k0 = 0) const { return nearest_on_wall(wall_x(x), yb, k0); }
   // The constriction's backstop on a mobile bubble of radius r at (x, y),
   // the walls' backstop law about each wall's polyline: with s the signed
   // distance to the nearest point of the polyline (> 0 on the open side),
   // a push kb (r - s)/r along the direction that increases s, for s < r;
   // 0 elsewhere. Branch-free (it runs in the integrators' SIMD loops).
   __attribute__((always_inline)) void constriction_push(double x, double y, double r, double kb, double& fx, double& fy) const {
+    const WallX wx = wall_x(x);
+#pragma GCC unroll 2
     for (int w = 0; w < 2; ++w) {
       const double sg = w == 0 ? 1.0 : -1.0;
-      const Nearest q = nearest_on_wall(x, w == 0 ? y : Ly - y);
+      const Nearest q = nearest_on_wall(wx, w == 0 ? y : Ly - y);
       const double d = std::sqrt(q.d2);
       const bool open = q.side >= 0;
       const double s = open ? d : -d;
@@ -211,7 +226,6 @@ struct Domain {
       fy += sg * f * uy;
     }
   }
-
   // The obstacle. Distance of (x, y) from its centre (periodic in x).
   double obstacle_distance(double x, double y) const {
     const double dx = wrap_dx(x - obstacle.x), dy = y - obstacle.y;
