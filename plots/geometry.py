@@ -17,6 +17,11 @@
         P = a (phi - phi_c) fitted by least squares to its jammed packings
         (P > 1e-6) within 0.04 of its lowest jammed phi; prints phi_c per
         seed and their mean with its standard error.
+    /usr/bin/python3 plots/geometry.py centre SWEEP.csv OUT.png
+        the centreline velocity at the middle section (CSV column
+        centreline_vx; in a constriction sweep, its narrowest section)
+        against the realised drive, one line per alpha (seed means, each
+        seed a dot), on log axes.
     /usr/bin/python3 plots/geometry.py flow SWEEP.csv OUT.png
         the flow curve of a plane-Couette sweep: the wall shear stress (CSV
         column shear_stress) against the bulk shear rate (shear_rate), each
@@ -64,6 +69,33 @@ def drag(src, dst):
     for ax in (a, b):
         ax.set_xscale("log")
     a.set_yscale("log")
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"wrote {dst}")
+
+
+def centre(src, dst):
+    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("centreline_vx")]
+    if not rows:
+        sys.exit(f"geometry.py: {src} has no complete run with a centreline_vx (analysis.centreline)")
+    alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
+    fig, ax = plt.subplots(figsize=(5, 3.8))
+    cmap = plt.get_cmap("viridis")
+    for k, al in enumerate(alphas):
+        c = cmap(k / max(1, len(alphas) - 1))
+        by_F = {}
+        for r in rows:
+            if float(r.get("forces.attraction.alpha") or 0) == al:
+                by_F.setdefault(float(r["F_d_realised"] or r["F_d"]), []).append(float(r["centreline_vx"]))
+        F = sorted(by_F)
+        ax.plot(F, [np.mean(by_F[f]) for f in F], "-o", color=c, ms=3, label=f"alpha = {al:g}")
+        for f in F:
+            ax.plot([f] * len(by_F[f]), by_F[f], ".", color=c, ms=2)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("realised F_d")
+    ax.set_ylabel("centreline v_x, middle section (<R>/tau)")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(dst, dpi=110)
     print(f"wrote {dst}")
@@ -191,6 +223,8 @@ def main():
     a = sys.argv[1:]
     if len(a) >= 3 and a[0] == "drag":
         return drag(a[1], a[2])
+    if len(a) >= 3 and a[0] == "centre":
+        return centre(a[1], a[2])
     if len(a) >= 3 and a[0] == "flow":
         return flow(a[1], a[2])
     if len(a) >= 3 and a[0] == "jamming":
