@@ -75,4 +75,30 @@ out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" field runs/obstacle.h5.jobs/job
 [ $rc -eq 0 ] && [ -s figs/field.png ] && ok "geometry.py field: $out" || bad "geometry.py field: exit $rc: $out"
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" field runs/nothing.h5 figs/none.png 2>&1); rc=$?
 [ $rc -ne 0 ] && grep -q 'nothing.h5: no such file' <<<"$out" && ok "geometry.py: a missing run file fails loudly" || bad "geometry.py missing file: exit $rc: $out"
+# The other domains' figures, from their quick sweeps made smaller: the
+# jamming point from static packings in a periodic box, the Couette flow
+# curve with its Herschel-Bulkley fits, the centreline speed in a
+# constriction; each plot names its fit or writes its figure.
+/usr/bin/python3 - "$ROOT/sweeps/geometry" <<'PY'
+import json, sys
+d = sys.argv[1]
+for name, edit in [("jamming_quick", lambda s: s["axes"].update({"geometry.N": [200]})),
+                   ("couette_quick", lambda s: s["axes"].update({"geometry.N": [200], "run.transient": [20], "run.measure": [60]})),
+                   ("constriction_quick", lambda s: s["axes"].update({"geometry.N": [300], "run.transient": [20], "run.measure": [40]}))]:
+    s = json.load(open(f"{d}/{name}.json"))
+    s["base"] = f"{d}/" + s["base"]
+    edit(s)
+    json.dump(s, open(f"{name}.json", "w"))
+PY
+for k in jamming couette constriction; do
+  "$FJ" sweep ${k}_quick.json -o runs/$k.h5 -q >/dev/null 2>&1 || bad "tiny $k sweep"
+done
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" jamming runs/jamming.csv figs/jamming.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/jamming.png ] && grep -q 'phi_c = 0\.[78]' <<<"$out" && ok "geometry.py jamming: $(head -1 <<<"$out")" || bad "geometry.py jamming: exit $rc: $out"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" flow runs/couette.csv figs/flow.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/flow.png ] && grep -q 'sigma_y = ' <<<"$out" && ok "geometry.py flow: $(head -1 <<<"$out")" || bad "geometry.py flow: exit $rc: $out"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" centre runs/constriction.csv figs/centre.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/centre.png ] && ok "geometry.py centre: $out" || bad "geometry.py centre: exit $rc: $out"
+out=$("$FJ" analyze runs/couette.h5 2>&1); rc=$?
+[ $rc -eq 0 ] && grep -q 'Herschel-Bulkley sigma = sigma_y' <<<"$out" && ok "analyze of a Couette sweep: the flow curve and its fit" || bad "analyze couette: exit $rc: $out"
 exit $fail
