@@ -42,19 +42,25 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 from frames import read_frames  # noqa: E402
 
 
-def drag(src, dst):
-    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("obstacle_drag")]
+def by_alpha_drive(src, column, what):
+    """The complete rows of a sweep CSV with `column` set, as {alpha: {realised
+    F_d: [values]}} (alpha 0 without attraction); exits naming `what` if none."""
+    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get(column)]
     if not rows:
-        sys.exit(f"geometry.py: {src} has no complete run with an obstacle_drag")
-    alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
+        sys.exit(f"geometry.py: {src} has no complete run with {column} set ({what})")
+    out = {}
+    for r in rows:
+        al = float(r.get("forces.attraction.alpha") or 0)
+        out.setdefault(al, {}).setdefault(float(r["F_d_realised"] or r["F_d"]), []).append(float(r[column]))
+    return dict(sorted(out.items()))
+
+
+def drag(src, dst):
+    groups = by_alpha_drive(src, "obstacle_drag", "an obstacle")
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
     cmap = plt.get_cmap("viridis")
-    for k, al in enumerate(alphas):
-        c = cmap(k / max(1, len(alphas) - 1))
-        sel = [r for r in rows if float(r.get("forces.attraction.alpha") or 0) == al]
-        by_F = {}
-        for r in sel:
-            by_F.setdefault(float(r["F_d_realised"] or r["F_d"]), []).append(float(r["obstacle_drag"]))
+    for k, (al, by_F) in enumerate(groups.items()):
+        c = cmap(k / max(1, len(groups) - 1))
         F = sorted(by_F)
         m = [np.mean(by_F[f]) for f in F]
         a.plot(F, m, "-o", color=c, ms=3, label=f"alpha = {al:g}")
@@ -75,18 +81,11 @@ def drag(src, dst):
 
 
 def centre(src, dst):
-    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("centreline_vx")]
-    if not rows:
-        sys.exit(f"geometry.py: {src} has no complete run with a centreline_vx (analysis.centreline)")
-    alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
+    groups = by_alpha_drive(src, "centreline_vx", "analysis.centreline")
     fig, ax = plt.subplots(figsize=(5, 3.8))
     cmap = plt.get_cmap("viridis")
-    for k, al in enumerate(alphas):
-        c = cmap(k / max(1, len(alphas) - 1))
-        by_F = {}
-        for r in rows:
-            if float(r.get("forces.attraction.alpha") or 0) == al:
-                by_F.setdefault(float(r["F_d_realised"] or r["F_d"]), []).append(float(r["centreline_vx"]))
+    for k, (al, by_F) in enumerate(groups.items()):
+        c = cmap(k / max(1, len(groups) - 1))
         F = sorted(by_F)
         ax.plot(F, [np.mean(by_F[f]) for f in F], "-o", color=c, ms=3, label=f"alpha = {al:g}")
         for f in F:

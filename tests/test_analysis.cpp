@@ -663,6 +663,54 @@ TEST_CASE("line fit: exact on a line, R^2 from its definition on noisy data") {
   CHECK(g.r2 == doctest::Approx(1 - 0.7 / 4.75));
 }
 
+double linear_shear(double y, double Ly) { return 0.1 * (y - 0.5 * Ly); }
+
+TEST_CASE("field: a prescribed shear flow on a grid, its vorticity, and the flux through sections by hand") {
+  // One bubble (R = 0.4) per unit cell of the 60 x 20 grid, v_x = 0.1 (y -
+  // 10): with 60 x 20 cells each holds one bubble, so the mean field is
+  // v_x at the cell centres exactly, v_y = 0, the number density 1 and the
+  // area fraction pi 0.16; the vorticity dv_y/dx - dv_x/dy of a linear
+  // profile is -0.1 in every cell (central differences and the one-sided
+  // ones at the edge rows are exact on a line).
+  FlowField f = prescribed(linear_shear);
+  AnalysisSpec spec;
+  spec.field = FieldSpec{};
+  spec.field->nx = 60;
+  spec.field->ny = 20;
+  spec.field->every = 1;
+  // Upwards through x = 30 (the columns at 29.5 and 30.5 are within h = 1),
+  // along +x through y = 15.2 (the row at 15.5 within h = 0.5: flux along
+  // -y, zero here), and upwards through the top half only at x = 45.
+  spec.field->sections = {0.5, 0.0, 0.5, 1.0, 0.0, 0.76, 1.0, 0.76, 0.75, 0.5, 0.75, 1.0};
+  spec.field->half_width = 1.0;
+  auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
+  for (long step = 1; step <= 3; ++step)
+    for (auto& a : an) a->sample(step, step * 0.01, f.sys, nullptr);
+  const std::string path = write_tmp("field", an, f.sys, 60, 20);
+  const auto vx = h5_read_doubles(path, "/analysis/field/vx"), vy = h5_read_doubles(path, "/analysis/field/vy");
+  const auto w = h5_read_doubles(path, "/analysis/field/vorticity"), rho = h5_read_doubles(path, "/analysis/field/number_density");
+  const auto phi = h5_read_doubles(path, "/analysis/field/area_fraction");
+  REQUIRE(vx.size() == 1200);
+  for (std::size_t b = 0; b < 20; ++b)
+    for (std::size_t a = 0; a < 60; ++a) {
+      const std::size_t k = b * 60 + a;
+      CHECK(vx[k] == doctest::Approx(0.1 * (double(b) + 0.5 - 10)).epsilon(1e-12).scale(1.0));
+      CHECK(vy[k] == 0.0);
+      CHECK(w[k] == doctest::Approx(-0.1).epsilon(1e-12));
+      CHECK(rho[k] == doctest::Approx(1.0).epsilon(1e-12));
+      CHECK(phi[k] == doctest::Approx(M_PI * 0.16).epsilon(1e-12));
+    }
+  const auto q = h5_read_doubles(path, "/analysis/field/section_flux");
+  REQUIRE(q.size() == 3);
+  // x = 30: both columns, sum over y of 0.1 (y - 10) is 0 for the full
+  // height; the top half at x = 45 (y = 10.5 .. 19.5): 2 columns x pi
+  // 0.16 x 0.1 x (0.5 + 1.5 + ... + 9.5) / (2 h) = pi 0.16 x 5.
+  CHECK(q[0] == doctest::Approx(0.0).scale(1.0).epsilon(1e-12));
+  CHECK(q[1] == 0.0);
+  CHECK(q[2] == doctest::Approx(M_PI * 0.16 * 5.0).epsilon(1e-12));
+  std::filesystem::remove(path);
+}
+
 TEST_CASE("Herschel-Bulkley fit: recovers an exact flow curve, and a Newtonian one as n = 1") {
   // sigma = 0.012 + 0.3 gamma_dot^0.45 on gamma_dot = 1e-3 .. 1: the grid
   // holds n = 0.45 exactly, so the fit is exact to rounding.

@@ -19,6 +19,16 @@ using namespace foamjam;
 
 namespace {
 
+// The message a scene text is refused with, or "accepted".
+std::string err(const std::string& t) {
+  try {
+    parse_scene_text(t, "t");
+  } catch (const InputError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
+
 // A small channel (N mobile, the paper's terms at alpha) with a centred
 // obstacle of radius R, driven by the body force at F_d.
 std::string obstacle_text(long N, double R, double F_d, double alpha, const std::string& obstacle_extra = "") {
@@ -151,14 +161,6 @@ TEST_CASE("obstacle: 1 and 2 threads give the same bits") {
 }
 
 TEST_CASE("obstacle: bad geometry is refused with the field named") {
-  auto err = [](const std::string& t) {
-    try {
-      parse_scene_text(t, "t");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   // Wider than the channel allows at y = 0.5 (Ly ~ 21 for N = 400 with R = 12).
   CHECK(err(obstacle_text(400, 12.0, 0.1, 0.5)).find("obstacle: got y = 0.5, radius = 12") != std::string::npos);
   // Off centre so far that it crosses the wall.
@@ -312,14 +314,6 @@ TEST_CASE("periodic box: 1 and 2 threads give the same bits") {
 }
 
 TEST_CASE("periodic box: what it cannot have is refused with the field named") {
-  auto err = [](const std::string& t) {
-    try {
-      parse_scene_text(t, "t");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "walls": {})")).find("walls: got {}") != std::string::npos);
   CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "walls": false)")) == "accepted");
   CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "obstacle": {})")).find("obstacle: got given in a periodic box") != std::string::npos);
@@ -434,14 +428,6 @@ TEST_CASE("plane Couette: 1 and 2 threads give the same bits") {
 }
 
 TEST_CASE("plane Couette: what it cannot have is refused with the field named") {
-  auto err = [](const std::string& t) {
-    try {
-      parse_scene_text(t, "t");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   CHECK(err(couette_text(300, 0.2)) == "accepted");
   CHECK(err(couette_text(300, 0.2, R"(, "obstacle": {})")).find("walls.speed: got 0.2") != std::string::npos);
   std::string implicit = couette_text(300, 0.2);
@@ -631,14 +617,6 @@ TEST_CASE("constriction: 1 and 2 threads give the same bits") {
 }
 
 TEST_CASE("constriction: bad geometry is refused with the field named") {
-  auto err = [](const std::string& t) {
-    try {
-      parse_scene_text(t, "t");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   CHECK(err(constriction_text(400, 0.1, 0.1)) == "accepted");
   // The constriction object replaced by `c`.
   auto with = [](const std::string& c) {

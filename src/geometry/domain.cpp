@@ -7,6 +7,17 @@
 
 namespace foamjam {
 
+namespace {
+
+// The id after the largest in p (0 when empty): appended bubbles' first.
+std::uint32_t first_free_id(const Particles& p) {
+  std::uint32_t next = 0;
+  for (auto v : p.id) next = std::max(next, v + 1);
+  return next;
+}
+
+}  // namespace
+
 std::string Domain::escape_reason(double y) const {
   return "it escaped the channel (y = " + fmt_num(y, 6) + ", walls at 0 and " + fmt_num(Ly, 6) + ")";
 }
@@ -41,8 +52,7 @@ void Domain::append_wall_bubbles(Particles& p, double r) const {
     for (int k = 0; k < 4; ++k) total += len[k] = c.seg[k].length();
     const std::size_t nw = std::max<std::size_t>(1, std::size_t(std::ceil(total / (2 * r) - 1e-12)));
     const double spacing = total / double(nw);
-    std::uint32_t next_id = 0;
-    for (auto v : p.id) next_id = std::max(next_id, v + 1);
+    std::uint32_t next_id = first_free_id(p);
     const std::size_t n0 = p.size();
     p.resize(n0 + 2 * nw);
     for (std::size_t k = 0; k < nw; ++k) {
@@ -66,8 +76,7 @@ void Domain::append_wall_bubbles(Particles& p, double r) const {
   }
   const std::size_t nw = std::max<std::size_t>(1, std::size_t(std::ceil(Lx / (2 * r) - 1e-12)));
   const double spacing = Lx / double(nw);
-  std::uint32_t next_id = 0;
-  for (auto v : p.id) next_id = std::max(next_id, v + 1);
+  std::uint32_t next_id = first_free_id(p);
   const std::size_t n0 = p.size();
   p.resize(n0 + 2 * nw);
   for (std::size_t row = 0; row < 2; ++row) {
@@ -85,8 +94,7 @@ void Domain::append_wall_bubbles(Particles& p, double r) const {
 
 void Domain::append_obstacle_bubbles(Particles& p, double r) const {
   const std::size_t n = std::max<std::size_t>(3, std::size_t(std::ceil(M_PI * obstacle.R / r - 1e-12)));
-  std::uint32_t next_id = 0;
-  for (auto v : p.id) next_id = std::max(next_id, v + 1);
+  std::uint32_t next_id = first_free_id(p);
   const std::size_t n0 = p.size();
   p.resize(n0 + n);
   for (std::size_t k = 0; k < n; ++k) {

@@ -187,6 +187,14 @@ void validate_scene(Scene& s) {
     throw InputError("analysis.centreline.x_prime", "[]", "expected at least one x' position in [0, 1]");
   if (an.flux && an.flux->x_prime.empty())
     throw InputError("analysis.flux.x_prime", "[]", "expected at least one x' position in [0, 1]");
+  if (an.field && an.field->sections.size() % 4 != 0)
+    throw InputError("analysis.field.sections", std::to_string(an.field->sections.size()) + " numbers",
+                     "expected four numbers per section (x0, y0, x1, y1, fractions of Lx and Ly)");
+  if (an.field)
+    for (std::size_t k = 0; k + 3 < an.field->sections.size(); k += 4)
+      if (an.field->sections[k] == an.field->sections[k + 2] && an.field->sections[k + 1] == an.field->sections[k + 3])
+        throw InputError("analysis.field.sections", "section " + std::to_string(k / 4) + " of zero length",
+                         "expected two distinct end points");
   if (an.contact_changes && an.contact_changes->contact == "band" && !s.attraction.on)
     throw InputError("analysis.contact_changes.contact", "\"band\"",
                      "the attraction band delta >= -eps needs forces.attraction; use \"overlap\" without it");

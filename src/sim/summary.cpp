@@ -145,6 +145,17 @@ int analyze_file(const std::string& path) {
         std::printf("    force balance: 2 Lx <tau_wall> = %.6g, drive applied %s (as F_d, in F0 Ly)\n",
                     std::stod(at("wall_force_x")) / unit, h5_read_attr(path, "/drive", "F_d_realised").c_str());
       }
+    } else if (a == "field") {
+      const auto x = h5_read_doubles(path, g + "/x"), y = h5_read_doubles(path, g + "/y");
+      std::printf("    %zu x %zu cells, %s samples: vx, vy, speed, number_density, area_fraction, vorticity\n", x.size(),
+                  y.size(), h5_read_attr(path, g, "samples").c_str());
+      if (h5_exists(path, g + "/section_flux")) {
+        const auto q = h5_read_doubles(path, g + "/section_flux"), sd = h5_read_doubles(path, g + "/section_flux_std");
+        const auto sec = h5_read_doubles(path, g + "/sections");
+        for (std::size_t k = 0; k < q.size(); ++k)
+          std::printf("    section (%g, %g)-(%g, %g): area flux %.6g (std %.3g) <R>^2/tau\n", sec[4 * k], sec[4 * k + 1],
+                      sec[4 * k + 2], sec[4 * k + 3], q[k], sd[k]);
+      }
     } else if (a == "shear") {
       auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
       std::printf("    plane Couette, U = %s: shear stress %s +- %s F0/<R> (top %s, bottom %s; %s samples)\n",

@@ -120,6 +120,20 @@ struct StressSpec {           // virial stress: totals, profiles across (y) and 
       {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"})
 };
 
+struct FieldSpec {            // Eulerian velocity and density on a grid, vorticity, flux through sections
+  long nx = 40;                  // cells along x
+  long ny = 0;                   // cells along y (0: cells as close to square as the box allows)
+  long every = 10;
+  std::vector<double> sections;  // x0, y0, x1, y1 per section, fractions of Lx and Ly
+  double half_width = 1.0;       // of each section's band [<R>]
+  FOAMJAM_FIELDS(FieldSpec,
+      {"nx", &S::nx, "", Range::of(1, 1e4, "[]"), {}, "grid cells along x"},
+      {"ny", &S::ny, "", Range::of(0, 1e4, "[]"), {}, "grid cells along y (0: round(nx Ly / Lx), at least 1)"},
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples"},
+      {"sections", &S::sections, "", Range::of(0, 1, "[]"), {}, "sections for the area flux, four numbers each: x0, y0, x1, y1 as fractions of Lx and Ly (x periodic); the flux counts along the normal (y1 - y0, -(x1 - x0)), to the right of the direction from the first point to the second (a section drawn upwards counts the flow along +x)"},
+      {"half_width", &S::half_width, "<R>", Range::of(0, 1e3, "(]"), {}, "half width of the band about each section whose bubbles carry its flux"})
+};
+
 struct AnalysisSpec {
   std::optional<VelocityProfileSpec> velocity_profile;
   std::optional<CentrelineSpec> centreline;
@@ -130,6 +144,7 @@ struct AnalysisSpec {
   std::optional<AutocorrelationSpec> autocorrelation;
   std::optional<ContactNetworkSpec> contact_network;
   std::optional<StressSpec> stress;
+  std::optional<FieldSpec> field;
   bool empty() const {
     bool none = true;
     visit(*this, [&](const char*, const auto& spec, const char*) { none = none && !spec; });
@@ -147,6 +162,7 @@ struct AnalysisSpec {
     v("autocorrelation", a.autocorrelation, "velocity autocorrelation of the bubbles' fluctuations");
     v("contact_network", a.contact_network, "snapshots of the strongly compressed contacts");
     v("stress", a.stress, "virial stress: totals, profiles, wall stresses");
+    v("field", a.field, "Eulerian velocity and density on a grid, its vorticity, and the area flux through sections");
   }
 };
 
