@@ -11,6 +11,11 @@
         the mobile bubbles in each grid cell (NX cells along x, square
         cells), as arrows. A picture from the frames, not the engine's
         analysis: its resolution is the frames' cadence.
+    /usr/bin/python3 plots/geometry.py map RUN.h5 OUT.png
+        the engine's Eulerian field of a run (analysis.field): the area
+        fraction per cell as a colour map, the mean velocity as arrows, the
+        fixed bubbles (walls, obstacle) drawn from the last frame, and the
+        sections with their mean area flux.
     /usr/bin/python3 plots/geometry.py jamming SWEEP.csv OUT.png
         the virial pressure of static packings (CSV column pressure) against
         phi (geometry.phi), one colour per seed, and for each seed the line
@@ -139,6 +144,48 @@ def field(run, dst, t_from, nx):
     print(f"wrote {dst}")
 
 
+def field_map(run, dst):
+    import h5py
+    try:
+        f = h5py.File(run, "r")
+    except OSError:
+        sys.exit(f"geometry.py: {run}: no such file or not HDF5")
+    if "analysis/field/vx" not in f:
+        sys.exit(f"geometry.py: {run}: /analysis/field/vx is missing (the scene names no analysis.field)")
+    g = f["analysis/field"]
+    x, y, vx, vy, phi = g["x"][:], g["y"][:], g["vx"][:], g["vy"][:], g["area_fraction"][:]
+    Lx, Ly = f["particles/bubbles/box/edges"][:]
+    fig, ax = plt.subplots(figsize=(10, 10 * Ly / Lx + 0.8))
+    hx, hy = Lx / len(x), Ly / len(y)
+    im = ax.imshow(phi, origin="lower", extent=(0, Lx, 0, Ly), cmap="Blues", vmin=0, vmax=max(1.0, np.nanmax(phi)))
+    fig.colorbar(im, ax=ax, shrink=0.8, label="area fraction")
+    gx, gy = np.meshgrid(x, y)
+    ok = np.isfinite(vx) & np.isfinite(vy)
+    sp = np.hypot(vx[ok], vy[ok])
+    if ok.any() and np.nanmax(sp) > 0:
+        ax.quiver(gx[ok], gy[ok], vx[ok], vy[ok], sp, cmap="magma", angles="xy", scale_units="xy",
+                  scale=np.nanmax(sp) / (0.9 * min(hx, hy)))
+    fixed = f["particles/bubbles/fixed"][:].astype(bool)
+    if fixed.any():
+        pos = f["particles/bubbles/position/value"][-1]
+        R = f["particles/bubbles/radius"][:]
+        ax.add_collection(EllipseCollection(2 * R[fixed], 2 * R[fixed], np.zeros(fixed.sum()),
+                                            offsets=np.c_[np.mod(pos[fixed, 0], Lx), pos[fixed, 1]], units="xy",
+                                            offset_transform=ax.transData, facecolors="0.35", edgecolors="none"))
+    if "section_flux" in g:
+        for (x0, y0, x1, y1), q in zip(g["sections"][:], g["section_flux"][:]):
+            ax.plot([x0 * Lx, x1 * Lx], [y0 * Ly, y1 * Ly], "-", color="C3", lw=1.5)
+            ax.annotate(f"{q:.3g}", ((x0 + x1) / 2 * Lx, (y0 + y1) / 2 * Ly), color="C3", fontsize=8)
+    ax.set_xlim(0, Lx)
+    ax.set_ylim(-1, Ly + 1)
+    ax.set_aspect("equal")
+    ax.set_title(f"{run}: area fraction and mean velocity ({int(g.attrs['samples'])} samples); red: sections, area flux",
+                 fontsize=8)
+    fig.tight_layout()
+    fig.savefig(dst, dpi=60)
+    print(f"wrote {dst}")
+
+
 def jamming(src, dst):
     rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("pressure")]
     if not rows:
@@ -226,6 +273,8 @@ def main():
         return centre(a[1], a[2])
     if len(a) >= 3 and a[0] == "flow":
         return flow(a[1], a[2])
+    if len(a) >= 3 and a[0] == "map":
+        return field_map(a[1], a[2])
     if len(a) >= 3 and a[0] == "jamming":
         return jamming(a[1], a[2])
     if len(a) >= 3 and a[0] == "field":

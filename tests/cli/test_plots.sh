@@ -99,6 +99,12 @@ out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" flow runs/couette.csv figs/flow
 [ $rc -eq 0 ] && [ -s figs/flow.png ] && grep -q 'sigma_y = ' <<<"$out" && ok "geometry.py flow: $(head -1 <<<"$out")" || bad "geometry.py flow: exit $rc: $out"
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" centre runs/constriction.csv figs/centre.png 2>&1); rc=$?
 [ $rc -eq 0 ] && [ -s figs/centre.png ] && ok "geometry.py centre: $out" || bad "geometry.py centre: exit $rc: $out"
+"$FJ" run "$ROOT/sweeps/geometry/constriction_base.json" -o runs/map.h5 -q --set geometry.N=300 --set run.transient=5 \
+  --set run.measure=10 --set 'analysis.field={"nx": 20, "sections": [0.5, 0, 0.5, 1]}' >/dev/null 2>&1 || bad "constriction run with a field"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" map runs/map.h5 figs/map.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/map.png ] && ok "geometry.py map: $out" || bad "geometry.py map: exit $rc: $out"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" map runs/jamming.h5.jobs/job_00000.h5 figs/none.png 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q 'analysis/field/vx is missing' <<<"$out" && ok "geometry.py map: a run without a field fails naming it" || bad "geometry.py map without field: exit $rc: $out"
 out=$("$FJ" analyze runs/couette.h5 2>&1); rc=$?
 [ $rc -eq 0 ] && grep -q 'Herschel-Bulkley sigma = sigma_y' <<<"$out" && ok "analyze of a Couette sweep: the flow curve and its fit" || bad "analyze couette: exit $rc: $out"
 exit $fail
