@@ -168,12 +168,12 @@ DriveSample System::drive_sample() const {
     d.driven = ff.driven_count(p, domain);
     d.force = ff.params().F_p * double(d.driven);
   }
+  const bool shear = domain.wall_speed != 0;
   for (std::size_t i = p.n_mobile; i < p.size(); ++i) {
     d.wall_fx += p.fx[i];
     d.wall_fy += p.fy[i];
+    if (shear) (p.y[i] > domain.mid_y() ? d.top_fx : d.bottom_fx) += p.fx[i];
   }
-  if (domain.wall_speed != 0)
-    for (std::size_t i = p.n_mobile; i < p.size(); ++i) (p.y[i] > domain.mid_y() ? d.top_fx : d.bottom_fx) += p.fx[i];
   const ForceParams& fp = ff.params();
   ForceField::BackstopForce b;  // the backstops' reaction
   if (fp.backstop > 0 || fp.obstacle_backstop > 0 || fp.constriction_backstop > 0) b = ff.backstop_force(p, domain);
