@@ -25,6 +25,10 @@ find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# CGAL (header-only in Debian 12's libcgal-dev 5.5) for the power
+# triangulation of analysis.neighbour_changes; only
+# src/analysis/triangulation.cpp includes it.
+find_package(CGAL 5 REQUIRED)
 
 # Determinism: no FMA contraction, no fast-math (see docs/determinism.md).
 set(FOAMJAM_FP_FLAGS -ffp-contract=off -fno-fast-math -fno-math-errno)
@@ -53,6 +57,7 @@ add_library(foamjam_core STATIC
   src/core/interrupt.cpp
   src/analysis/signal.cpp
   src/analysis/analyses.cpp
+  src/analysis/triangulation.cpp
 )
 target_include_directories(foamjam_core PUBLIC include PRIVATE src)
 target_compile_options(foamjam_core PRIVATE ${FOAMJAM_WARN})
@@ -64,7 +69,7 @@ target_compile_definitions(foamjam_core PUBLIC EIGEN_DONT_PARALLELIZE
   FOAMJAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(foamjam_core
   PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen
-  PRIVATE nlohmann_json::nlohmann_json HDF5::HDF5 PkgConfig::FFTW3)
+  PRIVATE nlohmann_json::nlohmann_json HDF5::HDF5 PkgConfig::FFTW3 CGAL::CGAL)
 
 if(FOAMJAM_MPI)
   find_package(MPI REQUIRED COMPONENTS CXX)

@@ -31,6 +31,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -169,6 +170,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_engine: %s (run it from the repository root: ./build/bench/bench_engine)\n", e.what());
       return 2;
     }
+  }
+  {
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (ec) { std::fprintf(stderr, "bench_engine: --out: got %s; cannot create it (%s)\n", out.c_str(), ec.message().c_str()); return 2; }
   }
   // Each part writes its CSV; the JSON (all parts) only on a full run.
   std::FILE* devnull = std::fopen("/dev/null", "w");
@@ -315,33 +321,42 @@ int main(int argc, char** argv) {
     plain.run.transient = all.run.transient = 0;  // measure from the first step
     Scene cheap = all;
     cheap.analysis.contact_changes.reset();
+    // Each way of counting neighbour changes alone, at the same cadence
+    // (every 10 steps): the overlap contacts and the power triangulation.
+    Scene contacts = plain, t1 = plain;
+    contacts.analysis.contact_changes = ContactChangesSpec{};
+    contacts.analysis.contact_changes->every = 10;
+    t1.analysis.neighbour_changes = NeighbourChangesSpec{};
+    t1.analysis.neighbour_changes->every = 10;
     const std::string tmp = out + "/.bench_run.h5";
-    double best[3] = {1e300, 1e300, 1e300};
+    constexpr int kVariants = 5;
+    const Scene* variants[kVariants] = {&plain, &cheap, &all, &contacts, &t1};
+    const char* labels[kVariants] = {"none", "paper_measure.json less contact_changes", "paper_measure.json (contact_changes every step)",
+                                     "contact_changes every 10 alone", "neighbour_changes every 10 alone"};
+    double best[kVariants];
+    for (double& b : best) b = 1e300;
     omp_set_num_threads(1);
-    for (int r = 0; r < 3; ++r) {
-      int k = 0;
-      for (const Scene* sc : {&plain, &cheap, &all}) {
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < kVariants; ++k) {
         RunOptions o;
         o.output = tmp;
         o.overwrite = true;
         o.steps = 5000;
-        best[k] = std::min(best[k], run_scene(*sc, o).step_seconds);
-        ++k;
+        best[k] = std::min(best[k], run_scene(*variants[k], o).step_seconds);
       }
-    }
     std::remove(tmp.c_str());
     const double n = 5000.0 * 1000.0;
     std::printf("\nanalysis cost: paper scene, 5000 steps, 1 thread, with observables and frames as in the scene\n");
-    std::printf("  no analysis                      %8.2f ns per bubble-step\n", best[0] / n * 1e9);
-    std::printf("  all but contact_changes          %8.2f ns per bubble-step (x%.3f)\n", best[1] / n * 1e9, best[1] / best[0]);
-    std::printf("  all six (contact_changes every step) %4.2f ns per bubble-step (x%.3f)\n", best[2] / n * 1e9, best[2] / best[0]);
-    if (std::FILE* a = std::fopen((out + "/analysis.csv").c_str(), "w")) {
-      std::fprintf(a, "analyses,ns_per_bubble_step,ratio_to_none\nnone,%.4g,1\nall but contact_changes,%.4g,%.4g\nall six,%.4g,%.4g\n",
-                   best[0] / n * 1e9, best[1] / n * 1e9, best[1] / best[0], best[2] / n * 1e9, best[2] / best[0]);
-      std::fclose(a);
+    std::FILE* a = std::fopen((out + "/analysis.csv").c_str(), "w");
+    if (a) std::fprintf(a, "analyses,ns_per_bubble_step,ratio_to_none\n");
+    for (int k = 0; k < kVariants; ++k) {
+      std::printf("  %-40s %8.2f ns per bubble-step (x%.3f)\n", labels[k], best[k] / n * 1e9, best[k] / best[0]);
+      if (a) std::fprintf(a, "%s,%.4g,%.4g\n", labels[k], best[k] / n * 1e9, best[k] / best[0]);
     }
-    std::fprintf(js, "  \"analysis_cost\": {\"none_ns\": %.4g, \"cheap_ns\": %.4g, \"all_ns\": %.4g}\n}\n",
-                 best[0] / n * 1e9, best[1] / n * 1e9, best[2] / n * 1e9);
+    if (a) std::fclose(a);
+    std::fprintf(js, "  \"analysis_cost\": {\"none_ns\": %.4g, \"cheap_ns\": %.4g, \"all_ns\": %.4g, \"contacts10_ns\": %.4g, "
+                 "\"neighbours10_ns\": %.4g}\n}\n",
+                 best[0] / n * 1e9, best[1] / n * 1e9, best[2] / n * 1e9, best[3] / n * 1e9, best[4] / n * 1e9);
   }
   if (csv != devnull) std::fclose(csv);
   if (js != devnull) std::fclose(js);

@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PKGS=(cmake g++ make pkg-config libeigen3-dev libfftw3-dev libhdf5-dev hdf5-tools
-      nlohmann-json3-dev doctest-dev libcli11-dev libopenmpi-dev openmpi-bin
+      nlohmann-json3-dev doctest-dev libcgal-dev libcli11-dev libopenmpi-dev openmpi-bin
       python3 python3-numpy python3-h5py python3-matplotlib python3-ase time)
 deps_only=0
 if [ "${1:-}" = "--deps-only" ]; then deps_only=1; shift; fi

@@ -12,6 +12,7 @@
 
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/analysis/signal.hpp"
+#include "foamjam/analysis/triangulation.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/forces/terms.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -33,6 +34,19 @@ std::string list(const std::vector<double>& v) {
 // The bin of u in [0, 1) among n equal bins, values outside in the end bins.
 std::size_t bin_of(double u, long n) {
   return std::size_t(std::min(std::max(long(std::floor(u * double(n))), 0L), n - 1));
+}
+
+// Histogram of a per-comparison count (non-negative integers): bins 0, 1,
+// ..., max, as histogram_value and histogram_count.
+void write_count_histogram(H5mdWriter& w, const std::string& group, const std::vector<double>& counts,
+                           const char* what) {
+  double mx = 0;
+  for (double b : counts) mx = std::max(mx, b);
+  std::vector<double> hist(std::size_t(mx) + 1, 0.0), edges(std::size_t(mx) + 1);
+  for (double b : counts) hist[std::size_t(b)] += 1;
+  for (std::size_t k = 0; k < edges.size(); ++k) edges[k] = double(k);
+  w.write_analysis(group, "histogram_value", edges, {edges.size()}, what);
+  w.write_analysis(group, "histogram_count", hist, {hist.size()}, "comparisons");
 }
 
 struct Channel {
@@ -328,16 +342,10 @@ class ContactChanges final : public Analysis {
     });
     std::sort(cur_.begin(), cur_.end());
     if (have_prev_) {
-      long broken = 0, formed = 0;
-      std::size_t u = 0, v = 0;
-      while (u < prev_.size() || v < cur_.size()) {
-        if (v == cur_.size() || (u < prev_.size() && prev_[u] < cur_[v])) { ++broken; ++u; }
-        else if (u == prev_.size() || cur_[v] < prev_[u]) { ++formed; ++v; }
-        else { ++u; ++v; }
-      }
+      const EdgeChanges c = compare_edges(prev_, cur_);
       time_.push_back(t);
-      broken_.push_back(double(broken));
-      formed_.push_back(double(formed));
+      broken_.push_back(double(c.lost));
+      formed_.push_back(double(c.formed));
       contacts_.push_back(double(cur_.size()));
     }
     prev_.swap(cur_);
@@ -355,14 +363,7 @@ class ContactChanges final : public Analysis {
     w.set_analysis_attr(name(), "mean_broken", n ? mb : 0.0);
     w.set_analysis_attr(name(), "std_broken", n > 1 ? sb : 0.0);
     w.set_analysis_attr(name(), "mean_formed", n ? mf : 0.0);
-    // Histogram of broken contacts per comparison: bins 0, 1, ..., max.
-    double mx = 0;
-    for (double b : broken_) mx = std::max(mx, b);
-    std::vector<double> hist(std::size_t(mx) + 1, 0.0), edges(std::size_t(mx) + 1);
-    for (double b : broken_) hist[std::size_t(b)] += 1;
-    for (std::size_t k = 0; k < edges.size(); ++k) edges[k] = double(k);
-    w.write_analysis(name(), "histogram_value", edges, {edges.size()}, "broken contacts per comparison");
-    w.write_analysis(name(), "histogram_count", hist, {hist.size()}, "comparisons");
+    write_count_histogram(w, name(), broken_, "broken contacts per comparison");
     std::ostringstream par;
     par << "{\"every\": " << s_.every << ", \"contact\": \"" << s_.contact << "\", \"hysteresis\": " << s_.hysteresis << "}";
     w.set_analysis_attr(name(), "parameters", par.str());
@@ -378,6 +379,79 @@ class ContactChanges final : public Analysis {
   void state(StateIO& a) override {
     a.io("prev", prev_); a.io("have_prev", have_prev_);  // cur_ is per-sample scratch
     a.io("time", time_); a.io("broken", broken_); a.io("formed", formed_); a.io("contacts", contacts_);
+  }
+};
+
+// Topological neighbour changes: the power triangulation of all bubbles
+// (fixed ones bound it) every `every` steps, its edges between two mobile
+// bubbles by id, compared with the previous triangulation's. A T1 is one
+// flip: one pair lost, one formed; `changes` = (lost + formed) / 2, which
+// counts flips exactly when the number of edges does not change.
+class NeighbourChanges final : public Analysis {
+ public:
+  NeighbourChanges(const NeighbourChangesSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
+  std::string name() const override { return "neighbour_changes"; }
+  long next_sample(long step) const override { return next_multiple(step, s_.every); }
+  void sample(long step, double t, const System& sys, const Energies*) override {
+    if (step % s_.every) return;
+    const auto& p = sys.p;
+    NeighbourInput in;
+    in.x = p.x.data(); in.y = p.y.data(); in.r = p.radius.data(); in.id = p.id.data();
+    in.n = p.size(); in.n_counted = p.n_mobile;
+    in.Lx = sys.domain.Lx; in.Ly = sys.domain.Ly; in.periodic_y = sys.domain.periodic_y;
+    NeighbourEdges e = power_neighbours(in);
+    n_mobile_ = double(p.n_mobile);
+    hidden_ = std::max(hidden_, double(e.hidden));
+    if (have_prev_) {
+      const EdgeChanges c = compare_edges(prev_, e.keys);
+      time_.push_back(t);
+      lost_.push_back(double(c.lost));
+      formed_.push_back(double(c.formed));
+      changes_.push_back(0.5 * double(c.lost + c.formed));
+      neighbours_.push_back(double(e.keys.size()));
+    }
+    prev_.swap(e.keys);
+    have_prev_ = true;
+  }
+  void write(H5mdWriter& w) const override {
+    const std::size_t n = time_.size();
+    w.write_analysis(name(), "time", time_, {n}, "tau");
+    w.write_analysis(name(), "lost", lost_, {n}, "neighbour pairs per comparison");
+    w.write_analysis(name(), "formed", formed_, {n}, "neighbour pairs per comparison");
+    w.write_analysis(name(), "changes", changes_, {n}, "(lost + formed) / 2 per comparison (flips)");
+    w.write_analysis(name(), "neighbour_pairs", neighbours_, {n}, "pairs of mobile neighbours");
+    std::vector<double> whole(changes_.size());
+    for (std::size_t k = 0; k < whole.size(); ++k) whole[k] = std::round(changes_[k]);
+    write_count_histogram(w, name(), whole, "changes per comparison (rounded)");
+    double m, sd, mp, sp;
+    mean_std(changes_, m, sd);
+    mean_std(neighbours_, mp, sp);
+    const double interval = double(s_.every) * c_.dt;
+    w.set_analysis_attr(name(), "mean_changes", n ? m : 0.0);
+    w.set_analysis_attr(name(), "std_changes", n > 1 ? sd : 0.0);
+    w.set_analysis_attr(name(), "rate_per_step", n ? m / double(s_.every) : 0.0);
+    w.set_analysis_attr(name(), "rate_per_bubble_per_tau", n && n_mobile_ > 0 ? m / (n_mobile_ * interval) : 0.0);
+    w.set_analysis_attr(name(), "mean_neighbours", n && n_mobile_ > 0 ? 2.0 * mp / n_mobile_ : 0.0);
+    w.set_analysis_attr(name(), "hidden_max", hidden_);
+    w.set_analysis_attr(name(), "comparisons", double(n));
+    std::ostringstream par;
+    par << "{\"every\": " << s_.every << "}";
+    w.set_analysis_attr(name(), "parameters", par.str());
+  }
+
+ private:
+  NeighbourChangesSpec s_;
+  AnalysisContext c_;
+  std::vector<std::uint64_t> prev_;
+  bool have_prev_ = false;
+  double n_mobile_ = 0, hidden_ = 0;
+  std::vector<double> time_, lost_, formed_, changes_, neighbours_;
+
+ public:
+  void state(StateIO& a) override {
+    a.io("prev", prev_); a.io("have_prev", have_prev_); a.io("n_mobile", n_mobile_); a.io("hidden", hidden_);
+    a.io("time", time_); a.io("lost", lost_); a.io("formed", formed_); a.io("changes", changes_);
+    a.io("neighbour_pairs", neighbours_);
   }
 };
 
@@ -1108,6 +1182,7 @@ std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, 
   if (spec.flux) out.push_back(std::make_unique<Flux>(*spec.flux, ctx));
   if (spec.spectrum) out.push_back(std::make_unique<EnergySpectrum>(*spec.spectrum, ctx));
   if (spec.contact_changes) out.push_back(std::make_unique<ContactChanges>(*spec.contact_changes, ctx));
+  if (spec.neighbour_changes) out.push_back(std::make_unique<NeighbourChanges>(*spec.neighbour_changes, ctx));
   if (spec.jam) out.push_back(std::make_unique<Jam>(*spec.jam, ctx));
   if (spec.autocorrelation) out.push_back(std::make_unique<VelocityAutocorrelation>(*spec.autocorrelation, ctx));
   if (spec.contact_network) out.push_back(std::make_unique<ContactNetwork>(*spec.contact_network, ctx));

@@ -119,6 +119,12 @@ int analyze_file(const std::string& path) {
       std::printf("    broken per comparison: mean %s, std %s; formed: mean %s\n",
                   h5_read_attr(path, g, "mean_broken").c_str(), h5_read_attr(path, g, "std_broken").c_str(),
                   h5_read_attr(path, g, "mean_formed").c_str());
+    } else if (a == "neighbour_changes") {
+      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
+      std::printf("    neighbour changes (power triangulation) per comparison: mean %s, std %s over %s comparisons\n",
+                  at("mean_changes").c_str(), at("std_changes").c_str(), at("comparisons").c_str());
+      std::printf("    %s per step, %s per bubble per tau; mean mobile neighbours %s\n", at("rate_per_step").c_str(),
+                  at("rate_per_bubble_per_tau").c_str(), at("mean_neighbours").c_str());
     } else if (a == "autocorrelation") {
       const std::string fl = h5_read_attr(path, g, "fluctuation");
       std::printf("    1/e decay time %s tau (x: %s, y: %s; fluctuation %s; %s bubbles, %s samples)\n",

@@ -110,7 +110,7 @@ cat > "$W/an.json" <<'JSON'
  "forces": {"repulsion": {}, "attraction": {"alpha": 1}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.3}},
  "run": {"transient": 5, "measure": 15},
  "analysis": {"velocity_profile": {}, "centreline": {}, "flux": {}, "spectrum": {}, "contact_changes": {}, "jam": {},
-              "autocorrelation": {"max_lag": 5}, "contact_network": {}}}
+              "autocorrelation": {"max_lag": 5}, "contact_network": {}, "neighbour_changes": {}}}
 JSON
 "$FJ" run "$W/an.json" -o "$W/an.h5" -q || bad "analysis run"
 "$FJ" run "$W/an.json" -o "$W/an2.h5" -q --threads 2 || bad "analysis run, 2 threads"
@@ -119,7 +119,7 @@ if h5diff --exclude-path /run_info "$W/an1.h5" "$W/an2.h5" >/dev/null; then ok "
 else bad "analyses differ between 1 and 2 threads: $(h5diff --exclude-path /run_info "$W/an1.h5" "$W/an2.h5" | head -3)"; fi
 out=$("$FJ" analyze "$W/an.h5" 2>&1); rc=$?
 n=$(grep -c '^  analysis ' <<<"$out")
-[ $rc -eq 0 ] && [ "$n" -eq 8 ] && grep -q 'complete' <<<"$out" && ok "analyze shows 8 analyses" || bad "analyze: $rc $n $out"
+[ $rc -eq 0 ] && [ "$n" -eq 9 ] && grep -q 'complete' <<<"$out" && grep -q 'neighbour changes (power triangulation)' <<<"$out" && ok "analyze shows 9 analyses" || bad "analyze: $rc $n $out"
 u=$(h5dump -a /analysis/centreline/mean/units "$W/an.h5" 2>/dev/null | grep -c 'tau')
 pm=$(h5dump -a /analysis/centreline/mean/parameters "$W/an.h5" 2>/dev/null | grep -c 'x_prime')
 [ "$u" -ge 1 ] && [ "$pm" -ge 1 ] && ok "datasets carry units and parameters" || bad "units/parameters attributes missing ($u, $pm)"

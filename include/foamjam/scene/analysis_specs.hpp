@@ -73,6 +73,12 @@ struct ContactChangesSpec {   // contacts broken and formed per step
       {"hysteresis", &S::hysteresis, "<R>", Range::of(0, 1, "[)"), {}, "a pair becomes a contact when delta passes the threshold (0 or -eps) by more than this, and stops being one when it falls below the threshold by more than this, so a pair jittering at the threshold is not counted; 0: no hysteresis"})
 };
 
+struct NeighbourChangesSpec { // topological neighbour changes (T1s) of the radical (power) triangulation
+  long every = 10;
+  FOAMJAM_FIELDS(NeighbourChangesSpec,
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between triangulations; the pairs that stopped or started being neighbours are counted between consecutive ones (a flip and its undoing within one interval are not seen)"})
+};
+
 struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
   double window = 20.0;
   double threshold = 2.5e-3;
@@ -140,6 +146,7 @@ struct AnalysisSpec {
   std::optional<FluxSpec> flux;
   std::optional<SpectrumSpec> spectrum;
   std::optional<ContactChangesSpec> contact_changes;
+  std::optional<NeighbourChangesSpec> neighbour_changes;
   std::optional<JamSpec> jam;
   std::optional<AutocorrelationSpec> autocorrelation;
   std::optional<ContactNetworkSpec> contact_network;
@@ -158,6 +165,7 @@ struct AnalysisSpec {
     v("flux", a.flux, "area flux through cross-sections at several x'");
     v("spectrum", a.spectrum, "power spectrum of an energy's fluctuations");
     v("contact_changes", a.contact_changes, "contacts broken and formed per comparison");
+    v("neighbour_changes", a.neighbour_changes, "topological neighbour changes (T1s) of the radical triangulation");
     v("jam", a.jam, "jam detection on the mean v_x of mobile bubbles");
     v("autocorrelation", a.autocorrelation, "velocity autocorrelation of the bubbles' fluctuations");
     v("contact_network", a.contact_network, "snapshots of the strongly compressed contacts");
