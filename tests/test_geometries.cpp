@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/io/h5_read.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/prepare.hpp"
 #include "foamjam/scene/scene.hpp"
@@ -635,4 +636,79 @@ TEST_CASE("constriction: bad geometry is refused with the field named") {
   CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "analysis": {"stress": {}})")).find("analysis.stress") != std::string::npos);
   CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "constriction": {}})")
             .find("constriction: got given with box + bubbles") != std::string::npos);
+}
+
+// ---- Bidisperse packings and their jamming point ----
+
+namespace {
+
+std::string bidisperse_text(double phi, std::uint64_t seed) {
+  return R"({"seed": )" + std::to_string(seed) + R"(, "domain": {"kind": "periodic_box"},
+    "geometry": {"N": 400, "phi": )" + std::to_string(phi) + R"(, "aspect": 1, "radii": "bidisperse"},
+    "forces": {"repulsion": {}, "viscous": {}},
+    "dynamics": {"integrator": "crank_nicolson_pc", "dt": 0.01, "mass": 0.1},
+    "run": {"transient": 0, "measure": 0.01}, "output": {"frames_every": 1, "observables_every": 1},
+    "analysis": {"stress": {"every": 1}}})";
+}
+
+}  // namespace
+
+TEST_CASE("bidisperse radii: the 50:50 mix of ratio 1.4 with mean radius 1, and phi over the box") {
+  Scene s = parse_scene_text(bidisperse_text(0.85, 1), "bidisperse");
+  System sys = build_system(s);
+  const double rs = 1.0 / (0.5 + 0.5 * 1.4);
+  long small = 0, large = 0;
+  double area = 0, sum = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    const double r = sys.p.radius[i];
+    small += r == rs;
+    large += r == 1.4 * rs;
+    sum += r;
+    area += M_PI * r * r;
+  }
+  CHECK(small == 200);
+  CHECK(large == 200);
+  CHECK(sum / 400 == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK(area / (sys.domain.Lx * sys.domain.Ly) == doctest::Approx(0.85).epsilon(1e-12));
+  // Not ordered by radius on the lattice: both kinds among the first 40 sites.
+  long first_small = 0;
+  for (std::size_t i = 0; i < 40; ++i) first_small += sys.p.radius[i] == rs;
+  CHECK(first_small > 5);
+  CHECK(first_small < 35);
+}
+
+TEST_CASE("jamming point of bidisperse harmonic discs (50:50, ratio 1.4): phi_c within 0.01 of 0.84") {
+  // O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003): phi_c ~ 0.84 for
+  // this mix in 2D. FIRE-relaxed packings of 400 bubbles in a periodic box
+  // at phi = 0.85 ... 0.89, where harmonic repulsion gives a pressure
+  // linear in phi - phi_c; the line fitted per seed crosses zero at that
+  // seed's phi_c. The tolerance 0.01 covers the finite-size shift and the
+  // seed spread at N = 400 (O'Hern et al.'s width ~0.005 per packing
+  // here; 0.8399-0.8435 over these four seeds, mean 0.8421).
+  const double phis[] = {0.85, 0.86, 0.87, 0.88, 0.89};
+  double mean_phi_c = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (double phi : phis) {
+      Scene s = parse_scene_text(bidisperse_text(phi, seed), "bidisperse");
+      RunOptions opt;
+      opt.output = (std::filesystem::temp_directory_path() /
+                    ("foamjam_bidisperse_" + std::to_string(getpid()) + ".h5")).string();
+      opt.overwrite = true;
+      run_scene(s, opt);
+      const double P = std::stod(h5_read_attr(opt.output, "/analysis/stress", "pressure"));
+      std::filesystem::remove(opt.output);
+      REQUIRE(P > 0);  // all above phi_c
+      sx += phi; sy += P; sxx += phi * phi; sxy += phi * P;
+    }
+    const double n = 5, a = (n * sxy - sx * sy) / (n * sxx - sx * sx), b = (sy - a * sx) / n;
+    const double phi_c = -b / a;
+    CAPTURE(seed);
+    CAPTURE(phi_c);
+    CHECK(phi_c > 0.80);
+    CHECK(phi_c < 0.85);
+    mean_phi_c += phi_c / 4;
+  }
+  CAPTURE(mean_phi_c);
+  CHECK(std::abs(mean_phi_c - 0.84) < 0.01);
 }

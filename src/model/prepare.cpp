@@ -57,9 +57,20 @@ Particles make_packing(const Scene& s, const Domain& dom) {
   for (std::size_t i = 0; i < N; ++i) {
     p.x[i] = sites[i][0];
     p.y[i] = sites[i][1];
-    p.radius[i] = rng.triangular(1.0, g.w);
+    if (!g.bidisperse()) p.radius[i] = rng.triangular(1.0, g.w);
     p.vx[i] = p.vy[i] = p.fx[i] = p.fy[i] = 0;
     p.id[i] = std::uint32_t(i);
+  }
+  if (g.bidisperse()) {
+    // Exactly round(small_fraction N) small bubbles, on sites chosen by a
+    // Fisher-Yates shuffle of the radii.
+    const double rs = g.small_radius();
+    const auto n_small = std::size_t(std::llround(g.small_fraction * double(N)));
+    for (std::size_t i = 0; i < N; ++i) p.radius[i] = i < n_small ? rs : g.ratio * rs;
+    for (std::size_t i = N; i > 1; --i) {
+      const auto j = std::size_t(rng.uniform() * double(i));
+      std::swap(p.radius[i - 1], p.radius[std::min(j, i - 1)]);
+    }
   }
   if (s.walls.on) dom.append_wall_bubbles(p, s.walls.radius);
   if (s.obstacle) dom.append_obstacle_bubbles(p, s.obstacle->bubble_radius);

@@ -54,7 +54,7 @@ void validate_scene(Scene& s) {
   } else {
     auto& g = s.geometry;
     check_fields("geometry", g);
-    const double R2 = 1.0 + g.w * g.w / 6.0;  // <R^2> of the triangular distribution
+    const double R2 = g.mean_R2();
     // An obstacle's disc is not open area (Domain::open_area).
     const double blocked = s.obstacle ? Obstacle{0, 0, s.obstacle->radius}.area() : 0.0;
     if (s.obstacle) check_fields("obstacle", *s.obstacle);

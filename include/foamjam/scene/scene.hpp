@@ -32,14 +32,33 @@ struct GeometrySpec {
   double aspect = 3.0;
   double Lx = 0, Ly = 0;
   double w = 0.75;
+  // The radius distribution: the paper's triangular one (width w), or
+  // bidisperse (the jamming literature's 2D packings: a fraction
+  // small_fraction of radius r_s, the rest ratio r_s), both with mean
+  // radius 1, the length unit <R>.
+  std::string radii = "triangular";
+  double ratio = 1.4;
+  double small_fraction = 0.5;
   bool from_N() const { return size_from == "N_phi"; }
+  bool bidisperse() const { return radii == "bidisperse"; }
+  // The small radius of the bidisperse mix (mean 1).
+  double small_radius() const { return 1.0 / (small_fraction + (1.0 - small_fraction) * ratio); }
+  // <R^2> of the distribution.
+  double mean_R2() const {
+    if (!bidisperse()) return 1.0 + w * w / 6.0;
+    const double rs = small_radius();
+    return small_fraction * rs * rs + (1.0 - small_fraction) * ratio * ratio * rs * rs;
+  }
   FOAMJAM_FIELDS(GeometrySpec,
       {"N", &S::N, "", Range::of(1, 1e8, "[]"), {}, "mobile bubbles; with phi and aspect sizes the box (MODEL.md's default reading)", "1000", [](const S& g) { return g.from_N(); }},
       {"aspect", &S::aspect, "", Range::of(0, 1e6, "(]"), {}, "Lx/Ly when N is given", "3", [](const S& g) { return g.from_N(); }},
       {"Lx", &S::Lx, "<R>", Range::of(0, 1e7, "()"), {}, "give Lx and Ly (and no N) to fix the box; N = round(phi Lx Ly / (pi <R^2>)) (the paper's literal 150 x 50 gives N = 2074)", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
       {"Ly", &S::Ly, "<R>", Range::of(0, 1e7, "()"), {}, "see Lx", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
       {"phi", &S::phi, "", Range::of(0, 1.5, "(]"), {}, "area fraction pi N <R^2> / (Lx Ly), wall bubbles not counted"},
-      {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6"})
+      {"radii", &S::radii, "", {}, {"triangular", "bidisperse"}, "the radius distribution, mean radius 1: \"triangular\" (the paper's, width w) or \"bidisperse\" (round(small_fraction N) bubbles of radius r_s = 1/(small_fraction + (1 - small_fraction) ratio), the others ratio r_s, placed at random)"},
+      {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6", {}, [](const S& g) { return !g.bidisperse(); }},
+      {"ratio", &S::ratio, "", Range::of(1, 10, "[]"), {}, "bidisperse: large over small radius (1.4: the jamming literature's 2D mix)", {}, [](const S& g) { return g.bidisperse(); }},
+      {"small_fraction", &S::small_fraction, "", Range::of(0, 1, "[]"), {}, "bidisperse: the fraction of small bubbles", {}, [](const S& g) { return g.bidisperse(); }})
 };
 
 // The domain's kind (docs/geometries.md): the paper's channel (periodic in
