@@ -37,6 +37,9 @@ JobDigest digest_of(hid_t f, const std::string& path) {
   d.error = attr_in(f, "/", "foamjam_error");
   d.centreline_vx = middle_of(f, "/analysis/centreline/mean", path);
   d.fluctuation = middle_of(f, "/analysis/centreline/fluctuation", path);
+  d.noise_floor = middle_of(f, "/analysis/centreline/noise_floor", path);
+  d.contacts_broken = attr_in(f, "/analysis/contact_changes", "mean_broken");
+  d.neighbour_changes = attr_in(f, "/analysis/neighbour_changes", "rate_per_step");
   d.jammed = attr_in(f, "/analysis/jam", "jammed");
   d.F_u = attr_in(f, "/analysis/unjamming", "F_u");
   if (d.F_u.empty()) d.F_u = attr_in(f, "/analysis/ramp", "F_ramp");

@@ -107,4 +107,37 @@ out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" map runs/jamming.h5.jobs/job_00
 [ $rc -ne 0 ] && grep -q 'analysis/field/vx is missing' <<<"$out" && ok "geometry.py map: a run without a field fails naming it" || bad "geometry.py map without field: exit $rc: $out"
 out=$("$FJ" analyze runs/couette.h5 2>&1); rc=$?
 [ $rc -eq 0 ] && grep -q 'Herschel-Bulkley sigma = sigma_y' <<<"$out" && ok "analyze of a Couette sweep: the flow curve and its fit" || bad "analyze couette: exit $rc: $out"
+# The re-judged claims' figures (plots/claims.py) from tiny versions of
+# their sweeps; a missing sweep fails naming its file.
+mkdir -p claims/scenes claims/paper
+/usr/bin/python3 - "$ROOT/sweeps" <<'PY'
+import json, sys, os
+src = sys.argv[1]
+for f in ["paper_flow.json", "paper_energy.json"]:
+    s = json.load(open(f"{src}/scenes/{f}"))
+    s["geometry"]["N"] = 120
+    s["run"] = {"transient": 5, "measure": 30}
+    s["output"]["frames_every"] = 1000
+    if "contact_network" in s.get("analysis", {}):
+        del s["analysis"]["contact_network"]
+    if "autocorrelation" in s.get("analysis", {}):
+        s["analysis"]["autocorrelation"]["max_lag"] = 5
+    json.dump(s, open(f"claims/scenes/{f}", "w"))
+for sw in ["body_flow_near", "body_spectrum_welch", "body_autocorrelation", "body_contacts", "body_t1"]:
+    s = json.load(open(f"{src}/paper/{sw}.json"))
+    ax = s["axes"]
+    if "forces.drive.F_d" in ax: ax["forces.drive.F_d"] = [0.3, 0.6]
+    if "forces.attraction.alpha" in ax: ax["forces.attraction.alpha"] = [0, 1.0]
+    if "analysis.spectrum.segment" in ax: ax["analysis.spectrum.segment"] = [5]
+    json.dump(s, open(f"claims/paper/{sw}.json", "w"))
+PY
+for sw in body_flow_near body_spectrum_welch body_autocorrelation body_contacts body_t1; do
+  "$FJ" sweep claims/paper/$sw.json -o runs/$sw.h5 -q >/dev/null 2>&1 || bad "tiny sweep $sw"
+done
+out=$(/usr/bin/python3 "$ROOT/plots/claims.py" runs figs 2>&1); rc=$?
+n=$(ls figs/fig_claim*.png 2>/dev/null | wc -l)
+[ $rc -eq 0 ] && [ "$n" -eq 4 ] && ok "claims.py drew the 4 claims' figures" || bad "claims.py: exit $rc, $n figures: $out"
+rm runs/body_t1.csv
+out=$(/usr/bin/python3 "$ROOT/plots/claims.py" runs figs claim6 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q 'body_t1.csv does not exist' <<<"$out" && ok "claims.py: a missing sweep fails naming it" || bad "claims.py missing file: exit $rc: $out"
 exit $fail

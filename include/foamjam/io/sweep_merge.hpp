@@ -15,7 +15,7 @@ void h5_write_failed(const std::string& path, const std::string& scene_json, con
 struct JobDigest {
   bool finished = false;  // status complete or failed
   std::string status = "missing", error, centreline_vx, fluctuation, jammed, F_u, runtime_s, F_d_realised, F_d_wall, obstacle_drag,
-              depleted, pressure, mu_wall, shear_stress, shear_rate;
+              depleted, pressure, mu_wall, shear_stress, shear_rate, noise_floor, contacts_broken, neighbour_changes;
 };
 
 // Merges job files into one sweep file, streaming: job(k) for k < count
