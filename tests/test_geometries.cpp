@@ -638,6 +638,77 @@ TEST_CASE("constriction: bad geometry is refused with the field named") {
             .find("constriction: got given with box + bubbles") != std::string::npos);
 }
 
+TEST_CASE("plane Couette, Newtonian limit: a row the walls slide past viscously; stress = b (U/2) N / Lx, linear in U") {
+  // Worked by hand: one row of 21 mobile bubbles (R = 1, Lx = 20) midway
+  // between the engine's wall rows (r = 0.1, 100 per row) of a gap Ly =
+  // 1.8, repulsion and contact viscosity only, relaxed by FIRE. The row is
+  // a stiff chain (each bubble overlaps two neighbours per side) held
+  // straight by the walls. It is incommensurate with them, so the walls'
+  // elastic x-forces on it cancel at every sliding phase (their sum over
+  // the pairs has only Fourier modes of lcm(100, 21) = 2100 per Lx) and the
+  // number N of overlapping pairs across each wall stays constant. By
+  // symmetry the row stays at rest and each wall slides past it at U/2: the
+  // force on a wall row is the viscous b (U/2) N, its shear stress b U N /
+  // (2 Lx), Newtonian (linear in U, no yield stress). N is the time mean
+  // over the measured window of the overlapping pairs (observable
+  // `contacts`) less those within the row, which stay as the relaxed
+  // packing has them (two per bubble); the observable counts listed pairs,
+  // which hold a mobile bubble. The elastic forces' remainder and the
+  // chain's small motion leave 0.07-0.14 % (measured); tolerance 0.5 %.
+  // (With sparser wall rows, r = 0.25 and 40 per row, the walls'
+  // corrugation pins the chain a little: +1.6-3.4 %, more at smaller U, a
+  // small yield stress. The dense rows make the walls smooth.)
+  std::vector<fjt::B> bs;
+  const double Lx = 20, Ly = 1.8;
+  for (int i = 0; i < 21; ++i) bs.push_back({(i + 0.3) * Lx / 21, 0.5 * Ly, 1.0});
+  double stress[2];
+  for (int u = 0; u < 2; ++u) {
+    const double U = u ? 0.02 : 0.01;
+    Scene s = fjt::scene_of(Lx, Ly, bs, R"({"repulsion": {}, "viscous": {"b": 1}})",
+                            R"("walls": {"radius": 0.1, "speed": )" + std::to_string(U) +
+                                R"(}, "prepare": {"minimize": true}, "dynamics": {"dt": 0.002, "mass": 0.1},
+                                "run": {"transient": 2, "measure": 200}, "output": {"observables_every": 10})");
+    Prepared pr = prepare_scene(s);
+    const auto& p = pr.sys.p;
+    long N[2] = {0, 0}, in_row = 0;  // pairs across the bottom and the top wall; within the row
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (i < p.n_mobile) CHECK(std::abs(p.y[i] - 0.5 * Ly) < 1e-3);  // the row is straight
+      for (std::size_t j = i + 1; j < p.size(); ++j) {
+        const double dx = pr.sys.domain.wrap_dx(p.x[i] - p.x[j]), dy = p.y[i] - p.y[j];
+        if (!(std::sqrt(dx * dx + dy * dy) < p.radius[i] + p.radius[j])) continue;
+        if (i < p.n_mobile && j < p.n_mobile) ++in_row;
+        else if (i < p.n_mobile) ++N[p.y[j] > 0.5 * Ly];
+      }
+    }
+    CHECK(in_row == 42);  // first and second neighbours (spacing 0.95 and 1.90 < 2)
+    REQUIRE(N[0] > 0);
+    CHECK(N[0] == N[1]);
+    RunOptions opt;
+    opt.output = (std::filesystem::temp_directory_path() /
+                  ("foamjam_couette_row_" + std::to_string(getpid()) + ".h5")).string();
+    opt.overwrite = true;
+    const ShearBalance b = run_scene(s, opt).shear;
+    const auto t = h5_read_doubles(opt.output, "/observables/contacts/time");
+    const auto c = h5_read_doubles(opt.output, "/observables/contacts/value");
+    std::filesystem::remove(opt.output);
+    double sum = 0;
+    long n = 0;
+    for (std::size_t k = 0; k < t.size(); ++k)
+      if (t[k] > 2) { sum += c[k]; ++n; }
+    const double N_wall = 0.5 * (sum / double(n) - double(in_row));
+    const double predicted = 1.0 * 0.5 * U * N_wall / Lx;
+    CAPTURE(U);
+    CAPTURE(N[0]);
+    CAPTURE(b.stress_top);
+    CAPTURE(b.stress_bottom);
+    CHECK(std::abs(N_wall - double(N[0])) < 0.05 * double(N[0]));
+    CHECK(std::abs(b.stress - predicted) < 0.005 * predicted);
+    CHECK(std::abs(b.stress_top - b.stress_bottom) < 0.005 * b.stress);
+    stress[u] = b.stress;
+  }
+  CHECK(std::abs(stress[1] / stress[0] - 2.0) < 0.01);  // Newtonian: no yield stress
+}
+
 // ---- Bidisperse packings and their jamming point ----
 
 namespace {
