@@ -37,8 +37,13 @@ def rows(path, *cols):
     return out
 
 
-def caption(fig, text):
+def publish(fig, out, name, bottom, text):
+    """Writes the figure with its caption (the definitions) below the axes."""
+    fig.subplots_adjust(bottom=bottom)
     fig.text(0.01, 0.005, text, fontsize=6, va="bottom", ha="left", wrap=True)
+    fig.savefig(os.path.join(out, name), dpi=100)
+    plt.close(fig)
+    print("wrote", os.path.join(out, name))
 
 
 def mean_by(rs, keys, col):
@@ -62,14 +67,11 @@ def claim2(run, out):
     ax.set_xlabel("F_d (body-force drive: applied = nominal)")
     ax.set_ylabel("velocity fluctuation std/mean")
     ax.legend(fontsize=7)
-    fig.subplots_adjust(bottom=0.27)
-    caption(fig, "Claim 2. Solid: std/mean over time of v_c(t), the mean v_x of the bubbles with |x' - 0.5| <= 0.05 and "
-                 "|y - Ly/2| <= 0.1 Ly sampled every 10 steps over 400 tau (analysis.centreline), mean of 2 seeds. "
-                 "Dashed: its sampling floor sqrt(<s^2/n>)/|mean|, s^2 the spread of the n bubbles' v_x in a sample: "
-                 "what a steady flow of independent bubbles shows. sweeps/paper/body_flow_near.json.")
-    fig.savefig(os.path.join(out, "fig_claim2_fluctuation.png"), dpi=100)
-    plt.close(fig)
-    print("wrote", os.path.join(out, "fig_claim2_fluctuation.png"))
+    publish(fig, out, "fig_claim2_fluctuation.png", 0.27,
+            "Claim 2. Solid: std/mean over time of v_c(t), the mean v_x of the bubbles with |x' - 0.5| <= 0.05 and "
+            "|y - Ly/2| <= 0.1 Ly sampled every 10 steps over 400 tau (analysis.centreline), mean of 2 seeds. "
+            "Dashed: its sampling floor sqrt(<s^2/n>)/|mean|, s^2 the spread of the n bubbles' v_x in a sample: "
+            "what a steady flow of independent bubbles shows. sweeps/paper/body_flow_near.json.")
 
 
 def claim3(run, out):
@@ -87,15 +89,12 @@ def claim3(run, out):
     ax.set_xlabel("frequency (1/tau)")
     ax.set_ylabel("PSD of the elastic energy")
     ax.legend(fontsize=6)
-    fig.subplots_adjust(bottom=0.27)
-    caption(fig, "Claim 3. Welch estimate of the one-sided PSD of the elastic energy's fluctuation (analysis.spectrum, "
-                 "method welch): 50 tau segments, 50 % overlap, Hann window, each segment's mean removed, "
-                 "normalised so that sum P df = the mean square; band: +- the standard error of each bin over the "
-                 "segments; centroid = sum f P / sum P. alpha = 1, seed 1, body-force drive. "
-                 "sweeps/paper/body_spectrum_welch.json.")
-    fig.savefig(os.path.join(out, "fig_claim3_welch.png"), dpi=100)
-    plt.close(fig)
-    print("wrote", os.path.join(out, "fig_claim3_welch.png"))
+    publish(fig, out, "fig_claim3_welch.png", 0.27,
+            "Claim 3. Welch estimate of the one-sided PSD of the elastic energy's fluctuation (analysis.spectrum, "
+            "method welch): 50 tau segments, 50 % overlap, Hann window, each segment's mean removed, "
+            "normalised so that sum P df = the mean square; band: +- the standard error of each bin over the "
+            "segments; centroid = sum f P / sum P. alpha = 1, seed 1, body-force drive. "
+            "sweeps/paper/body_spectrum_welch.json.")
 
 
 def claim5(run, out):
@@ -117,14 +116,11 @@ def claim5(run, out):
         ax.set_ylabel("C(lag)")
         ax.set_title(f"F_d = {fd:g}", fontsize=9)
         ax.legend(fontsize=6)
-    fig.subplots_adjust(bottom=0.3)
-    caption(fig, "Claim 5. Velocity autocorrelation, per_bubble form (analysis.autocorrelation): each bubble's own "
-                 "time mean removed (the foam's shared motion stays in), autocovariance by FFT summed over bubbles, "
-                 "normalised to 1 at lag 0; solid C_x, dotted C_y; the line at 1/e gives the decay time. Seed 1, "
-                 "body-force drive. sweeps/paper/body_autocorrelation.json.")
-    fig.savefig(os.path.join(out, "fig_claim5_autocorrelation.png"), dpi=100)
-    plt.close(fig)
-    print("wrote", os.path.join(out, "fig_claim5_autocorrelation.png"))
+    publish(fig, out, "fig_claim5_autocorrelation.png", 0.3,
+            "Claim 5. Velocity autocorrelation, per_bubble form (analysis.autocorrelation): each bubble's own "
+            "time mean removed (the foam's shared motion stays in), autocovariance by FFT summed over bubbles, "
+            "normalised to 1 at lag 0; solid C_x, dotted C_y; the line at 1/e gives the decay time. Seed 1, "
+            "body-force drive. sweeps/paper/body_autocorrelation.json.")
 
 
 def claim6(run, out):
@@ -146,15 +142,12 @@ def claim6(run, out):
         ax.set_ylabel("per time step")
         ax.set_title(f"F_d = {fd:g}", fontsize=9)
         ax.legend(fontsize=6)
-    fig.subplots_adjust(bottom=0.33)
-    caption(fig, "Claim 6. Per time step, mean of 2 seeds (bars: their spread). Contacts broken (analysis.contact_changes, "
-                 "every step, hysteresis 0.01 <R>): overlap = delta > 0; band = delta >= -eps (the attraction band). "
-                 "T1s (analysis.neighbour_changes, every 10 steps): (lost + formed)/2 neighbour pairs of the radical "
-                 "(power) Delaunay triangulation between consecutive triangulations, per step. Body-force drive. "
-                 "sweeps/paper/body_contacts.json, body_t1.json.")
-    fig.savefig(os.path.join(out, "fig_claim6_changes.png"), dpi=100)
-    plt.close(fig)
-    print("wrote", os.path.join(out, "fig_claim6_changes.png"))
+    publish(fig, out, "fig_claim6_changes.png", 0.33,
+            "Claim 6. Per time step, mean of 2 seeds (bars: their spread). Contacts broken (analysis.contact_changes, "
+            "every step, hysteresis 0.01 <R>): overlap = delta > 0; band = delta >= -eps (the attraction band). "
+            "T1s (analysis.neighbour_changes, every 10 steps): (lost + formed)/2 neighbour pairs of the radical "
+            "(power) Delaunay triangulation between consecutive triangulations, per step. Body-force drive. "
+            "sweeps/paper/body_contacts.json, body_t1.json.")
 
 
 def main():
