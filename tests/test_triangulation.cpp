@@ -7,8 +7,12 @@
 #include <doctest/doctest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <string>
+#include <tuple>
+#include <utility>
 
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/analysis/triangulation.hpp"
