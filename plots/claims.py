@@ -1,13 +1,14 @@
 #!/usr/bin/python3
-"""The figures of the re-judged claims 2, 3, 5 and 6 (REPRODUCTION.md), each
+"""The figures of the re-judged claims 1b, 2, 3, 5 and 6 (REPRODUCTION.md), each
 with the definition it measures in its caption.
 
-    /usr/bin/python3 plots/claims.py RUN_DIR OUT_DIR [claim2|claim3|claim5|claim6 ...]
+    /usr/bin/python3 plots/claims.py RUN_DIR OUT_DIR [claim1b|claim2|claim3|claim5|claim6 ...]
 
 RUN_DIR holds the sweeps of sweeps/paper/ run under their own names:
-body_flow_near.{h5,csv} (claim 2), body_spectrum_welch.h5 (claim 3),
-body_autocorrelation.h5 (claim 5), body_contacts.csv and body_t1.csv
-(claim 6). Writes OUT_DIR/fig_claim*.png. A figure whose data is missing
+unjam_body.csv and unjam_size.csv (claim 1b, the seed spread of F_d^u
+against N), body_flow_near.{h5,csv} (claim 2), body_spectrum_welch.h5
+(claim 3), body_autocorrelation.h5 (claim 5), body_contacts.csv and
+body_t1.csv (claim 6). Writes OUT_DIR/fig_claim*.png. A figure whose data is missing
 stops the script with a message naming the file: none is drawn from
 absent data.
 """
@@ -51,6 +52,58 @@ def mean_by(rs, keys, col):
     for r in rs:
         groups.setdefault(tuple(float(r[k]) for k in keys), []).append(float(r[col]))
     return {k: (float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else 0.0, len(v)) for k, v in sorted(groups.items())}
+
+
+def spread_table(run):
+    """(N, alpha) -> (mean F_d^u, std/mean, seeds) from unjam_body.csv (N =
+    1000, the paper's scene) and unjam_size.csv (larger N)."""
+    out = {}
+    for name in ("unjam_body.csv", "unjam_size.csv"):
+        for r in rows(os.path.join(run, name), "F_u"):
+            N = float(r.get("geometry.N") or 1000)
+            out.setdefault((N, float(r[ALPHA])), []).append(float(r["F_u"]))
+    return {k: (float(np.mean(v)), float(np.std(v, ddof=1) / np.mean(v)), len(v)) for k, v in sorted(out.items()) if len(v) > 1}
+
+
+def claim1b(run, out):
+    t = spread_table(run)
+    alphas = sorted({k[1] for k in t if len({n for n, a in t if a == k[1]}) >= 2})
+    if not alphas:
+        sys.exit("claims: unjam_body.csv and unjam_size.csv give no alpha at two sizes")
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(8.4, 3.9))
+    lines = []
+    for c, a in zip(plt.cm.viridis(np.linspace(0, 0.9, len(alphas))), alphas):
+        N = np.array([n for n, al in t if al == a])
+        m = np.array([t[(n, a)][0] for n in N])
+        sp = np.array([t[(n, a)][1] for n in N])
+        k = np.array([t[(n, a)][2] for n in N])
+        # std/mean from k seeds scatters by ~1/sqrt(2 (k - 1)) of itself.
+        ax.errorbar(N, np.maximum(sp, 1e-4), yerr=sp / np.sqrt(2 * (k - 1)), fmt="o", ms=4, color=c, capsize=2,
+                    label=f"alpha = {a:g}")
+        ok = sp > 0  # a spread of 0 (all seeds in one bisection bracket) has no logarithm
+        if ok.sum() >= 2:
+            beta, lnA = np.polyfit(np.log(N[ok]), np.log(sp[ok]), 1)
+            NN = np.geomspace(N.min(), max(N.max(), 1e5), 50)
+            ax.plot(NN, np.exp(lnA) * NN ** beta, "-", lw=0.8, color=c)
+            n2 = float(np.exp((np.log(0.02) - lnA) / beta)) if beta < 0 else float("inf")
+            lines.append(f"alpha = {a:g}: spread ~ N^{beta:.2f}, 2 % at N ~ {n2:.2g}")
+        else:
+            lines.append(f"alpha = {a:g}: fewer than two sizes with a non-zero spread, no fit")
+        bx.errorbar(N, m, yerr=m * sp / np.sqrt(k), fmt="o-", ms=4, color=c, capsize=2, label=f"alpha = {a:g}")
+    ax.axhline(0.02, color="k", lw=0.5, ls="--")
+    ax.set_xscale("log"); ax.set_yscale("log")
+    ax.set_xlabel("N (channel length and width ~ sqrt(N))"); ax.set_ylabel("std/mean of F_d^u over seeds")
+    ax.legend(fontsize=7)
+    bx.set_xscale("log")
+    bx.set_xlabel("N"); bx.set_ylabel("mean F_d^u (+- s.e.)")
+    bx.legend(fontsize=7)
+    for l in lines:
+        print(l)
+    publish(fig, out, "fig_claim1b_seed_spread.png", 0.27,
+            "Claim 1b. F_d^u by bisection (rel_tol 1 %, persistent jam criterion, body-force drive) for 5 seeds at each N "
+            "on the paper's aspect 3 and phi = 0.95; left: its spread std/mean over the seeds (bars: the scatter of a "
+            "5-seed estimate, 1/sqrt(8) of it), a power law fitted per alpha, and the paper's 2 % (dashed); right: the "
+            "mean. " + "; ".join(lines) + ". sweeps/paper/unjam_body.json (N = 1000), unjam_size.json.")
 
 
 def claim2(run, out):
@@ -154,8 +207,8 @@ def main():
     if len(sys.argv) < 3:
         sys.exit(__doc__)
     run, out = sys.argv[1], sys.argv[2]
-    which = sys.argv[3:] or ["claim2", "claim3", "claim5", "claim6"]
-    table = {"claim2": claim2, "claim3": claim3, "claim5": claim5, "claim6": claim6}
+    which = sys.argv[3:] or ["claim1b", "claim2", "claim3", "claim5", "claim6"]
+    table = {"claim1b": claim1b, "claim2": claim2, "claim3": claim3, "claim5": claim5, "claim6": claim6}
     for w in which:
         if w not in table:
             sys.exit(f"claims: got {w}; expected one of {', '.join(table)}")

@@ -113,7 +113,7 @@ mkdir -p claims/scenes claims/paper
 /usr/bin/python3 - "$ROOT/sweeps" <<'PY'
 import json, sys, os
 src = sys.argv[1]
-for f in ["paper_flow.json", "paper_energy.json"]:
+for f in ["paper_flow.json", "paper_energy.json", "paper_unjam.json"]:
     s = json.load(open(f"{src}/scenes/{f}"))
     s["geometry"]["N"] = 120
     s["run"] = {"transient": 5, "measure": 30}
@@ -123,20 +123,22 @@ for f in ["paper_flow.json", "paper_energy.json"]:
     if "autocorrelation" in s.get("analysis", {}):
         s["analysis"]["autocorrelation"]["max_lag"] = 5
     json.dump(s, open(f"claims/scenes/{f}", "w"))
-for sw in ["body_flow_near", "body_spectrum_welch", "body_autocorrelation", "body_contacts", "body_t1"]:
+for sw in ["body_flow_near", "body_spectrum_welch", "body_autocorrelation", "body_contacts", "body_t1", "unjam_body", "unjam_size"]:
     s = json.load(open(f"{src}/paper/{sw}.json"))
     ax = s["axes"]
+    if s["kind"] == "unjam": s["seeds"] = 2; s["unjam"]["rel_tol"] = 0.2
+    if "geometry.N" in ax: ax["geometry.N"] = [240]
     if "forces.drive.F_d" in ax: ax["forces.drive.F_d"] = [0.3, 0.6]
     if "forces.attraction.alpha" in ax: ax["forces.attraction.alpha"] = [0, 1.0]
     if "analysis.spectrum.segment" in ax: ax["analysis.spectrum.segment"] = [5]
     json.dump(s, open(f"claims/paper/{sw}.json", "w"))
 PY
-for sw in body_flow_near body_spectrum_welch body_autocorrelation body_contacts body_t1; do
+for sw in body_flow_near body_spectrum_welch body_autocorrelation body_contacts body_t1 unjam_body unjam_size; do
   "$FJ" sweep claims/paper/$sw.json -o runs/$sw.h5 -q >/dev/null 2>&1 || bad "tiny sweep $sw"
 done
 out=$(/usr/bin/python3 "$ROOT/plots/claims.py" runs figs 2>&1); rc=$?
 n=$(ls figs/fig_claim*.png 2>/dev/null | wc -l)
-[ $rc -eq 0 ] && [ "$n" -eq 4 ] && ok "claims.py drew the 4 claims' figures" || bad "claims.py: exit $rc, $n figures: $out"
+[ $rc -eq 0 ] && [ "$n" -eq 5 ] && ok "claims.py drew the 5 claims' figures" || bad "claims.py: exit $rc, $n figures: $out"
 rm runs/body_t1.csv
 out=$(/usr/bin/python3 "$ROOT/plots/claims.py" runs figs claim6 2>&1); rc=$?
 [ $rc -ne 0 ] && grep -q 'body_t1.csv does not exist' <<<"$out" && ok "claims.py: a missing sweep fails naming it" || bad "claims.py missing file: exit $rc: $out"
