@@ -100,10 +100,10 @@ def claim1b(run, out):
     for l in lines:
         print(l)
     publish(fig, out, "fig_claim1b_seed_spread.png", 0.27,
-            "Claim 1b. F_d^u by bisection (rel_tol 1 %, persistent jam criterion, body-force drive) for 5 seeds at each N "
-            "on the paper's aspect 3 and phi = 0.95; left: its spread std/mean over the seeds (bars: the scatter of a "
-            "5-seed estimate, 1/sqrt(8) of it), a power law fitted per alpha, and the paper's 2 % (dashed); right: the "
-            "mean. " + "; ".join(lines) + ". sweeps/paper/unjam_body.json (N = 1000), unjam_size.json.")
+            "Claim 1b. F_d^u by bisection (rel_tol 1 %, persistent jam criterion, body-force drive) for k = 3-5 seeds at "
+            "each N on the paper's aspect 3 and phi = 0.95; left: its spread std/mean over the seeds (bars: the scatter "
+            "of a k-seed estimate, 1/sqrt(2 (k - 1)) of it), a power law fitted per alpha, and the paper's 2 % "
+            "(dashed); right: the mean. " + "; ".join(lines) + ". sweeps/paper/unjam_body.json (N = 1000), unjam_size.json.")
 
 
 def claim2(run, out):
