@@ -967,3 +967,41 @@ TEST_CASE("stress in a periodic box: a pair across y = Ly, by hand, split over t
   CHECK_FALSE(h5_read_attr(path, "/analysis/stress", "pressure").empty());
   std::filesystem::remove(path);
 }
+
+TEST_CASE("stress of a uniformly compressed triangular lattice: p = sqrt(3) f / a, isotropic, the same across every plane") {
+  // 8 x 6 bubbles of R = 1 at spacing a = 1.8 fill a periodic box of
+  // 14.4 x 6 a sqrt(3)/2; each has six neighbours overlapping by 2 - a =
+  // 0.2 (force f = k_r delta = 0.1, k_r = F0/2), second neighbours are
+  // a sqrt(3) > 2 apart. Summing f a n n over the 3 N pairs (directions 0,
+  // 60, 120 degrees: sum of cos^2 = sum of sin^2 = 3/2) over the area
+  // N a^2 sqrt(3)/2 gives sigma_xx = sigma_yy = sqrt(3) f / a, sigma_xy = 0.
+  // Every horizontal plane between two rows is crossed by two bonds per
+  // bubble of a row, y-force 2 n_x f sin 60: each y-bin's sigma_yy is the
+  // same p (Irving-Kirkwood), whatever the bins.
+  const int nx = 8, ny = 6;
+  const double a = 1.8, Lx = nx * a, Ly = ny * a * std::sqrt(3.0) / 2;
+  std::vector<fjt::B> bs;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) bs.push_back({0.3 + a * (i + 0.5 * (j % 2)), 0.2 + j * a * std::sqrt(3.0) / 2, 1.0});
+  Scene s = fjt::scene_of(Lx, Ly, bs, R"({"repulsion": {}})", R"("domain": {"kind": "periodic_box"})");
+  System sys = build_system(s);
+  AnalysisSpec spec;
+  spec.stress = StressSpec{7, 4, 1};
+  auto an = build_analyses(spec, AnalysisContext{Lx, Ly, 0, 0.01, 1});
+  an[0]->sample(1, 0.01, sys, nullptr);
+  const std::string path = write_tmp("stress_lattice", an, sys, Lx, Ly);
+  const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");
+  const double p = std::sqrt(3.0) * 0.1 / a;
+  CHECK(sig[0] == doctest::Approx(p).epsilon(1e-12));
+  CHECK(std::abs(sig[1]) < 1e-14);
+  CHECK(std::abs(sig[2]) < 1e-14);
+  CHECK(sig[3] == doctest::Approx(p).epsilon(1e-12));
+  CHECK(std::stod(h5_read_attr(path, "/analysis/stress", "pressure")) == doctest::Approx(p).epsilon(1e-9));
+  const auto sy = h5_read_doubles(path, "/analysis/stress/sigma_y");
+  for (int b = 0; b < 7; ++b) {
+    CAPTURE(b);
+    CHECK(sy[std::size_t(b * 4 + 3)] == doctest::Approx(p).epsilon(1e-12));  // contact part, yy
+    CHECK(std::abs(sy[std::size_t(b * 4 + 1)]) < 1e-14);                     // xy
+  }
+  std::filesystem::remove(path);
+}
