@@ -27,7 +27,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 # CGAL (header-only in Debian 12's libcgal-dev 5.5) for the power
 # triangulation of analysis.neighbour_changes; only
-# src/analysis/triangulation.cpp includes it.
+# src/analysis/triangulation.cpp includes it, and it is compiled in a
+# library of its own (foamjam_triangulation below): CGAL's target adds
+# -frounding-math, which its interval arithmetic needs, but which in every
+# other file stops GCC from if-converting the integrators' SIMD loops
+# (they stay scalar, BENCHMARKS.md "Cost of a domain").
 find_package(CGAL 5 REQUIRED)
 
 # Determinism: no FMA contraction, no fast-math (see docs/determinism.md).
@@ -57,8 +61,11 @@ add_library(foamjam_core STATIC
   src/core/interrupt.cpp
   src/analysis/signal.cpp
   src/analysis/analyses.cpp
-  src/analysis/triangulation.cpp
 )
+add_library(foamjam_triangulation STATIC src/analysis/triangulation.cpp)
+target_include_directories(foamjam_triangulation PRIVATE include)
+target_compile_options(foamjam_triangulation PRIVATE ${FOAMJAM_WARN} ${FOAMJAM_FP_FLAGS})
+target_link_libraries(foamjam_triangulation PRIVATE CGAL::CGAL)
 target_include_directories(foamjam_core PUBLIC include PRIVATE src)
 target_compile_options(foamjam_core PRIVATE ${FOAMJAM_WARN})
 target_compile_options(foamjam_core PUBLIC ${FOAMJAM_FP_FLAGS})
@@ -69,7 +76,7 @@ target_compile_definitions(foamjam_core PUBLIC EIGEN_DONT_PARALLELIZE
   FOAMJAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(foamjam_core
   PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen
-  PRIVATE nlohmann_json::nlohmann_json HDF5::HDF5 PkgConfig::FFTW3 CGAL::CGAL)
+  PRIVATE nlohmann_json::nlohmann_json HDF5::HDF5 PkgConfig::FFTW3 foamjam_triangulation)
 
 if(FOAMJAM_MPI)
   find_package(MPI REQUIRED COMPONENTS CXX)
