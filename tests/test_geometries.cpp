@@ -4,8 +4,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -556,6 +558,63 @@ TEST_CASE("constriction backstop: the hand-computed push at a ramp and a corner,
     CHECK(fx == doctest::Approx(gx).epsilon(1e-6).scale(1.0));
     CHECK(fy == doctest::Approx(gy).epsilon(1e-6).scale(1.0));
     CHECK(std::hypot(fx, fy) > 0);
+  }
+}
+
+TEST_CASE("constriction backstop: it is exactly 0 wherever near_constriction says so (the integrators skip it there)") {
+  // The integrators add the push only for SIMD chunks with a bubble that
+  // Domain::near_constriction flags; elsewhere it must add exactly 0 (a
+  // force unchanged to the bit). Random points over the whole box, and
+  // points packed about the bump's corners and flanks, sharp and tapered,
+  // radii 0.5 to 1.5: every push that changes a force is flagged.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (double taper : {0.0, 10.0}) {
+    CAPTURE(taper);
+    const Domain d = Domain(100, 40).with_constriction(30, 70, taper, 0.5);
+    const double kb = 10;
+    long flagged = 0, pushed = 0, n = 0;
+    auto probe = [&](double x, double y, double r) {
+      const double fx0 = 0.37, fy0 = -1.25;
+      double fx = fx0, fy = fy0;
+      d.constriction_push(x, y, r, kb, fx, fy);
+      const bool changed = fx != fx0 || fy != fy0;
+      const bool near = d.near_constriction(x, y, r);
+      CAPTURE(x);
+      CAPTURE(y);
+      CAPTURE(r);
+      if (changed) REQUIRE(near);
+      CAPTURE(flagged);
+      CAPTURE(pushed);
+      flagged += near;
+      pushed += changed;
+      ++n;
+    };
+    for (int k = 0; k < 400000; ++k) probe(100 * u01(rng), 40 * u01(rng), 0.5 + u01(rng));
+    // The bound is not vacuous: most of the box is clear, and pushes are a
+    // real share of the flagged points.
+    CHECK(flagged < n / 2);
+    CHECK(pushed > flagged / 2);
+    // About the corners (30, 0), (30 + taper, 10), (70 - taper, 10), (70, 0)
+    // and their mirrors, within 2 of each, and along the flanks.
+    for (const double cx : {30.0, 30.0 + taper, 70.0 - taper, 70.0})
+      for (const double cy : {0.0, 10.0, 30.0, 40.0})
+        for (int k = 0; k < 20000; ++k) probe(cx + 4 * (u01(rng) - 0.5), cy + 4 * (u01(rng) - 0.5), 0.5 + u01(rng));
+    for (int k = 0; k < 50000; ++k) {
+      const double t = u01(rng), y = 10 * t + 2 * (u01(rng) - 0.5);
+      probe(30 + taper * t + 2 * (u01(rng) - 0.5), u01(rng) < 0.5 ? y : 40 - y, 0.5 + u01(rng));
+    }
+  }
+  // A bubble a rounding error right of the sharp corner (30, 10), 0.3 above
+  // the bump's top: the top is nearest (0.3 on the open side), so the push
+  // is kb (r - 0.3)/r straight up, not the flank's (r + d)/r.
+  const Domain sharp = Domain(100, 40).with_constriction(30, 70, 0, 0.5);
+  for (const double dx : {0.0, 1e-15, 1e-12, 1e-9}) {
+    CAPTURE(dx);
+    double fx = 0, fy = 0;
+    sharp.constriction_push(30 + dx, 10.3, 0.8, 10, fx, fy);
+    CHECK(fy == doctest::Approx(10 * 0.5 / 0.8).epsilon(1e-9));
+    CHECK(std::abs(fx) < 1e-6);
   }
 }
 

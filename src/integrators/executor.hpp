@@ -67,14 +67,34 @@ inline StepResult end_step(System& sys, const Top2& disp2, bool energy) {
 // E: the extras of the force start (ForceStart::extras: one-body terms,
 // the obstacle's backstop); each step is compiled per mask and picks at
 // run time, once per region.
+// The constriction's backstop, last of the extras, is left out of the
+// per-bubble loop and added per chunk (chunk()): only a chunk with a
+// bubble near a bump or a wall (Domain::near_constriction) computes it, in
+// a SIMD loop of its own. Elsewhere it is exactly 0, so the bits are those
+// of set<E> for every bubble.
 template <unsigned E>
 struct StartForce {
+  static constexpr unsigned kPer = E & ~ForceStart::kConstriction;
   ForceStart st;
   double *fx, *fy;
   const double *x, *y, *r, *vx, *vy;
   // Inlined always: a call left in the post loop keeps it scalar.
   __attribute__((always_inline)) void operator()(std::size_t i) const {
-    st.set<E>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
+    st.set<kPer>(x[i], y[i], r[i], vx[i], vy[i], fx[i], fy[i]);
+  }
+  // After operator() over the chunk [i0, i0 + n).
+  template <int n>
+  __attribute__((always_inline)) void chunk(std::size_t i0) const {
+    if constexpr ((E & ForceStart::kConstriction) != 0) {
+      const Domain& b = st.box;
+      int near = 0;
+#pragma omp simd reduction(| : near)
+      for (int l = 0; l < n; ++l) near |= int(b.near_constriction(x[i0 + l], y[i0 + l], r[i0 + l]));
+      if (near == 0) return;
+      const double kb = st.kb_constriction;
+#pragma omp simd
+      for (int l = 0; l < n; ++l) b.constriction_push(x[i0 + l], y[i0 + l], r[i0 + l], kb, fx[i0 + l], fy[i0 + l]);
+    }
   }
 };
 
@@ -121,7 +141,8 @@ struct LaneTop2 {
 // independent, which the compiler cannot prove through the arrays'
 // pointers (it leaves the loop scalar when only unrolled).
 // post(i) runs after body(i), in a SIMD loop of its own over the chunk
-// (the executor sets the next evaluation's force start values there).
+// (the executor sets the next evaluation's force start values there), then
+// post.chunk<n>(first index) once per chunk of n.
 template <class F, class G>
 inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body, G&& post) {
   LaneTop2 lt;
@@ -132,9 +153,10 @@ inline Top2 lane_top2(std::size_t m0, std::size_t m1, F&& body, G&& post) {
     for (int l = 0; l < LaneTop2::kW; ++l) d[l] = body(i + std::size_t(l));
 #pragma omp simd
     for (int l = 0; l < LaneTop2::kW; ++l) post(i + std::size_t(l));
+    post.template chunk<LaneTop2::kW>(i);
     lt.add_all(d);
   }
-  for (; i < m1; ++i) { lt.add(0, body(i)); post(i); }
+  for (; i < m1; ++i) { lt.add(0, body(i)); post(i); post.template chunk<1>(i); }
   return lt.merge();
 }
 

@@ -175,10 +175,16 @@ struct Domain {
   double wall_profile(double x) const;
   // The nearest point of the bottom wall's polyline to (x, yb) (the top
   // wall: yb = Ly - y, mirrored): q = P - Q, its squared length and the
-  // side (q . n >= 0: the open side), over the segments [k0, 4). x enters
-  // through its images xf (for the flat segment, nearest its midpoint) and
-  // xc (nearest the constriction's centre, for the others: they lie within
-  // [xa, xb], less than Lx/2 from it), so both walls share two wraps.
+  // side (q . n >= 0: the open side), over the segments from k0 (0: all;
+  // 1: the bump's three). x enters through its images xf (for the flat
+  // segment, nearest its midpoint) and xc (nearest the constriction's
+  // centre, for the others: they lie within [xa, xb], less than Lx/2 from
+  // it), so both walls share two wraps. The segments are visited in the
+  // order 0, 2, 1, 3 and the first of equally near ones wins: a point
+  // equally near the end of a sharp (vertical) flank and the bump's top
+  // takes the top, whose side is the open one (in the order 0, 1, 2, 3 a
+  // point a rounding error right of the left corner took the flank's
+  // endpoint, on its closed side).
   struct Nearest { double qx, qy, d2, side, nx, ny; };
   struct WallX { double xf, xc; };
   WallX wall_x(double x) const {
@@ -189,8 +195,10 @@ struct Domain {
   __attribute__((always_inline)) Nearest nearest_on_wall(const WallX& wx, double yb, int k0 = 0) const {
     Nearest best{0, 0, std::numeric_limits<double>::infinity(), 0, 0, 1};
     // Unrolled: a loop left here keeps the integrators' loops scalar.
+    constexpr int kOrder[4] = {0, 2, 1, 3};
 #pragma GCC unroll 4
-    for (int k = k0; k < 4; ++k) {
+    for (int j = k0; j < 4; ++j) {
+      const int k = kOrder[j];
       const WallSeg& g = constriction.seg[k];
       const double px = (k == 0 ? wx.xf : wx.xc) - g.ax, py = yb - g.ay;
       double t = (px * g.ex + py * g.ey) * g.inv_len2;
@@ -225,6 +233,21 @@ struct Domain {
       fx += f * ux;
       fy += sg * f * uy;
     }
+  }
+  // Whether constriction_push may act on a bubble of radius r at (x, y):
+  // false only where it is exactly 0, i.e. where the bubble is at least r
+  // from both polylines on their open side: at least r from both flat
+  // walls (r <= y <= Ly - r) and either at least r beyond the bump's
+  // x-range or at least r clear of its top. The integrators skip the push
+  // for SIMD chunks with no such bubble (StartForce); a push of exactly 0
+  // leaves a force unchanged, so the bits are those of the push applied to
+  // every bubble. Comparisons only; a NaN counts as near.
+  __attribute__((always_inline)) bool near_constriction(double x, double y, double r) const {
+    const Constriction& c = constriction;
+    const double u = std::abs(wrap_dx(x - c.xm));
+    const bool clear_flat = (y >= r) & (y <= Ly - r);
+    const bool clear_bump = (u >= 0.5 * (c.xb - c.xa) + r) | ((y >= c.depth + r) & (y <= Ly - c.depth - r));
+    return !(clear_flat & clear_bump);
   }
   // The obstacle. Distance of (x, y) from its centre (periodic in x).
   double obstacle_distance(double x, double y) const {
