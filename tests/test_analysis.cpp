@@ -29,7 +29,7 @@ TEST_CASE("spectrum: two sinusoids land in their bins with their mean squares (P
   }
   const Spectrum sp = power_spectrum(x, dt, Window::none);
   const double df = sp.frequency[1];
-  CHECK(df == doctest::Approx(1.0 / (double(n) * dt)));
+  CHECK(df == doctest::Approx(1.0 / (double(n) * dt)).scale(0));
   CHECK(sp.frequency[100] == doctest::Approx(f1));
   CHECK(sp.power[100] * df == doctest::Approx(A1 * A1 / 2).epsilon(1e-9));
   CHECK(sp.power[400] * df == doctest::Approx(A2 * A2 / 2).epsilon(1e-9));
@@ -60,7 +60,7 @@ TEST_CASE("welch: a sine in noise, its frequency, Parseval, errors that shrink w
   const WelchSpectrum ws = welch_spectrum(x, dt, 400, 0.5, Window::hann, false);
   CHECK(ws.segments == 99);
   const double df = ws.frequency[1];
-  CHECK(df == doctest::Approx(0.025));
+  CHECK(df == doctest::Approx(0.025).scale(0));
   // The peak: bin 20, in every segment (its scatter is then 0).
   CHECK(ws.peak == doctest::Approx(f));
   CHECK(ws.peak_err < 1e-12);
@@ -77,7 +77,7 @@ TEST_CASE("welch: a sine in noise, its frequency, Parseval, errors that shrink w
   int nb = 0;
   for (std::size_t k = 60; k < 180; ++k) { pm += ws.power[k]; em += ws.power_err[k]; ++nb; }
   pm /= nb; em /= nb;
-  CHECK(pm == doctest::Approx(2 * sigma * sigma * dt).epsilon(0.03));
+  CHECK(pm == doctest::Approx(2 * sigma * sigma * dt).epsilon(0.03).scale(0));
   CHECK(em > pm / std::sqrt(99.0) / 1.5);
   CHECK(em < pm / std::sqrt(99.0) * 1.5);
   // The one periodogram of the whole record scatters by ~100 % per bin;
@@ -99,7 +99,7 @@ TEST_CASE("welch: a sine in noise, its frequency, Parseval, errors that shrink w
   const WelchSpectrum lin = welch_spectrum(tr, dt, 400, 0.5, Window::none, true);
   const WelchSpectrum mean_only = welch_spectrum(tr, dt, 400, 0.5, Window::none, false);
   const WelchSpectrum clean = welch_spectrum(x, dt, 400, 0.5, Window::none, true);
-  CHECK(lin.power[1] == doctest::Approx(clean.power[1]).epsilon(1e-6));
+  CHECK(lin.power[1] == doctest::Approx(clean.power[1]).epsilon(1e-6).scale(0));
   CHECK(mean_only.power[1] > 100 * clean.power[1]);
 }
 
@@ -130,7 +130,7 @@ TEST_CASE("autocorrelation: an AR(1) process decays with its known time") {
   const auto c = autocorrelation(x, 200);
   // 400000 samples span 20000 decay times: statistical error about 1 %.
   CHECK(decay_time(c, dt) == doctest::Approx(tau).epsilon(0.05));
-  CHECK(c[20] == doctest::Approx(std::exp(-1.0)).epsilon(0.05));
+  CHECK(c[20] == doctest::Approx(std::exp(-1.0)).epsilon(0.05).scale(0));
 }
 
 namespace {
@@ -238,8 +238,8 @@ TEST_CASE("centreline: bubbles per sample and the sampling noise floor of the fl
     for (std::size_t k = 0; k < 3; ++k) {
       CAPTURE(k);
       CHECK((n[k] == 20.0 || n[k] == 24.0));  // 5 or 6 columns x 4 rows
-      CHECK(floor[k] == doctest::Approx(0.2 / (std::sqrt(n[k]) * 0.7)).epsilon(0.03));
-      if (!shared) CHECK(fl[k] == doctest::Approx(floor[k]).epsilon(0.1));
+      CHECK(floor[k] == doctest::Approx(0.2 / (std::sqrt(n[k]) * 0.7)).epsilon(0.03).scale(0));
+      if (!shared) CHECK(fl[k] == doctest::Approx(floor[k]).epsilon(0.1).scale(0));
       else CHECK(fl[k] > 4 * floor[k]);
     }
     std::filesystem::remove(path);
@@ -382,7 +382,7 @@ TEST_CASE("jam criteria on a scripted stick-slip series: first passage against p
   CHECK(f2.t_jam < 100);
   // With stop = false the detector samples to the end: the last window is
   // the run's last (flowing at 0.01), not the one at detection.
-  CHECK(f2.last_mean_vx == doctest::Approx(0.01));
+  CHECK(f2.last_mean_vx == doctest::Approx(0.01).scale(0));
   const JamVerdict p1 = run("persistent", true), p2 = run("persistent", false);
   CHECK(p1.jammed);
   CHECK(p1.t_jam > 150);        // the jam is the last stuck stretch
@@ -392,7 +392,7 @@ TEST_CASE("jam criteria on a scripted stick-slip series: first passage against p
   CHECK_FALSE(p2.jammed);       // stuck, then flowing to the end: not a jam
   CHECK(p2.t_jam == -1);
   CHECK(p2.slips == 1);
-  CHECK(p2.max_mean_vx == doctest::Approx(0.01));
+  CHECK(p2.max_mean_vx == doctest::Approx(0.01).scale(0));
 }
 
 TEST_CASE("jam criteria on a real probe: a stick phase that slips again is a jam only at first passage") {
@@ -562,13 +562,13 @@ TEST_CASE("velocity autocorrelation: per_bubble keeps a shared motion that insta
       CHECK(std::abs(Cy[l] - cy) < 0.03);
       // C weights the components by their variances (2 and 1 with U kept, 1 and 1 without).
       const double wx = keep ? 2.0 : 1.0;
-      CHECK(C[l] == doctest::Approx((wx * Cx[l] + Cy[l]) / (wx + 1.0)).epsilon(0.05));
+      CHECK(C[l] == doctest::Approx((wx * Cx[l] + Cy[l]) / (wx + 1.0)).epsilon(0.05).scale(0));
     }
     // The decay times: -1/ln(rho) samples for an exponential.
     const double tx = std::stod(h5_read_attr(path, "/analysis/autocorrelation", "decay_time_x"));
     const double ty = std::stod(h5_read_attr(path, "/analysis/autocorrelation", "decay_time_y"));
-    CHECK(ty == doctest::Approx(-dts / std::log(rb)).epsilon(0.1));
-    if (!keep) CHECK(tx == doctest::Approx(-dts / std::log(ra)).epsilon(0.1));
+    CHECK(ty == doctest::Approx(-dts / std::log(rb)).epsilon(0.1).scale(0));
+    if (!keep) CHECK(tx == doctest::Approx(-dts / std::log(ra)).epsilon(0.1).scale(0));
     else CHECK(tx > 1.5 * (-dts / std::log(ra)));  // the shared slow motion lengthens it
     CHECK(h5_read_attr(path, "/analysis/autocorrelation", "fluctuation") == fl);
     std::filesystem::remove(path);
@@ -723,7 +723,7 @@ TEST_CASE("Herschel-Bulkley fit: recovers an exact flow curve, and a Newtonian o
   const HBFit f = fit_herschel_bulkley(g, sg);
   REQUIRE(f.ok);
   CHECK(f.n == doctest::Approx(0.45).epsilon(1e-9));
-  CHECK(f.sigma_y == doctest::Approx(0.012).epsilon(1e-6));
+  CHECK(f.sigma_y == doctest::Approx(0.012).epsilon(1e-6).scale(0));
   CHECK(f.K == doctest::Approx(0.3).epsilon(1e-6));
   const HBFit l = fit_herschel_bulkley(g, lin);
   CHECK(l.n == doctest::Approx(1.0).epsilon(1e-9));
@@ -742,10 +742,10 @@ TEST_CASE("ramp: jams first, then every stage but the last stays jammed") {
   CHECK(r.t_jam >= s.run.transient + 20);
   REQUIRE_FALSE(r.stages.empty());
   for (std::size_t k = 0; k < r.stages.size(); ++k) {
-    CHECK(r.stages[k].F_d == doctest::Approx(0.02 + 0.004 * double(k + 1)));
+    CHECK(r.stages[k].F_d == doctest::Approx(0.02 + 0.004 * double(k + 1)).scale(0));
     CHECK(r.stages[k].flowed == (k + 1 == r.stages.size()));
   }
-  CHECK(r.F_ramp == doctest::Approx(r.stages.back().F_d));
+  CHECK(r.F_ramp == doctest::Approx(r.stages.back().F_d).scale(0));
   CHECK(r.stages.back().mean_vx > JamSpec{}.threshold);
   CHECK(h5_read_attr(path, "/analysis/ramp", "F_ramp") != "");
   std::filesystem::remove(path);
@@ -912,24 +912,24 @@ TEST_CASE("stress: one overlapping pair and one moving bubble, by hand") {
   const double kinetic[4] = {0.1 * 0.09, 0, 0, 0};
   for (int c = 0; c < 4; ++c) {
     CAPTURE(c);
-    CHECK(sig[std::size_t(c)] == doctest::Approx(contact[c] / A).epsilon(1e-12));
+    CHECK(sig[std::size_t(c)] == doctest::Approx(contact[c] / A).epsilon(1e-12).scale(0));
     CHECK(sig[std::size_t(4 + c)] == 0.0);  // no attraction term
     CHECK(sig[std::size_t(8 + c)] == doctest::Approx(viscous[c] / A).epsilon(1e-12).scale(1e-15));
     CHECK(sig[std::size_t(12 + c)] == doctest::Approx(kinetic[c] / A).epsilon(1e-12).scale(1e-15));
   }
   CHECK(std::stod(h5_read_attr(path, "/analysis/stress", "pressure")) ==
-        doctest::Approx(0.5 * (contact[0] + contact[3] + viscous[0] + kinetic[0]) / A).epsilon(1e-9));
+        doctest::Approx(0.5 * (contact[0] + contact[3] + viscous[0] + kinetic[0]) / A).epsilon(1e-9).scale(0));
   // Across the channel (bins of 0.5): the segment y = 5 .. 5.8 lies 0.5 in
   // bin 10 and 0.3 in bin 11: sigma_xy = W_xy (0.5/0.8) / (Lx h) and
   // W_xy (0.3/0.8) / (Lx h), h = 0.5. The kinetic part sits in y = 5.8's bin.
   const auto sy = h5_read_doubles(path, "/analysis/stress/sigma_y");  // [part][bin][comp]
   REQUIRE(sy.size() == 4 * 40 * 4);
   auto at = [&](int part, int bin, int comp) { return sy[std::size_t((part * 40 + bin) * 4 + comp)]; };
-  CHECK(at(0, 10, 1) == doctest::Approx(contact[1] * 0.625 / 20).epsilon(1e-12));
-  CHECK(at(0, 11, 1) == doctest::Approx(contact[1] * 0.375 / 20).epsilon(1e-12));
+  CHECK(at(0, 10, 1) == doctest::Approx(contact[1] * 0.625 / 20).epsilon(1e-12).scale(0));
+  CHECK(at(0, 11, 1) == doctest::Approx(contact[1] * 0.375 / 20).epsilon(1e-12).scale(0));
   CHECK(at(0, 9, 1) == 0.0);
   CHECK(at(0, 12, 1) == 0.0);
-  CHECK(at(3, 11, 0) == doctest::Approx(kinetic[0] / 20).epsilon(1e-12));
+  CHECK(at(3, 11, 0) == doctest::Approx(kinetic[0] / 20).epsilon(1e-12).scale(0));
   // The y-profile integrates to the total: sum_b sigma_b (Lx h) = sigma A.
   double sum = 0;
   for (int b = 0; b < 40; ++b) sum += at(2, b, 1) * 20;
@@ -954,11 +954,11 @@ TEST_CASE("stress in a periodic box: a pair across y = Ly, by hand, split over t
   const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");
   const double f = 0.15, nx = 1.5 / 1.7, ny = 0.8 / 1.7, d = 1.7, A = 800;
   const double contact[4] = {f * nx * d * nx, f * nx * d * ny, f * ny * d * nx, f * ny * d * ny};
-  for (int c = 0; c < 4; ++c) CHECK(sig[std::size_t(c)] == doctest::Approx(contact[c] / A).epsilon(1e-12));
+  for (int c = 0; c < 4; ++c) CHECK(sig[std::size_t(c)] == doctest::Approx(contact[c] / A).epsilon(1e-12).scale(0));
   const auto sy = h5_read_doubles(path, "/analysis/stress/sigma_y");
   auto at = [&](int part, int bin, int comp) { return sy[std::size_t((part * 40 + bin) * 4 + comp)]; };
-  CHECK(at(0, 39, 1) == doctest::Approx(contact[1] * 0.5 / 20).epsilon(1e-12));
-  CHECK(at(0, 0, 1) == doctest::Approx(contact[1] * 0.5 / 20).epsilon(1e-12));
+  CHECK(at(0, 39, 1) == doctest::Approx(contact[1] * 0.5 / 20).epsilon(1e-12).scale(0));
+  CHECK(at(0, 0, 1) == doctest::Approx(contact[1] * 0.5 / 20).epsilon(1e-12).scale(0));
   double sum = 0;
   for (int b = 0; b < 40; ++b) sum += at(0, b, 3) * 20;
   CHECK(sum == doctest::Approx(contact[3]).epsilon(1e-12));

@@ -139,8 +139,8 @@ TEST_CASE("force balance: in a steady run the walls take the drive actually appl
     auto at = [&](const char* k) { return std::stod(h5_read_attr(f, g, k)); };
     const double unit = std::stod(h5_read_attr(f, "/drive", "unit"));
     CHECK(std::abs(at("wall_force_x") / unit - r.drive.realised) < 0.02 * r.drive.realised);
-    CHECK(at("sigma_xy_bottom_bin") == doctest::Approx(-at("wall_shear_bottom")).epsilon(1e-9));
-    CHECK(at("sigma_xy_top_bin") == doctest::Approx(at("wall_shear_top")).epsilon(1e-9));
+    CHECK(at("sigma_xy_bottom_bin") == doctest::Approx(-at("wall_shear_bottom")).epsilon(1e-9).scale(0));
+    CHECK(at("sigma_xy_top_bin") == doctest::Approx(at("wall_shear_top")).epsilon(1e-9).scale(0));
     CHECK(at("pressure") > 0);
     CHECK(at("wall_normal_bottom") > 0);
     CHECK(at("wall_normal_top") > 0);

@@ -54,13 +54,13 @@ TEST_CASE("attraction: hard cutoff band, pull, and jump to zero") {
   System sys = two({10, 10, 1.0}, {10 + c * d, 10 + c * d, 1.0}, F);
   auto f = fjt::forces_by_id(sys);
   const double mag = 0.7 / 2.0 * 0.04;
-  CHECK(f[0][0] == doctest::Approx(mag * c).epsilon(1e-12));
-  CHECK(f[0][1] == doctest::Approx(mag * c).epsilon(1e-12));
+  CHECK(f[0][0] == doctest::Approx(mag * c).epsilon(1e-12).scale(0));
+  CHECK(f[0][1] == doctest::Approx(mag * c).epsilon(1e-12).scale(0));
   CHECK(bit_equal(f[1][0], -f[0][0]));
   CHECK(bit_equal(f[1][1], -f[0][1]));
   // Just inside the cutoff: -k_a eps; just outside: exactly zero.
   System in = two({10, 10, 1.0}, {12.0999, 10, 1.0}, F);
-  CHECK(fjt::forces_by_id(in)[0][0] == doctest::Approx(0.35 * 0.0999).epsilon(1e-9));
+  CHECK(fjt::forces_by_id(in)[0][0] == doctest::Approx(0.35 * 0.0999).epsilon(1e-9).scale(0));
   System out = two({10, 10, 1.0}, {12.1001, 10, 1.0}, F);
   CHECK(fjt::forces_by_id(out)[0][0] == 0.0);
 }
@@ -69,7 +69,7 @@ TEST_CASE("attraction: smooth cutoff is continuous and matches near contact") {
   const std::string F = R"({"attraction": {"alpha": 1, "eps": 0.1, "cutoff": "smooth"}})";
   System a = two({10, 10, 1.0}, {12.05, 10, 1.0}, F);  // delta = -0.05
   const double ka = 0.5;
-  CHECK(fjt::forces_by_id(a)[0][0] == doctest::Approx(ka * 0.05 * (1 - 0.25)).epsilon(1e-12));
+  CHECK(fjt::forces_by_id(a)[0][0] == doctest::Approx(ka * 0.05 * (1 - 0.25)).epsilon(1e-12).scale(0));
   System b = two({10, 10, 1.0}, {12.0999999, 10, 1.0}, F);
   CHECK(std::abs(fjt::forces_by_id(b)[0][0]) < 1e-7);  // tends to 0 at the cutoff
 }
@@ -299,8 +299,8 @@ TEST_CASE("every conservative law: force = dE/d delta through its evaluator, sti
     CHECK(law.stiffness == doctest::Approx(kmax).epsilon(1e-4));
   }
   // The well depth is E at the cutoff, for both cutoffs.
-  CHECK(att.well<false>(inv_Rs) == doctest::Approx(att.energy<false>(-att.eps, inv_Rs)).epsilon(1e-14));
-  CHECK(att.well<true>(inv_Rs) == doctest::Approx(att.energy<true>(-att.eps, inv_Rs)).epsilon(1e-14));
+  CHECK(att.well<false>(inv_Rs) == doctest::Approx(att.energy<false>(-att.eps, inv_Rs)).epsilon(1e-14).scale(0));
+  CHECK(att.well<true>(inv_Rs) == doctest::Approx(att.energy<true>(-att.eps, inv_Rs)).epsilon(1e-14).scale(0));
   // The viscous laws meet at contact: extended = contact value at delta = 0.
   ViscousContact vc{0.8};
   ViscousExtended ve{0.8, 0.05, 0.1};
@@ -394,14 +394,14 @@ TEST_CASE("plate drag: hand-computed force and power on lone bubbles, a sheared 
   const std::string F = R"({"plate_drag": {"b_p": 0.5, "vx_bg": 0.2, "vy_bg": -0.1, "shear_rate": 0.04}})";
   System sys = two({10, 10, 1.0, 0.3, -0.2}, {20, 15, 1.0, -0.1, 0.1}, F);
   auto f = fjt::forces_by_id(sys);
-  CHECK(f[0][0] == doctest::Approx(-0.5 * (0.3 - 0.2)).epsilon(1e-14));
-  CHECK(f[0][1] == doctest::Approx(-0.5 * (-0.2 + 0.1)).epsilon(1e-14));
+  CHECK(f[0][0] == doctest::Approx(-0.5 * (0.3 - 0.2)).epsilon(1e-14).scale(0));
+  CHECK(f[0][1] == doctest::Approx(-0.5 * (-0.2 + 0.1)).epsilon(1e-14).scale(0));
   CHECK(f[1][0] == doctest::Approx(-0.5 * (-0.1 - (0.2 + 0.04 * 5))).epsilon(1e-14));
   CHECK(f[1][1] == doctest::Approx(-0.5 * (0.1 + 0.1)).epsilon(1e-14));
   // Its power F . v, summed: the observable plate_drag_power.
   double power = 0;
   for (std::size_t k = 0; k < 2; ++k) power += sys.p.fx[k] * sys.p.vx[k] + sys.p.fy[k] * sys.p.vy[k];
-  CHECK(sys.energies().body_power[0] == doctest::Approx(power).epsilon(1e-14));
+  CHECK(sys.energies().body_power[0] == doctest::Approx(power).epsilon(1e-14).scale(0));
   // The minimiser's evaluation (no drive) has no one-body terms either.
   sys.compute_forces_masked(sys.ff.params().mask, false, false);
   CHECK(sys.p.fx[0] == 0.0);

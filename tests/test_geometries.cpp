@@ -419,7 +419,7 @@ TEST_CASE("plane Couette in a steady state: equal wall stresses, the walls' powe
     REQUIRE(b.samples == 2000);
     CHECK(b.stress > 0);
     CHECK(std::abs(b.stress_top - b.stress_bottom) < 3 * b.stress_err + 1e-3 * b.stress);
-    CHECK(b.power_in == doctest::Approx(b.dissipation).epsilon(0.03));
+    CHECK(b.power_in == doctest::Approx(b.dissipation).epsilon(0.03).scale(0));
     CHECK(b.shear_rate > 0.3 * b.shear_rate_nominal);
     CHECK(b.shear_rate < 1.2 * b.shear_rate_nominal);
   }

@@ -47,8 +47,8 @@ void check_order(const std::string& integ, double order, double e2_max) {
   INFO(integ << ": errors " << e1 << " " << e2 << " " << e3);
   CHECK(e2 < e2_max);
   // Observed order log2(e(dt)/e(dt/2)) within 10 % of the scheme's order.
-  CHECK(std::log2(e1 / e2) == doctest::Approx(order).epsilon(0.1));
-  CHECK(std::log2(e2 / e3) == doctest::Approx(order).epsilon(0.1));
+  CHECK(std::log2(e1 / e2) == doctest::Approx(order).epsilon(0.1).scale(0));
+  CHECK(std::log2(e2 / e3) == doctest::Approx(order).epsilon(0.1).scale(0));
 }
 
 // A bubble (R = 1) at mid-height between two fixed ones directly above and
@@ -86,7 +86,7 @@ TEST_CASE("terminal velocity F/(b n) of a driven bubble between two fixed neighb
     REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
     // The elastic forces of the symmetric start have no x-component, so
     // B v = F_p solves to the CG tolerance (1e-14).
-    CHECK(mobile_vx(pr.sys) == doctest::Approx(v_term).epsilon(1e-10));
+    CHECK(mobile_vx(pr.sys) == doctest::Approx(v_term).epsilon(1e-10).scale(0));
     CHECK(std::abs(pr.sys.p.vy[0]) < 1e-15);
   }
   for (const char* integ : {"crank_nicolson_pc", "euler", "implicit_euler"}) {
@@ -97,7 +97,7 @@ TEST_CASE("terminal velocity F/(b n) of a driven bubble between two fixed neighb
       const double dt = 0.0005, m = 0.01;
       Prepared pr = prepare_scene(driven_between(integ, dt, m, b));
       for (int k = 0; k < 200; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
-      CHECK(mobile_vx(pr.sys) == doctest::Approx(v_term).epsilon(5e-3));
+      CHECK(mobile_vx(pr.sys) == doctest::Approx(v_term).epsilon(5e-3).scale(0));
     }
   }
 }
@@ -135,9 +135,9 @@ TEST_CASE("implicit_euler: m -> 0 converges to the massless model, linearly in m
   };
   const double u0 = final_u(0.0), u1 = final_u(1e-3), u2 = final_u(5e-4);
   // Massless: u(t) = u(0) exp(-k t / b) with k = 1/2, to first order in dt.
-  CHECK(u0 == doctest::Approx(-0.3 * std::exp(-0.5 * 0.5)).epsilon(2e-3));
+  CHECK(u0 == doctest::Approx(-0.3 * std::exp(-0.5 * 0.5)).epsilon(2e-3).scale(0));
   CHECK(std::abs(u1 - u0) > 0);
-  CHECK(std::abs(u2 - u0) / std::abs(u1 - u0) == doctest::Approx(0.5).epsilon(0.1));  // O(m)
+  CHECK(std::abs(u2 - u0) / std::abs(u1 - u0) == doctest::Approx(0.5).epsilon(0.1).scale(0));  // O(m)
 }
 
 TEST_CASE("every integrator gives the same bits at 1 and 2 threads") {
