@@ -55,7 +55,7 @@ TEST_CASE("obstacle: the ring has no gap, the packing leaves it free, phi counts
   // phi up to the sampling of the radii (400 draws: <R^2> within ~3 %).
   double gas = 0;
   for (std::size_t i = 0; i < sys.p.n_mobile; ++i) gas += M_PI * sys.p.radius[i] * sys.p.radius[i];
-  CHECK(gas / sys.domain.open_area() == doctest::Approx(0.95).epsilon(0.05));
+  CHECK(gas / sys.domain.open_area() == doctest::Approx(0.95).epsilon(0.03).scale(0));
   CHECK(sys.domain.open_area() == doctest::Approx(sys.domain.Lx * sys.domain.Ly - M_PI * 16.0));
   // The ring: ceil(pi R / r) fixed bubbles on the circle, neighbours at
   // most 2 r apart (touching or overlapping: nothing passes between them).
@@ -480,7 +480,7 @@ TEST_CASE("constriction: the rows follow the polylines with no gap, the packing 
     CHECK(d.open_area() == doctest::Approx(d.Lx * d.Ly - 2 * c.depth * (0.3 * d.Lx - taper * d.Lx)));
     double gas = 0;
     for (std::size_t i = 0; i < sys.p.n_mobile; ++i) gas += M_PI * sys.p.radius[i] * sys.p.radius[i];
-    CHECK(gas / d.open_area() == doctest::Approx(0.95).epsilon(0.05));
+    CHECK(gas / d.open_area() == doctest::Approx(0.95).epsilon(0.03).scale(0));
     // Each row: its bubbles on the polyline, neighbours (in arc order, the
     // order they were placed) at most 2 r apart.
     const std::size_t nf = sys.p.size() - sys.p.n_mobile;
