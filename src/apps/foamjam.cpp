@@ -329,6 +329,13 @@ int print_dry_run(const Options& o, const Sweep& sw) {
   const int t = o.threads > 0 ? o.threads : omp_get_max_threads();
   std::printf("estimated cost: %.3g bubble-steps%s; about %.0f s on %d threads at 2e7 bubble-steps/s per thread\n", total,
               sw.kind == "run" ? "" : " per probe or stage (unjam and ramp jobs run several)", total / (2e7 * t), t);
+  long fire = 0, cap = 0;
+  for (long k = 0; k < sw.size(); ++k)
+    if (sw.minimizes(k)) { ++fire; cap = std::max(cap, sw.max_iterations(k)); }
+  if (fire > 0)
+    std::printf("not in the estimate: %ld of the jobs first minimise their packing (FIRE to prepare.tolerance, as many\n"
+                "iterations as the packing needs, at most prepare.max_iterations = %ld; one force evaluation each)\n",
+                fire, cap);
   return 0;
 }
 int exec_sweep(Options& o) {

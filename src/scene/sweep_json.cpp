@@ -282,6 +282,8 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
       in.cost = in.bubbles * double(sc.total_steps());
       in.drive = sc.drive.on;
       in.F_d = sc.drive.F_d;
+      in.minimize = sc.prepare.minimize.value_or(false);
+      in.max_iterations = sc.prepare.max_iterations;
     } catch (...) {
 #pragma omp critical(foamjam_sweep_validate)
       if (c < bad) {

@@ -16,6 +16,9 @@ if [ $rc -eq 0 ] && [ "$n" -eq 12 ] && grep -q 'alpha=0  forces.drive.F_d=0.05  
    && grep -q 'alpha=1  forces.drive.F_d=0.15  seed=2' <<<"$last"; then ok "dry-run: 2 x 3 x 2 jobs, last axis and seeds fastest"
 else bad "dry-run: $rc $n $first / $last"; fi
 [ ! -e "$W/s.h5" ] && ok "dry-run writes nothing" || bad "dry-run wrote output"
+# Generated packings are minimised first, which the step count leaves out.
+grep -q '^not in the estimate: 12 of the jobs first minimise their packing' <<<"$out" \
+  && ok "dry-run: says the jobs' FIRE minimisation is not in the estimate" || bad "dry-run: no word on the minimisation: $out"
 # A job list is held compactly: 10^6 jobs dry-run in well under 1 GB.
 cat > "$W/million.json" <<EOF
 {"base": {"geometry": {"N": 60, "aspect": 1.5}}, "axes": {"F_d": {"from": 0.01, "to": 1.0, "step": 0.01}}, "seeds": 10000}

@@ -51,12 +51,16 @@ struct Sweep {
   double bubbles(long k) const { return info[std::size_t(combo_of(k))].bubbles; }
   double cost(long k) const { return info[std::size_t(combo_of(k))].cost; }  // bubble-steps
   bool drive_on(long k) const { return info[std::size_t(combo_of(k))].drive; }
+  // Whether job k starts with a FIRE minimisation (not in cost(): it takes
+  // as many iterations as the packing needs), and its iteration cap.
+  bool minimizes(long k) const { return info[std::size_t(combo_of(k))].minimize; }
+  long max_iterations(long k) const { return info[std::size_t(combo_of(k))].max_iterations; }
   double F_d(long k) const { return info[std::size_t(combo_of(k))].F_d; }
   std::vector<std::string> fields() const;  // every field any job sets, first-seen order
 
   // The compact list (filled by parse_sweep_text).
   struct Axis { std::string field; std::vector<std::string> values; };
-  struct Info { double bubbles = 0, cost = 0, F_d = 0; bool drive = false; };  // per combination
+  struct Info { double bubbles = 0, cost = 0, F_d = 0; bool drive = false, minimize = false; long max_iterations = 0; };  // per combination
   std::string base;                 // base scene, JSON text
   std::vector<Axis> axes;           // a Cartesian product, first axis slowest ...
   std::vector<Overrides> listed;    // ... or an explicit list ("jobs")
