@@ -133,15 +133,26 @@ TEST_CASE("power triangulation on the torus: a triangular lattice gives six neig
   // site's neighbours are its six lattice neighbours (through the periodic
   // boundaries too), 3 N pairs in all. The lattice is not degenerate (its
   // rhombi have angles 60 and 120 degrees, never cocircular).
+  // With spacing 20 (a dilute lattice) the first image margin, 6 rmax =
+  // 5.4, is too thin: the triangles at the box's edges have orthogonal
+  // circles of radius ~11.5 reaching beyond it, so the build must double
+  // the margin until they fit, and still stop short of imaging a whole
+  // period.
   const int nx = 8, ny = 6;
-  const double a = 2, Lx = nx * a, Ly = ny * a * std::sqrt(3.0) / 2;
+  for (const double a : {2.0, 20.0})
   for (const auto& [ox, oy] : {std::pair{0.3, 0.2}, std::pair{15.9, 10.3}, std::pair{-7.7, 4.1}}) {
+    const double Lx = nx * a, Ly = ny * a * std::sqrt(3.0) / 2;
+    CAPTURE(a);
     CAPTURE(ox);
     CAPTURE(oy);
     Config c;
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) c.add(ox + a * (i + 0.5 * (j % 2)), oy + j * a * std::sqrt(3.0) / 2, 0.9);
     const NeighbourEdges e = c.edges(Lx, Ly, true);
+    if (a > 10) {
+      CHECK(e.margin > 6 * 0.9);
+      CHECK(e.margin < Ly);
+    }
     CHECK(e.keys.size() == std::size_t(3 * nx * ny));
     auto site = [&](int i, int j) { return std::uint64_t(((j + ny) % ny) * nx + (i + nx) % nx); };
     for (int j = 0; j < ny; ++j)
