@@ -30,13 +30,13 @@ TEST_CASE("spectrum: two sinusoids land in their bins with their mean squares (P
   const Spectrum sp = power_spectrum(x, dt, Window::none);
   const double df = sp.frequency[1];
   CHECK(df == doctest::Approx(1.0 / (double(n) * dt)).scale(0));
-  CHECK(sp.frequency[100] == doctest::Approx(f1));
-  CHECK(sp.power[100] * df == doctest::Approx(A1 * A1 / 2).epsilon(1e-9));
-  CHECK(sp.power[400] * df == doctest::Approx(A2 * A2 / 2).epsilon(1e-9));
+  CHECK(sp.frequency[100] == doctest::Approx(f1).scale(0));
+  CHECK(sp.power[100] * df == doctest::Approx(A1 * A1 / 2).epsilon(1e-9).scale(0));
+  CHECK(sp.power[400] * df == doctest::Approx(A2 * A2 / 2).epsilon(1e-9).scale(0));
   CHECK(sp.power[0] < 1e-20);  // the mean (7) was removed
   double total = 0;
   for (double p : sp.power) total += p * df;
-  CHECK(total == doctest::Approx(A1 * A1 / 2 + A2 * A2 / 2).epsilon(1e-9));  // Parseval
+  CHECK(total == doctest::Approx(A1 * A1 / 2 + A2 * A2 / 2).epsilon(1e-9).scale(0));  // Parseval
   // Hann window: same peak bins, and the windowed Parseval holds.
   const Spectrum sh = power_spectrum(x, dt, Window::hann);
   std::size_t kmax = 1;
@@ -44,7 +44,7 @@ TEST_CASE("spectrum: two sinusoids land in their bins with their mean squares (P
   CHECK(kmax == 100);
   double th = 0;
   for (double p : sh.power) th += p * df;
-  CHECK(th == doctest::Approx(A1 * A1 / 2 + A2 * A2 / 2).epsilon(1e-3));
+  CHECK(th == doctest::Approx(A1 * A1 / 2 + A2 * A2 / 2).epsilon(1e-3).scale(0));
 }
 
 TEST_CASE("welch: a sine in noise, its frequency, Parseval, errors that shrink with averaging, and a trend removed") {
@@ -62,13 +62,13 @@ TEST_CASE("welch: a sine in noise, its frequency, Parseval, errors that shrink w
   const double df = ws.frequency[1];
   CHECK(df == doctest::Approx(0.025).scale(0));
   // The peak: bin 20, in every segment (its scatter is then 0).
-  CHECK(ws.peak == doctest::Approx(f));
+  CHECK(ws.peak == doctest::Approx(f).scale(0));
   CHECK(ws.peak_err < 1e-12);
   // Parseval: sum P df = the signal's variance A^2/2 + sigma^2 (the window's
   // mean square divided out), within the estimate's own error (~1 %).
   double total = 0;
   for (double p : ws.power) total += p * df;
-  CHECK(total == doctest::Approx(A * A / 2 + sigma * sigma).epsilon(0.02));
+  CHECK(total == doctest::Approx(A * A / 2 + sigma * sigma).epsilon(0.02).scale(0));
   // The noise floor: white noise has P = 2 sigma^2 dt per unit frequency
   // (one-sided); away from the peak the mean over bins is that within 3 %,
   // and each bin's error is ~P / sqrt(segments) (independent Hann segments
@@ -112,7 +112,7 @@ TEST_CASE("autocorrelation: FFT with zero padding equals the direct sum") {
   double worst = 0;
   for (std::size_t k = 0; k < a.size(); ++k) worst = std::max(worst, std::abs(a[k] - b[k]));
   CHECK(worst < 1e-12);
-  CHECK(a[0] == doctest::Approx(1.0));
+  CHECK(a[0] == doctest::Approx(1.0).scale(0));
 }
 
 TEST_CASE("autocorrelation: an AR(1) process decays with its known time") {
@@ -129,7 +129,7 @@ TEST_CASE("autocorrelation: an AR(1) process decays with its known time") {
   }
   const auto c = autocorrelation(x, 200);
   // 400000 samples span 20000 decay times: statistical error about 1 %.
-  CHECK(decay_time(c, dt) == doctest::Approx(tau).epsilon(0.05));
+  CHECK(decay_time(c, dt) == doctest::Approx(tau).epsilon(0.05).scale(0));
   CHECK(c[20] == doctest::Approx(std::exp(-1.0)).epsilon(0.05).scale(0));
 }
 
@@ -192,7 +192,7 @@ TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
   const auto n = h5_read_doubles(path, "/analysis/velocity_profile/count");
   REQUIRE(v.size() == 20);
   for (std::size_t b = 0; b < 20; ++b) {
-    CHECK(v[b] == doctest::Approx(poiseuille(y[b], 20)).epsilon(1e-12));  // bin centre = row
+    CHECK(v[b] == doctest::Approx(poiseuille(y[b], 20)).epsilon(1e-12).scale(0));  // bin centre = row
     CHECK(n[b] == 3 * 54);  // 54 of 60 columns are downstream of H = 6, 3 samples
   }
   // Centreline: rows with |y - 10| <= 0.1 Ly = 2 (y = 8.5 .. 11.5), the
@@ -200,7 +200,7 @@ TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
   const auto cm = h5_read_doubles(path, "/analysis/centreline/mean");
   const double inner = (poiseuille(9.5, 20) + poiseuille(10.5, 20) + poiseuille(8.5, 20) + poiseuille(11.5, 20)) / 4;
   REQUIRE(cm.size() == 3);
-  for (double c : cm) CHECK(c == doctest::Approx(inner).epsilon(1e-12));
+  for (double c : cm) CHECK(c == doctest::Approx(inner).epsilon(1e-12).scale(0));
   const auto fl = h5_read_doubles(path, "/analysis/centreline/fluctuation");
   for (double c : fl) CHECK(std::abs(c) < 1e-12);  // a steady field does not fluctuate (rounding only)
   std::filesystem::remove(path);
@@ -265,7 +265,7 @@ TEST_CASE("flux of a plug: phi_line Ly U at every section") {
       if (std::abs(xpr - xp[k]) <= 0.05) ++cols;
     }
     const double expect = cols * 20 * M_PI * 0.16 * 0.7 / (0.1 * 54);
-    CHECK(m[k] == doctest::Approx(expect).epsilon(1e-12));
+    CHECK(m[k] == doctest::Approx(expect).epsilon(1e-12).scale(0));
   }
   std::filesystem::remove(path);
 }
@@ -377,7 +377,7 @@ TEST_CASE("jam criteria on a scripted stick-slip series: first passage against p
   const JamVerdict f1 = run("first", true), f2 = run("first", false);
   CHECK(f1.jammed);
   CHECK(f2.jammed);  // first passage: fooled by the stick phase
-  CHECK(f1.t_jam == doctest::Approx(f2.t_jam));
+  CHECK(f1.t_jam == doctest::Approx(f2.t_jam).scale(0));
   CHECK(f2.t_jam > 50);
   CHECK(f2.t_jam < 100);
   // With stop = false the detector samples to the end: the last window is
@@ -388,7 +388,7 @@ TEST_CASE("jam criteria on a scripted stick-slip series: first passage against p
   CHECK(p1.t_jam > 150);        // the jam is the last stuck stretch
   CHECK(p1.t_jam < 200);
   CHECK(p1.slips == 1);         // the stick phase on [50, 100) slipped
-  CHECK(p1.t_first_stuck == doctest::Approx(f1.t_jam));
+  CHECK(p1.t_first_stuck == doctest::Approx(f1.t_jam).scale(0));
   CHECK_FALSE(p2.jammed);       // stuck, then flowing to the end: not a jam
   CHECK(p2.t_jam == -1);
   CHECK(p2.slips == 1);
@@ -468,7 +468,7 @@ TEST_CASE("autocovariance: FFT equals the direct sum, unnormalised") {
   for (std::size_t l = 0; l <= 50; l += 7) {
     double s = 0;
     for (std::size_t k = 0; k + l < 300; ++k) s += (x[k] - m) * (x[k + l] - m);
-    CHECK(a[l] == doctest::Approx(s / double(300 - l)).epsilon(1e-11));
+    CHECK(a[l] == doctest::Approx(s / double(300 - l)).epsilon(1e-11).scale(0));
   }
 }
 
@@ -501,7 +501,7 @@ TEST_CASE("velocity autocorrelation of prescribed oscillating bubbles is cos(ome
   for (std::size_t l = 0; l < C.size(); l += 5) CHECK(C[l] == doctest::Approx(std::cos(w * lag[l])).epsilon(0.01).scale(1));
   // 1/e crossing of cos(w t): t = acos(1/e)/w.
   const double td = std::stod(h5_read_attr(path, "/analysis/autocorrelation", "decay_time"));
-  CHECK(td == doctest::Approx(std::acos(std::exp(-1.0)) / w).epsilon(0.02));
+  CHECK(td == doctest::Approx(std::acos(std::exp(-1.0)) / w).epsilon(0.02).scale(0));
   std::filesystem::remove(path);
 }
 
@@ -643,24 +643,24 @@ TEST_CASE("contact network snapshot: pairs above 5 % overlap, by id, with minimu
   REQUIRE(i.size() == 2);
   CHECK(off.size() == 2);
   CHECK(off[1] == 2);
-  CHECK(i[0] == 0); CHECK(j[0] == 1); CHECK(d[0] == doctest::Approx(0.3));
-  CHECK(i[1] == 3); CHECK(j[1] == 4); CHECK(d[1] == doctest::Approx(0.2));
+  CHECK(i[0] == 0); CHECK(j[0] == 1); CHECK(d[0] == doctest::Approx(0.3).scale(0));
+  CHECK(i[1] == 3); CHECK(j[1] == 4); CHECK(d[1] == doctest::Approx(0.2).scale(0));
   // D at x = 0.4, E seen through the boundary at 0.4 - 1.8 = -1.4.
-  CHECK(seg[4] == doctest::Approx(0.4)); CHECK(seg[6] == doctest::Approx(-1.4));
+  CHECK(seg[4] == doctest::Approx(0.4)); CHECK(seg[6] == doctest::Approx(-1.4).scale(0));
   std::filesystem::remove(path);
 }
 
 TEST_CASE("line fit: exact on a line, R^2 from its definition on noisy data") {
   const LineFit f = fit_line({0, 0.25, 0.5, 0.75, 1}, {0.3, 0.35, 0.4, 0.45, 0.5});
-  CHECK(f.slope == doctest::Approx(0.2));
-  CHECK(f.intercept == doctest::Approx(0.3));
-  CHECK(f.r2 == doctest::Approx(1.0));
+  CHECK(f.slope == doctest::Approx(0.2).scale(0));
+  CHECK(f.intercept == doctest::Approx(0.3).scale(0));
+  CHECK(f.r2 == doctest::Approx(1.0).scale(0));
   const std::vector<double> x = {0, 1, 2, 3}, y = {1, 2, 2, 4};
   const LineFit g = fit_line(x, y);
   // Normal equations by hand: slope = 0.9, intercept = 0.9; R^2 = 1 - 0.7/4.75.
-  CHECK(g.slope == doctest::Approx(0.9));
-  CHECK(g.intercept == doctest::Approx(0.9));
-  CHECK(g.r2 == doctest::Approx(1 - 0.7 / 4.75));
+  CHECK(g.slope == doctest::Approx(0.9).scale(0));
+  CHECK(g.intercept == doctest::Approx(0.9).scale(0));
+  CHECK(g.r2 == doctest::Approx(1 - 0.7 / 4.75).scale(0));
 }
 
 double linear_shear(double y, double Ly) { return 0.1 * (y - 0.5 * Ly); }
@@ -696,9 +696,9 @@ TEST_CASE("field: a prescribed shear flow on a grid, its vorticity, and the flux
       const std::size_t k = b * 60 + a;
       CHECK(vx[k] == doctest::Approx(0.1 * (double(b) + 0.5 - 10)).epsilon(1e-12).scale(1.0));
       CHECK(vy[k] == 0.0);
-      CHECK(w[k] == doctest::Approx(-0.1).epsilon(1e-12));
-      CHECK(rho[k] == doctest::Approx(1.0).epsilon(1e-12));
-      CHECK(phi[k] == doctest::Approx(M_PI * 0.16).epsilon(1e-12));
+      CHECK(w[k] == doctest::Approx(-0.1).epsilon(1e-12).scale(0));
+      CHECK(rho[k] == doctest::Approx(1.0).epsilon(1e-12).scale(0));
+      CHECK(phi[k] == doctest::Approx(M_PI * 0.16).epsilon(1e-12).scale(0));
     }
   const auto q = h5_read_doubles(path, "/analysis/field/section_flux");
   REQUIRE(q.size() == 3);
@@ -707,7 +707,7 @@ TEST_CASE("field: a prescribed shear flow on a grid, its vorticity, and the flux
   // 0.16 x 0.1 x (0.5 + 1.5 + ... + 9.5) / (2 h) = pi 0.16 x 5.
   CHECK(q[0] == doctest::Approx(0.0).scale(1.0).epsilon(1e-12));
   CHECK(q[1] == 0.0);
-  CHECK(q[2] == doctest::Approx(M_PI * 0.16 * 5.0).epsilon(1e-12));
+  CHECK(q[2] == doctest::Approx(M_PI * 0.16 * 5.0).epsilon(1e-12).scale(0));
   std::filesystem::remove(path);
 }
 
@@ -722,13 +722,13 @@ TEST_CASE("Herschel-Bulkley fit: recovers an exact flow curve, and a Newtonian o
   }
   const HBFit f = fit_herschel_bulkley(g, sg);
   REQUIRE(f.ok);
-  CHECK(f.n == doctest::Approx(0.45).epsilon(1e-9));
+  CHECK(f.n == doctest::Approx(0.45).epsilon(1e-9).scale(0));
   CHECK(f.sigma_y == doctest::Approx(0.012).epsilon(1e-6).scale(0));
-  CHECK(f.K == doctest::Approx(0.3).epsilon(1e-6));
+  CHECK(f.K == doctest::Approx(0.3).epsilon(1e-6).scale(0));
   const HBFit l = fit_herschel_bulkley(g, lin);
-  CHECK(l.n == doctest::Approx(1.0).epsilon(1e-9));
+  CHECK(l.n == doctest::Approx(1.0).epsilon(1e-9).scale(0));
   CHECK(l.sigma_y == doctest::Approx(0.0).scale(1.0).epsilon(1e-9));
-  CHECK(l.K == doctest::Approx(2.5).epsilon(1e-9));
+  CHECK(l.K == doctest::Approx(2.5).epsilon(1e-9).scale(0));
   // Too few usable points (a zero rate is dropped).
   CHECK_FALSE(fit_herschel_bulkley({0.0, 0.1, 0.2}, {0.1, 0.2, 0.3}).ok);
 }
@@ -841,10 +841,10 @@ TEST_CASE("plug-profile fit recovers the parameters of a synthetic profile") {
   v[0] = std::nan("");  // an empty bin is skipped
   const PlugFit f = fit_plug_profile(y, v, Ly);
   REQUIRE(f.ok);
-  CHECK(f.V == doctest::Approx(V).epsilon(1e-6));
-  CHECK(f.A == doctest::Approx(A).epsilon(1e-5));
-  CHECK(f.ell == doctest::Approx(ell).epsilon(1e-5));
-  CHECK(f.r2 == doctest::Approx(1.0).epsilon(1e-9));
+  CHECK(f.V == doctest::Approx(V).epsilon(1e-6).scale(0));
+  CHECK(f.A == doctest::Approx(A).epsilon(1e-5).scale(0));
+  CHECK(f.ell == doctest::Approx(ell).epsilon(1e-5).scale(0));
+  CHECK(f.r2 == doctest::Approx(1.0).epsilon(1e-9).scale(0));
 }
 
 TEST_CASE("steps grouped through Integrator::advance write the same file as one step() call per step") {
@@ -933,7 +933,7 @@ TEST_CASE("stress: one overlapping pair and one moving bubble, by hand") {
   // The y-profile integrates to the total: sum_b sigma_b (Lx h) = sigma A.
   double sum = 0;
   for (int b = 0; b < 40; ++b) sum += at(2, b, 1) * 20;
-  CHECK(sum == doctest::Approx(viscous[1]).epsilon(1e-12));
+  CHECK(sum == doctest::Approx(viscous[1]).epsilon(1e-12).scale(0));
   std::filesystem::remove(path);
 }
 
@@ -961,7 +961,7 @@ TEST_CASE("stress in a periodic box: a pair across y = Ly, by hand, split over t
   CHECK(at(0, 0, 1) == doctest::Approx(contact[1] * 0.5 / 20).epsilon(1e-12).scale(0));
   double sum = 0;
   for (int b = 0; b < 40; ++b) sum += at(0, b, 3) * 20;
-  CHECK(sum == doctest::Approx(contact[3]).epsilon(1e-12));
+  CHECK(sum == doctest::Approx(contact[3]).epsilon(1e-12).scale(0));
   // No walls: no wall stresses are written.
   CHECK(h5_read_attr(path, "/analysis/stress", "wall_shear_top").empty());
   CHECK_FALSE(h5_read_attr(path, "/analysis/stress", "pressure").empty());
@@ -992,15 +992,15 @@ TEST_CASE("stress of a uniformly compressed triangular lattice: p = sqrt(3) f / 
   const std::string path = write_tmp("stress_lattice", an, sys, Lx, Ly);
   const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");
   const double p = std::sqrt(3.0) * 0.1 / a;
-  CHECK(sig[0] == doctest::Approx(p).epsilon(1e-12));
+  CHECK(sig[0] == doctest::Approx(p).epsilon(1e-12).scale(0));
   CHECK(std::abs(sig[1]) < 1e-14);
   CHECK(std::abs(sig[2]) < 1e-14);
-  CHECK(sig[3] == doctest::Approx(p).epsilon(1e-12));
-  CHECK(std::stod(h5_read_attr(path, "/analysis/stress", "pressure")) == doctest::Approx(p).epsilon(1e-9));
+  CHECK(sig[3] == doctest::Approx(p).epsilon(1e-12).scale(0));
+  CHECK(std::stod(h5_read_attr(path, "/analysis/stress", "pressure")) == doctest::Approx(p).epsilon(1e-9).scale(0));
   const auto sy = h5_read_doubles(path, "/analysis/stress/sigma_y");
   for (int b = 0; b < 7; ++b) {
     CAPTURE(b);
-    CHECK(sy[std::size_t(b * 4 + 3)] == doctest::Approx(p).epsilon(1e-12));  // contact part, yy
+    CHECK(sy[std::size_t(b * 4 + 3)] == doctest::Approx(p).epsilon(1e-12).scale(0));  // contact part, yy
     CHECK(std::abs(sy[std::size_t(b * 4 + 1)]) < 1e-14);                     // xy
   }
   std::filesystem::remove(path);

@@ -68,8 +68,8 @@ TEST_CASE("domain: wall rows cover the period without a gap, on the wall lines, 
 TEST_CASE("domain: sized for a gas area at phi, it holds that gas area at phi") {
   const double gas = M_PI * 1000 * (1 + 0.75 * 0.75 / 6), phi = 0.95, aspect = 3;
   const Domain d = Domain::sized_for(gas, phi, aspect);
-  CHECK(d.Lx / d.Ly == doctest::Approx(aspect).epsilon(1e-14));
-  CHECK(d.gas_area(phi) == doctest::Approx(gas).epsilon(1e-14));
+  CHECK(d.Lx / d.Ly == doctest::Approx(aspect).epsilon(1e-14).scale(0));
+  CHECK(d.gas_area(phi) == doctest::Approx(gas).epsilon(1e-14).scale(0));
 }
 
 TEST_CASE("floor_exact is std::floor bit for bit (the periodic wrap depends on it)") {

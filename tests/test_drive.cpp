@@ -85,8 +85,8 @@ TEST_CASE("plug drive: the N_d bubbles with the smallest x mod Lx, whatever the 
     return -1.0;
   };
   sys.compute_forces(false);
-  CHECK(fx_of(0) == doctest::Approx(Fp).epsilon(1e-14));
-  CHECK(fx_of(1) == doctest::Approx(Fp).epsilon(1e-14));
+  CHECK(fx_of(0) == doctest::Approx(Fp).epsilon(1e-14).scale(0));
+  CHECK(fx_of(1) == doctest::Approx(Fp).epsilon(1e-14).scale(0));
   CHECK(fx_of(2) == 0.0);
   // Bubble 0 leaves the inlet for x = 12; the inlet holds one bubble, the
   // plug still two: bubbles 1 and 2 (x = 3, 9). Bubble 5 moves across the
@@ -97,13 +97,13 @@ TEST_CASE("plug drive: the N_d bubbles with the smallest x mod Lx, whatever the 
   }
   sys.refresh_neighbours(false, true);
   sys.compute_forces(false);
-  CHECK(fx_of(5) == doctest::Approx(Fp).epsilon(1e-14));
-  CHECK(fx_of(1) == doctest::Approx(Fp).epsilon(1e-14));
+  CHECK(fx_of(5) == doctest::Approx(Fp).epsilon(1e-14).scale(0));
+  CHECK(fx_of(1) == doctest::Approx(Fp).epsilon(1e-14).scale(0));
   CHECK(fx_of(2) == 0.0);
   CHECK(fx_of(0) == 0.0);
   const DriveSample d = sys.drive_sample();
   CHECK(d.driven == 2);
-  CHECK(d.force == doctest::Approx(0.1 * Ly).epsilon(1e-14));
+  CHECK(d.force == doctest::Approx(0.1 * Ly).epsilon(1e-14).scale(0));
   // The paper's inlet mode with bubble 0 moved out: the inlet holds
   // bubble 1 alone, and the applied total halves.
   Scene si = fjt::scene_of(Lx, Ly, bs, R"({"drive": {"F_d": 0.1, "H": 5}})", R"("walls": false)");
@@ -114,7 +114,7 @@ TEST_CASE("plug drive: the N_d bubbles with the smallest x mod Lx, whatever the 
   inl.refresh_neighbours(false, true);
   inl.compute_forces(false);
   CHECK(inl.drive_sample().driven == 1);
-  CHECK(inl.drive_sample().force == doctest::Approx(0.5 * 0.1 * Ly).epsilon(1e-14));
+  CHECK(inl.drive_sample().force == doctest::Approx(0.5 * 0.1 * Ly).epsilon(1e-14).scale(0));
 }
 
 TEST_CASE("force balance: in a steady run the walls take the drive actually applied (2 %), and so does the stress") {
@@ -190,9 +190,9 @@ TEST_CASE("wall backstop: hand-computed push, zero outside the wall rows, holds 
     Scene s = fjt::scene_of(20, 10, {{16, y, 0.5}}, R"({"drive": {"F_d": 0}})", walls);
     System sys = build_system(s);
     sys.compute_forces(false);
-    CHECK(sys.p.fy[0] == doctest::Approx(y < 5 ? 6.0 : -6.0).epsilon(1e-14));
+    CHECK(sys.p.fy[0] == doctest::Approx(y < 5 ? 6.0 : -6.0).epsilon(1e-14).scale(0));
     // The walls take the reaction: the total y-force is zero.
-    CHECK(sys.drive_sample().wall_fy == doctest::Approx(-sys.p.fy[0]).epsilon(1e-14));
+    CHECK(sys.drive_sample().wall_fy == doctest::Approx(-sys.p.fy[0]).epsilon(1e-14).scale(0));
   }
   // Outside the rows' centre lines' reach (y >= R): exactly zero.
   {

@@ -28,7 +28,7 @@ TEST_CASE("triangular radii: support, mean and second moment") {
   m1 /= n; m2 /= n;
   const double sigma = w / std::sqrt(6.0);
   CHECK(std::abs(m1 - 1.0) < 4 * sigma / std::sqrt(double(n)));
-  CHECK(m2 == doctest::Approx(1 + w * w / 6).epsilon(3e-3));
+  CHECK(m2 == doctest::Approx(1 + w * w / 6).epsilon(3e-3).scale(0));
   CHECK(lo >= 1 - w);
   CHECK(hi <= 1 + w);
   CHECK(lo < 1 - w + 0.02);  // the tails are reached
@@ -110,7 +110,7 @@ TEST_CASE("periodic wrap: a free bubble crosses x = Lx and re-enters at 0") {
   const double x = pr.sys.p.x[0];
   CHECK(x >= 0);
   CHECK(x < 20);
-  CHECK(x == doctest::Approx(std::fmod(3 + 1.5 * 30, 20)).epsilon(1e-10));
+  CHECK(x == doctest::Approx(std::fmod(3 + 1.5 * 30, 20)).epsilon(1e-10).scale(0));
 }
 
 namespace {

@@ -36,12 +36,12 @@ TEST_CASE("repulsion: hand-computed pair and exact third law") {
   System sys = two({10, 10, 1.0}, {12.2, 10, 1.5}, R"({"repulsion": {"F0": 1}})");
   auto f = fjt::forces_by_id(sys);
   const double expect = (1.0 / 2.5) * 0.3;  // pushes bubble 0 in -x
-  CHECK(f[0][0] == doctest::Approx(-expect).epsilon(1e-14));
+  CHECK(f[0][0] == doctest::Approx(-expect).epsilon(1e-14).scale(0));
   CHECK(f[0][1] == 0.0);
   CHECK(bit_equal(f[1][0], -f[0][0]));
   // F0 scales it linearly.
   System s2 = two({10, 10, 1.0}, {12.2, 10, 1.5}, R"({"repulsion": {"F0": 3}})");
-  CHECK(fjt::forces_by_id(s2)[0][0] == doctest::Approx(-3 * expect).epsilon(1e-14));
+  CHECK(fjt::forces_by_id(s2)[0][0] == doctest::Approx(-3 * expect).epsilon(1e-14).scale(0));
   // No overlap, no force.
   System s3 = two({10, 10, 1.0}, {12.6, 10, 1.5}, R"({"repulsion": {}})");
   CHECK(fjt::forces_by_id(s3)[0][0] == 0.0);
@@ -79,12 +79,12 @@ TEST_CASE("viscous: contact and extended coefficients, momentum balance") {
   // Overlapping (delta = 0.1): -b (v_i - v_j).
   System a = two({10, 10, 1.0, 0.3, -0.2}, {11.9, 10, 1.0, -0.1, 0.1}, F);
   auto f = fjt::forces_by_id(a);
-  CHECK(f[0][0] == doctest::Approx(-2 * 0.4).epsilon(1e-14));
-  CHECK(f[0][1] == doctest::Approx(-2 * -0.3).epsilon(1e-14));
+  CHECK(f[0][0] == doctest::Approx(-2 * 0.4).epsilon(1e-14).scale(0));
+  CHECK(f[0][1] == doctest::Approx(-2 * -0.3).epsilon(1e-14).scale(0));
   CHECK(bit_equal(f[1][0], -f[0][0]));
   // Gap 0.03 (delta = -0.03): factor eta/(eta - delta) = 0.05/0.08.
   System b = two({10, 10, 1.0, 0.3, 0}, {12.03, 10, 1.0, -0.1, 0}, F);
-  CHECK(fjt::forces_by_id(b)[0][0] == doctest::Approx(-2 * 0.4 * 0.05 / 0.08).epsilon(1e-12));
+  CHECK(fjt::forces_by_id(b)[0][0] == doctest::Approx(-2 * 0.4 * 0.05 / 0.08).epsilon(1e-12).scale(0));
   // Beyond eps_v: nothing.
   System c = two({10, 10, 1.0, 0.3, 0}, {12.11, 10, 1.0, -0.1, 0}, F);
   CHECK(fjt::forces_by_id(c)[0][0] == 0.0);
@@ -101,7 +101,7 @@ TEST_CASE("drive: F_p on inlet bubbles only, from F_d Ly / N_d") {
   CHECK(sys.driven_initial == 1);
   sys.compute_forces(false);
   auto f = fjt::forces_by_id(sys);
-  CHECK(f[0][0] == doctest::Approx(0.3 * 20 / 1).epsilon(1e-14));
+  CHECK(f[0][0] == doctest::Approx(0.3 * 20 / 1).epsilon(1e-14).scale(0));
   CHECK(f[1][0] == 0.0);
 }
 
@@ -110,7 +110,7 @@ TEST_CASE("periodic wrap: a pair across x = 0 interacts through the boundary") {
   const double Lx = 30;
   System sys = two({0.4, 10, 1.0}, {Lx - 0.5, 10, 1.0}, R"({"repulsion": {}})", Lx);
   auto f = fjt::forces_by_id(sys);
-  CHECK(f[0][0] == doctest::Approx(0.5 * 1.1).epsilon(1e-12));  // pushed to +x
+  CHECK(f[0][0] == doctest::Approx(0.5 * 1.1).epsilon(1e-12).scale(0));  // pushed to +x
   CHECK(bit_equal(f[1][0], -f[0][0]));
 }
 
@@ -118,7 +118,7 @@ TEST_CASE("coincident centres: finite, opposite forces along a defined direction
   System sys = two({10, 10, 1.0}, {10, 10, 1.0}, R"({"repulsion": {}})");
   auto f = fjt::forces_by_id(sys);
   CHECK(std::isfinite(f[0][0]));
-  CHECK(std::abs(f[0][0]) == doctest::Approx(0.5 * 2.0));
+  CHECK(std::abs(f[0][0]) == doctest::Approx(0.5 * 2.0).scale(0));
   CHECK(bit_equal(f[1][0], -f[0][0]));
 }
 
@@ -138,9 +138,9 @@ TEST_CASE("fast loop equals an O(N^2) reference on a dense packing") {
       worst = std::max(worst, std::abs(d.sys.p.fy[i] - r.fy[i]));
     }
     CHECK(worst < 1e-12);  // forces are O(1); only summation order differs
-    CHECK(e.elastic == doctest::Approx(r.elastic).epsilon(1e-12));
-    CHECK(e.attractive == doctest::Approx(r.attractive).epsilon(1e-12));
-    CHECK(e.well == doctest::Approx(r.well).epsilon(1e-12));
+    CHECK(e.elastic == doctest::Approx(r.elastic).epsilon(1e-12).scale(0));
+    CHECK(e.attractive == doctest::Approx(r.attractive).epsilon(1e-12).scale(0));
+    CHECK(e.well == doctest::Approx(r.well).epsilon(1e-12).scale(0));
     CHECK(e.contacts > 300);  // it is a dense packing
   }
 }
@@ -259,8 +259,8 @@ TEST_CASE("stability bound: the attraction's stiffness is max |dF/d delta| over 
     const double k = r.K[0] / 2 - std::abs(F(-gap)) / d;
     // Central differences at the edge err by ~ 60 k_a h / eps (the law's
     // curvature there): 1e-4 holds them.
-    CHECK(k == doctest::Approx(kmax).epsilon(1e-4));
-    CHECK(kmax == doctest::Approx((smooth ? 2.0 : 1.0) * 2 * inv_Rs).epsilon(1e-4));  // k_a = alpha F0 / Rs = 1
+    CHECK(k == doctest::Approx(kmax).epsilon(1e-4).scale(0));
+    CHECK(kmax == doctest::Approx((smooth ? 2.0 : 1.0) * 2 * inv_Rs).epsilon(1e-4).scale(0));  // k_a = alpha F0 / Rs = 1
   }
 }
 
@@ -296,7 +296,7 @@ TEST_CASE("every conservative law: force = dE/d delta through its evaluator, sti
       kmax = std::max(kmax, std::abs(law.F(d + h) - law.F(d - h)) / (2 * h));
     }
     // The sampled maximum sits within 2h of the range's ends.
-    CHECK(law.stiffness == doctest::Approx(kmax).epsilon(1e-4));
+    CHECK(law.stiffness == doctest::Approx(kmax).epsilon(1e-4).scale(0));
   }
   // The well depth is E at the cutoff, for both cutoffs.
   CHECK(att.well<false>(inv_Rs) == doctest::Approx(att.energy<false>(-att.eps, inv_Rs)).epsilon(1e-14).scale(0));
@@ -304,8 +304,8 @@ TEST_CASE("every conservative law: force = dE/d delta through its evaluator, sti
   // The viscous laws meet at contact: extended = contact value at delta = 0.
   ViscousContact vc{0.8};
   ViscousExtended ve{0.8, 0.05, 0.1};
-  CHECK(ve.coefficient(0.0) == doctest::Approx(vc.coefficient(0.0)).epsilon(1e-15));
-  CHECK(ve.coefficient(-0.05) == doctest::Approx(0.4).epsilon(1e-14));  // b eta / (2 eta)
+  CHECK(ve.coefficient(0.0) == doctest::Approx(vc.coefficient(0.0)).epsilon(1e-15).scale(0));
+  CHECK(ve.coefficient(-0.05) == doctest::Approx(0.4).epsilon(1e-14).scale(0));  // b eta / (2 eta)
 }
 
 TEST_CASE("the implicit scheme's matrix times a velocity is the pair loop's explicit viscous force") {
@@ -396,8 +396,8 @@ TEST_CASE("plate drag: hand-computed force and power on lone bubbles, a sheared 
   auto f = fjt::forces_by_id(sys);
   CHECK(f[0][0] == doctest::Approx(-0.5 * (0.3 - 0.2)).epsilon(1e-14).scale(0));
   CHECK(f[0][1] == doctest::Approx(-0.5 * (-0.2 + 0.1)).epsilon(1e-14).scale(0));
-  CHECK(f[1][0] == doctest::Approx(-0.5 * (-0.1 - (0.2 + 0.04 * 5))).epsilon(1e-14));
-  CHECK(f[1][1] == doctest::Approx(-0.5 * (0.1 + 0.1)).epsilon(1e-14));
+  CHECK(f[1][0] == doctest::Approx(-0.5 * (-0.1 - (0.2 + 0.04 * 5))).epsilon(1e-14).scale(0));
+  CHECK(f[1][1] == doctest::Approx(-0.5 * (0.1 + 0.1)).epsilon(1e-14).scale(0));
   // Its power F . v, summed: the observable plate_drag_power.
   double power = 0;
   for (std::size_t k = 0; k < 2; ++k) power += sys.p.fx[k] * sys.p.vx[k] + sys.p.fy[k] * sys.p.vy[k];
@@ -477,10 +477,10 @@ TEST_CASE("plate drag: the stability bounds gain b_p on the viscous diagonal; 1 
   System a = build_system(with), b = build_system(without);
   a.compute_forces(false);
   b.compute_forces(false);
-  CHECK(a.damping_lambda_max() == doctest::Approx(b.damping_lambda_max() + 0.5).epsilon(1e-14));
+  CHECK(a.damping_lambda_max() == doctest::Approx(b.damping_lambda_max() + 0.5).epsilon(1e-14).scale(0));
   const LocalRates ra = a.local_rates(), rb = b.local_rates();
   for (std::size_t i = 0; i < a.p.n_mobile; ++i) {
-    CHECK(ra.B[i] == doctest::Approx(rb.B[i] + 0.5).epsilon(1e-14));
+    CHECK(ra.B[i] == doctest::Approx(rb.B[i] + 0.5).epsilon(1e-14).scale(0));
     CHECK(ra.K[i] == rb.K[i]);
   }
   for (const char* integ : {"crank_nicolson_pc", "euler", "implicit_euler"}) {

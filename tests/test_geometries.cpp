@@ -49,14 +49,14 @@ TEST_CASE("obstacle: the ring has no gap, the packing leaves it free, phi counts
   const System sys = build_system(s);
   REQUIRE(sys.domain.has_obstacle);
   const Obstacle& o = sys.domain.obstacle;
-  CHECK(o.x == doctest::Approx(0.5 * sys.domain.Lx));
-  CHECK(o.y == doctest::Approx(0.5 * sys.domain.Ly));
+  CHECK(o.x == doctest::Approx(0.5 * sys.domain.Lx).scale(0));
+  CHECK(o.y == doctest::Approx(0.5 * sys.domain.Ly).scale(0));
   // phi over the open area: pi sum R^2 / (Lx Ly - pi R_o^2) is the scene's
   // phi up to the sampling of the radii (400 draws: <R^2> within ~3 %).
   double gas = 0;
   for (std::size_t i = 0; i < sys.p.n_mobile; ++i) gas += M_PI * sys.p.radius[i] * sys.p.radius[i];
   CHECK(gas / sys.domain.open_area() == doctest::Approx(0.95).epsilon(0.03).scale(0));
-  CHECK(sys.domain.open_area() == doctest::Approx(sys.domain.Lx * sys.domain.Ly - M_PI * 16.0));
+  CHECK(sys.domain.open_area() == doctest::Approx(sys.domain.Lx * sys.domain.Ly - M_PI * 16.0).scale(0));
   // The ring: ceil(pi R / r) fixed bubbles on the circle, neighbours at
   // most 2 r apart (touching or overlapping: nothing passes between them).
   std::vector<double> angles;
@@ -81,8 +81,8 @@ TEST_CASE("obstacle backstop: the hand-computed push, and F = -dU/dr by central 
   // outward.
   double fx = 0, fy = 0;
   d.obstacle_push(20 + 0.6 * 5.3, 10 + 0.8 * 5.3, r, kb, fx, fy);
-  CHECK(fx == doctest::Approx(6.25 * 0.6).epsilon(1e-12));
-  CHECK(fy == doctest::Approx(6.25 * 0.8).epsilon(1e-12));
+  CHECK(fx == doctest::Approx(6.25 * 0.6).epsilon(1e-12).scale(0));
+  CHECK(fy == doctest::Approx(6.25 * 0.8).epsilon(1e-12).scale(0));
   // Out of reach: exactly zero.
   fx = fy = 0;
   d.obstacle_push(20 + 5.81, 10, r, kb, fx, fy);
@@ -98,14 +98,14 @@ TEST_CASE("obstacle backstop: the hand-computed push, and F = -dU/dr by central 
     const double x = 20 + 5.4 * std::cos(a), y = 10 + 5.4 * std::sin(a);
     fx = fy = 0;
     d.obstacle_push(x, y, r, kb, fx, fy);
-    CHECK(fx == doctest::Approx(-(U(x + h, y) - U(x - h, y)) / (2 * h)).epsilon(1e-6));
-    CHECK(fy == doctest::Approx(-(U(x, y + h) - U(x, y - h)) / (2 * h)).epsilon(1e-6));
+    CHECK(fx == doctest::Approx(-(U(x + h, y) - U(x - h, y)) / (2 * h)).epsilon(1e-6).scale(0));
+    CHECK(fy == doctest::Approx(-(U(x, y + h) - U(x, y - h)) / (2 * h)).epsilon(1e-6).scale(0));
   }
   // Periodic in x: an obstacle near x = 0 pushes a bubble at x near Lx.
   Domain e = Domain(40, 20).with_obstacle(Obstacle{1, 10, 5});
   fx = fy = 0;
   e.obstacle_push(40 - 4.5, 10, r, kb, fx, fy);  // 5.5 from the centre through x = 0
-  CHECK(fx == doctest::Approx(-kb * 0.3 / r).epsilon(1e-12));
+  CHECK(fx == doctest::Approx(-kb * 0.3 / r).epsilon(1e-12).scale(0));
 }
 
 TEST_CASE("obstacle in a flowing foam: drag along the flow, zero mean lift, nothing enters, the walls take the drive") {
@@ -233,8 +233,8 @@ TEST_CASE("periodic box: a pair across y = 0 feels the hand-computed force, thro
   CHECK(sys.p.size() == 2);  // no wall bubbles
   sys.compute_forces(false);
   const auto f = fjt::forces_by_id(sys);
-  CHECK(f[0][1] == doctest::Approx(0.6).epsilon(1e-12));
-  CHECK(f[1][1] == doctest::Approx(-0.6).epsilon(1e-12));
+  CHECK(f[0][1] == doctest::Approx(0.6).epsilon(1e-12).scale(0));
+  CHECK(f[1][1] == doctest::Approx(-0.6).epsilon(1e-12).scale(0));
   CHECK(f[0][0] == doctest::Approx(0.0));
   // The same pair in a channel box (no periodicity in y) does not touch.
   Scene c = fjt::scene_of(20, Ly, {{5, 0.3, 1.0}, {5, Ly - 0.5, 1.0}}, R"({"repulsion": {}})");
@@ -474,10 +474,10 @@ TEST_CASE("constriction: the rows follow the polylines with no gap, the packing 
     const Domain& d = sys.domain;
     REQUIRE(d.has_constriction);
     const Constriction& c = d.constriction;
-    CHECK(c.depth == doctest::Approx(0.25 * d.Ly));
-    CHECK(c.xb - c.xa == doctest::Approx(0.3 * d.Lx));
+    CHECK(c.depth == doctest::Approx(0.25 * d.Ly).scale(0));
+    CHECK(c.xb - c.xa == doctest::Approx(0.3 * d.Lx).scale(0));
     // The open area: the box less the two bumps, 2 depth (L - taper).
-    CHECK(d.open_area() == doctest::Approx(d.Lx * d.Ly - 2 * c.depth * (0.3 * d.Lx - taper * d.Lx)));
+    CHECK(d.open_area() == doctest::Approx(d.Lx * d.Ly - 2 * c.depth * (0.3 * d.Lx - taper * d.Lx)).scale(0));
     double gas = 0;
     for (std::size_t i = 0; i < sys.p.n_mobile; ++i) gas += M_PI * sys.p.radius[i] * sys.p.radius[i];
     CHECK(gas / d.open_area() == doctest::Approx(0.95).epsilon(0.03).scale(0));
@@ -517,18 +517,18 @@ TEST_CASE("constriction backstop: the hand-computed push at a ramp and a corner,
   const double nx = -1 / std::sqrt(2.0), ny = 1 / std::sqrt(2.0);
   double fx = 0, fy = 0;
   d.constriction_push(35 + 0.3 * nx, 5 + 0.3 * ny, r, kb, fx, fy);
-  CHECK(fx == doctest::Approx(6.25 * nx).epsilon(1e-12));
-  CHECK(fy == doctest::Approx(6.25 * ny).epsilon(1e-12));
+  CHECK(fx == doctest::Approx(6.25 * nx).epsilon(1e-12).scale(0));
+  CHECK(fy == doctest::Approx(6.25 * ny).epsilon(1e-12).scale(0));
   // 0.2 beyond the line (inside the bump): kb (r + 0.2)/r = 12.5, outward.
   fx = fy = 0;
   d.constriction_push(35 - 0.2 * nx, 5 - 0.2 * ny, r, kb, fx, fy);
-  CHECK(fx == doctest::Approx(12.5 * nx).epsilon(1e-12));
-  CHECK(fy == doctest::Approx(12.5 * ny).epsilon(1e-12));
+  CHECK(fx == doctest::Approx(12.5 * nx).epsilon(1e-12).scale(0));
+  CHECK(fy == doctest::Approx(12.5 * ny).epsilon(1e-12).scale(0));
   // 0.4 below the top wall's plateau (y = 40 - 10 = 30): pushed down by
   // kb (r - 0.4)/r = 5, nothing along x.
   fx = fy = 0;
   d.constriction_push(50, 30 - 0.4, r, kb, fx, fy);
-  CHECK(fy == doctest::Approx(-5.0).epsilon(1e-12));
+  CHECK(fy == doctest::Approx(-5.0).epsilon(1e-12).scale(0));
   CHECK(fx == doctest::Approx(0.0).scale(1.0).epsilon(1e-12));
   // Far from every wall: exactly zero.
   fx = fy = 0;
@@ -613,7 +613,7 @@ TEST_CASE("constriction backstop: it is exactly 0 wherever near_constriction say
     CAPTURE(dx);
     double fx = 0, fy = 0;
     sharp.constriction_push(30 + dx, 10.3, 0.8, 10, fx, fy);
-    CHECK(fy == doctest::Approx(10 * 0.5 / 0.8).epsilon(1e-9));
+    CHECK(fy == doctest::Approx(10 * 0.5 / 0.8).epsilon(1e-9).scale(0));
     CHECK(std::abs(fx) < 1e-6);
   }
 }
@@ -798,8 +798,8 @@ TEST_CASE("bidisperse radii: the 50:50 mix of ratio 1.4 with mean radius 1, and 
   }
   CHECK(small == 200);
   CHECK(large == 200);
-  CHECK(sum / 400 == doctest::Approx(1.0).epsilon(1e-12));
-  CHECK(area / (sys.domain.Lx * sys.domain.Ly) == doctest::Approx(0.85).epsilon(1e-12));
+  CHECK(sum / 400 == doctest::Approx(1.0).epsilon(1e-12).scale(0));
+  CHECK(area / (sys.domain.Lx * sys.domain.Ly) == doctest::Approx(0.85).epsilon(1e-12).scale(0));
   // Not ordered by radius on the lattice: both kinds among the first 40 sites.
   long first_small = 0;
   for (std::size_t i = 0; i < 40; ++i) first_small += sys.p.radius[i] == rs;

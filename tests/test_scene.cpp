@@ -28,10 +28,10 @@ TEST_CASE("geometry from N and phi keeps the aspect ratio (MODEL.md default)") {
   Scene s = parse_scene_text(R"({"geometry": {"N": 1000, "phi": 0.95, "aspect": 3, "w": 0.75}})", "t");
   // phi = pi N <R^2> / (Lx Ly) with <R^2> = 1 + w^2/6.
   const double R2 = 1 + 0.75 * 0.75 / 6;
-  CHECK(M_PI * 1000 * R2 / (s.Lx() * s.Ly()) == doctest::Approx(0.95).epsilon(1e-14));
-  CHECK(s.Lx() / s.Ly() == doctest::Approx(3.0));
-  CHECK(s.Ly() == doctest::Approx(34.72).epsilon(1e-3));
-  CHECK(s.drive.H == doctest::Approx(0.1 * s.Lx()));  // default inlet length
+  CHECK(M_PI * 1000 * R2 / (s.Lx() * s.Ly()) == doctest::Approx(0.95).epsilon(1e-14).scale(0));
+  CHECK(s.Lx() / s.Ly() == doctest::Approx(3.0).scale(0));
+  CHECK(s.Ly() == doctest::Approx(34.72).epsilon(1e-3).scale(0));
+  CHECK(s.drive.H == doctest::Approx(0.1 * s.Lx()).scale(0));  // default inlet length
   CHECK(s.prepare.minimize.value());
 }
 
