@@ -70,8 +70,10 @@ inline StepResult end_step(System& sys, const Top2& disp2, bool energy) {
 // The constriction's backstop, last of the extras, is left out of the
 // per-bubble loop and added per chunk (chunk()): only a chunk with a
 // bubble near a bump or a wall (Domain::near_constriction) computes it, in
-// a SIMD loop of its own. Elsewhere it is exactly 0, so the bits are those
-// of set<E> for every bubble.
+// a SIMD loop of its own. Elsewhere it is exactly +-0, and adding it would
+// change no bit: the start values it would be added to are never -0 (they
+// start from +0 or F_p, and x + y is -0 only when both are), so the bits are
+// those of set<E> for every bubble.
 template <unsigned E>
 struct StartForce {
   static constexpr unsigned kPer = E & ~ForceStart::kConstriction;
