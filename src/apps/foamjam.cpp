@@ -319,19 +319,18 @@ void add_sweep(CLI::App* c, Options& o) {
 }
 int print_dry_run(const Options& o, const Sweep& sw) {
   double total = 0;
+  long fire = 0, cap = 0;  // jobs that first minimise, and their largest iteration cap
   std::printf("%s: %ld %s jobs\n", o.sweep_path.c_str(), sw.size(), sw.kind.c_str());
   for (long k = 0; k < sw.size(); ++k) {
     std::printf("  %s", sw.name(k).c_str());
     for (const auto& [f, v] : sw.overrides(k)) std::printf("  %s=%s", f.c_str(), v.c_str());
     std::printf("  (%.3g bubble-steps)\n", sw.cost(k));
     total += sw.cost(k);
+    if (sw.minimizes(k)) { ++fire; cap = std::max(cap, sw.max_iterations(k)); }
   }
   const int t = o.threads > 0 ? o.threads : omp_get_max_threads();
   std::printf("estimated cost: %.3g bubble-steps%s; about %.0f s on %d threads at 2e7 bubble-steps/s per thread\n", total,
               sw.kind == "run" ? "" : " per probe or stage (unjam and ramp jobs run several)", total / (2e7 * t), t);
-  long fire = 0, cap = 0;
-  for (long k = 0; k < sw.size(); ++k)
-    if (sw.minimizes(k)) { ++fire; cap = std::max(cap, sw.max_iterations(k)); }
   if (fire > 0)
     std::printf("not in the estimate: %ld of the jobs first minimise their packing (FIRE to prepare.tolerance, as many\n"
                 "iterations as the packing needs, at most prepare.max_iterations = %ld; one force evaluation each)\n",
