@@ -63,6 +63,8 @@ add_library(foamjam_core STATIC
   src/core/interrupt.cpp
   src/analysis/signal.cpp
   src/analysis/analyses.cpp
+  src/analysis/contact_number.cpp
+  src/analysis/msd.cpp
 )
 add_library(foamjam_triangulation STATIC src/analysis/triangulation.cpp)
 target_include_directories(foamjam_triangulation PRIVATE include)

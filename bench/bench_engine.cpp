@@ -328,11 +328,17 @@ int main(int argc, char** argv) {
     contacts.analysis.contact_changes->every = 10;
     t1.analysis.neighbour_changes = NeighbourChangesSpec{};
     t1.analysis.neighbour_changes->every = 10;
+    // The contact number (rattlers removed) and the MSD (its defaults:
+    // every 10 steps, lags to 50 tau), each alone.
+    Scene zc = plain, msd = plain;
+    zc.analysis.contact_number = ContactNumberSpec{};
+    msd.analysis.msd = MsdSpec{};
     const std::string tmp = out + "/.bench_run.h5";
-    constexpr int kVariants = 5;
-    const Scene* variants[kVariants] = {&plain, &cheap, &all, &contacts, &t1};
+    constexpr int kVariants = 7;
+    const Scene* variants[kVariants] = {&plain, &cheap, &all, &contacts, &t1, &zc, &msd};
     const char* labels[kVariants] = {"none", "paper_measure.json less contact_changes", "paper_measure.json (contact_changes every step)",
-                                     "contact_changes every 10 alone", "neighbour_changes every 10 alone"};
+                                     "contact_changes every 10 alone", "neighbour_changes every 10 alone",
+                                     "contact_number every 10 alone", "msd every 10 (max_lag 50) alone"};
     double best[kVariants];
     for (double& b : best) b = 1e300;
     omp_set_num_threads(1);
@@ -355,8 +361,9 @@ int main(int argc, char** argv) {
     }
     if (a) std::fclose(a);
     std::fprintf(js, "  \"analysis_cost\": {\"none_ns\": %.4g, \"cheap_ns\": %.4g, \"all_ns\": %.4g, \"contacts10_ns\": %.4g, "
-                 "\"neighbours10_ns\": %.4g}\n}\n",
-                 best[0] / n * 1e9, best[1] / n * 1e9, best[2] / n * 1e9, best[3] / n * 1e9, best[4] / n * 1e9);
+                 "\"neighbours10_ns\": %.4g, \"contact_number10_ns\": %.4g, \"msd10_ns\": %.4g}\n}\n",
+                 best[0] / n * 1e9, best[1] / n * 1e9, best[2] / n * 1e9, best[3] / n * 1e9, best[4] / n * 1e9,
+                 best[5] / n * 1e9, best[6] / n * 1e9);
   }
   if (csv != devnull) std::fclose(csv);
   if (js != devnull) std::fclose(js);

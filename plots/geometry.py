@@ -2,9 +2,9 @@
 """Figures of the domains beyond the straight channel (docs/geometries.md).
 
     /usr/bin/python3 plots/geometry.py drag SWEEP.csv OUT.png
-        the mean drag on the obstacle (CSV column obstacle_drag, as F_d:
-        force / (F0 Ly)) against the drive, one line per alpha (seed means,
-        each seed a dot), and the drag's share of the drive.
+        the mean drag on the obstacle (CSV column obstacle_drag, in F0)
+        against the drive, one line per alpha (seed means, each seed a dot),
+        and the drag's share of the drive applied (obstacle_drag_share).
     /usr/bin/python3 plots/geometry.py field RUN.h5 OUT.png [--from T] [--cells NX]
         the bubbles of the last frame (fixed ones grey) under the velocity
         field averaged over the stored frames at t >= T: the mean velocity of
@@ -62,21 +62,21 @@ def by_alpha_drive(src, column, what):
 
 def drag(src, dst):
     groups = by_alpha_drive(src, "obstacle_drag", "an obstacle")
+    shares = by_alpha_drive(src, "obstacle_drag_share", "an obstacle")
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
     cmap = plt.get_cmap("viridis")
     for k, (al, by_F) in enumerate(groups.items()):
         c = cmap(k / max(1, len(groups) - 1))
         F = sorted(by_F)
-        m = [np.mean(by_F[f]) for f in F]
-        a.plot(F, m, "-o", color=c, ms=3, label=f"alpha = {al:g}")
-        b.plot(F, [v / f for v, f in zip(m, F)], "-o", color=c, ms=3)
+        a.plot(F, [np.mean(by_F[f]) for f in F], "-o", color=c, ms=3, label=f"alpha = {al:g}")
+        b.plot(F, [np.mean(shares[al][f]) for f in F], "-o", color=c, ms=3)
         for f in F:
             a.plot([f] * len(by_F[f]), by_F[f], ".", color=c, ms=2)
     a.set_xlabel("realised F_d")
-    a.set_ylabel("drag on the obstacle (force / (F0 Ly))")
+    a.set_ylabel("drag on the obstacle [F0]")
     a.legend(fontsize=8)
     b.set_xlabel("realised F_d")
-    b.set_ylabel("drag / drive")
+    b.set_ylabel("drag / drive applied")
     for ax in (a, b):
         ax.set_xscale("log")
     a.set_yscale("log")

@@ -36,6 +36,9 @@ add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_sweep.
 
 # Faults and bad input: the broken-input corpus, broken HDF5, disk full,
 # busy output, checkpoints with SIGKILL / SIGTERM and --resume.
+# Outputs: the summary table against the CSV, each domain's box labels,
+# units, the obstacle's force (tests/cli/test_outputs.sh).
+add_test(NAME outputs_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_outputs.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME export_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME plots_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_plots.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME faults_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})

@@ -164,10 +164,9 @@ std::string tmp_h5(const std::string& tag) {
 }
 
 // Writes the analyses' results to a temporary file; returns its path.
-std::string write_tmp(const std::string& tag, const std::vector<std::unique_ptr<Analysis>>& an, const System& sys,
-                      double Lx, double Ly) {
+std::string write_tmp(const std::string& tag, const std::vector<std::unique_ptr<Analysis>>& an, const System& sys) {
   const std::string path = tmp_h5(tag);
-  H5mdWriter w(path, true, Lx, Ly, sys.p, "{}");
+  H5mdWriter w(path, true, sys.domain.label(), sys.p, "{}");
   for (const auto& a : an) a->write(w);
   w.finish("complete");
   return path;
@@ -186,7 +185,7 @@ TEST_CASE("velocity profile and centreline on a prescribed Poiseuille field") {
   auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
   for (long step = 1; step <= 3; ++step)
     for (auto& a : an) a->sample(step, step * 0.01, f.sys, nullptr);
-  const std::string path = write_tmp("profile", an, f.sys, 60, 20);
+  const std::string path = write_tmp("profile", an, f.sys);
   const auto y = h5_read_doubles(path, "/analysis/velocity_profile/y");
   const auto v = h5_read_doubles(path, "/analysis/velocity_profile/vx");
   const auto n = h5_read_doubles(path, "/analysis/velocity_profile/count");
@@ -230,7 +229,7 @@ TEST_CASE("centreline: bubbles per sample and the sampling noise floor of the fl
       for (std::size_t i = 0; i < f.sys.p.n_mobile; ++i) f.sys.p.vx[i] = U + 0.2 * normal();
       an[0]->sample(step, step * 0.01, f.sys, nullptr);
     }
-    const std::string path = write_tmp("centreline_noise", an, f.sys, 60, 20);
+    const std::string path = write_tmp("centreline_noise", an, f.sys);
     const auto n = h5_read_doubles(path, "/analysis/centreline/bubbles_per_sample");
     const auto floor = h5_read_doubles(path, "/analysis/centreline/noise_floor");
     const auto fl = h5_read_doubles(path, "/analysis/centreline/fluctuation");
@@ -253,7 +252,7 @@ TEST_CASE("flux of a plug: phi_line Ly U at every section") {
   spec.flux->every = 1;
   auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
   an[0]->sample(1, 0.01, f.sys, nullptr);
-  const std::string path = write_tmp("flux", an, f.sys, 60, 20);
+  const std::string path = write_tmp("flux", an, f.sys);
   const auto m = h5_read_doubles(path, "/analysis/flux/mean");
   // Slab |x' - x'_k| <= 0.05 is 5.4 long in x and holds 5 or 6 grid columns
   // depending on where it falls; compute the expectation from the grid.
@@ -401,8 +400,10 @@ TEST_CASE("jam criteria on a real probe: a stick phase that slips again is a jam
   // ending at t ~ 191) and slips again before the end. First passage calls
   // that a jam; the persistent criterion sees the slip and a flowing end.
   // Found by a scan over F_d (the run is deterministic: the same bits at
-  // any thread count).
+  // any thread count) with the paper's soft walls (no backstop: it moves
+  // the prepared packing, and with it the F_d of this stick-slip).
   Scene s = unjam_scene(0.5);
+  s.walls.backstop = false;
   s.drive.F_d = 0.034;
   s.run.measure = 200;
   s.output.frames_every = 0;
@@ -444,7 +445,7 @@ TEST_CASE("contact changes: hand-built states with known broken and formed conta
   move(2, 13.5);   // C touches B (distance 1.7)
   an[0]->sample(2, 0.02, sys, nullptr);
   an[0]->sample(3, 0.03, sys, nullptr);
-  const std::string path = write_tmp("contacts", an, sys, 40, 20);
+  const std::string path = write_tmp("contacts", an, sys);
   const auto br = h5_read_doubles(path, "/analysis/contact_changes/broken");
   const auto fo = h5_read_doubles(path, "/analysis/contact_changes/formed");
   const auto nc = h5_read_doubles(path, "/analysis/contact_changes/contacts");
@@ -494,7 +495,7 @@ TEST_CASE("velocity autocorrelation of prescribed oscillating bubbles is cos(ome
     }
     an[0]->sample(k, t, sys, nullptr);
   }
-  const std::string path = write_tmp("acf", an, sys, 80, 10);
+  const std::string path = write_tmp("acf", an, sys);
   const auto lag = h5_read_doubles(path, "/analysis/autocorrelation/lag");
   const auto C = h5_read_doubles(path, "/analysis/autocorrelation/C");
   REQUIRE(C.size() == 51);
@@ -548,7 +549,7 @@ TEST_CASE("velocity autocorrelation: per_bubble keeps a shared motion that insta
       }
       an[0]->sample(k, double(k) * dts, sys, nullptr);
     }
-    const std::string path = write_tmp("acf_" + fl, an, sys, 100, 10);
+    const std::string path = write_tmp("acf_" + fl, an, sys);
     const auto Cx = h5_read_doubles(path, "/analysis/autocorrelation/C_x");
     const auto Cy = h5_read_doubles(path, "/analysis/autocorrelation/C_y");
     const auto C = h5_read_doubles(path, "/analysis/autocorrelation/C");
@@ -610,7 +611,7 @@ TEST_CASE("contact changes: hysteresis stops a pair jittering at the threshold f
       sys.refresh_neighbours(true, true);
       an[0]->sample(step, double(step) * 0.01, sys, nullptr);
     }
-    const std::string path = write_tmp("contact_hyst", an, sys, 40, 20);
+    const std::string path = write_tmp("contact_hyst", an, sys);
     const auto b = h5_read_doubles(path, "/analysis/contact_changes/broken");
     const auto f = h5_read_doubles(path, "/analysis/contact_changes/formed");
     double nb = 0, nf = 0;
@@ -634,7 +635,7 @@ TEST_CASE("contact network snapshot: pairs above 5 % overlap, by id, with minimu
   auto an = build_analyses(spec, AnalysisContext{40, 20, 4, 0.01, 10});
   an[0]->sample(40, 0.4, sys, nullptr);  // before the requested time: nothing
   an[0]->sample(50, 0.5, sys, nullptr);
-  const std::string path = write_tmp("network", an, sys, 40, 20);
+  const std::string path = write_tmp("network", an, sys);
   const auto i = h5_read_doubles(path, "/analysis/contact_network/i");
   const auto j = h5_read_doubles(path, "/analysis/contact_network/j");
   const auto d = h5_read_doubles(path, "/analysis/contact_network/delta");
@@ -686,7 +687,7 @@ TEST_CASE("field: a prescribed shear flow on a grid, its vorticity, and the flux
   auto an = build_analyses(spec, AnalysisContext{60, 20, 6, 0.01, 10});
   for (long step = 1; step <= 3; ++step)
     for (auto& a : an) a->sample(step, step * 0.01, f.sys, nullptr);
-  const std::string path = write_tmp("field", an, f.sys, 60, 20);
+  const std::string path = write_tmp("field", an, f.sys);
   const auto vx = h5_read_doubles(path, "/analysis/field/vx"), vy = h5_read_doubles(path, "/analysis/field/vy");
   const auto w = h5_read_doubles(path, "/analysis/field/vorticity"), rho = h5_read_doubles(path, "/analysis/field/number_density");
   const auto phi = h5_read_doubles(path, "/analysis/field/area_fraction");
@@ -903,7 +904,7 @@ TEST_CASE("stress: one overlapping pair and one moving bubble, by hand") {
   spec.stress = StressSpec{40, 20, 1};
   auto an = build_analyses(spec, AnalysisContext{40, 20, 0, 0.01, 1});
   an[0]->sample(1, 0.01, sys, nullptr);
-  const std::string path = write_tmp("stress", an, sys, 40, 20);
+  const std::string path = write_tmp("stress", an, sys);
   const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");  // [part][xx, xy, yx, yy]
   REQUIRE(sig.size() == 16);
   const double f = 0.15, nx = 1.5 / 1.7, ny = 0.8 / 1.7, d = 1.7, A = 800;
@@ -950,7 +951,7 @@ TEST_CASE("stress in a periodic box: a pair across y = Ly, by hand, split over t
   spec.stress = StressSpec{40, 20, 1};
   auto an = build_analyses(spec, AnalysisContext{40, 20, 0, 0.01, 1});
   an[0]->sample(1, 0.01, sys, nullptr);
-  const std::string path = write_tmp("stress_periodic", an, sys, 40, 20);
+  const std::string path = write_tmp("stress_periodic", an, sys);
   const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");
   const double f = 0.15, nx = 1.5 / 1.7, ny = 0.8 / 1.7, d = 1.7, A = 800;
   const double contact[4] = {f * nx * d * nx, f * nx * d * ny, f * ny * d * nx, f * ny * d * ny};
@@ -989,7 +990,7 @@ TEST_CASE("stress of a uniformly compressed triangular lattice: p = sqrt(3) f / 
   spec.stress = StressSpec{7, 4, 1};
   auto an = build_analyses(spec, AnalysisContext{Lx, Ly, 0, 0.01, 1});
   an[0]->sample(1, 0.01, sys, nullptr);
-  const std::string path = write_tmp("stress_lattice", an, sys, Lx, Ly);
+  const std::string path = write_tmp("stress_lattice", an, sys);
   const auto sig = h5_read_doubles(path, "/analysis/stress/sigma");
   const double p = std::sqrt(3.0) * 0.1 / a;
   CHECK(sig[0] == doctest::Approx(p).epsilon(1e-12).scale(0));
@@ -1004,4 +1005,104 @@ TEST_CASE("stress of a uniformly compressed triangular lattice: p = sqrt(3) f / 
     CHECK(std::abs(sy[std::size_t(b * 4 + 1)]) < 1e-14);                     // xy
   }
   std::filesystem::remove(path);
+}
+
+TEST_CASE("contact number: a hand-built packing with rattlers, one of them found only by iterating") {
+  // M0 touches four fixed bubbles (z = 4: not a rattler). M2 touches two
+  // fixed bubbles and M3 (z = 3), M3 only M2 (z = 1): M3 is a rattler, and
+  // without it M2 has 2 contacts, so it is one too. M4 and M5 overlap by
+  // 1e-12, a minimiser's leftover below min_overlap (1e-9 (R_i + R_j)):
+  // no contact, two rattlers. Z over the 5 mobile bubbles: (4 + 3 + 1 + 0
+  // + 0)/5; Z of the one non-rattler: 4.
+  const double o = 1.9;  // centre distance of touching unit bubbles overlapping by 0.1
+  Scene s = fjt::scene_of(60, 20,
+                          {{10, 10, 1.0}, {30, 10, 1.0}, {30 + o, 10, 1.0}, {45, 10, 1.0}, {47 - 1e-12, 10, 1.0},
+                           {10 - o, 10, 1.0, 0, 0, true}, {10 + o, 10, 1.0, 0, 0, true}, {10, 10 - o, 1.0, 0, 0, true},
+                           {10, 10 + o, 1.0, 0, 0, true}, {30 - o, 10, 1.0, 0, 0, true}, {30, 10 + o, 1.0, 0, 0, true}},
+                          R"({"repulsion": {}})");
+  System sys = build_system(s);
+  const ContactCount c = count_contacts(sys, 1e-9);
+  CHECK(c.contacts == 4 + 3 + 0);
+  CHECK(c.Z == doctest::Approx(8.0 / 5.0).epsilon(1e-15).scale(0));
+  CHECK(c.rattlers == 4);
+  CHECK(c.non_rattlers == 1);
+  CHECK(c.Z_nonrattler == 4.0);
+  // Counting every overlap (threshold 0) makes M4-M5 a contact: still rattlers.
+  const ContactCount all = count_contacts(sys, 0.0);
+  CHECK(all.contacts == 8);
+  CHECK(all.rattlers == 4);
+  // Through the analysis: one sample at the end of a run that took none.
+  AnalysisSpec spec;
+  spec.contact_number = ContactNumberSpec{};
+  auto an = build_analyses(spec, AnalysisContext{60, 20, 4, 0.01, 10});
+  an[0]->finish(0, 0.0, sys);
+  const std::string path = write_tmp("contact_number", an, sys);
+  CHECK(h5_read_doubles(path, "/analysis/contact_number/Z_nonrattler") == std::vector<double>{4.0});
+  CHECK(h5_read_attr(path, "/analysis/contact_number", "rattlers") == "4");
+  CHECK(h5_read_attr(path, "/analysis/contact_number", "sampled_at_end") == "1");
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("msd and H5MD image: bubbles moving ballistically across both periodic boundaries") {
+  // Three free bubbles (no force term) in a 20 x 20 periodic box, each at
+  // its own constant velocity; in 10 tau the fastest crosses x's boundary
+  // and every one crosses y's. The displacement over a lag t is v t
+  // exactly, so MSD(t) = <|v|^2> t^2 (drift kept), <|v - <v>|^2> t^2 (drift
+  // removed), and alpha_2 = <|v|^4> / (2 <|v|^2>^2) - 1 with the drift
+  // kept. Positions are summed step by step: 1e-9 relative covers the
+  // rounding of 1000 additions.
+  const double v[3][2] = {{3.0, -2.0}, {-1.5, 2.5}, {0.7, 3.4}};
+  const std::string common = R"("domain": {"kind": "periodic_box"}, "dynamics": {"mass": 1, "dt": 0.01},
+      "stability": {"v_max": 100}, "run": {"transient": 0, "measure": 10}, "output": {"frames_every": 100, "observables_every": 10})";
+  for (const std::string drift : {"kept", "removed"}) {
+    CAPTURE(drift);
+    Scene s = fjt::scene_of(20, 20, {{5, 5, 0.5, v[0][0], v[0][1]}, {12, 6, 0.5, v[1][0], v[1][1]}, {8, 14, 0.5, v[2][0], v[2][1]}},
+                            "{}", common + R"(, "analysis": {"msd": {"every": 5, "max_lag": 8, "drift": ")" + drift + R"("}})");
+    const std::string path = tmp_h5("msd_" + drift);
+    RunOptions o;
+    o.output = path;
+    o.overwrite = true;
+    run_scene(s, o);
+    double mvx = 0, mvy = 0;
+    for (const auto& u : v) { mvx += u[0] / 3; mvy += u[1] / 3; }
+    double v2 = 0, v4 = 0, v2x = 0;
+    for (const auto& u : v) {
+      const double ux = drift == "kept" ? u[0] : u[0] - mvx, uy = drift == "kept" ? u[1] : u[1] - mvy;
+      v2 += (ux * ux + uy * uy) / 3;
+      v4 += (ux * ux + uy * uy) * (ux * ux + uy * uy) / 3;
+      v2x += ux * ux / 3;
+    }
+    const auto lag = h5_read_doubles(path, "/analysis/msd/lag");
+    const auto msd = h5_read_doubles(path, "/analysis/msd/msd");
+    const auto msdx = h5_read_doubles(path, "/analysis/msd/msd_x");
+    const auto ngp = h5_read_doubles(path, "/analysis/msd/non_gaussian");
+    REQUIRE(lag.size() > 10);
+    CHECK(lag.front() == doctest::Approx(0.05).epsilon(1e-12).scale(0));
+    CHECK(lag.back() == doctest::Approx(8.0).epsilon(1e-12).scale(0));
+    for (std::size_t k = 0; k < lag.size(); ++k) {
+      CAPTURE(lag[k]);
+      CHECK(msd[k] == doctest::Approx(v2 * lag[k] * lag[k]).epsilon(1e-9).scale(0));
+      CHECK(msdx[k] == doctest::Approx(v2x * lag[k] * lag[k]).epsilon(1e-9).scale(0));
+      CHECK(ngp[k] == doctest::Approx(v4 / (2 * v2 * v2) - 1).epsilon(1e-7).scale(0));
+    }
+    // position + image * edges is the unwrapped path x0 + v t, and the
+    // stored positions stay within a skin of the box.
+    const auto pos = h5_read_doubles(path, "/particles/bubbles/position/value");
+    const auto img = h5_read_doubles(path, "/particles/bubbles/image/value");
+    const auto t = h5_read_doubles(path, "/particles/bubbles/position/time");
+    const double x0[3][2] = {{5, 5}, {12, 6}, {8, 14}};
+    const std::size_t last = t.size() - 1;
+    bool crossed_x = false, crossed_y = false;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double ux = pos[(last * 3 + i) * 2] + 20 * img[(last * 3 + i) * 2];
+      const double uy = pos[(last * 3 + i) * 2 + 1] + 20 * img[(last * 3 + i) * 2 + 1];
+      CHECK(ux == doctest::Approx(x0[i][0] + v[i][0] * t[last]).epsilon(1e-9).scale(0));
+      CHECK(uy == doctest::Approx(x0[i][1] + v[i][1] * t[last]).epsilon(1e-9).scale(0));
+      crossed_x = crossed_x || img[(last * 3 + i) * 2] != 0;
+      crossed_y = crossed_y || img[(last * 3 + i) * 2 + 1] != 0;
+    }
+    CHECK(crossed_x);
+    CHECK(crossed_y);
+    std::filesystem::remove(path);
+  }
 }

@@ -229,3 +229,37 @@ TEST_CASE("wall backstop: hand-computed push, zero outside the wall rows, holds 
     }
   }
 }
+
+TEST_CASE("wall backstop: a run whose bubbles never reach its line has the same bits with it and without") {
+  // The preparation is left out: FIRE starts from a lattice whose bubbles
+  // are pushed about hard, and some cross the line there (the golden-hash
+  // scene's do), so the backstop rightly changes the prepared packing. From
+  // one prepared packing, the run with the backstop switched on must then
+  // have the bits of the run without it as long as no disc crosses a line
+  // (y < R or y > Ly - R): the push is exactly +0 there (never -0: the
+  // start values are +0), checked step by step. Equal radii (w = 0) next
+  // to wall bubbles of the same radius keep the discs off the lines (a
+  // bubble in a pocket sits at sqrt(3) R above the row).
+  std::uint64_t hash[2] = {0, 0};
+  for (int on = 0; on < 2; ++on) {
+    CAPTURE(on);
+    Scene s = load_scene_file(FOAMJAM_TEST_DIR "/scenes/small.json", {"geometry.w=0", "forces.drive.F_d=0.3", "walls.backstop=false"},
+                              std::nullopt);
+    Prepared pr = prepare_scene(s);
+    System& sys = pr.sys;
+    if (on) sys.ff.params().backstop = 10.0;
+    double closest = 1e300;  // least y - R or Ly - y - R over mobile bubbles and steps
+    auto look = [&] {
+      for (std::size_t i = 0; i < sys.p.n_mobile; ++i)
+        closest = std::min({closest, sys.p.y[i] - sys.p.radius[i], sys.domain.Ly - sys.p.y[i] - sys.p.radius[i]});
+    };
+    look();
+    for (long k = 0; k < 3000; ++k) {
+      REQUIRE_FALSE(pr.integrator->step(sys, k % 10 == 0).bad);
+      look();
+    }
+    CHECK(closest > 0);
+    hash[on] = fjt::state_hash(sys);
+  }
+  CHECK(hash[0] == hash[1]);
+}

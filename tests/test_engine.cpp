@@ -121,6 +121,11 @@ std::uint64_t run_small(int threads, long steps) {
 
 }  // namespace
 
+// The golden hash was regenerated once when the walls' backstop became the
+// default (docs/model-choices.md): this scene's FIRE preparation pushes
+// small bubbles across the wall rows' lines, where the backstop acts, so
+// its prepared packing and every step after it changed. A run in which no
+// bubble reaches the line keeps its bits (test_drive.cpp).
 TEST_CASE("determinism: 1 and 2 threads give the same bits, equal to the golden hash") {
   const std::uint64_t h1 = run_small(1, 3000), h2 = run_small(2, 3000);
   CHECK(h1 == h2);

@@ -175,20 +175,22 @@ TEST_CASE("obstacle: bad geometry is refused with the field named") {
             .find("obstacle: got given with box + bubbles") != std::string::npos);
 }
 
-TEST_CASE("walls that cannot leak: the paper packing that leaked holds with the backstop") {
+TEST_CASE("walls that cannot leak: the paper packing that leaked holds with the backstop, which is the default") {
   // sweeps/scenes/paper_flow.json, seed 2, alpha = 0, F_d = 0.5 (the
   // paper's inlet drive): without the backstop bubble 957 squeezes between
   // two wall bubbles and leaves the channel at step 17845 (REPRODUCTION.md's
   // leaking runs); with walls.backstop the same packing runs past that
   // step with every mobile centre inside 0 < y < Ly (the same scene and
-  // seed; the backstop also acts in the preparation). The bubble-against-a-
-  // gap case is in test_drive.cpp ("wall backstop: ...").
-  for (const bool backstop : {false, true}) {
-    CAPTURE(backstop);
-    Scene s = load_scene_file(std::string(FOAMJAM_TEST_DIR) + "/../sweeps/scenes/paper_flow.json",
-                              {"forces.attraction.alpha=0", "forces.drive.F_d=0.5",
-                               std::string("walls.backstop=") + (backstop ? "true" : "false")},
-                              2);
+  // seed; the backstop also acts in the preparation). The scene as
+  // committed (no walls.backstop) holds: the backstop is on by default.
+  // The bubble-against-a-gap case is in test_drive.cpp ("wall backstop: ...").
+  for (const std::string set : {"default", "false", "true"}) {
+    CAPTURE(set);
+    const bool backstop = set != "false";
+    std::vector<std::string> over = {"forces.attraction.alpha=0", "forces.drive.F_d=0.5"};
+    if (set != "default") over.push_back("walls.backstop=" + set);
+    Scene s = load_scene_file(std::string(FOAMJAM_TEST_DIR) + "/../sweeps/scenes/paper_flow.json", over, 2);
+    CHECK(s.walls.backstop.value_or(false) == backstop);
     Prepared pr = prepare_scene(s);
     System& sys = pr.sys;
     long escaped_at = -1;
@@ -657,7 +659,7 @@ TEST_CASE("constriction in a steady flow: the flux is the same through every sec
   CHECK(std::abs(wall - drive) < 0.02 * std::abs(drive));
   const std::string path = (std::filesystem::temp_directory_path() / ("foamjam_constriction_" + std::to_string(getpid()) + ".h5")).string();
   {
-    H5mdWriter w(path, true, sys.domain.Lx, sys.domain.Ly, sys.p, "{}");
+    H5mdWriter w(path, true, sys.domain.label(), sys.p, "{}");
     for (const auto& a : an) a->write(w);
     w.finish("complete");
   }
@@ -702,7 +704,8 @@ TEST_CASE("plane Couette, Newtonian limit: a row the walls slide past viscously;
   // between the engine's wall rows (r = 0.1, 100 per row) of a gap Ly =
   // 1.8, repulsion and contact viscosity only, relaxed by FIRE. The row is
   // a stiff chain (each bubble overlaps two neighbours per side) held
-  // straight by the walls. It is incommensurate with them, so the walls'
+  // straight by the walls (the soft rows alone: its discs cross both rows'
+  // lines by design, where a backstop would push them). It is incommensurate with them, so the walls'
   // elastic x-forces on it cancel at every sliding phase (their sum over
   // the pairs has only Fourier modes of lcm(100, 21) = 2100 per Lx) and the
   // number N of overlapping pairs across each wall stays constant. By
@@ -724,7 +727,7 @@ TEST_CASE("plane Couette, Newtonian limit: a row the walls slide past viscously;
   for (int u = 0; u < 2; ++u) {
     const double U = u ? 0.02 : 0.01;
     Scene s = fjt::scene_of(Lx, Ly, bs, R"({"repulsion": {}, "viscous": {"b": 1}})",
-                            R"("walls": {"radius": 0.1, "speed": )" + std::to_string(U) +
+                            R"("walls": {"radius": 0.1, "backstop": false, "speed": )" + std::to_string(U) +
                                 R"(}, "prepare": {"minimize": true}, "dynamics": {"dt": 0.002, "mass": 0.1},
                                 "run": {"transient": 2, "measure": 200}, "output": {"observables_every": 10})");
     Prepared pr = prepare_scene(s);
@@ -841,4 +844,35 @@ TEST_CASE("jamming point of bidisperse harmonic discs (50:50, ratio 1.4): phi_c 
   }
   CAPTURE(mean_phi_c);
   CHECK(std::abs(mean_phi_c - 0.84) < 0.01);
+}
+
+TEST_CASE("contact number of bidisperse packings: Z of the non-rattlers approaches 4 from above at phi_c") {
+  // The same FIRE-relaxed packings (seed 1, whose phi_c is 0.840-0.844):
+  // below phi_c no overlap survives the minimiser beyond its tolerance, so
+  // every bubble is a rattler and Z of the non-rattlers is 0; above, a
+  // jammed packing is at least isostatic, N_c >= 2 (N' - 1) + 1 for N'
+  // non-rattlers in a periodic box, so Z >= 4 - 2/N', and Z grows with
+  // phi - phi_c (as its square root: O'Hern et al., PRE 68, 011306).
+  const ContactNumberSpec spec;
+  auto count = [&](double phi) {
+    Scene s = parse_scene_text(bidisperse_text(phi, 1), "bidisperse");
+    const Prepared pr = prepare_scene(s);
+    return count_contacts(pr.sys, spec.min_overlap);
+  };
+  const ContactCount below = count(0.82);
+  CAPTURE(below.Z);
+  CHECK(below.Z_nonrattler == 0.0);
+  CHECK(below.rattlers == 400);
+  double last = 0;
+  for (double phi : {0.85, 0.87, 0.89}) {
+    const ContactCount c = count(phi);
+    CAPTURE(phi);
+    CAPTURE(c.Z_nonrattler);
+    CAPTURE(c.rattlers);
+    CHECK(c.Z_nonrattler >= 4.0 - 2.0 / double(c.non_rattlers));
+    CHECK(c.Z_nonrattler > last);
+    CHECK(c.rattlers < 60);  // a few per cent near phi_c, fewer above
+    if (phi == 0.85) CHECK(c.Z_nonrattler < 4.6);
+    last = c.Z_nonrattler;
+  }
 }

@@ -13,6 +13,7 @@
 
 #include <unistd.h>
 
+#include "foamjam/geometry/domain.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/io/sweep_merge.hpp"
 
@@ -64,12 +65,12 @@ TEST_CASE("h5md: a frame, observables, parameters and analyses read back by bubb
   const std::string path = tmp_path("run.h5");
   Particles p = three();
   {
-    H5mdWriter w(path, true, 40, 30, p, R"({"seed": 3})");
+    H5mdWriter w(path, true, Domain(40, 30).label(), p, R"({"seed": 3})");
     CHECK(h5_status(path) == "running");
     w.write_frame(0, 0.0, p);
     p.x[0] += 1;  // id 2 moves
     w.write_frame(10, 0.1, p);
-    w.declare_observables({"a", "b"});
+    w.declare_observables({"a", "b"}, {"F0", "1"});
     w.append_observables(0, 0.0, {1.0, 2.0});
     w.append_observables(10, 0.1, {3.0, 4.0});
     w.set_parameter("F_p", 0.25);
@@ -108,8 +109,8 @@ TEST_CASE("h5md: a checkpoint holds the output so far plus the restart state, an
   std::vector<double> saved_d = {1.5, -2.25, 1e-300};
   std::vector<std::uint64_t> saved_u = {0, 42, 0xffffffffffffffffull};
   {
-    H5mdWriter w(path, true, 40, 30, p, "{}");
-    w.declare_observables({"a"});
+    H5mdWriter w(path, true, Domain(40, 30).label(), p, "{}");
+    w.declare_observables({"a"}, {"F0"});
     w.append_observables(0, 0.0, {7.0});
     w.snapshot(ckpt, [&](StateIO& a) {
       a.io("d", saved_d);
@@ -146,7 +147,7 @@ TEST_CASE("h5md: a sweep merge copies finished jobs, skips missing ones, and wri
   const std::string out1 = tmp_path("merged1.h5"), out2 = tmp_path("merged2.h5");
   Particles p = three();
   {
-    H5mdWriter w(a, true, 40, 30, p, R"({"seed": 1})");
+    H5mdWriter w(a, true, Domain(40, 30).label(), p, R"({"seed": 1})");
     w.write_frame(0, 0.0, p);
     w.set_analysis_attr("jam", "jammed", 1.0);
     w.finish("complete");
@@ -163,7 +164,7 @@ TEST_CASE("h5md: a sweep merge copies finished jobs, skips missing ones, and wri
     h5_merge_jobs(out, R"({"sweep": true})", 3, [&](long k) { return jobs[std::size_t(k)]; },
                   [&](long k, const JobDigest& d) { got[std::size_t(k)] = d; }, "table text");
     CHECK(got[0].status == "complete");
-    CHECK(got[0].jammed == "1");
+    CHECK(got[0]["jammed"] == "1");
     CHECK(got[1].status == "failed");
     CHECK(got[1].error == "it broke");
     CHECK(got[2].status == "missing");

@@ -108,10 +108,11 @@ double energy_residual(const Scene& s, long steps) {
 TEST_CASE("strong attraction (alpha = 5, hard cutoff): energy balance to the integrator's accuracy") {
   // Pairs cross the cutoff every step; the balance K + U against the
   // drive's work minus the viscous dissipation closes up to the time
-  // discretisation, which must shrink with dt.
+  // discretisation, which must shrink with dt. The walls' backstop is off:
+  // its potential is not in the energies (K + U are the pair terms').
   const std::string forces = R"({"repulsion": {}, "attraction": {"alpha": 5.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 2.0}})";
-  Scene a = small(forces, R"("dynamics": {"dt": 0.01})");
-  Scene b = small(forces, R"("dynamics": {"dt": 0.0025})");
+  Scene a = small(forces, R"("dynamics": {"dt": 0.01}, "walls": {"backstop": false})");
+  Scene b = small(forces, R"("dynamics": {"dt": 0.0025}, "walls": {"backstop": false})");
   const double ra = energy_residual(a, 1000), rb = energy_residual(b, 4000);  // 10 tau each
   INFO("residual/drive work: dt 0.01 " << ra << ", dt 0.0025 " << rb);
   CHECK(ra < 0.02);

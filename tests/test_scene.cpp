@@ -114,6 +114,22 @@ TEST_CASE("malformed scenes: one message naming field, value and what is allowed
   CHECK(has(e, "not valid JSON"));
   e = error_of(R"({"analysis": {"spectra": {}}})");
   CHECK(has(e, "analysis.spectra"));
+  // A sweep file read as a scene names what it is.
+  e = error_of(R"({"base": "paper.json", "axes": {"alpha": [0, 1]}})");
+  CHECK(has(e, "this is a sweep file"));
+  CHECK(has(e, "foamjam sweep"));
+  // A radius distribution's parameter given with the other distribution.
+  e = error_of(R"({"geometry": {"radii": "bidisperse", "w": 0.5}})");
+  CHECK(has(e, "geometry.w: got 0.5"));
+  CHECK(has(e, "applies only when geometry.radii is \"triangular\""));
+  e = error_of(R"({"geometry": {"ratio": 1.4}})");
+  CHECK(has(e, "geometry.ratio: got 1.4"));
+  CHECK(has(e, "geometry.radii is \"bidisperse\""));
+  e = error_of(R"({"geometry": {"small_fraction": 0.3}})");
+  CHECK(has(e, "geometry.small_fraction"));
+  e = error_of(R"({"analysis": {"spectrum": {"segment": 50}}})");
+  CHECK(has(e, "analysis.spectrum.segment"));
+  CHECK(has(e, "method is \"welch\""));
 }
 
 TEST_CASE("an unreadable scene file is an input error naming the path") {

@@ -6,6 +6,7 @@
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/scene/scene.hpp"
+#include "foamjam/sim/summary.hpp"
 #include "foamjam/sweep/sweep.hpp"
 
 using namespace foamjam;
@@ -68,4 +69,23 @@ TEST_CASE("compact sweep job list: job k is the k-th of the nested product, seed
   } catch (const InputError& e) {
     CHECK(std::string(e.what()).rfind("sweep job 4:", 0) == 0);
   }
+}
+
+TEST_CASE("summary table: numbers are never cut, columns without a value are left out") {
+  // The values the 14-character cells cut (3.523228401e-13 printed as
+  // 3.523228401e-1), a seed that %.6g would round, text with a comma.
+  const std::string csv =
+      "job,alpha,seed,status,F_d_wall,obstacle_drag,centreline_vx,error\n"
+      "job_00000,0.5,12345678,complete,3.523228401e-13,,7.988685938e-05,\n"
+      "job_00001,1,2,failed,-1.5e+300,,,\"it broke, badly\"\n";
+  const std::string t = summary_table(csv);
+  CHECK(t ==
+        "  job       alpha seed     status   F_d_wall    centreline_vx\n"
+        "  job_00000 0.5   12345678 complete 3.52323e-13 7.98869e-05\n"
+        "  job_00001 1     2        failed   -1.5e+300   -\n");
+  CHECK(table_cell("0.1234567891") == "0.123457");
+  CHECK(table_cell("-17") == "-17");
+  CHECK(table_cell("inf") == "inf");
+  CHECK(table_cell("body") == "body");
+  CHECK(table_cell("") == "-");
 }

@@ -112,7 +112,7 @@ TEST_CASE("neighbour changes: a T1 swap of four bubbles counts exactly one chang
   const std::string path =
       (std::filesystem::temp_directory_path() / ("foamjam_test_" + std::to_string(getpid()) + "_t1.h5")).string();
   {
-    H5mdWriter w(path, true, 100, 20, sys.p, "{}");
+    H5mdWriter w(path, true, sys.domain.label(), sys.p, "{}");
     an[0]->write(w);
     w.finish("complete");
   }

@@ -906,12 +906,13 @@ class DriveBalanceAnalysis final : public Analysis {
       b_.wall = wall_ / n_ / unit_;
       b_.driven = driven_ / n_;
       if (b_.obstacle) {
-        b_.drag = drag_ / n_ / unit_;
-        b_.lift = lift_ / n_ / unit_;
+        b_.drag = drag_ / n_;
+        b_.lift = lift_ / n_;
+        b_.drag_share = drag_ / force_;
       }
     }
   }
-  // Under /drive (not /analysis: the scene did not name it).
+  // Under /drive and /obstacle (not /analysis: the scene did not name them).
   void write(H5mdWriter& w) const override {
     w.set_group_attr("drive", "F_d_nominal", b_.nominal);
     w.set_group_attr("drive", "F_d_realised", b_.realised);
@@ -921,9 +922,14 @@ class DriveBalanceAnalysis final : public Analysis {
     w.set_group_attr("drive", "samples", double(b_.samples));
     w.set_group_attr("drive", "depleted", b_.depleted() ? 1.0 : 0.0);
     w.set_group_attr("drive", "unit", unit_);  // F0 Ly: a force of F_d = 1
+    // The obstacle's force in F0, as its observables (one normalisation
+    // for the same quantity), with its share of the drive beside it.
     if (b_.obstacle) {
-      w.set_group_attr("drive", "obstacle_drag", b_.drag);
-      w.set_group_attr("drive", "obstacle_lift", b_.lift);
+      w.set_group_attr("obstacle", "drag", b_.drag);
+      w.set_group_attr("obstacle", "lift", b_.lift);
+      w.set_group_attr("obstacle", "drag_share", b_.drag_share);
+      w.set_group_attr("obstacle", "samples", double(b_.samples));
+      w.set_group_attr("obstacle", "unit", "F0");
     }
   }
   const DriveBalance& balance() const { return b_; }
@@ -1188,6 +1194,8 @@ std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, 
   if (spec.contact_network) out.push_back(std::make_unique<ContactNetwork>(*spec.contact_network, ctx));
   if (spec.stress) out.push_back(std::make_unique<Stress>(*spec.stress, ctx));
   if (spec.field) out.push_back(std::make_unique<EulerianField>(*spec.field, ctx));
+  if (spec.contact_number) out.push_back(make_contact_number(*spec.contact_number, ctx));
+  if (spec.msd) out.push_back(make_msd(*spec.msd, ctx));
   return out;
 }
 

@@ -74,7 +74,18 @@ struct Options {
   bool dry_run = false;
   SweepOptions sweep;  // its flags bind here
 
-  Scene scene() const { return load_scene_file(scene_path, sets, seed_override); }
+  // The scene with the overrides; a warning on stderr for each term or
+  // section an override switched on that the file did not have (e.g.
+  // --set forces.drive.F_d=0.3 on a scene without a drive adds the inlet
+  // drive with its defaults).
+  Scene scene() const {
+    Scene s = load_scene_file(scene_path, sets, seed_override);
+    if (!sets.empty())
+      for (const auto& p : sections_added(load_scene_file(scene_path), s))
+        std::fprintf(stderr, "foamjam: warning: --set switched on %s, which %s does not have (its other fields take their defaults)\n",
+                     p.c_str(), scene_path.c_str());
+    return s;
+  }
   void add_threads(CLI::App* c) {
     c->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
         ->check(CLI::Range(1, 4096));

@@ -22,6 +22,35 @@ std::string Domain::escape_reason(double y) const {
   return "it escaped the channel (y = " + fmt_num(y, 6) + ", walls at 0 and " + fmt_num(Ly, 6) + ")";
 }
 
+BoxLabel Domain::label() const {
+  BoxLabel b;
+  b.Lx = Lx;
+  b.Ly = Ly;
+  b.periodic_y = periodic_y;
+  if (periodic_y) {
+    b.walls = "none: periodic in x and y";
+    return b;
+  }
+  b.walls = wall_rows ? "y = 0 and y = Ly are lined with rows of fixed bubbles (see fixed)"
+                      : "none lined with bubbles; the fixed bubbles are the scene's own (see fixed); "
+                        "a mobile centre must stay in 0 < y < Ly";
+  if (wall_rows && wall_speed != 0) {
+    b.wall_speed = wall_speed;
+    b.walls += ", moving along x: the bottom row at " + fmt_num(-0.5 * wall_speed, 6) + " and the top row at " +
+               fmt_num(0.5 * wall_speed, 6) + " <R>/tau (plane Couette, U = " + fmt_num(wall_speed, 6) + ")";
+  }
+  if (has_constriction) {
+    const Constriction& c = constriction;
+    b.walls += "; both walls step in by " + fmt_num(c.depth, 6) + " <R> over x in [" + fmt_num(c.xa, 6) + ", " +
+               fmt_num(c.xb, 6) + "] (tapers " + fmt_num(c.taper, 6) + " <R> long), leaving a gap of " +
+               fmt_num(Ly - 2 * c.depth, 6) + " <R> between the rows' centre lines";
+  }
+  if (has_obstacle)
+    b.walls += "; an obstacle: a ring of fixed bubbles on the circle of radius " + fmt_num(obstacle.R, 6) +
+               " <R> about (" + fmt_num(obstacle.x, 6) + ", " + fmt_num(obstacle.y, 6) + ")";
+  return b;
+}
+
 Domain Domain::with_constriction(double xa, double xb, double taper, double width_ratio) const {
   Domain d = *this;
   d.has_constriction = true;

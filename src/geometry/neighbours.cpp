@@ -210,9 +210,12 @@ void NeighbourList::build_grid(const Particles& p, const Domain& box, double cel
 
 void NeighbourList::rebuild_sorted(Particles& p, const Domain& box, double range, double skin) {
   const std::size_t n = p.size();
-  parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = box.wrap_x(p.x[i]); p.y[i] = box.wrap_y(p.y[i]); });
+  parallel_for(p.n_mobile, [&](std::size_t i) {
+    box.wrap_x_counted(p.x[i], p.image_x[i]);
+    box.wrap_y_counted(p.y[i], p.image_y[i]);
+  });
   if (track_fixed_)
-    for (std::size_t i = p.n_mobile; i < n; ++i) p.x[i] = box.wrap_x(p.x[i]);
+    for (std::size_t i = p.n_mobile; i < n; ++i) box.wrap_x_counted(p.x[i], p.image_x[i]);
   double rmax = 0;
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);

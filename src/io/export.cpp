@@ -49,6 +49,12 @@ ExportResult export_run(const std::string& run_file, const std::string& format, 
     const Scene s = parse_scene_text(h5_read_string(run_file, g + "/parameters/scene"), run_file + ":" + g + "/parameters/scene");
     if (s.dynamics.mass > 0) mass = s.dynamics.mass;
   }
+  // pbc as the file's box says (the domain wrote it): "T F F" for a
+  // channel, "T T F" for a periodic box.
+  const std::vector<std::string> boundary = h5_read_attr_strings(run_file, b + "/box", "boundary");
+  if (boundary.size() != 2)
+    throw InputError("file", "\"" + run_file + "\"", "has no /particles/bubbles/box boundary of two entries (a foreign file?)");
+  const std::string pbc = std::string(boundary[0] == "periodic" ? "T" : "F") + (boundary[1] == "periodic" ? " T" : " F") + " F";
   const std::string tmp = out + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "w");
   if (!f) throw InputError("-o/--output", "\"" + out + "\"", "cannot be written");
@@ -57,8 +63,8 @@ ExportResult export_run(const std::string& run_file, const std::string& format, 
     std::fprintf(f,
                  "Lattice=\"%.17g 0 0 0 %.17g 0 0 0 1\" "
                  "Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3:masses:R:1:momenta:R:3:fixed:I:1:id:I:1 "
-                 "pbc=\"T F F\" Time=%.17g Step=%.0f\n",
-                 edges[0], edges[1], time[t], step[t]);
+                 "pbc=\"%s\" Time=%.17g Step=%.0f\n",
+                 edges[0], edges[1], pbc.c_str(), time[t], step[t]);
     const double* p = pos.data() + t * n * 2;
     const double* v = vel.data() + t * n * 2;
     for (std::size_t i = 0; i < n; ++i)

@@ -18,6 +18,7 @@ H5mdWriter::H5mdWriter(const std::string& path, Reopen) : impl_(std::make_unique
   m.position.open(m.bubbles, "position");
   m.velocity.open(m.bubbles, "velocity");
   m.force.open(m.bubbles, "force");
+  m.image.open(m.bubbles, "image", H5T_NATIVE_INT32);
   m.n = m.position.value.row[1];
   // Observables in the declared row order.
   if (H5Aexists(m.observables, "foamjam_order") > 0) {

@@ -68,5 +68,10 @@ std::string h5_read_attr(const std::string& path, const std::string& object, con
   return attr_in(f.id, object, name);
 }
 
+std::vector<std::string> h5_read_attr_strings(const std::string& path, const std::string& object, const std::string& name) {
+  FOAMJAM_H5_LOCK;
+  File f(path);
+  return attr_strings_in(f.id, object, name);
+}
 
 }  // namespace foamjam

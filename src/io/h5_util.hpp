@@ -210,19 +210,23 @@ struct Series {
 struct Element {
   hid_t g = -1;
   Series step, time, value;
-  void create(hid_t parent, const char* name, int value_rank, const hsize_t* row_shape, hsize_t chunk_rows) {
+  // H5MD's unit attributes: `unit` on value, "tau" on time (step has none).
+  void create(hid_t parent, const char* name, int value_rank, const hsize_t* row_shape, hsize_t chunk_rows,
+              const std::string& unit, hid_t value_type = H5T_NATIVE_DOUBLE) {
     g = group(parent, name);
     hsize_t one[1] = {1};
     step.create(g, "step", H5T_NATIVE_LLONG, 1, one, chunk_rows);
     time.create(g, "time", H5T_NATIVE_DOUBLE, 1, one, chunk_rows);
-    value.create(g, "value", H5T_NATIVE_DOUBLE, value_rank, row_shape, chunk_rows);
+    value.create(g, "value", value_type, value_rank, row_shape, chunk_rows);
+    attr_string(time.ds, "unit", "tau");
+    attr_string(value.ds, "unit", unit);
   }
   void close() { step.close(); time.close(); value.close(); if (g >= 0) H5Gclose(g); g = -1; }
-  void open(hid_t parent, const char* name) {
+  void open(hid_t parent, const char* name, hid_t value_type = H5T_NATIVE_DOUBLE) {
     g = checked(H5Gopen2(parent, name, H5P_DEFAULT), name);
     step.open(g, "step", H5T_NATIVE_LLONG);
     time.open(g, "time", H5T_NATIVE_DOUBLE);
-    value.open(g, "value", H5T_NATIVE_DOUBLE);
+    value.open(g, "value", value_type);
   }
 };
 
@@ -309,12 +313,32 @@ inline std::string attr_in(hid_t f, const std::string& object, const std::string
     std::snprintf(buf, sizeof buf, "%.10g", v);
     s = buf;
   } else {
-    s.assign(H5Tget_size(t), '\0');
-    H5Aread(a, t, s.data());
-    s.resize(std::strlen(s.c_str()));
+    // Fixed-length strings; of an array, the first (the buffer holds all).
+    Handle sp(H5Aget_space(a), H5Sclose);
+    const hssize_t n = std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp));
+    std::vector<char> buf(H5Tget_size(t) * std::size_t(n) + 1, '\0');
+    H5Aread(a, t, buf.data());
+    s.assign(buf.data(), strnlen(buf.data(), H5Tget_size(t)));
   }
   H5Oclose(o);
   return s;
+}
+
+// A fixed-length string array attribute, every element ({} when absent).
+inline std::vector<std::string> attr_strings_in(hid_t f, const std::string& object, const std::string& name) {
+  std::vector<std::string> out;
+  if (object != "/" && !exists_in(f, object)) return out;
+  Handle o(H5Oopen(f, object.c_str(), H5P_DEFAULT), H5Oclose);
+  if (o < 0 || H5Aexists(o, name.c_str()) <= 0) return out;
+  Handle a(H5Aopen(o, name.c_str(), H5P_DEFAULT), H5Aclose);
+  Handle t(H5Aget_type(a), H5Tclose);
+  if (H5Tget_class(t) != H5T_STRING || H5Tis_variable_str(t) > 0) return out;
+  Handle sp(H5Aget_space(a), H5Sclose);
+  const std::size_t n = std::size_t(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(sp))), len = H5Tget_size(t);
+  std::vector<char> buf(len * n, '\0');
+  H5Aread(a, t, buf.data());
+  for (std::size_t k = 0; k < n; ++k) out.emplace_back(buf.data() + k * len, strnlen(buf.data() + k * len, len));
+  return out;
 }
 
 }  // namespace foamjam::h5

@@ -12,13 +12,14 @@ struct H5mdWriter::Impl {
   std::string path;
   hid_t file = -1, particles = -1, bubbles = -1, observables = -1, parameters = -1, run_info = -1;
   std::size_t n = 0;
-  Element position, velocity, force;
+  Element position, velocity, force, image;
   std::vector<std::string> obs_names;
   std::vector<Element> obs;
   std::vector<long long> obs_step;
   std::vector<double> obs_time;
   std::vector<std::vector<double>> obs_values;
   std::vector<double> buf;
+  std::vector<std::int32_t> ibuf;
 
   void flush_observables() {
     if (obs_step.empty()) return;

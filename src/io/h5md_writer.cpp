@@ -5,7 +5,7 @@
 
 namespace foamjam {
 
-H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, double Ly, const Particles& p,
+H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, const BoxLabel& bl, const Particles& p,
                        const std::string& scene_json)
     : impl_(std::make_unique<Impl>()) {
   FOAMJAM_H5_LOCK;
@@ -28,14 +28,16 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
   m.bubbles = group(m.particles, "bubbles");
   Handle box(group(m.bubbles, "box"), H5Gclose);
   attr_ints(box, "dimension", {2});
-  attr_strings(box, "boundary", {"periodic", "none"});
-  attr_string(box, "walls", "y = 0 and y = Ly are lined with fixed bubbles (see fixed)");
+  attr_strings(box, "boundary", {bl.periodic_x ? "periodic" : "none", bl.periodic_y ? "periodic" : "none"});
+  attr_string(box, "walls", bl.walls);
+  if (bl.wall_speed != 0) attr_double(box, "wall_speed", bl.wall_speed);
   {
     hsize_t two = 2;
     Handle sp(H5Screate_simple(1, &two, nullptr), H5Sclose);
     Handle ds(checked(H5Dcreate2(box, "edges", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), "edges"), H5Dclose);
-    const double e[2] = {Lx, Ly};
+    const double e[2] = {bl.Lx, bl.Ly};
     check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, e), "edges");
+    attr_string(ds, "unit", "<R>");
   }
   m.n = p.size();
   const hsize_t N = m.n;
@@ -46,15 +48,20 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, double Lx, doubl
     Handle sp(H5Screate_simple(1, &N, nullptr), H5Sclose);
     hid_t ds = checked(H5Dcreate2(m.bubbles, "radius", H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), "radius");
     check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, r.data()), "radius");
+    attr_string(ds, "unit", "<R>");
     H5Dclose(ds);
     ds = checked(H5Dcreate2(m.bubbles, "fixed", H5T_NATIVE_SCHAR, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT), "fixed");
     check(H5Dwrite(ds, H5T_NATIVE_SCHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.data()), "fixed");
+    attr_string(ds, "unit", "1 (1: a fixed bubble, 0: mobile)");
     H5Dclose(ds);
   }
   const hsize_t row[3] = {1, N, 2};
-  m.position.create(m.bubbles, "position", 3, row, 1);
-  m.velocity.create(m.bubbles, "velocity", 3, row, 1);
-  m.force.create(m.bubbles, "force", 3, row, 1);
+  m.position.create(m.bubbles, "position", 3, row, 1, "<R>");
+  m.velocity.create(m.bubbles, "velocity", 3, row, 1, "<R>/tau");
+  m.force.create(m.bubbles, "force", 3, row, 1, "F0");
+  // H5MD's image: the periods crossed, so that position + image * edges is
+  // the unwrapped position (rows as position's).
+  m.image.create(m.bubbles, "image", 3, row, 1, "1 (periods of the box edges crossed)", H5T_NATIVE_INT32);
   m.observables = group(m.file, "observables");
   m.parameters = group(m.file, "parameters");
   dataset_string(m.parameters, "scene", scene_json);
@@ -66,7 +73,7 @@ H5mdWriter::~H5mdWriter() {
   auto& m = *impl_;
   if (m.file < 0) return;
   try { m.flush_observables(); } catch (...) {}
-  m.position.close(); m.velocity.close(); m.force.close();
+  m.position.close(); m.velocity.close(); m.force.close(); m.image.close();
   for (auto& e : m.obs) e.close();
   for (hid_t g : {m.bubbles, m.particles, m.observables, m.parameters, m.run_info}) if (g >= 0) H5Gclose(g);
   H5Fclose(m.file);
@@ -86,9 +93,17 @@ void H5mdWriter::write_frame(long step, double time, const Particles& p) {
   put(m.position, p.x, p.y);
   put(m.velocity, p.vx, p.vy);
   put(m.force, p.fx, p.fy);
+  m.ibuf.assign(2 * m.n, 0);
+  for (std::size_t k = 0; k < m.n; ++k) { m.ibuf[2 * p.id[k]] = p.image_x[k]; m.ibuf[2 * p.id[k] + 1] = p.image_y[k]; }
+  m.image.step.append(&st, 1);
+  m.image.time.append(&time, 1);
+  m.image.value.append(m.ibuf.data(), 1);
 }
 
-void H5mdWriter::declare_observables(const std::vector<std::string>& names, std::size_t expected_rows) {
+void H5mdWriter::declare_observables(const std::vector<std::string>& names, const std::vector<std::string>& units,
+                                     std::size_t expected_rows) {
+  if (units.size() != names.size()) throw RunError("declare_observables: " + std::to_string(names.size()) + " names, " +
+                                                   std::to_string(units.size()) + " units");
   FOAMJAM_H5_LOCK;
   auto& m = *impl_;
   m.obs_names = names;
@@ -99,7 +114,7 @@ void H5mdWriter::declare_observables(const std::vector<std::string>& names, std:
   // allocated whole, so a short run with 4096-row chunks wrote ~1 MB of
   // padding (and a sweep of 10^5 short jobs ~100 GB).
   const hsize_t rows = hsize_t(std::clamp<std::size_t>(expected_rows, 1, 4096));
-  for (std::size_t k = 0; k < names.size(); ++k) m.obs[k].create(m.observables, names[k].c_str(), 1, one, rows);
+  for (std::size_t k = 0; k < names.size(); ++k) m.obs[k].create(m.observables, names[k].c_str(), 1, one, rows, units[k]);
   attr_strings(m.observables, "foamjam_order", names);  // the row order, for a reopened file
 }
 
@@ -124,12 +139,22 @@ void H5mdWriter::set_run_info(const std::string& name, double value) {
   FOAMJAM_H5_LOCK;
   attr_double(impl_->run_info, name.c_str(), value);
 }
+namespace {
+hid_t open_or_create(hid_t file, const std::string& name) {
+  return H5Lexists(file, name.c_str(), H5P_DEFAULT) > 0 ? checked(H5Gopen2(file, name.c_str(), H5P_DEFAULT), name.c_str())
+                                                       : group(file, name.c_str());
+}
+}  // namespace
+
 void H5mdWriter::set_group_attr(const std::string& name, const std::string& attr, double value) {
   FOAMJAM_H5_LOCK;
-  hid_t g = H5Lexists(impl_->file, name.c_str(), H5P_DEFAULT) > 0 ? checked(H5Gopen2(impl_->file, name.c_str(), H5P_DEFAULT), name.c_str())
-                                                                  : group(impl_->file, name.c_str());
+  Handle g(open_or_create(impl_->file, name), H5Gclose);
   attr_double(g, attr.c_str(), value);
-  H5Gclose(g);
+}
+void H5mdWriter::set_group_attr(const std::string& name, const std::string& attr, const std::string& value) {
+  FOAMJAM_H5_LOCK;
+  Handle g(open_or_create(impl_->file, name), H5Gclose);
+  attr_string(g, attr.c_str(), value);
 }
 
 namespace {
@@ -151,7 +176,7 @@ void H5mdWriter::write_analysis(const std::string& analysis, const std::string& 
   hid_t ds = checked(H5Dcreate2(g, dataset.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, untimed_dcpl(), H5P_DEFAULT),
                      dataset.c_str());
   if (!data.empty()) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), dataset.c_str());
-  attr_string(ds, "units", units);
+  attr_string(ds, "unit", units);  // H5MD's name, as on the particles and observables
   H5Dclose(ds);
 }
 

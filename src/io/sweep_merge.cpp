@@ -19,6 +19,43 @@ void h5_write_failed(const std::string& path, const std::string& scene_json, con
   dataset_string(g, "scene", scene_json);
 }
 
+const std::vector<DigestColumn>& digest_columns() {
+  // Drive and walls first, then the domain's own, the flow, the jam and
+  // unjamming verdicts, the stress and contact measures, the cost.
+  static const std::vector<DigestColumn> cols = {
+      {"F_d_realised", "/drive", "F_d_realised"},
+      {"F_d_wall", "/drive", "F_d_wall"},
+      {"obstacle_drag", "/obstacle", "drag"},
+      {"obstacle_lift", "/obstacle", "lift"},
+      {"obstacle_drag_share", "/obstacle", "drag_share"},
+      {"shear_stress", "/analysis/shear", "shear_stress"},
+      {"shear_rate", "/analysis/shear", "shear_rate"},
+      {"depleted", "/drive", "depleted"},
+      {"centreline_vx", "/analysis/centreline/mean", nullptr},
+      {"fluctuation", "/analysis/centreline/fluctuation", nullptr},
+      {"noise_floor", "/analysis/centreline/noise_floor", nullptr},
+      {"jammed", "/analysis/jam", "jammed"},
+      {"F_u", "/analysis/unjamming", "F_u", "/analysis/ramp", "F_ramp"},
+      {"pressure", "/analysis/stress", "pressure"},
+      {"mu_wall", "/analysis/stress", "mu_wall"},
+      {"Z", "/analysis/contact_number", "Z"},
+      {"Z_nonrattler", "/analysis/contact_number", "Z_nonrattler"},
+      {"rattlers", "/analysis/contact_number", "rattlers"},
+      {"contacts_broken", "/analysis/contact_changes", "mean_broken"},
+      {"neighbour_changes", "/analysis/neighbour_changes", "rate_per_step"},
+      {"runtime_s", "/run_info", "wall_seconds"},
+  };
+  return cols;
+}
+
+const std::string& JobDigest::operator[](const std::string& column) const {
+  static const std::string none;
+  const auto& cols = digest_columns();
+  for (std::size_t k = 0; k < cols.size() && k < values.size(); ++k)
+    if (column == cols[k].name) return values[k];
+  return none;
+}
+
 namespace {
 
 std::string middle_of(hid_t f, const std::string& dataset, const std::string& path) {
@@ -35,23 +72,11 @@ JobDigest digest_of(hid_t f, const std::string& path) {
   d.status = attr_in(f, "/", "foamjam_status");
   d.finished = d.status == "complete" || d.status == "failed";
   d.error = attr_in(f, "/", "foamjam_error");
-  d.centreline_vx = middle_of(f, "/analysis/centreline/mean", path);
-  d.fluctuation = middle_of(f, "/analysis/centreline/fluctuation", path);
-  d.noise_floor = middle_of(f, "/analysis/centreline/noise_floor", path);
-  d.contacts_broken = attr_in(f, "/analysis/contact_changes", "mean_broken");
-  d.neighbour_changes = attr_in(f, "/analysis/neighbour_changes", "rate_per_step");
-  d.jammed = attr_in(f, "/analysis/jam", "jammed");
-  d.F_u = attr_in(f, "/analysis/unjamming", "F_u");
-  if (d.F_u.empty()) d.F_u = attr_in(f, "/analysis/ramp", "F_ramp");
-  d.runtime_s = attr_in(f, "/run_info", "wall_seconds");
-  d.F_d_realised = attr_in(f, "/drive", "F_d_realised");
-  d.F_d_wall = attr_in(f, "/drive", "F_d_wall");
-  d.obstacle_drag = attr_in(f, "/drive", "obstacle_drag");
-  d.depleted = attr_in(f, "/drive", "depleted");
-  d.pressure = attr_in(f, "/analysis/stress", "pressure");
-  d.mu_wall = attr_in(f, "/analysis/stress", "mu_wall");
-  d.shear_stress = attr_in(f, "/analysis/shear", "shear_stress");
-  d.shear_rate = attr_in(f, "/analysis/shear", "shear_rate");
+  for (const DigestColumn& c : digest_columns()) {
+    std::string v = c.attribute ? attr_in(f, c.object, c.attribute) : middle_of(f, c.object, path);
+    if (v.empty() && c.fallback_object) v = attr_in(f, c.fallback_object, c.fallback_attribute);
+    d.values.push_back(v);
+  }
   return d;
 }
 

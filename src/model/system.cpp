@@ -66,6 +66,7 @@ DriveMode drive_mode_of(const Scene& s) {
 Domain domain_of(const Scene& s) {
   Domain d(s.Lx(), s.Ly());
   d.wall_speed = s.walls.speed;
+  d.wall_rows = s.walls.on;
   if (s.domain.periodic_box()) return d.periodic_in_y();
   if (s.constriction) {
     const auto& c = *s.constriction;
@@ -200,7 +201,7 @@ bool System::refresh_neighbours(bool sort, bool force) {
     // Between sorts, still wrap x into [0, Lx) at every build, so positions
     // stay in the box (within a skin) as after a sorted build. A wrap is a
     // translation by Lx: integrators never keep positions across a rebuild.
-    parallel_for(p.n_mobile, [&](std::size_t i) { p.x[i] = domain.wrap_x(p.x[i]); });
+    parallel_for(p.n_mobile, [&](std::size_t i) { domain.wrap_x_counted(p.x[i], p.image_x[i]); });
     nl.rebuild(p, domain, ff.params().range, skin);
   }
   return true;

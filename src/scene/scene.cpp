@@ -1,6 +1,7 @@
 // Range and consistency checks of a scene, and the values derived from it
 // (box size or N, inlet length H, whether to minimise). Runs before any
 // output is opened.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -146,10 +147,10 @@ void validate_scene(Scene& s) {
       throw InputError("obstacle.radius", num(o.radius),
                        "the obstacle must be shorter than the channel: 2 (radius + bubble_radius) < Lx = " + num(Lx));
   }
-  // Defaults that depend on other values. The walls' backstop is opt-in
-  // for the paper's channel (its results stay as they were) and on by
-  // default with an obstacle (docs/model-choices.md).
-  if (!s.walls.backstop) s.walls.backstop = s.obstacle.has_value() || s.constriction.has_value();
+  // Defaults that depend on other values. The walls' backstop is on for
+  // every walled domain, the paper's channel included: soft rows of wall
+  // bubbles otherwise let small bubbles escape (docs/model-choices.md).
+  if (!s.walls.backstop) s.walls.backstop = s.walls.on;
   const double Lx = s.Lx();
   if (s.drive.H < 0) s.drive.H = 0.1 * Lx;  // the parser rejects a given H <= 0
   // Every registered field's range or choices (core/fields.hpp).
@@ -287,6 +288,30 @@ std::vector<std::string> scene_warnings(const Scene& s) {
   if (!s.repulsion.on && !s.attraction.on && !s.viscous.on && !s.viscous_extended.on)
     w.push_back("forces: no pair term at all: the bubbles do not interact");
   return w;
+}
+
+namespace {
+
+std::vector<std::string> sections_on(const Scene& s) {
+  std::vector<std::string> on;
+  visit_sections(s, [&](const std::string& path, SectionKind kind, const auto& spec, const char*) {
+    if constexpr (requires { spec.has_value(); }) {
+      if (spec) on.push_back(path);
+    } else if constexpr (requires { spec.on; }) {
+      if (kind != SectionKind::always && spec.on) on.push_back(path);
+    }
+  });
+  return on;
+}
+
+}  // namespace
+
+std::vector<std::string> sections_added(const Scene& before, const Scene& after) {
+  const std::vector<std::string> a = sections_on(before), b = sections_on(after);
+  std::vector<std::string> out;
+  for (const auto& p : b)
+    if (std::find(a.begin(), a.end(), p) == a.end()) out.push_back(p);
+  return out;
 }
 
 }  // namespace foamjam

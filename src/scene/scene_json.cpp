@@ -166,6 +166,11 @@ void read_object(Obj& parent, const std::string& k, S& spec) {
   o.keys(std::move(keys));
   before_fields(o, spec);
   for (const auto& f : S::fields()) read_field(o, f, spec);
+  // A field set where the section's other values leave it unused.
+  for (const auto& f : S::fields())
+    if (f.applies_when && o.has(f.key) && !f.applies(spec))
+      throw InputError(o.field(f.key), show(o.raw(f.key)),
+                       std::string("applies only when ") + f.applies_when + "; remove it or change that choice");
   o.finish();
 }
 
@@ -255,6 +260,14 @@ void read_bubbles(const json& box, const json& bub, Scene& s) {
 
 Scene from_json(const json& j) {
   Scene s;
+  // A sweep file given where a scene is expected (`foamjam run sweep.json`):
+  // say so, rather than that its first sweep key is unknown.
+  if (j.is_object())
+    for (const char* k : {"axes", "jobs", "base", "kind", "seeds"})
+      if (j.contains(k))
+        throw InputError(k, show(j[k]),
+                         "a scene has no such key: this is a sweep file (it has \"" + std::string(k) +
+                             "\"); run it with foamjam sweep FILE -o OUT.h5");
   Obj top(j, "");
   // The keys of the top level and of its parents (forces, analysis), from
   // the sections' paths.

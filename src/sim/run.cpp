@@ -28,7 +28,7 @@ double seconds_since(Clock::time_point t0) {
 // one-body term's power F . v summed over mobile bubbles (<key>_power);
 // the obstacle's: the force on it along x (drag) and y (lift).
 struct ObservableSet {
-  std::vector<std::string> names;
+  std::vector<std::string> names, units;
   std::vector<std::size_t> body;  // the one-body terms that are on (BodyTerms order)
   bool att = false, visc = false, drive = false, walls = false, obstacle = false, shear = false;
   double Lx = 1;
@@ -43,15 +43,33 @@ struct ObservableSet {
     shear = sys.domain.wall_speed != 0;
     Lx = sys.domain.Lx;
     unit = sys.drive_unit();
-    names = {"kinetic_energy", "elastic_energy", "contacts"};
-    if (att) for (const char* n : {"attractive_energy", "attraction_well", "band_pairs"}) names.push_back(n);
-    if (visc) names.push_back("dissipation_rate");
-    if (drive) for (const char* n : {"drive_power", "driven_bubbles", "drive_force", "drive_F_d"}) names.push_back(n);
-    if (walls) for (const char* n : {"wall_force_x", "wall_force_y"}) names.push_back(n);
-    if (obstacle) for (const char* n : {"obstacle_drag", "obstacle_lift"}) names.push_back(n);
-    if (shear) for (const char* n : {"shear_stress_top", "shear_stress_bottom"}) names.push_back(n);
+    // Each name with its H5MD unit (reduced units: <R> = F0 = b = tau = 1;
+    // "1 (...)": dimensionless, what it counts in brackets).
+    auto add = [&](const char* n, const char* u) { names.push_back(n); units.push_back(u); };
+    const char* energy = "F0 <R>";
+    const char* power = "F0 <R>/tau";
+    add("kinetic_energy", energy);
+    add("elastic_energy", energy);
+    add("contacts", "1 (pairs with delta > 0)");
+    if (att) {
+      add("attractive_energy", energy);
+      add("attraction_well", energy);
+      add("band_pairs", "1 (pairs with -eps <= delta <= 0)");
+    }
+    if (visc) add("dissipation_rate", power);
+    if (drive) {
+      add("drive_power", power);
+      add("driven_bubbles", "1 (bubbles)");
+      add("drive_force", "F0");
+      add("drive_F_d", "1 (F_d: drive_force / (F0 Ly/<R>))");
+    }
+    if (walls) { add("wall_force_x", "F0"); add("wall_force_y", "F0"); }
+    if (obstacle) { add("obstacle_drag", "F0"); add("obstacle_lift", "F0"); }
+    if (shear) { add("shear_stress_top", "F0/<R>"); add("shear_stress_bottom", "F0/<R>"); }
     std::size_t k = 0;
-    std::apply([&](const auto&... t) { ((t.on ? (body.push_back(k), names.push_back(std::string(t.key) + "_power")) : void(), ++k), ...); }, fp.body);
+    std::apply([&](const auto&... t) {
+      ((t.on ? (body.push_back(k), names.push_back(std::string(t.key) + "_power"), units.push_back(power)) : void(), ++k), ...);
+    }, fp.body);
   }
   std::vector<double> row(const Energies& e) const {
     std::vector<double> r = {e.kinetic, e.pair.elastic, double(e.pair.contacts)};
@@ -107,6 +125,9 @@ Prepared prepare_scene(const Scene& s) {
       throw RunError(m.str());
     }
   }
+  // The run's images count from its start, not from the lattice FIRE relaxed.
+  std::fill(sys.p.image_x.begin(), sys.p.image_x.end(), 0);
+  std::fill(sys.p.image_y.begin(), sys.p.image_y.end(), 0);
   std::string what;
   const long bad = sys.find_bad_bubble(s.stability.v_max, what);
   if (bad >= 0) throw RunError("prepare: bubble " + std::to_string(bad) + " is unusable after preparation: " + what);
@@ -210,7 +231,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   if (resuming) {
     writer->load_checkpoint(state);
   } else {
-    writer = std::make_unique<H5mdWriter>(part, true, sys.domain.Lx, sys.domain.Ly, sys.p, scene_json);
+    writer = std::make_unique<H5mdWriter>(part, true, sys.domain.label(), sys.p, scene_json);
     writer->set_parameter("prepare_iterations", double(pr.prepare.iterations));
     writer->set_parameter("prepare_last_displacement", pr.prepare.last_displacement);
     writer->set_parameter("driven_initial", double(sys.driven_initial));
@@ -219,7 +240,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     writer->set_parameter("integrator", integ.name());
     for (std::size_t k = 0; k < pr.checks.size(); ++k)
       writer->set_parameter("stability_" + std::to_string(k), pr.checks[k].value);
-    writer->declare_observables(obs.names, std::size_t(total / s.output.observables_every + 1));
+    writer->declare_observables(obs.names, obs.units, std::size_t(total / s.output.observables_every + 1));
   }
   H5mdWriter& w = *writer;
   sum.prepare = pr.prepare;

@@ -18,15 +18,97 @@
 namespace foamjam {
 namespace {
 
-void mean_of(const std::vector<double>& v, std::size_t from, double& m, double& sd) {
+// Mean and sample standard deviation of the finite values from `from` on
+// (sd NaN below two of them); n their count.
+void mean_of(const std::vector<double>& v, std::size_t from, double& m, double& sd, std::size_t& count) {
   double s = 0, q = 0, n = 0;
   for (std::size_t k = from; k < v.size(); ++k) if (std::isfinite(v[k])) { s += v[k]; n += 1; }
   m = n > 0 ? s / n : NAN;
   for (std::size_t k = from; k < v.size(); ++k) if (std::isfinite(v[k])) q += (v[k] - m) * (v[k] - m);
   sd = n > 1 ? std::sqrt(q / (n - 1)) : NAN;
+  count = std::size_t(n);
+}
+
+// A standard deviation as printed: "-" where there is none (one sample).
+std::string sd_text(double sd, const char* fmt = "%.3g") {
+  if (!std::isfinite(sd)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, fmt, sd);
+  return b;
+}
+
+// One CSV record per line (the summary's cells hold no newline); a quoted
+// cell may hold commas and doubled quotes.
+std::vector<std::string> csv_cells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::string cell;
+  bool q = false;
+  for (std::size_t k = 0; k < line.size(); ++k) {
+    const char c = line[k];
+    if (q && c == '"' && k + 1 < line.size() && line[k + 1] == '"') { cell += '"'; ++k; }
+    else if (c == '"') q = !q;
+    else if (c == ',' && !q) { cells.push_back(cell); cell.clear(); }
+    else cell += c;
+  }
+  cells.push_back(cell);
+  return cells;
 }
 
 }  // namespace
+
+std::string table_cell(const std::string& v) {
+  if (v.empty()) return "-";
+  const bool integer = v.find_first_not_of("0123456789", v[0] == '-' ? 1 : 0) == std::string::npos && v != "-";
+  if (integer) return v;
+  char* end = nullptr;
+  const double x = std::strtod(v.c_str(), &end);
+  if (end != v.c_str() + v.size() || !std::isfinite(x)) return v;
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+
+std::string summary_table(const std::string& csv) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(csv);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) rows.push_back(csv_cells(line));
+  if (rows.empty()) return "";
+  // The columns printed: every one but the error (printed after the table)
+  // that has a value in some row.
+  const std::vector<std::string>& head = rows[0];
+  std::vector<std::size_t> cols;
+  for (std::size_t k = 0; k < head.size(); ++k) {
+    if (head[k] == "error") continue;
+    bool any = false;
+    for (std::size_t r = 1; r < rows.size() && !any; ++r) any = k < rows[r].size() && !rows[r][k].empty();
+    if (any || rows.size() == 1) cols.push_back(k);
+  }
+  std::vector<std::vector<std::string>> shown;
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    std::vector<std::string> s;
+    for (std::size_t k : cols) {
+      const std::string v = k < rows[r].size() ? rows[r][k] : "";
+      s.push_back(r == 0 ? v : table_cell(v));
+    }
+    shown.push_back(std::move(s));
+  }
+  std::vector<std::size_t> w(cols.size(), 0);
+  for (const auto& s : shown)
+    for (std::size_t k = 0; k < s.size(); ++k) w[k] = std::max(w[k], s[k].size());
+  std::string out;
+  for (const auto& s : shown) {
+    out += ' ';
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      out += ' ';
+      out += s[k];
+      if (k + 1 < s.size()) out.append(w[k] - s[k].size(), ' ');
+    }
+    out += '\n';
+  }
+  return out;
+}
 
 int analyze_file(const std::string& path) {
   if (!std::filesystem::exists(path)) throw InputError("file", "\"" + path + "\"", "does not exist");
@@ -54,11 +136,11 @@ int analyze_file(const std::string& path) {
                 h5_read_attr(path, "/drive", "F_d_nominal").c_str(), r.c_str(), f.c_str(),
                 h5_read_attr(path, "/drive", "F_d_wall").c_str(),
                 h5_read_attr(path, "/drive", "depleted") == "1" ? "  DEPLETED: below 90 % of the nominal" : "");
-    const std::string drag = h5_read_attr(path, "/drive", "obstacle_drag");
-    if (!drag.empty())
-      std::printf("  obstacle: drag %s, lift %s (time means, as F_d: force / (F0 Ly))\n", drag.c_str(),
-                  h5_read_attr(path, "/drive", "obstacle_lift").c_str());
   }
+  if (h5_exists(path, "/obstacle"))
+    std::printf("  obstacle: drag %s, lift %s %s (time means), %s of the drive applied\n",
+                h5_read_attr(path, "/obstacle", "drag").c_str(), h5_read_attr(path, "/obstacle", "lift").c_str(),
+                h5_read_attr(path, "/obstacle", "unit").c_str(), h5_read_attr(path, "/obstacle", "drag_share").c_str());
   if (h5_exists(path, "/observables/kinetic_energy/time")) {
     const auto t = h5_read_doubles(path, "/observables/kinetic_energy/time");
     std::size_t from = 0;
@@ -67,8 +149,10 @@ int analyze_file(const std::string& path) {
                 t.size() - from);
     for (const auto& name : h5_list(path, "/observables")) {
       double m, sd;
-      mean_of(h5_read_doubles(path, "/observables/" + name + "/value"), from, m, sd);
-      std::printf("    %-20s %12.6g (%.3g)\n", name.c_str(), m, sd);
+      std::size_t n;
+      mean_of(h5_read_doubles(path, "/observables/" + name + "/value"), from, m, sd, n);
+      std::printf("    %-20s %12.6g (%s)%s\n", name.c_str(), m, sd_text(sd).c_str(),
+                  n == 1 ? "  n = 1" : "");
     }
   }
   for (const auto& a : h5_list(path, "/analysis")) {
@@ -170,6 +254,12 @@ int analyze_file(const std::string& path) {
       std::printf("    shear rate in the bulk %s (nominal U/Ly %s) 1/tau; power in %s, dissipation %s F0 <R>/tau\n",
                   at("shear_rate").c_str(), at("shear_rate_nominal").c_str(), at("power_in").c_str(),
                   at("dissipation_rate").c_str());
+    } else if (a == "contact_number") {
+      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
+      std::printf("    Z %s per mobile bubble; non-rattlers: Z %s, rattlers %s (%s samples%s; contact: delta > %s (R_i + R_j))\n",
+                  at("Z").c_str(), at("Z_nonrattler").c_str(), at("rattlers").c_str(), at("samples").c_str(),
+                  at("sampled_at_end") == "1" ? ", at the end" : "",
+                  at("min_overlap").c_str());
     } else if (a == "jam") {
       const bool j = h5_read_attr(path, g, "jammed") == "1";
       std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",
@@ -238,7 +328,8 @@ struct Across {
         double q = 0;
         for (double x : v) q += (x - m) * (x - m);
         const double sd = v.size() > 1 ? std::sqrt(q / double(v.size() - 1)) : NAN;
-        std::printf("  %8g %6zu %12.6g %9.2f%% %10.2f%%\n", a, v.size(), m, 100 * sd / m, 100 * (hi - lo) / m);
+        std::printf("  %8g %6zu %12.6g %10s %10.2f%%\n", a, v.size(), m, (sd_text(100 * sd / m, "%.2f") + (std::isfinite(sd) ? "%" : "")).c_str(),
+                    100 * (hi - lo) / m);
         for (double x : v) { xs.push_back(a); ys.push_back(x); }
       }
       if (by_alpha.size() >= 2) {
@@ -300,34 +391,7 @@ int analyze_sweep(const std::string& path, Across& acc) {
   // A dataset (sweeps written before it was one kept it as an attribute).
   const std::string table = h5_exists(path, "/sweep/summary_csv") ? h5_read_string(path, "/sweep/summary_csv")
                                                                    : h5_read_attr(path, "/sweep", "summary_csv");
-  // The CSV as aligned columns.
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(table);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::string cell;
-    bool q = false;
-    for (char c : line) {
-      if (c == '"') q = !q;
-      else if (c == ',' && !q) { cells.push_back(cell); cell.clear(); }
-      else cell += c;
-    }
-    cells.push_back(cell);
-    if (cells.size() > 1) cells.pop_back();  // the error column: printed below
-    rows.push_back(cells);
-  }
-  std::vector<std::size_t> w;
-  for (const auto& r : rows)
-    for (std::size_t k = 0; k < r.size(); ++k) {
-      if (w.size() <= k) w.push_back(0);
-      w[k] = std::max(w[k], std::min<std::size_t>(r[k].size(), 14));
-    }
-  for (const auto& r : rows) {
-    std::printf(" ");
-    for (std::size_t k = 0; k < r.size(); ++k) std::printf(" %-*s", int(w[k]), r[k].substr(0, 14).c_str());
-    std::printf("\n");
-  }
+  std::fputs(summary_table(table).c_str(), stdout);
   for (const auto& j : h5_list(path, "/jobs")) {
     const std::string err = h5_read_attr(path, "/jobs/" + j, "foamjam_error");
     if (!err.empty()) std::printf("  %s failed: %s\n", j.c_str(), err.c_str());

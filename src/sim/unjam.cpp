@@ -155,7 +155,7 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   if (!(o.F_max > 0)) throw InputError("--max-drive", std::to_string(o.F_max), "expected a drive > 0");
   const auto t0 = std::chrono::steady_clock::now();
   const Prepared base = prepare_scene(s);
-  H5mdWriter w(output, overwrite, base.sys.domain.Lx, base.sys.domain.Ly, base.sys.p, scene_to_json(s));
+  H5mdWriter w(output, overwrite, base.sys.domain.label(), base.sys.p, scene_to_json(s));
   w.write_frame(0, 0.0, base.sys.p);
   w.set_parameter("prepare_iterations", double(base.prepare.iterations));
   w.set_parameter("driven_initial", double(base.sys.driven_initial));
@@ -213,7 +213,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   const auto t0 = std::chrono::steady_clock::now();
   Prepared pr = prepare_scene(s);
   System& sys = pr.sys;
-  H5mdWriter w(output, overwrite, sys.domain.Lx, sys.domain.Ly, sys.p, scene_to_json(s));
+  H5mdWriter w(output, overwrite, sys.domain.label(), sys.p, scene_to_json(s));
   w.write_frame(0, 0.0, sys.p);
   w.flush();
   const double dt = s.dynamics.dt;

@@ -120,7 +120,9 @@ void cell(std::string& row, const std::string& v) {
 std::string summary_header(const std::vector<std::string>& fields) {
   std::string o = "job";
   for (const auto& f : fields) cell(o, csv_field(f));
-  o += ",status,F_d,F_d_realised,F_d_wall,obstacle_drag,shear_stress,shear_rate,depleted,centreline_vx,fluctuation,noise_floor,jammed,F_u,pressure,mu_wall,contacts_broken,neighbour_changes,runtime_s,error\n";
+  o += ",status,F_d";
+  for (const DigestColumn& c : digest_columns()) cell(o, c.name);
+  o += ",error\n";
   return o;
 }
 
@@ -138,9 +140,7 @@ std::string summary_row(const Sweep& sw, const std::vector<std::string>& fields,
   if (sw.drive_on(k)) std::snprintf(fd, sizeof fd, "%.8g", sw.F_d(k));
   cell(o, d.status);
   cell(o, fd);
-  for (const std::string* x : {&d.F_d_realised, &d.F_d_wall, &d.obstacle_drag, &d.shear_stress, &d.shear_rate, &d.depleted, &d.centreline_vx, &d.fluctuation, &d.noise_floor,
-                               &d.jammed, &d.F_u, &d.pressure, &d.mu_wall, &d.contacts_broken, &d.neighbour_changes, &d.runtime_s})
-    cell(o, *x);
+  for (std::size_t c = 0; c < digest_columns().size(); ++c) cell(o, c < d.values.size() ? d.values[c] : std::string());
   cell(o, csv_field(d.error));
   o += '\n';
   return o;

@@ -120,9 +120,9 @@ else bad "analyses differ between 1 and 2 threads: $(h5diff --exclude-path /run_
 out=$("$FJ" analyze "$W/an.h5" 2>&1); rc=$?
 n=$(grep -c '^  analysis ' <<<"$out")
 [ $rc -eq 0 ] && [ "$n" -eq 9 ] && grep -q 'complete' <<<"$out" && grep -q 'neighbour changes (power triangulation)' <<<"$out" && ok "analyze shows 9 analyses" || bad "analyze: $rc $n $out"
-u=$(h5dump -a /analysis/centreline/mean/units "$W/an.h5" 2>/dev/null | grep -c 'tau')
+u=$(h5dump -a /analysis/centreline/mean/unit "$W/an.h5" 2>/dev/null | grep -c 'tau')
 pm=$(h5dump -a /analysis/centreline/mean/parameters "$W/an.h5" 2>/dev/null | grep -c 'x_prime')
-[ "$u" -ge 1 ] && [ "$pm" -ge 1 ] && ok "datasets carry units and parameters" || bad "units/parameters attributes missing ($u, $pm)"
+[ "$u" -ge 1 ] && [ "$pm" -ge 1 ] && ok "datasets carry a unit and parameters" || bad "units/parameters attributes missing ($u, $pm)"
 h5ls "$W/zero.h5/analysis" >/dev/null 2>&1 && bad "a scene without analyses has /analysis" || ok "no analysis, no /analysis group"
 echo "not hdf5" > "$W/junk.h5"
 out=$("$FJ" analyze "$W/junk.h5" 2>&1); rc=$?

@@ -77,7 +77,8 @@ struct DriveBalance {
   double wall = kNaNd;      // time mean of the x-force on the fixed bubbles / (F0 Ly)
   double driven = kNaNd;    // time mean of the number of driven bubbles
   bool obstacle = false;    // the domain has one: its drag and lift
-  double drag = kNaNd, lift = kNaNd;  // time means of the force on it along x and y / (F0 Ly)
+  double drag = kNaNd, lift = kNaNd;  // time means of the force on it along x and y [F0]
+  double drag_share = kNaNd;          // drag / the drive applied (both time means)
   long samples = 0;
   double ratio() const { return nominal > 0 ? realised / nominal : kNaNd; }
   // Below 90 % of the nominal drive over the measured window: the inlet thinned.
@@ -104,6 +105,21 @@ ShearBalance shear_balance(const std::vector<std::unique_ptr<Analysis>>& analyse
 
 // The drive balance among `analyses` (samples = 0 if none).
 DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyses);
+
+// The contact number of a state (analysis.contact_number,
+// src/analysis/contact_number.cpp): a contact is a listed pair, not both
+// fixed, with delta > min_overlap (R_i + R_j); Z = contacts per mobile
+// bubble (a contact with a fixed bubble counts once, for the mobile one);
+// rattlers (fewer than 3 contacts) removed until none is left, Z of the
+// rest (0 when none is left).
+struct ContactCount {
+  double Z = 0, Z_nonrattler = 0;
+  long contacts = 0, rattlers = 0, non_rattlers = 0;
+};
+ContactCount count_contacts(const System& sys, double min_overlap);
+std::unique_ptr<Analysis> make_contact_number(const ContactNumberSpec& s, const AnalysisContext& ctx);
+// Mean-square displacement against lag (src/analysis/msd.cpp).
+std::unique_ptr<Analysis> make_msd(const MsdSpec& s, const AnalysisContext& ctx);
 
 // The analyses a scene names (empty when none).
 std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx);

@@ -75,6 +75,10 @@ struct Field {
   // Whether the field applies to this section's other values (checked and
   // written only then; nullptr: always).
   bool (*applies)(const S&) = nullptr;
+  // When given: a scene that sets the field where it does not apply is
+  // refused, naming this condition ("geometry.radii is \"triangular\"");
+  // nullptr: it is accepted and unused (a field another choice may need).
+  const char* applies_when = nullptr;
 };
 
 template <class S>

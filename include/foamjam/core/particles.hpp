@@ -15,6 +15,10 @@ struct Particles {
   std::vector<double> fx, fy;   // total force at the current state [F0]
   std::vector<double> radius;   // [<R>]
   std::vector<std::uint32_t> id;
+  // Periods crossed along x and y since the run started (H5MD's image):
+  // the unwrapped position is (x + image_x Lx, y + image_y Ly). Counted
+  // where a position is wrapped (Domain::wrap_counted).
+  std::vector<std::int32_t> image_x, image_y;
   std::size_t n_mobile = 0;
 
   std::size_t size() const { return x.size(); }
@@ -26,6 +30,7 @@ struct Particles {
   template <class F>
   void for_each_named_field(F&& f) {
     f("x", x); f("y", y); f("vx", vx); f("vy", vy); f("fx", fx); f("fy", fy); f("radius", radius); f("id", id);
+    f("image_x", image_x); f("image_y", image_y);
   }
   template <class F>
   void for_each_field(F&& f) {

@@ -25,6 +25,15 @@ class StateIO {
     io(name, w);
     if (loading()) v.assign(w.begin(), w.end());
   }
+  void io(const std::string& name, std::vector<std::int32_t>& v) {
+    std::vector<std::uint64_t> w(v.size());
+    for (std::size_t k = 0; k < v.size(); ++k) w[k] = std::uint64_t(std::int64_t(v[k]));
+    io(name, w);
+    if (loading()) {
+      v.resize(w.size());
+      for (std::size_t k = 0; k < w.size(); ++k) v[k] = std::int32_t(std::int64_t(w[k]));
+    }
+  }
   void io(const std::string& name, double& x) {
     std::vector<double> v{x};
     io(name, v);

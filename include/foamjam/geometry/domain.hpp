@@ -38,6 +38,7 @@
 #include <limits>
 #include <string>
 
+#include "foamjam/core/box_label.hpp"
 #include "foamjam/core/particles.hpp"
 
 namespace foamjam {
@@ -103,12 +104,16 @@ struct Domain {
   // Sheared walls (plane Couette, docs/geometries.md): the top row moves
   // at +wall_speed/2 along x, the bottom row at -wall_speed/2; 0: fixed.
   double wall_speed = 0;
+  // A channel whose y-boundaries are lined with rows of fixed bubbles
+  // (false: a scene that lists its bubbles without walls).
+  bool wall_rows = true;
   Domain() = default;
   Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx), inv_Ly(1.0 / ly), y_hi(ly) {}
   // The same box periodic in y (no walls).
   Domain periodic_in_y() const {
     Domain d = *this;
     d.periodic_y = true;
+    d.wall_rows = false;
     d.y_lo = -std::numeric_limits<double>::infinity();
     d.y_hi = std::numeric_limits<double>::infinity();
     return d;
@@ -147,12 +152,26 @@ struct Domain {
   // given in a channel; a position into [0, Ly) in a periodic box.
   double wrap_dy(double dy) const { return periodic_y ? min_image(dy, Ly, inv_Ly) : dy; }
   double wrap_y(double y) const { return periodic_y ? y - Ly * floor_exact(y * inv_Ly) : y; }
+  // The same wraps, counting the periods crossed into image_x / image_y
+  // (the bits of x and y are those of wrap_x and wrap_y).
+  void wrap_x_counted(double& x, std::int32_t& image) const {
+    const double k = floor_exact(x * inv_Lx);
+    x = x - Lx * k;
+    image += std::int32_t(k);
+  }
+  void wrap_y_counted(double& y, std::int32_t& image) const {
+    const double k = periodic_y ? floor_exact(y * inv_Ly) : 0.0;
+    y = periodic_y ? y - Ly * k : y;
+    image += std::int32_t(k);
+  }
 
   // A mobile bubble whose centre is not strictly inside has left the
   // domain. Comparisons only, so that the integrators' loops vectorise; a
   // NaN counts as escaped.
   bool escaped(double y) const { return !(y > y_lo) | !(y < y_hi); }
   std::string escape_reason(double y) const;
+  // The box as output files describe it (H5MD box, extended XYZ).
+  BoxLabel label() const;
   double mid_y() const { return 0.5 * Ly; }
   // The lines the wall rows sit on and the backstop acts at.
   double wall_lo() const { return 0.0; }

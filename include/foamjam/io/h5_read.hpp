@@ -15,6 +15,8 @@ std::string h5_read_root_attr(const std::string& path, const std::string& name);
 std::string h5_status(const std::string& path);
 bool h5_exists(const std::string& path, const std::string& object);
 std::string h5_read_attr(const std::string& path, const std::string& object, const std::string& name);
+// A string array attribute, every element ({} when absent).
+std::vector<std::string> h5_read_attr_strings(const std::string& path, const std::string& object, const std::string& name);
 // Names of the members of a group (empty if it does not exist).
 std::vector<std::string> h5_list(const std::string& path, const std::string& group);
 

@@ -2,8 +2,13 @@
 // H5MD 1.1 output (dimension 2) for one realisation. hdf5.h stays in
 // src/io/. Layout:
 //   /h5md                      version, author, creator
-//   /particles/bubbles/box     dimension=2, boundary=[periodic, none], edges=[Lx, Ly]
+//   /particles/bubbles/box     dimension=2, boundary=[periodic, none] (a channel) or
+//                              [periodic, periodic] (a periodic box), walls (text), edges=[Lx, Ly]
 //   /particles/bubbles/{position,velocity,force}/{step,time,value[T][N][2]}
+//   /particles/bubbles/image/{step,time,value[T][N][2] (int32)}: periods crossed;
+//                              the unwrapped position is position + image * edges
+// Every value dataset has a `unit` attribute (H5MD's), every time dataset
+// unit "tau"; radius, fixed and the box's edges have theirs.
 //   /particles/bubbles/radius[N], fixed[N] (int8)
 //   /observables/<name>/{step,time,value[T]}
 //   /parameters/scene          the resolved scene JSON (string), attrs: derived values
@@ -21,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "foamjam/core/box_label.hpp"
 #include "foamjam/core/particles.hpp"
 #include "foamjam/core/state_io.hpp"
 #include "foamjam/io/h5_read.hpp"
@@ -31,7 +37,8 @@ class H5mdWriter {
  public:
   // Creates the file (truncating only when overwrite is true). Throws
   // InputError when the file cannot be created.
-  H5mdWriter(const std::string& path, bool overwrite, double Lx, double Ly, const Particles& p,
+  // The box group is written from `box` (Domain::label()).
+  H5mdWriter(const std::string& path, bool overwrite, const BoxLabel& box, const Particles& p,
              const std::string& scene_json);
   // Reopens a file written by this class (a restored checkpoint) to
   // append to it.
@@ -42,9 +49,10 @@ class H5mdWriter {
   H5mdWriter& operator=(const H5mdWriter&) = delete;
 
   void write_frame(long step, double time, const Particles& p);
-  // Observables: declare names once, then append rows of values.
-  // expected_rows: the samples the run will write (sizes the chunks).
-  void declare_observables(const std::vector<std::string>& names, std::size_t expected_rows = 4096);
+  // Observables: declare names and their units once, then append rows of
+  // values. expected_rows: the samples the run will write (sizes the chunks).
+  void declare_observables(const std::vector<std::string>& names, const std::vector<std::string>& units,
+                           std::size_t expected_rows = 4096);
   void append_observables(long step, double time, const std::vector<double>& values);
   void set_parameter(const std::string& name, double value);
   void set_parameter(const std::string& name, const std::string& value);
@@ -52,6 +60,7 @@ class H5mdWriter {
   // An attribute of a group under the root (created when missing): run
   // summaries that are neither parameters nor a named analysis (/drive).
   void set_group_attr(const std::string& group, const std::string& name, double value);
+  void set_group_attr(const std::string& group, const std::string& name, const std::string& value);
   // /analysis/<analysis>/<dataset>: a double array of shape dims with a
   // "units" attribute; attributes on the analysis group.
   void write_analysis(const std::string& analysis, const std::string& dataset, const std::vector<double>& data,

@@ -3,6 +3,7 @@
 // and the file a job leaves when it fails before it could write a run file.
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace foamjam {
 
@@ -10,13 +11,29 @@ namespace foamjam {
 // foamjam_status = "failed", foamjam_error, and /parameters/scene.
 void h5_write_failed(const std::string& path, const std::string& scene_json, const std::string& error);
 
-// One job's headline values, read from its file while it is merged (""
-// when the file lacks them; status "missing" when it is not finished).
+// One job's headline values, read from its file while it is merged, in
+// the order of digest_columns() ("" when the file lacks one; status
+// "missing" when the job is not finished).
 struct JobDigest {
   bool finished = false;  // status complete or failed
-  std::string status = "missing", error, centreline_vx, fluctuation, jammed, F_u, runtime_s, F_d_realised, F_d_wall, obstacle_drag,
-              depleted, pressure, mu_wall, shear_stress, shear_rate, noise_floor, contacts_broken, neighbour_changes;
+  std::string status = "missing", error;
+  std::vector<std::string> values;
+  // The value of a column by name ("" when absent or unknown).
+  const std::string& operator[](const std::string& column) const;
 };
+
+// The summary CSV's result columns: each one's name and where a job file
+// holds it. The one list the header, the rows and the digest come from.
+struct DigestColumn {
+  const char* name;
+  const char* object;     // an HDF5 group or dataset
+  const char* attribute;  // the attribute of object; nullptr: the middle entry of the dataset
+  // Where to read it when object lacks it (nullptr: nowhere): another
+  // group's attribute (a ramp's F_ramp stands in for an unjam's F_u).
+  const char* fallback_object = nullptr;
+  const char* fallback_attribute = nullptr;
+};
+const std::vector<DigestColumn>& digest_columns();
 
 // Merges job files into one sweep file, streaming: job(k) for k < count
 // names job k's file, which is opened once (its digest read and passed to

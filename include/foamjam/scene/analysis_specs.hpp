@@ -58,9 +58,9 @@ struct SpectrumSpec {         // power spectrum of an energy's fluctuations
       {"of", &S::of, "", {}, {"elastic_energy", "kinetic_energy", "attractive_energy"}, "the energy whose fluctuations are analysed (attractive_energy needs forces.attraction)"},
       {"window", &S::window, "", {}, {"hann", "none"}, "window of the periodogram (of each segment with welch)"},
       {"method", &S::method, "", {}, {"periodogram", "welch"}, "one periodogram of the whole measured window (each bin scatters by ~100 %), or Welch's average over overlapping segments, with errors"},
-      {"segment", &S::segment, "tau", Range::above(0), {}, "with welch: segment length (the frequency resolution is 1/segment)", "100", [](const S& s) { return s.welch(); }},
-      {"overlap", &S::overlap, "", Range::of(0, 1, "[)"), {}, "with welch: overlap of consecutive segments, a fraction of segment", "0.5", [](const S& s) { return s.welch(); }},
-      {"detrend", &S::detrend, "", {}, {"mean", "linear"}, "with welch: what each segment has removed before its window", "mean", [](const S& s) { return s.welch(); }})
+      {"segment", &S::segment, "tau", Range::above(0), {}, "with welch: segment length (the frequency resolution is 1/segment)", "100", [](const S& s) { return s.welch(); }, "method is \"welch\""},
+      {"overlap", &S::overlap, "", Range::of(0, 1, "[)"), {}, "with welch: overlap of consecutive segments, a fraction of segment", "0.5", [](const S& s) { return s.welch(); }, "method is \"welch\""},
+      {"detrend", &S::detrend, "", {}, {"mean", "linear"}, "with welch: what each segment has removed before its window", "mean", [](const S& s) { return s.welch(); }, "method is \"welch\""})
 };
 
 struct ContactChangesSpec {   // contacts broken and formed per step
@@ -140,6 +140,24 @@ struct FieldSpec {            // Eulerian velocity and density on a grid, vortic
       {"half_width", &S::half_width, "<R>", Range::of(0, 1e3, "(]"), {}, "half width of the band about each section whose bubbles carry its flux"})
 };
 
+struct ContactNumberSpec {    // contact number Z, and Z of the non-rattlers
+  long every = 10;
+  double min_overlap = 1e-9;
+  FOAMJAM_FIELDS(ContactNumberSpec,
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples (a run that ends before the first is sampled at its end)"},
+      {"min_overlap", &S::min_overlap, "R_i + R_j", Range::of(0, 1, "[)"), {}, "a contact is a pair with delta > min_overlap (R_i + R_j): above the overlaps FIRE leaves at its default tolerance (1e-10 <R>), below those of a packing at p = 1e-7 F0/<R>; raise it with prepare.tolerance"})
+};
+
+struct MsdSpec {              // mean-square displacement of the mobile bubbles against lag
+  long every = 10;
+  double max_lag = 50.0;
+  std::string drift = "removed";
+  FOAMJAM_FIELDS(MsdSpec,
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples of the unwrapped positions"},
+      {"max_lag", &S::max_lag, "tau", Range::above(0), {}, "longest lag (the positions of the last max_lag are kept: 16 bytes per bubble per sample)"},
+      {"drift", &S::drift, "", {}, {"removed", "kept"}, "\"removed\": the mean displacement of the mobile bubbles over each interval is taken off each (a driven flow's advection); \"kept\": raw displacements"})
+};
+
 struct AnalysisSpec {
   std::optional<VelocityProfileSpec> velocity_profile;
   std::optional<CentrelineSpec> centreline;
@@ -152,6 +170,8 @@ struct AnalysisSpec {
   std::optional<ContactNetworkSpec> contact_network;
   std::optional<StressSpec> stress;
   std::optional<FieldSpec> field;
+  std::optional<ContactNumberSpec> contact_number;
+  std::optional<MsdSpec> msd;
   bool empty() const {
     bool none = true;
     visit(*this, [&](const char*, const auto& spec, const char*) { none = none && !spec; });
@@ -171,6 +191,8 @@ struct AnalysisSpec {
     v("contact_network", a.contact_network, "snapshots of the strongly compressed contacts");
     v("stress", a.stress, "virial stress: totals, profiles, wall stresses");
     v("field", a.field, "Eulerian velocity and density on a grid, its vorticity, and the area flux through sections");
+    v("contact_number", a.contact_number, "contact number Z and Z of the non-rattlers (rattlers removed iteratively)");
+    v("msd", a.msd, "mean-square displacement of the mobile bubbles against lag, from unwrapped positions");
   }
 };
 

@@ -56,9 +56,9 @@ struct GeometrySpec {
       {"Ly", &S::Ly, "<R>", Range::of(0, 1e7, "()"), {}, "see Lx", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
       {"phi", &S::phi, "", Range::of(0, 1.5, "(]"), {}, "area fraction pi N <R^2> / (Lx Ly), wall bubbles not counted"},
       {"radii", &S::radii, "", {}, {"triangular", "bidisperse"}, "the radius distribution, mean radius 1: \"triangular\" (the paper's, width w) or \"bidisperse\" (round(small_fraction N) bubbles of radius r_s = 1/(small_fraction + (1 - small_fraction) ratio), the others ratio r_s, placed at random)"},
-      {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6", {}, [](const S& g) { return !g.bidisperse(); }},
-      {"ratio", &S::ratio, "", Range::of(1, 10, "[]"), {}, "bidisperse: large over small radius (1.4: the jamming literature's 2D mix)", {}, [](const S& g) { return g.bidisperse(); }},
-      {"small_fraction", &S::small_fraction, "", Range::of(0, 1, "[]"), {}, "bidisperse: the fraction of small bubbles", {}, [](const S& g) { return g.bidisperse(); }})
+      {"w", &S::w, "", Range::of(0, 1, "[)"), {}, "triangular polydispersity: radii on [1-w, 1+w], mode 1; <R^2> = 1 + w^2/6", {}, [](const S& g) { return !g.bidisperse(); }, "geometry.radii is \"triangular\""},
+      {"ratio", &S::ratio, "", Range::of(1, 10, "[]"), {}, "bidisperse: large over small radius (1.4: the jamming literature's 2D mix)", {}, [](const S& g) { return g.bidisperse(); }, "geometry.radii is \"bidisperse\""},
+      {"small_fraction", &S::small_fraction, "", Range::of(0, 1, "[]"), {}, "bidisperse: the fraction of small bubbles", {}, [](const S& g) { return g.bidisperse(); }, "geometry.radii is \"bidisperse\""})
 };
 
 // The domain's kind (docs/geometries.md): the paper's channel (periodic in
@@ -92,7 +92,7 @@ struct WallsSpec {
   FOAMJAM_FIELDS(WallsSpec,
       {"speed", &S::speed, "<R>/tau", Range::of(-1e3, 1e3, "[]"), {}, "U of plane Couette: the top row moves at +U/2 along x, the bottom row at -U/2 (the nominal shear rate U/Ly; docs/geometries.md); 0: fixed walls"},
       {"radius", &S::radius, "<R>", Range::of(0, 1e3, "()"), {}, "wall bubble radius; ceil(Lx/(2 radius)) per row, evenly spaced (touching or slightly overlapping, never a gap)"},
-      {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md)", "false (true with an obstacle)"},
+      {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md); false: the paper's literal soft walls", "true"},
       {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"})
 };
 
@@ -294,6 +294,10 @@ void visit_sections(Sc& s, V&& v) {
     v((std::string("analysis.") + key).c_str(), SectionKind::optional, spec, doc);
   });
 }
+
+// The sections (terms, analyses, walls, ...) on in `after` and not in
+// `before`, by path: what overrides switched on (src/scene/scene.cpp).
+std::vector<std::string> sections_added(const Scene& before, const Scene& after);
 
 // JSON <-> Scene (src/scene/scene_json.cpp, the only file that sees JSON).
 // parse_scene checks types, unknown keys, ranges and consistency, fills the
