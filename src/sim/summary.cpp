@@ -260,6 +260,16 @@ int analyze_file(const std::string& path) {
                   at("Z").c_str(), at("Z_nonrattler").c_str(), at("rattlers").c_str(), at("samples").c_str(),
                   at("sampled_at_end") == "1" ? ", at the end" : "",
                   at("min_overlap").c_str());
+    } else if (a == "msd") {
+      const auto lag = h5_read_doubles(path, g + "/lag"), m = h5_read_doubles(path, g + "/msd");
+      const auto ng = h5_read_doubles(path, g + "/non_gaussian");
+      std::printf("    mean-square displacement of %s bubbles (drift %s):\n", h5_read_attr(path, g, "bubbles").c_str(),
+                  h5_read_attr(path, g, "drift").c_str());
+      const std::size_t stride = std::max<std::size_t>(1, lag.size() / 6);
+      for (std::size_t k = 0; k < lag.size(); k += stride)
+        std::printf("      lag %-8.4g MSD %-12.6g <R>^2  alpha_2 %.3g\n", lag[k], m[k], ng[k]);
+      if (!lag.empty() && (lag.size() - 1) % stride != 0)
+        std::printf("      lag %-8.4g MSD %-12.6g <R>^2  alpha_2 %.3g\n", lag.back(), m.back(), ng.back());
     } else if (a == "jam") {
       const bool j = h5_read_attr(path, g, "jammed") == "1";
       std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",
