@@ -11,8 +11,15 @@ std::atomic<bool>& interrupt_flag() {
 }
 
 namespace {
-extern "C" void on_signal(int) { interrupt_flag().store(true); }
+// Lock-free atomics are safe to touch in a signal handler.
+std::atomic<int> g_signals{0};
+extern "C" void on_signal(int) {
+  g_signals.fetch_add(1, std::memory_order_relaxed);
+  interrupt_flag().store(true);
+}
 }  // namespace
+
+int interrupt_count() { return g_signals.load(std::memory_order_relaxed); }
 
 void install_interrupt_handlers() {
   interrupt_flag();  // construct before any signal can arrive
