@@ -5,6 +5,9 @@
 #include <vector>
 #include <cmath>
 
+#include "foamjam/core/error.hpp"
+#include "foamjam/core/format.hpp"
+#include "foamjam/core/interrupt.hpp"
 #include "foamjam/core/rng.hpp"
 
 namespace foamjam {
@@ -91,6 +94,17 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
   sys.refresh_neighbours(true, true);
   sys.compute_forces_masked(mask, false, false);
   for (long it = 1; it <= max_iter; ++it) {
+    // An iteration is one force evaluation and at most one list build (well
+    // under a second up to ~10^7 bubbles), so polling each one stops a
+    // minimisation promptly; a relaxed load and, every 64th, a clock read
+    // cost nothing next to it and change no value.
+    if (interrupted())
+      throw Interrupted("preparation: the FIRE minimisation was interrupted at iteration " + std::to_string(it) +
+                        " of at most " + std::to_string(max_iter) + " (SIGINT or SIGTERM)");
+    if ((it & 63) == 0 && job_deadline_passed())
+      throw RunError("timeout: the job ran longer than its limit of " + fmt_num(job_time_limit(), 6) +
+                     " s (sweep job_time_limit); preparation: the FIRE minimisation stopped at iteration " +
+                     std::to_string(it));
     const std::size_t nm = p.n_mobile;
     // Serial sums in a fixed order (deterministic).
     double P = 0, vn = 0, fn = 0, fmax2 = 0;

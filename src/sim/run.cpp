@@ -124,6 +124,8 @@ Prepared prepare_scene(const Scene& s) {
                          (c.field == StabilityCheck{}.field ? " for " + pr.integrator->name() : std::string()) + ": " +
                          c.advice);
   }
+  // A signal after FIRE's last poll stops the caller before it writes.
+  if (interrupted()) throw Interrupted("preparation: interrupted (SIGINT or SIGTERM)");
   return pr;
 }
 
@@ -143,6 +145,16 @@ class Prefixed final : public StateIO {
 };
 
 }  // namespace
+
+Prepared prepare_for_output(const Scene& s, const std::string& output) {
+  try {
+    return prepare_scene(s);
+  } catch (const Interrupted& e) {
+    throw Interrupted(std::string(e.what()) + "; nothing was written (the output is created after the preparation)" +
+                      (std::filesystem::exists(output) ? "; " + output + " is as it was" : std::string()) +
+                      "; run the same command again to start over");
+  }
+}
 
 std::string part_path(const std::string& output) { return output + ".part"; }
 std::string checkpoint_path(const std::string& output) { return output + ".ckpt"; }
@@ -181,7 +193,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     if (ec) throw RunError("--resume: cannot copy " + ckpt + " to " + part + ": " + ec.message());
     writer = std::make_unique<H5mdWriter>(part, H5mdWriter::Reopen{});
   } else {
-    pr = prepare_scene(s);
+    pr = prepare_for_output(s, opt.output);
   }
   System& sys = pr.sys;
   Integrator& integ = *pr.integrator;

@@ -21,6 +21,9 @@ struct MinimizeResult {
 // Converged when, in an iteration without a FIRE restart, every displacement
 // is below `tol` and every force is below tol/dt_max (so a plain steepest-
 // descent step would also move less than tol). Velocities are zero after.
+// Polls each iteration: throws Interrupted after SIGINT/SIGTERM and
+// RunError ("timeout: ...") past the calling thread's job deadline; the
+// packing is then partly minimised.
 MinimizeResult minimize_fire(System& sys, double tol, long max_iter);
 
 }  // namespace foamjam

@@ -54,6 +54,9 @@ struct Prepared {
   std::vector<StabilityCheck> checks;
 };
 Prepared prepare_scene(const Scene& s);
+// prepare_scene for a command that writes `output` once prepared: an
+// interrupt's message says that nothing was written.
+Prepared prepare_for_output(const Scene& s, const std::string& output);
 // The pre-check on the largest per-bubble drive a mode can apply at F_d.
 StabilityCheck drive_check(const System& sys, const Scene& s, double F_d);
 
