@@ -47,17 +47,30 @@ std::string bad_step(const System& sys, const StepResult& r, long step, const Lo
 
 }  // namespace
 
+long poll_steps(std::size_t bubbles) {
+  long k = 256;
+  while (k > 1 && double(k) * double(bubbles) > 0x1p20) k /= 2;
+  return k;
+}
+
 LoopEnd run_loop(System& sys, Integrator& integ, const std::vector<StepObserver*>& observers, const LoopSpec& spec,
                  long* at_step) {
   long current = spec.from;
   if (!at_step) at_step = &current;
   *at_step = spec.from;
+  const long poll = poll_steps(sys.p.size());
+  auto stop_interrupted = [&](long step) {
+    throw Interrupted(spec.context + "interrupted at " + at(step, spec.dt) + " (SIGINT or SIGTERM)" + spec.on_interrupt);
+  };
+  // A signal that came before the loop (between two probes, or after the
+  // preparation's last poll) stops it before its first step.
+  if (spec.to > spec.from && interrupted()) stop_interrupted(spec.from);
   for (long step = spec.from + 1; step <= spec.to; ++step) {
     StepResult r;
     if (spec.group_steps) {
       // The steps before the next one that an observer or the polling
       // needs are quiet: they run together.
-      long next = std::min(spec.to, next_multiple(step, 256));
+      long next = std::min(spec.to, next_multiple(step, poll));
       for (const auto* o : observers) next = std::min(next, o->next_event(step));
       const long quiet = std::max(next, step) - step;
       if (quiet > 0) {
@@ -78,11 +91,10 @@ LoopEnd run_loop(System& sys, Integrator& integ, const std::vector<StepObserver*
       o->observe(step, double(step) * spec.dt, sys, energies ? &e : nullptr);
       stop |= o->stop_requested();
     }
-    if ((step & 255) == 0 && job_deadline_passed())
+    if ((step & (poll - 1)) == 0 && job_deadline_passed())
       throw StepFailure("timeout: the job ran longer than its limit of " + fmt_num(job_time_limit(), 6) +
                      " s (sweep job_time_limit); " + spec.context + "stopped at " + at(step, spec.dt) + spec.kept);
-    if ((step & 255) == 0 && interrupted())
-      throw Interrupted(spec.context + "interrupted at " + at(step, spec.dt) + " (SIGINT or SIGTERM)" + spec.on_interrupt);
+    if ((step & (poll - 1)) == 0 && interrupted()) stop_interrupted(step);
     if (stop) return {step, true};
   }
   return {spec.to, false};

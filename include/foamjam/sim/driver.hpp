@@ -5,7 +5,8 @@
 // groups the steps no observer needs through Integrator::advance (the same
 // bits as one step() each), samples the energies a step's observers ask
 // for, and stops on a bad bubble, a failed solve, an interrupt or the
-// job's deadline (polled every 256 steps) with one message naming the step.
+// job's deadline (polled before the first step and every poll_steps()
+// steps) with one message naming the step.
 #include <functional>
 #include <memory>
 #include <string>
@@ -88,6 +89,13 @@ struct LoopEnd {
   long step = 0;         // the last step done
   bool stopped = false;  // an observer ended the loop
 };
+
+// Steps between two polls of the interrupt flag and the deadline, and the
+// most that run together through Integrator::advance: 256, halved until a
+// poll comes at most every 2^20 bubble-steps (~0.05 s on one core), so a
+// scene of any size stops within a fraction of a second. A power of two;
+// grouping gives the same bits at any value.
+long poll_steps(std::size_t bubbles);
 
 // Runs steps spec.from + 1 .. spec.to. Throws StepFailure (a bad bubble, a
 // failed solve, the deadline) or Interrupted; the caller's observers keep
