@@ -155,7 +155,8 @@ void add_run(CLI::App* c, Options& o) {
       ->check(CLI::Range(0L, 1000000000000L));
   c->add_flag("--resume", o.resume,
               "continue an interrupted or killed run from OUTPUT.ckpt (scene output.checkpoint_every); "
-              "without a checkpoint start over; a complete OUTPUT is left alone");
+              "without a checkpoint start over (replacing an existing OUTPUT needs --force); a complete OUTPUT "
+              "is left alone");
 }
 void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());

@@ -170,6 +170,26 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     return sum;
   }
   const bool resuming = opt.resume && fs::exists(ckpt);
+  // Starting over replaces a file that holds results only with --force:
+  // --resume without a checkpoint would start over and replace the output,
+  // and a fresh run would replace the checkpoint of an unfinished one.
+  if (opt.resume && !resuming && fs::exists(opt.output) && !opt.overwrite) {
+    const std::string st = h5_status(opt.output);
+    throw InputError("--resume", "\"" + opt.output + "\"" + (st.empty() ? std::string() : " (status " + st + ")"),
+                     "there is no checkpoint " + ckpt + " to continue from, so --resume would start over from step 0 "
+                     "and replace it: add --force to start over, or move the file away");
+  }
+  if (!opt.resume && !opt.overwrite && fs::exists(ckpt)) {
+    std::string at;
+    try {
+      const auto v = h5_read_doubles(ckpt, "/checkpoint/step");
+      if (v.size() == 1) at = " (step " + std::to_string(long(v[0])) + ")";
+    } catch (const std::exception&) {
+    }
+    throw InputError("-o/--output", "\"" + opt.output + "\"",
+                     "has a checkpoint " + ckpt + at + " of an unfinished run; pass --resume to continue from it or "
+                     "--force to start over (which deletes it)");
+  }
   if (resuming) {
     // The checkpoint must come from this very scene.
     std::string stored;
@@ -222,6 +242,11 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   if (resuming) {
     writer->load_checkpoint(state);
   } else {
+    // A checkpoint left by an earlier run of this output (--force) is not
+    // this run's: drop it, so that --resume never mixes the two.
+    std::error_code ec;
+    fs::remove(ckpt, ec);
+    fs::remove(ckpt + ".tmp", ec);
     writer = std::make_unique<H5mdWriter>(part, true, sys.domain.Lx, sys.domain.Ly, sys.p, scene_json);
     writer->set_parameter("prepare_iterations", double(pr.prepare.iterations));
     writer->set_parameter("prepare_last_displacement", pr.prepare.last_displacement);
@@ -234,6 +259,9 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     writer->declare_observables(obs.names, std::size_t(total / s.output.observables_every + 1));
   }
   H5mdWriter& w = *writer;
+  // The step of the checkpoint on disk (-1: none), which --resume would
+  // continue from.
+  long ckpt_step = resuming ? step0 : -1;
   sum.prepare = pr.prepare;
   sum.checks = pr.checks;
   sum.n_mobile = long(sys.p.n_mobile);
@@ -295,6 +323,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     if (step < total) {
       step0 = step;
       w.snapshot(ckpt, state);
+      ckpt_step = step;
     }
   });
   EveryObserver progress(0, 256, [&](long step, double, const System&, const Energies*) {
@@ -315,14 +344,24 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   ls.v_max = s.stability.v_max;
   ls.group_steps = opt.group_steps;
   ls.kept = "; the run stopped and the file keeps everything written before it";
-  ls.on_interrupt = "; run again with --resume to continue from the last checkpoint";
+  // What the file keeps and what --resume would do.
+  auto after_interrupt = [&] {
+    std::string m = "; " + opt.output + " keeps everything written up to it (status interrupted); ";
+    if (ckpt_step >= 0)
+      return m + "run again with --resume to continue from step " + std::to_string(ckpt_step) + " (the checkpoint " +
+             ckpt + ")";
+    m += ce > 0 ? "there is no checkpoint yet (the first is due at step " + std::to_string(ce) + ")"
+                : std::string("there is no checkpoint (output.checkpoint_every is 0)");
+    return m + ", so --resume would start over from step 0, and it replaces " + opt.output + " only with --force";
+  };
   LoopEnd end;
   try {
     end = run_loop(sys, integ, observers, ls, &last_step);
   } catch (const Interrupted& e) {
+    const std::string m = e.what() + after_interrupt();
     write_analyses();
-    close_out("interrupted", e.what());
-    throw;
+    close_out("interrupted", m);
+    throw Interrupted(m);
   } catch (const StepFailure& e) {
     write_analyses();
     close_out("failed", e.what());

@@ -20,7 +20,10 @@ struct RunOptions {
   bool overwrite = false;         // replace an existing file
   std::optional<long> steps;      // override the scene's length (0: prepare and evaluate only)
   bool progress = false;          // progress line on stderr
-  bool resume = false;            // continue from output + ".ckpt" if there is one (docs/faults.md)
+  // Continue from output + ".ckpt" if there is one; without one start over,
+  // which replaces an existing output only with overwrite (docs/faults.md).
+  // Without resume, a checkpoint of the output is replaced only with overwrite.
+  bool resume = false;
   std::function<void(const std::string&)> log;  // one-line messages (may be empty)
   // Steps that write, sample and check nothing run together through
   // Integrator::advance (the same bits); false: one step() call per step
@@ -65,7 +68,10 @@ StabilityCheck drive_check(const System& sys, const Scene& s, double F_d);
 // failed or interrupted), so a file under the output's name is always a
 // closed, consistent file. With output.checkpoint_every, output + ".ckpt"
 // holds a consistent copy of the file at the last checkpoint plus the
-// restart state; resume continues from it, bit-identically.
+// restart state; resume continues from it, bit-identically. SIGINT/SIGTERM
+// (interrupted()) throw Interrupted: during the preparation before any
+// file is written, later with the file closed as "interrupted"; the
+// message says what the file keeps and what --resume would do.
 RunSummary run_scene(const Scene& s, const RunOptions& opt);
 std::string part_path(const std::string& output);
 std::string checkpoint_path(const std::string& output);
