@@ -168,7 +168,7 @@ void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   if (s.drive.on && r.drive.samples > 0)
     std::printf("  realised drive over the measured window: F_d = %.6g of %.6g nominal (%.1f %%), walls take %.6g\n",
                 r.drive.realised, r.drive.nominal, 100 * r.drive.ratio(), r.drive.wall);
-  const double rate = r.step_seconds > 0 ? double(r.steps) * double(r.n_mobile) / r.step_seconds : 0;
+  const double rate = r.step_seconds > 0 ? double(r.steps_run) * double(r.n_mobile) / r.step_seconds : 0;
   std::printf("  %.2f s (%.3g bubble-steps/s), %ld neighbour-list builds\n", r.wall_seconds, rate, r.rebuilds);
   std::printf("  final: kinetic %.6g, elastic %.6g", r.final_energies.kinetic, r.final_energies.pair.elastic);
   if (s.attraction.on) std::printf(", attractive %.6g", r.final_energies.pair.attractive);
@@ -200,7 +200,11 @@ int exec_run(Options& o) {
     if (!o.quiet) std::printf("%s is complete already: nothing to resume\n", o.output.c_str());
     return 0;
   }
-  if (!o.quiet && r.resumed_from >= 0) std::printf("resumed from the checkpoint at step %ld\n", r.resumed_from);
+  if (interrupted())
+    std::fprintf(stderr, "foamjam: note: the interrupt came as the run ended (after its last check); %s is complete\n",
+                 o.output.c_str());
+  if (!o.quiet && r.started_over)
+    std::printf("no checkpoint %s: started over from step 0\n", checkpoint_path(o.output).c_str());
   if (!o.quiet) print_run_summary(o, s, r);
   return 0;
 }
@@ -218,7 +222,14 @@ void add_unjam(CLI::App* c, Options& o) {
 int exec_unjam(Options& o) {
   const Scene s = o.scene_for_output(o.force);
   o.unj.rel_tol = o.rel_tol;
-  UnjamResult r = run_unjam(s, o.unj, o.output, o.force);
+  install_interrupt_handlers();  // SIGINT/SIGTERM: the probes so far kept, status "interrupted", exit 130
+  UnjamResult r;
+  try {
+    r = run_unjam(s, o.unj, o.output, o.force);
+  } catch (const Interrupted& e) {
+    std::cerr << "foamjam: unjam stopped: " << e.what() << "\n";
+    return 130;
+  }
   if (o.quiet) return 0;
   std::printf("%s -> %s (jam criterion %s)\n", o.scene_path.c_str(), o.output.c_str(), o.unj.criterion.c_str());
   for (const auto& p : r.probes) {

@@ -259,16 +259,19 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     writer->declare_observables(obs.names, std::size_t(total / s.output.observables_every + 1));
   }
   H5mdWriter& w = *writer;
-  // The step of the checkpoint on disk (-1: none), which --resume would
-  // continue from.
+  // The step this process starts from, and the step of the checkpoint on
+  // disk (-1: none), which --resume would continue from.
+  const long start_step = step0;
   long ckpt_step = resuming ? step0 : -1;
+  const long builds0 = resuming ? sys.nl.builds() : 0;  // the checkpoint's list builds are not this process's
   sum.prepare = pr.prepare;
   sum.checks = pr.checks;
   sum.n_mobile = long(sys.p.n_mobile);
   sum.n_fixed = long(sys.p.size() - sys.p.n_mobile);
   sum.driven_initial = sys.driven_initial;
   sum.F_p = sys.ff.params().F_p;
-  sum.resumed_from = resuming ? step0 : -1;
+  sum.resumed_from = resuming ? start_step : -1;
+  sum.started_over = opt.resume && !resuming;
   w.set_run_info("threads", double(omp_get_max_threads()));
   const long first_measured = std::lround(s.run.transient / dt) + 1;
   long last_step = step0;
@@ -329,7 +332,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   EveryObserver progress(0, 256, [&](long step, double, const System&, const Energies*) {
     if (!opt.progress || seconds_since(last_report) <= 0.5) return;
     last_report = Clock::now();
-    const double rate = double(step) / seconds_since(ts);
+    const double rate = double(step - start_step) / seconds_since(ts);  // this process's steps
     std::fprintf(stderr, "\r  %5.1f%%  step %ld/%ld  %.3g bubble-steps/s  ETA %.0f s   ", 100.0 * double(step) / double(total),
                  step, total, rate * double(sys.p.n_mobile), double(total - step) / rate);
     std::fflush(stderr);
@@ -369,12 +372,13 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   }
   last_step = end.step;
   sum.steps = end.step;
+  sum.steps_run = end.step - start_step;
   sum.stopped_early = end.stopped;
   if (opt.progress && total > 0) std::fprintf(stderr, "\r%70s\r", "");
   sum.jam = jam_verdict(analyses);
   w.set_parameter("steps_done", double(sum.steps));
   sum.step_seconds = seconds_since(ts);
-  sum.rebuilds = sys.nl.builds();
+  sum.rebuilds = sys.nl.builds() - builds0;
   sum.final_energies = sys.energies();
   sum.wall_seconds = seconds_since(t0);
   write_analyses();

@@ -32,18 +32,20 @@ struct RunOptions {
 };
 
 struct RunSummary {
-  long steps = 0;
+  long steps = 0;      // the last step of the run (a resumed run counts the checkpoint's steps too)
+  long steps_run = 0;  // the steps this process ran
   long n_mobile = 0, n_fixed = 0;
-  MinimizeResult prepare;
+  MinimizeResult prepare;  // this process's preparation (none when resumed: 0 iterations)
   std::vector<StabilityCheck> checks;
   long driven_initial = 0;
   double F_p = 0;
   long rebuilds = 0;
-  double wall_seconds = 0, step_seconds = 0;
+  double wall_seconds = 0, step_seconds = 0;  // this process: all of it, and its steps
   Energies final_energies;
   bool stopped_early = false;  // the jam detector ended the run
   bool already_complete = false;  // --resume found a complete output: nothing ran
   long resumed_from = -1;         // the checkpoint's step, -1 when it started from step 0
+  bool started_over = false;      // --resume found no checkpoint and started from step 0
   JamVerdict jam;
   DriveBalance drive;  // the realised drive over the measured window
   ShearBalance shear;  // sheared walls only: the stresses and rates over the measured window
