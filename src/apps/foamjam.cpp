@@ -1,5 +1,7 @@
 // foamjam command line. Exit status: 0 success, 2 bad input (nothing
-// written), 3 the run failed (what was written is kept and marked failed).
+// written), 3 the run failed (what was written is kept and marked failed),
+// 130 stopped by SIGINT/SIGTERM (what was written is kept and marked
+// interrupted).
 #include <omp.h>
 #include <unistd.h>
 
@@ -162,7 +164,13 @@ void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
   std::printf("  %ld mobile + %ld fixed bubbles, %ld steps, %d threads\n", r.n_mobile, r.n_fixed, r.steps,
               omp_get_max_threads());
-  if (s.prepare.minimize.value_or(false)) std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
+  // What this process did: a resumed run neither prepares nor runs the
+  // checkpoint's steps.
+  if (r.resumed_from >= 0)
+    std::printf("  resumed from step %ld, no preparation: this process ran steps %ld to %ld\n", r.resumed_from,
+                r.resumed_from + 1, r.steps);
+  else if (s.prepare.minimize.value_or(false))
+    std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
   for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
   if (s.drive.on) std::printf("  drive (%s): N_d = %ld, F_p = %.6g\n", s.drive.mode.c_str(), r.driven_initial, r.F_p);
   if (s.drive.on && r.drive.samples > 0)
@@ -301,7 +309,14 @@ void add_ramp(CLI::App* c, Options& o) {
 }
 int exec_ramp(Options& o) {
   const Scene s = o.scene_for_output(o.force);
-  RampResult r = run_ramp(s, o.ramp_step, o.ramp_duration, o.ramp_max, o.output, o.force);
+  install_interrupt_handlers();  // SIGINT/SIGTERM: the stages so far kept, status "interrupted", exit 130
+  RampResult r;
+  try {
+    r = run_ramp(s, o.ramp_step, o.ramp_duration, o.ramp_max, o.output, o.force);
+  } catch (const Interrupted& e) {
+    std::cerr << "foamjam: ramp stopped: " << e.what() << "\n";
+    return 130;
+  }
   if (o.quiet) return 0;
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
   if (!r.jammed_first) {

@@ -147,28 +147,12 @@ UnjamResult find_unjamming_force(const Scene& s, const UnjamOptions& o) {
   return bisect_threshold([&](double F) { return probe_at(s, base, F, o.criterion); }, s.drive.F_d, o);
 }
 
-UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& output, bool overwrite) {
-  if (!s.drive.on) throw InputError("forces.drive", "absent", "the unjamming force needs a drive");
-  if (!(o.rel_tol > 0 && o.rel_tol < 1)) throw InputError("--rel-tol", std::to_string(o.rel_tol), "expected 0 < rel-tol < 1");
-  if (o.criterion != "first" && o.criterion != "persistent")
-    throw InputError("--criterion", o.criterion, "expected first or persistent");
-  if (!(o.F_max > 0)) throw InputError("--max-drive", std::to_string(o.F_max), "expected a drive > 0");
-  const auto t0 = std::chrono::steady_clock::now();
-  const Prepared base = prepare_scene(s);
-  H5mdWriter w(output, overwrite, base.sys.domain.Lx, base.sys.domain.Ly, base.sys.p, scene_to_json(s));
-  w.write_frame(0, 0.0, base.sys.p);
-  w.set_parameter("prepare_iterations", double(base.prepare.iterations));
-  w.set_parameter("driven_initial", double(base.sys.driven_initial));
-  w.flush();
-  UnjamResult r;
-  try {
-    r = bisect_threshold([&](double F) { return probe_at(s, base, F, o.criterion); }, s.drive.F_d, o);
-  } catch (const RunError& e) {
-    w.finish("failed", e.what());
-    throw;
-  }
+namespace {
+
+// The probes' table under /analysis/unjamming (refused probes left out).
+void write_probes(H5mdWriter& w, const std::vector<Probe>& probes) {
   std::vector<double> F, flowed, vx, fx, tj, steps, first, slips, vmax, real;
-  for (const auto& p : r.probes) {
+  for (const auto& p : probes) {
     if (p.refused) continue;
     F.push_back(p.F_d); flowed.push_back(p.flowed ? 1 : 0); vx.push_back(p.mean_vx); fx.push_back(p.flux); tj.push_back(p.t_jam);
     steps.push_back(double(p.steps));
@@ -186,6 +170,49 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   w.write_analysis("unjamming", "slips", slips, {n}, "stuck stretches that flowed again");
   w.write_analysis("unjamming", "max_window_mean_vx", vmax, {n}, "<R>/tau (largest jam-window mean after the first stuck one)");
   w.write_analysis("unjamming", "F_d_realised", real, {n}, "1 (mean applied drive over the measured window, as F_d)");
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& output, bool overwrite) {
+  if (!s.drive.on) throw InputError("forces.drive", "absent", "the unjamming force needs a drive");
+  if (!(o.rel_tol > 0 && o.rel_tol < 1)) throw InputError("--rel-tol", std::to_string(o.rel_tol), "expected 0 < rel-tol < 1");
+  if (o.criterion != "first" && o.criterion != "persistent")
+    throw InputError("--criterion", o.criterion, "expected first or persistent");
+  if (!(o.F_max > 0)) throw InputError("--max-drive", std::to_string(o.F_max), "expected a drive > 0");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Prepared base = prepare_for_output(s, output);
+  H5mdWriter w(output, overwrite, base.sys.domain.Lx, base.sys.domain.Ly, base.sys.p, scene_to_json(s));
+  w.write_frame(0, 0.0, base.sys.p);
+  w.set_parameter("prepare_iterations", double(base.prepare.iterations));
+  w.set_parameter("driven_initial", double(base.sys.driven_initial));
+  w.flush();
+  UnjamResult r;
+  std::vector<Probe> finished;  // the probes so far: what an interrupted file keeps
+  try {
+    r = bisect_threshold([&](double F) {
+      finished.push_back(probe_at(s, base, F, o.criterion));
+      return finished.back();
+    }, s.drive.F_d, o);
+  } catch (const Interrupted& e) {
+    write_probes(w, finished);
+    const std::size_t n = finished.size();
+    const std::string m = std::string(e.what()) + "; " + output + " keeps the " + std::to_string(n) +
+                          (n == 1 ? " probe" : " probes") +
+                          " finished before it (status interrupted); an unjamming search does not resume: run it "
+                          "again with --force to start over";
+    w.set_run_info("wall_seconds", seconds_since(t0));
+    w.finish("interrupted", m);
+    throw Interrupted(m);
+  } catch (const RunError& e) {
+    w.finish("failed", e.what());
+    throw;
+  }
+  write_probes(w, r.probes);
   w.set_analysis_attr("unjamming", "F_u", r.F_u);
   w.set_analysis_attr("unjamming", "bracket_lo", r.lo);
   w.set_analysis_attr("unjamming", "bracket_hi", r.hi);
@@ -198,7 +225,7 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   p << "{\"rel_tol\": " << o.rel_tol << ", \"criterion\": \"" << o.criterion << "\", \"max_drive\": " << o.F_max
     << ", \"min_growth\": " << o.min_growth << ", \"F_start\": " << s.drive.F_d << ", \"estimate\": \"(lo + hi)/2\"}";
   w.set_analysis_attr("unjamming", "parameters", p.str());
-  w.set_run_info("wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  w.set_run_info("wall_seconds", seconds_since(t0));
   w.finish("complete");
   return r;
 }
@@ -211,7 +238,7 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
   if (!(F_max > s.drive.F_d)) throw InputError("--max-drive", std::to_string(F_max), "expected more than the scene's F_d");
   const JamSpec js = s.analysis.jam ? *s.analysis.jam : JamSpec{};
   const auto t0 = std::chrono::steady_clock::now();
-  Prepared pr = prepare_scene(s);
+  Prepared pr = prepare_for_output(s, output);
   System& sys = pr.sys;
   H5mdWriter w(output, overwrite, sys.domain.Lx, sys.domain.Ly, sys.p, scene_to_json(s));
   w.write_frame(0, 0.0, sys.p);
@@ -231,12 +258,31 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
                                                  s.output.observables_every, s.run.transient});
   const long first = std::lround(s.run.transient / dt) + 1;
   long step = 0;
+  bool jam_phase_done = false;
+  // The stages' table, and the jam phase's verdict once it is known.
+  auto write_ramp = [&] {
+    std::vector<double> F, vx, fl;
+    for (const auto& st : r.stages) { F.push_back(st.F_d); vx.push_back(st.mean_vx); fl.push_back(st.flowed ? 1 : 0); }
+    w.write_analysis("ramp", "F_d", F, {F.size()}, "1 (dimensionless drive)");
+    w.write_analysis("ramp", "mean_vx", vx, {vx.size()}, "<R>/tau (last jam window of the stage)");
+    w.write_analysis("ramp", "flowed", fl, {fl.size()}, "1 = flowed");
+    if (jam_phase_done) {
+      w.set_analysis_attr("ramp", "jammed_first", r.jammed_first ? 1.0 : 0.0);
+      w.set_analysis_attr("ramp", "t_jam", r.t_jam);
+    }
+    std::ostringstream p;
+    p << "{\"F_start\": " << s.drive.F_d << ", \"step\": " << dF << ", \"duration\": " << duration
+      << ", \"max_drive\": " << F_max << "}";
+    w.set_analysis_attr("ramp", "parameters", p.str());
+    w.set_run_info("wall_seconds", seconds_since(t0));
+  };
   try {
     AnalysesObserver jam(an, first);
     step = run_loop(sys, *pr.integrator, {&jam}, loop_spec(s, s.total_steps(), "ramp: ")).step;
     const JamVerdict v0 = jam_verdict(an);
     r.jammed_first = v0.jammed;
     r.t_jam = v0.t_jam;
+    jam_phase_done = true;
     // 2. Raise the drive stage by stage, from the jammed state.
     const long stage_steps = std::max(1L, std::lround(duration / dt));
     const long window = std::max(1L, std::lround(std::min(js.window, duration) / (dt * double(js.every))));
@@ -258,24 +304,22 @@ RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, co
       r.stages.push_back(st);
       if (st.flowed) { r.F_ramp = F; break; }
     }
+  } catch (const Interrupted& e) {
+    write_ramp();
+    const std::string m = std::string(e.what()) + "; " + output + " keeps " +
+                          (jam_phase_done ? "the jam phase and the " + std::to_string(r.stages.size()) +
+                                                (r.stages.size() == 1 ? " stage" : " stages") + " finished before it"
+                                          : std::string("the prepared packing (the jam phase had not ended)")) +
+                          " (status interrupted); a ramp does not resume: run it again with --force to start over";
+    w.finish("interrupted", m);
+    throw Interrupted(m);
   } catch (const RunError& e) {
     w.finish("failed", e.what());
     throw;
   }
   w.write_frame(step, double(step) * dt, sys.p);
-  std::vector<double> F, vx, fl;
-  for (const auto& st : r.stages) { F.push_back(st.F_d); vx.push_back(st.mean_vx); fl.push_back(st.flowed ? 1 : 0); }
-  w.write_analysis("ramp", "F_d", F, {F.size()}, "1 (dimensionless drive)");
-  w.write_analysis("ramp", "mean_vx", vx, {vx.size()}, "<R>/tau (last jam window of the stage)");
-  w.write_analysis("ramp", "flowed", fl, {fl.size()}, "1 = flowed");
-  w.set_analysis_attr("ramp", "jammed_first", r.jammed_first ? 1.0 : 0.0);
-  w.set_analysis_attr("ramp", "t_jam", r.t_jam);
+  write_ramp();
   w.set_analysis_attr("ramp", "F_ramp", r.F_ramp);
-  std::ostringstream p;
-  p << "{\"F_start\": " << s.drive.F_d << ", \"step\": " << dF << ", \"duration\": " << duration
-    << ", \"max_drive\": " << F_max << "}";
-  w.set_analysis_attr("ramp", "parameters", p.str());
-  w.set_run_info("wall_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   w.finish("complete");
   return r;
 }
