@@ -312,11 +312,22 @@ long run_mpi(const Sweep& sw, const SweepOptions& opt, int rank, int size, Sweep
 
 // Merges what is finished, in id order, each job file opened once; the
 // summary grows one row per job as it goes. Returns the finished count.
+// A merge that follows an interrupt (the finished jobs of a stopped sweep)
+// stops at the next signal, any other at the first: polled before each
+// job's copy, it throws Interrupted and leaves the output as it was (the
+// job files keep every finished job for --resume).
 long merge(const Sweep& sw, const std::string& out, SweepReport& rep) {
   const std::string dir = jobs_dir(out), csv = csv_path(out);
   const std::vector<std::string> fields = sw.fields();
   std::string table = summary_header(fields);
+  const int signals = interrupt_count();
   auto job_of = [&](long k) {
+    if (interrupt_count() > signals)
+      throw Interrupted("interrupted while merging the job files (at job " + std::to_string(k + 1) + " of " +
+                        std::to_string(sw.size()) + ", SIGINT or SIGTERM); " +
+                        (fs::exists(out) ? out + " is as it was" : "no " + out + " was written") + " and " + dir +
+                        "/ keeps every finished job: run again with --resume to merge them (it also runs any "
+                        "unfinished job)");
     const Sweep::Overrides ov = sw.overrides(k);
     std::string axes = "{";
     for (std::size_t q = 0; q < ov.size(); ++q) axes += (q ? ", \"" : "\"") + ov[q].first + "\": " + ov[q].second;
@@ -325,11 +336,17 @@ long merge(const Sweep& sw, const std::string& out, SweepReport& rep) {
   };
   const std::string tmp = out + ".tmp";
   long complete = 0;
-  h5_merge_jobs(tmp, sw.text, sw.size(), job_of, [&](long k, const JobDigest& d) {
-    complete += d.finished;
-    rep.failed += d.status == "failed";
-    table += summary_row(sw, fields, k, d);
-  }, table);
+  try {
+    h5_merge_jobs(tmp, sw.text, sw.size(), job_of, [&](long k, const JobDigest& d) {
+      complete += d.finished;
+      rep.failed += d.status == "failed";
+      table += summary_row(sw, fields, k, d);
+    }, table);
+  } catch (const Interrupted&) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
   fs::rename(tmp, out);
   if (std::FILE* f = std::fopen((csv + ".tmp").c_str(), "w")) {
     std::fputs(table.c_str(), f);
@@ -377,6 +394,9 @@ SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
     rep.skipped = rep.total - long(todo.size());
     rep.ran = run_local(sw, opt, todo, t0);
   }
+  if (interrupted() && opt.log)
+    std::fprintf(stderr, "foamjam: interrupted: merging the finished jobs into %s (interrupt again to stop the merge; "
+                 "the job files keep them)\n", out.c_str());
   const long complete = merge(sw, out, rep);
   rep.seconds = since(t0);
   if (complete != rep.total)
