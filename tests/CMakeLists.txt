@@ -41,6 +41,11 @@ add_test(NAME export_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_expor
 add_test(NAME plots_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_plots.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME faults_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Interrupts: SIGINT in FIRE, a run with and without checkpoints, an
+# unjamming probe, a ramp stage and a sweep job; --resume without a
+# checkpoint; the resumed run's report.
+add_test(NAME interrupts_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupts.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
+
 # The engine's compile flags: the determinism flags in every file, CGAL's
 # -frounding-math in its own file only.
 add_test(NAME build_flags COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_build_flags.py ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
