@@ -166,8 +166,21 @@ cp "$W/many.h5" "$W/many_ref.h5"
 for i in $(seq 1 600); do [ -e "$W/many.h5.tmp" ] && break; sleep 0.02; done
 in_merge=0; [ -e "$W/many.h5.tmp" ] && in_merge=1
 kill -KILL $pid 2>/dev/null; wait $pid 2>/dev/null
+# SIGINT during the merge (the killed merge's .tmp removed first, to see
+# when the next one starts): it stops before the next job's copy, exit
+# 130, the merged file under its name untouched, no .tmp left, every job
+# file kept.
+rm -f "$W/many.h5.tmp"
+"$FJ" sweep "$W/many.json" -o "$W/many.h5" --resume -q 2>"$W/mi.err" & pid=$!
+for i in $(seq 1 600); do [ -e "$W/many.h5.tmp" ] && break; sleep 0.02; done
+in_int=0; [ -e "$W/many.h5.tmp" ] && in_int=1
+t0=$(date +%s%N); kill -INT $pid; wait $pid; irc=$?; ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+if [ $in_int -eq 1 ] && [ $irc -eq 130 ] && [ $ms -lt 3000 ] && cmp -s "$W/many.h5" "$W/many_ref.h5" && [ ! -e "$W/many.h5.tmp" ] \
+   && [ "$(ls "$W"/many.h5.jobs/*.h5 | wc -l)" -eq "$NJ" ] && grep -q 'interrupted while merging the job files' "$W/mi.err"; then
+  ok "SIGINT during the merge: exit 130 after $ms ms, merged file untouched, job files kept"
+else bad "SIGINT during the merge: in_merge $in_int, exit $irc after $ms ms: $(cat "$W/mi.err")"; fi
 "$FJ" sweep "$W/many.json" -o "$W/many.h5" --resume -q; rc=$?
-if [ $in_merge -eq 1 ] && [ $rc -eq 0 ] && cmp -s "$W/many.h5" "$W/many_ref.h5"; then ok "SIGKILL during the merge, --resume: the same bits"
+if [ $in_merge -eq 1 ] && [ $rc -eq 0 ] && cmp -s "$W/many.h5" "$W/many_ref.h5"; then ok "SIGKILL and SIGINT during the merge, --resume: the same bits"
 else bad "kill during merge: in_merge $in_merge, rc $rc, $(cmp "$W/many.h5" "$W/many_ref.h5" 2>&1)"; fi
 # Every sweep the project ships expands and validates (every job's scene).
 # And every scene it ships validates.
