@@ -14,6 +14,7 @@ add_executable(foamjam_tests
   test_sweep.cpp
   test_h5md.cpp
   test_triangulation.cpp
+  test_interrupts.cpp
 )
 target_link_libraries(foamjam_tests PRIVATE foamjam_core doctest::doctest)
 target_compile_definitions(foamjam_tests PRIVATE FOAMJAM_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -42,6 +43,11 @@ add_test(NAME outputs_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_outp
 add_test(NAME export_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME plots_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_plots.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME faults_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Interrupts: SIGINT in FIRE, a run with and without checkpoints, an
+# unjamming probe, a ramp stage and a sweep job; --resume without a
+# checkpoint; the resumed run's report.
+add_test(NAME interrupts_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interrupts.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 
 # The engine's compile flags: the determinism flags in every file, CGAL's
 # -frounding-math in its own file only.

@@ -1,5 +1,7 @@
 // foamjam command line. Exit status: 0 success, 2 bad input (nothing
-// written), 3 the run failed (what was written is kept and marked failed).
+// written), 3 the run failed (what was written is kept and marked failed),
+// 130 stopped by SIGINT/SIGTERM (what was written is kept and marked
+// interrupted).
 #include <omp.h>
 #include <unistd.h>
 
@@ -166,19 +168,26 @@ void add_run(CLI::App* c, Options& o) {
       ->check(CLI::Range(0L, 1000000000000L));
   c->add_flag("--resume", o.resume,
               "continue an interrupted or killed run from OUTPUT.ckpt (scene output.checkpoint_every); "
-              "without a checkpoint start over; a complete OUTPUT is left alone");
+              "without a checkpoint start over (replacing an existing OUTPUT needs --force); a complete OUTPUT "
+              "is left alone");
 }
 void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
   std::printf("  %ld mobile + %ld fixed bubbles, %ld steps, %d threads\n", r.n_mobile, r.n_fixed, r.steps,
               omp_get_max_threads());
-  if (s.prepare.minimize.value_or(false)) std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
+  // What this process did: a resumed run neither prepares nor runs the
+  // checkpoint's steps.
+  if (r.resumed_from >= 0)
+    std::printf("  resumed from step %ld, no preparation: this process ran steps %ld to %ld\n", r.resumed_from,
+                r.resumed_from + 1, r.steps);
+  else if (s.prepare.minimize.value_or(false))
+    std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
   for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
   if (s.drive.on) std::printf("  drive (%s): N_d = %ld, F_p = %.6g\n", s.drive.mode.c_str(), r.driven_initial, r.F_p);
   if (s.drive.on && r.drive.samples > 0)
     std::printf("  realised drive over the measured window: F_d = %.6g of %.6g nominal (%.1f %%), walls take %.6g\n",
                 r.drive.realised, r.drive.nominal, 100 * r.drive.ratio(), r.drive.wall);
-  const double rate = r.step_seconds > 0 ? double(r.steps) * double(r.n_mobile) / r.step_seconds : 0;
+  const double rate = r.step_seconds > 0 ? double(r.steps_run) * double(r.n_mobile) / r.step_seconds : 0;
   std::printf("  %.2f s (%.3g bubble-steps/s), %ld neighbour-list builds\n", r.wall_seconds, rate, r.rebuilds);
   std::printf("  final: kinetic %.6g, elastic %.6g", r.final_energies.kinetic, r.final_energies.pair.elastic);
   if (s.attraction.on) std::printf(", attractive %.6g", r.final_energies.pair.attractive);
@@ -210,7 +219,11 @@ int exec_run(Options& o) {
     if (!o.quiet) std::printf("%s is complete already: nothing to resume\n", o.output.c_str());
     return 0;
   }
-  if (!o.quiet && r.resumed_from >= 0) std::printf("resumed from the checkpoint at step %ld\n", r.resumed_from);
+  if (interrupted())
+    std::fprintf(stderr, "foamjam: note: the interrupt came as the run ended (after its last check); %s is complete\n",
+                 o.output.c_str());
+  if (!o.quiet && r.started_over)
+    std::printf("no checkpoint %s: started over from step 0\n", checkpoint_path(o.output).c_str());
   if (!o.quiet) print_run_summary(o, s, r);
   return 0;
 }
@@ -228,7 +241,14 @@ void add_unjam(CLI::App* c, Options& o) {
 int exec_unjam(Options& o) {
   const Scene s = o.scene_for_output(o.force);
   o.unj.rel_tol = o.rel_tol;
-  UnjamResult r = run_unjam(s, o.unj, o.output, o.force);
+  install_interrupt_handlers();  // SIGINT/SIGTERM: the probes so far kept, status "interrupted", exit 130
+  UnjamResult r;
+  try {
+    r = run_unjam(s, o.unj, o.output, o.force);
+  } catch (const Interrupted& e) {
+    std::cerr << "foamjam: unjam stopped: " << e.what() << "\n";
+    return 130;
+  }
   if (o.quiet) return 0;
   std::printf("%s -> %s (jam criterion %s)\n", o.scene_path.c_str(), o.output.c_str(), o.unj.criterion.c_str());
   for (const auto& p : r.probes) {
@@ -300,7 +320,14 @@ void add_ramp(CLI::App* c, Options& o) {
 }
 int exec_ramp(Options& o) {
   const Scene s = o.scene_for_output(o.force);
-  RampResult r = run_ramp(s, o.ramp_step, o.ramp_duration, o.ramp_max, o.output, o.force);
+  install_interrupt_handlers();  // SIGINT/SIGTERM: the stages so far kept, status "interrupted", exit 130
+  RampResult r;
+  try {
+    r = run_ramp(s, o.ramp_step, o.ramp_duration, o.ramp_max, o.output, o.force);
+  } catch (const Interrupted& e) {
+    std::cerr << "foamjam: ramp stopped: " << e.what() << "\n";
+    return 130;
+  }
   if (o.quiet) return 0;
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
   if (!r.jammed_first) {

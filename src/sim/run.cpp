@@ -145,6 +145,8 @@ Prepared prepare_scene(const Scene& s) {
                          (c.field == StabilityCheck{}.field ? " for " + pr.integrator->name() : std::string()) + ": " +
                          c.advice);
   }
+  // A signal after FIRE's last poll stops the caller before it writes.
+  if (interrupted()) throw Interrupted("preparation: interrupted (SIGINT or SIGTERM)");
   return pr;
 }
 
@@ -165,6 +167,16 @@ class Prefixed final : public StateIO {
 
 }  // namespace
 
+Prepared prepare_for_output(const Scene& s, const std::string& output) {
+  try {
+    return prepare_scene(s);
+  } catch (const Interrupted& e) {
+    throw Interrupted(std::string(e.what()) + "; nothing was written (the output is created after the preparation)" +
+                      (std::filesystem::exists(output) ? "; " + output + " is as it was" : std::string()) +
+                      "; run the same command again to start over");
+  }
+}
+
 std::string part_path(const std::string& output) { return output + ".part"; }
 std::string checkpoint_path(const std::string& output) { return output + ".ckpt"; }
 
@@ -179,6 +191,26 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     return sum;
   }
   const bool resuming = opt.resume && fs::exists(ckpt);
+  // Starting over replaces a file that holds results only with --force:
+  // --resume without a checkpoint would start over and replace the output,
+  // and a fresh run would replace the checkpoint of an unfinished one.
+  if (opt.resume && !resuming && fs::exists(opt.output) && !opt.overwrite) {
+    const std::string st = h5_status(opt.output);
+    throw InputError("--resume", "\"" + opt.output + "\"" + (st.empty() ? std::string() : " (status " + st + ")"),
+                     "there is no checkpoint " + ckpt + " to continue from, so --resume would start over from step 0 "
+                     "and replace it: add --force to start over, or move the file away");
+  }
+  if (!opt.resume && !opt.overwrite && fs::exists(ckpt)) {
+    std::string at;
+    try {
+      const auto v = h5_read_doubles(ckpt, "/checkpoint/step");
+      if (v.size() == 1) at = " (step " + std::to_string(long(v[0])) + ")";
+    } catch (const std::exception&) {
+    }
+    throw InputError("-o/--output", "\"" + opt.output + "\"",
+                     "has a checkpoint " + ckpt + at + " of an unfinished run; pass --resume to continue from it or "
+                     "--force to start over (which deletes it)");
+  }
   if (resuming) {
     // The checkpoint must come from this very scene.
     std::string stored;
@@ -202,7 +234,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     if (ec) throw RunError("--resume: cannot copy " + ckpt + " to " + part + ": " + ec.message());
     writer = std::make_unique<H5mdWriter>(part, H5mdWriter::Reopen{});
   } else {
-    pr = prepare_scene(s);
+    pr = prepare_for_output(s, opt.output);
   }
   System& sys = pr.sys;
   Integrator& integ = *pr.integrator;
@@ -231,6 +263,11 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   if (resuming) {
     writer->load_checkpoint(state);
   } else {
+    // A checkpoint left by an earlier run of this output (--force) is not
+    // this run's: drop it, so that --resume never mixes the two.
+    std::error_code ec;
+    fs::remove(ckpt, ec);
+    fs::remove(ckpt + ".tmp", ec);
     writer = std::make_unique<H5mdWriter>(part, true, sys.domain.label(), sys.p, scene_json);
     writer->set_parameter("prepare_iterations", double(pr.prepare.iterations));
     writer->set_parameter("prepare_last_displacement", pr.prepare.last_displacement);
@@ -243,13 +280,19 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     writer->declare_observables(obs.names, obs.units, std::size_t(total / s.output.observables_every + 1));
   }
   H5mdWriter& w = *writer;
+  // The step this process starts from, and the step of the checkpoint on
+  // disk (-1: none), which --resume would continue from.
+  const long start_step = step0;
+  long ckpt_step = resuming ? step0 : -1;
+  const long builds0 = resuming ? sys.nl.builds() : 0;  // the checkpoint's list builds are not this process's
   sum.prepare = pr.prepare;
   sum.checks = pr.checks;
   sum.n_mobile = long(sys.p.n_mobile);
   sum.n_fixed = long(sys.p.size() - sys.p.n_mobile);
   sum.driven_initial = sys.driven_initial;
   sum.F_p = sys.ff.params().F_p;
-  sum.resumed_from = resuming ? step0 : -1;
+  sum.resumed_from = resuming ? start_step : -1;
+  sum.started_over = opt.resume && !resuming;
   w.set_run_info("threads", double(omp_get_max_threads()));
   const long first_measured = std::lround(s.run.transient / dt) + 1;
   long last_step = step0;
@@ -304,12 +347,13 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
     if (step < total) {
       step0 = step;
       w.snapshot(ckpt, state);
+      ckpt_step = step;
     }
   });
   EveryObserver progress(0, 256, [&](long step, double, const System&, const Energies*) {
     if (!opt.progress || seconds_since(last_report) <= 0.5) return;
     last_report = Clock::now();
-    const double rate = double(step) / seconds_since(ts);
+    const double rate = double(step - start_step) / seconds_since(ts);  // this process's steps
     std::fprintf(stderr, "\r  %5.1f%%  step %ld/%ld  %.3g bubble-steps/s  ETA %.0f s   ", 100.0 * double(step) / double(total),
                  step, total, rate * double(sys.p.n_mobile), double(total - step) / rate);
     std::fflush(stderr);
@@ -324,14 +368,24 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   ls.v_max = s.stability.v_max;
   ls.group_steps = opt.group_steps;
   ls.kept = "; the run stopped and the file keeps everything written before it";
-  ls.on_interrupt = "; run again with --resume to continue from the last checkpoint";
+  // What the file keeps and what --resume would do.
+  auto after_interrupt = [&] {
+    std::string m = "; " + opt.output + " keeps everything written up to it (status interrupted); ";
+    if (ckpt_step >= 0)
+      return m + "run again with --resume to continue from step " + std::to_string(ckpt_step) + " (the checkpoint " +
+             ckpt + ")";
+    m += ce > 0 ? "there is no checkpoint yet (the first is due at step " + std::to_string(ce) + ")"
+                : std::string("there is no checkpoint (output.checkpoint_every is 0)");
+    return m + ", so --resume would start over from step 0, and it replaces " + opt.output + " only with --force";
+  };
   LoopEnd end;
   try {
     end = run_loop(sys, integ, observers, ls, &last_step);
   } catch (const Interrupted& e) {
+    const std::string m = e.what() + after_interrupt();
     write_analyses();
-    close_out("interrupted", e.what());
-    throw;
+    close_out("interrupted", m);
+    throw Interrupted(m);
   } catch (const StepFailure& e) {
     write_analyses();
     close_out("failed", e.what());
@@ -339,12 +393,13 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
   }
   last_step = end.step;
   sum.steps = end.step;
+  sum.steps_run = end.step - start_step;
   sum.stopped_early = end.stopped;
   if (opt.progress && total > 0) std::fprintf(stderr, "\r%70s\r", "");
   sum.jam = jam_verdict(analyses);
   w.set_parameter("steps_done", double(sum.steps));
   sum.step_seconds = seconds_since(ts);
-  sum.rebuilds = sys.nl.builds();
+  sum.rebuilds = sys.nl.builds() - builds0;
   sum.final_energies = sys.energies();
   sum.wall_seconds = seconds_since(t0);
   write_analyses();

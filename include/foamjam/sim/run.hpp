@@ -20,7 +20,10 @@ struct RunOptions {
   bool overwrite = false;         // replace an existing file
   std::optional<long> steps;      // override the scene's length (0: prepare and evaluate only)
   bool progress = false;          // progress line on stderr
-  bool resume = false;            // continue from output + ".ckpt" if there is one (docs/faults.md)
+  // Continue from output + ".ckpt" if there is one; without one start over,
+  // which replaces an existing output only with overwrite (docs/faults.md).
+  // Without resume, a checkpoint of the output is replaced only with overwrite.
+  bool resume = false;
   std::function<void(const std::string&)> log;  // one-line messages (may be empty)
   // Steps that write, sample and check nothing run together through
   // Integrator::advance (the same bits); false: one step() call per step
@@ -29,18 +32,20 @@ struct RunOptions {
 };
 
 struct RunSummary {
-  long steps = 0;
+  long steps = 0;      // the last step of the run (a resumed run counts the checkpoint's steps too)
+  long steps_run = 0;  // the steps this process ran
   long n_mobile = 0, n_fixed = 0;
-  MinimizeResult prepare;
+  MinimizeResult prepare;  // this process's preparation (none when resumed: 0 iterations)
   std::vector<StabilityCheck> checks;
   long driven_initial = 0;
   double F_p = 0;
   long rebuilds = 0;
-  double wall_seconds = 0, step_seconds = 0;
+  double wall_seconds = 0, step_seconds = 0;  // this process: all of it, and its steps
   Energies final_energies;
   bool stopped_early = false;  // the jam detector ended the run
   bool already_complete = false;  // --resume found a complete output: nothing ran
   long resumed_from = -1;         // the checkpoint's step, -1 when it started from step 0
+  bool started_over = false;      // --resume found no checkpoint and started from step 0
   JamVerdict jam;
   DriveBalance drive;  // the realised drive over the measured window
   ShearBalance shear;  // sheared walls only: the stresses and rates over the measured window
@@ -54,6 +59,9 @@ struct Prepared {
   std::vector<StabilityCheck> checks;
 };
 Prepared prepare_scene(const Scene& s);
+// prepare_scene for a command that writes `output` once prepared: an
+// interrupt's message says that nothing was written.
+Prepared prepare_for_output(const Scene& s, const std::string& output);
 // The pre-check on the largest per-bubble drive a mode can apply at F_d.
 StabilityCheck drive_check(const System& sys, const Scene& s, double F_d);
 
@@ -62,7 +70,10 @@ StabilityCheck drive_check(const System& sys, const Scene& s, double F_d);
 // failed or interrupted), so a file under the output's name is always a
 // closed, consistent file. With output.checkpoint_every, output + ".ckpt"
 // holds a consistent copy of the file at the last checkpoint plus the
-// restart state; resume continues from it, bit-identically.
+// restart state; resume continues from it, bit-identically. SIGINT/SIGTERM
+// (interrupted()) throw Interrupted: during the preparation before any
+// file is written, later with the file closed as "interrupted"; the
+// message says what the file keeps and what --resume would do.
 RunSummary run_scene(const Scene& s, const RunOptions& opt);
 std::string part_path(const std::string& output);
 std::string checkpoint_path(const std::string& output);
