@@ -16,6 +16,7 @@
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "analysis/mobile_slots.hpp"
 
 namespace foamjam {
 namespace {
@@ -37,13 +38,8 @@ class Msd final : public Analysis {
     if (step % s_.every) return;
     const auto& p = sys.p;
     const std::size_t nm = p.n_mobile;
-    if (slot_.empty()) {  // compact index of each mobile id, fixed at the first sample
-      std::vector<std::uint32_t> ids(p.id.begin(), p.id.begin() + std::ptrdiff_t(nm));
-      std::sort(ids.begin(), ids.end());
-      std::uint32_t mx = 0;
-      for (auto v : p.id) mx = std::max(mx, v);
-      slot_.assign(std::size_t(mx) + 1, 0);
-      for (std::size_t k = 0; k < ids.size(); ++k) slot_[ids[k]] = std::uint32_t(k);
+    if (slot_.empty()) {  // fixed at the first sample
+      slot_ = mobile_slots(p);
       n_ = nm;
       ring_.assign(std::size_t(depth_ + 1) * 2 * n_, 0.0);
     }
