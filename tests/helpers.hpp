@@ -1,7 +1,7 @@
 #pragma once
 // Test helpers: scenes from inline JSON, systems with explicit bubbles, and
 // an independent O(N^2) reference of the force field (written from
-// MODEL.md's table, not from the production kernel).
+// docs/model.md's table, not from the production kernel).
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -102,7 +102,7 @@ inline Dense dense(const std::string& cutoff, bool minimize = true) {
 }
 
 // Independent reference: every pair, minimum image (in y too in a periodic
-// box), terms from MODEL.md.
+// box), terms from docs/model.md.
 struct Ref { std::vector<double> fx, fy; double elastic = 0, attractive = 0, well = 0; };
 inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys) {
   const auto& p = sys.p;

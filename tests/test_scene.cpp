@@ -24,7 +24,7 @@ std::string error_of(const std::string& text) {
 bool has(const std::string& s, const std::string& sub) { return s.find(sub) != std::string::npos; }
 }  // namespace
 
-TEST_CASE("geometry from N and phi keeps the aspect ratio (MODEL.md default)") {
+TEST_CASE("geometry from N and phi keeps the aspect ratio (the default reading, docs/model-choices.md)") {
   Scene s = parse_scene_text(R"({"geometry": {"N": 1000, "phi": 0.95, "aspect": 3, "w": 0.75}})", "t");
   // phi = pi N <R^2> / (Lx Ly) with <R^2> = 1 + w^2/6.
   const double R2 = 1 + 0.75 * 0.75 / 6;
@@ -37,7 +37,7 @@ TEST_CASE("geometry from N and phi keeps the aspect ratio (MODEL.md default)") {
 
 TEST_CASE("the paper's literal 150 x 50 box derives N") {
   Scene s = parse_scene_text(R"({"geometry": {"Lx": 150, "Ly": 50, "phi": 0.95}})", "t");
-  CHECK(s.geometry.N == 2074);  // MODEL.md: about 2074
+  CHECK(s.geometry.N == 2074);  // round(0.95 150 50 / (pi (1 + 0.75^2/6)))
 }
 
 TEST_CASE("defaults: the plain Durian model with extended viscosity and drive") {

@@ -26,16 +26,13 @@ namespace foamjam {
 inline bool one_thread() { return omp_get_max_threads() == 1; }
 
 // A barrier for the threads of one parallel region that spins on one
-// shared counter instead of libgomp's barrier: 0.45 us against 1.33 us on
-// this project's 2-core machine (measured, docs/determinism.md). A step
-// runs in one parallel region with a few of these barriers between its
-// phases (Team below). It spins only while the team fits the processors,
-// and yields after a while; with more threads than processors it yields at
-// once, since a spinning thread would keep the one it waits for off the
-// processor (measured: the unit tests at 4 threads on 2 cores took over 10
-// minutes spinning, 31 s yielding). Sleeping on a futex (C++20 atomic wait)
-// instead of yielding was measured far worse when another process shares
-// the cores: ctest -j2 went from 1 to 7 minutes.
+// shared counter: cheaper than libgomp's barrier (docs/determinism.md has
+// the timings). A step runs in one parallel region with a few of these
+// barriers between its phases (Team below). It spins only while the team
+// fits the processors, and yields after a while; with more threads than
+// processors it yields at once, since a spinning thread would keep the one
+// it waits for off the processor. It yields rather than sleeping on a
+// futex, which is far slower when another process shares the cores.
 class SpinBarrier {
  public:
   explicit SpinBarrier(int spin_limit = 20000) : spin_limit_(spin_limit) {}

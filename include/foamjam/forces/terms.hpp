@@ -1,5 +1,5 @@
 #pragma once
-// The pair terms of the bubble model (MODEL.md), one small evaluator each.
+// The pair terms of the bubble model (docs/model.md), one small evaluator each.
 // Pair geometry: d = |r_i - r_j|, n = (r_i - r_j)/d, Rs = R_i + R_j,
 // overlap delta = Rs - d (> 0 overlapping, < 0 a gap of -delta).
 // A conservative term returns the normal force on i along n (positive

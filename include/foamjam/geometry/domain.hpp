@@ -1,39 +1,31 @@
 #pragma once
 // The domain: the region the bubbles live in, and the one owner of its
-// geometry. Today one kind, the straight channel of the paper: periodic in
-// x with length Lx, bounded in y by two rows of fixed wall bubbles centred
-// on y = 0 and y = Ly. Everything that depends on the shape asks the
-// domain:
-//  * the periodic images: wrap_dx (minimum image of a pair's x-difference;
-//    std::nearbyint is odd-symmetric, so wrap_dx(x_i - x_j) ==
-//    -wrap_dx(x_j - x_i) to the bit and Newton's third law holds exactly)
-//    and wrap_x (a position into [0, Lx)). The pair loop and the
-//    neighbour list's candidate search take these as min_image<T>, in
-//    double and in float (the list's SIMD search is its vector form);
+// geometry. The paper's straight channel is periodic in x with length Lx
+// and bounded in y by two rows of fixed wall bubbles centred on y = 0 and
+// y = Ly; it may carry a circular obstacle, a constriction of both walls,
+// or walls that move along x (plane Couette). The periodic box has no
+// walls and is periodic in y as well. Everything that depends on the
+// shape asks the domain:
+//  * the periodic images: wrap_dx / wrap_dy (minimum image of a pair's
+//    difference; std::nearbyint is odd-symmetric, so wrap_dx(x_i - x_j) ==
+//    -wrap_dx(x_j - x_i) to the bit and Newton's third law holds exactly),
+//    wrap_x / wrap_y (a position into the box), and their counted forms
+//    that keep the image counters. The pair loop and the neighbour list's
+//    candidate search take these as min_image<T>, in double and in float;
 //  * containment: escaped(y) for the integrators' fused state checks,
 //    escape_reason() for the message;
-//  * the walls: wall_bubbles(radius), the fixed bubbles lining them, and
-//    the wall lines the backstop acts at (y = 0 and y = Ly);
-//  * the area: sized_for(gas area, phi, aspect) gives the channel that
-//    holds the bubbles at phi, gas_area(phi) what a given one holds (the
-//    area phi is counted over is Lx Ly, the wall bubbles' half discs in it:
-//    docs/model-choices.md);
-//  * the coordinates the analyses use: mid_y() (the centreline) and wrap_x.
-// An obstacle (docs/geometries.md) is a ring of fixed bubbles inside the
-// channel: its centre line is the circle of radius R about (x, y); the
-// area it blocks (pi R^2) is not counted in phi's area, as the walls' half
-// discs are (the area is counted up to the fixed bubbles' centre lines);
-// its backstop pushes a mobile bubble whose disc crosses that circle out
-// again (obstacle_push).
-// A periodic box (docs/geometries.md) has no walls and is periodic in y as
-// well: wrap_dy and wrap_y are then the minimum image and the wrap in Ly,
-// escaped() never fires (a NaN still does), and the neighbour list's grid
-// and stencil wrap in y. In a channel wrap_dy is the identity and costs
-// nothing: the loops that would pay for it (the pair loop's loads, the
-// list's candidate search) are compiled in two forms and pick one per
-// call, outside their inner loops.
-// A new geometry (constriction, sheared walls) is a new kind here, not
-// edits across the engine (docs/architecture.md).
+//  * the walls: the fixed bubbles lining them, the lines the backstop acts
+//    at, their velocity;
+//  * the area: sized_for(gas area, phi, aspect) gives the box that holds
+//    the bubbles at phi, open_area() what phi is counted over (up to the
+//    fixed bubbles' centre lines: the walls' half discs, an obstacle's
+//    circle and a constriction's bumps are left out; docs/model-choices.md);
+//  * the coordinates the analyses use: mid_y() (the centreline) and wrap_x;
+//  * what output files say of the box: label() (H5MD boundary, extended
+//    XYZ pbc, the walls in words).
+// In a channel wrap_dy is the identity and costs nothing: the loops that
+// would pay for it (the pair loop's loads, the list's candidate search) are
+// compiled in two forms and pick one per call, outside their inner loops.
 #include <cmath>
 #include <limits>
 #include <string>

@@ -99,13 +99,13 @@ class NeighbourList {
   Owned owned(int t, int n) const;
   // Load balance: the team steps add each thread's busy seconds to these
   // n slots (Team::busy); rebalance() moves the shares of the work weight
-  // that owned() gives the threads towards equal busy times (a vCPU of
-  // this project's VM ran 20-40 % slower than the other at equal work for
-  // stretches of a session, and another process on one core slows one
-  // thread for as long as it runs). A decision waits for 20 ms of busy
-  // time and moves the cut only by more than 2 %. Only the work moves,
-  // never a result. Every build calls it; the reference integrator also
-  // calls it between steps (a list lasts 75 steps, 1.7 s, at N = 1e6), and
+  // that owned() gives the threads towards equal busy times (the cores of
+  // a virtual machine can run at different speeds, and another process on
+  // one core slows one thread for as long as it runs; BENCHMARKS.md). A
+  // decision waits for 20 ms of busy time and moves the cut only by more
+  // than 2 %. Only the work moves, never a result. Every build calls it;
+  // the reference integrator also calls it between steps (a list can last
+  // seconds at N = 1e6), and
   // so may any caller at a point where no thread is in a step's phase: no
   // team running, or between two barriers of a team with no thread adding
   // to its slot (Team::sync_quiet).

@@ -23,7 +23,7 @@ inline constexpr int kSceneSchema = 1;
 
 struct GeometrySpec {
   // How the box is sized: "N_phi" (keep N and phi, box aspect Lx/Ly = aspect;
-  // MODEL.md's default) or "box_phi" (keep Lx, Ly and phi, derive N; the
+  // the default, docs/model-choices.md "Box size") or "box_phi" (keep Lx, Ly and phi, derive N; the
   // paper's literal 150 x 50 reading). Set by which keys the scene gives;
   // the derived values are filled in.
   std::string size_from = "N_phi";
@@ -50,7 +50,7 @@ struct GeometrySpec {
     return small_fraction * rs * rs + (1.0 - small_fraction) * ratio * ratio * rs * rs;
   }
   FOAMJAM_FIELDS(GeometrySpec,
-      {"N", &S::N, "", Range::of(1, 1e8, "[]"), {}, "mobile bubbles; with phi and aspect sizes the box (MODEL.md's default reading)", "1000", [](const S& g) { return g.from_N(); }},
+      {"N", &S::N, "", Range::of(1, 1e8, "[]"), {}, "mobile bubbles; with phi and aspect sizes the box (the default reading of the paper's box, docs/model-choices.md)", "1000", [](const S& g) { return g.from_N(); }},
       {"aspect", &S::aspect, "", Range::of(0, 1e6, "(]"), {}, "Lx/Ly when N is given", "3", [](const S& g) { return g.from_N(); }},
       {"Lx", &S::Lx, "<R>", Range::of(0, 1e7, "()"), {}, "give Lx and Ly (and no N) to fix the box; N = round(phi Lx Ly / (pi <R^2>)) (the paper's literal 150 x 50 gives N = 2074)", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
       {"Ly", &S::Ly, "<R>", Range::of(0, 1e7, "()"), {}, "see Lx", "from N, phi, aspect", [](const S& g) { return !g.from_N(); }},
