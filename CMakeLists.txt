@@ -63,6 +63,17 @@ add_library(foamjam_core STATIC
   src/core/interrupt.cpp
   src/analysis/signal.cpp
   src/analysis/analyses.cpp
+  src/analysis/autocorrelation.cpp
+  src/analysis/contacts.cpp
+  src/analysis/drive_balance.cpp
+  src/analysis/field.cpp
+  src/analysis/fits.cpp
+  src/analysis/jam.cpp
+  src/analysis/neighbour_changes.cpp
+  src/analysis/profiles.cpp
+  src/analysis/shear.cpp
+  src/analysis/spectrum.cpp
+  src/analysis/stress.cpp
   src/analysis/contact_number.cpp
   src/analysis/msd.cpp
 )

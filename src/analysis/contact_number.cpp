@@ -12,6 +12,7 @@
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "analysis/factories.hpp"
 
 namespace foamjam {
 

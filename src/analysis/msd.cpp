@@ -16,6 +16,7 @@
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "analysis/factories.hpp"
 #include "analysis/mobile_slots.hpp"
 
 namespace foamjam {

@@ -9,6 +9,7 @@
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/io/h5md.hpp"
+#include "foamjam/analysis/fits.hpp"
 #include "foamjam/analysis/signal.hpp"
 #include "foamjam/scene/scene.hpp"
 #include "foamjam/sim/unjam.hpp"

@@ -117,9 +117,6 @@ struct ContactCount {
   long contacts = 0, rattlers = 0, non_rattlers = 0;
 };
 ContactCount count_contacts(const System& sys, double min_overlap);
-std::unique_ptr<Analysis> make_contact_number(const ContactNumberSpec& s, const AnalysisContext& ctx);
-// Mean-square displacement against lag (src/analysis/msd.cpp).
-std::unique_ptr<Analysis> make_msd(const MsdSpec& s, const AnalysisContext& ctx);
 
 // The analyses a scene names (empty when none).
 std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx);

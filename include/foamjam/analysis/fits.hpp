@@ -1,0 +1,20 @@
+#pragma once
+// Fits across runs (src/analysis/fits.cpp): a least-squares line, and the
+// Herschel-Bulkley flow curve.
+#include <vector>
+
+namespace foamjam {
+
+// Least-squares line y = slope x + intercept with R^2 (Eigen).
+struct LineFit { double slope = 0, intercept = 0, r2 = 0; };
+LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y);
+
+// Herschel-Bulkley flow curve sigma = sigma_y + K gamma_dot^n by least
+// squares: for each exponent n on a grid (0.05 .. 2 in steps of 1e-3) the
+// linear fit of sigma against gamma_dot^n (fit_line), the n of the
+// smallest residual kept. Needs 3 points with gamma_dot > 0 (else ok =
+// false).
+struct HBFit { double sigma_y = 0, K = 0, n = 0, r2 = 0; bool ok = false; };
+HBFit fit_herschel_bulkley(const std::vector<double>& gamma_dot, const std::vector<double>& sigma);
+
+}  // namespace foamjam
