@@ -30,8 +30,8 @@ int main(int argc, char** argv) {
   const double trep = best([&] { sys.compute_forces_masked(kRepulsion, false, false); }, 200);
   std::printf("no terms (loop overhead) %8.2f ns/bubble, repulsion only %8.2f ns/bubble\n", t0m / n * 1e9, trep / n * 1e9);
   const double te = best([&] { sys.compute_forces(true); }, 50);
-  const double tr = best([&] { sys.refresh_neighbours(true, true); }, 20);
-  const double tn = best([&] { sys.refresh_neighbours(false, true); }, 20);
+  const double tr = best([&] { sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now); }, 20);
+  const double tn = best([&] { sys.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now); }, 20);
   const double ts = best([&] { pr.integrator->step(sys, false); }, 200);
   std::printf("threads %d  N %.0f  list entries/bubble %.2f  builds so far %ld\n", omp_get_max_threads(), n,
               double(sys.nl.pairs()) / double(sys.p.size()), sys.nl.builds());

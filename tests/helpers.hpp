@@ -97,7 +97,7 @@ inline Dense dense(const std::string& cutoff, bool minimize = true) {
     sys.p.vx[i] = rng.uniform() - 0.5;
     sys.p.vy[i] = rng.uniform() - 0.5;
   }
-  sys.refresh_neighbours(true, true);
+  sys.refresh_neighbours(foamjam::System::ListOrder::sort_when_due, foamjam::System::ListRebuild::now);
   return {s, std::move(sys)};
 }
 

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "foamjam/analysis/analysis.hpp"
+#include "foamjam/analysis/fits.hpp"
 #include "foamjam/analysis/signal.hpp"
 #include "foamjam/core/rng.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -439,7 +440,7 @@ TEST_CASE("contact changes: hand-built states with known broken and formed conta
   an[0]->sample(1, 0.01, sys, nullptr);
   auto move = [&](std::uint32_t id, double x) {
     for (std::size_t k = 0; k < sys.p.size(); ++k) if (sys.p.id[k] == id) sys.p.x[k] = x;
-    sys.refresh_neighbours(true, true);
+    sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
   };
   move(0, 7.0);    // A leaves B
   move(2, 13.5);   // C touches B (distance 1.7)
@@ -608,7 +609,7 @@ TEST_CASE("contact changes: hysteresis stops a pair jittering at the threshold f
                                          : -0.5;
       for (std::size_t i = 0; i < sys.p.size(); ++i)
         if (sys.p.id[i] == 1) sys.p.x[i] = 10 + 2 - delta;
-      sys.refresh_neighbours(true, true);
+      sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
       an[0]->sample(step, double(step) * 0.01, sys, nullptr);
     }
     const std::string path = write_tmp("contact_hyst", an, sys);

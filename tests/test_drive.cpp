@@ -95,7 +95,7 @@ TEST_CASE("plug drive: the N_d bubbles with the smallest x mod Lx, whatever the 
     if (sys.p.id[i] == 0) sys.p.x[i] = 12;
     if (sys.p.id[i] == 5) sys.p.x[i] = Lx + 0.5;
   }
-  sys.refresh_neighbours(false, true);
+  sys.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
   sys.compute_forces(false);
   CHECK(fx_of(5) == doctest::Approx(Fp).epsilon(1e-14).scale(0));
   CHECK(fx_of(1) == doctest::Approx(Fp).epsilon(1e-14).scale(0));
@@ -111,7 +111,7 @@ TEST_CASE("plug drive: the N_d bubbles with the smallest x mod Lx, whatever the 
   set_drive_from_count(inl, si);
   for (std::size_t i = 0; i < inl.p.size(); ++i)
     if (inl.p.id[i] == 0) inl.p.x[i] = 12;
-  inl.refresh_neighbours(false, true);
+  inl.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
   inl.compute_forces(false);
   CHECK(inl.drive_sample().driven == 1);
   CHECK(inl.drive_sample().force == doctest::Approx(0.5 * 0.1 * Ly).epsilon(1e-14).scale(0));

@@ -106,7 +106,7 @@ TEST_CASE("periodic wrap: a free bubble crosses x = Lx and re-enters at 0") {
   Scene s = fjt::scene_of(20, 10, {{3, 5, 1.0, 1.5, 0.0}}, R"({})", R"("dynamics": {"mass": 1})");
   Prepared pr = prepare_scene(s);
   for (int k = 0; k < 3000; ++k) pr.integrator->step(pr.sys, false);
-  pr.sys.refresh_neighbours(true, true);  // wraps x into [0, Lx)
+  pr.sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);  // wraps x into [0, Lx)
   const double x = pr.sys.p.x[0];
   CHECK(x >= 0);
   CHECK(x < 20);

@@ -48,7 +48,7 @@ TEST_CASE("the list's layout: each pair once, grouped by i, strips of whole grou
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 1) {
       for (std::size_t i = 0; i < d.sys.p.n_mobile; ++i) d.sys.p.x[i] += 0.05 * double(i % 7);
-      d.sys.refresh_neighbours(false, true);
+      d.sys.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
     }
     const auto* pi = nl.pair_i();
     const auto* pj = nl.pair_j();
@@ -96,7 +96,7 @@ TEST_CASE("the list's layout: each pair once, grouped by i, strips of whole grou
     const std::vector<std::uint32_t> i1(pi, pi + np), j1(pj, pj + np);
     const int before = omp_get_max_threads();
     omp_set_num_threads(before == 1 ? 2 : 1);
-    d.sys.refresh_neighbours(false, true);
+    d.sys.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
     omp_set_num_threads(before);
     CHECK(std::vector<std::uint32_t>(nl.pair_i(), nl.pair_i() + nl.pairs()) == i1);
     CHECK(std::vector<std::uint32_t>(nl.pair_j(), nl.pair_j() + nl.pairs()) == j1);
@@ -114,7 +114,7 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   Prepared pr = prepare_scene(s);
   for (int k = 0; k < 200; ++k) REQUIRE_FALSE(pr.integrator->step(pr.sys, false).bad);
   System& sys = pr.sys;
-  sys.refresh_neighbours(true, true);
+  sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
   if (sys.nl.builds_since_sort() != 0) sys.nl.rebuild_sorted(sys.p, sys.domain, sys.ff.params().range, sys.skin);
   const NeighbourList& nl = sys.nl;
   REQUIRE(nl.strips() >= 8);
@@ -144,7 +144,7 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   // A thread reported twice as busy gets less work at the next build.
   const std::uint64_t h1 = [&] {
     System a = sys;
-    a.refresh_neighbours(false, true);  // the same build history as b below
+    a.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);  // the same build history as b below
     auto integ = make_integrator(s);
     a.compute_forces(false);
     for (int q = 0; q < 300; ++q) REQUIRE_FALSE(integ->step(a, false).bad);
@@ -156,7 +156,7 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   BusySlot* busy = b.nl.busy_slots(2);
   busy[0].seconds = 0.2;
   busy[1].seconds = 0.1;
-  b.refresh_neighbours(false, true);
+  b.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
   CHECK(b.nl.owned(0, 2).k1 < even_k1);
   auto integ = make_integrator(s);
   b.compute_forces(false);
@@ -167,7 +167,7 @@ TEST_CASE("ownership: owned() tiles strips, items and mobile bubbles; a skewed l
   // by the host loses work within a step, not at the next build.
   {
     System c = sys;
-    c.refresh_neighbours(false, true);
+    c.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
     auto ic = make_integrator(s);
     c.compute_forces(false);
     const long builds = c.nl.builds();

@@ -302,7 +302,7 @@ class TeamStepper {
         // Rebuild in place (no reordering), then continue from that
         // kernel's force evaluation; the forces keep the start values its
         // loop set (an in-place build moves no bubble).
-        sys.refresh_neighbours(false, true);
+        sys.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
         first = stop_stage + 1;
       } else if (stop == Stop::kEndStep) {
         StepResult r = end_step(sys, disp_end, energy_at_end && done + 1 == k);

@@ -91,7 +91,7 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
   for (std::size_t i = 0; i < p.n_mobile; ++i) p.vx[i] = p.vy[i] = 0;
   double dt = 0.05, alpha = alpha0;
   int n_pos = 0;
-  sys.refresh_neighbours(true, true);
+  sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
   sys.compute_forces_masked(mask, false, false);
   for (long it = 1; it <= max_iter; ++it) {
     // An iteration is one force evaluation and at most one list build (well
@@ -149,7 +149,7 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
     }
     res.iterations = it;
     res.last_displacement = std::sqrt(dmax2);
-    sys.refresh_neighbours(true);
+    sys.refresh_neighbours(System::ListOrder::sort_when_due);
     sys.compute_forces_masked(mask, false, false);
     // A packing with no force at all (an unjammed one whose bubbles no
     // longer touch) has P = 0 and restarts every iteration: it is relaxed.

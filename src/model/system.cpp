@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/core/interrupt.hpp"
 #include "foamjam/core/rng.hpp"
 #include "foamjam/model/prepare.hpp"
 
@@ -81,6 +82,9 @@ System build_system(const Scene& s) {
   System sys;
   sys.domain = domain_of(s);
   sys.p = s.bubbles ? from_list(*s.bubbles) : make_packing(s, sys.domain);
+  // Generating the packing of a huge scene takes seconds: a
+  // signal that came meanwhile stops here, before the list is built.
+  if (interrupted()) throw Interrupted("preparation: interrupted while generating the packing (SIGINT or SIGTERM)");
   if (s.bubbles && s.walls.on) sys.domain.append_wall_bubbles(sys.p, s.walls.radius);  // asked for explicitly
   sys.ff = ForceField(force_params(s));
   sys.mass = s.dynamics.mass;
@@ -193,9 +197,9 @@ DriveSample System::drive_sample() const {
   return d;
 }
 
-bool System::refresh_neighbours(bool sort, bool force) {
-  if (!force && !nl.needs_rebuild(p)) return false;
-  if (sort && nl.builds_since_sort() + 1 >= sort_every) {
+bool System::refresh_neighbours(ListOrder order, ListRebuild when) {
+  if (when == ListRebuild::if_moved && !nl.needs_rebuild(p)) return false;
+  if (order == ListOrder::sort_when_due && nl.builds_since_sort() + 1 >= sort_every) {
     nl.rebuild_sorted(p, domain, ff.params().range, skin);
   } else {
     // Between sorts, still wrap x into [0, Lx) at every build, so positions
@@ -209,7 +213,7 @@ bool System::refresh_neighbours(bool sort, bool force) {
 
 bool System::refresh_neighbours_known(const Top2& disp2) {
   if (keeps_list(disp2)) return false;
-  return refresh_neighbours(true, true);
+  return refresh_neighbours(ListOrder::sort_when_due, ListRebuild::now);
 }
 
 PairSums System::compute_forces(bool energy) {

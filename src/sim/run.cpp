@@ -132,7 +132,7 @@ Prepared prepare_scene(const Scene& s) {
   const long bad = sys.find_bad_bubble(s.stability.v_max, what);
   if (bad >= 0) throw RunError("prepare: bubble " + std::to_string(bad) + " is unusable after preparation: " + what);
   set_drive_from_count(sys, s);
-  sys.refresh_neighbours(true, true);
+  sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
   sys.compute_forces(false);  // the integrator's precondition: forces at the state
   pr.checks = pr.integrator->stability(sys, s);
   if (s.drive.on) pr.checks.push_back(drive_check(sys, s, s.drive.F_d));

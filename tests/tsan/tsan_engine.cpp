@@ -33,7 +33,7 @@ std::uint64_t run(const std::string& integrator, double mass, int threads) {
   System sys = build_system(s);
   minimize_fire(sys, 1e-3, 20000);
   set_drive_from_count(sys, s);
-  sys.refresh_neighbours(true, true);
+  sys.refresh_neighbours(foamjam::System::ListOrder::sort_when_due, foamjam::System::ListRebuild::now);
   sys.compute_forces(false);
   auto integ = make_integrator(s);
   for (int k = 0; k < 150; ++k)

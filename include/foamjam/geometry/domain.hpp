@@ -289,7 +289,7 @@ struct Domain {
     const double dx = wrap_dx(x - obstacle.x), dy = y - obstacle.y;
     const double d = std::sqrt(dx * dx + dy * dy);
     const double s = obstacle.R + r - d;
-    const double f = (s > 0) & (d > 0) ? kb * s / (r * (d > 0 ? d : 1.0)) : 0.0;
+    const double f = ((s > 0) & (d > 0)) ? kb * s / (r * (d > 0 ? d : 1.0)) : 0.0;
     fx += f * dx;
     fy += f * dy;
   }

@@ -80,12 +80,15 @@ class System {
   DriveSample drive_sample() const;
 
   // Rebuild the neighbour list when the two largest displacements since
-  // the last build add up to more than the skin, or when forced. With
-  // `sort`, every sort_every-th build also re-sorts the bubbles by cell
-  // (a sort costs about one list build and keeps neighbours close in
-  // memory; bubbles move less than a skin between builds, so memory order
-  // decays slowly).
-  bool refresh_neighbours(bool sort, bool force = false);
+  // the last build add up to more than the skin (ListRebuild::if_moved),
+  // or at once (now). With ListOrder::sort_when_due every sort_every-th
+  // build also re-sorts the bubbles by cell (a sort costs about one list
+  // build and keeps neighbours close in memory; bubbles move less than a
+  // skin between builds, so memory order decays slowly); keep: the memory
+  // order stays (a rebuild mid-step). Returns whether it rebuilt.
+  enum class ListOrder { keep, sort_when_due };
+  enum class ListRebuild { if_moved, now };
+  bool refresh_neighbours(ListOrder order, ListRebuild when = ListRebuild::if_moved);
   // A sort was due but every build since was an in-place one (a rebuild
   // mid-step, which must not reorder): sort_every builds without a sort.
   // The step then ends with a sorted rebuild, else the memory order drifts
@@ -96,7 +99,7 @@ class System {
   // squared displacements since its build: still valid, no sort overdue.
   bool keeps_list(const Top2& disp2) const { return nl.valid_for_squared(disp2) && !sort_overdue(); }
   // At the end of a step: unless keeps_list(disp2), rebuild (sorted when
-  // due, as refresh_neighbours(true, true)).
+  // due, as refresh_neighbours(ListOrder::sort_when_due, ListRebuild::now)).
   bool refresh_neighbours_known(const Top2& disp2);
   // Forces on every bubble at the current state with the scene's terms;
   // pair energy sums if asked.
