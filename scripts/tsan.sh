@@ -17,7 +17,7 @@ fi
 mkdir -p build-tsan
 clang++ -std=c++20 -O1 -g -fopenmp -fsanitize=thread -Iinclude -Isrc -I/usr/include/eigen3 -DFOAMJAM_VERSION='"tsan"' \
   tests/tsan/tsan_engine.cpp src/scene/scene.cpp src/scene/scene_json.cpp src/geometry/domain.cpp src/geometry/neighbours.cpp \
-  src/forces/force_field.cpp src/model/system.cpp src/model/prepare.cpp src/integrators/integrators.cpp \
+  src/forces/force_field.cpp src/model/system.cpp src/model/prepare.cpp src/integrators/integrators.cpp src/core/interrupt.cpp \
   -o build-tsan/tsan_engine
 # ignore_noninstrumented_modules: libomp itself is not instrumented (its
 # allocator's memsets would be reported); Archer supplies its semantics.
