@@ -64,7 +64,7 @@ class Stress final : public Analysis {
     if (fp.backstop > 0) {
       const ForceStart st = sys.ff.start(sys.domain, false);
       for (std::size_t i = 0; i < p.n_mobile; ++i) {
-        const double fy = st.fy0(p.y[i], p.radius[i]);
+        const double fy = st.wall_backstop_fy(p.y[i], p.radius[i]);
         if (fy == 0) continue;
         const double line = fy > 0 ? sys.domain.wall_lo() : sys.domain.wall_hi();
         add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.domain.wrap_x(p.x[i]));

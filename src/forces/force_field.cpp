@@ -151,7 +151,7 @@ ForceField::BackstopForce ForceField::backstop_force(const Particles& p, const D
   const ForceStart st = start(box, false);
   BackstopForce s;  // serial: a fixed order (observables cadence)
   for (std::size_t i = 0; i < p.n_mobile; ++i) {
-    s.wall_fy += st.fy0(p.y[i], p.radius[i]);
+    s.wall_fy += st.wall_backstop_fy(p.y[i], p.radius[i]);
     if (st.kb_obstacle > 0) box.obstacle_push(p.x[i], p.y[i], p.radius[i], st.kb_obstacle, s.obstacle_fx, s.obstacle_fy);
     if (st.kb_constriction > 0) box.constriction_push(p.x[i], p.y[i], p.radius[i], st.kb_constriction, s.wall_fx, s.wall_fy);
   }

@@ -124,14 +124,14 @@ class CrankNicolsonPC final : public ExplicitIntegrator<CrankNicolsonScheme> {
   std::vector<StabilityCheck> stability(const System& sys, const Scene& s) const override {
     std::vector<StabilityCheck> out = {viscous_check(sys, s, dt_)};
     const double m = sys.mass, margin = s.stability.margin;
-    const double kb = sys.stiffness_bound();
+    const double k_bound = sys.stiffness_bound();
     StabilityCheck k;
-    k.name = "elastic stiffness: dt*sqrt(K/m) (K = " + fmt(kb) +
+    k.name = "elastic stiffness: dt*sqrt(K/m) (K = " + fmt(k_bound) +
              ", Gershgorin bound of the stiffness of the prepared packing), times stability.margin = " + fmt(margin);
-    k.value = dt_ * std::sqrt(kb / m) * margin;
+    k.value = dt_ * std::sqrt(k_bound / m) * margin;
     k.limit = 2.0;
-    k.advice = "raise dynamics.mass to at least " + fmt(kb * std::pow(dt_ * margin / 2.0, 2)) +
-               " or lower dynamics.dt to at most " + fmt(2.0 / (margin * std::sqrt(kb / m)));
+    k.advice = "raise dynamics.mass to at least " + fmt(k_bound * std::pow(dt_ * margin / 2.0, 2)) +
+               " or lower dynamics.dt to at most " + fmt(2.0 / (margin * std::sqrt(k_bound / m)));
     out.push_back(k);
     return out;
   }

@@ -322,7 +322,7 @@ LocalRates System::local_rates() const {
     r.B[j] += g;
   });
   // The wall backstop: stiffness kb / R on any mobile bubble that reaches
-  // the line (ForceStart::fy0), so every one is counted.
+  // the line (ForceStart::wall_backstop_fy), so every one is counted.
   if (fp.backstop > 0)
     for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += fp.backstop / p.radius[i];
   // The obstacle's backstop: kb / R along the radius, and its tangential

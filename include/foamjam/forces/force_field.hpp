@@ -51,7 +51,7 @@ struct ForceStart {
     return (terms_on ? kTerms : 0u) | (kb_obstacle > 0 ? kObstacle : 0u) | (kb_constriction > 0 ? kConstriction : 0u);
   }
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
-  double fy0(double y, double r) const {
+  double wall_backstop_fy(double y, double r) const {
     if (kb == 0) return 0.0;
     const double lo = r - (y - box.wall_lo()), hi = y - (box.wall_hi() - r);
     return lo > 0 ? kb * lo / r : (hi > 0 ? -kb * hi / r : 0.0);
@@ -65,7 +65,7 @@ struct ForceStart {
   template <unsigned E>
   __attribute__((always_inline)) void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
     fx = fx0(x);
-    fy = fy0(y, r);
+    fy = wall_backstop_fy(y, r);
     if constexpr ((E & kTerms) != 0) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
     if constexpr ((E & kObstacle) != 0) box.obstacle_push(x, y, r, kb_obstacle, fx, fy);
     if constexpr ((E & kConstriction) != 0) box.constriction_push(x, y, r, kb_constriction, fx, fy);

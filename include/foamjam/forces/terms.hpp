@@ -187,7 +187,7 @@ struct ForceParams : PairLaws {
   double F_p = 0;         // per-bubble force [F0]
   double H = 0;           // inlet length [<R>] (also the origin of x')
   double edge = 0;        // driven where x mod Lx < edge [<R>]
-  // Wall backstop stiffness kb [F0] (0: off): ForceStart::fy0.
+  // Wall backstop stiffness kb [F0] (0: off): ForceStart::wall_backstop_fy.
   double backstop = 0;
   // The obstacle's backstop stiffness [F0] (0: off, or no obstacle):
   // Domain::obstacle_push, an extra of ForceStart::set.

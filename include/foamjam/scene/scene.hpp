@@ -82,7 +82,7 @@ struct WallsSpec {
   bool on = true;
   double radius = 1.0;
   // A stiff line at each row's centres that no mobile bubble's disc may
-  // cross (ForceStart::fy0): walls of soft bubbles can otherwise leak a
+  // cross (ForceStart::wall_backstop_fy): walls of soft bubbles can otherwise leak a
   // small bubble. Off by default: it also acts on small bubbles that sit
   // deep in a wall pocket without leaking, so it changes existing results
   // (docs/model-choices.md).
