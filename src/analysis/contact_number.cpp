@@ -12,6 +12,7 @@
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "analysis/common.hpp"
 #include "analysis/factories.hpp"
 
 namespace foamjam {
@@ -82,10 +83,10 @@ class ContactNumber final : public Analysis {
     w.write_analysis(name(), "Z_nonrattler", znr_, {n}, "1 (contacts per non-rattler)");
     w.write_analysis(name(), "rattlers", rat_, {n}, "1 (bubbles)");
     w.write_analysis(name(), "contacts", con_, {n}, "1 (pairs with delta > min_overlap (R_i + R_j))");
-    auto mean = [&](const std::vector<double>& v) {
-      double m = 0;
-      for (double x : v) m += x;
-      return v.empty() ? kNaNd : m / double(v.size());
+    auto mean = [](const std::vector<double>& v) {
+      double m, sd;
+      analysis_detail::mean_std(v, m, sd);
+      return m;
     };
     w.set_analysis_attr(name(), "Z", mean(z_));
     w.set_analysis_attr(name(), "Z_nonrattler", mean(znr_));

@@ -159,10 +159,8 @@ void H5mdWriter::set_group_attr(const std::string& name, const std::string& attr
 
 namespace {
 hid_t analysis_group(hid_t file, const std::string& analysis) {
-  if (H5Lexists(file, "analysis", H5P_DEFAULT) <= 0) H5Gclose(group(file, "analysis"));
-  const std::string path = "analysis/" + analysis;
-  if (H5Lexists(file, path.c_str(), H5P_DEFAULT) <= 0) return group(file, path.c_str());
-  return checked(H5Gopen2(file, path.c_str(), H5P_DEFAULT), path.c_str());
+  H5Gclose(open_or_create(file, "analysis"));
+  return open_or_create(file, "analysis/" + analysis);
 }
 }  // namespace
 
