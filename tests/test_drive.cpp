@@ -7,6 +7,8 @@
 #include <fstream>
 #include <string>
 
+#include <unistd.h>
+
 #include "foamjam/core/error.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/sim/run.hpp"
@@ -33,7 +35,10 @@ Scene small_channel(double F_d, const std::string& mode, double transient, doubl
   return parse_scene_text(t, "small channel");
 }
 
-std::string tmp_file(const std::string& name) { return "/tmp/foamjam_test_drive_" + name + ".h5"; }
+// Per process (the pid), so two test runs at once never share a file.
+std::string tmp_file(const std::string& name) {
+  return "/tmp/foamjam_test_drive_" + std::to_string(getpid()) + "_" + name + ".h5";
+}
 
 RunSummary run_to(const Scene& s, const std::string& name) {
   RunOptions o;
