@@ -120,13 +120,13 @@ inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys)
       const double d = std::hypot(dx, dy);
       const double Rs = p.radius[i] + p.radius[j];
       const double delta = Rs - d;
-      const double kr = s.repulsion.F0 / Rs;
+      const double kr = s.forces.repulsion.F0 / Rs;
       double fn = 0, g = 0;
       const bool count = p.is_fixed(j) || i < j;  // energy once per pair
-      if (s.repulsion.on && delta > 0) { fn += kr * delta; if (count) r.elastic += 0.5 * kr * delta * delta; }
-      if (s.attraction.on && delta <= 0 && delta >= -s.attraction.eps) {
-        const double ka = s.attraction.alpha * kr, e = s.attraction.eps;
-        if (!s.attraction.smooth()) {
+      if (s.forces.repulsion.on && delta > 0) { fn += kr * delta; if (count) r.elastic += 0.5 * kr * delta * delta; }
+      if (s.forces.attraction.on && delta <= 0 && delta >= -s.forces.attraction.eps) {
+        const double ka = s.forces.attraction.alpha * kr, e = s.forces.attraction.eps;
+        if (!s.forces.attraction.smooth()) {
           fn += ka * delta;
           if (count) { r.attractive += 0.5 * ka * delta * delta; r.well += 0.5 * ka * e * e; }
         } else {
@@ -137,9 +137,9 @@ inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys)
           }
         }
       }
-      if (s.viscous.on && delta > 0) g = s.viscous.b;
-      if (s.viscous_extended.on && delta <= 0 && delta >= -s.viscous_extended.eps_v)
-        g = s.viscous_extended.b * s.viscous_extended.eta / (s.viscous_extended.eta - delta);
+      if (s.forces.viscous.on && delta > 0) g = s.forces.viscous.b;
+      if (s.forces.viscous_extended.on && delta <= 0 && delta >= -s.forces.viscous_extended.eps_v)
+        g = s.forces.viscous_extended.b * s.forces.viscous_extended.eta / (s.forces.viscous_extended.eta - delta);
       r.fx[i] += fn * dx / d - g * (p.vx[i] - p.vx[j]);
       r.fy[i] += fn * dy / d - g * (p.vy[i] - p.vy[j]);
     }

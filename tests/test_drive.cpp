@@ -59,9 +59,9 @@ double start_total(System& sys) {
 
 TEST_CASE("body drive: every mobile bubble, total F_d F0 Ly at every evaluation") {
   Scene s = small_channel(0.4, "body", 0, 2);
-  s.repulsion.F0 = 2.0;  // the unit is F0 Ly: F0 enters the total
-  s.viscous.b = 2.0;     // keep the scene's rates as with F0 = 1
-  s.viscous_extended.b = 2.0;
+  s.forces.repulsion.F0 = 2.0;  // the unit is F0 Ly: F0 enters the total
+  s.forces.viscous.b = 2.0;     // keep the scene's rates as with F0 = 1
+  s.forces.viscous_extended.b = 2.0;
   s.dynamics.mass = 0.2;
   Prepared pr = prepare_scene(s);
   const double total = 0.4 * 2.0 * s.Ly();

@@ -149,7 +149,7 @@ TEST_CASE("conservative forces are -dU/dr (central differences)") {
   for (const char* cut : {"hard", "smooth"}) {
     fjt::Dense d = fjt::dense(cut);
     System& sys = d.sys;
-    const unsigned mask = sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
+    const unsigned mask = sys.ff.params().mask & kConservativeTerms;
     // U = elastic + attractive - well (the continuous pair potential).
     auto U = [&] {
       PairSums e = sys.compute_forces_masked(mask, false, true);
@@ -270,8 +270,9 @@ TEST_CASE("every conservative law: force = dE/d delta through its evaluator, sti
   // |E'''| <= 6 k_a / eps ~ 25) plus a few roundings of ulp(E) / (2h)
   // (E < 0.08: ~7e-12 each); forces are up to ~0.3, so 1e-10 absolute is
   // tight (3e-10 relative).
-  Repulsion rep{1.3};
-  Attraction att{1.3, 0.7, 0.1};
+  Repulsion rep;
+  rep.F0 = 1.3;
+  const Attraction att(1.3, 0.7, 0.1);
   const double inv_Rs = 1 / 2.3, h = 1e-6;
   struct Law {
     const char* name;
@@ -279,12 +280,12 @@ TEST_CASE("every conservative law: force = dE/d delta through its evaluator, sti
     double lo, hi, stiffness;
   };
   const std::vector<Law> laws = {
-      {"repulsion", [&](double d) { return rep.force(d, inv_Rs); }, [&](double d) { return rep.energy(d, inv_Rs); }, 0,
-       0.5, rep.stiffness(inv_Rs)},
+      {"repulsion", [&](double d) { return rep.force<0>(d, inv_Rs); }, [&](double d) { return rep.energy<0>(d, inv_Rs); }, 0,
+       0.5, rep.stiffness<0>(0.0, inv_Rs)},
       {"attraction hard", [&](double d) { return att.force<false>(d, inv_Rs); },
-       [&](double d) { return att.energy<false>(d, inv_Rs); }, -att.eps, 0, att.stiffness<false>(inv_Rs)},
+       [&](double d) { return att.energy<false>(d, inv_Rs); }, -att.eps, 0, att.stiffness<0>(0.0, inv_Rs)},
       {"attraction smooth", [&](double d) { return att.force<true>(d, inv_Rs); },
-       [&](double d) { return att.energy<true>(d, inv_Rs); }, -att.eps, 0, att.stiffness<true>(inv_Rs)},
+       [&](double d) { return att.energy<true>(d, inv_Rs); }, -att.eps, 0, att.stiffness<1>(0.0, inv_Rs)},
   };
   for (const Law& law : laws) {
     CAPTURE(law.name);
@@ -302,7 +303,8 @@ TEST_CASE("every conservative law: force = dE/d delta through its evaluator, sti
   CHECK(att.well<false>(inv_Rs) == doctest::Approx(att.energy<false>(-att.eps, inv_Rs)).epsilon(1e-14).scale(0));
   CHECK(att.well<true>(inv_Rs) == doctest::Approx(att.energy<true>(-att.eps, inv_Rs)).epsilon(1e-14).scale(0));
   // The viscous laws meet at contact: extended = contact value at delta = 0.
-  ViscousContact vc{0.8};
+  ViscousContact vc;
+  vc.b = 0.8;
   ViscousExtended ve{0.8, 0.05, 0.1};
   CHECK(ve.coefficient(0.0) == doctest::Approx(vc.coefficient(0.0)).epsilon(1e-15).scale(0));
   CHECK(ve.coefficient(-0.05) == doctest::Approx(0.4).epsilon(1e-14).scale(0));  // b eta / (2 eta)
@@ -328,7 +330,7 @@ TEST_CASE("the implicit scheme's matrix times a velocity is the pair loop's expl
       vy(sys.p.vy.begin(), sys.p.vy.begin() + long(sys.p.n_mobile));
   std::vector<double> ix, iy;
   REQUIRE(integ->implicit_viscous_force(sys, vx, vy, ix, iy));
-  sys.compute_forces_masked(sys.ff.params().mask & (kViscous | kViscousExtended), false, false);
+  sys.compute_forces_masked(sys.ff.params().mask & kViscousTerms, false, false);
   double worst = 0, scale = 0;
   int coupled = 0;
   for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {

@@ -60,7 +60,7 @@ Health run_steps(Prepared& pr, long steps, long every = 10) {
 // force before its last move) plus what that last move (< tolerance) can
 // add: ~K tolerance with K ~ 10 (a bubble's summed contact stiffness).
 void check_relaxed(Prepared& pr, double tolerance) {
-  const unsigned cons = pr.sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
+  const unsigned cons = pr.sys.ff.params().mask & kConservativeTerms;
   pr.sys.compute_forces_masked(cons, false, false);
   double fmax = 0;
   for (std::size_t i = 0; i < pr.sys.p.n_mobile; ++i)

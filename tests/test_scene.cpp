@@ -42,18 +42,18 @@ TEST_CASE("the paper's literal 150 x 50 box derives N") {
 
 TEST_CASE("defaults: the plain Durian model with extended viscosity and drive") {
   Scene s = parse_scene_text("{}", "t");
-  CHECK(s.repulsion.on);
-  CHECK_FALSE(s.attraction.on);
-  CHECK(s.viscous.on);
-  CHECK(s.viscous_extended.on);
+  CHECK(s.forces.repulsion.on);
+  CHECK_FALSE(s.forces.attraction.on);
+  CHECK(s.forces.viscous.on);
+  CHECK(s.forces.viscous_extended.on);
   CHECK(s.drive.on);
   CHECK(s.total_steps() == 50000);
   // A forces object names exactly the terms that are on.
   Scene t = parse_scene_text(R"({"forces": {"attraction": {}}})", "t");
-  CHECK(t.attraction.on);
-  CHECK_FALSE(t.repulsion.on);
+  CHECK(t.forces.attraction.on);
+  CHECK_FALSE(t.forces.repulsion.on);
   CHECK_FALSE(t.drive.on);
-  CHECK(t.attraction.alpha == 1.0);
+  CHECK(t.forces.attraction.alpha == 1.0);
 }
 
 TEST_CASE("the resolved scene reads back as the same scene") {
@@ -61,7 +61,7 @@ TEST_CASE("the resolved scene reads back as the same scene") {
   const std::string j = scene_to_json(s);
   Scene t = parse_scene_text(j, "resolved");
   CHECK(scene_to_json(t) == j);
-  CHECK(t.attraction.smooth());
+  CHECK(t.forces.attraction.smooth());
   CHECK(t.seed == 4);
 }
 
@@ -182,7 +182,7 @@ TEST_CASE("every registered field is parsed and range-checked under its own name
   });
   CHECK(checked > 40);
   // A value inside the range is read into the member.
-  CHECK(parse_scene_text(R"({"forces": {"attraction": {"eps": 0.25}}})", "t").attraction.eps == 0.25);
+  CHECK(parse_scene_text(R"({"forces": {"attraction": {"eps": 0.25}}})", "t").forces.attraction.eps == 0.25);
   CHECK(parse_scene_text(R"({"analysis": {"stress": {"x_bins": 7}}})", "t").analysis.stress->x_bins == 7);
 }
 

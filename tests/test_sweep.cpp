@@ -20,19 +20,19 @@ TEST_CASE("sweep override of one forces field merges into the default terms") {
   REQUIRE(sw.size() == 1);
   const Scene s = sw.job(0).scene;
   const Scene d;
-  CHECK(s.attraction.on);
-  CHECK(s.attraction.alpha == 0.5);
-  CHECK(s.repulsion.on == d.repulsion.on);
-  CHECK(s.viscous.on == d.viscous.on);
-  CHECK(s.viscous_extended.on == d.viscous_extended.on);
+  CHECK(s.forces.attraction.on);
+  CHECK(s.forces.attraction.alpha == 0.5);
+  CHECK(s.forces.repulsion.on == d.forces.repulsion.on);
+  CHECK(s.forces.viscous.on == d.forces.viscous.on);
+  CHECK(s.forces.viscous_extended.on == d.forces.viscous_extended.on);
   CHECK(s.drive.on == d.drive.on);
   CHECK(s.drive.F_d == d.drive.F_d);
   // A base that names its forces keeps exactly those.
   const Sweep sw2 = parse_sweep_text(
       R"({"base": {"geometry": {"N": 100, "aspect": 2}, "forces": {"repulsion": {}}}, "axes": {"forces.attraction.alpha": [0.5]}})",
       "test sweep", ".");
-  CHECK(sw2.job(0).scene.repulsion.on);
-  CHECK_FALSE(sw2.job(0).scene.viscous.on);
+  CHECK(sw2.job(0).scene.forces.repulsion.on);
+  CHECK_FALSE(sw2.job(0).scene.forces.viscous.on);
   CHECK_FALSE(sw2.job(0).scene.drive.on);
 }
 
@@ -53,7 +53,7 @@ TEST_CASE("compact sweep job list: job k is the k-th of the nested product, seed
         CHECK(o[2] == std::make_pair(std::string("seed"), std::string(s)));
         const SweepJob j = sw.job(k);
         CHECK(j.name == sw.name(k));
-        CHECK(j.scene.attraction.alpha == std::stod(a));
+        CHECK(j.scene.forces.attraction.alpha == std::stod(a));
         CHECK(j.scene.drive.F_d == std::stod(f));
         CHECK(sw.F_d(k) == std::stod(f));
         CHECK(j.scene.seed == std::stoul(s));

@@ -50,10 +50,10 @@ class Stress final : public Analysis {
     sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double dx, double dy, double d, double delta, double Rs) {
       if (!(d > 0) || delta < -fp.range) return;  // coincident centres carry no virial (r = 0)
       const double inv_Rs = 1 / Rs, nx = dx / d, ny = dy / d;
-      const double fc = (m & kRepulsion) && fp.repulsion.active(delta) ? fp.repulsion.force(delta, inv_Rs) : 0.0;
-      const double fa = normal_force(fp, m & (kAttraction | kAttractionSmooth), delta, inv_Rs);
+      double fn[2] = {0.0, 0.0};  // by part: contact, attraction
+      each_normal_force(fp, m, delta, inv_Rs, [&](StressPart part, double f) { fn[int(part)] += f; });
       const double g = viscous_coefficient(fp, m, delta);
-      const double f[3][2] = {{fc * nx, fc * ny}, {fa * nx, fa * ny}, {-g * (p.vx[i] - p.vx[j]), -g * (p.vy[i] - p.vy[j])}};
+      const double f[3][2] = {{fn[0] * nx, fn[0] * ny}, {fn[1] * nx, fn[1] * ny}, {-g * (p.vx[i] - p.vx[j]), -g * (p.vy[i] - p.vy[j])}};
       for (int q = 0; q < 3; ++q) {
         if (f[q][0] == 0 && f[q][1] == 0) continue;
         add(q, f[q][0], f[q][1], dx, dy, p.y[j], sys.domain.wrap_x(p.x[j] + 0.5 * dx));

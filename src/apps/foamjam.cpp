@@ -190,7 +190,7 @@ void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   const double rate = r.step_seconds > 0 ? double(r.steps_run) * double(r.n_mobile) / r.step_seconds : 0;
   std::printf("  %.2f s (%.3g bubble-steps/s), %ld neighbour-list builds\n", r.wall_seconds, rate, r.rebuilds);
   std::printf("  final: kinetic %.6g, elastic %.6g", r.final_energies.kinetic, r.final_energies.pair.elastic);
-  if (s.attraction.on) std::printf(", attractive %.6g", r.final_energies.pair.attractive);
+  if (s.forces.attraction.on) std::printf(", attractive %.6g", r.final_energies.pair.attractive);
   std::printf("\n");
 }
 int exec_run(Options& o) {

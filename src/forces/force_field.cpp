@@ -16,16 +16,32 @@ namespace {
 
 using BlockFn = void (*)(const detail::LoopCtx&, std::size_t, std::size_t, PairSums*);
 
-template <std::size_t... M>
-constexpr std::array<BlockFn, sizeof...(M)> make_table(std::index_sequence<M...>, std::false_type) {
-  return {&detail::pair_block<unsigned(M), false>...};
+// The pair loop is compiled once per canonical mask (term_mask's values:
+// no variant bit of a law that is off), with and without energies; a
+// table indexed by any mask points at its canonical entry.
+constexpr std::size_t kCanonicalCount = [] {
+  std::size_t n = 0;
+  for (unsigned m = 0; m < kTermMaskCount; ++m) n += canonical_mask(m) == m;
+  return n;
+}();
+constexpr std::array<unsigned, kCanonicalCount> kCanonical = [] {
+  std::array<unsigned, kCanonicalCount> a{};
+  std::size_t n = 0;
+  for (unsigned m = 0; m < kTermMaskCount; ++m)
+    if (canonical_mask(m) == m) a[n++] = m;
+  return a;
+}();
+template <bool E, std::size_t... K>
+constexpr std::array<BlockFn, kTermMaskCount> make_table(std::index_sequence<K...>) {
+  constexpr std::array<BlockFn, kCanonicalCount> fns = {&detail::pair_block<kCanonical[K], E>...};
+  std::array<BlockFn, kTermMaskCount> t{};
+  for (unsigned m = 0; m < kTermMaskCount; ++m)
+    for (std::size_t k = 0; k < kCanonicalCount; ++k)
+      if (kCanonical[k] == canonical_mask(m)) t[m] = fns[k];
+  return t;
 }
-template <std::size_t... M>
-constexpr std::array<BlockFn, sizeof...(M)> make_table(std::index_sequence<M...>, std::true_type) {
-  return {&detail::pair_block<unsigned(M), true>...};
-}
-constexpr auto kPlain = make_table(std::make_index_sequence<kTermMaskCount>{}, std::false_type{});
-constexpr auto kWithEnergy = make_table(std::make_index_sequence<kTermMaskCount>{}, std::true_type{});
+constexpr auto kPlain = make_table<false>(std::make_index_sequence<kCanonicalCount>{});
+constexpr auto kWithEnergy = make_table<true>(std::make_index_sequence<kCanonicalCount>{});
 
 }  // namespace
 
@@ -49,8 +65,7 @@ void ForceField::evaluate_team(Particles& p, const Domain& box, const NeighbourL
                                const Team& tm) const {
   detail::LoopCtx c{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.radius.data(),
                     nl.pair_i(), nl.pair_j(), p.fx.data(), p.fy.data(), p.n_mobile, box, &p_};
-  unsigned mask = rq.mask & (kTermMaskCount - 1);
-  if (!(mask & kAttraction)) mask &= ~kAttractionSmooth;
+  const unsigned mask = rq.mask & (kTermMaskCount - 1);
   const BlockFn fn = rq.energy ? kWithEnergy[mask] : kPlain[mask];
   const std::size_t nm = p.n_mobile;
   const int ns = nl.strips();

@@ -128,7 +128,7 @@ void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc)
   // all three phases, so forces have the same bits whether or not energies
   // are sampled. Strips of one colour never share a bubble (neighbours.hpp).
   if (q0 >= q1) return;
-  constexpr bool kVel = (M & kViscous) || (M & kViscousExtended);
+  constexpr bool kVel = (M & kViscousTerms) != 0;
   const PairConsts k(c);
   double* fx = c.fx;
   double* fy = c.fy;

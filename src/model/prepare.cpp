@@ -86,7 +86,7 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
   const double max_step = 0.1;  // cap on one bubble's move per iteration [<R>]
   const int n_min = 5;
   auto& p = sys.p;
-  const unsigned mask = sys.ff.params().mask & (kRepulsion | kAttraction | kAttractionSmooth);
+  const unsigned mask = sys.ff.params().mask & kConservativeTerms;
   MinimizeResult res;
   for (std::size_t i = 0; i < p.n_mobile; ++i) p.vx[i] = p.vy[i] = 0;
   double dt = 0.05, alpha = alpha0;

@@ -15,17 +15,10 @@ namespace {
 
 ForceParams force_params(const Scene& s) {
   ForceParams fp;
-  if (s.repulsion.on) fp.mask |= kRepulsion;
-  if (s.attraction.on) fp.mask |= kAttraction | (s.attraction.smooth() ? kAttractionSmooth : 0u);
-  if (s.viscous.on) fp.mask |= kViscous;
-  if (s.viscous_extended.on) fp.mask |= kViscousExtended;
-  fp.repulsion.F0 = s.repulsion.F0;
-  fp.attraction = Attraction(s.repulsion.F0, s.attraction.alpha, s.attraction.eps);  // k_a = alpha k_r, k_r = F0/Rs
-  fp.viscous.b = s.viscous.b;
-  fp.viscous_extended = ViscousExtended(s.viscous_extended.b, s.viscous_extended.eta, s.viscous_extended.eps_v);
-  fp.range = 0;
-  if (s.attraction.on) fp.range = std::max(fp.range, s.attraction.eps);
-  if (s.viscous_extended.on) fp.range = std::max(fp.range, s.viscous_extended.eps_v);
+  static_cast<PairLaws&>(fp) = s.forces;
+  fp.bind();
+  fp.mask = term_mask(fp);
+  fp.range = law_reach(fp);
   fp.drive = s.drive.on;
   fp.H = s.drive.H;
   const bool walls_backstop = s.walls.on && s.walls.backstop.value_or(false);

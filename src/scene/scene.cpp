@@ -196,7 +196,7 @@ void validate_scene(Scene& s) {
       if (an.field->sections[k] == an.field->sections[k + 2] && an.field->sections[k + 1] == an.field->sections[k + 3])
         throw InputError("analysis.field.sections", "section " + std::to_string(k / 4) + " of zero length",
                          "expected two distinct end points");
-  if (an.contact_changes && an.contact_changes->contact == "band" && !s.attraction.on)
+  if (an.contact_changes && an.contact_changes->contact == "band" && !s.forces.attraction.on)
     throw InputError("analysis.contact_changes.contact", "\"band\"",
                      "the attraction band delta >= -eps needs forces.attraction; use \"overlap\" without it");
   if (an.spectrum && an.spectrum->welch()) {
@@ -212,7 +212,7 @@ void validate_scene(Scene& s) {
       need(t[k] >= t[k - 1], "analysis.contact_network.times[" + std::to_string(k) + "]", t[k],
            "expected times in increasing order");
   }
-  if (an.spectrum && an.spectrum->of == "attractive_energy" && !s.attraction.on)
+  if (an.spectrum && an.spectrum->of == "attractive_energy" && !s.forces.attraction.on)
     throw InputError("analysis.spectrum.of", "\"attractive_energy\"", "needs forces.attraction");
 }
 
@@ -270,7 +270,7 @@ std::string terms_of(const Scene& s) {
     if constexpr (requires { spec.on; }) {
       if (!spec.on || path.rfind("forces.", 0) != 0) return;
       t += (t.empty() ? "" : ", ") + path.substr(7);
-      if constexpr (std::is_same_v<std::decay_t<decltype(spec)>, AttractionSpec>)
+      if constexpr (std::is_same_v<std::decay_t<decltype(spec)>, Attraction>)
         t += " (alpha = " + fmt_num(spec.alpha) + ", " + spec.cutoff + " cutoff)";
       if constexpr (std::is_same_v<std::decay_t<decltype(spec)>, DriveSpec>) t += " (F_d = " + fmt_num(spec.F_d) + ")";
     }
@@ -280,12 +280,12 @@ std::string terms_of(const Scene& s) {
 
 std::vector<std::string> scene_warnings(const Scene& s) {
   std::vector<std::string> w;
-  const bool dissipation = s.viscous.on || s.viscous_extended.on || body_coefficient(s.body) > 0;
-  if (s.attraction.on && !s.repulsion.on)
+  const bool dissipation = s.forces.viscous.on || s.forces.viscous_extended.on || body_coefficient(s.body) > 0;
+  if (s.forces.attraction.on && !s.forces.repulsion.on)
     w.push_back("forces: attraction without repulsion: nothing keeps bubbles from collapsing onto each other (add forces.repulsion)");
-  if (!dissipation && (s.drive.on || s.attraction.on))
+  if (!dissipation && (s.drive.on || s.forces.attraction.on))
     w.push_back("forces: no viscous term: nothing dissipates the drive or the attraction's energy (add forces.viscous)");
-  if (!s.repulsion.on && !s.attraction.on && !s.viscous.on && !s.viscous_extended.on)
+  if (!s.forces.repulsion.on && !s.forces.attraction.on && !s.forces.viscous.on && !s.forces.viscous_extended.on)
     w.push_back("forces: no pair term at all: the bubbles do not interact");
   return w;
 }

@@ -36,7 +36,7 @@ struct ObservableSet {
   explicit ObservableSet(const System& sys) {
     const ForceParams& fp = sys.ff.params();
     att = fp.mask & kAttraction;
-    visc = fp.mask & (kViscous | kViscousExtended);
+    visc = fp.mask & kViscousTerms;
     drive = fp.drive;
     walls = sys.p.size() > sys.p.n_mobile;
     obstacle = sys.domain.has_obstacle;
@@ -88,7 +88,7 @@ struct ObservableSet {
 
 StabilityCheck drive_check(const System& sys, const Scene& s, double F_d) {
   StabilityCheck c;
-  const double F = max_drive_per_bubble(sys, F_d), F0 = s.repulsion.F0, margin = s.stability.margin;
+  const double F = max_drive_per_bubble(sys, F_d), F0 = s.forces.repulsion.F0, margin = s.stability.margin;
   // A bubble's cage: at most six equal neighbours touch it, and each pushes
   // back with at most F0 (harmonic repulsion at full overlap, k_r Rs = F0).
   // A larger per-bubble push can carry the bubble through its cage.
@@ -110,7 +110,7 @@ StabilityCheck drive_check(const System& sys, const Scene& s, double F_d) {
 Prepared prepare_scene(const Scene& s) {
   Prepared pr{build_system(s), make_integrator(s), {}, {}};
   System& sys = pr.sys;
-  if (s.prepare.minimize.value_or(false) && !(sys.ff.params().mask & (kRepulsion | kAttraction)))
+  if (s.prepare.minimize.value_or(false) && !(sys.ff.params().mask & kConservativeTerms))
     throw InputError("prepare.minimize", "true",
                      "nothing to minimise: the scene has no repulsion or attraction (forces.repulsion absent); add "
                      "forces.repulsion or set prepare.minimize to false");

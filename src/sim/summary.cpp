@@ -308,7 +308,7 @@ struct Across {
   void collect(const std::string& path, const std::string& prefix) {
     if (!h5_exists(path, prefix + "/parameters/scene")) return;
     const Scene s = parse_scene_text(h5_read_string(path, prefix + "/parameters/scene"), path);
-    const double alpha = s.attraction.on ? s.attraction.alpha : 0.0;
+    const double alpha = s.forces.attraction.on ? s.forces.attraction.alpha : 0.0;
     if (h5_exists(path, prefix + "/analysis/unjamming")) {
       const std::string F = h5_read_attr(path, prefix + "/analysis/unjamming", "F_u");
       if (!F.empty() && std::stod(F) > 0) unj.push_back({alpha, std::stod(F), s.seed});

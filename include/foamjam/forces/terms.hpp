@@ -9,42 +9,78 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <string>
 #include <tuple>
+#include <type_traits>
+#include <utility>
 
 #include "foamjam/core/fields.hpp"
 
 namespace foamjam {
 
-// Term bits: the step is compiled for the set a scene enables.
-enum TermBits : unsigned {
-  kRepulsion = 1u,
-  kAttraction = 2u,
-  kAttractionSmooth = 4u,  // with kAttraction: the smooth cutoff
-  kViscous = 8u,
-  kViscousExtended = 16u,
-  kTermMaskCount = 32u,
+// What one pair contributes to the sampled energies (ForceParams::energy):
+// each conservative law adds its own column (PairLaw::add_energy).
+struct PairEnergy {
+  double elastic = 0, attractive = 0, well = 0;
+  bool contact = false, band = false;
 };
 
-// Each law is one evaluator, the single source of its formulas: active(delta)
-// (where it acts), force(delta, inv_Rs) (normal force on i along n) and
-// energy(delta, inv_Rs) for conservative laws, coefficient(delta) for
-// viscous ones, and stiffness(inv_Rs) = max |dF/d delta| over the range it
-// acts in (the stability bounds). The pair loop (src/forces/pair_loop.hpp),
-// the stability bounds, the implicit scheme's matrix and the stress
-// analysis call these, through the sums below. An evaluator carries the
-// constants derived from its parameters, so a caller's arithmetic is its.
+// A pair law is one struct, the single source of everything about it:
+//  key, doc     its scene section forces.<key> (and `on`, its parameters
+//               and their registry, FOAMJAM_FIELDS), from which the parser,
+//               the resolved scene, the range checks and docs/scene.md follow;
+//  kind         conservative (force, energy, stiffness) or viscous
+//               (coefficient g: the force on i is -g (v_i - v_j));
+//  part         which part of the stress analysis its force belongs to;
+//  kVariantBits variants compiled separately (the attraction's cutoff, the
+//               repulsion's law), chosen at run time by variant();
+//  bind(ctx)    its derived constants (alpha F0, 1/eps^2, ...), set before
+//               use from its fields and the scene's force scale;
+//  reach()      how far beyond contact it acts (0: contact only);
+//  active(delta), force<V>, energy (add_energy<V>: its energy column),
+//  stiffness<V> (max |dF/d delta| where it acts at this delta, for the
+//  stability bounds), coefficient (viscous).
+// PairLaws lists them. The term mask, the pair loop, the stability bounds,
+// the implicit matrix, the stress split, the energies and the scene walk
+// that list, so a new law is its struct and its entry there.
+enum class LawKind { conservative, viscous };
+enum class StressPart : int { contact = 0, attraction = 1, viscous = 2 };  // the stress analysis' parts
+
+// What a law's derived constants may depend on beyond its own fields.
+struct LawContext {
+  double F0 = 1.0;  // forces.repulsion.F0: the force scale of every law
+};
 
 // Repulsion: F = k_r delta n for delta > 0, k_r = F0/Rs; E = k_r delta^2 / 2.
 struct Repulsion {
+  static constexpr const char* key = "repulsion";
+  static constexpr const char* doc = "F = k_r delta n, k_r = F0/(R_i+R_j), for delta > 0";
+  static constexpr LawKind kind = LawKind::conservative;
+  static constexpr StressPart part = StressPart::contact;
+  static constexpr unsigned kVariantBits = 0;
+  bool on = true;
   double F0 = 1.0;
+  unsigned variant() const { return 0; }
+  void bind(const LawContext&) {}
+  double reach() const { return 0; }
   bool active(double delta) const { return delta > 0; }
+  template <unsigned V>
   double force(double delta, double inv_Rs) const { return F0 * inv_Rs * delta; }
+  template <unsigned V>
   double energy(double delta, double inv_Rs) const { return 0.5 * F0 * inv_Rs * delta * delta; }
-  double stiffness(double inv_Rs) const { return F0 * inv_Rs; }
+  template <unsigned V>
+  double stiffness(double, double inv_Rs) const { return F0 * inv_Rs; }
+  template <unsigned V>
+  void add_energy(double delta, double inv_Rs, PairEnergy& e) const {
+    e.elastic = energy<V>(delta, inv_Rs);
+    e.contact = true;
+  }
+  FOAMJAM_FIELDS(Repulsion,
+      {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"})
 };
 
 // Attraction in the band -eps <= delta <= 0, k_a = alpha k_r; the cutoff
-// (template Smooth) is a scene choice.
+// (variant 1: smooth) is a scene choice.
 //  hard (paper): F = k_a delta n, jumping from -k_a eps to 0 at the cutoff.
 //    E = k_a delta^2 / 2 (the paper's "attractive energy"). The pair
 //    potential U = E - k_a eps^2/2 inside the band, 0 outside, is
@@ -58,37 +94,67 @@ struct Repulsion {
 // Both E vanish at contact; well depth W = E(-eps) (hard: k_a eps^2/2,
 // smooth: k_a eps^2/4) is released when a pair leaves the band.
 struct Attraction {
-  double F0 = 1.0, alpha = 1.0, eps = 0.1;
-  // Derived constants, set by the constructor (set the parameters through
-  // it, not one by one): alpha F0 and 1/eps^2.
+  static constexpr const char* key = "attraction";
+  static constexpr const char* doc = "F = k_a delta n in the band -eps <= delta <= 0, k_a = alpha k_r";
+  static constexpr LawKind kind = LawKind::conservative;
+  static constexpr StressPart part = StressPart::attraction;
+  static constexpr unsigned kVariantBits = 1;  // the cutoff: 0 hard, 1 smooth
+  bool on = false;
+  double alpha = 1.0, eps = 0.1;
+  std::string cutoff = "hard";
+  // Derived (bind): alpha F0 and 1/eps^2.
   double ka0 = 1.0, inv_eps2 = 100.0;
   Attraction() = default;
-  Attraction(double F0_, double alpha_, double eps_)
-      : F0(F0_), alpha(alpha_), eps(eps_), ka0(alpha_ * F0_), inv_eps2(1.0 / (eps_ * eps_)) {}
+  Attraction(double F0, double alpha_, double eps_) : on(true), alpha(alpha_), eps(eps_) { bind({F0}); }
+  bool smooth() const { return cutoff == "smooth"; }
+  unsigned variant() const { return smooth() ? 1u : 0u; }
+  void bind(const LawContext& c) { ka0 = alpha * c.F0; inv_eps2 = 1.0 / (eps * eps); }
+  double reach() const { return eps; }
   bool active(double delta) const { return (delta <= 0) & (delta >= -eps); }
-  template <bool Smooth>
+  template <unsigned V>
   double force(double delta, double inv_Rs) const {
     double f = ka0 * inv_Rs * delta;
-    if constexpr (Smooth) f *= 1.0 - delta * delta * inv_eps2;
+    if constexpr (V == 1) f *= 1.0 - delta * delta * inv_eps2;
     return f;
   }
-  template <bool Smooth>
+  template <unsigned V>
   double energy(double delta, double inv_Rs) const {
     const double ka = ka0 * inv_Rs, d2 = delta * delta;
-    if constexpr (Smooth) return ka * (0.5 * d2 - 0.25 * d2 * d2 * inv_eps2);
+    if constexpr (V == 1) return ka * (0.5 * d2 - 0.25 * d2 * d2 * inv_eps2);
     return 0.5 * ka * d2;
   }
-  template <bool Smooth>
-  double well(double inv_Rs) const { return (Smooth ? 0.25 : 0.5) * (ka0 * inv_Rs) * eps * eps; }
-  template <bool Smooth>
-  double stiffness(double inv_Rs) const { return (Smooth ? 2.0 : 1.0) * (ka0 * inv_Rs); }
+  template <unsigned V>
+  double well(double inv_Rs) const { return (V == 1 ? 0.25 : 0.5) * (ka0 * inv_Rs) * eps * eps; }
+  template <unsigned V>
+  double stiffness(double, double inv_Rs) const { return (V == 1 ? 2.0 : 1.0) * (ka0 * inv_Rs); }
+  template <unsigned V>
+  void add_energy(double delta, double inv_Rs, PairEnergy& e) const {
+    e.attractive = energy<V>(delta, inv_Rs);
+    e.well = well<V>(inv_Rs);
+    e.band = true;
+  }
+  FOAMJAM_FIELDS(Attraction,
+      {"alpha", &S::alpha, "", Range::of(0, 1e3, "[)"), {}, "attraction relative to repulsion, k_a = alpha k_r"},
+      {"eps", &S::eps, "<R>", Range::of(0, 1, "(]"), {}, "band width -eps <= delta <= 0 (paper: a tenth of <R>)"},
+      {"cutoff", &S::cutoff, "", {}, {"hard", "smooth"}, "\"hard\": the paper's jump to 0 at -eps; \"smooth\": k_a delta (1 - delta^2/eps^2) (docs/model-choices.md)"})
 };
 
 // Contact viscosity: F = -b (v_i - v_j) for delta > 0.
 struct ViscousContact {
+  static constexpr const char* key = "viscous";
+  static constexpr const char* doc = "contact viscosity -b (v_i - v_j) for delta > 0";
+  static constexpr LawKind kind = LawKind::viscous;
+  static constexpr StressPart part = StressPart::viscous;
+  static constexpr unsigned kVariantBits = 0;
+  bool on = true;
   double b = 1.0;
+  unsigned variant() const { return 0; }
+  void bind(const LawContext&) {}
+  double reach() const { return 0; }
   bool active(double delta) const { return delta > 0; }
   double coefficient(double) const { return b; }
+  FOAMJAM_FIELDS(ViscousContact,
+      {"b", &S::b, "", Range::positive(), {}, "viscous constant of -b (v_i - v_j) for delta > 0"})
 };
 
 // Extended viscosity: F = -b (v_i - v_j) eta/(eta - delta) for
@@ -96,13 +162,209 @@ struct ViscousContact {
 // min() keeps the formula finite where the law is inactive (the pair
 // loop evaluates it branch-free and discards it there).
 struct ViscousExtended {
+  static constexpr const char* key = "viscous_extended";
+  static constexpr const char* doc = "-b (v_i - v_j) eta/(eta - delta) for -eps_v <= delta <= 0";
+  static constexpr LawKind kind = LawKind::viscous;
+  static constexpr StressPart part = StressPart::viscous;
+  static constexpr unsigned kVariantBits = 0;
+  bool on = true;
   double b = 1.0, eta = 0.05, eps_v = 0.1;
-  double b_eta = 0.05;  // derived, set by the constructor: b eta
+  double b_eta = 0.05;  // derived (bind): b eta
   ViscousExtended() = default;
-  ViscousExtended(double b_, double eta_, double eps_v_) : b(b_), eta(eta_), eps_v(eps_v_), b_eta(b_ * eta_) {}
+  ViscousExtended(double b_, double eta_, double eps_v_) : b(b_), eta(eta_), eps_v(eps_v_) { bind({}); }
+  unsigned variant() const { return 0; }
+  void bind(const LawContext&) { b_eta = b * eta; }
+  double reach() const { return eps_v; }
   bool active(double delta) const { return (delta <= 0) & (delta >= -eps_v); }
   double coefficient(double delta) const { return b_eta / (eta - std::min(delta, 0.0)); }
+  FOAMJAM_FIELDS(ViscousExtended,
+      {"b", &S::b, "", Range::positive(), {}, "its viscous constant"},
+      {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (Choice)"},
+      {"eps_v", &S::eps_v, "<R>", Range::of(0, 1, "[]"), {}, "its reach (Choice: = eps)"})
 };
+
+// The pair laws of a scene (Scene::forces) and of a force evaluation
+// (ForceParams), in the docs' order. all() is the list every generic walk
+// folds over; a new law is a member and its entry in all().
+struct PairLaws {
+  Repulsion repulsion;
+  Attraction attraction;
+  ViscousContact viscous;
+  ViscousExtended viscous_extended;
+  auto all() { return std::tie(repulsion, attraction, viscous, viscous_extended); }
+  auto all() const { return std::tie(repulsion, attraction, viscous, viscous_extended); }
+  // The derived constants of every law (call after setting parameters).
+  void bind() {
+    const LawContext c{repulsion.F0};
+    std::apply([&](auto&... l) { (l.bind(c), ...); }, all());
+  }
+};
+
+// The term mask: per law in list order one bit "on" followed by its
+// variant bits. The step is compiled for each canonical mask (variant bits
+// zero where the law is off): src/forces/force_field.cpp.
+namespace law_detail {
+template <class T>
+struct decay_tuple;
+template <class... T>
+struct decay_tuple<std::tuple<T...>> { using type = std::tuple<std::decay_t<T>...>; };
+}  // namespace law_detail
+using PairLawTypes = typename law_detail::decay_tuple<decltype(std::declval<const PairLaws&>().all())>::type;
+inline constexpr std::size_t kPairLaws = std::tuple_size_v<PairLawTypes>;
+
+template <std::size_t K>
+constexpr unsigned law_shift() {
+  if constexpr (K == 0) return 0;
+  else return law_shift<K - 1>() + 1 + std::tuple_element_t<K - 1, PairLawTypes>::kVariantBits;
+}
+template <class L, std::size_t K = 0>
+constexpr std::size_t law_index() {
+  static_assert(K < kPairLaws, "not a pair law of PairLaws");
+  if constexpr (std::is_same_v<std::tuple_element_t<K, PairLawTypes>, L>) return K;
+  else return law_index<L, K + 1>();
+}
+template <class L>
+inline constexpr unsigned kOnBit = 1u << law_shift<law_index<L>()>();
+template <class L>
+inline constexpr unsigned kVariantMask = ((1u << L::kVariantBits) - 1u) << (law_shift<law_index<L>()>() + 1);
+template <class L>
+constexpr unsigned variant_of(unsigned m) { return (m & kVariantMask<L>) >> (law_shift<law_index<L>()>() + 1); }
+template <class L>
+unsigned law_bits(const L& l) { return l.on ? kOnBit<L> | (l.variant() << (law_shift<law_index<L>()>() + 1)) : 0u; }
+
+inline constexpr unsigned kTermMaskCount = 1u << law_shift<kPairLaws>();
+inline constexpr unsigned kRepulsion = kOnBit<Repulsion>;
+inline constexpr unsigned kAttraction = kOnBit<Attraction>;
+inline constexpr unsigned kAttractionSmooth = kVariantMask<Attraction>;  // with kAttraction: the smooth cutoff
+inline constexpr unsigned kViscous = kOnBit<ViscousContact>;
+inline constexpr unsigned kViscousExtended = kOnBit<ViscousExtended>;
+
+// The bits (on and variant) of the laws of one kind, as a mask.
+template <LawKind Kind, std::size_t... K>
+constexpr unsigned laws_of_kind(std::index_sequence<K...>) {
+  using T = PairLawTypes;
+  return ((std::tuple_element_t<K, T>::kind == Kind
+               ? kOnBit<std::tuple_element_t<K, T>> | kVariantMask<std::tuple_element_t<K, T>>
+               : 0u) | ... | 0u);
+}
+inline constexpr unsigned kConservativeTerms = laws_of_kind<LawKind::conservative>(std::make_index_sequence<kPairLaws>{});
+inline constexpr unsigned kViscousTerms = laws_of_kind<LawKind::viscous>(std::make_index_sequence<kPairLaws>{});
+
+// Variant bits cleared where a law is off: the mask the step is compiled for.
+template <std::size_t... K>
+constexpr unsigned canonical_mask(unsigned m, std::index_sequence<K...>) {
+  using T = PairLawTypes;
+  m &= kTermMaskCount - 1;
+  ((m &= (m & kOnBit<std::tuple_element_t<K, T>>) ? ~0u : ~kVariantMask<std::tuple_element_t<K, T>>), ...);
+  return m;
+}
+constexpr unsigned canonical_mask(unsigned m) { return canonical_mask(m, std::make_index_sequence<kPairLaws>{}); }
+// The scene's mask: the bits of the laws that are on.
+inline unsigned term_mask(const PairLaws& laws) {
+  return std::apply([](const auto&... l) { return (law_bits(l) | ... | 0u); }, laws.all());
+}
+// The reach of the laws that are on beyond contact (0: contact only).
+inline double law_reach(const PairLaws& laws) {
+  double r = 0;
+  std::apply([&](const auto&... l) { ((r = l.on ? std::max(r, l.reach()) : r), ...); }, laws.all());
+  return r;
+}
+
+// Calls f(std::integral_constant<unsigned, V>{}) with V the variant of law
+// L in mask m: constant-folded where m is (the pair loop's template mask).
+template <class L, class F>
+inline auto with_variant(unsigned m, F&& f) {
+  if constexpr (L::kVariantBits == 0) return f(std::integral_constant<unsigned, 0>{});
+  else {
+    static_assert(L::kVariantBits == 1, "with_variant handles up to two variants");
+    return variant_of<L>(m) ? f(std::integral_constant<unsigned, 1>{}) : f(std::integral_constant<unsigned, 0>{});
+  }
+}
+
+// The sums over the laws enabled in mask m: the one place the laws
+// combine. The pair loop passes its compile-time mask (the tests on m
+// fold away, so only the scene's terms are compiled in); the stability
+// bounds, the implicit matrix and the stress pass the scene's mask.
+
+// Calls f(part, F_n) for each conservative law acting at delta.
+template <class F>
+inline void each_normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs, F&& f) {
+  std::apply([&](const auto&... l) {
+    auto one = [&](const auto& law) {
+      using L = std::decay_t<decltype(law)>;
+      if constexpr (L::kind == LawKind::conservative)
+        if ((m & kOnBit<L>) && law.active(delta))
+          f(L::part, with_variant<L>(m, [&](auto V) { return law.template force<V>(delta, inv_Rs); }));
+    };
+    (one(l), ...);
+  }, laws.all());
+}
+
+inline double normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+  // The conservative laws' ranges do not overlap (repulsion delta > 0,
+  // attraction delta <= 0), so at most one acts: a select, not a sum (one
+  // masked blend per law in the pair loop's SIMD lanes, not an add).
+  double fn = 0;
+  std::apply([&](const auto&... l) {
+    auto one = [&](const auto& law) {
+      using L = std::decay_t<decltype(law)>;
+      if constexpr (L::kind == LawKind::conservative)
+        if (m & kOnBit<L>) {
+          const double f = with_variant<L>(m, [&](auto V) { return law.template force<V>(delta, inv_Rs); });
+          fn = law.active(delta) ? f : fn;
+        }
+    };
+    (one(l), ...);
+  }, laws.all());
+  return fn;
+}
+
+// The viscous coefficient g of a pair (0 when no viscous law acts): the
+// force on i is -g (v_i - v_j). The viscous laws' ranges do not overlap.
+inline double viscous_coefficient(const PairLaws& laws, unsigned m, double delta) {
+  double g = 0;
+  std::apply([&](const auto&... l) {
+    auto one = [&](const auto& law) {
+      using L = std::decay_t<decltype(law)>;
+      if constexpr (L::kind == LawKind::viscous)
+        if (m & kOnBit<L>) {
+          const double c = law.coefficient(delta);
+          g = law.active(delta) ? c : g;
+        }
+    };
+    (one(l), ...);
+  }, laws.all());
+  return g;
+}
+
+// max |dF_n/d delta| of the conservative laws acting at delta.
+inline double stiffness(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+  double k = 0;
+  std::apply([&](const auto&... l) {
+    auto one = [&](const auto& law) {
+      using L = std::decay_t<decltype(law)>;
+      if constexpr (L::kind == LawKind::conservative)
+        if ((m & kOnBit<L>) && law.active(delta))
+          k += with_variant<L>(m, [&](auto V) { return law.template stiffness<V>(delta, inv_Rs); });
+    };
+    (one(l), ...);
+  }, laws.all());
+  return k;
+}
+
+inline PairEnergy pair_energy(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+  PairEnergy e;
+  std::apply([&](const auto&... l) {
+    auto one = [&](const auto& law) {
+      using L = std::decay_t<decltype(law)>;
+      if constexpr (L::kind == LawKind::conservative)
+        if ((m & kOnBit<L>) && law.active(delta))
+          with_variant<L>(m, [&](auto V) { law.template add_energy<V>(delta, inv_Rs, e); });
+    };
+    (one(l), ...);
+  }, laws.all());
+  return e;
+}
 
 // One-body terms: a force on each mobile bubble from its own state, not
 // from a pair. Each is one struct: its scene section (key, doc, `on`, its
@@ -160,21 +422,6 @@ inline std::array<std::array<double, 2>, kBodyTerms> body_forces(const BodyTerms
   return out;
 }
 
-// What one pair contributes to the sampled energies (ForceParams::energy).
-struct PairEnergy {
-  double elastic = 0, attractive = 0, well = 0;
-  bool contact = false, band = false;
-};
-
-// The pair laws' evaluators with their parameters (the pair loop keeps a
-// local copy of these, the sums below take them).
-struct PairLaws {
-  Repulsion repulsion;
-  Attraction attraction;
-  ViscousContact viscous;
-  ViscousExtended viscous_extended;
-};
-
 // The terms of one scene with their parameters: the step context of forces.
 struct ForceParams : PairLaws {
   unsigned mask = 0;
@@ -199,59 +446,6 @@ struct ForceParams : PairLaws {
   BodyTerms body;  // the one-body terms, as the scene gives them
 };
 
-// The sums over the terms enabled in mask m: the one place the laws
-// combine. The pair loop passes its compile-time mask (the tests on m
-// fold away, so only the scene's terms are compiled in); the stability
-// bounds and the implicit matrix pass the scene's mask at run time.
-inline double normal_force(const PairLaws& fp, unsigned m, double delta, double inv_Rs) {
-  // The laws' ranges do not overlap (repulsion delta > 0, attraction
-  // delta <= 0), so at most one acts: a select, not a sum (one masked
-  // blend in the pair loop's SIMD lanes, not two adds).
-  double fn = 0;
-  if (m & kAttraction) {
-    const double fa = (m & kAttractionSmooth) ? fp.attraction.force<true>(delta, inv_Rs)
-                                              : fp.attraction.force<false>(delta, inv_Rs);
-    fn = fp.attraction.active(delta) ? fa : 0.0;
-  }
-  if (m & kRepulsion) fn = fp.repulsion.active(delta) ? fp.repulsion.force(delta, inv_Rs) : fn;
-  return fn;
-}
-
-// The viscous coefficient g of a pair (0 when no viscous law acts): the
-// force on i is -g (v_i - v_j).
-inline double viscous_coefficient(const PairLaws& fp, unsigned m, double delta) {
-  double g = 0;
-  if (m & kViscous) g = fp.viscous.active(delta) ? fp.viscous.coefficient(delta) : 0.0;
-  if (m & kViscousExtended) {
-    const double ge = fp.viscous_extended.coefficient(delta);
-    g = fp.viscous_extended.active(delta) ? ge : g;  // the ranges do not overlap
-  }
-  return g;
-}
 inline double viscous_coefficient(const ForceParams& fp, double delta) { return viscous_coefficient(fp, fp.mask, delta); }
-
-// max |dF_n/d delta| of the conservative laws acting at delta.
-inline double stiffness(const PairLaws& fp, unsigned m, double delta, double inv_Rs) {
-  double k = 0;
-  if ((m & kRepulsion) && fp.repulsion.active(delta)) k += fp.repulsion.stiffness(inv_Rs);
-  if ((m & kAttraction) && fp.attraction.active(delta))
-    k += (m & kAttractionSmooth) ? fp.attraction.stiffness<true>(inv_Rs) : fp.attraction.stiffness<false>(inv_Rs);
-  return k;
-}
-
-inline PairEnergy pair_energy(const PairLaws& fp, unsigned m, double delta, double inv_Rs) {
-  PairEnergy e;
-  if ((m & kRepulsion) && fp.repulsion.active(delta)) {
-    e.elastic = fp.repulsion.energy(delta, inv_Rs);
-    e.contact = true;
-  }
-  if ((m & kAttraction) && fp.attraction.active(delta)) {
-    const bool sm = m & kAttractionSmooth;
-    e.attractive = sm ? fp.attraction.energy<true>(delta, inv_Rs) : fp.attraction.energy<false>(delta, inv_Rs);
-    e.well = sm ? fp.attraction.well<true>(inv_Rs) : fp.attraction.well<false>(inv_Rs);
-    e.band = true;
-  }
-  return e;
-}
 
 }  // namespace foamjam

@@ -128,43 +128,6 @@ struct ConstrictionSpec {
       {"taper", &S::taper, "Lx", Range::of(0, 0.5, "[]"), {}, "length of each end's linear ramp, a fraction of Lx (0: sharp steps; at most length/2: the converging-diverging channel)"})
 };
 
-struct RepulsionSpec {
-  bool on = true;
-  double F0 = 1.0;
-  FOAMJAM_FIELDS(RepulsionSpec,
-      {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"})
-};
-
-struct AttractionSpec {
-  bool on = false;
-  double alpha = 1.0;
-  double eps = 0.1;
-  std::string cutoff = "hard";
-  bool smooth() const { return cutoff == "smooth"; }
-  FOAMJAM_FIELDS(AttractionSpec,
-      {"alpha", &S::alpha, "", Range::of(0, 1e3, "[)"), {}, "attraction relative to repulsion, k_a = alpha k_r"},
-      {"eps", &S::eps, "<R>", Range::of(0, 1, "(]"), {}, "band width -eps <= delta <= 0 (paper: a tenth of <R>)"},
-      {"cutoff", &S::cutoff, "", {}, {"hard", "smooth"}, "\"hard\": the paper's jump to 0 at -eps; \"smooth\": k_a delta (1 - delta^2/eps^2) (docs/model-choices.md)"})
-};
-
-struct ViscousSpec {
-  bool on = true;
-  double b = 1.0;
-  FOAMJAM_FIELDS(ViscousSpec,
-      {"b", &S::b, "", Range::positive(), {}, "viscous constant of -b (v_i - v_j) for delta > 0"})
-};
-
-struct ViscousExtendedSpec {
-  bool on = true;
-  double b = 1.0;
-  double eta = 0.05;
-  double eps_v = 0.1;
-  FOAMJAM_FIELDS(ViscousExtendedSpec,
-      {"b", &S::b, "", Range::positive(), {}, "its viscous constant"},
-      {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (Choice)"},
-      {"eps_v", &S::eps_v, "<R>", Range::of(0, 1, "[]"), {}, "its reach (Choice: = eps)"})
-};
-
 struct DriveSpec {
   bool on = true;
   double F_d = 0.5;
@@ -247,10 +210,7 @@ struct Scene {
   WallsSpec walls;
   std::optional<ObstacleSpec> obstacle;  // generated geometries only
   std::optional<ConstrictionSpec> constriction;  // generated geometries only
-  RepulsionSpec repulsion;
-  AttractionSpec attraction;
-  ViscousSpec viscous;
-  ViscousExtendedSpec viscous_extended;
+  PairLaws forces;  // the pair laws (forces/terms.hpp), each under forces.<key>
   DriveSpec drive;
   BodyTerms body;  // the one-body terms (forces/terms.hpp), each under forces.<key>
   DynamicsSpec dynamics;
@@ -278,10 +238,7 @@ void visit_sections(Sc& s, V&& v) {
   v("walls", SectionKind::toggle, s.walls, "rows of fixed bubbles at y = 0 and y = Ly; on for geometry, off for bubbles; false for none");
   v("obstacle", SectionKind::optional, s.obstacle, "a circular obstacle of fixed bubbles in the channel (generated geometry only; docs/geometries.md)");
   v("constriction", SectionKind::optional, s.constriction, "a symmetric constriction of the channel, its wall rows following it (generated geometry only; docs/geometries.md)");
-  v("forces.repulsion", SectionKind::term, s.repulsion, "F = k_r delta n, k_r = F0/(R_i+R_j), for delta > 0");
-  v("forces.attraction", SectionKind::term, s.attraction, "F = k_a delta n in the band -eps <= delta <= 0, k_a = alpha k_r");
-  v("forces.viscous", SectionKind::term, s.viscous, "contact viscosity -b (v_i - v_j) for delta > 0");
-  v("forces.viscous_extended", SectionKind::term, s.viscous_extended, "-b (v_i - v_j) eta/(eta - delta) for -eps_v <= delta <= 0");
+  std::apply([&](auto&... l) { (v((std::string("forces.") + l.key).c_str(), SectionKind::term, l, l.doc), ...); }, s.forces.all());
   v("forces.drive", SectionKind::term, s.drive, "F^p x_hat on the driven bubbles (mode); total F_d F0 Ly/<R> nominal");
   std::apply([&](auto&... t) { (v((std::string("forces.") + t.key).c_str(), SectionKind::term, t, t.doc), ...); }, s.body);
   v("dynamics", SectionKind::always, s.dynamics, "the integrator and its parameters");
