@@ -491,3 +491,124 @@ TEST_CASE("plate drag: the stability bounds gain b_p on the viscous diagonal; 1 
     CHECK(fjt::hash_after_steps(s, 1, 80) == fjt::hash_after_steps(s, 2, 80));
   }
 }
+
+TEST_CASE("hertz repulsion: hand-computed pair, exact third law, its energy") {
+  // R = 1 and 1.5 at d = 2.2: delta = 0.3, Rs = 2.5, delta/Rs = 0.12;
+  // F = F0 0.12^(3/2), E = (2/5) F0 delta 0.12^(3/2), F0 = 2.
+  System sys = two({10, 10, 1.0}, {12.2, 10, 1.5}, R"({"repulsion": {"F0": 2, "law": "hertz"}})");
+  const double x = 0.3 / 2.5, F = 2 * x * std::sqrt(x);
+  CHECK(sys.p.fx[1] == doctest::Approx(F).epsilon(1e-14).scale(0));
+  CHECK(bit_equal(sys.p.fx[0], -sys.p.fx[1]));
+  CHECK(sys.p.fy[0] == 0.0);
+  CHECK(sys.p.fy[1] == 0.0);
+  const PairSums e = sys.compute_forces_masked(sys.ff.params().mask, false, true);
+  CHECK(e.elastic == doctest::Approx(0.4 * 2 * 0.3 * x * std::sqrt(x)).epsilon(1e-14).scale(0));
+  CHECK(e.contacts == 1);
+  // Apart: no force (the root of a negative overlap is never taken).
+  System apart = two({10, 10, 1.0}, {12.6, 10, 1.5}, R"({"repulsion": {"law": "hertz"}})");
+  CHECK(apart.p.fx[0] == 0.0);
+  CHECK(apart.p.fx[1] == 0.0);
+}
+
+TEST_CASE("hertz repulsion: force = dE/d delta, stiffness bound = max |dF/d delta| up to delta") {
+  // Central differences err by h^2 |E'''| / 6 with |E'''| = (3/4) F0
+  // Rs^(-3/2) delta^(-1/2) <= 200 here (delta >= 2h): < 4e-11, plus
+  // roundings of ulp(E)/(2h) (~1e-12).
+  Repulsion rep;
+  rep.F0 = 1.3;
+  rep.law = "hertz";
+  REQUIRE(rep.variant() == 1);
+  const double inv_Rs = 1 / 2.3, h = 1e-6;
+  double kmax = 0;
+  for (int q = 0; q <= 400; ++q) {
+    const double d = 2 * h + (0.5 - 4 * h) * q / 400.0;
+    const double dE = (rep.energy<1>(d + h, inv_Rs) - rep.energy<1>(d - h, inv_Rs)) / (2 * h);
+    CHECK(std::abs(rep.force<1>(d, inv_Rs) - dE) < 1e-10);
+    const double k = std::abs(rep.force<1>(d + h, inv_Rs) - rep.force<1>(d - h, inv_Rs)) / (2 * h);
+    kmax = std::max(kmax, k);
+    // The bound the stability checks use at this overlap covers the slope
+    // at every smaller overlap (the law stiffens as it is compressed).
+    CHECK(rep.stiffness<1>(d + h, inv_Rs) >= kmax * (1 - 1e-6));
+    // The slope's central difference errs by ~ h^2 / (8 d^2) relative
+    // (the root's curvature): < 1e-6 from the second point on.
+    if (q > 0) CHECK(rep.stiffness<1>(d, inv_Rs) == doctest::Approx(k).epsilon(1e-5).scale(0));
+  }
+  // The laws meet at delta = Rs.
+  CHECK(rep.force<1>(2.3, inv_Rs) == doctest::Approx(rep.force<0>(2.3, inv_Rs)).epsilon(1e-15).scale(0));
+}
+
+TEST_CASE("hertz vs harmonic packings: the pressure above jamming grows as (phi - phi_c)^1.5 against ^1") {
+  // O'Hern, Silbert, Liu & Nagel, PRE 68, 011306 (2003): for a pair
+  // energy ~ delta^a the pressure above jamming is P ~ (phi - phi_c)^(a-1),
+  // with phi_c the same for every a. FIRE-relaxed packings of the 50:50
+  // bidisperse mix (ratio 1.4), 400 bubbles in a periodic box, seeds 1-4,
+  // phi = 0.85 ... 0.89 (all above phi_c ~ 0.84). P is computed here from
+  // the relaxed positions, independently of the engine's stress analysis:
+  // P = sum_pairs F_n d / (2 A), every pair by minimum image. Per seed,
+  // harmonic P is fitted linear in phi (its zero: phi_c), and the hertz
+  // exponent is the log-log slope of P_hertz against phi - phi_c and,
+  // independently of phi_c, the slope of log P_hertz against log
+  // P_harmonic (P_harmonic ~ phi - phi_c). Each seed's packings are
+  // noisy at N = 400 (per seed: harmonic 0.91-1.03, hertz 1.37-1.59, against
+  // P_harmonic 1.43-1.73); the means over the four
+  // seeds must lie within 0.1 of the exponent.
+  const double phis[] = {0.85, 0.86, 0.87, 0.88, 0.89};
+  auto pressure = [](double phi, std::uint64_t seed, const char* law) {
+    Scene s = parse_scene_text(R"({"seed": )" + std::to_string(seed) + R"(, "domain": {"kind": "periodic_box"},
+        "geometry": {"N": 400, "phi": )" + std::to_string(phi) + R"(, "aspect": 1, "radii": "bidisperse"},
+        "forces": {"repulsion": {"law": ")" + law + R"("}}})", "hertz test");
+    System sys = build_system(s);
+    REQUIRE(minimize_fire(sys, s.prepare.tolerance, s.prepare.max_iterations).converged);
+    const auto& p = sys.p;
+    const double Lx = sys.domain.Lx, Ly = sys.domain.Ly;
+    double virial = 0;
+    for (std::size_t i = 0; i < p.n_mobile; ++i)
+      for (std::size_t j = i + 1; j < p.n_mobile; ++j) {
+        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j];
+        dx -= Lx * std::round(dx / Lx);
+        dy -= Ly * std::round(dy / Ly);
+        const double d = std::sqrt(dx * dx + dy * dy), Rs = p.radius[i] + p.radius[j], delta = Rs - d;
+        if (delta <= 0) continue;
+        const double F = std::string(law) == "hertz" ? std::pow(delta / Rs, 1.5) : delta / Rs;
+        virial += F * d;
+      }
+    return virial / (2 * Lx * Ly);
+  };
+  double mean_harmonic = 0, mean_hertz = 0, mean_ratio = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    std::vector<double> Ph, Pz;
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (double phi : phis) {
+      Ph.push_back(pressure(phi, seed, "harmonic"));
+      Pz.push_back(pressure(phi, seed, "hertz"));
+      REQUIRE(Ph.back() > 0);
+      REQUIRE(Pz.back() > 0);
+      sx += phi; sy += Ph.back(); sxx += phi * phi; sxy += phi * Ph.back();
+    }
+    const double n = 5, a = (n * sxy - sx * sy) / (n * sxx - sx * sx), phi_c = -(sy - a * sx) / n / a;
+    auto slope = [](const std::vector<double>& u, const std::vector<double>& v) {
+      double su = 0, sv = 0, suu = 0, suv = 0;
+      const double m = double(u.size());
+      for (std::size_t k = 0; k < u.size(); ++k) { su += u[k]; sv += v[k]; suu += u[k] * u[k]; suv += u[k] * v[k]; }
+      return (m * suv - su * sv) / (m * suu - su * su);
+    };
+    std::vector<double> ldphi, lh, lz;
+    for (std::size_t k = 0; k < 5; ++k) {
+      ldphi.push_back(std::log(phis[k] - phi_c));
+      lh.push_back(std::log(Ph[k]));
+      lz.push_back(std::log(Pz[k]));
+    }
+    CAPTURE(seed);
+    CAPTURE(phi_c);
+    REQUIRE(phi_c > 0.80);
+    REQUIRE(phi_c < 0.85);
+    mean_harmonic += slope(ldphi, lh) / 4;
+    mean_hertz += slope(ldphi, lz) / 4;
+    mean_ratio += slope(lh, lz) / 4;
+    CAPTURE(slope(ldphi, lh));
+    CAPTURE(slope(ldphi, lz));
+  }
+  CHECK(std::abs(mean_harmonic - 1.0) < 0.1);
+  CHECK(std::abs(mean_hertz - 1.5) < 0.1);
+  CHECK(std::abs(mean_ratio - 1.5) < 0.1);
+}

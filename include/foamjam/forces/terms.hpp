@@ -8,6 +8,7 @@
 // All are symmetric in (i, j), so the force on j is the exact negation.
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <tuple>
@@ -51,32 +52,57 @@ struct LawContext {
   double F0 = 1.0;  // forces.repulsion.F0: the force scale of every law
 };
 
-// Repulsion: F = k_r delta n for delta > 0, k_r = F0/Rs; E = k_r delta^2 / 2.
+// Repulsion for delta > 0, k_r = F0/Rs; the law (variant) is a scene choice.
+//  harmonic (paper, variant 0): F = k_r delta n, E = k_r delta^2 / 2,
+//    dF/d delta = k_r.
+//  hertz (variant 1): F = F0 (delta/Rs)^(3/2) n, E = (2/5) F0 delta
+//    (delta/Rs)^(3/2) (energy ~ delta^(5/2): the law of emulsions and 3D-like
+//    contacts), dF/d delta = (3/2) k_r (delta/Rs)^(1/2); equal to the
+//    harmonic law at delta = Rs, softer below. The max() keeps the root
+//    finite where the law is inactive (the pair loop evaluates it
+//    branch-free and discards it there).
 struct Repulsion {
   static constexpr const char* key = "repulsion";
-  static constexpr const char* doc = "F = k_r delta n, k_r = F0/(R_i+R_j), for delta > 0";
+  static constexpr const char* doc = "F = k_r delta n (harmonic) or F0 (delta/Rs)^(3/2) n (hertz), k_r = F0/Rs, Rs = R_i+R_j, for delta > 0";
   static constexpr LawKind kind = LawKind::conservative;
   static constexpr StressPart part = StressPart::contact;
-  static constexpr unsigned kVariantBits = 0;
+  static constexpr unsigned kVariantBits = 1;  // the law: 0 harmonic, 1 hertz
   bool on = true;
   double F0 = 1.0;
-  unsigned variant() const { return 0; }
+  std::string law = "harmonic";
+  unsigned variant() const { return law == "hertz" ? 1u : 0u; }
   void bind(const LawContext&) {}
   double reach() const { return 0; }
   bool active(double delta) const { return delta > 0; }
   template <unsigned V>
-  double force(double delta, double inv_Rs) const { return F0 * inv_Rs * delta; }
+  double force(double delta, double inv_Rs) const {
+    if constexpr (V == 1) {
+      const double x = std::max(delta * inv_Rs, 0.0);
+      return F0 * x * std::sqrt(x);
+    }
+    return F0 * inv_Rs * delta;
+  }
   template <unsigned V>
-  double energy(double delta, double inv_Rs) const { return 0.5 * F0 * inv_Rs * delta * delta; }
+  double energy(double delta, double inv_Rs) const {
+    if constexpr (V == 1) {
+      const double x = std::max(delta * inv_Rs, 0.0);
+      return 0.4 * F0 * delta * x * std::sqrt(x);
+    }
+    return 0.5 * F0 * inv_Rs * delta * delta;
+  }
   template <unsigned V>
-  double stiffness(double, double inv_Rs) const { return F0 * inv_Rs; }
+  double stiffness(double delta, double inv_Rs) const {
+    if constexpr (V == 1) return 1.5 * F0 * inv_Rs * std::sqrt(std::max(delta * inv_Rs, 0.0));
+    return F0 * inv_Rs;
+  }
   template <unsigned V>
   void add_energy(double delta, double inv_Rs, PairEnergy& e) const {
     e.elastic = energy<V>(delta, inv_Rs);
     e.contact = true;
   }
   FOAMJAM_FIELDS(Repulsion,
-      {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"})
+      {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"},
+      {"law", &S::law, "", {}, {"harmonic", "hertz"}, "\"harmonic\": the paper's k_r delta (energy ~ delta^2); \"hertz\": F0 (delta/Rs)^(3/2) (energy ~ delta^(5/2), emulsions; the attraction keeps k_a = alpha k_r)"})
 };
 
 // Attraction in the band -eps <= delta <= 0, k_a = alpha k_r; the cutoff
