@@ -230,7 +230,7 @@ int main(int argc, char** argv) {
   for (const char* cut : {"scene", "smooth"}) {
     const bool smooth = std::string(cut) == "smooth";
     auto cut_scene = [&](Scene sc) {
-      if (smooth) sc.forces.attraction.cutoff = "smooth";
+      if (smooth) sc.forces.attraction.cutoff.set("smooth");
       return sc;
     };
     Run sref;
@@ -284,7 +284,7 @@ int main(int argc, char** argv) {
     Scene s = with("crank_nicolson_pc", 0.01, base.dynamics.mass);
     for (const char* cut : {"hard", "smooth"}) {
       Scene c = s;
-      c.forces.attraction.cutoff = cut;
+      c.forces.attraction.cutoff.set(cut);
       Run run = simulate(c, "cutoff", cut, true);
       fill_traj(run, ref);
       print_row(stdout, run.r, ref, false);

@@ -516,7 +516,7 @@ TEST_CASE("hertz repulsion: force = dE/d delta, stiffness bound = max |dF/d delt
   // roundings of ulp(E)/(2h) (~1e-12).
   Repulsion rep;
   rep.F0 = 1.3;
-  rep.law = "hertz";
+  rep.law.set("hertz");
   REQUIRE(rep.variant() == 1);
   const double inv_Rs = 1 / 2.3, h = 1e-6;
   double kmax = 0;

@@ -218,6 +218,12 @@ void validate_scene(Scene& s) {
 
 namespace {
 
+// GCC 12 warns, through std::visit over every member type, of accesses
+// to members a small section does not have (false positives: the visit
+// dispatches on the type the field holds); silenced for the docs table.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Warray-bounds"
 template <class S>
 void field_rows(std::string& out, const std::string& path, const S& defaults) {
   for (const auto& f : S::fields()) {
@@ -253,7 +259,8 @@ std::string scene_fields_markdown() {
       state = "off";
       using T = typename std::decay_t<decltype(spec)>::value_type;
       out += "| **`" + path + "`** | " + state + " | | | " + doc + " |\n";
-      field_rows(out, path, T{});
+      static const T defaults{};
+      field_rows(out, path, defaults);
     } else {
       if constexpr (requires { spec.on; })
         if (kind == SectionKind::term) state = spec.on ? "on" : "off";
@@ -264,6 +271,8 @@ std::string scene_fields_markdown() {
   return out;
 }
 
+#pragma GCC diagnostic pop
+
 std::string terms_of(const Scene& s) {
   std::string t;
   visit_sections(s, [&](const std::string& path, SectionKind, const auto& spec, const char*) {
@@ -271,7 +280,7 @@ std::string terms_of(const Scene& s) {
       if (!spec.on || path.rfind("forces.", 0) != 0) return;
       t += (t.empty() ? "" : ", ") + path.substr(7);
       if constexpr (std::is_same_v<std::decay_t<decltype(spec)>, Attraction>)
-        t += " (alpha = " + fmt_num(spec.alpha) + ", " + spec.cutoff + " cutoff)";
+        t += " (alpha = " + fmt_num(spec.alpha) + ", " + spec.cutoff.str() + " cutoff)";
       if constexpr (std::is_same_v<std::decay_t<decltype(spec)>, DriveSpec>) t += " (F_d = " + fmt_num(spec.F_d) + ")";
     }
   });

@@ -128,6 +128,10 @@ void read_field(Obj& o, const Field<S>& f, S& spec) {
           out = b;
         } else if constexpr (std::is_same_v<T, std::string>) {
           o.str(f.key, out, f.choices, allowed(f));
+        } else if constexpr (std::is_same_v<T, Choice>) {
+          std::string name;
+          o.str(f.key, name, f.choices, allowed(f));
+          out.set(name);
         } else {
           o.numbers(f.key, out);
           for (std::size_t k = 0; k < out.size(); ++k)
@@ -363,6 +367,8 @@ json fields_json(const S& spec) {
           using T = std::decay_t<decltype(spec.*m)>;
           if constexpr (std::is_same_v<T, std::optional<bool>>) {
             if (spec.*m) o[f.key] = *(spec.*m);
+          } else if constexpr (std::is_same_v<T, Choice>) {
+            o[f.key] = (spec.*m).str();
           } else {
             o[f.key] = spec.*m;
           }

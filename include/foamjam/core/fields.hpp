@@ -11,6 +11,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -59,9 +60,30 @@ struct Range {
   }
 };
 
+// A choice among a fixed list of names (a scene string field), held as
+// its index into a static list: trivially copyable, so the structs the
+// hot loops copy (the pair laws) can hold one, and compared by name.
+struct Choice {
+  const char* const* names = nullptr;
+  unsigned count = 0, index = 0;
+  Choice() = default;
+  template <std::size_t N>
+  constexpr Choice(const char* const (&n)[N], unsigned i = 0) : names(n), count(unsigned(N)), index(i) {}
+  const char* name() const { return names[index]; }
+  std::string str() const { return names[index]; }
+  bool operator==(std::string_view n) const { return n == names[index]; }
+  // Sets the choice by name; false (unchanged) when it is none of them.
+  bool set(std::string_view n) {
+    for (unsigned k = 0; k < count; ++k)
+      if (n == names[k]) { index = k; return true; }
+    return false;
+  }
+  std::vector<std::string> all() const { return {names, names + count}; }
+};
+
 template <class S>
 using Member = std::variant<double S::*, long S::*, bool S::*, std::string S::*, std::vector<double> S::*,
-                            std::optional<bool> S::*>;
+                            std::optional<bool> S::*, Choice S::*>;
 
 template <class S>
 struct Field {
@@ -84,12 +106,30 @@ struct Field {
 template <class S>
 using Fields = std::vector<Field<S>>;
 
+// A Choice field's allowed values are its member's names (the default
+// struct's), so they are written once, with the member.
+// (GCC 12 warns, for sections without a Choice, about the member access
+// that get_if rules out: a false positive, silenced here only.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Warray-bounds"
+template <class S>
+Fields<S> with_choices(Fields<S> f) {
+  for (auto& x : f)
+    if (auto m = std::get_if<Choice S::*>(&x.member); m && x.choices.empty()) {
+      const S d{};
+      x.choices = (d.**m).all();
+    }
+  return f;
+}
+#pragma GCC diagnostic pop
+
 // Declares a section's registry inside its struct: fields() returns the
 // list (built once), whose entries name members as &S::member.
 #define FOAMJAM_FIELDS(Self, ...)                      \
   static const ::foamjam::Fields<Self>& fields() {     \
     using S = Self;                                    \
-    static const ::foamjam::Fields<S> f = {__VA_ARGS__}; \
+    static const ::foamjam::Fields<S> f = ::foamjam::with_choices<S>({__VA_ARGS__}); \
     return f;                                          \
   }
 
@@ -133,6 +173,8 @@ void check_fields(const std::string& path, const S& spec) {
             if (!f.range.contains(v)) throw InputError(field, fmt_num(v), allowed(f));
           } else if constexpr (std::is_same_v<T, long>) {
             if (!f.range.contains(double(v))) throw InputError(field, std::to_string(v), allowed(f));
+          } else if constexpr (std::is_same_v<T, Choice>) {
+            if (v.index >= v.count) throw InputError(field, std::to_string(v.index), allowed(f));
           } else if constexpr (std::is_same_v<T, std::string>) {
             bool ok = f.choices.empty();
             for (const auto& c : f.choices) ok = ok || c == v;
@@ -159,6 +201,7 @@ std::string shown_default(const Field<S>& f, const S& d) {
         else if constexpr (std::is_same_v<T, long>) return std::to_string(v);
         else if constexpr (std::is_same_v<T, bool>) return v ? "true" : "false";
         else if constexpr (std::is_same_v<T, std::string>) return "\"" + v + "\"";
+        else if constexpr (std::is_same_v<T, Choice>) return "\"" + v.str() + "\"";
         else if constexpr (std::is_same_v<T, std::optional<bool>>) return v ? (*v ? "true" : "false") : "";
         else {
           std::string s = "[";

@@ -47,6 +47,11 @@ struct PairEnergy {
 enum class LawKind { conservative, viscous };
 enum class StressPart : int { contact = 0, attraction = 1, viscous = 2 };  // the stress analysis' parts
 
+// A law's formulas and the sums over the laws run inside the pair loop's
+// SIMD lanes: every step of them must inline, or GCC leaves the loop
+// scalar, hence always_inline and plain folds over index sequences.
+#define FOAMJAM_LANE __attribute__((always_inline)) inline
+
 // What a law's derived constants may depend on beyond its own fields.
 struct LawContext {
   double F0 = 1.0;  // forces.repulsion.F0: the force scale of every law
@@ -69,21 +74,22 @@ struct Repulsion {
   static constexpr unsigned kVariantBits = 1;  // the law: 0 harmonic, 1 hertz
   bool on = true;
   double F0 = 1.0;
-  std::string law = "harmonic";
-  unsigned variant() const { return law == "hertz" ? 1u : 0u; }
+  static constexpr const char* kLaws[] = {"harmonic", "hertz"};
+  Choice law{kLaws};
+  unsigned variant() const { return law.index; }
   void bind(const LawContext&) {}
   double reach() const { return 0; }
-  bool active(double delta) const { return delta > 0; }
+  FOAMJAM_LANE bool active(double delta) const { return delta > 0; }
   template <unsigned V>
-  double force(double delta, double inv_Rs) const {
+  FOAMJAM_LANE double force(double delta, double inv_Rs) const {
     if constexpr (V == 1) {
-      const double x = std::max(delta * inv_Rs, 0.0);
+      const double u = delta * inv_Rs, x = u > 0 ? u : 0.0;
       return F0 * x * std::sqrt(x);
     }
     return F0 * inv_Rs * delta;
   }
   template <unsigned V>
-  double energy(double delta, double inv_Rs) const {
+  FOAMJAM_LANE double energy(double delta, double inv_Rs) const {
     if constexpr (V == 1) {
       const double x = std::max(delta * inv_Rs, 0.0);
       return 0.4 * F0 * delta * x * std::sqrt(x);
@@ -91,7 +97,7 @@ struct Repulsion {
     return 0.5 * F0 * inv_Rs * delta * delta;
   }
   template <unsigned V>
-  double stiffness(double delta, double inv_Rs) const {
+  FOAMJAM_LANE double stiffness(double delta, double inv_Rs) const {
     if constexpr (V == 1) return 1.5 * F0 * inv_Rs * std::sqrt(std::max(delta * inv_Rs, 0.0));
     return F0 * inv_Rs;
   }
@@ -102,7 +108,7 @@ struct Repulsion {
   }
   FOAMJAM_FIELDS(Repulsion,
       {"F0", &S::F0, "", Range::positive(), {}, "repulsion strength, k_r = F0/(R_i+R_j) (also scales k_a and the drive's unit)"},
-      {"law", &S::law, "", {}, {"harmonic", "hertz"}, "\"harmonic\": the paper's k_r delta (energy ~ delta^2); \"hertz\": F0 (delta/Rs)^(3/2) (energy ~ delta^(5/2), emulsions; the attraction keeps k_a = alpha k_r)"})
+      {"law", &S::law, "", {}, {}, "\"harmonic\": the paper's k_r delta (energy ~ delta^2); \"hertz\": F0 (delta/Rs)^(3/2) (energy ~ delta^(5/2), emulsions; the attraction keeps k_a = alpha k_r)"})
 };
 
 // Attraction in the band -eps <= delta <= 0, k_a = alpha k_r; the cutoff
@@ -127,32 +133,33 @@ struct Attraction {
   static constexpr unsigned kVariantBits = 1;  // the cutoff: 0 hard, 1 smooth
   bool on = false;
   double alpha = 1.0, eps = 0.1;
-  std::string cutoff = "hard";
+  static constexpr const char* kCutoffs[] = {"hard", "smooth"};
+  Choice cutoff{kCutoffs};
   // Derived (bind): alpha F0 and 1/eps^2.
   double ka0 = 1.0, inv_eps2 = 100.0;
   Attraction() = default;
   Attraction(double F0, double alpha_, double eps_) : on(true), alpha(alpha_), eps(eps_) { bind({F0}); }
-  bool smooth() const { return cutoff == "smooth"; }
-  unsigned variant() const { return smooth() ? 1u : 0u; }
+  bool smooth() const { return cutoff.index == 1; }
+  unsigned variant() const { return cutoff.index; }
   void bind(const LawContext& c) { ka0 = alpha * c.F0; inv_eps2 = 1.0 / (eps * eps); }
   double reach() const { return eps; }
-  bool active(double delta) const { return (delta <= 0) & (delta >= -eps); }
+  FOAMJAM_LANE bool active(double delta) const { return (delta <= 0) & (delta >= -eps); }
   template <unsigned V>
-  double force(double delta, double inv_Rs) const {
+  FOAMJAM_LANE double force(double delta, double inv_Rs) const {
     double f = ka0 * inv_Rs * delta;
     if constexpr (V == 1) f *= 1.0 - delta * delta * inv_eps2;
     return f;
   }
   template <unsigned V>
-  double energy(double delta, double inv_Rs) const {
+  FOAMJAM_LANE double energy(double delta, double inv_Rs) const {
     const double ka = ka0 * inv_Rs, d2 = delta * delta;
     if constexpr (V == 1) return ka * (0.5 * d2 - 0.25 * d2 * d2 * inv_eps2);
     return 0.5 * ka * d2;
   }
   template <unsigned V>
-  double well(double inv_Rs) const { return (V == 1 ? 0.25 : 0.5) * (ka0 * inv_Rs) * eps * eps; }
+  FOAMJAM_LANE double well(double inv_Rs) const { return (V == 1 ? 0.25 : 0.5) * (ka0 * inv_Rs) * eps * eps; }
   template <unsigned V>
-  double stiffness(double, double inv_Rs) const { return (V == 1 ? 2.0 : 1.0) * (ka0 * inv_Rs); }
+  FOAMJAM_LANE double stiffness(double, double inv_Rs) const { return (V == 1 ? 2.0 : 1.0) * (ka0 * inv_Rs); }
   template <unsigned V>
   void add_energy(double delta, double inv_Rs, PairEnergy& e) const {
     e.attractive = energy<V>(delta, inv_Rs);
@@ -162,7 +169,7 @@ struct Attraction {
   FOAMJAM_FIELDS(Attraction,
       {"alpha", &S::alpha, "", Range::of(0, 1e3, "[)"), {}, "attraction relative to repulsion, k_a = alpha k_r"},
       {"eps", &S::eps, "<R>", Range::of(0, 1, "(]"), {}, "band width -eps <= delta <= 0 (paper: a tenth of <R>)"},
-      {"cutoff", &S::cutoff, "", {}, {"hard", "smooth"}, "\"hard\": the paper's jump to 0 at -eps; \"smooth\": k_a delta (1 - delta^2/eps^2) (docs/model-choices.md)"})
+      {"cutoff", &S::cutoff, "", {}, {}, "\"hard\": the paper's jump to 0 at -eps; \"smooth\": k_a delta (1 - delta^2/eps^2) (docs/model-choices.md)"})
 };
 
 // Contact viscosity: F = -b (v_i - v_j) for delta > 0.
@@ -177,8 +184,8 @@ struct ViscousContact {
   unsigned variant() const { return 0; }
   void bind(const LawContext&) {}
   double reach() const { return 0; }
-  bool active(double delta) const { return delta > 0; }
-  double coefficient(double) const { return b; }
+  FOAMJAM_LANE bool active(double delta) const { return delta > 0; }
+  FOAMJAM_LANE double coefficient(double) const { return b; }
   FOAMJAM_FIELDS(ViscousContact,
       {"b", &S::b, "", Range::positive(), {}, "viscous constant of -b (v_i - v_j) for delta > 0"})
 };
@@ -201,8 +208,8 @@ struct ViscousExtended {
   unsigned variant() const { return 0; }
   void bind(const LawContext&) { b_eta = b * eta; }
   double reach() const { return eps_v; }
-  bool active(double delta) const { return (delta <= 0) & (delta >= -eps_v); }
-  double coefficient(double delta) const { return b_eta / (eta - std::min(delta, 0.0)); }
+  FOAMJAM_LANE bool active(double delta) const { return (delta <= 0) & (delta >= -eps_v); }
+  FOAMJAM_LANE double coefficient(double delta) const { return b_eta / (eta - std::min(delta, 0.0)); }
   FOAMJAM_FIELDS(ViscousExtended,
       {"b", &S::b, "", Range::positive(), {}, "its viscous constant"},
       {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (Choice)"},
@@ -219,12 +226,16 @@ struct PairLaws {
   ViscousExtended viscous_extended;
   auto all() { return std::tie(repulsion, attraction, viscous, viscous_extended); }
   auto all() const { return std::tie(repulsion, attraction, viscous, viscous_extended); }
+  // Trivially copyable (the pair loop keeps a local copy: a law's choices
+  // are Choice, not strings, or GCC stops vectorising the loop).
   // The derived constants of every law (call after setting parameters).
   void bind() {
     const LawContext c{repulsion.F0};
     std::apply([&](auto&... l) { (l.bind(c), ...); }, all());
   }
 };
+
+static_assert(std::is_trivially_copyable_v<PairLaws>, "a pair law holds a string: use Choice (see PairLaws)");
 
 // The term mask: per law in list order one bit "on" followed by its
 // variant bits. The step is compiled for each canonical mask (variant bits
@@ -296,100 +307,121 @@ inline double law_reach(const PairLaws& laws) {
   return r;
 }
 
-// Calls f(std::integral_constant<unsigned, V>{}) with V the variant of law
-// L in mask m: constant-folded where m is (the pair loop's template mask).
-template <class L, class F>
-inline auto with_variant(unsigned m, F&& f) {
-  if constexpr (L::kVariantBits == 0) return f(std::integral_constant<unsigned, 0>{});
-  else {
-    static_assert(L::kVariantBits == 1, "with_variant handles up to two variants");
-    return variant_of<L>(m) ? f(std::integral_constant<unsigned, 1>{}) : f(std::integral_constant<unsigned, 0>{});
-  }
+
+// A law's formulas at the variant mask m selects (a constant where m is:
+// the pair loop's template mask).
+template <class L>
+FOAMJAM_LANE double law_force(const L& law, unsigned m, double delta, double inv_Rs) {
+  if constexpr (L::kVariantBits == 0) return law.template force<0>(delta, inv_Rs);
+  else return variant_of<L>(m) ? law.template force<1>(delta, inv_Rs) : law.template force<0>(delta, inv_Rs);
+}
+template <class L>
+FOAMJAM_LANE double law_stiffness(const L& law, unsigned m, double delta, double inv_Rs) {
+  if constexpr (L::kVariantBits == 0) return law.template stiffness<0>(delta, inv_Rs);
+  else return variant_of<L>(m) ? law.template stiffness<1>(delta, inv_Rs) : law.template stiffness<0>(delta, inv_Rs);
+}
+template <class L>
+FOAMJAM_LANE void law_energy(const L& law, unsigned m, double delta, double inv_Rs, PairEnergy& e) {
+  if constexpr (L::kVariantBits == 0) law.template add_energy<0>(delta, inv_Rs, e);
+  else if (variant_of<L>(m)) law.template add_energy<1>(delta, inv_Rs, e);
+  else law.template add_energy<0>(delta, inv_Rs, e);
 }
 
 // The sums over the laws enabled in mask m: the one place the laws
 // combine. The pair loop passes its compile-time mask (the tests on m
 // fold away, so only the scene's terms are compiled in); the stability
 // bounds, the implicit matrix and the stress pass the scene's mask.
-
-// Calls f(part, F_n) for each conservative law acting at delta.
-template <class F>
-inline void each_normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs, F&& f) {
-  std::apply([&](const auto&... l) {
-    auto one = [&](const auto& law) {
-      using L = std::decay_t<decltype(law)>;
-      if constexpr (L::kind == LawKind::conservative)
-        if ((m & kOnBit<L>) && law.active(delta))
-          f(L::part, with_variant<L>(m, [&](auto V) { return law.template force<V>(delta, inv_Rs); }));
-    };
-    (one(l), ...);
-  }, laws.all());
+namespace law_detail {
+template <class L>
+FOAMJAM_LANE void select_force(const L& law, unsigned m, double delta, double inv_Rs, double& fn) {
+  if constexpr (L::kind == LawKind::conservative)
+    if (m & kOnBit<L>) {
+      const double f = law_force(law, m, delta, inv_Rs);
+      fn = law.active(delta) ? f : fn;
+    }
 }
-
-inline double normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
-  // The conservative laws' ranges do not overlap (repulsion delta > 0,
-  // attraction delta <= 0), so at most one acts: a select, not a sum (one
-  // masked blend per law in the pair loop's SIMD lanes, not an add).
+template <class L>
+FOAMJAM_LANE void select_coefficient(const L& law, unsigned m, double delta, double& g) {
+  if constexpr (L::kind == LawKind::viscous)
+    if (m & kOnBit<L>) {
+      const double c = law.coefficient(delta);
+      g = law.active(delta) ? c : g;
+    }
+}
+template <class L>
+FOAMJAM_LANE void add_stiffness(const L& law, unsigned m, double delta, double inv_Rs, double& k) {
+  if constexpr (L::kind == LawKind::conservative)
+    if ((m & kOnBit<L>) && law.active(delta)) k += law_stiffness(law, m, delta, inv_Rs);
+}
+template <class L>
+FOAMJAM_LANE void add_energy(const L& law, unsigned m, double delta, double inv_Rs, PairEnergy& e) {
+  if constexpr (L::kind == LawKind::conservative)
+    if ((m & kOnBit<L>) && law.active(delta)) law_energy(law, m, delta, inv_Rs, e);
+}
+template <class L, class F>
+inline void part_force(const L& law, unsigned m, double delta, double inv_Rs, F& f) {
+  if constexpr (L::kind == LawKind::conservative)
+    if ((m & kOnBit<L>) && law.active(delta)) f(L::part, law_force(law, m, delta, inv_Rs));
+}
+template <std::size_t... K>
+FOAMJAM_LANE double normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs, std::index_sequence<K...>) {
+  const auto t = laws.all();
   double fn = 0;
-  std::apply([&](const auto&... l) {
-    auto one = [&](const auto& law) {
-      using L = std::decay_t<decltype(law)>;
-      if constexpr (L::kind == LawKind::conservative)
-        if (m & kOnBit<L>) {
-          const double f = with_variant<L>(m, [&](auto V) { return law.template force<V>(delta, inv_Rs); });
-          fn = law.active(delta) ? f : fn;
-        }
-    };
-    (one(l), ...);
-  }, laws.all());
+  (select_force(std::get<K>(t), m, delta, inv_Rs, fn), ...);
   return fn;
 }
-
-// The viscous coefficient g of a pair (0 when no viscous law acts): the
-// force on i is -g (v_i - v_j). The viscous laws' ranges do not overlap.
-inline double viscous_coefficient(const PairLaws& laws, unsigned m, double delta) {
+template <std::size_t... K>
+FOAMJAM_LANE double viscous_coefficient(const PairLaws& laws, unsigned m, double delta, std::index_sequence<K...>) {
+  const auto t = laws.all();
   double g = 0;
-  std::apply([&](const auto&... l) {
-    auto one = [&](const auto& law) {
-      using L = std::decay_t<decltype(law)>;
-      if constexpr (L::kind == LawKind::viscous)
-        if (m & kOnBit<L>) {
-          const double c = law.coefficient(delta);
-          g = law.active(delta) ? c : g;
-        }
-    };
-    (one(l), ...);
-  }, laws.all());
+  (select_coefficient(std::get<K>(t), m, delta, g), ...);
   return g;
 }
-
-// max |dF_n/d delta| of the conservative laws acting at delta.
-inline double stiffness(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+template <std::size_t... K>
+FOAMJAM_LANE double stiffness(const PairLaws& laws, unsigned m, double delta, double inv_Rs, std::index_sequence<K...>) {
+  const auto t = laws.all();
   double k = 0;
-  std::apply([&](const auto&... l) {
-    auto one = [&](const auto& law) {
-      using L = std::decay_t<decltype(law)>;
-      if constexpr (L::kind == LawKind::conservative)
-        if ((m & kOnBit<L>) && law.active(delta))
-          k += with_variant<L>(m, [&](auto V) { return law.template stiffness<V>(delta, inv_Rs); });
-    };
-    (one(l), ...);
-  }, laws.all());
+  (add_stiffness(std::get<K>(t), m, delta, inv_Rs, k), ...);
   return k;
 }
-
-inline PairEnergy pair_energy(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+template <std::size_t... K>
+FOAMJAM_LANE PairEnergy pair_energy(const PairLaws& laws, unsigned m, double delta, double inv_Rs, std::index_sequence<K...>) {
+  const auto t = laws.all();
   PairEnergy e;
-  std::apply([&](const auto&... l) {
-    auto one = [&](const auto& law) {
-      using L = std::decay_t<decltype(law)>;
-      if constexpr (L::kind == LawKind::conservative)
-        if ((m & kOnBit<L>) && law.active(delta))
-          with_variant<L>(m, [&](auto V) { law.template add_energy<V>(delta, inv_Rs, e); });
-    };
-    (one(l), ...);
-  }, laws.all());
+  (add_energy(std::get<K>(t), m, delta, inv_Rs, e), ...);
   return e;
+}
+template <class F, std::size_t... K>
+inline void each_normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs, F& f, std::index_sequence<K...>) {
+  const auto t = laws.all();
+  (part_force(std::get<K>(t), m, delta, inv_Rs, f), ...);
+}
+}  // namespace law_detail
+
+// The normal force on i along n. The conservative laws' ranges do not
+// overlap (repulsion delta > 0, attraction delta <= 0), so at most one
+// acts: a select, not a sum (one masked blend per law in the pair loop's
+// SIMD lanes, not an add).
+FOAMJAM_LANE double normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+  return law_detail::normal_force(laws, m, delta, inv_Rs, std::make_index_sequence<kPairLaws>{});
+}
+// The viscous coefficient g of a pair (0 when no viscous law acts): the
+// force on i is -g (v_i - v_j). The viscous laws' ranges do not overlap.
+FOAMJAM_LANE double viscous_coefficient(const PairLaws& laws, unsigned m, double delta) {
+  return law_detail::viscous_coefficient(laws, m, delta, std::make_index_sequence<kPairLaws>{});
+}
+// max |dF_n/d delta| of the conservative laws acting at delta.
+FOAMJAM_LANE double stiffness(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+  return law_detail::stiffness(laws, m, delta, inv_Rs, std::make_index_sequence<kPairLaws>{});
+}
+FOAMJAM_LANE PairEnergy pair_energy(const PairLaws& laws, unsigned m, double delta, double inv_Rs) {
+  return law_detail::pair_energy(laws, m, delta, inv_Rs, std::make_index_sequence<kPairLaws>{});
+}
+// Calls f(part, F_n) for each conservative law acting at delta (the
+// stress split).
+template <class F>
+inline void each_normal_force(const PairLaws& laws, unsigned m, double delta, double inv_Rs, F&& f) {
+  law_detail::each_normal_force(laws, m, delta, inv_Rs, f, std::make_index_sequence<kPairLaws>{});
 }
 
 // One-body terms: a force on each mobile bubble from its own state, not
