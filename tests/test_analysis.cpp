@@ -739,7 +739,7 @@ TEST_CASE("ramp: jams first, then every stage but the last stays jammed") {
   Scene s = unjam_scene(0.5);
   s.drive.F_d = 0.02;
   const std::string path = tmp_h5("ramp");
-  const RampResult r = run_ramp(s, 0.004, 60, 1.0, path, true);
+  const RampResult r = run_ramp(s, RampOptions{0.004, 60, 1.0}, path, true);
   REQUIRE(r.jammed_first);
   CHECK(r.t_jam >= s.run.transient + 20);
   REQUIRE_FALSE(r.stages.empty());

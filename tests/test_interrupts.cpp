@@ -111,7 +111,7 @@ TEST_CASE("interrupts: a run, an unjam search and a ramp stopped in their prepar
     CHECK_THROWS_WITH_AS(run_scene(s, o), doctest::Contains("nothing was written"), Interrupted);
     CHECK_THROWS_WITH_AS(run_unjam(s, UnjamOptions{}, out, false), doctest::Contains("nothing was written"),
                          Interrupted);
-    CHECK_THROWS_WITH_AS(run_ramp(s, 0.01, 60, 10, out, false), doctest::Contains("nothing was written"), Interrupted);
+    CHECK_THROWS_WITH_AS(run_ramp(s, RampOptions{}, out, false), doctest::Contains("nothing was written"), Interrupted);
   }
   CHECK_FALSE(fs::exists(out));
   CHECK_FALSE(fs::exists(part_path(out)));

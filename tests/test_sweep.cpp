@@ -89,3 +89,44 @@ TEST_CASE("summary table: numbers are never cut, columns without a value are lef
   CHECK(table_cell("body") == "body");
   CHECK(table_cell("") == "-");
 }
+
+TEST_CASE("job options: one registry, so a sweep and the job itself give one range and one message") {
+  // sweep.unjam / sweep.ramp are read through UnjamOptions' and
+  // RampOptions' registries and the jobs check the same fields, so each
+  // bound holds in both places with the same allowed text.
+  auto sweep_error = [](const std::string& key, const std::string& obj) {
+    try {
+      parse_sweep_text(R"({"kind": ")" + key + R"(", "base": {"geometry": {"N": 100, "aspect": 2}}, ")" + key + R"(": )" + obj +
+                           R"(, "axes": {"forces.drive.F_d": [0.5]}})",
+                       "test sweep", ".");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string rel = allowed(UnjamOptions::fields()[0]);
+  CHECK(rel == "expected 0 < rel_tol < 0.5");
+  const std::string e1 = sweep_error("unjam", R"({"rel_tol": 0.6})");
+  CHECK(e1.find("sweep.unjam.rel_tol") != std::string::npos);
+  CHECK(e1.find(rel) != std::string::npos);
+  CHECK(sweep_error("unjam", R"({"rel_tol": 0.4, "criterion": "first", "max_drive": 5})") == "accepted");
+  CHECK(sweep_error("unjam", R"({"criterion": "sometimes"})").find("expected one of \"persistent\", \"first\"") != std::string::npos);
+  CHECK(sweep_error("unjam", R"({"tolerance": 0.1})").find("allowed: rel_tol, criterion, max_drive") != std::string::npos);
+  CHECK(sweep_error("ramp", R"({"step": 0})").find("sweep.ramp.step") != std::string::npos);
+  CHECK(sweep_error("ramp", R"({"step": 0.02, "duration": 30, "max_drive": 2})") == "accepted");
+  // The job's own check names the same bound.
+  UnjamOptions o;
+  o.rel_tol = 0.6;
+  try {
+    check_fields("unjam", o);
+    FAIL("rel_tol 0.6 accepted");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find(rel) != std::string::npos);
+  }
+  const Sweep sw = parse_sweep_text(
+      R"({"kind": "ramp", "base": {"geometry": {"N": 100, "aspect": 2}}, "ramp": {"step": 0.02, "max_drive": 2}, "axes": {"forces.drive.F_d": [0.5]}})",
+      "test sweep", ".");
+  CHECK(sw.ramp.step == 0.02);
+  CHECK(sw.ramp.duration == RampOptions{}.duration);
+  CHECK(sw.ramp.max_drive == 2);
+}

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -65,13 +66,12 @@ struct Options {
   // Scene overrides, as a sweep's axes: one scene file serves a study.
   std::vector<std::string> sets;
   std::optional<std::uint64_t> seed_override;
-  double rel_tol = 0.01;
   UnjamOptions unj;
   std::vector<std::string> analyze_paths;
   std::string spectrum_of, spectrum_window = "hann";
   bool spectrum_csv = false, per_seed = false;
   std::string export_path, export_format = "extxyz", export_job;
-  double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
+  RampOptions ramp;
   std::string sweep_path;
   bool dry_run = false;
   SweepOptions sweep;  // its flags bind here
@@ -228,19 +228,40 @@ int exec_run(Options& o) {
   return 0;
 }
 
+// A job kind's options as flags, from their registry (sim/unjam.hpp): key
+// rel_tol is --rel-tol, with the field's doc, default, range or choices.
+template <class S>
+void add_job_options(CLI::App* c, S& spec) {
+  static const S defaults{};
+  for (const auto& f : S::fields()) {
+    std::string flag = "--" + f.key;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    const std::string doc = f.doc + " (default " + shown_default(f, defaults) + (f.unit.empty() ? "" : " " + f.unit) + ")";
+    std::visit(
+        [&](auto m) {
+          using T = std::decay_t<decltype(spec.*m)>;
+          if constexpr (std::is_same_v<T, double>) {
+            const Range range = f.range;
+            const std::string expected = allowed(f);
+            c->add_option(flag, spec.*m, doc)->check(CLI::Validator(
+                [range, expected](std::string& v) { return range.contains(std::strtod(v.c_str(), nullptr)) ? std::string() : expected; },
+                ""));
+          } else if constexpr (std::is_same_v<T, std::string>) {
+            c->add_option(flag, spec.*m, doc)->check(CLI::IsMember(f.choices));
+          }
+        },
+        f.member);
+  }
+}
+
 // unjam ---------------------------------------------------------------------
 void add_unjam(CLI::App* c, Options& o) {
   o.add_scene_job(c, "scene JSON file (its F_d is the first probe)", "output H5MD file (probes under /analysis/unjamming)",
                   "no summary");
-  c->add_option("--rel-tol", o.rel_tol, "relative width of the final bracket (default 0.01)")->check(CLI::Range(1e-6, 0.5));
-  c->add_option("--criterion", o.unj.criterion,
-                "jam criterion of the probes: persistent (default; jammed only if it stays stuck to the end) or first")
-      ->check(CLI::IsMember({"persistent", "first"}));
-  c->add_option("--max-drive", o.unj.F_max, "no probe above this F_d (default 10)")->check(CLI::PositiveNumber);
+  add_job_options(c, o.unj);
 }
 int exec_unjam(Options& o) {
   const Scene s = o.scene_for_output(o.force);
-  o.unj.rel_tol = o.rel_tol;
   install_interrupt_handlers();  // SIGINT/SIGTERM: the probes so far kept, status "interrupted", exit 130
   UnjamResult r;
   try {
@@ -313,17 +334,14 @@ int exec_analyze(Options& o) {
 void add_ramp(CLI::App* c, Options& o) {
   o.add_scene_job(c, "scene JSON file (its F_d should be below F_d^u)", "output H5MD file (stages under /analysis/ramp)",
                   "no summary");
-  c->add_option("--step", o.ramp_step, "drive increment per stage (default 0.01)");
-  c->add_option("--duration", o.ramp_duration,
-                "stage duration in tau (default 60: three jam windows; a stage flows when its last window does)");
-  c->add_option("--max-drive", o.ramp_max, "largest drive to try (default 10)");
+  add_job_options(c, o.ramp);
 }
 int exec_ramp(Options& o) {
   const Scene s = o.scene_for_output(o.force);
   install_interrupt_handlers();  // SIGINT/SIGTERM: the stages so far kept, status "interrupted", exit 130
   RampResult r;
   try {
-    r = run_ramp(s, o.ramp_step, o.ramp_duration, o.ramp_max, o.output, o.force);
+    r = run_ramp(s, o.ramp, o.output, o.force);
   } catch (const Interrupted& e) {
     std::cerr << "foamjam: ramp stopped: " << e.what() << "\n";
     return 130;
@@ -338,7 +356,7 @@ int exec_ramp(Options& o) {
   for (const auto& st : r.stages)
     std::printf("  F_d = %-10.6g %s (mean v_x %.3g)\n", st.F_d, st.flowed ? "flows" : "jammed", st.mean_vx);
   if (r.F_ramp > 0) std::printf("  ramped unjamming force %.6g\n", r.F_ramp);
-  else std::printf("  no stage flowed up to %g\n", o.ramp_max);
+  else std::printf("  no stage flowed up to %g\n", o.ramp.max_drive);
   return 0;
 }
 

@@ -17,11 +17,45 @@
 namespace foamjam {
 namespace {
 
+
 using ojson = nlohmann::ordered_json;
 
 std::string show(const ojson& v) {
   std::string s = v.dump();
   return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+// A job kind's options (UnjamOptions, RampOptions) from a sweep's object,
+// through their registry: types, unknown keys, ranges and choices.
+template <class S>
+void read_options(const ojson& o, const std::string& path, S& spec) {
+  std::string keys;
+  for (const auto& f : S::fields()) {
+    if (!keys.empty()) keys += ", ";
+    keys += f.key;
+  }
+  if (!o.is_object()) throw InputError(path, show(o), "expected an object with any of: " + keys);
+  for (auto it = o.begin(); it != o.end(); ++it) {
+    const Field<S>* f = nullptr;
+    for (const auto& g : S::fields()) if (g.key == it.key()) f = &g;
+    const std::string name = path + "." + it.key();
+    if (!f) throw InputError(name, show(it.value()), "unknown key; allowed: " + keys);
+    std::visit(
+        [&](auto m) {
+          using T = std::decay_t<decltype(spec.*m)>;
+          if constexpr (std::is_same_v<T, double>) {
+            if (!it.value().is_number()) throw InputError(name, show(it.value()), allowed(*f));
+            spec.*m = it.value().template get<double>();
+          } else if constexpr (std::is_same_v<T, std::string>) {
+            if (!it.value().is_string()) throw InputError(name, show(it.value()), allowed(*f));
+            spec.*m = it.value().template get<std::string>();
+          } else {
+            throw InputError(name, show(it.value()), "not an option a sweep sets");
+          }
+        },
+        f->member);
+  }
+  check_fields(path, spec);
 }
 
 std::string read_file(const std::string& path, const std::string& what) {
@@ -188,40 +222,8 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
       throw InputError("sweep.job_time_limit", show(t), "expected a wall time in seconds, 0 < job_time_limit < 1e9");
     sw.job_time_limit = t;
   }
-  if (j.contains("unjam")) {
-    const ojson& u = j["unjam"];
-    if (!u.is_object()) throw InputError("sweep.unjam", show(u), "expected {\"rel_tol\", \"criterion\", \"max_drive\"}");
-    for (auto it = u.begin(); it != u.end(); ++it) {
-      const std::string f = "sweep.unjam." + it.key();
-      if (it.key() == "criterion") {
-        if (!it.value().is_string() || (it.value() != "first" && it.value() != "persistent"))
-          throw InputError(f, show(it.value()), "expected \"persistent\" or \"first\"");
-        sw.unjam.criterion = it.value();
-      } else if (it.key() == "rel_tol" || it.key() == "max_drive") {
-        if (!it.value().is_number()) throw InputError(f, show(it.value()), "expected a number");
-        (it.key() == "rel_tol" ? sw.unjam.rel_tol : sw.unjam.F_max) = it.value();
-      } else {
-        throw InputError(f, show(it.value()), "unknown key; allowed: rel_tol, criterion, max_drive");
-      }
-    }
-    if (!(sw.unjam.rel_tol > 0 && sw.unjam.rel_tol < 0.5))
-      throw InputError("sweep.unjam.rel_tol", std::to_string(sw.unjam.rel_tol), "expected 0 < rel_tol < 0.5");
-    if (!(sw.unjam.F_max > 0 && sw.unjam.F_max < 1e6))
-      throw InputError("sweep.unjam.max_drive", std::to_string(sw.unjam.F_max), "expected 0 < max_drive < 1e6");
-  }
-  if (j.contains("ramp")) {
-    const ojson& r = j["ramp"];
-    if (!r.is_object()) throw InputError("sweep.ramp", show(r), "expected {\"step\", \"duration\", \"max_drive\"}");
-    for (auto it = r.begin(); it != r.end(); ++it) {
-      if (!it.value().is_number()) throw InputError("sweep.ramp." + it.key(), show(it.value()), "expected a number");
-      const double v = it.value();
-      if (it.key() == "step") sw.ramp_step = v;
-      else if (it.key() == "duration") sw.ramp_duration = v;
-      else if (it.key() == "max_drive") sw.ramp_max = v;
-      else throw InputError("sweep.ramp." + it.key(), show(it.value()), "unknown key; allowed: step, duration, max_drive");
-      if (!(v > 0)) throw InputError("sweep.ramp." + it.key(), show(it.value()), "expected a number > 0");
-    }
-  }
+  if (j.contains("unjam")) read_options(j["unjam"], "sweep.unjam", sw.unjam);
+  if (j.contains("ramp")) read_options(j["ramp"], "sweep.ramp", sw.ramp);
   // Job overrides: an explicit list, or the product of the axes; then seeds.
   if (j.contains("jobs")) {
     if (j.contains("axes")) throw InputError("sweep.jobs", "a list", "give either jobs or axes, not both");

@@ -177,10 +177,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& output, bool overwrite) {
   if (!s.drive.on) throw InputError("forces.drive", "absent", "the unjamming force needs a drive");
-  if (!(o.rel_tol > 0 && o.rel_tol < 1)) throw InputError("--rel-tol", std::to_string(o.rel_tol), "expected 0 < rel-tol < 1");
-  if (o.criterion != "first" && o.criterion != "persistent")
-    throw InputError("--criterion", o.criterion, "expected first or persistent");
-  if (!(o.F_max > 0)) throw InputError("--max-drive", std::to_string(o.F_max), "expected a drive > 0");
+  check_fields("unjam", o);
   const auto t0 = std::chrono::steady_clock::now();
   const Prepared base = prepare_for_output(s, output);
   H5mdWriter w(output, overwrite, base.sys.domain.label(), base.sys.p, scene_to_json(s));
@@ -227,12 +224,12 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   return r;
 }
 
-RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, const std::string& output,
-                    bool overwrite) {
+RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& output, bool overwrite) {
   if (!s.drive.on) throw InputError("forces.drive", "absent", "the ramp needs a drive");
-  if (!(dF > 0)) throw InputError("--step", std::to_string(dF), "expected a drive increment > 0");
-  if (!(duration > 0)) throw InputError("--duration", std::to_string(duration), "expected a stage duration > 0 (tau)");
-  if (!(F_max > s.drive.F_d)) throw InputError("--max-drive", std::to_string(F_max), "expected more than the scene's F_d");
+  check_fields("ramp", o);
+  const double dF = o.step, duration = o.duration, F_max = o.max_drive;
+  if (!(F_max > s.drive.F_d))
+    throw InputError("ramp.max_drive", fmt_num(F_max), "expected more than the scene's F_d = " + fmt_num(s.drive.F_d));
   const JamSpec js = s.analysis.jam ? *s.analysis.jam : JamSpec{};
   const auto t0 = std::chrono::steady_clock::now();
   Prepared pr = prepare_for_output(s, output);

@@ -84,7 +84,7 @@ void run_job(const Sweep& sw, long k, const std::string& out) {
     } else if (sw.kind == "unjam") {
       run_unjam(j.scene, sw.unjam, tmp, true);
     } else {
-      run_ramp(j.scene, sw.ramp_step, sw.ramp_duration, sw.ramp_max, tmp, true);
+      run_ramp(j.scene, sw.ramp, tmp, true);
     }
   } catch (const Interrupted&) {
     fs::remove(tmp);  // unfinished: --resume runs it again

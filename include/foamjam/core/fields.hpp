@@ -24,9 +24,19 @@ namespace foamjam {
 inline std::string fmt_bound(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.4g", v);
-  std::string s = buf;
-  for (const char* e : {"e+0", "e+"}) if (auto k = s.find(e); k != std::string::npos) { s.replace(k, std::string(e).size(), "e"); break; }
-  if (auto k = s.find("e-0"); k != std::string::npos) s.replace(k, 3, "e-");
+  // The exponent without its + and leading zeros (built char by char:
+  // std::string::replace here trips GCC 12's -Wrestrict false positive).
+  std::string s;
+  for (const char* p = buf; *p; ++p) {
+    s += *p;
+    if (*p != 'e') continue;
+    ++p;
+    if (*p == '-') s += *p++;
+    else if (*p == '+') ++p;
+    while (*p == '0' && p[1]) ++p;
+    s += p;
+    break;
+  }
   return s;
 }
 

@@ -42,6 +42,11 @@ struct UnjamResult {
   std::vector<Probe> probes;  // in the order they ran (refused ones included)
 };
 
+// A job kind's options are declared once, here, with their registry:
+// `foamjam unjam` / `foamjam ramp` make their flags from it (--rel-tol for
+// rel_tol), a sweep's "unjam" / "ramp" object is read through it, and the
+// job checks it (check_fields), so each option has one default and one
+// range everywhere.
 struct UnjamOptions {
   double rel_tol = 0.01;               // final bracket (hi - lo) <= rel_tol hi
   std::string criterion = "persistent";  // the probes' jam criterion (JamSpec)
@@ -50,6 +55,21 @@ struct UnjamOptions {
   // at least this fraction, else the search stops: the drive saturated.
   double min_growth = 0.1;
   int max_probes = 64;
+  FOAMJAM_FIELDS(UnjamOptions,
+      {"rel_tol", &S::rel_tol, "", Range::of(0, 0.5, "()"), {}, "relative width of the final bracket, (hi - lo) <= rel_tol hi"},
+      {"criterion", &S::criterion, "", {}, {"persistent", "first"}, "jam criterion of the probes: \"persistent\" (jammed only if it stays stuck to the end) or \"first\""},
+      {"max_drive", &S::F_max, "", Range::of(0, 1e6, "()"), {}, "no probe above this F_d"})
+};
+
+// The ramp's options (run_ramp).
+struct RampOptions {
+  double step = 0.01;      // drive increment per stage
+  double duration = 60;    // of a stage [tau]
+  double max_drive = 10;   // largest drive tried
+  FOAMJAM_FIELDS(RampOptions,
+      {"step", &S::step, "", Range::of(0, 1e6, "()"), {}, "drive increment per stage"},
+      {"duration", &S::duration, "tau", Range::of(0, 1e9, "()"), {}, "stage duration (60: three jam windows; a stage flows when its last window does)"},
+      {"max_drive", &S::max_drive, "", Range::of(0, 1e6, "()"), {}, "largest drive to try (more than the scene's F_d)"})
 };
 
 // Bracketing and bisection on any probe (monotone in F_d). Going up it
@@ -93,7 +113,6 @@ struct RampResult {
   double F_ramp = -1;         // first stage that flowed (-1: none up to F_max)
   std::vector<RampStage> stages;
 };
-RampResult run_ramp(const Scene& s, double dF, double duration, double F_max, const std::string& output,
-                    bool overwrite);
+RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& output, bool overwrite);
 
 }  // namespace foamjam

@@ -40,7 +40,7 @@ struct Sweep {
   std::string kind = "run";   // run | unjam | ramp
   std::string text;           // the sweep file as given (written into the output)
   UnjamOptions unjam;         // sweep.unjam: rel_tol, criterion, max_drive
-  double ramp_step = 0.01, ramp_duration = 60, ramp_max = 10;
+  RampOptions ramp;           // sweep.ramp: step, duration, max_drive
   double job_time_limit = 0;  // [s] wall time per job, 0: none; a job past it fails with "timeout"
   bool keep_job_files = true;  // false: remove OUT.h5.jobs/ once a complete merge is verified
 
