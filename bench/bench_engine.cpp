@@ -278,11 +278,11 @@ int main(int argc, char** argv) {
     struct Row { const char* key; const char* label; std::string text; };
     const std::vector<Row> rows = {
         {"channel", "channel", plain_t},
-        {"obstacle", "channel with obstacle (radius 6)", with(plain_t, R"(, "obstacle": {"x": 0.5, "y": 0.5, "radius": 6.0})")},
+        {"obstacle", "channel with obstacle (radius 6)", with(plain_t, R"(, "domain": {"kind": "obstacle", "x": 0.5, "y": 0.5, "radius": 6.0})")},
         {"constriction", "constriction (half width, tapered)",
-         with(plain_t, R"(, "constriction": {"x": 0.5, "width_ratio": 0.5, "length": 0.3, "taper": 0.1})")},
+         with(plain_t, R"(, "domain": {"kind": "constriction", "x": 0.5, "width_ratio": 0.5, "length": 0.3, "taper": 0.1})")},
         {"periodic_box", "periodic box (no drive)", with(scene_text(1000, no_drive), R"(, "domain": {"kind": "periodic_box"})")},
-        {"couette", "plane Couette (U = 0.2, no drive)", with(scene_text(1000, no_drive), R"(, "walls": {"speed": 0.2, "backstop": true})")},
+        {"couette", "plane Couette (U = 0.2, no drive)", with(scene_text(1000, no_drive), R"(, "domain": {"kind": "couette", "speed": 0.2}, "walls": {"backstop": true})")},
     };
     std::vector<Scene> sc;
     for (const Row& r : rows) sc.push_back(parse_scene_text(r.text, std::string("bench ") + r.key));

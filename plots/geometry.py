@@ -238,7 +238,7 @@ def fit_hb(g, s):
 def flow(src, dst):
     rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("shear_stress")]
     if not rows:
-        sys.exit(f"geometry.py: {src} has no complete run with a shear_stress (walls.speed)")
+        sys.exit(f"geometry.py: {src} has no complete run with a shear_stress (domain.kind couette)")
     alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
     fig, ax = plt.subplots(figsize=(5, 3.8))
     cmap = plt.get_cmap("viridis")

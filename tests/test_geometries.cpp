@@ -36,7 +36,7 @@ std::string err(const std::string& t) {
 // obstacle of radius R, driven by the body force at F_d.
 std::string obstacle_text(long N, double R, double F_d, double alpha, const std::string& obstacle_extra = "") {
   return R"({"geometry": {"N": )" + std::to_string(N) + R"(, "phi": 0.95, "aspect": 3, "w": 0.75},
-    "obstacle": {"x": 0.5, "y": 0.5, "radius": )" + std::to_string(R) + obstacle_extra + R"(},
+    "domain": {"kind": "obstacle", "x": 0.5, "y": 0.5, "radius": )" + std::to_string(R) + obstacle_extra + R"(},
     "forces": {"repulsion": {}, "attraction": {"alpha": )" + std::to_string(alpha) + R"(}, "viscous": {},
                "viscous_extended": {}, "drive": {"F_d": )" + std::to_string(F_d) + R"(, "mode": "body"}},
     "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10}})";
@@ -165,14 +165,19 @@ TEST_CASE("obstacle: 1 and 2 threads give the same bits") {
 
 TEST_CASE("obstacle: bad geometry is refused with the field named") {
   // Wider than the channel allows at y = 0.5 (Ly ~ 21 for N = 400 with R = 12).
-  CHECK(err(obstacle_text(400, 12.0, 0.1, 0.5)).find("obstacle: got y = 0.5, radius = 12") != std::string::npos);
+  CHECK(err(obstacle_text(400, 12.0, 0.1, 0.5)).find("domain: got y = 0.5, radius = 12") != std::string::npos);
   // Off centre so far that it crosses the wall.
   CHECK(err(obstacle_text(400, 4.0, 0.1, 0.5, R"(, "y": 0.9)")).find("must lie inside the channel") != std::string::npos);
-  CHECK(err(obstacle_text(400, 4.0, 0.1, 0.5, R"(, "y": 1.2)")).find("obstacle.y: got 1.2") != std::string::npos);
-  CHECK(err(obstacle_text(400, -1.0, 0.1, 0.5)).find("obstacle.radius: got -1") != std::string::npos);
+  CHECK(err(obstacle_text(400, 4.0, 0.1, 0.5, R"(, "y": 1.2)")).find("domain.y: got 1.2") != std::string::npos);
+  CHECK(err(obstacle_text(400, -1.0, 0.1, 0.5)).find("domain.radius: got -1") != std::string::npos);
   // Not with explicit bubbles.
-  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "obstacle": {}})")
-            .find("obstacle: got given with box + bubbles") != std::string::npos);
+  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "domain": {"kind": "obstacle"}})")
+            .find("domain.kind: got \"obstacle\" with box + bubbles") != std::string::npos);
+  // The spelling before the domain was one section gets one line naming the new one.
+  CHECK(err(R"({"obstacle": {"radius": 3}})").find("obstacle: got {\"radius\":3}; the domain is one section now: write \"domain\": {\"kind\": \"obstacle\"") != std::string::npos);
+  // Another kind's field is refused, naming the kind it belongs to.
+  CHECK(err(R"({"domain": {"kind": "obstacle", "width_ratio": 0.5}})").find("domain.width_ratio: got 0.5; applies only when domain.kind is \"constriction\"") != std::string::npos);
+  CHECK(err(R"({"domain": {"radius": 3}})").find("applies only when domain.kind is \"obstacle\"") != std::string::npos);
 }
 
 TEST_CASE("walls that cannot leak: the paper packing that leaked holds with the backstop, which is the default") {
@@ -321,7 +326,7 @@ TEST_CASE("periodic box: 1 and 2 threads give the same bits") {
 TEST_CASE("periodic box: what it cannot have is refused with the field named") {
   CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "walls": {})")).find("walls: got {}") != std::string::npos);
   CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "walls": false)")) == "accepted");
-  CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "obstacle": {})")).find("obstacle: got given in a periodic box") != std::string::npos);
+  CHECK(err(R"({"domain": {"kind": "periodic_box", "radius": 3}})").find("domain.radius: got 3; applies only when domain.kind is \"obstacle\"") != std::string::npos);
   CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "analysis": {"centreline": {}})")).find("analysis.centreline") != std::string::npos);
   CHECK(err(box_text(300, 0.9, kAllTerms, R"(, "analysis": {"velocity_profile": {}})")).find("analysis.velocity_profile") != std::string::npos);
   CHECK(err(R"({"domain": {"kind": "torus"}})").find("domain.kind: got \"torus\"") != std::string::npos);
@@ -353,7 +358,7 @@ namespace {
 
 std::string couette_text(long N, double U, const std::string& extra = "") {
   return R"({"seed": 3, "geometry": {"N": )" + std::to_string(N) + R"(, "phi": 0.95, "aspect": 2, "w": 0.75},
-    "walls": {"speed": )" + std::to_string(U) + R"(, "backstop": true},
+    "domain": {"kind": "couette", "speed": )" + std::to_string(U) + R"(}, "walls": {"backstop": true},
     "forces": {"repulsion": {}, "viscous": {}, "viscous_extended": {}},
     "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 100, "measure": 200},
     "output": {"observables_every": 10})" + extra + "}";
@@ -434,13 +439,14 @@ TEST_CASE("plane Couette: 1 and 2 threads give the same bits") {
 
 TEST_CASE("plane Couette: what it cannot have is refused with the field named") {
   CHECK(err(couette_text(300, 0.2)) == "accepted");
-  CHECK(err(couette_text(300, 0.2, R"(, "obstacle": {})")).find("walls.speed: got 0.2") != std::string::npos);
+  CHECK(err(R"({"domain": {"kind": "couette", "radius": 3}})").find("domain.radius: got 3; applies only when domain.kind is \"obstacle\"") != std::string::npos);
+  CHECK(err(R"({"walls": {"speed": 0.1}})").find("walls.speed: got 0.1; sheared walls are a domain kind now: write \"domain\": {\"kind\": \"couette\"") != std::string::npos);
   std::string implicit = couette_text(300, 0.2);
   implicit.replace(implicit.find(R"("dt": 0.01)"), 10, R"("integrator": "implicit_euler", "dt": 0.01)");
   CHECK(err(implicit).find("explicit integrator") != std::string::npos);
   // U with no walls: explicit bubbles without walls, and a periodic box.
-  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "walls": {"speed": 0.1}})") == "accepted");
-  CHECK(err(R"({"domain": {"kind": "periodic_box"}, "walls": {"speed": 0.1}})").find("walls: got") != std::string::npos);
+  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "domain": {"kind": "couette", "speed": 0.1}, "walls": {}})") == "accepted");
+  CHECK(err(R"({"domain": {"kind": "couette", "speed": 0.1}, "walls": false})").find("walls: got false; sheared walls need walls") != std::string::npos);
 }
 
 // ---- The constriction ----
@@ -449,7 +455,7 @@ namespace {
 
 std::string constriction_text(long N, double F_d, double taper, const std::string& extra = "") {
   return R"({"seed": 1, "geometry": {"N": )" + std::to_string(N) + R"(, "phi": 0.95, "aspect": 3, "w": 0.75},
-    "constriction": {"x": 0.5, "width_ratio": 0.5, "length": 0.3, "taper": )" + std::to_string(taper) + R"(},
+    "domain": {"kind": "constriction", "x": 0.5, "width_ratio": 0.5, "length": 0.3, "taper": )" + std::to_string(taper) + R"(},
     "forces": {"repulsion": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": )" + std::to_string(F_d) +
          R"(, "mode": "body"}},
     "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10})" + extra + "}";
@@ -683,20 +689,21 @@ TEST_CASE("constriction: bad geometry is refused with the field named") {
   // The constriction object replaced by `c`.
   auto with = [](const std::string& c) {
     std::string t = constriction_text(400, 0.1, 0.1);
-    const std::size_t a = t.find(R"("constriction": {)"), b = t.find('}', a);
-    return t.replace(a, b + 1 - a, R"("constriction": )" + c);
+    const std::size_t a = t.find(R"("domain": {)"), b = t.find('}', a);
+    return t.replace(a, b + 1 - a, R"("domain": {"kind": "constriction", )" + c.substr(1));
   };
   // Wider than the channel, too narrow for a bubble, tapers longer than
   // the constriction, out of the periodic length.
-  CHECK(err(with(R"({"width_ratio": 1.2})")).find("constriction.width_ratio: got 1.2") != std::string::npos);
-  CHECK(err(with(R"({"width_ratio": 0.05})")).find("constriction.width_ratio: got 0.05") != std::string::npos);
-  CHECK(err(with(R"({"length": 0.3, "taper": 0.2})")).find("constriction.taper: got 0.2") != std::string::npos);
+  CHECK(err(with(R"({"width_ratio": 1.2})")).find("domain.width_ratio: got 1.2") != std::string::npos);
+  CHECK(err(with(R"({"width_ratio": 0.05})")).find("domain.width_ratio: got 0.05") != std::string::npos);
+  CHECK(err(with(R"({"length": 0.3, "taper": 0.2})")).find("domain.taper: got 0.2") != std::string::npos);
   CHECK(err(with(R"({"x": 0.9, "length": 0.3})")).find("must lie inside the periodic length") != std::string::npos);
-  CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "obstacle": {})")).find("constriction: got given with an obstacle") != std::string::npos);
-  CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "walls": false)")).find("constriction: got given without walls") != std::string::npos);
+  CHECK(err(with(R"({"radius": 3})")).find("domain.radius: got 3; applies only when domain.kind is \"obstacle\"") != std::string::npos);
+  CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "walls": false)")).find("walls: got false; a constriction is a shape of the walls") != std::string::npos);
+  CHECK(err(R"({"constriction": {}})").find("constriction: got {}; the domain is one section now") != std::string::npos);
   CHECK(err(constriction_text(400, 0.1, 0.1, R"(, "analysis": {"stress": {}})")).find("analysis.stress") != std::string::npos);
-  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "constriction": {}})")
-            .find("constriction: got given with box + bubbles") != std::string::npos);
+  CHECK(err(R"({"box": {"Lx": 20, "Ly": 10}, "bubbles": {"x": [5], "y": [5], "radius": [1]}, "domain": {"kind": "constriction"}})")
+            .find("domain.kind: got \"constriction\" with box + bubbles") != std::string::npos);
 }
 
 TEST_CASE("plane Couette, Newtonian limit: a row the walls slide past viscously; stress = b (U/2) N / Lx, linear in U") {
@@ -727,8 +734,8 @@ TEST_CASE("plane Couette, Newtonian limit: a row the walls slide past viscously;
   for (int u = 0; u < 2; ++u) {
     const double U = u ? 0.02 : 0.01;
     Scene s = fjt::scene_of(Lx, Ly, bs, R"({"repulsion": {}, "viscous": {"b": 1}})",
-                            R"("walls": {"radius": 0.1, "backstop": false, "speed": )" + std::to_string(U) +
-                                R"(}, "prepare": {"minimize": true}, "dynamics": {"dt": 0.002, "mass": 0.1},
+                            R"("domain": {"kind": "couette", "speed": )" + std::to_string(U) +
+                                R"(}, "walls": {"radius": 0.1, "backstop": false}, "prepare": {"minimize": true}, "dynamics": {"dt": 0.002, "mass": 0.1},
                                 "run": {"transient": 2, "measure": 200}, "output": {"observables_every": 10})");
     Prepared pr = prepare_scene(s);
     const auto& p = pr.sys.p;

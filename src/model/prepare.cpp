@@ -49,7 +49,7 @@ Particles make_packing(const Scene& s, const Domain& dom) {
   // 1 %) until N sites remain; the minimiser then spreads the bubbles.
   // With a constriction, those inside its bumps or within walls.radius of
   // their centre lines.
-  const double margin = s.obstacle ? s.obstacle->bubble_radius + 1.0 : (s.constriction ? s.walls.radius : 0.0);
+  const double margin = s.domain.packing_margin(s);
   auto fill = [&](std::size_t n_fill) {
     return lattice_sites(dom, std::sqrt(2.0 * g.Lx * g.Ly / (std::sqrt(3.0) * double(n_fill))), n_fill, N, margin);
   };
@@ -76,7 +76,7 @@ Particles make_packing(const Scene& s, const Domain& dom) {
     }
   }
   if (s.walls.on) dom.append_wall_bubbles(p, s.walls.radius);
-  if (s.obstacle) dom.append_obstacle_bubbles(p, s.obstacle->bubble_radius);
+  s.domain.append_fixed(dom, s, p);
   return p;
 }
 

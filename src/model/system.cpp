@@ -21,10 +21,7 @@ ForceParams force_params(const Scene& s) {
   fp.range = law_reach(fp);
   fp.drive = s.drive.on;
   fp.H = s.drive.H;
-  const bool walls_backstop = s.walls.on && s.walls.backstop.value_or(false);
-  fp.backstop = walls_backstop && !s.constriction ? s.walls.backstop_stiffness : 0.0;
-  fp.constriction_backstop = walls_backstop && s.constriction ? s.walls.backstop_stiffness : 0.0;
-  fp.obstacle_backstop = s.obstacle && s.obstacle->backstop ? s.obstacle->backstop_stiffness : 0.0;
+  s.domain.backstops(fp, s);
   fp.body = s.body;
   fp.edge = drive_mode_of(s) == DriveMode::body ? std::numeric_limits<double>::infinity() : s.drive.H;
   return fp;
@@ -59,16 +56,8 @@ DriveMode drive_mode_of(const Scene& s) {
 
 Domain domain_of(const Scene& s) {
   Domain d(s.Lx(), s.Ly());
-  d.wall_speed = s.walls.speed;
   d.wall_rows = s.walls.on;
-  if (s.domain.periodic_box()) return d.periodic_in_y();
-  if (s.constriction) {
-    const auto& c = *s.constriction;
-    const double Lx = s.Lx();
-    return d.with_constriction((c.x - 0.5 * c.length) * Lx, (c.x + 0.5 * c.length) * Lx, c.taper * Lx, c.width_ratio);
-  }
-  if (!s.obstacle) return d;
-  return d.with_obstacle(Obstacle{s.obstacle->x * s.Lx(), s.obstacle->y * s.Ly(), s.obstacle->radius});
+  return s.domain.build(d, s);
 }
 
 System build_system(const Scene& s) {

@@ -56,22 +56,10 @@ void validate_scene(Scene& s) {
     auto& g = s.geometry;
     check_fields("geometry", g);
     const double R2 = g.mean_R2();
-    // An obstacle's disc is not open area (Domain::open_area).
-    const double blocked = s.obstacle ? Obstacle{0, 0, s.obstacle->radius}.area() : 0.0;
-    if (s.obstacle) check_fields("obstacle", *s.obstacle);
-    // A constriction's bumps: 2 depth (L - taper) = (1 - ratio)(length - taper) Lx Ly.
-    double blocked_fraction = 0;
-    if (s.constriction) {
-      check_fields("constriction", *s.constriction);
-      const auto& c = *s.constriction;
-      if (!(2 * c.taper <= c.length))
-        throw InputError("constriction.taper", num(c.taper),
-                         "two tapers must fit in the constriction: expected taper <= length / 2 = " + num(0.5 * c.length));
-      if (!(c.x - 0.5 * c.length > 0 && c.x + 0.5 * c.length < 1))
-        throw InputError("constriction", "x = " + num(c.x) + ", length = " + num(c.length),
-                         "the constriction must lie inside the periodic length: 0 < x - length/2 and x + length/2 < 1");
-      blocked_fraction = (1 - c.width_ratio) * (c.length - c.taper);
-    }
+    // What the domain blocks (an obstacle's disc, a constriction's bumps)
+    // is not open area (Domain::open_area).
+    check_fields("domain", s.domain);
+    const auto [blocked, blocked_fraction] = s.domain.blocked(s);
     if (g.from_N()) {
       const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect, blocked, blocked_fraction);
       g.Lx = d.Lx;
@@ -86,67 +74,7 @@ void validate_scene(Scene& s) {
     }
     if (!s.prepare.minimize) s.prepare.minimize = true;
   }
-  if (s.constriction) {
-    if (s.bubbles)
-      throw InputError("constriction", "given with box + bubbles",
-                       "a constriction is generated with geometry; with explicit bubbles list its wall bubbles as fixed ones");
-    if (!s.walls.on) throw InputError("constriction", "given without walls", "a constriction is a shape of the walls: turn walls on");
-    if (s.obstacle) throw InputError("constriction", "given with an obstacle", "a channel has an obstacle or a constriction, not both");
-    if (s.domain.periodic_box()) throw InputError("constriction", "given in a periodic box", "a constriction needs domain.kind \"channel\"");
-    if (s.analysis.stress)
-      throw InputError("analysis.stress", "given with a constriction",
-                       "the stress's wall parts and profiles assume straight walls; drop it or the constriction");
-    // The straight part must keep the two ends of the constriction apart
-    // across the periodic boundary (Domain::wall_x: a bubble near one end
-    // never sees the other's image within reach).
-    const double flat = (1 - s.constriction->length) * s.geometry.Lx;
-    if (!(flat >= 8.0))
-      throw InputError("constriction.length", num(s.constriction->length),
-                       "the straight part (1 - length) Lx = " + num(flat) + " must be at least 8 <R>");
-    // The narrowed gap must hold the walls' bubbles and a mobile one.
-    const double wc = s.constriction->width_ratio * s.geometry.Ly;
-    if (!(wc > 2 * s.walls.radius + 2.0))
-      throw InputError("constriction.width_ratio", num(s.constriction->width_ratio),
-                       "the gap w_c = width_ratio Ly = " + num(wc) + " must exceed 2 walls.radius + 2 <R> = " +
-                           num(2 * s.walls.radius + 2.0) + " (room for the rows and one bubble)");
-  }
-  if (s.walls.speed != 0) {
-    if (!s.walls.on)
-      throw InputError("walls.speed", num(s.walls.speed), "sheared walls need walls: the scene has none (walls false, or a periodic box)");
-    if (s.obstacle || s.constriction)
-      throw InputError("walls.speed", num(s.walls.speed),
-                       "sheared walls are straight rows: drop the obstacle or constriction, or set walls.speed to 0");
-    if (s.dynamics.implicit())
-      throw InputError("walls.speed", num(s.walls.speed),
-                       "sheared walls need an explicit integrator (dynamics.integrator \"crank_nicolson_pc\" or \"euler\"), not \"" +
-                           s.dynamics.integrator + "\"");
-  }
-  if (s.domain.periodic_box()) {
-    if (s.obstacle)
-      throw InputError("obstacle", "given in a periodic box",
-                       "an obstacle needs domain.kind \"channel\" (a periodic box has no obstacle yet)");
-    if (s.analysis.centreline)
-      throw InputError("analysis.centreline", "given in a periodic box",
-                       "the centreline is a channel's line y = Ly/2 between its walls; a periodic box has none (use flux or autocorrelation)");
-    if (s.analysis.velocity_profile)
-      throw InputError("analysis.velocity_profile", "given in a periodic box",
-                       "the profile across a channel and its plug fit need walls; a periodic box has none (use flux or stress)");
-  }
-  if (s.obstacle) {
-    if (s.bubbles)
-      throw InputError("obstacle", "given with box + bubbles",
-                       "an obstacle is generated with geometry; with explicit bubbles list its bubbles as fixed ones");
-    const auto& o = *s.obstacle;
-    const double Ly = s.geometry.Ly, Lx = s.geometry.Lx, reach = o.radius + o.bubble_radius;
-    const double cy = o.y * Ly;
-    if (!(cy - reach > 0 && cy + reach < Ly))
-      throw InputError("obstacle", "y = " + num(o.y) + ", radius = " + num(o.radius) + ", bubble_radius = " + num(o.bubble_radius),
-                       "the obstacle must lie inside the channel: 0 < y Ly - (radius + bubble_radius) and y Ly + radius + "
-                       "bubble_radius < Ly = " + num(Ly) + " (here " + num(cy - reach) + " and " + num(cy + reach) + ")");
-    if (!(2 * reach < Lx))
-      throw InputError("obstacle.radius", num(o.radius),
-                       "the obstacle must be shorter than the channel: 2 (radius + bubble_radius) < Lx = " + num(Lx));
-  }
+  s.domain.check(s);
   // Defaults that depend on other values. The walls' backstop is on for
   // every walled domain, the paper's channel included: soft rows of wall
   // bubbles otherwise let small bubbles escape (docs/model-choices.md).
@@ -221,9 +149,11 @@ namespace {
 // GCC 12 warns, through std::visit over every member type, of accesses
 // to members a small section does not have (false positives: the visit
 // dispatches on the type the field holds); silenced for the docs table.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Warray-bounds"
+#endif
 template <class S>
 void field_rows(std::string& out, const std::string& path, const S& defaults) {
   for (const auto& f : S::fields()) {
@@ -271,7 +201,9 @@ std::string scene_fields_markdown() {
   return out;
 }
 
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 std::string terms_of(const Scene& s) {
   std::string t;

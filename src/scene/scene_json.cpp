@@ -170,11 +170,16 @@ void read_object(Obj& parent, const std::string& k, S& spec) {
   o.keys(std::move(keys));
   before_fields(o, spec);
   for (const auto& f : S::fields()) read_field(o, f, spec);
-  // A field set where the section's other values leave it unused.
-  for (const auto& f : S::fields())
-    if (f.applies_when && o.has(f.key) && !f.applies(spec))
+  // A field set where the section's other values leave it unused (a key
+  // two fields share, as the domain kinds' x, is used if either applies).
+  for (const auto& f : S::fields()) {
+    if (!f.applies_when || !o.has(f.key) || f.applies(spec)) continue;
+    bool used = false;
+    for (const auto& g : S::fields()) used = used || (g.key == f.key && (!g.applies || g.applies(spec)));
+    if (!used)
       throw InputError(o.field(f.key), show(o.raw(f.key)),
                        std::string("applies only when ") + f.applies_when + "; remove it or change that choice");
+  }
   o.finish();
 }
 
@@ -283,6 +288,18 @@ Scene from_json(const json& j) {
     if (!child_keys.count(parent)) top_keys.push_back(parent);
     child_keys[parent].push_back(key);
   });
+  // The spellings of the domain before it was one section.
+  if (j.is_object()) {
+    for (const char* k : {"obstacle", "constriction"})
+      if (j.contains(k))
+        throw InputError(k, show(j[k]),
+                         std::string("the domain is one section now: write \"domain\": {\"kind\": \"") + k +
+                             "\", ...} with these fields (docs/geometries.md)");
+    if (j.contains("walls") && j["walls"].is_object() && j["walls"].contains("speed"))
+      throw InputError("walls.speed", show(j["walls"]["speed"]),
+                       "sheared walls are a domain kind now: write \"domain\": {\"kind\": \"couette\", \"speed\": U} "
+                       "(docs/geometries.md)");
+  }
   top.keys(top_keys);
   // "derived" is what foamjam computed when it resolved a scene; it is
   // recomputed from the inputs, so it is accepted and ignored.
@@ -322,9 +339,10 @@ Scene from_json(const json& j) {
     if (auto it = parents.find(parent); it != parents.end()) read_section(it->second, key, kind, spec);
   });
   // A periodic box has no walls: off unless given, refused if given on.
-  if (s.domain.periodic_box()) {
+  if (!s.domain.walled()) {
     if (top.has("walls") && s.walls.on)
-      throw InputError("walls", show(top.raw("walls")), "a periodic box (domain.kind \"periodic_box\") has no walls: drop walls or set it false");
+      throw InputError("walls", show(top.raw("walls")),
+                       std::string("domain.kind \"") + s.domain.kind.name() + "\" has no walls: drop walls or set it false");
     s.walls.on = false;
   }
   for (const auto& [p, o] : parents) o.finish();

@@ -137,7 +137,7 @@ python3 - "$ROOT/sweeps/geometry/couette_base.json" cu.json <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
 s["geometry"]["N"] = 300
-s["walls"]["speed"] = 0.5
+s["domain"]["speed"] = 0.5
 s["run"] = {"transient": 50, "measure": 250}
 s["output"]["checkpoint_every"] = 1000
 json.dump(s, open(sys.argv[2], "w"))

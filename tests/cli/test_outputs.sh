@@ -35,13 +35,13 @@ run_domain channel "{\"geometry\": {\"N\": 150, \"aspect\": 3}, $TERMS, \"drive\
 run_domain box "{\"domain\": {\"kind\": \"periodic_box\"}, \"geometry\": {\"N\": 200, \"phi\": 0.9, \"aspect\": 1}, $TERMS}, $RUN}" &&
   { $CHK box "$W/box.h5" periodic "none: periodic in x and y" && $CHK pbc "$W/box.xyz" T && $CHK units "$W/box.h5" &&
     ok "periodic box: [periodic, periodic], pbc T T F, units" || bad "periodic box labels"; }
-run_domain couette "{\"geometry\": {\"N\": 150, \"aspect\": 2}, \"walls\": {\"speed\": 0.1}, $TERMS}, $RUN}" &&
+run_domain couette "{\"geometry\": {\"N\": 150, \"aspect\": 2}, \"domain\": {\"kind\": \"couette\", \"speed\": 0.1}, $TERMS}, $RUN}" &&
   { $CHK box "$W/couette.h5" none "moving along x: the bottom row at -0.05 and the top row at 0.05" 0.1 && $CHK pbc "$W/couette.xyz" F &&
     ok "plane Couette: walls move at -+U/2, stated" || bad "Couette labels"; }
-run_domain obstacle "{\"geometry\": {\"N\": 300, \"aspect\": 3}, \"obstacle\": {\"x\": 0.5, \"y\": 0.5, \"radius\": 3}, $TERMS, \"drive\": {\"F_d\": 0.1, \"mode\": \"body\"}}, $RUN}" &&
+run_domain obstacle "{\"geometry\": {\"N\": 300, \"aspect\": 3}, \"domain\": {\"kind\": \"obstacle\", \"x\": 0.5, \"y\": 0.5, \"radius\": 3}, $TERMS, \"drive\": {\"F_d\": 0.1, \"mode\": \"body\"}}, $RUN}" &&
   { $CHK box "$W/obstacle.h5" none "an obstacle: a ring of fixed bubbles" && $CHK obstacle "$W/obstacle.h5" && $CHK units "$W/obstacle.h5" &&
     ok "obstacle: labelled, its force in F0 everywhere" || bad "obstacle"; }
-run_domain constriction "{\"geometry\": {\"N\": 300, \"aspect\": 3}, \"constriction\": {\"x\": 0.5, \"width_ratio\": 0.5, \"length\": 0.3, \"taper\": 0.1}, $TERMS, \"drive\": {\"F_d\": 0.1, \"mode\": \"body\"}}, $RUN}" &&
+run_domain constriction "{\"geometry\": {\"N\": 300, \"aspect\": 3}, \"domain\": {\"kind\": \"constriction\", \"x\": 0.5, \"width_ratio\": 0.5, \"length\": 0.3, \"taper\": 0.1}, $TERMS, \"drive\": {\"F_d\": 0.1, \"mode\": \"body\"}}, $RUN}" &&
   { $CHK box "$W/constriction.h5" none "both walls step in" && $CHK pbc "$W/constriction.xyz" F && ok "constriction: labelled" || bad "constriction labels"; }
 # The obstacle's drag is printed in F0 beside its lift, and in the CSV.
 "$FJ" analyze "$W/obstacle.h5" | grep -q "obstacle: drag .*, lift .* F0 (time means)" && ok "analyze prints the drag in F0" || bad "analyze obstacle line"

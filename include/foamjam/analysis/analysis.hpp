@@ -87,7 +87,7 @@ struct DriveBalance {
 std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double F_d_nominal, double drive_unit,
                                              bool obstacle = false);
 // Plane Couette (sheared walls at speed U), built for every run with
-// walls.speed != 0, under /analysis/shear (docs/geometries.md): over the
+// domain.kind "couette", under /analysis/shear (docs/geometries.md): over the
 // measured window at the observables cadence, the wall shear stresses
 // sigma_top = -F_top,x / Lx and sigma_bottom = F_bottom,x / Lx (equal in a
 // steady state), their mean shear_stress, the power the walls put in,

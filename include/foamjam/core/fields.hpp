@@ -120,9 +120,11 @@ using Fields = std::vector<Field<S>>;
 // struct's), so they are written once, with the member.
 // (GCC 12 warns, for sections without a Choice, about the member access
 // that get_if rules out: a false positive, silenced here only.)
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Warray-bounds"
+#endif
 template <class S>
 Fields<S> with_choices(Fields<S> f) {
   for (auto& x : f)
@@ -132,7 +134,9 @@ Fields<S> with_choices(Fields<S> f) {
     }
   return f;
 }
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 // Declares a section's registry inside its struct: fields() returns the
 // list (built once), whose entries name members as &S::member.

@@ -12,6 +12,7 @@
 #include "foamjam/core/fields.hpp"
 #include "foamjam/forces/terms.hpp"
 #include "foamjam/scene/analysis_specs.hpp"
+#include "foamjam/scene/domain_kinds.hpp"
 
 namespace foamjam {
 
@@ -61,16 +62,6 @@ struct GeometrySpec {
       {"small_fraction", &S::small_fraction, "", Range::of(0, 1, "[]"), {}, "bidisperse: the fraction of small bubbles", {}, [](const S& g) { return g.bidisperse(); }, "geometry.radii is \"bidisperse\""})
 };
 
-// The domain's kind (docs/geometries.md): the paper's channel (periodic in
-// x, walls at y = 0 and Ly), or a periodic box (periodic in x and y, no
-// walls: bulk foam).
-struct DomainSpec {
-  std::string kind = "channel";
-  bool periodic_box() const { return kind == "periodic_box"; }
-  FOAMJAM_FIELDS(DomainSpec,
-      {"kind", &S::kind, "", {}, {"channel", "periodic_box"}, "\"channel\": periodic in x, walls of fixed bubbles at y = 0 and Ly; \"periodic_box\": periodic in x and y, no walls (walls off, no obstacle; the centreline and velocity_profile analyses are refused)"})
-};
-
 // Explicit bubbles (instead of a generated packing).
 struct BubbleList {
   double Lx = 0, Ly = 0;
@@ -88,44 +79,10 @@ struct WallsSpec {
   // (docs/model-choices.md).
   std::optional<bool> backstop;
   double backstop_stiffness = 10.0;
-  double speed = 0.0;
   FOAMJAM_FIELDS(WallsSpec,
-      {"speed", &S::speed, "<R>/tau", Range::of(-1e3, 1e3, "[]"), {}, "U of plane Couette: the top row moves at +U/2 along x, the bottom row at -U/2 (the nominal shear rate U/Ly; docs/geometries.md); 0: fixed walls"},
       {"radius", &S::radius, "<R>", Range::of(0, 1e3, "()"), {}, "wall bubble radius; ceil(Lx/(2 radius)) per row, evenly spaced (touching or slightly overlapping, never a gap)"},
       {"backstop", &S::backstop, "", {}, {}, "a stiff line at each row's centres (y = 0, y = Ly) that pushes a mobile bubble whose disc crosses it (y < R) back by backstop_stiffness (R - y)/R; stops small bubbles squeezing between two wall bubbles (docs/model-choices.md); false: the paper's literal soft walls", "true"},
       {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"})
-};
-
-// A circular obstacle in the channel (docs/geometries.md): a ring of fixed
-// bubbles with a backstop, the packing generated around it.
-struct ObstacleSpec {
-  double x = 0.5, y = 0.5;  // centre, as fractions of Lx and Ly
-  double radius = 5.0;      // of the ring's centre line [<R>]
-  double bubble_radius = 1.0;
-  bool backstop = true;
-  double backstop_stiffness = 10.0;
-  FOAMJAM_FIELDS(ObstacleSpec,
-      {"x", &S::x, "Lx", Range::of(0, 1, "[)"), {}, "centre along the channel, a fraction of Lx"},
-      {"y", &S::y, "Ly", Range::of(0, 1, "()"), {}, "centre across the channel, a fraction of Ly (0.5: centred)"},
-      {"radius", &S::radius, "<R>", Range::of(0, 1e6, "()"), {}, "radius of the circle the obstacle's bubbles are centred on; the disc it bounds is not counted in phi's area"},
-      {"bubble_radius", &S::bubble_radius, "<R>", Range::of(0, 1e3, "()"), {}, "radius of the obstacle's fixed bubbles; ceil(pi radius / bubble_radius) of them, evenly spaced (touching or overlapping, never a gap)"},
-      {"backstop", &S::backstop, "", {}, {}, "push a mobile bubble whose disc crosses the circle back out by backstop_stiffness (radius + R - d)/R, so none leaks into the obstacle (docs/model-choices.md)"},
-      {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb of the obstacle's backstop"})
-};
-
-// A symmetric constriction of the channel (docs/geometries.md): both walls
-// step in so that the gap narrows to width_ratio Ly over a length of the
-// channel, with tapered or sharp ends; the walls' rows follow it.
-struct ConstrictionSpec {
-  double x = 0.5;            // centre along the channel, a fraction of Lx
-  double width_ratio = 0.5;  // w_c / Ly
-  double length = 0.3;       // of the narrowed part with its tapers, a fraction of Lx
-  double taper = 0.0;        // of each end's ramp, a fraction of Lx (0: sharp)
-  FOAMJAM_FIELDS(ConstrictionSpec,
-      {"x", &S::x, "Lx", Range::of(0, 1, "()"), {}, "centre of the constriction along the channel, a fraction of Lx"},
-      {"width_ratio", &S::width_ratio, "", Range::of(0, 1, "()"), {}, "w_c / Ly: the gap between the walls' centre lines in the constriction over the channel's"},
-      {"length", &S::length, "Lx", Range::of(0, 1, "()"), {}, "length of the narrowed part, its tapers included, a fraction of Lx"},
-      {"taper", &S::taper, "Lx", Range::of(0, 0.5, "[]"), {}, "length of each end's linear ramp, a fraction of Lx (0: sharp steps; at most length/2: the converging-diverging channel)"})
 };
 
 struct DriveSpec {
@@ -208,8 +165,6 @@ struct Scene {
   DomainSpec domain;
   std::optional<BubbleList> bubbles;  // explicit bubbles replace geometry
   WallsSpec walls;
-  std::optional<ObstacleSpec> obstacle;  // generated geometries only
-  std::optional<ConstrictionSpec> constriction;  // generated geometries only
   PairLaws forces;  // the pair laws (forces/terms.hpp), each under forces.<key>
   DriveSpec drive;
   BodyTerms body;  // the one-body terms (forces/terms.hpp), each under forces.<key>
@@ -234,10 +189,8 @@ struct Scene {
 template <class Sc, class V>
 void visit_sections(Sc& s, V&& v) {
   v("geometry", SectionKind::always, s.geometry, "a generated packing (excludes box and bubbles)");
-  v("domain", SectionKind::always, s.domain, "the domain's kind: a channel or a periodic box (docs/geometries.md)");
+  v("domain", SectionKind::always, s.domain, "the domain: its kind and the kind's fields (scene/domain_kinds.hpp, docs/geometries.md)");
   v("walls", SectionKind::toggle, s.walls, "rows of fixed bubbles at y = 0 and y = Ly; on for geometry, off for bubbles; false for none");
-  v("obstacle", SectionKind::optional, s.obstacle, "a circular obstacle of fixed bubbles in the channel (generated geometry only; docs/geometries.md)");
-  v("constriction", SectionKind::optional, s.constriction, "a symmetric constriction of the channel, its wall rows following it (generated geometry only; docs/geometries.md)");
   std::apply([&](auto&... l) { (v((std::string("forces.") + l.key).c_str(), SectionKind::term, l, l.doc), ...); }, s.forces.all());
   v("forces.drive", SectionKind::term, s.drive, "F^p x_hat on the driven bubbles (mode); total F_d F0 Ly/<R> nominal");
   std::apply([&](auto&... t) { (v((std::string("forces.") + t.key).c_str(), SectionKind::term, t, t.doc), ...); }, s.body);

@@ -1,0 +1,325 @@
+#pragma once
+// The domain kinds (docs/geometries.md): one struct each, the single owner
+// of what the kind is in a scene. A kind declares
+//  key, doc      its name in `"domain": {"kind": KEY, ...}` and its docs row;
+//  its fields    (FOAMJAM_FIELDS), read from the same `domain` object and
+//                applying only when the kind is chosen;
+//  kWalled       whether it has wall rows at y = 0 and Ly (a periodic box
+//                has none);
+//  blocked(s)    the share of the box it blocks, for the sizing from phi
+//                (absolute area, fraction of Lx Ly);
+//  check(s)      its cross-field checks on the resolved scene;
+//  build(d, s)   the runtime shape (geometry/domain.hpp) from the channel d;
+//  backstops(fp, s) the stiffness of its boundary's backstops;
+//  packing_margin(s), append_fixed(d, s, p) its packing region and fixed
+//                bubbles beyond the walls'.
+// The methods are templates on the scene (Sc = Scene), so a kind needs
+// nothing but this header's includes. DomainSpec derives from every kind
+// (so a kind's field pointers are DomainSpec's) and dispatches on `kind`:
+// the scene, the system and the packing ask the DomainSpec, never a kind.
+// A new kind is its struct (here or in a header of its own) and its entry
+// in DomainSpec's base list.
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/core/fields.hpp"
+#include "foamjam/forces/terms.hpp"
+#include "foamjam/geometry/domain.hpp"
+
+namespace foamjam {
+
+namespace domain_detail {
+inline std::string num(double v) { return fmt_num(v); }
+}  // namespace domain_detail
+
+// Defaults of a kind that adds nothing to the straight channel.
+struct DomainKindBase {
+  static constexpr bool kWalled = true;
+  template <class Sc>
+  std::pair<double, double> blocked(const Sc&) const { return {0.0, 0.0}; }
+  template <class Sc>
+  void check(const Sc&) const {}
+  template <class Sc>
+  Domain build(Domain d, const Sc&) const { return d; }
+  template <class Sc>
+  void backstops(ForceParams& fp, const Sc& s) const {
+    fp.backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+  }
+  template <class Sc>
+  double packing_margin(const Sc&) const { return 0.0; }
+  template <class Sc>
+  void append_fixed(const Domain&, const Sc&, Particles&) const {}
+};
+
+// The paper's channel: periodic in x, rows of fixed bubbles at y = 0, Ly.
+struct ChannelDomain : DomainKindBase {
+  static constexpr const char* key = "channel";
+  static constexpr const char* doc = "the paper's channel: periodic in x, walls of fixed bubbles at y = 0 and Ly";
+  FOAMJAM_FIELDS(ChannelDomain)
+};
+
+// Bulk foam: periodic in x and y, no walls.
+struct PeriodicBoxDomain : DomainKindBase {
+  static constexpr const char* key = "periodic_box";
+  static constexpr const char* doc = "periodic in x and y, no walls (bulk foam; the centreline and velocity_profile analyses are refused)";
+  static constexpr bool kWalled = false;
+  FOAMJAM_FIELDS(PeriodicBoxDomain)
+  template <class Sc>
+  void check(const Sc& s) const {
+    if (s.analysis.centreline)
+      throw InputError("analysis.centreline", "given in a periodic box",
+                       "the centreline is a channel's line y = Ly/2 between its walls; a periodic box has none (use flux or autocorrelation)");
+    if (s.analysis.velocity_profile)
+      throw InputError("analysis.velocity_profile", "given in a periodic box",
+                       "the profile across a channel and its plug fit need walls; a periodic box has none (use flux or stress)");
+  }
+  template <class Sc>
+  Domain build(Domain d, const Sc&) const { return d.periodic_in_y(); }
+  template <class Sc>
+  void backstops(ForceParams& fp, const Sc&) const { fp.backstop = 0.0; }
+};
+
+// A circular obstacle in the channel: a ring of fixed bubbles with a
+// backstop, the packing generated around it.
+struct ObstacleDomain : DomainKindBase {
+  static constexpr const char* key = "obstacle";
+  static constexpr const char* doc = "the channel with a circular obstacle of fixed bubbles (generated geometry only)";
+  double x = 0.5, y = 0.5;  // centre, as fractions of Lx and Ly
+  double radius = 5.0;      // of the ring's centre line [<R>]
+  double bubble_radius = 1.0;
+  bool backstop = true;
+  double backstop_stiffness = 10.0;
+  FOAMJAM_FIELDS(ObstacleDomain,
+      {"x", &S::x, "Lx", Range::of(0, 1, "[)"), {}, "centre along the channel, a fraction of Lx"},
+      {"y", &S::y, "Ly", Range::of(0, 1, "()"), {}, "centre across the channel, a fraction of Ly (0.5: centred)"},
+      {"radius", &S::radius, "<R>", Range::of(0, 1e6, "()"), {}, "radius of the circle the obstacle's bubbles are centred on; the disc it bounds is not counted in phi's area"},
+      {"bubble_radius", &S::bubble_radius, "<R>", Range::of(0, 1e3, "()"), {}, "radius of the obstacle's fixed bubbles; ceil(pi radius / bubble_radius) of them, evenly spaced (touching or overlapping, never a gap)"},
+      {"backstop", &S::backstop, "", {}, {}, "push a mobile bubble whose disc crosses the circle back out by backstop_stiffness (radius + R - d)/R, so none leaks into the obstacle (docs/model-choices.md)"},
+      {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb of the obstacle's backstop"})
+  // Its disc is not open area (Domain::open_area).
+  template <class Sc>
+  std::pair<double, double> blocked(const Sc&) const { return {Obstacle{0, 0, radius}.area(), 0.0}; }
+  template <class Sc>
+  void check(const Sc& s) const {
+    using domain_detail::num;
+    if (s.bubbles)
+      throw InputError("domain.kind", "\"obstacle\" with box + bubbles",
+                       "an obstacle is generated with geometry; with explicit bubbles list its bubbles as fixed ones");
+    const double Ly = s.geometry.Ly, Lx = s.geometry.Lx, reach = radius + bubble_radius;
+    const double cy = y * Ly;
+    if (!(cy - reach > 0 && cy + reach < Ly))
+      throw InputError("domain", "y = " + num(y) + ", radius = " + num(radius) + ", bubble_radius = " + num(bubble_radius),
+                       "the obstacle must lie inside the channel: 0 < y Ly - (radius + bubble_radius) and y Ly + radius + "
+                       "bubble_radius < Ly = " + num(Ly) + " (here " + num(cy - reach) + " and " + num(cy + reach) + ")");
+    if (!(2 * reach < Lx))
+      throw InputError("domain.radius", num(radius),
+                       "the obstacle must be shorter than the channel: 2 (radius + bubble_radius) < Lx = " + num(Lx));
+  }
+  template <class Sc>
+  Domain build(Domain d, const Sc& s) const { return d.with_obstacle(Obstacle{x * s.Lx(), y * s.Ly(), radius}); }
+  template <class Sc>
+  void backstops(ForceParams& fp, const Sc& s) const {
+    DomainKindBase::backstops(fp, s);
+    fp.obstacle_backstop = backstop ? backstop_stiffness : 0.0;
+  }
+  // The lattice sites within 1 <R> of its bubbles' circle stay free.
+  template <class Sc>
+  double packing_margin(const Sc&) const { return bubble_radius + 1.0; }
+  template <class Sc>
+  void append_fixed(const Domain& d, const Sc&, Particles& p) const { d.append_obstacle_bubbles(p, bubble_radius); }
+};
+
+// A symmetric constriction: both walls step in so that the gap narrows to
+// width_ratio Ly over a length of the channel, with tapered or sharp
+// ends; the walls' rows follow it.
+struct ConstrictionDomain : DomainKindBase {
+  static constexpr const char* key = "constriction";
+  static constexpr const char* doc = "the channel with a symmetric constriction of both walls, their rows following it (generated geometry only)";
+  double x = 0.5;            // centre along the channel, a fraction of Lx
+  double width_ratio = 0.5;  // w_c / Ly
+  double length = 0.3;       // of the narrowed part with its tapers, a fraction of Lx
+  double taper = 0.0;        // of each end's ramp, a fraction of Lx (0: sharp)
+  FOAMJAM_FIELDS(ConstrictionDomain,
+      {"x", &S::x, "Lx", Range::of(0, 1, "()"), {}, "centre of the constriction along the channel, a fraction of Lx"},
+      {"width_ratio", &S::width_ratio, "", Range::of(0, 1, "()"), {}, "w_c / Ly: the gap between the walls' centre lines in the constriction over the channel's"},
+      {"length", &S::length, "Lx", Range::of(0, 1, "()"), {}, "length of the narrowed part, its tapers included, a fraction of Lx"},
+      {"taper", &S::taper, "Lx", Range::of(0, 0.5, "[]"), {}, "length of each end's linear ramp, a fraction of Lx (0: sharp steps; at most length/2: the converging-diverging channel)"})
+  // Its bumps: 2 depth (L - taper) = (1 - ratio)(length - taper) Lx Ly. The
+  // checks the sizing needs come first.
+  template <class Sc>
+  std::pair<double, double> blocked(const Sc&) const {
+    using domain_detail::num;
+    if (!(2 * taper <= length))
+      throw InputError("domain.taper", num(taper),
+                       "two tapers must fit in the constriction: expected taper <= length / 2 = " + num(0.5 * length));
+    if (!(x - 0.5 * length > 0 && x + 0.5 * length < 1))
+      throw InputError("domain", "x = " + num(x) + ", length = " + num(length),
+                       "the constriction must lie inside the periodic length: 0 < x - length/2 and x + length/2 < 1");
+    return {0.0, (1 - width_ratio) * (length - taper)};
+  }
+  template <class Sc>
+  void check(const Sc& s) const {
+    using domain_detail::num;
+    if (s.bubbles)
+      throw InputError("domain.kind", "\"constriction\" with box + bubbles",
+                       "a constriction is generated with geometry; with explicit bubbles list its wall bubbles as fixed ones");
+    if (!s.walls.on) throw InputError("walls", "false", "a constriction is a shape of the walls: turn walls on");
+    if (s.analysis.stress)
+      throw InputError("analysis.stress", "given with a constriction",
+                       "the stress's wall parts and profiles assume straight walls; drop it or the constriction");
+    // The straight part must keep the two ends of the constriction apart
+    // across the periodic boundary (Domain::wall_x: a bubble near one end
+    // never sees the other's image within reach).
+    const double flat = (1 - length) * s.geometry.Lx;
+    if (!(flat >= 8.0))
+      throw InputError("domain.length", num(length), "the straight part (1 - length) Lx = " + num(flat) + " must be at least 8 <R>");
+    // The narrowed gap must hold the walls' bubbles and a mobile one.
+    const double wc = width_ratio * s.geometry.Ly;
+    if (!(wc > 2 * s.walls.radius + 2.0))
+      throw InputError("domain.width_ratio", num(width_ratio),
+                       "the gap w_c = width_ratio Ly = " + num(wc) + " must exceed 2 walls.radius + 2 <R> = " +
+                           num(2 * s.walls.radius + 2.0) + " (room for the rows and one bubble)");
+  }
+  template <class Sc>
+  Domain build(Domain d, const Sc& s) const {
+    const double Lx = s.Lx();
+    return d.with_constriction((x - 0.5 * length) * Lx, (x + 0.5 * length) * Lx, taper * Lx, width_ratio);
+  }
+  // The walls' backstop acts about each wall's polyline, in place of the
+  // straight walls'.
+  template <class Sc>
+  void backstops(ForceParams& fp, const Sc& s) const {
+    fp.backstop = 0.0;
+    fp.constriction_backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+  }
+  // The lattice sites inside its bumps or within walls.radius of them stay free.
+  template <class Sc>
+  double packing_margin(const Sc& s) const { return s.walls.radius; }
+};
+
+// Plane Couette: the straight channel whose wall rows move along x.
+struct CouetteDomain : DomainKindBase {
+  static constexpr const char* key = "couette";
+  static constexpr const char* doc = "plane Couette: the channel's top row moves at +speed/2 along x, the bottom row at -speed/2 (sheared walls)";
+  double speed = 1.0;
+  FOAMJAM_FIELDS(CouetteDomain,
+      {"speed", &S::speed, "<R>/tau", Range::of(-1e3, 1e3, "[]"), {}, "U: the top row moves at +U/2 along x, the bottom row at -U/2 (the nominal shear rate U/Ly; docs/geometries.md)"})
+  template <class Sc>
+  void check(const Sc& s) const {
+    using domain_detail::num;
+    if (!s.walls.on) throw InputError("walls", "false", "sheared walls need walls: turn walls on, or use domain.kind \"channel\"");
+    if (s.dynamics.implicit())
+      throw InputError("domain.kind", "\"couette\"",
+                       "sheared walls need an explicit integrator (dynamics.integrator \"crank_nicolson_pc\" or \"euler\"), not \"" +
+                           s.dynamics.integrator + "\"");
+  }
+  template <class Sc>
+  Domain build(Domain d, const Sc&) const {
+    d.wall_speed = speed;
+    return d;
+  }
+};
+
+// The scene's `domain` section: the kind and its fields (those of the
+// chosen kind apply; another kind's are refused). DomainKindList holds the
+// list once: the kinds' names, the dispatch on the chosen one and the
+// registry lifted from theirs.
+namespace domain_detail {
+template <class D, std::size_t I>
+bool kind_is(const D& d) { return d.kind.index == I; }
+template <class K>
+const char* kind_condition() {
+  static const std::string w = std::string("domain.kind is \"") + K::key + "\"";
+  return w.c_str();
+}
+// Kind K's fields as fields of D (derived from K: a base's member pointer
+// is a D member pointer), applying when kind I is chosen.
+template <class D, std::size_t I, class K>
+void lift(Fields<D>& out) {
+  for (const auto& f : K::fields()) {
+    Field<D> g;
+    g.key = f.key;
+    std::visit([&](auto m) { g.member = m; }, f.member);
+    g.unit = f.unit;
+    g.range = f.range;
+    g.choices = f.choices;
+    g.doc = std::string(K::key) + ": " + f.doc;
+    g.shown_default = f.shown_default;
+    g.applies = &kind_is<D, I>;
+    g.applies_when = kind_condition<K>();
+    out.push_back(std::move(g));
+  }
+}
+}  // namespace domain_detail
+
+template <class... K>
+struct DomainKindList : K... {
+  static constexpr std::size_t kCount = sizeof...(K);
+  static constexpr const char* kKinds[kCount] = {K::key...};
+
+ protected:
+  template <class F>
+  decltype(auto) visit_index(unsigned index, F& f) const { return visit_at<0, F, K...>(index, f); }
+  template <class D>
+  static Fields<D> lifted() {
+    Fields<D> out;
+    lift_each<D>(out, std::index_sequence_for<K...>{});
+    return out;
+  }
+
+ private:
+  template <std::size_t I, class F, class K0, class... Ks>
+  decltype(auto) visit_at(unsigned index, F& f) const {
+    if constexpr (sizeof...(Ks) == 0) return f(static_cast<const K0&>(*this));
+    else return index == I ? f(static_cast<const K0&>(*this)) : visit_at<I + 1, F, Ks...>(index, f);
+  }
+  template <class D, std::size_t... I>
+  static void lift_each(Fields<D>& out, std::index_sequence<I...>) {
+    (domain_detail::lift<D, I, K>(out), ...);
+  }
+};
+
+// The registered kinds, in the docs' order.
+using DomainKinds = DomainKindList<ChannelDomain, PeriodicBoxDomain, ObstacleDomain, ConstrictionDomain, CouetteDomain>;
+
+struct DomainSpec : DomainKinds {
+  Choice kind{kKinds};
+  // Calls f(k) with k the chosen kind's struct.
+  template <class F>
+  decltype(auto) visit(F&& f) const { return visit_index(kind.index, f); }
+  template <class K>
+  bool is() const { return kind == K::key; }
+  template <class K>
+  const K* as() const { return is<K>() ? static_cast<const K*>(this) : nullptr; }
+  bool walled() const { return visit([](const auto& k) { return std::decay_t<decltype(k)>::kWalled; }); }
+  template <class Sc>
+  std::pair<double, double> blocked(const Sc& s) const { return visit([&](const auto& k) { return k.blocked(s); }); }
+  template <class Sc>
+  void check(const Sc& s) const { visit([&](const auto& k) { k.check(s); }); }
+  template <class Sc>
+  Domain build(Domain d, const Sc& s) const { return visit([&](const auto& k) { return k.build(d, s); }); }
+  template <class Sc>
+  void backstops(ForceParams& fp, const Sc& s) const { visit([&](const auto& k) { k.backstops(fp, s); }); }
+  template <class Sc>
+  double packing_margin(const Sc& s) const { return visit([&](const auto& k) { return k.packing_margin(s); }); }
+  template <class Sc>
+  void append_fixed(const Domain& d, const Sc& s, Particles& p) const { visit([&](const auto& k) { k.append_fixed(d, s, p); }); }
+  // The registry: `kind`, then every kind's fields, each applying when its
+  // kind is chosen (two kinds may share a key: x).
+  static const Fields<DomainSpec>& fields() {
+    static const Fields<DomainSpec> f = [] {
+      Fields<DomainSpec> out = with_choices<DomainSpec>(
+          {{"kind", &DomainSpec::kind, "", {}, {},
+            "the domain (docs/geometries.md): \"channel\" (the paper's), \"periodic_box\" (bulk), \"obstacle\", "
+            "\"constriction\", \"couette\" (sheared walls); the chosen kind's fields below apply"}});
+      const Fields<DomainSpec> kinds = lifted<DomainSpec>();
+      out.insert(out.end(), kinds.begin(), kinds.end());
+      return out;
+    }();
+    return f;
+  }
+};
+
+}  // namespace foamjam
