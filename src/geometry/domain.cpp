@@ -29,11 +29,11 @@ BoxLabel Domain::label() const {
   b.periodic_y = periodic_y;
   if (periodic_y) {
     b.walls = "none: periodic in x and y";
-    return b;
+  } else {
+    b.walls = wall_rows ? "y = 0 and y = Ly are lined with rows of fixed bubbles (see fixed)"
+                        : "none lined with bubbles; the fixed bubbles are the scene's own (see fixed); "
+                          "a mobile centre must stay in 0 < y < Ly";
   }
-  b.walls = wall_rows ? "y = 0 and y = Ly are lined with rows of fixed bubbles (see fixed)"
-                      : "none lined with bubbles; the fixed bubbles are the scene's own (see fixed); "
-                        "a mobile centre must stay in 0 < y < Ly";
   if (wall_rows && wall_speed != 0) {
     b.wall_speed = wall_speed;
     b.walls += ", moving along x: the bottom row at " + fmt_num(-0.5 * wall_speed, 6) + " and the top row at " +

@@ -81,52 +81,77 @@ struct PeriodicBoxDomain : DomainKindBase {
   void backstops(ForceParams& fp, const Sc&) const { fp.backstop = 0.0; }
 };
 
-// A circular obstacle in the channel: a ring of fixed bubbles with a
-// backstop, the packing generated around it.
-struct ObstacleDomain : DomainKindBase {
-  static constexpr const char* key = "obstacle";
-  static constexpr const char* doc = "the channel with a circular obstacle of fixed bubbles (generated geometry only)";
+// A circular obstacle's parameters, fields and behaviour, for every kind
+// that has one (the channel's, the periodic array's). Tag is the kind, so
+// that each kind's copy is its own base of DomainSpec.
+template <class Tag>
+struct ObstacleParams {
   double x = 0.5, y = 0.5;  // centre, as fractions of Lx and Ly
   double radius = 5.0;      // of the ring's centre line [<R>]
   double bubble_radius = 1.0;
   bool backstop = true;
   double backstop_stiffness = 10.0;
-  FOAMJAM_FIELDS(ObstacleDomain,
-      {"x", &S::x, "Lx", Range::of(0, 1, "[)"), {}, "centre along the channel, a fraction of Lx"},
-      {"y", &S::y, "Ly", Range::of(0, 1, "()"), {}, "centre across the channel, a fraction of Ly (0.5: centred)"},
-      {"radius", &S::radius, "<R>", Range::of(0, 1e6, "()"), {}, "radius of the circle the obstacle's bubbles are centred on; the disc it bounds is not counted in phi's area"},
-      {"bubble_radius", &S::bubble_radius, "<R>", Range::of(0, 1e3, "()"), {}, "radius of the obstacle's fixed bubbles; ceil(pi radius / bubble_radius) of them, evenly spaced (touching or overlapping, never a gap)"},
-      {"backstop", &S::backstop, "", {}, {}, "push a mobile bubble whose disc crosses the circle back out by backstop_stiffness (radius + R - d)/R, so none leaks into the obstacle (docs/model-choices.md)"},
-      {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb of the obstacle's backstop"})
+  template <class S>
+  static Fields<S> obstacle_fields() {
+    using P = ObstacleParams;
+    return {
+        {"x", &P::x, "Lx", Range::of(0, 1, "[)"), {}, "the obstacle's centre along x, a fraction of Lx"},
+        {"y", &P::y, "Ly", Range::of(0, 1, "()"), {}, "the obstacle's centre along y, a fraction of Ly (0.5: centred)"},
+        {"radius", &P::radius, "<R>", Range::of(0, 1e6, "()"), {}, "radius of the circle the obstacle's bubbles are centred on; the disc it bounds is not counted in phi's area"},
+        {"bubble_radius", &P::bubble_radius, "<R>", Range::of(0, 1e3, "()"), {}, "radius of the obstacle's fixed bubbles; ceil(pi radius / bubble_radius) of them, evenly spaced (touching or overlapping, never a gap)"},
+        {"backstop", &P::backstop, "", {}, {}, "push a mobile bubble whose disc crosses the circle back out by backstop_stiffness (radius + R - d)/R, so none leaks into the obstacle (docs/model-choices.md)"},
+        {"backstop_stiffness", &P::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb of the obstacle's backstop"}};
+  }
   // Its disc is not open area (Domain::open_area).
+  std::pair<double, double> obstacle_blocked() const { return {Obstacle{0, 0, radius}.area(), 0.0}; }
+  // Generated geometry only, inside the box across y with `clearance`
+  // to spare beyond its bubbles, shorter than the box along x.
   template <class Sc>
-  std::pair<double, double> blocked(const Sc&) const { return {Obstacle{0, 0, radius}.area(), 0.0}; }
-  template <class Sc>
-  void check(const Sc& s) const {
+  void obstacle_check(const Sc& s, double clearance, const char* what) const {
     using domain_detail::num;
     if (s.bubbles)
-      throw InputError("domain.kind", "\"obstacle\" with box + bubbles",
+      throw InputError("domain.kind", std::string("\"") + Tag::key + "\" with box + bubbles",
                        "an obstacle is generated with geometry; with explicit bubbles list its bubbles as fixed ones");
-    const double Ly = s.geometry.Ly, Lx = s.geometry.Lx, reach = radius + bubble_radius;
+    const double Ly = s.geometry.Ly, Lx = s.geometry.Lx, reach = radius + bubble_radius + clearance;
     const double cy = y * Ly;
     if (!(cy - reach > 0 && cy + reach < Ly))
       throw InputError("domain", "y = " + num(y) + ", radius = " + num(radius) + ", bubble_radius = " + num(bubble_radius),
-                       "the obstacle must lie inside the channel: 0 < y Ly - (radius + bubble_radius) and y Ly + radius + "
-                       "bubble_radius < Ly = " + num(Ly) + " (here " + num(cy - reach) + " and " + num(cy + reach) + ")");
-    if (!(2 * reach < Lx))
+                       std::string(what) + ": 0 < y Ly - (radius + bubble_radius" + (clearance > 0 ? " + " + num(clearance) : "") +
+                           ") and y Ly + radius + bubble_radius" + (clearance > 0 ? " + " + num(clearance) : "") +
+                           " < Ly = " + num(Ly) + " (here " + num(cy - reach) + " and " + num(cy + reach) + ")");
+    if (!(2 * (radius + bubble_radius) < Lx))
       throw InputError("domain.radius", num(radius),
-                       "the obstacle must be shorter than the channel: 2 (radius + bubble_radius) < Lx = " + num(Lx));
+                       "the obstacle must be shorter than the box: 2 (radius + bubble_radius) < Lx = " + num(Lx));
   }
   template <class Sc>
-  Domain build(Domain d, const Sc& s) const { return d.with_obstacle(Obstacle{x * s.Lx(), y * s.Ly(), radius}); }
+  Obstacle obstacle_shape(const Sc& s) const { return Obstacle{x * s.Lx(), y * s.Ly(), radius}; }
+  double obstacle_backstop() const { return backstop ? backstop_stiffness : 0.0; }
+  // The lattice sites within 1 <R> of its bubbles' circle stay free.
+  double obstacle_margin() const { return bubble_radius + 1.0; }
+};
+
+// A circular obstacle in the channel: a ring of fixed bubbles with a
+// backstop, the packing generated around it.
+struct ObstacleDomain : DomainKindBase, ObstacleParams<ObstacleDomain> {
+  static constexpr const char* key = "obstacle";
+  static constexpr const char* doc = "the channel with a circular obstacle of fixed bubbles (generated geometry only)";
+  static const Fields<ObstacleDomain>& fields() {
+    static const Fields<ObstacleDomain> f = obstacle_fields<ObstacleDomain>();
+    return f;
+  }
+  template <class Sc>
+  std::pair<double, double> blocked(const Sc&) const { return obstacle_blocked(); }
+  template <class Sc>
+  void check(const Sc& s) const { obstacle_check(s, 0.0, "the obstacle must lie inside the channel"); }
+  template <class Sc>
+  Domain build(Domain d, const Sc& s) const { return d.with_obstacle(obstacle_shape(s)); }
   template <class Sc>
   void backstops(ForceParams& fp, const Sc& s) const {
     DomainKindBase::backstops(fp, s);
-    fp.obstacle_backstop = backstop ? backstop_stiffness : 0.0;
+    fp.obstacle_backstop = obstacle_backstop();
   }
-  // The lattice sites within 1 <R> of its bubbles' circle stay free.
   template <class Sc>
-  double packing_margin(const Sc&) const { return bubble_radius + 1.0; }
+  double packing_margin(const Sc&) const { return obstacle_margin(); }
   template <class Sc>
   void append_fixed(const Domain& d, const Sc&, Particles& p) const { d.append_obstacle_bubbles(p, bubble_radius); }
 };
