@@ -12,7 +12,7 @@
 #include "foamjam/core/fields.hpp"
 #include "foamjam/forces/terms.hpp"
 #include "foamjam/scene/analysis_specs.hpp"
-#include "foamjam/scene/domain_kinds.hpp"
+#include "foamjam/scene/domain_spec.hpp"
 
 namespace foamjam {
 
@@ -189,7 +189,7 @@ struct Scene {
 template <class Sc, class V>
 void visit_sections(Sc& s, V&& v) {
   v("geometry", SectionKind::always, s.geometry, "a generated packing (excludes box and bubbles)");
-  v("domain", SectionKind::always, s.domain, "the domain: its kind and the kind's fields (scene/domain_kinds.hpp, docs/geometries.md)");
+  v("domain", SectionKind::always, s.domain, "the domain: its kind and the kind's fields (scene/domain_spec.hpp, docs/geometries.md)");
   v("walls", SectionKind::toggle, s.walls, "rows of fixed bubbles at y = 0 and y = Ly; on for geometry, off for bubbles; false for none");
   std::apply([&](auto&... l) { (v((std::string("forces.") + l.key).c_str(), SectionKind::term, l, l.doc), ...); }, s.forces.all());
   v("forces.drive", SectionKind::term, s.drive, "F^p x_hat on the driven bubbles (mode); total F_d F0 Ly/<R> nominal");
