@@ -883,3 +883,78 @@ TEST_CASE("contact number of bidisperse packings: Z of the non-rattlers approach
     last = c.Z_nonrattler;
   }
 }
+
+// ---- A periodic array of obstacles ----
+
+namespace {
+
+std::string array_text(long N, double R, double y, double F_d, const std::string& extra = "") {
+  return R"({"seed": 2, "geometry": {"N": )" + std::to_string(N) + R"(, "phi": 0.9, "aspect": 1.5, "w": 0.75},
+    "domain": {"kind": "obstacle_array", "x": 0.5, "y": )" + std::to_string(y) + R"(, "radius": )" + std::to_string(R) + R"(},
+    "forces": {"repulsion": {}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": )" + std::to_string(F_d) +
+         R"(, "mode": "body"}},
+    "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10})" + extra + "}";
+}
+
+}  // namespace
+
+TEST_CASE("obstacle array: periodic in x and y around one obstacle, labelled so, 1 and 2 threads the same bits") {
+  const Scene s = parse_scene_text(array_text(300, 3.0, 0.5, 0.1), "array");
+  CHECK_FALSE(s.walls.on);
+  const System sys = build_system(s);
+  CHECK(sys.domain.periodic_y);
+  CHECK(sys.domain.has_obstacle);
+  // Its only fixed bubbles are the ring's: ceil(pi R / r) of them.
+  CHECK(sys.p.size() - sys.p.n_mobile == std::size_t(std::ceil(M_PI * 3.0)));
+  for (std::size_t i = sys.p.n_mobile; i < sys.p.size(); ++i) CHECK(sys.domain.on_obstacle(sys.p.x[i], sys.p.y[i]));
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) CHECK(sys.domain.obstacle_distance(sys.p.x[i], sys.p.y[i]) > 3.0);
+  // The box is sized so that its open area, the box less the obstacle's
+  // disc, holds N bubbles of the distribution's <R^2> at phi.
+  CHECK(sys.domain.open_area() == doctest::Approx(sys.domain.Lx * sys.domain.Ly - M_PI * 9.0).epsilon(1e-14).scale(0));
+  CHECK(M_PI * 300 * s.geometry.mean_R2() / sys.domain.open_area() == doctest::Approx(0.9).epsilon(1e-12).scale(0));
+  const BoxLabel b = sys.domain.label();
+  CHECK(b.periodic_y);
+  CHECK(b.walls.find("periodic in x and y") != std::string::npos);
+  CHECK(b.walls.find("an obstacle") != std::string::npos);
+  CHECK(fjt::hash_after_steps(s, 1, 300) == fjt::hash_after_steps(s, 2, 300));
+}
+
+TEST_CASE("obstacle array: with no walls the obstacle takes the whole drive") {
+  // In a steady flow the momentum the body force puts in leaves only
+  // through the fixed bubbles; here they are the obstacle's, so its mean
+  // drag is the drive applied (in a channel the walls take a share). The
+  // momentum still changing over the window, m dP/dt, is below 1 % of the
+  // drive here; 2 % holds it with the window's noise.
+  Scene s = parse_scene_text(array_text(300, 3.0, 0.5, 0.1), "array");
+  Prepared pr = prepare_scene(s);
+  System& sys = pr.sys;
+  double drag = 0, drive = 0;
+  long n = 0;
+  for (long k = 1; k <= 20000; ++k) {
+    const bool sample = k % 10 == 0;
+    REQUIRE_FALSE(pr.integrator->step(sys, sample).bad);
+    if (!sample || k <= 5000) continue;
+    const DriveSample d = sys.drive_sample();
+    drag += d.obstacle_fx;
+    drive += d.force;
+    ++n;
+  }
+  drag /= double(n);
+  drive /= double(n);
+  CAPTURE(drag);
+  CAPTURE(drive);
+  CHECK(drive > 0);
+  CHECK(std::abs(drag - drive) < 0.02 * drive);
+}
+
+TEST_CASE("obstacle array: what it cannot have is refused with the field named") {
+  CHECK(err(array_text(300, 3.0, 0.5, 0.1)) == "accepted");
+  // Its image across y would meet the same bubbles: two largest radii
+  // (2 x 1.75) of clearance from each y-edge.
+  CHECK(err(array_text(300, 3.0, 0.25, 0.1)).find("the obstacle and its image across y must stay apart") != std::string::npos);
+  CHECK(err(array_text(300, 3.0, 0.5, 0.1, R"(, "walls": {})")).find("walls: got {}; domain.kind \"obstacle_array\" has no walls") !=
+        std::string::npos);
+  CHECK(err(array_text(300, 3.0, 0.5, 0.1, R"(, "analysis": {"centreline": {}})")).find("analysis.centreline") != std::string::npos);
+  CHECK(err(R"({"domain": {"kind": "obstacle_array", "width_ratio": 0.5}})").find("applies only when domain.kind is \"constriction\"") !=
+        std::string::npos);
+}
