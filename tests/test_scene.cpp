@@ -219,3 +219,22 @@ TEST_CASE("docs/scene.md's table is the registry's") {
   INFO("regenerate with: foamjam fields (and paste between the markers)");
   CHECK(table == scene_fields_markdown());
 }
+
+TEST_CASE("a scene stored by an earlier foamjam (walls.speed, top-level obstacle) reads as the domain kind it was") {
+  // Resolved scenes in output files written before the domain was one
+  // section carry walls.speed (0 for fixed walls) and a top-level obstacle
+  // or constriction; `analyze` and `export` read them as their kind, while
+  // a scene given now with those spellings is refused.
+  const std::string fixed = R"({"walls": {"speed": 0, "radius": 1.0}, "geometry": {"N": 100, "aspect": 2}})";
+  CHECK(parse_stored_scene_text(fixed, "old").domain.is<ChannelDomain>());
+  CHECK_THROWS_AS(parse_scene_text(fixed, "new"), InputError);
+  const Scene c = parse_stored_scene_text(R"({"walls": {"speed": 0.2}, "geometry": {"N": 100, "aspect": 2}})", "old");
+  REQUIRE(c.domain.is<CouetteDomain>());
+  CHECK(c.domain.as<CouetteDomain>()->speed == 0.2);
+  const Scene o = parse_stored_scene_text(R"({"obstacle": {"x": 0.5, "y": 0.5, "radius": 3}, "geometry": {"N": 300, "aspect": 3}})", "old");
+  REQUIRE(o.domain.is<ObstacleDomain>());
+  CHECK(o.domain.as<ObstacleDomain>()->radius == 3);
+  const Scene k = parse_stored_scene_text(R"({"constriction": {"width_ratio": 0.6}, "geometry": {"N": 400, "aspect": 3}})", "old");
+  REQUIRE(k.domain.is<ConstrictionDomain>());
+  CHECK(k.domain.as<ConstrictionDomain>()->width_ratio == 0.6);
+}

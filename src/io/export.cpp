@@ -46,7 +46,7 @@ ExportResult export_run(const std::string& run_file, const std::string& format, 
   // so that momenta / mass is still the velocity).
   double mass = 1;
   if (h5_exists(run_file, g + "/parameters/scene")) {
-    const Scene s = parse_scene_text(h5_read_string(run_file, g + "/parameters/scene"), run_file + ":" + g + "/parameters/scene");
+    const Scene s = parse_stored_scene_text(h5_read_string(run_file, g + "/parameters/scene"), run_file + ":" + g + "/parameters/scene");
     if (s.dynamics.mass > 0) mass = s.dynamics.mass;
   }
   // pbc as the file's box says (the domain wrote it): "T F F" for a

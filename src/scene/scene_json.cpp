@@ -353,14 +353,40 @@ Scene from_json(const json& j) {
 
 }  // namespace
 
-Scene parse_scene_text(const std::string& text, const std::string& origin) {
+namespace {
+
+json parse_json_text(const std::string& text, const std::string& origin) {
   check_json_depth(text, origin);
-  json j;
   try {
-    j = json::parse(text);
+    return json::parse(text);
   } catch (const json::exception& e) {  // parse_error, and out_of_range for a number that overflows a double
     std::string what = e.what();
     throw InputError(origin + ": not valid JSON (" + what.substr(what.find(']') + 2) + ")");
+  }
+}
+
+}  // namespace
+
+Scene parse_scene_text(const std::string& text, const std::string& origin) { return from_json(parse_json_text(text, origin)); }
+
+Scene parse_stored_scene_text(const std::string& text, const std::string& origin) {
+  json j = parse_json_text(text, origin);
+  // Files written before the domain was one section: their resolved scene
+  // has walls.speed (0 for fixed walls) and a top-level obstacle or
+  // constriction; read as the domain kind they were.
+  if (j.is_object()) {
+    if (j.contains("walls") && j["walls"].is_object() && j["walls"].contains("speed")) {
+      const json u = j["walls"]["speed"];
+      j["walls"].erase("speed");
+      if (!(u.is_number() && u.get<double>() == 0)) j["domain"] = json{{"kind", "couette"}, {"speed", u}};
+    }
+    for (const char* k : {"obstacle", "constriction"})
+      if (j.contains(k)) {
+        json d = j[k].is_object() ? j[k] : json::object();
+        d["kind"] = k;
+        j["domain"] = d;
+        j.erase(k);
+      }
   }
   return from_json(j);
 }

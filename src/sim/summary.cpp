@@ -116,7 +116,7 @@ int analyze_file(const std::string& path) {
   const std::string status = h5_read_root_attr(path, "foamjam_status");
   if (status.empty() || !h5_exists(path, "/parameters/scene"))
     throw InputError("file", "\"" + path + "\"", "is not a foamjam output (no foamjam_status or /parameters/scene)");
-  const Scene s = parse_scene_text(h5_read_string(path, "/parameters/scene"), path + ":/parameters/scene");
+  const Scene s = parse_stored_scene_text(h5_read_string(path, "/parameters/scene"), path + ":/parameters/scene");
   std::printf("%s: %s\n", path.c_str(), status.c_str());
   const std::string err = h5_read_root_attr(path, "foamjam_error");
   if (!err.empty()) std::printf("  error: %s\n", err.c_str());
@@ -307,7 +307,7 @@ struct Across {
   // One run's results: the file's root (prefix "") or a sweep job's group.
   void collect(const std::string& path, const std::string& prefix) {
     if (!h5_exists(path, prefix + "/parameters/scene")) return;
-    const Scene s = parse_scene_text(h5_read_string(path, prefix + "/parameters/scene"), path);
+    const Scene s = parse_stored_scene_text(h5_read_string(path, prefix + "/parameters/scene"), path);
     const double alpha = s.forces.attraction.on ? s.forces.attraction.alpha : 0.0;
     if (h5_exists(path, prefix + "/analysis/unjamming")) {
       const std::string F = h5_read_attr(path, prefix + "/analysis/unjamming", "F_u");
@@ -439,7 +439,7 @@ int recompute_spectrum(const std::string& path, const std::string& observable, c
     for (const auto& n : h5_list(path, "/observables")) have += (have.empty() ? "" : ", ") + n;
     throw InputError("--spectrum", observable, "not stored in " + path + "; stored: " + (have.empty() ? "none" : have));
   }
-  const Scene s = parse_scene_text(h5_read_string(path, "/parameters/scene"), path);
+  const Scene s = parse_stored_scene_text(h5_read_string(path, "/parameters/scene"), path);
   const auto t = h5_read_doubles(path, g + "/time");
   const auto v = h5_read_doubles(path, g + "/value");
   std::vector<double> x;

@@ -213,6 +213,11 @@ std::vector<std::string> sections_added(const Scene& before, const Scene& after)
 // parse_scene checks types, unknown keys, ranges and consistency, fills the
 // derived values (box size, N, H, minimize) and throws InputError.
 Scene parse_scene_text(const std::string& text, const std::string& origin);
+// A scene stored in an output file (/parameters/scene): as parse_scene_text,
+// reading the spellings of files written before the domain was one section
+// (walls.speed, a top-level obstacle or constriction) as the domain kind
+// they were.
+Scene parse_stored_scene_text(const std::string& text, const std::string& origin);
 Scene load_scene_file(const std::string& path);
 // The file with overrides, as a sweep applies them (src/scene/sweep_json.cpp):
 // each "KEY=VALUE" sets a dotted field (VALUE as JSON, else a string), a
