@@ -167,6 +167,19 @@ struct StepState {
   double *x, *y, *vx, *vy, *fx, *fy;
 };
 
+// The executor, in named stages. A region of the team runs steps until one
+// needs the serial machinery (run_region); each step folds over the
+// scheme's kernels (one_step), and each kernel is
+//   integrate           its update loop, which also sets the start values
+//                       of the next evaluation's forces (ForceStart),
+//   move_walls          the sheared walls' fixed bubbles, at the first kernel,
+//   check_displacement  the team's two largest displacements against the
+//                       list's skin (or, at the last kernel, the bad-bubble
+//                       check and System::keeps_list),
+//   evaluate            the force evaluation.
+// Outside the region: rebuild_and_resume (a rebuild in place, then the
+// step goes on at that kernel's evaluation) and end_step (a rebuild that
+// may sort, and the evaluation at the new state).
 template <class Scheme>
 class TeamStepper {
  public:
@@ -176,136 +189,20 @@ class TeamStepper {
   // done = the steps completed. Energy sums (energy_at_end) come from the
   // last step's final evaluation. A bad bubble ends it early.
   StepResult run(System& sys, Scheme& sc, long k, bool energy_at_end, long& done, double v_max) {
-    constexpr int kS = Scheme::kStages;
-    static_assert(kS >= 1);
-    auto& p = sys.p;
+    static_assert(Scheme::kStages >= 1);
     sc.bind(sys);
-    const int nt = team_threads();
-    slots_.resize(std::size_t(kS) * std::size_t(nt));
-    const double vmax2 = v_max * v_max;
-    const Domain dom = sys.domain;
-    const ForceStart st0 = sys.force_start();
-    const bool moving = sys.nl.tracks_fixed();
-    const std::size_t nm = p.n_mobile, nfixed = p.size() - p.n_mobile;
-    Top2 disp_end;
-    int stop_stage = 0;  // with Stop::kRebuild: the kernel whose positions left the skin
-
-    // One step on this thread from kernel `first` (0; after a rebuild in
-    // place at kernel R, R + 1: kernels up to R are done, R's evaluation
-    // is next). Every thread returns the same Stop: it is decided from the
-    // team's combined slots.
-    auto one_step = [&](const Team& tm, int first, bool energy, auto extras) -> Stop {
-      const StepState st{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.fx.data(), p.fy.data()};
-      const double* xr = sys.nl.ref_x();
-      const double* yr = sys.nl.ref_y();
-      // The mobile bubbles this thread owns (a contiguous index range,
-      // close to those whose forces it sums).
-      const NeighbourList::Owned own = sys.nl.owned(tm.t, tm.n);
-      // Each kernel's loop also sets the start values of the next
-      // evaluation's forces, before the barrier it needs anyway (so the
-      // evaluation has none of its own; EvalRequest::started).
-      const StartForce<decltype(extras)::value> start{st0, st.fx, st.fy, st.x, st.y, p.radius.data(), st.vx, st.vy};
-      Stop s = Stop::kDone;
-      auto stage = [&](auto stage_index) -> bool {
-        constexpr int S = decltype(stage_index)::value;
-        constexpr bool last = S + 1 == kS;
-        if (S >= first) {
-          // Local copies (the kernel, the start values' pointers), which
-          // the compiler keeps in registers: through the closure they
-          // would be reloaded each iteration and the loop left scalar.
-          const auto kern = sc.template kernel<S>(st);
-          const auto post = start;
-          const double *x = st.x, *y = st.y, *vx = st.vx, *vy = st.vy;
-          const Top2 mine = lane_top2(own.m0, own.m1, [&](std::size_t i) {
-            kern(i);
-            const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
-            const double d2 = ddx * ddx + ddy * ddy;
-            if constexpr (last) return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, dom) ? kBad : d2;
-            else return d2;
-          }, post);
-          sys.start_fixed_team(tm);
-          // Sheared walls: the first kernel moves the fixed bubbles to
-          // the time of the step's evaluations (t + dt for both schemes),
-          // each thread its share; their displacement joins the mobile
-          // ones' after the barrier.
-          if (moving && S == 0) {
-            const auto [f0, f1] = tm.range(nfixed);
-            for (std::size_t i = nm + f0; i < nm + f1; ++i) st.x[i] += sc.dt * st.vx[i];
-          }
-          slots_[std::size_t(S * nt + tm.t)].v = mine;
-          tm.sync();
-          Top2 disp = combine(slots_, S * nt, tm.n);
-          if (moving) disp.add(sys.nl.fixed_displacement2(p));
-          if constexpr (!last) {
-            // The list must cover these positions too.
-            if (!sys.nl.valid_for_squared(disp)) {
-              if (tm.t == 0) stop_stage = S;
-              s = Stop::kRebuild;
-              return false;
-            }
-          } else if (disp.a == kBad || !sys.keeps_list(disp)) {
-            // Rebuilds mid-step cannot reorder the bubbles; when they
-            // have kept the sort from happening, the step ends with a
-            // sorted rebuild (System::keeps_list).
-            if (tm.t == 0) disp_end = disp;
-            s = Stop::kEndStep;
-            return false;
-          }
-        } else if (S + 1 != first) {
-          return true;  // done before the rebuild
-        }
-        sys.compute_forces_team(tm, last && energy, true);
-        if constexpr (!last) tm.sync();  // the next kernel reads forces that other threads' strips summed
-        return true;
-      };
-      [&]<int... S>(std::integer_sequence<int, S...>) {
-        (stage(std::integral_constant<int, S>{}) && ...);
-      }(std::make_integer_sequence<int, kS>{});
-      return s;
-    };
-
-    BusySlot* busy = sys.nl.busy_slots(nt);
+    Context c{sys, sc, team_threads(), v_max * v_max, sys.domain, sys.force_start(), sys.nl.tracks_fixed(),
+              sys.p.n_mobile, sys.p.size() - sys.p.n_mobile, Top2{}, 0};
+    slots_.resize(std::size_t(Scheme::kStages) * std::size_t(c.nt));
     done = 0;
     int first = 0;
-    // Set by thread 0 before the barrier between two steps, read by all
-    // after it: the load balance may decide there (NeighbourList::rebalance),
-    // so a thread slowed by the host loses work within a few steps instead
-    // of at the next build.
-    bool decide = false;
     while (done < k) {
-      Stop stop = Stop::kDone;
-      long made = done;
-      sys.prepare_forces(energy_at_end);
-      team_run([&](const Team& tm) {
-        long d = done;  // steps completed; every thread counts the same
-        int f = first;
-        for (;;) {
-          const bool e = energy_at_end && d + 1 == k;
-          const Stop s = with_extras(st0, [&](auto extras) { return one_step(tm, f, e, extras); });
-          if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
-          f = 0;
-          if (++d == k) break;
-          if (tm.t == 0) decide = tm.n > 1 && sys.nl.rebalance_may_decide();
-          tm.sync();  // the next kernel reads forces that other threads' strips summed
-          if (decide) {
-            // Every slot is final until the next sync(): thread 0 reads them
-            // all, maybe moves the cut, and the next step runs with it.
-            if (tm.t == 0) sys.nl.rebalance();
-            tm.sync_quiet();
-          }
-        }
-        if (tm.t == 0) made = d;
-      }, busy);
-      done = made;
+      const Stop stop = run_region(c, k, energy_at_end, done, first);
       first = 0;
       if (stop == Stop::kRebuild) {
-        // Rebuild in place (no reordering), then continue from that
-        // kernel's force evaluation; the forces keep the start values its
-        // loop set (an in-place build moves no bubble).
-        sys.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
-        first = stop_stage + 1;
+        first = rebuild_and_resume(c);
       } else if (stop == Stop::kEndStep) {
-        StepResult r = end_step(sys, disp_end, energy_at_end && done + 1 == k);
+        StepResult r = end_step(sys, c.disp_end, energy_at_end && done + 1 == k);
         if (r.bad) return r;
         if (++done == k) return r;
       }
@@ -320,6 +217,177 @@ class TeamStepper {
   // positions need a rebuild in place, or at a step end that needs the
   // serial machinery (a list rebuild, or a bad bubble).
   enum class Stop { kDone, kRebuild, kEndStep };
+
+  // What every stage of a run reads, set once before its first region.
+  struct Context {
+    System& sys;
+    Scheme& sc;
+    int nt;             // the team's threads
+    double vmax2;       // v_max^2 of the bad-bubble check
+    Domain dom;
+    ForceStart st0;     // the force start values' constants
+    bool moving;        // fixed bubbles move (sheared walls)
+    std::size_t nm, nfixed;
+    // Written by thread 0 when a region stops, read after it.
+    Top2 disp_end;      // with Stop::kEndStep: the step's displacements
+    int stop_stage = 0; // with Stop::kRebuild: the kernel whose positions left the skin
+  };
+
+  // What one thread's step reads: the arrays, the list's reference
+  // positions, its own mobile range and its force start functor.
+  template <unsigned E>
+  struct ThreadStep {
+    StepState st;
+    const double *xr, *yr;
+    NeighbourList::Owned own;
+    StartForce<E> start;
+  };
+
+  // Steps from `done` (the first from kernel `first`) until k are done or
+  // one stops; done = the steps completed.
+  Stop run_region(Context& c, long k, bool energy_at_end, long& done, int first) {
+    Stop stop = Stop::kDone;
+    long made = done;
+    // Set by thread 0 before the barrier between two steps, read by all
+    // after it: the load balance may decide there (NeighbourList::rebalance),
+    // so a thread slowed by the host loses work within a few steps instead
+    // of at the next build.
+    bool decide = false;
+    c.sys.prepare_forces(energy_at_end);
+    team_run([&](const Team& tm) {
+      long d = done;  // steps completed; every thread counts the same
+      int f = first;
+      for (;;) {
+        const bool e = energy_at_end && d + 1 == k;
+        const Stop s = with_extras(c.st0, [&](auto extras) { return one_step<decltype(extras)::value>(c, tm, f, e); });
+        if (s != Stop::kDone) { if (tm.t == 0) stop = s; break; }
+        f = 0;
+        if (++d == k) break;
+        if (tm.t == 0) decide = tm.n > 1 && c.sys.nl.rebalance_may_decide();
+        tm.sync();  // the next kernel reads forces that other threads' strips summed
+        if (decide) {
+          // Every slot is final until the next sync(): thread 0 reads them
+          // all, maybe moves the cut, and the next step runs with it.
+          if (tm.t == 0) c.sys.nl.rebalance();
+          tm.sync_quiet();
+        }
+      }
+      if (tm.t == 0) made = d;
+    }, c.sys.nl.busy_slots(c.nt));
+    done = made;
+    return stop;
+  }
+
+  // One step on this thread from kernel `first` (0; after a rebuild in
+  // place at kernel R, R + 1: kernels up to R are done, R's evaluation
+  // is next). Every thread returns the same Stop: it is decided from the
+  // team's combined slots.
+  template <unsigned E>
+  Stop one_step(Context& c, const Team& tm, int first, bool energy) {
+    Particles& p = c.sys.p;
+    const StepState st{p.x.data(), p.y.data(), p.vx.data(), p.vy.data(), p.fx.data(), p.fy.data()};
+    // Each kernel's loop also sets the start values of the next
+    // evaluation's forces, before the barrier it needs anyway (so the
+    // evaluation has none of its own; EvalRequest::started). The mobile
+    // bubbles this thread owns are a contiguous index range, close to
+    // those whose forces it sums.
+    const ThreadStep<E> ts{st, c.sys.nl.ref_x(), c.sys.nl.ref_y(), c.sys.nl.owned(tm.t, tm.n),
+                           StartForce<E>{c.st0, st.fx, st.fy, st.x, st.y, p.radius.data(), st.vx, st.vy}};
+    Stop s = Stop::kDone;
+    [&]<int... S>(std::integer_sequence<int, S...>) {
+      (kernel_stage<S>(c, tm, ts, first, energy, s) && ...);
+    }(std::make_integer_sequence<int, Scheme::kStages>{});
+    return s;
+  }
+
+  // Kernel S of a step and its force evaluation; false when the step stops
+  // here (s says why).
+  template <int S, unsigned E>
+  bool kernel_stage(Context& c, const Team& tm, const ThreadStep<E>& ts, int first, bool energy, Stop& s) {
+    constexpr bool last = S + 1 == Scheme::kStages;
+    if (S >= first) {
+      const Top2 mine = integrate<S>(c, ts);
+      c.sys.start_fixed_team(tm);
+      if (c.moving && S == 0) move_walls(c, tm, ts.st);
+      slots_[std::size_t(S * c.nt + tm.t)].v = mine;
+      tm.sync();
+      if (!check_displacement<S>(c, tm, s)) return false;
+    } else if (S + 1 != first) {
+      return true;  // done before the rebuild
+    }
+    c.sys.compute_forces_team(tm, last && energy, true);
+    if constexpr (!last) tm.sync();  // the next kernel reads forces that other threads' strips summed
+    return true;
+  }
+
+  // Kernel S over this thread's mobile bubbles, setting the next
+  // evaluation's start values; the two largest squared displacements since
+  // the list was built (kBad for a bad bubble at the last kernel).
+  // Never inlined: in a function of its own the loops stay within the
+  // inliner's budget, and every mask's loops vectorise (folded into the
+  // step, the obstacle's did not).
+  template <int S, unsigned E>
+  __attribute__((noinline)) Top2 integrate(const Context& c, const ThreadStep<E>& ts) {
+    constexpr bool last = S + 1 == Scheme::kStages;
+    // Local copies (the kernel, the start values' pointers), which the
+    // compiler keeps in registers: through a reference they would be
+    // reloaded each iteration and the loop left scalar.
+    const auto kern = c.sc.template kernel<S>(ts.st);
+    const auto post = ts.start;
+    const double *x = ts.st.x, *y = ts.st.y, *vx = ts.st.vx, *vy = ts.st.vy;
+    const double *xr = ts.xr, *yr = ts.yr;
+    const double vmax2 = c.vmax2;
+    const Domain dom = c.dom;
+    return lane_top2(ts.own.m0, ts.own.m1, [&](std::size_t i) {
+      kern(i);
+      const double ddx = x[i] - xr[i], ddy = y[i] - yr[i];
+      const double d2 = ddx * ddx + ddy * ddy;
+      if constexpr (last) return bad_bubble(x[i], y[i], vx[i], vy[i], vmax2, dom) ? kBad : d2;
+      else return d2;
+    }, post);
+  }
+
+  // Sheared walls: the first kernel moves the fixed bubbles to the time of
+  // the step's evaluations (t + dt for both schemes), each thread its
+  // share; their displacement joins the mobile ones' after the barrier.
+  void move_walls(const Context& c, const Team& tm, const StepState& st) {
+    const auto [f0, f1] = tm.range(c.nfixed);
+    for (std::size_t i = c.nm + f0; i < c.nm + f1; ++i) st.x[i] += c.sc.dt * st.vx[i];
+  }
+
+  // After kernel S's barrier: the team's displacements decide alike on
+  // every thread whether the step goes on (true), or stops for a rebuild in
+  // place (an earlier kernel out of the skin) or for the serial step end
+  // (the last kernel: a bad bubble, or a list that must be rebuilt).
+  template <int S>
+  bool check_displacement(Context& c, const Team& tm, Stop& s) {
+    Top2 disp = combine(slots_, S * c.nt, tm.n);
+    if (c.moving) disp.add(c.sys.nl.fixed_displacement2(c.sys.p));
+    if constexpr (S + 1 != Scheme::kStages) {
+      if (!c.sys.nl.valid_for_squared(disp)) {
+        if (tm.t == 0) c.stop_stage = S;
+        s = Stop::kRebuild;
+        return false;
+      }
+    } else if (disp.a == kBad || !c.sys.keeps_list(disp)) {
+      // Rebuilds mid-step cannot reorder the bubbles; when they have kept
+      // the sort from happening, the step ends with a sorted rebuild
+      // (System::keeps_list).
+      if (tm.t == 0) c.disp_end = disp;
+      s = Stop::kEndStep;
+      return false;
+    }
+    return true;
+  }
+
+  // Rebuild in place (no reordering); the step continues from the stopped
+  // kernel's force evaluation (the returned first kernel), and the forces
+  // keep the start values its loop set (an in-place build moves no bubble).
+  static int rebuild_and_resume(Context& c) {
+    c.sys.refresh_neighbours(System::ListOrder::keep, System::ListRebuild::now);
+    return c.stop_stage + 1;
+  }
+
   std::vector<Top2Slot> slots_;
 };
 
