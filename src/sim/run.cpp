@@ -180,20 +180,17 @@ Prepared prepare_for_output(const Scene& s, const std::string& output) {
 std::string part_path(const std::string& output) { return output + ".part"; }
 std::string checkpoint_path(const std::string& output) { return output + ".ckpt"; }
 
-RunSummary run_scene(const Scene& s, const RunOptions& opt) {
-  namespace fs = std::filesystem;
-  const auto t0 = Clock::now();
-  RunSummary sum;
-  const std::string part = part_path(opt.output), ckpt = checkpoint_path(opt.output);
-  const std::string scene_json = scene_to_json(s);
-  if (opt.resume && fs::exists(opt.output) && h5_status(opt.output) == "complete") {
-    sum.already_complete = true;
-    return sum;
-  }
+namespace {
+
+namespace fs = std::filesystem;
+
+// Whether the run continues from the output's checkpoint. Refuses, before
+// anything is written, to replace a file that holds results without
+// --force: --resume without a checkpoint would start over and replace the
+// output, and a fresh run would replace the checkpoint of an unfinished
+// one; a checkpoint must come from this very scene.
+bool check_outputs(const RunOptions& opt, const std::string& ckpt, const std::string& scene_json) {
   const bool resuming = opt.resume && fs::exists(ckpt);
-  // Starting over replaces a file that holds results only with --force:
-  // --resume without a checkpoint would start over and replace the output,
-  // and a fresh run would replace the checkpoint of an unfinished one.
   if (opt.resume && !resuming && fs::exists(opt.output) && !opt.overwrite) {
     const std::string st = h5_status(opt.output);
     throw InputError("--resume", "\"" + opt.output + "\"" + (st.empty() ? std::string() : " (status " + st + ")"),
@@ -212,7 +209,6 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
                      "--force to start over (which deletes it)");
   }
   if (resuming) {
-    // The checkpoint must come from this very scene.
     std::string stored;
     try {
       stored = h5_read_string(ckpt, "/parameters/scene");
@@ -223,118 +219,195 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
       throw InputError("--resume", "\"" + ckpt + "\"",
                        "was written for another scene (its /parameters/scene differs); delete it or run that scene");
   }
-  Prepared pr;
-  long step0 = 0;
-  std::unique_ptr<H5mdWriter> writer;
-  if (resuming) {
-    pr.sys = build_system(s);
-    pr.integrator = make_integrator(s);
-    std::error_code ec;
-    fs::copy_file(ckpt, part, fs::copy_options::overwrite_existing, ec);
-    if (ec) throw RunError("--resume: cannot copy " + ckpt + " to " + part + ": " + ec.message());
-    writer = std::make_unique<H5mdWriter>(part, H5mdWriter::Reopen{});
-  } else {
-    pr = prepare_for_output(s, opt.output);
-  }
-  System& sys = pr.sys;
-  Integrator& integ = *pr.integrator;
-  const long total = opt.steps ? *opt.steps : s.total_steps();
-  const double dt = s.dynamics.dt;
-  ObservableSet obs(sys);
-  const AnalysisContext actx{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt, s.output.observables_every,
-                             s.run.transient, double(total) * dt};
-  auto analyses = build_analyses(s.analysis, actx);
-  if (s.drive.on) analyses.push_back(make_drive_balance(actx, s.drive.F_d, sys.drive_unit(), sys.domain.has_obstacle));
-  if (sys.domain.wall_speed != 0) analyses.push_back(make_shear_balance(actx, sys.domain.wall_speed));
-  // The whole restart state: step, system, analyses (in build order).
-  auto state = [&](StateIO& a) {
-    a.io("step", step0);
-    long planned = total;
-    a.io("total_steps", planned);
-    if (a.loading() && planned != total)
-      throw InputError("--resume", std::to_string(total) + " steps",
-                       "the checkpoint was written by a run of " + std::to_string(planned) + " steps (give the same --steps)");
-    sys.state(a);
-    for (std::size_t k = 0; k < analyses.size(); ++k) {
-      Prefixed pa(a, "analysis." + std::to_string(k) + "." + analyses[k]->name() + ".");
-      analyses[k]->state(pa);
+  return resuming;
+}
+
+// One `run` job, in the order it happens: open (prepare, or reopen the
+// checkpoint), the loop with its observers, close. Its members are the
+// state the steps share; the restart state (state()) is step, system and
+// analyses.
+class RunJob {
+ public:
+  RunJob(const Scene& s, const RunOptions& opt)
+      : s_(s), opt_(opt), part_(part_path(opt.output)), ckpt_(checkpoint_path(opt.output)),
+        scene_json_(scene_to_json(s)) {}
+
+  RunSummary run() {
+    const auto t0 = Clock::now();
+    if (opt_.resume && fs::exists(opt_.output) && h5_status(opt_.output) == "complete") {
+      sum_.already_complete = true;
+      return sum_;
     }
-  };
-  if (resuming) {
-    writer->load_checkpoint(state);
-  } else {
-    // A checkpoint left by an earlier run of this output (--force) is not
-    // this run's: drop it, so that --resume never mixes the two.
-    std::error_code ec;
-    fs::remove(ckpt, ec);
-    fs::remove(ckpt + ".tmp", ec);
-    writer = std::make_unique<H5mdWriter>(part, true, sys.domain.label(), sys.p, scene_json);
-    writer->set_parameter("prepare_iterations", double(pr.prepare.iterations));
-    writer->set_parameter("prepare_last_displacement", pr.prepare.last_displacement);
-    writer->set_parameter("driven_initial", double(sys.driven_initial));
-    writer->set_parameter("F_p", sys.ff.params().F_p);
-    writer->set_parameter("steps", double(total));
-    writer->set_parameter("integrator", integ.name());
-    for (std::size_t k = 0; k < pr.checks.size(); ++k)
-      writer->set_parameter("stability_" + std::to_string(k), pr.checks[k].value);
-    writer->declare_observables(obs.names, obs.units, std::size_t(total / s.output.observables_every + 1));
-  }
-  H5mdWriter& w = *writer;
-  // The step this process starts from, and the step of the checkpoint on
-  // disk (-1: none), which --resume would continue from.
-  const long start_step = step0;
-  long ckpt_step = resuming ? step0 : -1;
-  const long builds0 = resuming ? sys.nl.builds() : 0;  // the checkpoint's list builds are not this process's
-  sum.prepare = pr.prepare;
-  sum.checks = pr.checks;
-  sum.n_mobile = long(sys.p.n_mobile);
-  sum.n_fixed = long(sys.p.size() - sys.p.n_mobile);
-  sum.driven_initial = sys.driven_initial;
-  sum.F_p = sys.ff.params().F_p;
-  sum.resumed_from = resuming ? start_step : -1;
-  sum.started_over = opt.resume && !resuming;
-  w.set_run_info("threads", double(omp_get_max_threads()));
-  const long first_measured = std::lround(s.run.transient / dt) + 1;
-  long last_step = step0;
-  auto write_analyses = [&] {
-    for (const auto& a : analyses) a->finish(last_step, double(last_step) * dt, sys);
-    for (const auto& a : analyses) a->write(w);
-  };
-  // Ends the run: the status, the file closed and renamed to its name (a
-  // reader never sees a half-written file under the output's name), the
-  // checkpoint removed unless the run can still be resumed from it.
-  auto close_out = [&](const std::string& status, const std::string& error) {
-    w.finish(status, error);
-    writer.reset();
-    std::error_code ec;
-    fs::rename(part, opt.output, ec);
-    if (ec) throw RunError("cannot rename " + part + " to " + opt.output + ": " + ec.message());
-    if (status != "interrupted") fs::remove(ckpt, ec);
-    fs::remove(ckpt + ".tmp", ec);  // a checkpoint a kill interrupted
-  };
-
-  if (!resuming) {
-    const Energies e = sys.energies();  // forces on every bubble, energies at step 0
-    w.write_frame(0, 0.0, sys.p);
-    w.append_observables(0, 0.0, obs.row(e));
-    w.flush();
+    resuming_ = check_outputs(opt_, ckpt_, scene_json_);
+    open();
+    const LoopEnd end = loop();
+    System& sys = pr_.sys;
+    last_step_ = end.step;
+    sum_.steps = end.step;
+    sum_.steps_run = end.step - start_step_;
+    sum_.stopped_early = end.stopped;
+    if (opt_.progress && total_ > 0) std::fprintf(stderr, "\r%70s\r", "");
+    sum_.jam = jam_verdict(analyses_);
+    writer_->set_parameter("steps_done", double(sum_.steps));
+    sum_.step_seconds = seconds_since(ts_);
+    sum_.rebuilds = sys.nl.builds() - builds0_;
+    sum_.final_energies = sys.energies();
+    sum_.wall_seconds = seconds_since(t0);
+    write_analyses();
+    sum_.drive = drive_balance(analyses_);
+    sum_.shear = shear_balance(analyses_);
+    writer_->set_run_info("wall_seconds", sum_.wall_seconds);
+    writer_->set_run_info("step_seconds", sum_.step_seconds);
+    close_out("complete", "");
+    return sum_;
   }
 
-  // The run's observers, in the order they act after a step: the
-  // observables, the analyses (the measured window), frames (also at the
-  // step the analyses stop the run), checkpoints, the progress line.
-  const long fe = s.output.frames_every, oe = s.output.observables_every, ce = s.output.checkpoint_every;
-  const auto ts = Clock::now();
-  auto last_report = ts;
-  EveryObserver observables(0, oe, [&](long step, double t, const System&, const Energies* e) {
-    w.append_observables(step, t, obs.row(*e));
-  }, true);
-  AnalysesObserver measured(analyses, first_measured);
-  struct Frames final : StepObserver {
+ private:
+  // The system (prepared, or built and then loaded from the checkpoint),
+  // the analyses, and the open output under its .part name.
+  void open() {
+    if (resuming_) {
+      pr_.sys = build_system(s_);
+      pr_.integrator = make_integrator(s_);
+      std::error_code ec;
+      fs::copy_file(ckpt_, part_, fs::copy_options::overwrite_existing, ec);
+      if (ec) throw RunError("--resume: cannot copy " + ckpt_ + " to " + part_ + ": " + ec.message());
+      writer_ = std::make_unique<H5mdWriter>(part_, H5mdWriter::Reopen{});
+    } else {
+      pr_ = prepare_for_output(s_, opt_.output);
+    }
+    System& sys = pr_.sys;
+    total_ = opt_.steps ? *opt_.steps : s_.total_steps();
+    dt_ = s_.dynamics.dt;
+    obs_ = std::make_unique<ObservableSet>(sys);
+    const AnalysisContext actx{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt_, s_.output.observables_every,
+                               s_.run.transient, double(total_) * dt_};
+    analyses_ = build_analyses(s_.analysis, actx);
+    if (s_.drive.on)
+      analyses_.push_back(make_drive_balance(actx, s_.drive.F_d, sys.drive_unit(), sys.domain.has_obstacle));
+    if (sys.domain.wall_speed != 0) analyses_.push_back(make_shear_balance(actx, sys.domain.wall_speed));
+    if (resuming_) writer_->load_checkpoint([this](StateIO& a) { state(a); });
+    else create_file();
+    start_step_ = step0_;
+    ckpt_step_ = resuming_ ? step0_ : -1;
+    builds0_ = resuming_ ? sys.nl.builds() : 0;  // the checkpoint's list builds are not this process's
+    sum_.prepare = pr_.prepare;
+    sum_.checks = pr_.checks;
+    sum_.n_mobile = long(sys.p.n_mobile);
+    sum_.n_fixed = long(sys.p.size() - sys.p.n_mobile);
+    sum_.driven_initial = sys.driven_initial;
+    sum_.F_p = sys.ff.params().F_p;
+    sum_.resumed_from = resuming_ ? start_step_ : -1;
+    sum_.started_over = opt_.resume && !resuming_;
+    writer_->set_run_info("threads", double(omp_get_max_threads()));
+    last_step_ = step0_;
+    if (!resuming_) {
+      const Energies e = sys.energies();  // forces on every bubble, energies at step 0
+      writer_->write_frame(0, 0.0, sys.p);
+      writer_->append_observables(0, 0.0, obs_->row(e));
+      writer_->flush();
+    }
+  }
+
+  // A new output: a checkpoint left by an earlier run of this output
+  // (--force) is not this run's, so it is dropped and --resume never mixes
+  // the two; then the file with its parameters and observable columns.
+  void create_file() {
+    std::error_code ec;
+    fs::remove(ckpt_, ec);
+    fs::remove(ckpt_ + ".tmp", ec);
+    const System& sys = pr_.sys;
+    writer_ = std::make_unique<H5mdWriter>(part_, true, sys.domain.label(), sys.p, scene_json_);
+    H5mdWriter& w = *writer_;
+    w.set_parameter("prepare_iterations", double(pr_.prepare.iterations));
+    w.set_parameter("prepare_last_displacement", pr_.prepare.last_displacement);
+    w.set_parameter("driven_initial", double(sys.driven_initial));
+    w.set_parameter("F_p", sys.ff.params().F_p);
+    w.set_parameter("steps", double(total_));
+    w.set_parameter("integrator", pr_.integrator->name());
+    for (std::size_t k = 0; k < pr_.checks.size(); ++k)
+      w.set_parameter("stability_" + std::to_string(k), pr_.checks[k].value);
+    w.declare_observables(obs_->names, obs_->units, std::size_t(total_ / s_.output.observables_every + 1));
+  }
+
+  // The whole restart state: step, system, analyses (in build order).
+  void state(StateIO& a) {
+    a.io("step", step0_);
+    long planned = total_;
+    a.io("total_steps", planned);
+    if (a.loading() && planned != total_)
+      throw InputError("--resume", std::to_string(total_) + " steps",
+                       "the checkpoint was written by a run of " + std::to_string(planned) +
+                           " steps (give the same --steps)");
+    pr_.sys.state(a);
+    for (std::size_t k = 0; k < analyses_.size(); ++k) {
+      Prefixed pa(a, "analysis." + std::to_string(k) + "." + analyses_[k]->name() + ".");
+      analyses_[k]->state(pa);
+    }
+  }
+
+  // The loop and the run's observers, in the order they act after a step:
+  // the observables, the analyses (the measured window), frames (also at
+  // the step the analyses stop the run), checkpoints, the progress line. A
+  // failure or an interrupt closes the file with what it holds.
+  LoopEnd loop() {
+    System& sys = pr_.sys;
+    H5mdWriter& w = *writer_;
+    const long fe = s_.output.frames_every, oe = s_.output.observables_every, ce = s_.output.checkpoint_every;
+    ts_ = Clock::now();
+    auto last_report = ts_;
+    EveryObserver observables(0, oe, [&](long step, double t, const System&, const Energies* e) {
+      w.append_observables(step, t, obs_->row(*e));
+    }, true);
+    AnalysesObserver measured(analyses_, std::lround(s_.run.transient / dt_) + 1);
+    FramesObserver frames(fe, total_, w, measured);
+    EveryObserver checkpoints(ce, std::max(ce, 1L), [&](long step, double, const System&, const Energies*) {
+      if (step < total_) {
+        step0_ = step;
+        w.snapshot(ckpt_, [this](StateIO& a) { state(a); });
+        ckpt_step_ = step;
+      }
+    });
+    EveryObserver progress(0, 256, [&](long step, double, const System&, const Energies*) {
+      if (!opt_.progress || seconds_since(last_report) <= 0.5) return;
+      last_report = Clock::now();
+      const double rate = double(step - start_step_) / seconds_since(ts_);  // this process's steps
+      std::fprintf(stderr, "\r  %5.1f%%  step %ld/%ld  %.3g bubble-steps/s  ETA %.0f s   ",
+                   100.0 * double(step) / double(total_), step, total_, rate * double(sys.p.n_mobile),
+                   double(total_ - step) / rate);
+      std::fflush(stderr);
+    });
+    std::vector<StepObserver*> observers = {&observables, &measured, &frames};
+    if (ce > 0) observers.push_back(&checkpoints);
+    if (opt_.progress) observers.push_back(&progress);
+    LoopSpec ls;
+    ls.from = step0_;
+    ls.to = total_;
+    ls.dt = dt_;
+    ls.v_max = s_.stability.v_max;
+    ls.group_steps = opt_.group_steps;
+    ls.kept = "; the run stopped and the file keeps everything written before it";
+    try {
+      return run_loop(sys, *pr_.integrator, observers, ls, &last_step_);
+    } catch (const Interrupted& e) {
+      const std::string m = e.what() + after_interrupt();
+      write_analyses();
+      close_out("interrupted", m);
+      throw Interrupted(m);
+    } catch (const StepFailure& e) {
+      write_analyses();
+      close_out("failed", e.what());
+      throw;
+    }
+  }
+
+  // Frames every frames_every steps, at the last step, and at the step the
+  // analyses stop the run.
+  struct FramesObserver final : StepObserver {
     long fe, total;
     H5mdWriter& w;
     const StepObserver& stopper;
-    Frames(long f, long t, H5mdWriter& wr, const StepObserver& st) : fe(f), total(t), w(wr), stopper(st) {}
+    FramesObserver(long f, long t, H5mdWriter& wr, const StepObserver& st) : fe(f), total(t), w(wr), stopper(st) {}
     long next_event(long step) const override { return fe > 0 ? std::min(next_multiple(step, fe), total) : total; }
     void observe(long step, double t, const System& sys, const Energies*) override {
       if ((fe > 0 && step % fe == 0) || step == total || stopper.stop_requested()) {
@@ -342,73 +415,60 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) {
         w.flush();
       }
     }
-  } frames(fe, total, w, measured);
-  EveryObserver checkpoints(ce, std::max(ce, 1L), [&](long step, double, const System&, const Energies*) {
-    if (step < total) {
-      step0 = step;
-      w.snapshot(ckpt, state);
-      ckpt_step = step;
-    }
-  });
-  EveryObserver progress(0, 256, [&](long step, double, const System&, const Energies*) {
-    if (!opt.progress || seconds_since(last_report) <= 0.5) return;
-    last_report = Clock::now();
-    const double rate = double(step - start_step) / seconds_since(ts);  // this process's steps
-    std::fprintf(stderr, "\r  %5.1f%%  step %ld/%ld  %.3g bubble-steps/s  ETA %.0f s   ", 100.0 * double(step) / double(total),
-                 step, total, rate * double(sys.p.n_mobile), double(total - step) / rate);
-    std::fflush(stderr);
-  });
-  std::vector<StepObserver*> observers = {&observables, &measured, &frames};
-  if (ce > 0) observers.push_back(&checkpoints);
-  if (opt.progress) observers.push_back(&progress);
-  LoopSpec ls;
-  ls.from = step0;
-  ls.to = total;
-  ls.dt = dt;
-  ls.v_max = s.stability.v_max;
-  ls.group_steps = opt.group_steps;
-  ls.kept = "; the run stopped and the file keeps everything written before it";
-  // What the file keeps and what --resume would do.
-  auto after_interrupt = [&] {
-    std::string m = "; " + opt.output + " keeps everything written up to it (status interrupted); ";
-    if (ckpt_step >= 0)
-      return m + "run again with --resume to continue from step " + std::to_string(ckpt_step) + " (the checkpoint " +
-             ckpt + ")";
+  };
+
+  // What the file keeps after an interrupt and what --resume would do.
+  std::string after_interrupt() const {
+    const long ce = s_.output.checkpoint_every;
+    std::string m = "; " + opt_.output + " keeps everything written up to it (status interrupted); ";
+    if (ckpt_step_ >= 0)
+      return m + "run again with --resume to continue from step " + std::to_string(ckpt_step_) + " (the checkpoint " +
+             ckpt_ + ")";
     m += ce > 0 ? "there is no checkpoint yet (the first is due at step " + std::to_string(ce) + ")"
                 : std::string("there is no checkpoint (output.checkpoint_every is 0)");
-    return m + ", so --resume would start over from step 0, and it replaces " + opt.output + " only with --force";
-  };
-  LoopEnd end;
-  try {
-    end = run_loop(sys, integ, observers, ls, &last_step);
-  } catch (const Interrupted& e) {
-    const std::string m = e.what() + after_interrupt();
-    write_analyses();
-    close_out("interrupted", m);
-    throw Interrupted(m);
-  } catch (const StepFailure& e) {
-    write_analyses();
-    close_out("failed", e.what());
-    throw;
+    return m + ", so --resume would start over from step 0, and it replaces " + opt_.output + " only with --force";
   }
-  last_step = end.step;
-  sum.steps = end.step;
-  sum.steps_run = end.step - start_step;
-  sum.stopped_early = end.stopped;
-  if (opt.progress && total > 0) std::fprintf(stderr, "\r%70s\r", "");
-  sum.jam = jam_verdict(analyses);
-  w.set_parameter("steps_done", double(sum.steps));
-  sum.step_seconds = seconds_since(ts);
-  sum.rebuilds = sys.nl.builds() - builds0;
-  sum.final_energies = sys.energies();
-  sum.wall_seconds = seconds_since(t0);
-  write_analyses();
-  sum.drive = drive_balance(analyses);
-  sum.shear = shear_balance(analyses);
-  w.set_run_info("wall_seconds", sum.wall_seconds);
-  w.set_run_info("step_seconds", sum.step_seconds);
-  close_out("complete", "");
-  return sum;
-}
+
+  void write_analyses() {
+    for (const auto& a : analyses_) a->finish(last_step_, double(last_step_) * dt_, pr_.sys);
+    for (const auto& a : analyses_) a->write(*writer_);
+  }
+
+  // Ends the run: the status, the file closed and renamed to its name (a
+  // reader never sees a half-written file under the output's name), the
+  // checkpoint removed unless the run can still be resumed from it.
+  void close_out(const std::string& status, const std::string& error) {
+    writer_->finish(status, error);
+    writer_.reset();
+    std::error_code ec;
+    fs::rename(part_, opt_.output, ec);
+    if (ec) throw RunError("cannot rename " + part_ + " to " + opt_.output + ": " + ec.message());
+    if (status != "interrupted") fs::remove(ckpt_, ec);
+    fs::remove(ckpt_ + ".tmp", ec);  // a checkpoint a kill interrupted
+  }
+
+  const Scene& s_;
+  const RunOptions& opt_;
+  const std::string part_, ckpt_, scene_json_;
+  bool resuming_ = false;
+  RunSummary sum_;
+  Prepared pr_;
+  std::unique_ptr<H5mdWriter> writer_;
+  std::unique_ptr<ObservableSet> obs_;
+  std::vector<std::unique_ptr<Analysis>> analyses_;
+  long total_ = 0;
+  double dt_ = 0;
+  // The step of the restart state (the checkpoint's when resuming; set to
+  // the step of each checkpoint written), the step this process started
+  // from, the step of the checkpoint on disk (-1: none; --resume would
+  // continue from it) and the last step done.
+  long step0_ = 0, start_step_ = 0, ckpt_step_ = -1, last_step_ = 0;
+  long builds0_ = 0;
+  Clock::time_point ts_;  // the loop's start
+};
+
+}  // namespace
+
+RunSummary run_scene(const Scene& s, const RunOptions& opt) { return RunJob(s, opt).run(); }
 
 }  // namespace foamjam
