@@ -73,6 +73,7 @@ add_library(foamjam_core STATIC
   src/analysis/profiles.cpp
   src/analysis/shear.cpp
   src/analysis/spectrum.cpp
+  src/analysis/stored.cpp
   src/analysis/stress.cpp
   src/analysis/contact_number.cpp
   src/analysis/msd.cpp

@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -117,5 +120,12 @@ class VelocityAutocorrelation final : public Analysis {
 std::unique_ptr<Analysis> make_autocorrelation(const AutocorrelationSpec& s, const AnalysisContext& c) {
   return std::make_unique<VelocityAutocorrelation>(s, c);
 }
+
+extern const StoredForm kAutocorrelationForm{"/analysis/autocorrelation", [](const StoredGroup& g, const Scene&) {
+  const std::string fl = g.attr("fluctuation");
+  std::printf("    1/e decay time %s tau (x: %s, y: %s; fluctuation %s; %s bubbles, %s samples)\n",
+              g.attr("decay_time").c_str(), g.attr("decay_time_x").c_str(), g.attr("decay_time_y").c_str(),
+              fl.empty() ? "instantaneous_mean" : fl.c_str(), g.attr("bubbles").c_str(), g.attr("samples").c_str());
+}, {}};
 
 }  // namespace foamjam

@@ -9,6 +9,9 @@
 #include <algorithm>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
@@ -122,5 +125,12 @@ class ContactNumber final : public Analysis {
 std::unique_ptr<Analysis> make_contact_number(const ContactNumberSpec& s, const AnalysisContext&) {
   return std::make_unique<ContactNumber>(s);
 }
+
+extern const StoredForm kContactNumberForm{"/analysis/contact_number", [](const StoredGroup& g, const Scene&) {
+  auto at = [&](const char* k) { return g.attr(k); };
+  std::printf("    Z %s per mobile bubble; non-rattlers: Z %s, rattlers %s (%s samples%s; contact: delta > %s (R_i + R_j))\n",
+              at("Z").c_str(), at("Z_nonrattler").c_str(), at("rattlers").c_str(), at("samples").c_str(),
+              at("sampled_at_end") == "1" ? ", at the end" : "", at("min_overlap").c_str());
+}, {{"Z", "Z"}, {"Z_nonrattler", "Z_nonrattler"}, {"rattlers", "rattlers"}}};
 
 }  // namespace foamjam

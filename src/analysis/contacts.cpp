@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/analysis/triangulation.hpp"
 #include "foamjam/core/format.hpp"
@@ -174,5 +177,17 @@ std::unique_ptr<Analysis> make_contact_changes(const ContactChangesSpec& s, cons
 std::unique_ptr<Analysis> make_contact_network(const ContactNetworkSpec& s, const AnalysisContext& c) {
   return std::make_unique<ContactNetwork>(s, c);
 }
+
+extern const StoredForm kContactChangesForm{"/analysis/contact_changes", [](const StoredGroup& g, const Scene&) {
+  std::printf("    broken per comparison: mean %s, std %s; formed: mean %s\n", g.attr("mean_broken").c_str(),
+              g.attr("std_broken").c_str(), g.attr("mean_formed").c_str());
+}, {{"contacts_broken", "mean_broken"}}};
+
+extern const StoredForm kContactNetworkForm{"/analysis/contact_network", [](const StoredGroup& g, const Scene&) {
+  const auto t = g.doubles("time");
+  const auto off = g.doubles("offset");
+  for (std::size_t k = 0; k < t.size(); ++k)
+    std::printf("    t = %-8g %g pairs above the overlap threshold\n", t[k], off[k + 1] - off[k]);
+}, {}};
 
 }  // namespace foamjam

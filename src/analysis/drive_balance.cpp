@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -95,5 +98,18 @@ DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyse
     if (const auto* d = dynamic_cast<const DriveBalanceAnalysis*>(a.get())) return d->balance();
   return {};
 }
+
+// /drive and /obstacle as `analyze` and the sweep summary read them.
+extern const StoredForm kDriveForm{"/drive", [](const StoredGroup& g, const Scene& s) {
+  std::printf("  drive: nominal F_d %s, realised %s (%s of it), %s take %s%s\n", g.attr("F_d_nominal").c_str(),
+              g.attr("F_d_realised").c_str(), g.attr("realised_fraction").c_str(), s.domain.fixed_bubbles(),
+              g.attr("F_d_wall").c_str(),
+              g.attr("depleted") == "1" ? "  DEPLETED: below 90 % of the nominal" : "");
+}, {{"F_d_realised", "F_d_realised"}, {"F_d_wall", "F_d_wall"}, {"depleted", "depleted"}}};
+
+extern const StoredForm kObstacleForm{"/obstacle", [](const StoredGroup& g, const Scene&) {
+  std::printf("  obstacle: drag %s, lift %s %s (time means), %s of the drive applied\n", g.attr("drag").c_str(),
+              g.attr("lift").c_str(), g.attr("unit").c_str(), g.attr("drag_share").c_str());
+}, {{"obstacle_drag", "drag"}, {"obstacle_lift", "lift"}, {"obstacle_drag_share", "drag_share"}}};
 
 }  // namespace foamjam

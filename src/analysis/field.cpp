@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -145,5 +148,18 @@ class EulerianField final : public Analysis {
 }  // namespace
 
 std::unique_ptr<Analysis> make_field(const FieldSpec& s, const AnalysisContext& c) { return std::make_unique<EulerianField>(s, c); }
+
+extern const StoredForm kFieldForm{"/analysis/field", [](const StoredGroup& g, const Scene&) {
+  const auto x = g.doubles("x"), y = g.doubles("y");
+  std::printf("    %zu x %zu cells, %s samples: vx, vy, speed, number_density, area_fraction, vorticity\n", x.size(),
+              y.size(), g.attr("samples").c_str());
+  if (g.has("section_flux")) {
+    const auto q = g.doubles("section_flux"), sd = g.doubles("section_flux_std");
+    const auto sec = g.doubles("sections");
+    for (std::size_t k = 0; k < q.size(); ++k)
+      std::printf("    section (%g, %g)-(%g, %g): area flux %.6g (std %.3g) <R>^2/tau\n", sec[4 * k], sec[4 * k + 1],
+                  sec[4 * k + 2], sec[4 * k + 3], q[k], sd[k]);
+  }
+}, {}};
 
 }  // namespace foamjam

@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -100,5 +103,11 @@ JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses) {
     if (const auto* j = dynamic_cast<const Jam*>(a.get())) return j->verdict();
   return {};
 }
+
+extern const StoredForm kJamForm{"/analysis/jam", [](const StoredGroup& g, const Scene&) {
+  const bool j = g.attr("jammed") == "1";
+  std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + g.attr("t_jam")).c_str() : "flowing",
+              g.attr("last_window_mean_vx").c_str());
+}, {{"jammed", "jammed"}}};
 
 }  // namespace foamjam

@@ -13,6 +13,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
@@ -124,5 +127,17 @@ class Msd final : public Analysis {
 }  // namespace
 
 std::unique_ptr<Analysis> make_msd(const MsdSpec& s, const AnalysisContext& c) { return std::make_unique<Msd>(s, c); }
+
+extern const StoredForm kMsdForm{"/analysis/msd", [](const StoredGroup& g, const Scene&) {
+  const auto lag = g.doubles("lag"), m = g.doubles("msd");
+  const auto ng = g.doubles("non_gaussian");
+  std::printf("    mean-square displacement of %s bubbles (drift %s):\n", g.attr("bubbles").c_str(),
+              g.attr("drift").c_str());
+  const std::size_t stride = std::max<std::size_t>(1, lag.size() / 6);
+  for (std::size_t k = 0; k < lag.size(); k += stride)
+    std::printf("      lag %-8.4g MSD %-12.6g <R>^2  alpha_2 %.3g\n", lag[k], m[k], ng[k]);
+  if (!lag.empty() && (lag.size() - 1) % stride != 0)
+    std::printf("      lag %-8.4g MSD %-12.6g <R>^2  alpha_2 %.3g\n", lag.back(), m.back(), ng.back());
+}, {}};
 
 }  // namespace foamjam

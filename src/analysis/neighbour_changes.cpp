@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -96,5 +99,13 @@ class NeighbourChanges final : public Analysis {
 std::unique_ptr<Analysis> make_neighbour_changes(const NeighbourChangesSpec& s, const AnalysisContext& c) {
   return std::make_unique<NeighbourChanges>(s, c);
 }
+
+extern const StoredForm kNeighbourChangesForm{"/analysis/neighbour_changes", [](const StoredGroup& g, const Scene&) {
+  auto at = [&](const char* k) { return g.attr(k); };
+  std::printf("    neighbour changes (power triangulation) per comparison: mean %s, std %s over %s comparisons\n",
+              at("mean_changes").c_str(), at("std_changes").c_str(), at("comparisons").c_str());
+  std::printf("    %s per step, %s per bubble per tau; mean mobile neighbours %s\n", at("rate_per_step").c_str(),
+              at("rate_per_bubble_per_tau").c_str(), at("mean_neighbours").c_str());
+}, {{"neighbour_changes", "rate_per_step"}}};
 
 }  // namespace foamjam

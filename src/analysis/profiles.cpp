@@ -9,6 +9,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/analysis/signal.hpp"
 #include "foamjam/core/format.hpp"
@@ -223,5 +226,46 @@ std::unique_ptr<Analysis> make_centreline(const CentrelineSpec& s, const Analysi
   return std::make_unique<Centreline>(s, c);
 }
 std::unique_ptr<Analysis> make_flux(const FluxSpec& s, const AnalysisContext& c) { return std::make_unique<Flux>(s, c); }
+
+namespace {
+// The centreline's and the flux profile's lines: mean and fluctuation per
+// x', with the centreline's sampling floor (files written before it have
+// none).
+void print_profile(const StoredGroup& g, const Scene&) {
+  const auto xp = g.doubles("x_prime");
+  const auto m = g.doubles("mean");
+  const auto f = g.doubles("fluctuation");
+  const bool floor = g.has("noise_floor");
+  const auto noise = g.doubles("noise_floor");
+  const auto nb = g.doubles("bubbles_per_sample");
+  for (std::size_t k = 0; k < xp.size(); ++k) {
+    std::printf("    x' = %-5g mean %-12.6g std/mean %.4g", xp[k], m[k], f[k]);
+    if (floor && k < noise.size() && k < nb.size())
+      std::printf("  (sampling floor %.3g from %.1f bubbles per sample)", noise[k], nb[k]);
+    std::printf("\n");
+  }
+}
+}  // namespace
+
+extern const StoredForm kCentrelineForm{"/analysis/centreline", print_profile,
+                                        {{"centreline_vx", nullptr, "mean"},
+                                         {"fluctuation", nullptr, "fluctuation"},
+                                         {"noise_floor", nullptr, "noise_floor"}}};
+extern const StoredForm kFluxForm{"/analysis/flux", print_profile, {}};
+
+extern const StoredForm kVelocityProfileForm{"/analysis/velocity_profile", [](const StoredGroup& g, const Scene&) {
+  const auto y = g.doubles("y");
+  const auto v = g.doubles("vx_scaled");
+  const std::size_t stride = std::max<std::size_t>(1, y.size() / 9);
+  std::printf("    centreline v_x %s; v_x/v_c", g.attr("centreline_vx").c_str());
+  if (stride > 1) std::printf(" (every %zu-th of %zu bins)", stride, y.size());
+  std::printf(":");
+  for (std::size_t k = 0; k < y.size(); k += stride) std::printf(" %.2f", v[k]);
+  std::printf("\n");
+  const std::string l = g.attr("fit_l");
+  if (!l.empty())
+    std::printf("    plug fit V - A (e^{-y/l} + e^{-(Ly-y)/l}): V = %s, A = %s, l = %s, R^2 = %s\n",
+                g.attr("fit_V").c_str(), g.attr("fit_A").c_str(), l.c_str(), g.attr("fit_r2").c_str());
+}, {}};
 
 }  // namespace foamjam

@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -119,5 +122,15 @@ ShearBalance shear_balance(const std::vector<std::unique_ptr<Analysis>>& analyse
     if (const auto* d = dynamic_cast<const ShearBalanceAnalysis*>(a.get())) return d->balance();
   return {};
 }
+
+extern const StoredForm kShearForm{"/analysis/shear", [](const StoredGroup& g, const Scene&) {
+  auto at = [&](const char* k) { return g.attr(k); };
+  std::printf("    plane Couette, U = %s: shear stress %s +- %s F0/<R> (top %s, bottom %s; %s samples)\n",
+              at("wall_speed").c_str(), at("shear_stress").c_str(), at("shear_stress_err").c_str(),
+              at("shear_stress_top").c_str(), at("shear_stress_bottom").c_str(), at("samples").c_str());
+  std::printf("    shear rate in the bulk %s (nominal U/Ly %s) 1/tau; power in %s, dissipation %s F0 <R>/tau\n",
+              at("shear_rate").c_str(), at("shear_rate_nominal").c_str(), at("power_in").c_str(),
+              at("dissipation_rate").c_str());
+}, {{"shear_stress", "shear_stress"}, {"shear_rate", "shear_rate"}}};
 
 }  // namespace foamjam

@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -76,5 +79,20 @@ class EnergySpectrum final : public Analysis {
 std::unique_ptr<Analysis> make_spectrum(const SpectrumSpec& s, const AnalysisContext& c) {
   return std::make_unique<EnergySpectrum>(s, c);
 }
+
+extern const StoredForm kSpectrumForm{"/analysis/spectrum", [](const StoredGroup& g, const Scene&) {
+  const auto f = g.doubles("frequency");
+  const auto p = g.doubles("power");
+  std::size_t kmax = 1;
+  for (std::size_t k = 1; k < p.size(); ++k) if (p[k] > p[kmax]) kmax = k;
+  if (p.size() > 1) std::printf("    peak at f = %.4g /tau (%s samples)\n", f[kmax], g.attr("samples").c_str());
+  const std::string segs = g.attr("segments");
+  if (!segs.empty())
+    std::printf("    welch over %s segments: peak %s +- %s /tau, centroid %s +- %s /tau\n", segs.c_str(),
+                g.attr("peak_frequency").c_str(), g.attr("peak_frequency_err").c_str(), g.attr("centroid").c_str(),
+                g.attr("centroid_err").c_str());
+  else if (const std::string c = g.attr("centroid"); !c.empty())
+    std::printf("    centroid %s /tau (one periodogram: no error)\n", c.c_str());
+}, {}};
 
 }  // namespace foamjam

@@ -5,6 +5,9 @@
 #include <limits>
 #include <sstream>
 
+#include <cstdio>
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
@@ -188,5 +191,21 @@ class Stress final : public Analysis {
 }  // namespace
 
 std::unique_ptr<Analysis> make_stress(const StressSpec& s, const AnalysisContext& c) { return std::make_unique<Stress>(s, c); }
+
+extern const StoredForm kStressForm{"/analysis/stress", [](const StoredGroup& g, const Scene&) {
+  auto at = [&](const char* k) { return g.attr(k); };
+  std::printf("    pressure %s, sigma_xy %s F0/<R> (virial, %s samples)\n", at("pressure").c_str(), at("sigma_xy").c_str(),
+              at("samples").c_str());
+  if (!at("wall_shear_bottom").empty())
+    std::printf("    walls: shear %s / %s, normal %s / %s F0/<R> (bottom / top), mu_wall = %s\n",
+                at("wall_shear_bottom").c_str(), at("wall_shear_top").c_str(), at("wall_normal_bottom").c_str(),
+                at("wall_normal_top").c_str(), at("mu_wall").c_str());
+  // Force balance: the x-force the walls take, 2 Lx <tau_wall>, against
+  // the drive applied (both as F_d: per F0 Ly).
+  const StoredGroup drive(g.path(), kDriveForm.group);
+  if (!drive.attr("unit").empty() && !at("wall_force_x").empty())
+    std::printf("    force balance: 2 Lx <tau_wall> = %.6g, drive applied %s (as F_d, in F0 Ly)\n",
+                std::stod(at("wall_force_x")) / std::stod(drive.attr("unit")), drive.attr("F_d_realised").c_str());
+}, {{"pressure", "pressure"}, {"mu_wall", "mu_wall"}}};
 
 }  // namespace foamjam

@@ -185,8 +185,8 @@ void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
   if (s.drive.on) std::printf("  drive (%s): N_d = %ld, F_p = %.6g\n", s.drive.mode.c_str(), r.driven_initial, r.F_p);
   if (s.drive.on && r.drive.samples > 0)
-    std::printf("  realised drive over the measured window: F_d = %.6g of %.6g nominal (%.1f %%), walls take %.6g\n",
-                r.drive.realised, r.drive.nominal, 100 * r.drive.ratio(), r.drive.wall);
+    std::printf("  realised drive over the measured window: F_d = %.6g of %.6g nominal (%.1f %%), %s take %.6g\n",
+                r.drive.realised, r.drive.nominal, 100 * r.drive.ratio(), s.domain.fixed_bubbles(), r.drive.wall);
   const double rate = r.step_seconds > 0 ? double(r.steps_run) * double(r.n_mobile) / r.step_seconds : 0;
   std::printf("  %.2f s (%.3g bubble-steps/s), %ld neighbour-list builds\n", r.wall_seconds, rate, r.rebuilds);
   std::printf("  final: kinetic %.6g, elastic %.6g", r.final_energies.kinetic, r.final_energies.pair.elastic);

@@ -3,6 +3,9 @@
 // before it could write one.
 #include "foamjam/io/sweep_merge.hpp"
 
+#include <algorithm>
+
+#include "foamjam/analysis/stored.hpp"
 #include "io/h5_util.hpp"
 
 namespace foamjam {
@@ -20,31 +23,17 @@ void h5_write_failed(const std::string& path, const std::string& scene_json, con
 }
 
 const std::vector<DigestColumn>& digest_columns() {
-  // Drive and walls first, then the domain's own, the flow, the jam and
-  // unjamming verdicts, the stress and contact measures, the cost.
-  static const std::vector<DigestColumn> cols = {
-      {"F_d_realised", "/drive", "F_d_realised"},
-      {"F_d_wall", "/drive", "F_d_wall"},
-      {"obstacle_drag", "/obstacle", "drag"},
-      {"obstacle_lift", "/obstacle", "lift"},
-      {"obstacle_drag_share", "/obstacle", "drag_share"},
-      {"shear_stress", "/analysis/shear", "shear_stress"},
-      {"shear_rate", "/analysis/shear", "shear_rate"},
-      {"depleted", "/drive", "depleted"},
-      {"centreline_vx", "/analysis/centreline/mean", nullptr},
-      {"fluctuation", "/analysis/centreline/fluctuation", nullptr},
-      {"noise_floor", "/analysis/centreline/noise_floor", nullptr},
-      {"jammed", "/analysis/jam", "jammed"},
-      {"F_u", "/analysis/unjamming", "F_u", "/analysis/ramp", "F_ramp"},
-      {"pressure", "/analysis/stress", "pressure"},
-      {"mu_wall", "/analysis/stress", "mu_wall"},
-      {"Z", "/analysis/contact_number", "Z"},
-      {"Z_nonrattler", "/analysis/contact_number", "Z_nonrattler"},
-      {"rattlers", "/analysis/contact_number", "rattlers"},
-      {"contacts_broken", "/analysis/contact_changes", "mean_broken"},
-      {"neighbour_changes", "/analysis/neighbour_changes", "rate_per_step"},
-      {"runtime_s", "/run_info", "wall_seconds"},
-  };
+  static const std::vector<DigestColumn> cols = [] {
+    std::vector<DigestColumn> c;
+    for (const StoredForm* f : stored_forms())
+      for (const StoredColumn& sc : f->columns) {
+        DigestColumn::Source src{sc.attribute ? f->group : std::string(f->group) + "/" + sc.dataset, sc.attribute};
+        auto it = std::find_if(c.begin(), c.end(), [&](const DigestColumn& d) { return d.name == sc.name; });
+        if (it == c.end()) c.push_back(DigestColumn{sc.name, {src}});
+        else it->from.push_back(src);
+      }
+    return c;
+  }();
   return cols;
 }
 
@@ -73,8 +62,11 @@ JobDigest digest_of(hid_t f, const std::string& path) {
   d.finished = d.status == "complete" || d.status == "failed";
   d.error = attr_in(f, "/", "foamjam_error");
   for (const DigestColumn& c : digest_columns()) {
-    std::string v = c.attribute ? attr_in(f, c.object, c.attribute) : middle_of(f, c.object, path);
-    if (v.empty() && c.fallback_object) v = attr_in(f, c.fallback_object, c.fallback_attribute);
+    std::string v;
+    for (const auto& src : c.from) {
+      v = src.attribute ? attr_in(f, src.object, src.attribute) : middle_of(f, src.object, path);
+      if (!v.empty()) break;
+    }
     d.values.push_back(v);
   }
   return d;

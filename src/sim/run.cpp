@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/core/interrupt.hpp"
@@ -470,5 +471,8 @@ class RunJob {
 }  // namespace
 
 RunSummary run_scene(const Scene& s, const RunOptions& opt) { return RunJob(s, opt).run(); }
+
+// The run's cost, as the sweep summary reads it (unjam and ramp write it too).
+extern const StoredForm kRunInfoForm{"/run_info", nullptr, {{"runtime_s", "wall_seconds"}}};
 
 }  // namespace foamjam

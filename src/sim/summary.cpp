@@ -10,6 +10,7 @@
 #include "foamjam/core/error.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/analysis/fits.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/signal.hpp"
 #include "foamjam/scene/scene.hpp"
 #include "foamjam/sim/unjam.hpp"
@@ -111,15 +112,10 @@ std::string summary_table(const std::string& csv) {
   return out;
 }
 
-int analyze_file(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw InputError("file", "\"" + path + "\"", "does not exist");
-  const std::string status = h5_read_root_attr(path, "foamjam_status");
-  if (status.empty() || !h5_exists(path, "/parameters/scene"))
-    throw InputError("file", "\"" + path + "\"", "is not a foamjam output (no foamjam_status or /parameters/scene)");
-  const Scene s = parse_stored_scene_text(h5_read_string(path, "/parameters/scene"), path + ":/parameters/scene");
-  std::printf("%s: %s\n", path.c_str(), status.c_str());
-  const std::string err = h5_read_root_attr(path, "foamjam_error");
-  if (!err.empty()) std::printf("  error: %s\n", err.c_str());
+namespace {
+
+// What was simulated: bubbles, box, terms, integrator, steps done.
+void print_run_header(const std::string& path, const Scene& s) {
   const auto radius = h5_read_doubles(path, "/particles/bubbles/radius");
   const auto fixed = h5_read_doubles(path, "/particles/bubbles/fixed");
   std::size_t nf = 0;
@@ -131,164 +127,45 @@ int analyze_file(const std::string& path) {
   const std::string done = h5_read_attr(path, "/parameters", "steps_done");
   if (!done.empty()) std::printf("; steps done: %s of %ld", done.c_str(), s.total_steps());
   std::printf("\n");
-  if (h5_exists(path, "/drive")) {
-    const std::string r = h5_read_attr(path, "/drive", "F_d_realised"), f = h5_read_attr(path, "/drive", "realised_fraction");
-    std::printf("  drive: nominal F_d %s, realised %s (%s of it), walls take %s%s\n",
-                h5_read_attr(path, "/drive", "F_d_nominal").c_str(), r.c_str(), f.c_str(),
-                h5_read_attr(path, "/drive", "F_d_wall").c_str(),
-                h5_read_attr(path, "/drive", "depleted") == "1" ? "  DEPLETED: below 90 % of the nominal" : "");
+}
+
+// Each observable's mean and standard deviation over the measured window.
+void print_observables(const std::string& path, const Scene& s) {
+  if (!h5_exists(path, "/observables/kinetic_energy/time")) return;
+  const auto t = h5_read_doubles(path, "/observables/kinetic_energy/time");
+  std::size_t from = 0;
+  while (from < t.size() && t[from] <= s.run.transient) ++from;
+  std::printf("  observables over the measured window (t > %g, %zu samples): mean (std)\n", s.run.transient,
+              t.size() - from);
+  for (const auto& name : h5_list(path, "/observables")) {
+    double m, sd;
+    std::size_t n;
+    mean_of(h5_read_doubles(path, "/observables/" + name + "/value"), from, m, sd, n);
+    std::printf("    %-20s %12.6g (%s)%s\n", name.c_str(), m, sd_text(sd).c_str(), n == 1 ? "  n = 1" : "");
   }
-  if (h5_exists(path, "/obstacle"))
-    std::printf("  obstacle: drag %s, lift %s %s (time means), %s of the drive applied\n",
-                h5_read_attr(path, "/obstacle", "drag").c_str(), h5_read_attr(path, "/obstacle", "lift").c_str(),
-                h5_read_attr(path, "/obstacle", "unit").c_str(), h5_read_attr(path, "/obstacle", "drag_share").c_str());
-  if (h5_exists(path, "/observables/kinetic_energy/time")) {
-    const auto t = h5_read_doubles(path, "/observables/kinetic_energy/time");
-    std::size_t from = 0;
-    while (from < t.size() && t[from] <= s.run.transient) ++from;
-    std::printf("  observables over the measured window (t > %g, %zu samples): mean (std)\n", s.run.transient,
-                t.size() - from);
-    for (const auto& name : h5_list(path, "/observables")) {
-      double m, sd;
-      std::size_t n;
-      mean_of(h5_read_doubles(path, "/observables/" + name + "/value"), from, m, sd, n);
-      std::printf("    %-20s %12.6g (%s)%s\n", name.c_str(), m, sd_text(sd).c_str(),
-                  n == 1 ? "  n = 1" : "");
-    }
-  }
+}
+
+}  // namespace
+
+int analyze_file(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw InputError("file", "\"" + path + "\"", "does not exist");
+  const std::string status = h5_read_root_attr(path, "foamjam_status");
+  if (status.empty() || !h5_exists(path, "/parameters/scene"))
+    throw InputError("file", "\"" + path + "\"", "is not a foamjam output (no foamjam_status or /parameters/scene)");
+  const Scene s = parse_stored_scene_text(h5_read_string(path, "/parameters/scene"), path + ":/parameters/scene");
+  std::printf("%s: %s\n", path.c_str(), status.c_str());
+  const std::string err = h5_read_root_attr(path, "foamjam_error");
+  if (!err.empty()) std::printf("  error: %s\n", err.c_str());
+  print_run_header(path, s);
+  // The groups beside /analysis (the drive's, the obstacle's) print their
+  // own heading; each analysis under its name.
+  for (const StoredForm* f : {&kDriveForm, &kObstacleForm})
+    if (h5_exists(path, f->group)) f->summary(StoredGroup(path, f->group), s);
+  print_observables(path, s);
   for (const auto& a : h5_list(path, "/analysis")) {
-    const std::string g = "/analysis/" + a;
     std::printf("  analysis %s\n", a.c_str());
-    if (a == "centreline" || a == "flux") {
-      const auto xp = h5_read_doubles(path, g + "/x_prime");
-      const auto m = h5_read_doubles(path, g + "/mean");
-      const auto f = h5_read_doubles(path, g + "/fluctuation");
-      // The centreline's sampling floor (files written before it have none).
-      const bool floor = h5_exists(path, g + "/noise_floor");
-      const auto noise = floor ? h5_read_doubles(path, g + "/noise_floor") : std::vector<double>{};
-      const auto nb = floor ? h5_read_doubles(path, g + "/bubbles_per_sample") : std::vector<double>{};
-      for (std::size_t k = 0; k < xp.size(); ++k) {
-        std::printf("    x' = %-5g mean %-12.6g std/mean %.4g", xp[k], m[k], f[k]);
-        if (floor && k < noise.size() && k < nb.size())
-          std::printf("  (sampling floor %.3g from %.1f bubbles per sample)", noise[k], nb[k]);
-        std::printf("\n");
-      }
-    } else if (a == "velocity_profile") {
-      const auto y = h5_read_doubles(path, g + "/y");
-      const auto v = h5_read_doubles(path, g + "/vx_scaled");
-      const std::size_t stride = std::max<std::size_t>(1, y.size() / 9);
-      std::printf("    centreline v_x %s; v_x/v_c", h5_read_attr(path, g, "centreline_vx").c_str());
-      if (stride > 1) std::printf(" (every %zu-th of %zu bins)", stride, y.size());
-      std::printf(":");
-      for (std::size_t k = 0; k < y.size(); k += stride) std::printf(" %.2f", v[k]);
-      std::printf("\n");
-      const std::string l = h5_read_attr(path, g, "fit_l");
-      if (!l.empty())
-        std::printf("    plug fit V - A (e^{-y/l} + e^{-(Ly-y)/l}): V = %s, A = %s, l = %s, R^2 = %s\n",
-                    h5_read_attr(path, g, "fit_V").c_str(), h5_read_attr(path, g, "fit_A").c_str(), l.c_str(),
-                    h5_read_attr(path, g, "fit_r2").c_str());
-    } else if (a == "spectrum") {
-      const auto f = h5_read_doubles(path, g + "/frequency");
-      const auto p = h5_read_doubles(path, g + "/power");
-      std::size_t kmax = 1;
-      for (std::size_t k = 1; k < p.size(); ++k) if (p[k] > p[kmax]) kmax = k;
-      if (p.size() > 1) std::printf("    peak at f = %.4g /tau (%s samples)\n", f[kmax], h5_read_attr(path, g, "samples").c_str());
-      const std::string segs = h5_read_attr(path, g, "segments");
-      if (!segs.empty())
-        std::printf("    welch over %s segments: peak %s +- %s /tau, centroid %s +- %s /tau\n", segs.c_str(),
-                    h5_read_attr(path, g, "peak_frequency").c_str(), h5_read_attr(path, g, "peak_frequency_err").c_str(),
-                    h5_read_attr(path, g, "centroid").c_str(), h5_read_attr(path, g, "centroid_err").c_str());
-      else if (const std::string c = h5_read_attr(path, g, "centroid"); !c.empty())
-        std::printf("    centroid %s /tau (one periodogram: no error)\n", c.c_str());
-    } else if (a == "contact_changes") {
-      std::printf("    broken per comparison: mean %s, std %s; formed: mean %s\n",
-                  h5_read_attr(path, g, "mean_broken").c_str(), h5_read_attr(path, g, "std_broken").c_str(),
-                  h5_read_attr(path, g, "mean_formed").c_str());
-    } else if (a == "neighbour_changes") {
-      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
-      std::printf("    neighbour changes (power triangulation) per comparison: mean %s, std %s over %s comparisons\n",
-                  at("mean_changes").c_str(), at("std_changes").c_str(), at("comparisons").c_str());
-      std::printf("    %s per step, %s per bubble per tau; mean mobile neighbours %s\n", at("rate_per_step").c_str(),
-                  at("rate_per_bubble_per_tau").c_str(), at("mean_neighbours").c_str());
-    } else if (a == "autocorrelation") {
-      const std::string fl = h5_read_attr(path, g, "fluctuation");
-      std::printf("    1/e decay time %s tau (x: %s, y: %s; fluctuation %s; %s bubbles, %s samples)\n",
-                  h5_read_attr(path, g, "decay_time").c_str(), h5_read_attr(path, g, "decay_time_x").c_str(),
-                  h5_read_attr(path, g, "decay_time_y").c_str(), fl.empty() ? "instantaneous_mean" : fl.c_str(),
-                  h5_read_attr(path, g, "bubbles").c_str(), h5_read_attr(path, g, "samples").c_str());
-    } else if (a == "contact_network") {
-      const auto t = h5_read_doubles(path, g + "/time");
-      const auto off = h5_read_doubles(path, g + "/offset");
-      for (std::size_t k = 0; k < t.size(); ++k)
-        std::printf("    t = %-8g %g pairs above the overlap threshold\n", t[k], off[k + 1] - off[k]);
-    } else if (a == "stress") {
-      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
-      std::printf("    pressure %s, sigma_xy %s F0/<R> (virial, %s samples)\n", at("pressure").c_str(), at("sigma_xy").c_str(),
-                  at("samples").c_str());
-      if (!at("wall_shear_bottom").empty())
-        std::printf("    walls: shear %s / %s, normal %s / %s F0/<R> (bottom / top), mu_wall = %s\n",
-                    at("wall_shear_bottom").c_str(), at("wall_shear_top").c_str(), at("wall_normal_bottom").c_str(),
-                    at("wall_normal_top").c_str(), at("mu_wall").c_str());
-      // Force balance: the x-force the walls take, 2 Lx <tau_wall>, against
-      // the drive applied (both as F_d: per F0 Ly).
-      if (h5_exists(path, "/drive") && !at("wall_force_x").empty()) {
-        const double unit = std::stod(h5_read_attr(path, "/drive", "unit"));
-        std::printf("    force balance: 2 Lx <tau_wall> = %.6g, drive applied %s (as F_d, in F0 Ly)\n",
-                    std::stod(at("wall_force_x")) / unit, h5_read_attr(path, "/drive", "F_d_realised").c_str());
-      }
-    } else if (a == "field") {
-      const auto x = h5_read_doubles(path, g + "/x"), y = h5_read_doubles(path, g + "/y");
-      std::printf("    %zu x %zu cells, %s samples: vx, vy, speed, number_density, area_fraction, vorticity\n", x.size(),
-                  y.size(), h5_read_attr(path, g, "samples").c_str());
-      if (h5_exists(path, g + "/section_flux")) {
-        const auto q = h5_read_doubles(path, g + "/section_flux"), sd = h5_read_doubles(path, g + "/section_flux_std");
-        const auto sec = h5_read_doubles(path, g + "/sections");
-        for (std::size_t k = 0; k < q.size(); ++k)
-          std::printf("    section (%g, %g)-(%g, %g): area flux %.6g (std %.3g) <R>^2/tau\n", sec[4 * k], sec[4 * k + 1],
-                      sec[4 * k + 2], sec[4 * k + 3], q[k], sd[k]);
-      }
-    } else if (a == "shear") {
-      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
-      std::printf("    plane Couette, U = %s: shear stress %s +- %s F0/<R> (top %s, bottom %s; %s samples)\n",
-                  at("wall_speed").c_str(), at("shear_stress").c_str(), at("shear_stress_err").c_str(),
-                  at("shear_stress_top").c_str(), at("shear_stress_bottom").c_str(), at("samples").c_str());
-      std::printf("    shear rate in the bulk %s (nominal U/Ly %s) 1/tau; power in %s, dissipation %s F0 <R>/tau\n",
-                  at("shear_rate").c_str(), at("shear_rate_nominal").c_str(), at("power_in").c_str(),
-                  at("dissipation_rate").c_str());
-    } else if (a == "contact_number") {
-      auto at = [&](const char* k) { return h5_read_attr(path, g, k); };
-      std::printf("    Z %s per mobile bubble; non-rattlers: Z %s, rattlers %s (%s samples%s; contact: delta > %s (R_i + R_j))\n",
-                  at("Z").c_str(), at("Z_nonrattler").c_str(), at("rattlers").c_str(), at("samples").c_str(),
-                  at("sampled_at_end") == "1" ? ", at the end" : "",
-                  at("min_overlap").c_str());
-    } else if (a == "msd") {
-      const auto lag = h5_read_doubles(path, g + "/lag"), m = h5_read_doubles(path, g + "/msd");
-      const auto ng = h5_read_doubles(path, g + "/non_gaussian");
-      std::printf("    mean-square displacement of %s bubbles (drift %s):\n", h5_read_attr(path, g, "bubbles").c_str(),
-                  h5_read_attr(path, g, "drift").c_str());
-      const std::size_t stride = std::max<std::size_t>(1, lag.size() / 6);
-      for (std::size_t k = 0; k < lag.size(); k += stride)
-        std::printf("      lag %-8.4g MSD %-12.6g <R>^2  alpha_2 %.3g\n", lag[k], m[k], ng[k]);
-      if (!lag.empty() && (lag.size() - 1) % stride != 0)
-        std::printf("      lag %-8.4g MSD %-12.6g <R>^2  alpha_2 %.3g\n", lag.back(), m.back(), ng.back());
-    } else if (a == "jam") {
-      const bool j = h5_read_attr(path, g, "jammed") == "1";
-      std::printf("    %s (last window mean v_x %s)\n", j ? ("jammed at t = " + h5_read_attr(path, g, "t_jam")).c_str() : "flowing",
-                  h5_read_attr(path, g, "last_window_mean_vx").c_str());
-    } else if (a == "ramp") {
-      const auto F = h5_read_doubles(path, g + "/F_d");
-      const auto fl = h5_read_doubles(path, g + "/flowed");
-      std::printf("    jammed first: %s (t = %s)\n", h5_read_attr(path, g, "jammed_first") == "1" ? "yes" : "no",
-                  h5_read_attr(path, g, "t_jam").c_str());
-      for (std::size_t k = 0; k < F.size(); ++k) std::printf("    stage F_d = %-10.6g %s\n", F[k], fl[k] ? "flows" : "jammed");
-      std::printf("    ramped unjamming force %s\n", h5_read_attr(path, g, "F_ramp").c_str());
-    } else if (a == "unjamming") {
-      const auto F = h5_read_doubles(path, g + "/F_d");
-      const auto fl = h5_read_doubles(path, g + "/flowed");
-      for (std::size_t k = 0; k < F.size(); ++k) std::printf("    probe F_d = %-10.6g %s\n", F[k], fl[k] ? "flows" : "jams");
-      std::printf("    F_d^u = %s, bracket [%s, %s]\n", h5_read_attr(path, g, "F_u").c_str(),
-                  h5_read_attr(path, g, "bracket_lo").c_str(), h5_read_attr(path, g, "bracket_hi").c_str());
-    }
+    const StoredForm* f = stored_form("/analysis/" + a);
+    if (f && f->summary) f->summary(StoredGroup(path, f->group), s);
   }
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "foamjam/sim/unjam.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -8,6 +9,7 @@
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/sim/driver.hpp"
 #include "foamjam/sim/run.hpp"
 
@@ -317,5 +319,21 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
   w.finish("complete");
   return r;
 }
+
+extern const StoredForm kRampForm{"/analysis/ramp", [](const StoredGroup& g, const Scene&) {
+  const auto F = g.doubles("F_d");
+  const auto fl = g.doubles("flowed");
+  std::printf("    jammed first: %s (t = %s)\n", g.attr("jammed_first") == "1" ? "yes" : "no", g.attr("t_jam").c_str());
+  for (std::size_t k = 0; k < F.size(); ++k) std::printf("    stage F_d = %-10.6g %s\n", F[k], fl[k] ? "flows" : "jammed");
+  std::printf("    ramped unjamming force %s\n", g.attr("F_ramp").c_str());
+}, {{"F_u", "F_ramp"}}};
+
+extern const StoredForm kUnjammingForm{"/analysis/unjamming", [](const StoredGroup& g, const Scene&) {
+  const auto F = g.doubles("F_d");
+  const auto fl = g.doubles("flowed");
+  for (std::size_t k = 0; k < F.size(); ++k) std::printf("    probe F_d = %-10.6g %s\n", F[k], fl[k] ? "flows" : "jams");
+  std::printf("    F_d^u = %s, bracket [%s, %s]\n", g.attr("F_u").c_str(), g.attr("bracket_lo").c_str(),
+              g.attr("bracket_hi").c_str());
+}, {{"F_u", "F_u"}}};
 
 }  // namespace foamjam

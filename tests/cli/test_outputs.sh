@@ -45,6 +45,13 @@ run_domain constriction "{\"geometry\": {\"N\": 300, \"aspect\": 3}, \"domain\":
   { $CHK box "$W/constriction.h5" none "both walls step in" && $CHK pbc "$W/constriction.xyz" F && ok "constriction: labelled" || bad "constriction labels"; }
 # The obstacle's drag is printed in F0 beside its lift, and in the CSV.
 "$FJ" analyze "$W/obstacle.h5" | grep -q "obstacle: drag .*, lift .* F0 (time means)" && ok "analyze prints the drag in F0" || bad "analyze obstacle line"
+# The force on the fixed bubbles is named for what they are: the walls in a
+# channel, the obstacle's ring in a periodic array (which has no walls).
+"$FJ" analyze "$W/channel.h5" | grep -q "^  drive: .*, walls take " && ok "analyze: the channel's walls take the drive" || bad "analyze channel drive line"
+printf '%s' "{\"domain\": {\"kind\": \"obstacle_array\", \"x\": 0.5, \"y\": 0.5, \"radius\": 2}, \"geometry\": {\"N\": 200, \"aspect\": 1}, $TERMS, \"drive\": {\"F_d\": 0.05, \"mode\": \"body\"}}, $RUN}" > "$W/array.json"
+out=$("$FJ" run "$W/array.json" -o "$W/array.h5" --force 2>&1; "$FJ" analyze "$W/array.h5" 2>&1)
+[ "$(grep -c "obstacle's bubbles take" <<<"$out")" -eq 2 ] && ! grep -q "walls" <<<"$out" &&
+  ok "obstacle array: run and analyze name the obstacle, never walls" || bad "obstacle array wording: $out"
 
 # Messages a new user meets.
 out=$("$FJ" run "$W/s.json" -o "$W/x.h5" 2>&1); rc=$?

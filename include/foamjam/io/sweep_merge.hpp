@@ -25,14 +25,13 @@ struct JobDigest {
 // The summary CSV's result columns: each one's name and where a job file
 // holds it. The one list the header, the rows and the digest come from.
 struct DigestColumn {
-  const char* name;
-  const char* object;     // an HDF5 group or dataset
-  const char* attribute;  // the attribute of object; nullptr: the middle entry of the dataset
-  // Where to read it when object lacks it (nullptr: nowhere): another
-  // group's attribute (a ramp's F_ramp stands in for an unjam's F_u).
-  const char* fallback_object = nullptr;
-  const char* fallback_attribute = nullptr;
+  std::string name;
+  // Where it is read, first found first: an HDF5 group's attribute, or
+  // (attribute nullptr) the middle entry of a dataset.
+  struct Source { std::string object; const char* attribute; };
+  std::vector<Source> from;
 };
+// The columns of the stored forms (analysis/stored.hpp), in their order.
 const std::vector<DigestColumn>& digest_columns();
 
 // Merges job files into one sweep file, streaming: job(k) for k < count

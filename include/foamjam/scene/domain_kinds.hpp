@@ -6,6 +6,8 @@
 //                applying only when the kind is chosen;
 //  kWalled       whether it has wall rows at y = 0 and Ly (a periodic box
 //                has none);
+//  kFixed        what its fixed bubbles are, as outputs name the force
+//                they take ("walls");
 //  blocked(s)    the share of the box it blocks, for the sizing from phi
 //                (absolute area, fraction of Lx Ly);
 //  check(s)      its cross-field checks on the resolved scene;
@@ -37,6 +39,7 @@ inline std::string num(double v) { return fmt_num(v); }
 // Defaults of a kind that adds nothing to the straight channel.
 struct DomainKindBase {
   static constexpr bool kWalled = true;
+  static constexpr const char* kFixed = "walls";
   template <class Sc>
   std::pair<double, double> blocked(const Sc&) const { return {0.0, 0.0}; }
   template <class Sc>
@@ -65,6 +68,7 @@ struct PeriodicBoxDomain : DomainKindBase {
   static constexpr const char* key = "periodic_box";
   static constexpr const char* doc = "periodic in x and y, no walls (bulk foam; the centreline and velocity_profile analyses are refused)";
   static constexpr bool kWalled = false;
+  static constexpr const char* kFixed = "fixed bubbles";
   FOAMJAM_FIELDS(PeriodicBoxDomain)
   template <class Sc>
   void check(const Sc& s) const {
@@ -135,6 +139,7 @@ struct ObstacleParams {
 struct ObstacleDomain : DomainKindBase, ObstacleParams<ObstacleDomain> {
   static constexpr const char* key = "obstacle";
   static constexpr const char* doc = "the channel with a circular obstacle of fixed bubbles (generated geometry only)";
+  static constexpr const char* kFixed = "walls and obstacle";
   static const Fields<ObstacleDomain>& fields() {
     static const Fields<ObstacleDomain> f = obstacle_fields<ObstacleDomain>();
     return f;

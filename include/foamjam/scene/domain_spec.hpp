@@ -84,6 +84,7 @@ struct DomainSpec : DomainKinds {
   template <class K>
   const K* as() const { return is<K>() ? static_cast<const K*>(this) : nullptr; }
   bool walled() const { return visit([](const auto& k) { return std::decay_t<decltype(k)>::kWalled; }); }
+  const char* fixed_bubbles() const { return visit([](const auto& k) { return std::decay_t<decltype(k)>::kFixed; }); }
   template <class Sc>
   std::pair<double, double> blocked(const Sc& s) const { return visit([&](const auto& k) { return k.blocked(s); }); }
   template <class Sc>

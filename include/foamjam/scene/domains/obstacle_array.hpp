@@ -13,6 +13,7 @@ struct ObstacleArrayDomain : DomainKindBase, ObstacleParams<ObstacleArrayDomain>
   static constexpr const char* doc =
       "a periodic array of obstacles: one obstacle in a box periodic in x and y, the unit cell of a lattice of obstacles (no walls)";
   static constexpr bool kWalled = false;
+  static constexpr const char* kFixed = "obstacle's bubbles";
   static const Fields<ObstacleArrayDomain>& fields() {
     static const Fields<ObstacleArrayDomain> f = obstacle_fields<ObstacleArrayDomain>();
     return f;
