@@ -80,6 +80,24 @@ Particles make_packing(const Scene& s, const Domain& dom) {
   return p;
 }
 
+namespace {
+
+// An iteration is one force evaluation and at most one list build (well
+// under a second up to ~10^7 bubbles), so polling each one stops a
+// minimisation promptly; a relaxed load and, every 64th, a clock read cost
+// nothing next to it and change no value.
+void poll_fire(long it, long max_iter) {
+  if (interrupted())
+    throw Interrupted("preparation: the FIRE minimisation was interrupted at iteration " + std::to_string(it) +
+                      " of at most " + std::to_string(max_iter) + " (SIGINT or SIGTERM)");
+  if ((it & 63) == 0 && job_deadline_passed())
+    throw RunError("timeout: the job ran longer than its limit of " + fmt_num(job_time_limit(), 6) +
+                   " s (sweep job_time_limit); preparation: the FIRE minimisation stopped at iteration " +
+                   std::to_string(it));
+}
+
+}  // namespace
+
 MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
   // FIRE parameters (Bitzek et al., PRL 97, 170201; Guenole et al. 2020).
   const double dt_max = 0.2, dt_min = 1e-3, f_inc = 1.1, f_dec = 0.5, alpha0 = 0.1, f_alpha = 0.99;
@@ -94,17 +112,7 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
   sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
   sys.compute_forces_masked(mask, false, false);
   for (long it = 1; it <= max_iter; ++it) {
-    // An iteration is one force evaluation and at most one list build (well
-    // under a second up to ~10^7 bubbles), so polling each one stops a
-    // minimisation promptly; a relaxed load and, every 64th, a clock read
-    // cost nothing next to it and change no value.
-    if (interrupted())
-      throw Interrupted("preparation: the FIRE minimisation was interrupted at iteration " + std::to_string(it) +
-                        " of at most " + std::to_string(max_iter) + " (SIGINT or SIGTERM)");
-    if ((it & 63) == 0 && job_deadline_passed())
-      throw RunError("timeout: the job ran longer than its limit of " + fmt_num(job_time_limit(), 6) +
-                     " s (sweep job_time_limit); preparation: the FIRE minimisation stopped at iteration " +
-                     std::to_string(it));
+    poll_fire(it, max_iter);
     const std::size_t nm = p.n_mobile;
     // Serial sums in a fixed order (deterministic).
     double P = 0, vn = 0, fn = 0, fmax2 = 0;

@@ -26,86 +26,65 @@ long Scene::total_steps() const {
   return std::lround((run.transient + run.measure) / dynamics.dt);
 }
 
-void validate_scene(Scene& s) {
+namespace {
+
+// A scene given as explicit bubbles: every value finite, every mobile
+// centre in the channel, at least one mobile bubble.
+void validate_bubbles(Scene& s) {
   const double inf = std::numeric_limits<double>::infinity();
-  if (s.bubbles) {
-    auto& b = *s.bubbles;
-    need(b.Lx > 0 && b.Lx < inf, "box.Lx", b.Lx, "expected a finite number > 0");
-    need(b.Ly > 0 && b.Ly < inf, "box.Ly", b.Ly, "expected a finite number > 0");
-    std::size_t n_mobile = 0;
-    for (std::size_t i = 0; i < b.x.size(); ++i) {
-      std::string at = "[";  // built in steps: GCC 12 warns falsely (-Wrestrict) on "[" + s + "]"
-      at += std::to_string(i);
-      at += ']';
-      need(std::isfinite(b.x[i]), "bubbles.x" + at, b.x[i], "expected a finite number");
-      need(b.radius[i] > 0 && b.radius[i] < inf, "bubbles.radius" + at, b.radius[i],
-           "expected a finite number > 0");
-      need(std::isfinite(b.vx[i]), "bubbles.vx" + at, b.vx[i], "expected a finite number");
-      need(std::isfinite(b.vy[i]), "bubbles.vy" + at, b.vy[i], "expected a finite number");
-      if (b.fixed[i]) {
-        need(std::isfinite(b.y[i]), "bubbles.y" + at, b.y[i], "expected a finite number");
-      } else {
-        ++n_mobile;
-        need(b.y[i] >= 0 && b.y[i] <= b.Ly, "bubbles.y" + at, b.y[i],
-             "a mobile bubble's centre must lie in the channel, 0 <= y <= box.Ly = " + num(b.Ly));
-      }
-    }
-    if (n_mobile == 0) throw InputError("bubbles.fixed", "all true", "at least one bubble must be mobile");
-    if (!s.prepare.minimize) s.prepare.minimize = false;
-  } else {
-    auto& g = s.geometry;
-    check_fields("geometry", g);
-    const double R2 = g.mean_R2();
-    // What the domain blocks (an obstacle's disc, a constriction's bumps)
-    // is not open area (Domain::open_area).
-    check_fields("domain", s.domain);
-    const auto [blocked, blocked_fraction] = s.domain.blocked(s);
-    if (g.from_N()) {
-      const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect, blocked, blocked_fraction);
-      g.Lx = d.Lx;
-      g.Ly = d.Ly;
+  auto& b = *s.bubbles;
+  need(b.Lx > 0 && b.Lx < inf, "box.Lx", b.Lx, "expected a finite number > 0");
+  need(b.Ly > 0 && b.Ly < inf, "box.Ly", b.Ly, "expected a finite number > 0");
+  std::size_t n_mobile = 0;
+  for (std::size_t i = 0; i < b.x.size(); ++i) {
+    std::string at = "[";  // built in steps: GCC 12 warns falsely (-Wrestrict) on "[" + s + "]"
+    at += std::to_string(i);
+    at += ']';
+    need(std::isfinite(b.x[i]), "bubbles.x" + at, b.x[i], "expected a finite number");
+    need(b.radius[i] > 0 && b.radius[i] < inf, "bubbles.radius" + at, b.radius[i],
+         "expected a finite number > 0");
+    need(std::isfinite(b.vx[i]), "bubbles.vx" + at, b.vx[i], "expected a finite number");
+    need(std::isfinite(b.vy[i]), "bubbles.vy" + at, b.vy[i], "expected a finite number");
+    if (b.fixed[i]) {
+      need(std::isfinite(b.y[i]), "bubbles.y" + at, b.y[i], "expected a finite number");
     } else {
-      const double n = std::round(g.phi * (g.Lx * g.Ly * (1 - blocked_fraction) - blocked) / (M_PI * R2));
-      if (n < 1 || n > 1e8)
-        throw InputError("geometry", "Lx=" + num(g.Lx) + ", Ly=" + num(g.Ly) + ", phi=" + num(g.phi),
-                         "these give N = " + num(n) + " bubbles; allowed 1 <= N <= 1e8");
-      g.N = static_cast<long>(n);
-      g.aspect = g.Lx / g.Ly;
+      ++n_mobile;
+      need(b.y[i] >= 0 && b.y[i] <= b.Ly, "bubbles.y" + at, b.y[i],
+           "a mobile bubble's centre must lie in the channel, 0 <= y <= box.Ly = " + num(b.Ly));
     }
-    if (!s.prepare.minimize) s.prepare.minimize = true;
   }
-  s.domain.check(s);
-  // Defaults that depend on other values. The walls' backstop is on for
-  // every walled domain, the paper's channel included: soft rows of wall
-  // bubbles otherwise let small bubbles escape (docs/model-choices.md).
-  if (!s.walls.backstop) s.walls.backstop = s.walls.on;
-  const double Lx = s.Lx();
-  if (s.drive.H < 0) s.drive.H = 0.1 * Lx;  // the parser rejects a given H <= 0
-  // Every registered field's range or choices (core/fields.hpp).
-  visit_sections(s, [&](const std::string& path, SectionKind, const auto& spec, const char*) {
-    using T = std::decay_t<decltype(spec)>;
-    if constexpr (requires { spec.has_value(); }) {
-      if (spec) check_fields(path, *spec);
-    } else if constexpr (requires { spec.on; }) {
-      if (spec.on) check_fields(path, spec);
-    } else if constexpr (std::is_same_v<T, GeometrySpec>) {
-      if (!s.bubbles) check_fields(path, spec);
-    } else {
-      check_fields(path, spec);
-    }
-  });
-  // What a field's own range cannot say.
-  need(s.drive.H <= Lx, "forces.drive.H", s.drive.H, "expected 0 < H <= Lx = " + num(Lx));
-  if (s.drive.on && s.drive.mode != "inlet" && s.drive.N_d != "initial")
-    throw InputError("forces.drive.N_d", "\"" + s.drive.N_d + "\"",
-                     "only the \"inlet\" mode recounts N_d; mode \"" + s.drive.mode +
-                         "\" holds its total by construction: drop N_d or use mode \"inlet\"");
-  if (!s.dynamics.implicit() && s.dynamics.mass == 0)
-    throw InputError("dynamics.mass", "0",
-                     "the massless (overdamped) limit needs dynamics.integrator \"implicit_euler\"; expected mass > 0 with \"" +
-                         s.dynamics.integrator + "\"");
-  const double steps = (s.run.transient + s.run.measure) / s.dynamics.dt;
-  need(steps <= 1e12, "run", steps, "transient + measure give more than 1e12 steps");
+  if (n_mobile == 0) throw InputError("bubbles.fixed", "all true", "at least one bubble must be mobile");
+  if (!s.prepare.minimize) s.prepare.minimize = false;
+}
+
+// A scene sized from its geometry: the box from N (or N from the box),
+// leaving out what the domain blocks (an obstacle's disc, a constriction's
+// bumps: Domain::open_area).
+void size_geometry(Scene& s) {
+  auto& g = s.geometry;
+  check_fields("geometry", g);
+  const double R2 = g.mean_R2();
+  // What the domain blocks (an obstacle's disc, a constriction's bumps)
+  // is not open area (Domain::open_area).
+  check_fields("domain", s.domain);
+  const auto [blocked, blocked_fraction] = s.domain.blocked(s);
+  if (g.from_N()) {
+    const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect, blocked, blocked_fraction);
+    g.Lx = d.Lx;
+    g.Ly = d.Ly;
+  } else {
+    const double n = std::round(g.phi * (g.Lx * g.Ly * (1 - blocked_fraction) - blocked) / (M_PI * R2));
+    if (n < 1 || n > 1e8)
+      throw InputError("geometry", "Lx=" + num(g.Lx) + ", Ly=" + num(g.Ly) + ", phi=" + num(g.phi),
+                       "these give N = " + num(n) + " bubbles; allowed 1 <= N <= 1e8");
+    g.N = static_cast<long>(n);
+    g.aspect = g.Lx / g.Ly;
+  }
+  if (!s.prepare.minimize) s.prepare.minimize = true;
+}
+
+// The analyses' checks that their fields' own ranges cannot say.
+void check_analyses(const Scene& s) {
   const auto& an = s.analysis;
   if ((an.velocity_profile || an.centreline || an.flux) && !s.drive.on)
     throw InputError("analysis", "a channel measurement", "x' = (x - H)/(Lx - H) needs the drive's inlet: add forces.drive");
@@ -142,6 +121,46 @@ void validate_scene(Scene& s) {
   }
   if (an.spectrum && an.spectrum->of == "attractive_energy" && !s.forces.attraction.on)
     throw InputError("analysis.spectrum.of", "\"attractive_energy\"", "needs forces.attraction");
+}
+
+}  // namespace
+
+void validate_scene(Scene& s) {
+  if (s.bubbles) validate_bubbles(s);
+  else size_geometry(s);
+  s.domain.check(s);
+  // Defaults that depend on other values. The walls' backstop is on for
+  // every walled domain, the paper's channel included: soft rows of wall
+  // bubbles otherwise let small bubbles escape (docs/model-choices.md).
+  if (!s.walls.backstop) s.walls.backstop = s.walls.on;
+  const double Lx = s.Lx();
+  if (s.drive.H < 0) s.drive.H = 0.1 * Lx;  // the parser rejects a given H <= 0
+  // Every registered field's range or choices (core/fields.hpp).
+  visit_sections(s, [&](const std::string& path, SectionKind, const auto& spec, const char*) {
+    using T = std::decay_t<decltype(spec)>;
+    if constexpr (requires { spec.has_value(); }) {
+      if (spec) check_fields(path, *spec);
+    } else if constexpr (requires { spec.on; }) {
+      if (spec.on) check_fields(path, spec);
+    } else if constexpr (std::is_same_v<T, GeometrySpec>) {
+      if (!s.bubbles) check_fields(path, spec);
+    } else {
+      check_fields(path, spec);
+    }
+  });
+  // What a field's own range cannot say.
+  need(s.drive.H <= Lx, "forces.drive.H", s.drive.H, "expected 0 < H <= Lx = " + num(Lx));
+  if (s.drive.on && s.drive.mode != "inlet" && s.drive.N_d != "initial")
+    throw InputError("forces.drive.N_d", "\"" + s.drive.N_d + "\"",
+                     "only the \"inlet\" mode recounts N_d; mode \"" + s.drive.mode +
+                         "\" holds its total by construction: drop N_d or use mode \"inlet\"");
+  if (!s.dynamics.implicit() && s.dynamics.mass == 0)
+    throw InputError("dynamics.mass", "0",
+                     "the massless (overdamped) limit needs dynamics.integrator \"implicit_euler\"; expected mass > 0 with \"" +
+                         s.dynamics.integrator + "\"");
+  const double steps = (s.run.transient + s.run.measure) / s.dynamics.dt;
+  need(steps <= 1e12, "run", steps, "transient + measure give more than 1e12 steps");
+  check_analyses(s);
 }
 
 namespace {

@@ -267,16 +267,20 @@ void read_bubbles(const json& box, const json& bub, Scene& s) {
   s.bubbles = std::move(b);
 }
 
+// A sweep file given where a scene is expected (`foamjam run sweep.json`):
+// say so, rather than that its first sweep key is unknown.
+void refuse_sweep_file(const json& j) {
+  if (!j.is_object()) return;
+  for (const char* k : {"axes", "jobs", "base", "kind", "seeds"})
+    if (j.contains(k))
+      throw InputError(k, show(j[k]),
+                       "a scene has no such key: this is a sweep file (it has \"" + std::string(k) +
+                           "\"); run it with foamjam sweep FILE -o OUT.h5");
+}
+
 Scene from_json(const json& j) {
   Scene s;
-  // A sweep file given where a scene is expected (`foamjam run sweep.json`):
-  // say so, rather than that its first sweep key is unknown.
-  if (j.is_object())
-    for (const char* k : {"axes", "jobs", "base", "kind", "seeds"})
-      if (j.contains(k))
-        throw InputError(k, show(j[k]),
-                         "a scene has no such key: this is a sweep file (it has \"" + std::string(k) +
-                             "\"); run it with foamjam sweep FILE -o OUT.h5");
+  refuse_sweep_file(j);
   Obj top(j, "");
   // The keys of the top level and of its parents (forces, analysis), from
   // the sections' paths.

@@ -181,26 +181,10 @@ Scene load_scene_file(const std::string& path, const std::vector<std::string>& s
   return parse_scene_text(scene.dump(), path + " (with --set/--seed)");
 }
 
-Sweep parse_sweep_text(const std::string& text, const std::string& origin, const std::string& base_dir) {
-  const ojson j = parse(text, origin);
-  if (!j.is_object()) throw InputError("sweep", show(j), "expected a JSON object");
-  static const std::vector<std::string> known = {"schema", "description", "kind", "base", "axes", "seeds", "jobs",
-                                                 "unjam", "ramp", "job_time_limit", "keep_job_files"};
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    bool ok = false;
-    for (const auto& k : known) ok |= k == it.key();
-    if (!ok) throw InputError("sweep." + it.key(), show(it.value()),
-                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp, job_time_limit, keep_job_files");
-  }
-  Sweep sw;
-  sw.text = text;
-  if (j.contains("schema") && !(j["schema"].is_number_integer() && j["schema"] == 1))
-    throw InputError("sweep.schema", show(j["schema"]), "this foamjam reads sweep schema 1");
-  if (j.contains("kind")) {
-    if (!j["kind"].is_string() || (j["kind"] != "run" && j["kind"] != "unjam" && j["kind"] != "ramp"))
-      throw InputError("sweep.kind", show(j["kind"]), "expected \"run\", \"unjam\" or \"ramp\"");
-    sw.kind = j["kind"];
-  }
+namespace {
+
+// The sweep's base scene: inline, or a file relative to the sweep's folder.
+ojson read_base(const ojson& j, const std::string& base_dir) {
   if (!j.contains("base")) throw InputError("sweep.base", "nothing", "expected a scene object or the path of a scene file");
   ojson base;
   if (j["base"].is_string()) {
@@ -211,20 +195,12 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   } else {
     throw InputError("sweep.base", show(j["base"]), "expected a scene object or the path of a scene file");
   }
-  if (j.contains("keep_job_files")) {
-    if (!j["keep_job_files"].is_boolean())
-      throw InputError("sweep.keep_job_files", show(j["keep_job_files"]), "expected true or false");
-    sw.keep_job_files = j["keep_job_files"];
-  }
-  if (j.contains("job_time_limit")) {
-    const ojson& t = j["job_time_limit"];
-    if (!t.is_number() || !(t.get<double>() > 0 && t.get<double>() < 1e9))
-      throw InputError("sweep.job_time_limit", show(t), "expected a wall time in seconds, 0 < job_time_limit < 1e9");
-    sw.job_time_limit = t;
-  }
-  if (j.contains("unjam")) read_options(j["unjam"], "sweep.unjam", sw.unjam);
-  if (j.contains("ramp")) read_options(j["ramp"], "sweep.ramp", sw.ramp);
-  // Job overrides: an explicit list, or the product of the axes; then seeds.
+  return base;
+}
+
+// The jobs' overrides: an explicit list, or the product of the axes; then
+// the seeds.
+void read_jobs(const ojson& j, Sweep& sw) {
   if (j.contains("jobs")) {
     if (j.contains("axes")) throw InputError("sweep.jobs", "a list", "give either jobs or axes, not both");
     if (!j["jobs"].is_array() || j["jobs"].empty()) throw InputError("sweep.jobs", show(j["jobs"]), "expected a non-empty list of objects");
@@ -259,17 +235,17 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
     else
       throw InputError("sweep.seeds", show(s), "expected a count 1..1e5 (seeds 1..N) or a list of seeds");
   }
-  if (double(sw.size()) > 1e6)
-    throw InputError("sweep", std::to_string(sw.size()) + " jobs", "at most 1e6 jobs");
-  sw.base = base.dump();
-  // Every combination of the non-seed fields is expanded and validated
-  // once, with the first seed: a seed (a non-negative integer, checked
-  // above) cannot make a valid scene invalid, so this validates every job.
+}
+
+// Every combination of the non-seed fields is expanded and validated once,
+// with the first seed: a seed (a non-negative integer, checked by
+// read_jobs) cannot make a valid scene invalid, so this validates every
+// job. In parallel (a 1e6-combination sweep has 1e6 scenes to check); the
+// error reported is the lowest job's, as a serial loop would.
+void validate_jobs(const ojson& base, Sweep& sw) {
   const long S = std::max<long>(1, long(sw.seeds.size()));
   const long C = sw.size() / S;
   sw.info.resize(std::size_t(C));
-  // In parallel (a 1e6-combination sweep has 1e6 scenes to check); the
-  // error reported is the lowest job's, as a serial loop would.
   long bad = C;
   std::exception_ptr bad_error;  // nothing may escape the parallel region
 #pragma omp parallel for schedule(dynamic, 256)
@@ -295,6 +271,49 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
     }
   }
   if (bad_error) std::rethrow_exception(bad_error);
+}
+
+}  // namespace
+
+Sweep parse_sweep_text(const std::string& text, const std::string& origin, const std::string& base_dir) {
+  const ojson j = parse(text, origin);
+  if (!j.is_object()) throw InputError("sweep", show(j), "expected a JSON object");
+  static const std::vector<std::string> known = {"schema", "description", "kind", "base", "axes", "seeds", "jobs",
+                                                 "unjam", "ramp", "job_time_limit", "keep_job_files"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool ok = false;
+    for (const auto& k : known) ok |= k == it.key();
+    if (!ok) throw InputError("sweep." + it.key(), show(it.value()),
+                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp, job_time_limit, keep_job_files");
+  }
+  Sweep sw;
+  sw.text = text;
+  if (j.contains("schema") && !(j["schema"].is_number_integer() && j["schema"] == 1))
+    throw InputError("sweep.schema", show(j["schema"]), "this foamjam reads sweep schema 1");
+  if (j.contains("kind")) {
+    if (!j["kind"].is_string() || (j["kind"] != "run" && j["kind"] != "unjam" && j["kind"] != "ramp"))
+      throw InputError("sweep.kind", show(j["kind"]), "expected \"run\", \"unjam\" or \"ramp\"");
+    sw.kind = j["kind"];
+  }
+  const ojson base = read_base(j, base_dir);
+  if (j.contains("keep_job_files")) {
+    if (!j["keep_job_files"].is_boolean())
+      throw InputError("sweep.keep_job_files", show(j["keep_job_files"]), "expected true or false");
+    sw.keep_job_files = j["keep_job_files"];
+  }
+  if (j.contains("job_time_limit")) {
+    const ojson& t = j["job_time_limit"];
+    if (!t.is_number() || !(t.get<double>() > 0 && t.get<double>() < 1e9))
+      throw InputError("sweep.job_time_limit", show(t), "expected a wall time in seconds, 0 < job_time_limit < 1e9");
+    sw.job_time_limit = t;
+  }
+  if (j.contains("unjam")) read_options(j["unjam"], "sweep.unjam", sw.unjam);
+  if (j.contains("ramp")) read_options(j["ramp"], "sweep.ramp", sw.ramp);
+  read_jobs(j, sw);
+  if (double(sw.size()) > 1e6)
+    throw InputError("sweep", std::to_string(sw.size()) + " jobs", "at most 1e6 jobs");
+  sw.base = base.dump();
+  validate_jobs(base, sw);
   return sw;
 }
 

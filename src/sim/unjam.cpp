@@ -226,6 +226,50 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   return r;
 }
 
+namespace {
+
+// One stage of a ramp at drive F: stage_steps steps from `step` (advanced),
+// sampling the mobile bubbles' mean v_x every js.every steps; it flowed when
+// the mean over the last `window` samples exceeds the jam threshold.
+RampStage run_stage(Prepared& pr, const Scene& s, const JamSpec& js, double F, long stage_steps, long window,
+                    long& step) {
+  System& sys = pr.sys;
+  std::vector<double> mean_vx;
+  EveryObserver sampler(step + js.every, js.every, [&](long, double, const System& sy, const Energies*) {
+    double sum = 0;
+    for (std::size_t i = 0; i < sy.p.n_mobile; ++i) sum += sy.p.vx[i];
+    mean_vx.push_back(sum / double(sy.p.n_mobile));
+  });
+  step = run_loop(sys, *pr.integrator, {&sampler},
+                  loop_spec(s, step + stage_steps, "ramp stage F_d = " + fmt_num(F, 6) + ": ", step)).step;
+  double acc = 0;
+  const std::size_t n = std::min<std::size_t>(mean_vx.size(), std::size_t(window));
+  for (std::size_t k = mean_vx.size() - n; k < mean_vx.size(); ++k) acc += mean_vx[k];
+  RampStage st{F, n ? acc / double(n) : 0.0, false};
+  st.flowed = st.mean_vx > js.threshold;
+  return st;
+}
+
+// The stages' table under /analysis/ramp, and the jam phase's verdict once
+// it is known.
+void write_ramp_table(H5mdWriter& w, const RampResult& r, bool jam_phase_done, double F_start, const RampOptions& o) {
+  std::vector<double> F, vx, fl;
+  for (const auto& st : r.stages) { F.push_back(st.F_d); vx.push_back(st.mean_vx); fl.push_back(st.flowed ? 1 : 0); }
+  w.write_analysis("ramp", "F_d", F, {F.size()}, "1 (dimensionless drive)");
+  w.write_analysis("ramp", "mean_vx", vx, {vx.size()}, "<R>/tau (last jam window of the stage)");
+  w.write_analysis("ramp", "flowed", fl, {fl.size()}, "1 = flowed");
+  if (jam_phase_done) {
+    w.set_analysis_attr("ramp", "jammed_first", r.jammed_first ? 1.0 : 0.0);
+    w.set_analysis_attr("ramp", "t_jam", r.t_jam);
+  }
+  std::ostringstream p;
+  p << "{\"F_start\": " << F_start << ", \"step\": " << o.step << ", \"duration\": " << o.duration
+    << ", \"max_drive\": " << o.max_drive << "}";
+  w.set_analysis_attr("ramp", "parameters", p.str());
+}
+
+}  // namespace
+
 RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& output, bool overwrite) {
   if (!s.drive.on) throw InputError("forces.drive", "absent", "the ramp needs a drive");
   check_fields("ramp", o);
@@ -257,19 +301,7 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
   bool jam_phase_done = false;
   // The stages' table, and the jam phase's verdict once it is known.
   auto write_ramp = [&] {
-    std::vector<double> F, vx, fl;
-    for (const auto& st : r.stages) { F.push_back(st.F_d); vx.push_back(st.mean_vx); fl.push_back(st.flowed ? 1 : 0); }
-    w.write_analysis("ramp", "F_d", F, {F.size()}, "1 (dimensionless drive)");
-    w.write_analysis("ramp", "mean_vx", vx, {vx.size()}, "<R>/tau (last jam window of the stage)");
-    w.write_analysis("ramp", "flowed", fl, {fl.size()}, "1 = flowed");
-    if (jam_phase_done) {
-      w.set_analysis_attr("ramp", "jammed_first", r.jammed_first ? 1.0 : 0.0);
-      w.set_analysis_attr("ramp", "t_jam", r.t_jam);
-    }
-    std::ostringstream p;
-    p << "{\"F_start\": " << s.drive.F_d << ", \"step\": " << dF << ", \"duration\": " << duration
-      << ", \"max_drive\": " << F_max << "}";
-    w.set_analysis_attr("ramp", "parameters", p.str());
+    write_ramp_table(w, r, jam_phase_done, s.drive.F_d, o);
     w.set_run_info("wall_seconds", seconds_since(t0));
   };
   try {
@@ -284,19 +316,7 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
     const long window = std::max(1L, std::lround(std::min(js.window, duration) / (dt * double(js.every))));
     for (double F = s.drive.F_d + dF; r.jammed_first && F <= F_max + 1e-12; F += dF) {
       set_stage_drive(F);
-      std::vector<double> mean_vx;
-      EveryObserver sampler(step + js.every, js.every, [&](long, double, const System& sy, const Energies*) {
-        double sum = 0;
-        for (std::size_t i = 0; i < sy.p.n_mobile; ++i) sum += sy.p.vx[i];
-        mean_vx.push_back(sum / double(sy.p.n_mobile));
-      });
-      step = run_loop(sys, *pr.integrator, {&sampler},
-                      loop_spec(s, step + stage_steps, "ramp stage F_d = " + fmt_num(F, 6) + ": ", step)).step;
-      double acc = 0;
-      const std::size_t n = std::min<std::size_t>(mean_vx.size(), std::size_t(window));
-      for (std::size_t k = mean_vx.size() - n; k < mean_vx.size(); ++k) acc += mean_vx[k];
-      RampStage st{F, n ? acc / double(n) : 0.0, false};
-      st.flowed = st.mean_vx > js.threshold;
+      const RampStage st = run_stage(pr, s, js, F, stage_steps, window, step);
       r.stages.push_back(st);
       if (st.flowed) { r.F_ramp = F; break; }
     }
