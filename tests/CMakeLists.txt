@@ -55,6 +55,10 @@ add_test(NAME interrupts_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_i
 # -frounding-math in its own file only.
 add_test(NAME build_flags COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_build_flags.py ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 
+# The code's shape: files in src/ at most 600 lines, functions at most 80
+# but the ones docs/architecture.md lists with their reason.
+add_test(NAME code_shape COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_code_shape.py ${PROJECT_SOURCE_DIR})
+
 if(FOAMJAM_MPI)
   add_test(NAME sweep_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_mpi.sh $<TARGET_FILE:foamjam>)
 endif()
