@@ -395,6 +395,40 @@ TEST_CASE("jam criteria on a scripted stick-slip series: first passage against p
   CHECK(p2.max_mean_vx == doctest::Approx(0.01).scale(0));
 }
 
+TEST_CASE("jam window: trailing means by hand, and the one verdict the detector and the ramp's stages use") {
+  // One free bubble of radius 1 in a 40 x 20 box: each sample's mean v_x
+  // is the script's value and its flux pi v_x / 40. Window 3 tau at dt 0.1
+  // and every 10 steps: 3 samples.
+  Scene s = fjt::scene_of(40, 20, {{10, 10, 1.0}}, R"({"repulsion": {}})");
+  System sys = build_system(s);
+  JamWindow w(3.0, 2.5e-3, 0.1, 10);
+  const double v[] = {0.01, 0.004, 0.002, 0.0, 0.0};
+  const double want[] = {0.01, 0.007, 0.016 / 3, 0.006 / 3, 0.002 / 3};  // means of the last <= 3
+  for (int k = 0; k < 5; ++k) {
+    sys.p.vx[0] = v[k];
+    w.sample(sys, 40.0);
+    CHECK(w.full() == (k >= 2));
+    CHECK(w.mean_vx() == doctest::Approx(want[k]).epsilon(1e-15));
+    CHECK(w.mean_flux() == doctest::Approx(M_PI * want[k] / 40).epsilon(1e-14));
+    CHECK(w.stuck() == (want[k] < 2.5e-3));
+  }
+  // The jam analysis on the same series and window: its last window mean
+  // and its first stuck window are the JamWindow's, to the bit.
+  AnalysisSpec spec;
+  spec.jam = JamSpec{};
+  spec.jam->window = 3.0;
+  spec.jam->stop = false;
+  auto an = build_analyses(spec, AnalysisContext{40, 20, 4, 0.1, 10});
+  for (int k = 0; k < 5; ++k) {
+    sys.p.vx[0] = v[k];
+    an[0]->sample(10 * (k + 1), double(k + 1), sys, nullptr);
+  }
+  const JamVerdict jv = jam_verdict(an);
+  CHECK(jv.last_mean_vx == w.mean_vx());
+  CHECK(jv.jammed);
+  CHECK(jv.t_jam == doctest::Approx(4.0).scale(0));  // the 4th sample: mean 0.002 < 2.5e-3
+}
+
 TEST_CASE("jam criteria on a real probe: a stick phase that slips again is a jam only at first passage") {
   // The 200-bubble unjam scene (alpha = 0.5, seed 3) at F_d = 0.034, just
   // above its F_d^u, for 20 + 200 tau: it sticks (a window below 2.5e-3

@@ -7,14 +7,14 @@
 // Contacts with fixed bubbles (walls, an obstacle) count for the mobile
 // bubble; fixed bubbles are never rattlers and never counted in Z.
 #include <algorithm>
+#include <cstdio>
 #include <sstream>
 
-#include <cstdio>
-#include "foamjam/scene/scene.hpp"
-#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "foamjam/scene/scene.hpp"
 #include "analysis/common.hpp"
 #include "analysis/factories.hpp"
 

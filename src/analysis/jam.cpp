@@ -2,16 +2,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 
-#include <cstdio>
-#include "foamjam/scene/scene.hpp"
-#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "foamjam/scene/scene.hpp"
 #include "analysis/common.hpp"
 #include "analysis/factories.hpp"
 
@@ -28,27 +28,18 @@ using namespace analysis_detail;
 // stretch that ends counts as a slip.
 class Jam final : public Analysis {
  public:
-  Jam(const JamSpec& s, const AnalysisContext& c) : s_(s), c_(c), persistent_(s.criterion == "persistent") {}
+  Jam(const JamSpec& s, const AnalysisContext& c)
+      : s_(s), c_(c), persistent_(s.criterion == "persistent"), win_(s.window, s.threshold, c.dt, s.every) {}
   std::string name() const override { return "jam"; }
   long next_sample(long step) const override { return next_multiple(step, s_.every); }
   void sample(long step, double t, const System& sys, const Energies*) override {
     if (step % s_.every) return;
-    double sum = 0, flux = 0;
-    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
-      sum += sys.p.vx[i];
-      flux += M_PI * sys.p.radius[i] * sys.p.radius[i] * sys.p.vx[i];
-    }
-    const double m = sys.p.n_mobile ? sum / double(sys.p.n_mobile) : 0.0;
     time_.push_back(t);
-    mean_vx_.push_back(m);
-    flux_.push_back(flux / c_.Lx);
-    const std::size_t w = std::max<std::size_t>(1, std::size_t(std::lround(s_.window / (c_.dt * double(s_.every)))));
-    if (t + 1e-9 < c_.transient + s_.window || mean_vx_.size() < w) return;
-    double acc = 0, accf = 0;
-    for (std::size_t k = mean_vx_.size() - w; k < mean_vx_.size(); ++k) { acc += mean_vx_[k]; accf += flux_[k]; }
-    v_.last_mean_vx = acc / double(w);
-    v_.last_mean_flux = accf / double(w);
-    const bool stuck = v_.last_mean_vx < s_.threshold;
+    win_.sample(sys, c_.Lx);
+    if (t + 1e-9 < c_.transient + s_.window || !win_.full()) return;
+    v_.last_mean_vx = win_.mean_vx();
+    v_.last_mean_flux = win_.mean_flux();
+    const bool stuck = win_.stuck();
     if (v_.t_first_stuck >= 0) v_.max_mean_vx = std::max(v_.max_mean_vx, v_.last_mean_vx);
     if (stuck && v_.t_first_stuck < 0) v_.t_first_stuck = t;
     if (stuck && !v_.jammed) {
@@ -63,8 +54,10 @@ class Jam final : public Analysis {
   bool stop_requested() const override { return s_.stop && !persistent_ && v_.jammed; }
   void write(H5mdWriter& w) const override {
     w.write_analysis(name(), "time", time_, {time_.size()}, "tau");
-    w.write_analysis(name(), "mean_vx", mean_vx_, {mean_vx_.size()}, "<R>/tau");
-    w.write_analysis(name(), "flux", flux_, {flux_.size()}, "<R>^2/tau (sum pi R^2 v_x / Lx)");
+    const auto& m = win_.mean_vx_series();
+    const auto& f = win_.flux_series();
+    w.write_analysis(name(), "mean_vx", m, {m.size()}, "<R>/tau");
+    w.write_analysis(name(), "flux", f, {f.size()}, "<R>^2/tau (sum pi R^2 v_x / Lx)");
     w.set_analysis_attr(name(), "jammed", v_.jammed ? 1.0 : 0.0);
     w.set_analysis_attr(name(), "t_jam", v_.t_jam);
     w.set_analysis_attr(name(), "t_first_stuck", v_.t_first_stuck);
@@ -82,12 +75,13 @@ class Jam final : public Analysis {
   JamSpec s_;
   AnalysisContext c_;
   bool persistent_;
-  std::vector<double> time_, mean_vx_, flux_;
+  JamWindow win_;
+  std::vector<double> time_;
   JamVerdict v_;
 
  public:
   void state(StateIO& a) override {
-    a.io("time", time_); a.io("mean_vx", mean_vx_); a.io("flux", flux_);
+    a.io("time", time_); a.io("mean_vx", win_.mean_vx_series()); a.io("flux", win_.flux_series());
     a.io("jammed", v_.jammed); a.io("t_jam", v_.t_jam); a.io("last_mean_vx", v_.last_mean_vx);
     a.io("last_mean_flux", v_.last_mean_flux); a.io("t_first_stuck", v_.t_first_stuck);
     a.io("slips", v_.slips); a.io("max_mean_vx", v_.max_mean_vx);
@@ -95,6 +89,26 @@ class Jam final : public Analysis {
 };
 
 }  // namespace
+
+JamWindow::JamWindow(double window_tau, double threshold, double dt, long every)
+    : w_(std::max<std::size_t>(1, std::size_t(std::lround(window_tau / (dt * double(every)))))), threshold_(threshold) {}
+
+void JamWindow::sample(const System& sys, double Lx) {
+  double sum = 0, flux = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+    sum += sys.p.vx[i];
+    flux += M_PI * sys.p.radius[i] * sys.p.radius[i] * sys.p.vx[i];
+  }
+  mean_vx_.push_back(sys.p.n_mobile ? sum / double(sys.p.n_mobile) : 0.0);
+  flux_.push_back(flux / Lx);
+}
+
+double JamWindow::trailing(const std::vector<double>& v) const {
+  const std::size_t n = std::min(v.size(), w_);
+  double acc = 0;
+  for (std::size_t k = v.size() - n; k < v.size(); ++k) acc += v[k];
+  return n ? acc / double(n) : 0.0;
+}
 
 std::unique_ptr<Analysis> make_jam(const JamSpec& s, const AnalysisContext& c) { return std::make_unique<Jam>(s, c); }
 

@@ -11,14 +11,14 @@
 // The non-Gaussian parameter in 2D: alpha_2 = <dr^4> / (2 <dr^2>^2) - 1.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
-#include <cstdio>
-#include "foamjam/scene/scene.hpp"
-#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "foamjam/scene/scene.hpp"
 #include "analysis/factories.hpp"
 #include "analysis/mobile_slots.hpp"
 

@@ -6,17 +6,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 
-#include <cstdio>
-#include "foamjam/scene/scene.hpp"
-#include "foamjam/analysis/stored.hpp"
 #include "foamjam/analysis/analysis.hpp"
 #include "foamjam/analysis/signal.hpp"
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/system.hpp"
+#include "foamjam/scene/scene.hpp"
 #include "analysis/common.hpp"
 #include "analysis/factories.hpp"
 

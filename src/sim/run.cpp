@@ -1,11 +1,10 @@
 #include "foamjam/sim/run.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
+#include <omp.h>
 #include <sstream>
 
 #include "foamjam/analysis/stored.hpp"

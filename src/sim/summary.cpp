@@ -6,16 +6,16 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
-
-#include "foamjam/core/error.hpp"
-#include "foamjam/io/h5md.hpp"
-#include "foamjam/analysis/fits.hpp"
-#include "foamjam/analysis/stored.hpp"
-#include "foamjam/analysis/signal.hpp"
-#include "foamjam/scene/scene.hpp"
-#include "foamjam/sim/unjam.hpp"
 #include <map>
 #include <sstream>
+
+#include "foamjam/analysis/fits.hpp"
+#include "foamjam/analysis/signal.hpp"
+#include "foamjam/analysis/stored.hpp"
+#include "foamjam/core/error.hpp"
+#include "foamjam/io/h5md.hpp"
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/sim/unjam.hpp"
 
 namespace foamjam {
 namespace {

@@ -1,15 +1,15 @@
 #include "foamjam/sim/unjam.hpp"
 
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 
+#include "foamjam/analysis/stored.hpp"
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
-#include "foamjam/analysis/stored.hpp"
 #include "foamjam/sim/driver.hpp"
 #include "foamjam/sim/run.hpp"
 
@@ -229,25 +229,18 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
 namespace {
 
 // One stage of a ramp at drive F: stage_steps steps from `step` (advanced),
-// sampling the mobile bubbles' mean v_x every js.every steps; it flowed when
-// the mean over the last `window` samples exceeds the jam threshold.
-RampStage run_stage(Prepared& pr, const Scene& s, const JamSpec& js, double F, long stage_steps, long window,
-                    long& step) {
+// judged by the jam detector's window (JamWindow) over the stage's last
+// min(window, duration): it flowed when that window is not stuck.
+RampStage run_stage(Prepared& pr, const Scene& s, const JamSpec& js, double F, double duration, long& step) {
   System& sys = pr.sys;
-  std::vector<double> mean_vx;
+  JamWindow win(std::min(js.window, duration), js.threshold, s.dynamics.dt, js.every);
   EveryObserver sampler(step + js.every, js.every, [&](long, double, const System& sy, const Energies*) {
-    double sum = 0;
-    for (std::size_t i = 0; i < sy.p.n_mobile; ++i) sum += sy.p.vx[i];
-    mean_vx.push_back(sum / double(sy.p.n_mobile));
+    win.sample(sy, sy.domain.Lx);
   });
+  const long stage_steps = std::max(1L, std::lround(duration / s.dynamics.dt));
   step = run_loop(sys, *pr.integrator, {&sampler},
                   loop_spec(s, step + stage_steps, "ramp stage F_d = " + fmt_num(F, 6) + ": ", step)).step;
-  double acc = 0;
-  const std::size_t n = std::min<std::size_t>(mean_vx.size(), std::size_t(window));
-  for (std::size_t k = mean_vx.size() - n; k < mean_vx.size(); ++k) acc += mean_vx[k];
-  RampStage st{F, n ? acc / double(n) : 0.0, false};
-  st.flowed = st.mean_vx > js.threshold;
-  return st;
+  return RampStage{F, win.mean_vx(), !win.stuck()};
 }
 
 // The stages' table under /analysis/ramp, and the jam phase's verdict once
@@ -312,11 +305,9 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
     r.t_jam = v0.t_jam;
     jam_phase_done = true;
     // 2. Raise the drive stage by stage, from the jammed state.
-    const long stage_steps = std::max(1L, std::lround(duration / dt));
-    const long window = std::max(1L, std::lround(std::min(js.window, duration) / (dt * double(js.every))));
     for (double F = s.drive.F_d + dF; r.jammed_first && F <= F_max + 1e-12; F += dF) {
       set_stage_drive(F);
-      const RampStage st = run_stage(pr, s, js, F, stage_steps, window, step);
+      const RampStage st = run_stage(pr, s, js, F, duration, step);
       r.stages.push_back(st);
       if (st.flowed) { r.F_ramp = F; break; }
     }

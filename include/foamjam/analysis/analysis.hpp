@@ -65,6 +65,34 @@ struct JamVerdict {
   double last_mean_flux = 0;  // area flux sum pi R^2 v_x / Lx over the last full window [<R>^2/tau]
   double max_mean_vx = 0;   // largest window mean after the first stuck window
 };
+// The jam detector's window (src/analysis/jam.cpp), the one owner of its
+// verdict: the mean v_x of the mobile bubbles (and their area flux
+// sum pi R^2 v_x / Lx), sampled every `every` steps, averaged over the last
+// `window` samples (window_tau / (dt every), at least 1); stuck when that
+// mean is below the threshold. The jam analysis and the ramp's stages both
+// judge with it.
+class JamWindow {
+ public:
+  JamWindow(double window_tau, double threshold, double dt, long every);
+  void sample(const System& sys, double Lx);
+  bool full() const { return mean_vx_.size() >= w_; }
+  // Means over the last min(samples, window) samples (0 with none).
+  double mean_vx() const { return trailing(mean_vx_); }
+  double mean_flux() const { return trailing(flux_); }
+  bool stuck() const { return mean_vx() < threshold_; }
+  // The samples, for the output and for checkpoints.
+  std::vector<double>& mean_vx_series() { return mean_vx_; }
+  std::vector<double>& flux_series() { return flux_; }
+  const std::vector<double>& mean_vx_series() const { return mean_vx_; }
+  const std::vector<double>& flux_series() const { return flux_; }
+
+ private:
+  double trailing(const std::vector<double>& v) const;
+  std::size_t w_;
+  double threshold_;
+  std::vector<double> mean_vx_, flux_;
+};
+
 // The verdict of the jam analysis among `analyses` (jammed = false if none).
 JamVerdict jam_verdict(const std::vector<std::unique_ptr<Analysis>>& analyses);
 
