@@ -252,7 +252,7 @@ TEST_CASE("wall backstop: a run whose bubbles never reach its line has the same 
                               std::nullopt);
     Prepared pr = prepare_scene(s);
     System& sys = pr.sys;
-    if (on) sys.ff.params().backstop = 10.0;
+    if (on) sys.ff.params().boundary.walls.kb = 10.0;
     double closest = 1e300;  // least y - R or Ly - y - R over mobile bubbles and steps
     auto look = [&] {
       for (std::size_t i = 0; i < sys.p.n_mobile; ++i)

@@ -64,10 +64,9 @@ class Stress final : public Analysis {
     });
     // The backstop pushes a bubble from the wall line (y = 0 or Ly) below
     // or above it: a contact segment from the line to the centre.
-    if (fp.backstop > 0) {
-      const ForceStart st = sys.ff.start(sys.domain, false);
+    if (const WallBackstop& walls = fp.boundary.walls; walls.on()) {
       for (std::size_t i = 0; i < p.n_mobile; ++i) {
-        const double fy = st.wall_backstop_fy(p.y[i], p.radius[i]);
+        const double fy = walls.fy(sys.domain, p.y[i], p.radius[i]);
         if (fy == 0) continue;
         const double line = fy > 0 ? sys.domain.wall_lo() : sys.domain.wall_hi();
         add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.domain.wrap_x(p.x[i]));

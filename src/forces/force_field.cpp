@@ -162,13 +162,12 @@ long ForceField::driven_count(const Particles& p, const Domain& box) const {
   return n;
 }
 
-ForceField::BackstopForce ForceField::backstop_force(const Particles& p, const Domain& box) const {
-  const ForceStart st = start(box, false);
+BackstopForce ForceField::backstop_force(const Particles& p, const Domain& box) const {
   BackstopForce s;  // serial: a fixed order (observables cadence)
+  const BoundaryForces& bnd = p_.boundary;
   for (std::size_t i = 0; i < p.n_mobile; ++i) {
-    s.wall_fy += st.wall_backstop_fy(p.y[i], p.radius[i]);
-    if (st.kb_obstacle > 0) box.obstacle_push(p.x[i], p.y[i], p.radius[i], st.kb_obstacle, s.obstacle_fx, s.obstacle_fy);
-    if (st.kb_constriction > 0) box.constriction_push(p.x[i], p.y[i], p.radius[i], st.kb_constriction, s.wall_fx, s.wall_fy);
+    bnd.walls.react(box, p.x[i], p.y[i], p.radius[i], s);
+    bnd.for_each_bit([&](const auto& b) { if (b.on()) b.react(box, p.x[i], p.y[i], p.radius[i], s); });
   }
   return s;
 }

@@ -63,20 +63,14 @@ inline StepResult end_step(System& sys, const Top2& disp2, bool energy) {
 
 // An update loop's post(i) (lane_top2): the start value of bubble i's force
 // for the next evaluation (ForceStart). Built per thread by value inside the
-// team's phase, so the loop vectorises.
-// E: the extras of the force start (ForceStart::extras: one-body terms,
-// the obstacle's backstop); each step is compiled per mask and picks at
-// run time, once per region.
-// The constriction's backstop, last of the extras, is left out of the
-// per-bubble loop and added per chunk (chunk()): only a chunk with a
-// bubble near a bump or a wall (Domain::near_constriction) computes it, in
-// a SIMD loop of its own. Elsewhere it is exactly +-0, and adding it would
-// change no bit: the start values it would be added to are never -0 (they
-// start from +0 or F_p, and x + y is -0 only when both are), so the bits are
-// those of set<E> for every bubble.
+// team's phase, so the loop vectorises. E: the extras of the force start
+// (ForceStart::extras: the one-body terms, the acting boundaries); each
+// step is compiled per mask and picks at run time, once per region. The
+// boundaries pushed per chunk (BoundaryForces::kChunkBits) are left out of
+// the per-bubble loop and added by chunk() (ForceStart::set_chunk).
 template <unsigned E>
 struct StartForce {
-  static constexpr unsigned kPer = E & ~ForceStart::kConstriction;
+  static constexpr unsigned kPer = E & ~BoundaryForces::kChunkBits;
   ForceStart st;
   double *fx, *fy;
   const double *x, *y, *r, *vx, *vy;
@@ -87,16 +81,7 @@ struct StartForce {
   // After operator() over the chunk [i0, i0 + n).
   template <int n>
   __attribute__((always_inline)) void chunk(std::size_t i0) const {
-    if constexpr ((E & ForceStart::kConstriction) != 0) {
-      const Domain& b = st.box;
-      int near = 0;
-#pragma omp simd reduction(| : near)
-      for (int l = 0; l < n; ++l) near |= int(b.near_constriction(x[i0 + l], y[i0 + l], r[i0 + l]));
-      if (near == 0) return;
-      const double kb = st.kb_constriction;
-#pragma omp simd
-      for (int l = 0; l < n; ++l) b.constriction_push(x[i0 + l], y[i0 + l], r[i0 + l], kb, fx[i0 + l], fy[i0 + l]);
-    }
+    if constexpr ((E & BoundaryForces::kChunkBits) != 0) st.set_chunk<E, n>(i0, x, y, r, fx, fy);
   }
 };
 

@@ -162,10 +162,10 @@ DriveSample System::drive_sample() const {
     if (shear) (p.y[i] > domain.mid_y() ? d.top_fx : d.bottom_fx) += p.fx[i];
   }
   const ForceParams& fp = ff.params();
-  ForceField::BackstopForce b;  // the backstops' reaction
-  if (fp.backstop > 0 || fp.obstacle_backstop > 0 || fp.constriction_backstop > 0) b = ff.backstop_force(p, domain);
+  BackstopForce b;  // the backstops' reaction
+  if (fp.boundary.any_on()) b = ff.backstop_force(p, domain);
   d.wall_fx -= b.wall_fx;  // exactly 0 without a constriction
-  if (fp.backstop > 0 || fp.constriction_backstop > 0) d.wall_fy -= b.wall_fy;
+  if (fp.boundary.walls.on() || fp.boundary.constriction.on()) d.wall_fy -= b.wall_fy;
   if (domain.has_obstacle) {
     // The obstacle's share: its bubbles' pair forces and its backstop's
     // reaction (drag along x, lift along y), also in the walls' total.
@@ -303,18 +303,11 @@ LocalRates System::local_rates() const {
     r.B[i] += g;
     r.B[j] += g;
   });
-  // The wall backstop: stiffness kb / R on any mobile bubble that reaches
-  // the line (ForceStart::wall_backstop_fy), so every one is counted.
-  if (fp.backstop > 0)
-    for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += fp.backstop / p.radius[i];
-  // The obstacle's backstop: kb / R along the radius, and its tangential
-  // part |F|/d <= kb / R while the bubble's centre is outside the circle
-  // (Gershgorin, as for a pair).
-  if (fp.obstacle_backstop > 0 && domain.has_obstacle)
-    for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += 2 * fp.obstacle_backstop / p.radius[i];
-  // The constriction's walls: the same bound about each wall's polyline.
-  if (fp.constriction_backstop > 0 && domain.has_constriction)
-    for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += 2 * fp.constriction_backstop / p.radius[i];
+  // Each acting backstop's bound, on every mobile bubble (any may reach
+  // its boundary).
+  std::apply([&](const auto&... b) {
+    ((b.on() ? [&] { for (std::size_t i = 0; i < p.n_mobile; ++i) r.K[i] += b.stiffness(p.radius[i]); }() : void()), ...);
+  }, fp.boundary.all());
   if (const double c = body_coefficient(fp.body); c > 0)
     for (std::size_t i = 0; i < p.n_mobile; ++i) r.B[i] += c;
   return r;
@@ -336,7 +329,7 @@ long System::find_bad_bubble(double v_max, std::string& what) const {
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(v2)) why = "its position or velocity is not finite";
     else if (domain.escaped(p.y[i]))
       why = domain.escape_reason(p.y[i]) +
-            (ff.params().backstop > 0
+            (ff.params().boundary.walls.on()
                  ? "; the wall backstop did not hold it: raise walls.backstop_stiffness"
                  : "; walls of soft bubbles can leak a small bubble between two wall bubbles: set walls.backstop to true");
     else if (!(v2 <= v_max * v_max)) why = "its speed " + std::to_string(std::sqrt(v2)) + " exceeds stability.v_max = " + std::to_string(v_max) + " (runaway)";

@@ -29,61 +29,79 @@ struct PairSums {
 
 // The value each mobile bubble's force starts from before its pair
 // contributions: the drive F_p in the driven region (wrapped x < edge),
-// else 0 (Fp is 0 without the drive). Fixed bubbles start from 0.
-// The wall backstop (WallsSpec::backstop) starts fy: a mobile bubble whose
-// disc crosses a wall row's centre line (y < R, or y > Ly - R) is pushed
-// back by kb (R - y) / R (mirror of the bubble-bubble law, kb times
-// stiffer); 0 (exactly) for every other bubble, and when kb = 0.
-// The one-body terms (BodyTerms, with the drive) and the obstacle's
-// backstop (Domain::obstacle_push) follow, as the extras of set<E>.
+// else 0 (Fp is 0 without the drive); fy from the walls' backstop. Then the
+// one-body terms (BodyTerms, with the drive) and the other boundaries'
+// pushes (BoundaryForces), as the extras of set<E>. Fixed bubbles start
+// from 0.
 struct ForceStart {
   double Fp = 0, edge = 0;
   Domain box;
-  double kb = 0;
+  BoundaryForces bnd;
   BodyTerms body;
   bool terms_on = false;   // the one-body terms act (with the drive: runs, not the minimiser)
-  double kb_obstacle = 0;  // the obstacle's backstop (always, as the walls')
-  double kb_constriction = 0;  // the constriction's walls' backstop (in place of kb)
-  // Which extras a loop compiles in: set<extras()>. An obstacle and a
-  // constriction never come together (the scene refuses it).
-  static constexpr unsigned kTerms = 1, kObstacle = 2, kConstriction = 4;
-  unsigned extras() const {
-    return (terms_on ? kTerms : 0u) | (kb_obstacle > 0 ? kObstacle : 0u) | (kb_constriction > 0 ? kConstriction : 0u);
-  }
+  // Which extras a loop compiles in: set<extras()>, the one-body terms'
+  // bit and each acting boundary's (BoundaryForces::bits).
+  static constexpr unsigned kTerms = 1;
+  unsigned extras() const { return (terms_on ? kTerms : 0u) | bnd.bits(); }
   double fx0(double x) const { return box.wrap_x(x) < edge ? Fp : 0.0; }
-  double wall_backstop_fy(double y, double r) const {
-    if (kb == 0) return 0.0;
-    const double lo = r - (y - box.wall_lo()), hi = y - (box.wall_hi() - r);
-    return lo > 0 ? kb * lo / r : (hi > 0 ? -kb * hi / r : 0.0);
-  }
-  // The start of one mobile bubble's force, with the extras E (a mask of
-  // kTerms, kObstacle) compiled in: each loop is compiled per mask and
-  // picks at run time, once per loop, so a scene without them computes
-  // exactly as before and the SIMD loops have no branch. Inlined always:
-  // it runs inside the integrators' SIMD update loops, which a call would
-  // keep scalar.
+  // The start of one mobile bubble's force, with the extras E compiled in:
+  // each loop is compiled per mask and picks at run time, once per loop,
+  // so a scene without them computes exactly as before and the SIMD loops
+  // have no branch. Inlined always: it runs inside the integrators' SIMD
+  // update loops, which a call would keep scalar.
   template <unsigned E>
   __attribute__((always_inline)) void set(double x, double y, double r, double vx, double vy, double& fx, double& fy) const {
     fx = fx0(x);
-    fy = wall_backstop_fy(y, r);
+    fy = bnd.walls.fy(box, y, r);
     if constexpr ((E & kTerms) != 0) body_force(body, y - box.mid_y(), vx, vy, fx, fy);
-    if constexpr ((E & kObstacle) != 0) box.obstacle_push(x, y, r, kb_obstacle, fx, fy);
-    if constexpr ((E & kConstriction) != 0) box.constriction_push(x, y, r, kb_constriction, fx, fy);
+    bnd.push<E>(box, x, y, r, fx, fy);
+  }
+  // The per-chunk boundaries' pushes over n bubbles from i0, after set<E>
+  // over them: only a chunk with a bubble near the boundary computes them,
+  // in a SIMD loop of their own.
+  template <unsigned E, int n>
+  __attribute__((always_inline)) void set_chunk(std::size_t i0, const double* x, const double* y, const double* r,
+                                                double* fx, double* fy) const {
+    chunk_each<E, n>(i0, x, y, r, fx, fy, std::make_index_sequence<BoundaryForces::kCount>{});
+  }
+
+ private:
+  // Plain folds over an index sequence, inlined always (a lambda through
+  // std::apply is not, and its call left these loops scalar).
+  template <unsigned E, int n, std::size_t... K>
+  __attribute__((always_inline)) void chunk_each(std::size_t i0, const double* x, const double* y, const double* r,
+                                                 double* fx, double* fy, std::index_sequence<K...>) const {
+    (chunk_one<E, n>(std::get<K>(bnd.all()), i0, x, y, r, fx, fy), ...);
+  }
+  template <unsigned E, int n, class B>
+  __attribute__((always_inline)) void chunk_one(const B& b, std::size_t i0, const double* x, const double* y,
+                                                const double* r, double* fx, double* fy) const {
+    if constexpr (B::kPerChunk && (E & B::kBit) != 0) {
+      const Domain& d = box;
+      int near = 0;
+#pragma omp simd reduction(| : near)
+      for (int l = 0; l < n; ++l) near |= int(b.near(d, x[i0 + l], y[i0 + l], r[i0 + l]));
+      if (near == 0) return;
+      const B lb = b;  // a local copy, kept in registers
+#pragma omp simd
+      for (int l = 0; l < n; ++l) lb.push(d, x[i0 + l], y[i0 + l], r[i0 + l], fx[i0 + l], fy[i0 + l]);
+    }
   }
 };
 
 // Calls f(std::integral_constant<unsigned, E>{}) with E = st.extras(): one
-// instantiation per mask.
+// instantiation per mask that can occur (an obstacle and a constriction
+// never come together).
 template <class F>
 decltype(auto) with_extras(const ForceStart& st, F&& f) {
+  constexpr unsigned T = ForceStart::kTerms, O = ObstacleBackstop::kBit, C = ConstrictionBackstop::kBit;
   switch (st.extras()) {
     case 0: return f(std::integral_constant<unsigned, 0>{});
-    case ForceStart::kTerms: return f(std::integral_constant<unsigned, ForceStart::kTerms>{});
-    case ForceStart::kObstacle: return f(std::integral_constant<unsigned, ForceStart::kObstacle>{});
-    case ForceStart::kTerms | ForceStart::kObstacle:
-      return f(std::integral_constant<unsigned, ForceStart::kTerms | ForceStart::kObstacle>{});
-    case ForceStart::kConstriction: return f(std::integral_constant<unsigned, ForceStart::kConstriction>{});
-    default: return f(std::integral_constant<unsigned, ForceStart::kTerms | ForceStart::kConstriction>{});
+    case T: return f(std::integral_constant<unsigned, T>{});
+    case O: return f(std::integral_constant<unsigned, O>{});
+    case T | O: return f(std::integral_constant<unsigned, T | O>{});
+    case C: return f(std::integral_constant<unsigned, C>{});
+    default: return f(std::integral_constant<unsigned, T | C>{});
   }
 }
 
@@ -125,9 +143,7 @@ class ForceField {
   // With drive false (the minimiser) neither the drive nor the one-body terms act.
   ForceStart start(const Domain& box, bool drive) const {
     const bool terms = drive && any_on(p_.body);
-    const double kbo = box.has_obstacle ? p_.obstacle_backstop : 0.0;
-    const double kbc = box.has_constriction ? p_.constriction_backstop : 0.0;
-    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.backstop, p_.body, terms, kbo, kbc};
+    return ForceStart{drive && p_.drive ? p_.F_p : 0.0, p_.edge, box, p_.boundary, p_.body, terms};
   }
   // This thread's share of the fixed bubbles' start values (0).
   void start_fixed_team(Particles& p, const NeighbourList& nl, const Team& tm) const;
@@ -139,9 +155,8 @@ class ForceField {
   long driven_count(const Particles& p, const Domain& box) const;
   // Mobile bubbles with wrapped x < H (the inlet, whatever the drive mode).
   long inlet_count(const Particles& p, const Domain& box) const;
-  // Total force of the backstops on the mobile bubbles, the walls' (along
-  // y) and the obstacle's (the fixed bubbles take their negative).
-  struct BackstopForce { double wall_fx = 0, wall_fy = 0, obstacle_fx = 0, obstacle_fy = 0; };
+  // Total push of the backstops on the mobile bubbles (each boundary's
+  // react(); the boundaries take its negative).
   BackstopForce backstop_force(const Particles& p, const Domain& box) const;
   // Power sum F_k . v_i of each one-body term k over the mobile bubbles
   // (0 for a term that is off).

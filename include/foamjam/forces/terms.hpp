@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "foamjam/core/fields.hpp"
+#include "foamjam/forces/boundary.hpp"
 
 namespace foamjam {
 
@@ -492,15 +493,9 @@ struct ForceParams : PairLaws {
   double F_p = 0;         // per-bubble force [F0]
   double H = 0;           // inlet length [<R>] (also the origin of x')
   double edge = 0;        // driven where x mod Lx < edge [<R>]
-  // Wall backstop stiffness kb [F0] (0: off): ForceStart::wall_backstop_fy.
-  double backstop = 0;
-  // The obstacle's backstop stiffness [F0] (0: off, or no obstacle):
-  // Domain::obstacle_push, an extra of ForceStart::set.
-  double obstacle_backstop = 0;
-  // The constriction's backstop stiffness [F0] (0: off, or no
-  // constriction): Domain::constriction_push, an extra of ForceStart::set,
-  // in place of the straight walls' (backstop is then 0).
-  double constriction_backstop = 0;
+  // The boundaries' backstops (forces/boundary.hpp), as the domain kind
+  // sets them (DomainSpec::backstops).
+  BoundaryForces boundary;
   BodyTerms body;  // the one-body terms, as the scene gives them
 };
 

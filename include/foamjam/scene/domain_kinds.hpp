@@ -48,7 +48,7 @@ struct DomainKindBase {
   Domain build(Domain d, const Sc&) const { return d; }
   template <class Sc>
   void backstops(ForceParams& fp, const Sc& s) const {
-    fp.backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+    fp.boundary.walls.kb = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
   }
   template <class Sc>
   double packing_margin(const Sc&) const { return 0.0; }
@@ -82,7 +82,7 @@ struct PeriodicBoxDomain : DomainKindBase {
   template <class Sc>
   Domain build(Domain d, const Sc&) const { return d.periodic_in_y(); }
   template <class Sc>
-  void backstops(ForceParams& fp, const Sc&) const { fp.backstop = 0.0; }
+  void backstops(ForceParams& fp, const Sc&) const { fp.boundary.walls.kb = 0.0; }
 };
 
 // A circular obstacle's parameters, fields and behaviour, for every kind
@@ -153,7 +153,7 @@ struct ObstacleDomain : DomainKindBase, ObstacleParams<ObstacleDomain> {
   template <class Sc>
   void backstops(ForceParams& fp, const Sc& s) const {
     DomainKindBase::backstops(fp, s);
-    fp.obstacle_backstop = obstacle_backstop();
+    fp.boundary.obstacle.kb = obstacle_backstop();
   }
   template <class Sc>
   double packing_margin(const Sc&) const { return obstacle_margin(); }
@@ -221,8 +221,8 @@ struct ConstrictionDomain : DomainKindBase {
   // straight walls'.
   template <class Sc>
   void backstops(ForceParams& fp, const Sc& s) const {
-    fp.backstop = 0.0;
-    fp.constriction_backstop = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+    fp.boundary.walls.kb = 0.0;
+    fp.boundary.constriction.kb = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
   }
   // The lattice sites inside its bumps or within walls.radius of them stay free.
   template <class Sc>

@@ -73,10 +73,10 @@ struct WallsSpec {
   bool on = true;
   double radius = 1.0;
   // A stiff line at each row's centres that no mobile bubble's disc may
-  // cross (ForceStart::wall_backstop_fy): walls of soft bubbles can otherwise leak a
-  // small bubble. Off by default: it also acts on small bubbles that sit
-  // deep in a wall pocket without leaking, so it changes existing results
-  // (docs/model-choices.md).
+  // cross (WallBackstop, forces/boundary.hpp): walls of soft bubbles can
+  // otherwise leak a small bubble. Unset means on for every walled domain,
+  // the paper's channel included (validate_scene; docs/model-choices.md);
+  // false gives the paper's literal soft walls.
   std::optional<bool> backstop;
   double backstop_stiffness = 10.0;
   FOAMJAM_FIELDS(WallsSpec,

@@ -38,8 +38,8 @@ struct ObstacleArrayDomain : DomainKindBase, ObstacleParams<ObstacleArrayDomain>
   Domain build(Domain d, const Sc& s) const { return d.periodic_in_y().with_obstacle(obstacle_shape(s)); }
   template <class Sc>
   void backstops(ForceParams& fp, const Sc&) const {
-    fp.backstop = 0.0;
-    fp.obstacle_backstop = obstacle_backstop();
+    fp.boundary.walls.kb = 0.0;
+    fp.boundary.obstacle.kb = obstacle_backstop();
   }
   template <class Sc>
   double packing_margin(const Sc&) const { return obstacle_margin(); }
