@@ -197,7 +197,7 @@ TEST_CASE("wall backstop: hand-computed push, zero outside the wall rows, holds 
     sys.compute_forces(false);
     CHECK(sys.p.fy[0] == doctest::Approx(y < 5 ? 6.0 : -6.0).epsilon(1e-14).scale(0));
     // The walls take the reaction: the total y-force is zero.
-    CHECK(sys.drive_sample().wall_fy == doctest::Approx(-sys.p.fy[0]).epsilon(1e-14).scale(0));
+    CHECK(sys.boundary_sample().wall_fy == doctest::Approx(-sys.p.fy[0]).epsilon(1e-14).scale(0));
   }
   // Outside the rows' centre lines' reach (y >= R): exactly zero.
   {

@@ -134,11 +134,11 @@ TEST_CASE("obstacle in a flowing foam: drag along the flow, zero mean lift, noth
       for (std::size_t i = 0; i < sys.p.n_mobile; ++i)
         closest = std::min(closest, sys.domain.obstacle_distance(sys.p.x[i], sys.p.y[i]));
       if (k <= 5000) continue;  // transient
-      const DriveSample d = sys.drive_sample();
+      const BoundarySample d = sys.boundary_sample();
       drag += d.obstacle_fx;
       lift += d.obstacle_fy;
       wall += d.wall_fx;
-      drive += d.force;
+      drive += sys.drive_sample().force;
       ++n;
     }
     drag /= double(n); lift /= double(n); wall /= double(n); drive /= double(n);
@@ -656,9 +656,8 @@ TEST_CASE("constriction in a steady flow: the flux is the same through every sec
     for (std::size_t i = 0; i < sys.p.n_mobile; ++i) closest = std::min(closest, wall_distance(sys.domain, sys.p.x[i], sys.p.y[i]));
     if (k < first) continue;
     for (auto& a : an) a->sample(k, double(k) * s.dynamics.dt, sys, nullptr);
-    const DriveSample d = sys.drive_sample();
-    wall += d.wall_fx;
-    drive += d.force;
+    wall += sys.boundary_sample().wall_fx;
+    drive += sys.drive_sample().force;
     ++n;
   }
   CHECK(closest > 0);
@@ -934,9 +933,8 @@ TEST_CASE("obstacle array: with no walls the obstacle takes the whole drive") {
     const bool sample = k % 10 == 0;
     REQUIRE_FALSE(pr.integrator->step(sys, sample).bad);
     if (!sample || k <= 5000) continue;
-    const DriveSample d = sys.drive_sample();
-    drag += d.obstacle_fx;
-    drive += d.force;
+    drag += sys.boundary_sample().obstacle_fx;
+    drive += sys.drive_sample().force;
     ++n;
   }
   drag /= double(n);

@@ -34,10 +34,10 @@ class DriveBalanceAnalysis final : public Analysis {
   void sample(long, double, const System&, const Energies* e) override {
     if (!e) return;
     force_ += e->drive.force;
-    wall_ += e->drive.wall_fx;
+    wall_ += e->boundary.wall_fx;
     driven_ += double(e->drive.driven);
-    drag_ += e->drive.obstacle_fx;
-    lift_ += e->drive.obstacle_fy;
+    drag_ += e->boundary.obstacle_fx;
+    lift_ += e->boundary.obstacle_fy;
     n_ += 1;
   }
   void finish(long, double, const System&) override {

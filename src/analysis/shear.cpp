@@ -33,11 +33,11 @@ class ShearBalanceAnalysis final : public Analysis {
   void sample(long, double, const System& sys, const Energies* e) override {
     if (!e) return;
     const double Lx = c_.Lx;
-    const double top = -e->drive.top_fx / Lx, bottom = e->drive.bottom_fx / Lx;
+    const double top = -e->boundary.top_fx / Lx, bottom = e->boundary.bottom_fx / Lx;
     top_ += top;
     bottom_ += bottom;
     series_.push_back(0.5 * (top + bottom));
-    power_ += 0.5 * b_.U * (e->drive.bottom_fx - e->drive.top_fx);
+    power_ += 0.5 * b_.U * (e->boundary.bottom_fx - e->boundary.top_fx);
     dissipation_ += e->pair.dissipation;
     for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
       const std::size_t k = bin_of(sys.p.y[i] / c_.Ly, kBins);

@@ -150,11 +150,16 @@ void System::update_drive() {
 }
 
 DriveSample System::drive_sample() const {
-  DriveSample d;  // serial: a fixed order (observables cadence)
+  DriveSample d;
   if (ff.params().drive) {
     d.driven = ff.driven_count(p, domain);
     d.force = ff.params().F_p * double(d.driven);
   }
+  return d;
+}
+
+BoundarySample System::boundary_sample() const {
+  BoundarySample d;  // serial: a fixed order (observables cadence)
   const bool shear = domain.wall_speed != 0;
   for (std::size_t i = p.n_mobile; i < p.size(); ++i) {
     d.wall_fx += p.fx[i];
@@ -247,6 +252,7 @@ Energies System::sampled_energies(const PairSums& pair) const {
   e.kinetic = kinetic_energy();
   e.drive_power = ff.drive_power(p, domain);
   e.drive = drive_sample();
+  e.boundary = boundary_sample();
   e.body_power = ff.body_power(p, domain);
   return e;
 }

@@ -1,17 +1,21 @@
 #include "foamjam/sim/run.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <omp.h>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "foamjam/analysis/stored.hpp"
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
+#include "foamjam/model/observables.hpp"
 #include "foamjam/sim/driver.hpp"
 
 namespace foamjam {
@@ -24,13 +28,14 @@ double seconds_since(Clock::time_point t0) {
 
 // Which observables a scene's terms give (nothing for a term it lacks).
 // The drive's columns: the driven count, the applied total and its F_d
-// equivalent; the walls': the total force on the fixed bubbles; each
-// one-body term's power F . v summed over mobile bubbles (<key>_power);
-// the obstacle's: the force on it along x (drag) and y (lift).
+// equivalent; the boundaries' (model/observables.hpp) where they apply;
+// each one-body term's power F . v summed over mobile bubbles
+// (<key>_power).
 struct ObservableSet {
   std::vector<std::string> names, units;
   std::vector<std::size_t> body;  // the one-body terms that are on (BodyTerms order)
-  bool att = false, visc = false, drive = false, walls = false, obstacle = false, shear = false;
+  bool att = false, visc = false, drive = false;
+  std::array<bool, std::tuple_size_v<BoundaryObservables>> boundary{};  // which apply
   double Lx = 1;
   double unit = 1;  // F0 Ly
   explicit ObservableSet(const System& sys) {
@@ -38,9 +43,6 @@ struct ObservableSet {
     att = fp.mask & kAttraction;
     visc = fp.mask & kViscousTerms;
     drive = fp.drive;
-    walls = sys.p.size() > sys.p.n_mobile;
-    obstacle = sys.domain.has_obstacle;
-    shear = sys.domain.wall_speed != 0;
     Lx = sys.domain.Lx;
     unit = sys.drive_unit();
     // Each name with its H5MD unit (reduced units: <R> = F0 = b = tau = 1;
@@ -63,9 +65,11 @@ struct ObservableSet {
       add("drive_force", "F0");
       add("drive_F_d", "1 (F_d: drive_force / (F0 Ly/<R>))");
     }
-    if (walls) { add("wall_force_x", "F0"); add("wall_force_y", "F0"); }
-    if (obstacle) { add("obstacle_drag", "F0"); add("obstacle_lift", "F0"); }
-    if (shear) { add("shear_stress_top", "F0/<R>"); add("shear_stress_bottom", "F0/<R>"); }
+    for_each_boundary([&](auto b, std::size_t k) {
+      boundary[k] = decltype(b)::on(sys);
+      if (boundary[k])
+        for (const ObservableColumn& c : decltype(b)::columns) add(c.name, c.unit);
+    });
     std::size_t k = 0;
     std::apply([&](const auto&... t) {
       ((t.on ? (body.push_back(k), names.push_back(std::string(t.key) + "_power"), units.push_back(power)) : void(), ++k), ...);
@@ -76,11 +80,18 @@ struct ObservableSet {
     if (att) { r.push_back(e.pair.attractive); r.push_back(e.pair.well); r.push_back(double(e.pair.band_pairs)); }
     if (visc) r.push_back(e.pair.dissipation);
     if (drive) for (double v : {e.drive_power, double(e.drive.driven), e.drive.force, e.drive.force / unit}) r.push_back(v);
-    if (walls) { r.push_back(e.drive.wall_fx); r.push_back(e.drive.wall_fy); }
-    if (obstacle) { r.push_back(e.drive.obstacle_fx); r.push_back(e.drive.obstacle_fy); }
-    if (shear) { r.push_back(-e.drive.top_fx / Lx); r.push_back(e.drive.bottom_fx / Lx); }
+    for_each_boundary([&](auto b, std::size_t k) {
+      if (boundary[k]) decltype(b)::values(e.boundary, Lx, r);
+    });
     for (std::size_t k : body) r.push_back(e.body_power[k]);
     return r;
+  }
+  // f(B{}, k) for each boundary's observables B, k its place in the list.
+  template <class F>
+  static void for_each_boundary(F&& f) {
+    [&]<std::size_t... K>(std::index_sequence<K...>) {
+      (f(std::tuple_element_t<K, BoundaryObservables>{}, K), ...);
+    }(std::make_index_sequence<std::tuple_size_v<BoundaryObservables>>{});
   }
 };
 

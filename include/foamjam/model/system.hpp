@@ -14,12 +14,17 @@
 
 namespace foamjam {
 
-// The drive as applied and the force the walls take, at one state (forces
-// evaluated there). In a steady state wall_fx equals force on average: the
-// walls take what the drive puts in.
+// The drive as applied at one state.
 struct DriveSample {
   long driven = 0;                  // mobile bubbles the drive acts on
   double force = 0;                 // total applied drive, F_p * driven [F0]
+};
+
+// The force the boundaries take at one state (forces evaluated there):
+// their bubbles' pair forces less their backstops' push. In a steady state
+// wall_fx equals the drive's force on average: the boundaries take what
+// the drive puts in.
+struct BoundarySample {
   double wall_fx = 0, wall_fy = 0;  // total force on the fixed bubbles [F0]
   // The obstacle's part of it (0 without one): drag (x) and lift (y).
   double obstacle_fx = 0, obstacle_fy = 0;
@@ -33,6 +38,7 @@ struct Energies {
   PairSums pair;
   double drive_power = 0;
   DriveSample drive;
+  BoundarySample boundary;
   std::array<double, kBodyTerms> body_power{};  // F_k . v summed over mobile bubbles, per one-body term
 };
 
@@ -78,6 +84,7 @@ class System {
   // The drive and the wall forces at the current state; the forces must be
   // evaluated there.
   DriveSample drive_sample() const;
+  BoundarySample boundary_sample() const;
 
   // Rebuild the neighbour list when the two largest displacements since
   // the last build add up to more than the skin (ListRebuild::if_moved),
