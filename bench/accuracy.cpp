@@ -63,7 +63,7 @@ std::uint64_t key(std::uint32_t a, std::uint32_t b) { return a < b ? (std::uint6
 Run simulate(const Scene& s, const std::string& study, const std::string& variant, bool observables) {
   Run out;
   Result& r = out.r;
-  r.study = study; r.integrator = s.dynamics.integrator; r.variant = variant;
+  r.study = study; r.integrator = s.dynamics.integrator.str(); r.variant = variant;
   r.dt = s.dynamics.dt; r.mass = s.dynamics.mass;
   Prepared pr;
   try {

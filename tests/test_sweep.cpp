@@ -110,7 +110,7 @@ TEST_CASE("job options: one registry, so a sweep and the job itself give one ran
   CHECK(e1.find("sweep.unjam.rel_tol") != std::string::npos);
   CHECK(e1.find(rel) != std::string::npos);
   CHECK(sweep_error("unjam", R"({"rel_tol": 0.4, "criterion": "first", "max_drive": 5})") == "accepted");
-  CHECK(sweep_error("unjam", R"({"criterion": "sometimes"})").find("expected one of \"persistent\", \"first\"") != std::string::npos);
+  CHECK(sweep_error("unjam", R"({"criterion": "sometimes"})").find("expected one of \"first\", \"persistent\"") != std::string::npos);
   CHECK(sweep_error("unjam", R"({"tolerance": 0.1})").find("allowed: rel_tol, criterion, max_drive") != std::string::npos);
   CHECK(sweep_error("ramp", R"({"step": 0})").find("sweep.ramp.step") != std::string::npos);
   CHECK(sweep_error("ramp", R"({"step": 0.02, "duration": 30, "max_drive": 2})") == "accepted");

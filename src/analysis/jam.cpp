@@ -29,7 +29,7 @@ using namespace analysis_detail;
 class Jam final : public Analysis {
  public:
   Jam(const JamSpec& s, const AnalysisContext& c)
-      : s_(s), c_(c), persistent_(s.criterion == "persistent"), win_(s.window, s.threshold, c.dt, s.every) {}
+      : s_(s), c_(c), persistent_(s.criterion.as<JamCriterion>() == JamCriterion::persistent), win_(s.window, s.threshold, c.dt, s.every) {}
   std::string name() const override { return "jam"; }
   long next_sample(long step) const override { return next_multiple(step, s_.every); }
   void sample(long step, double t, const System& sys, const Energies*) override {
@@ -65,7 +65,7 @@ class Jam final : public Analysis {
     w.set_analysis_attr(name(), "last_window_mean_vx", v_.last_mean_vx);
     w.set_analysis_attr(name(), "max_window_mean_vx", v_.max_mean_vx);
     std::ostringstream p;
-    p << "{\"window\": " << s_.window << ", \"threshold\": " << s_.threshold << ", \"criterion\": \"" << s_.criterion
+    p << "{\"window\": " << s_.window << ", \"threshold\": " << s_.threshold << ", \"criterion\": \"" << s_.criterion.name()
       << "\", \"stop\": " << (s_.stop ? "true" : "false") << ", \"every\": " << s_.every << "}";
     w.set_analysis_attr(name(), "parameters", p.str());
   }

@@ -142,7 +142,7 @@ int exec_validate(Options& o) {
   std::printf("  bubbles: %zu mobile, %zu fixed; box %.6g x %.6g\n", sys.p.n_mobile, sys.p.size() - sys.p.n_mobile,
               sys.domain.Lx, sys.domain.Ly);
   std::printf("  terms: %s\n", terms_of(s).c_str());
-  std::printf("  %s, dt = %g, mass = %g, %ld steps\n", s.dynamics.integrator.c_str(), s.dynamics.dt, s.dynamics.mass,
+  std::printf("  %s, dt = %g, mass = %g, %ld steps\n", s.dynamics.integrator.name(), s.dynamics.dt, s.dynamics.mass,
               s.total_steps());
   for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
   if (o.deep) {
@@ -183,7 +183,7 @@ void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   else if (s.prepare.minimize.value_or(false))
     std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
   for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
-  if (s.drive.on) std::printf("  drive (%s): N_d = %ld, F_p = %.6g\n", s.drive.mode.c_str(), r.driven_initial, r.F_p);
+  if (s.drive.on) std::printf("  drive (%s): N_d = %ld, F_p = %.6g\n", s.drive.mode.name(), r.driven_initial, r.F_p);
   if (s.drive.on && r.drive.samples > 0)
     std::printf("  realised drive over the measured window: F_d = %.6g of %.6g nominal (%.1f %%), %s take %.6g\n",
                 r.drive.realised, r.drive.nominal, 100 * r.drive.ratio(), s.domain.fixed_bubbles(), r.drive.wall);
@@ -248,6 +248,10 @@ void add_job_options(CLI::App* c, S& spec) {
                 ""));
           } else if constexpr (std::is_same_v<T, std::string>) {
             c->add_option(flag, spec.*m, doc)->check(CLI::IsMember(f.choices));
+          } else if constexpr (std::is_same_v<T, Choice>) {
+            Choice* ch = &(spec.*m);
+            c->add_option_function<std::string>(flag, [ch](const std::string& v) { ch->set(v); }, doc)
+                ->check(CLI::IsMember(f.choices));
           }
         },
         f.member);
@@ -271,7 +275,7 @@ int exec_unjam(Options& o) {
     return 130;
   }
   if (o.quiet) return 0;
-  std::printf("%s -> %s (jam criterion %s)\n", o.scene_path.c_str(), o.output.c_str(), o.unj.criterion.c_str());
+  std::printf("%s -> %s (jam criterion %s)\n", o.scene_path.c_str(), o.output.c_str(), o.unj.criterion.name());
   for (const auto& p : r.probes) {
     if (p.refused) { std::printf("  F_d = %-10.6g not run: %s\n", p.F_d, p.refusal.c_str()); continue; }
     std::printf("  F_d = %-10.6g realised %-9.4g ", p.F_d, p.realised);
@@ -376,7 +380,7 @@ void add_sweep(CLI::App* c, Options& o) {
 int print_dry_run(const Options& o, const Sweep& sw) {
   double total = 0;
   long fire = 0, cap = 0;  // jobs that first minimise, and their largest iteration cap
-  std::printf("%s: %ld %s jobs\n", o.sweep_path.c_str(), sw.size(), sw.kind.c_str());
+  std::printf("%s: %ld %s jobs\n", o.sweep_path.c_str(), sw.size(), sw.kind.name());
   for (long k = 0; k < sw.size(); ++k) {
     std::printf("  %s", sw.name(k).c_str());
     for (const auto& [f, v] : sw.overrides(k)) std::printf("  %s=%s", f.c_str(), v.c_str());
@@ -386,7 +390,7 @@ int print_dry_run(const Options& o, const Sweep& sw) {
   }
   const int t = o.threads > 0 ? o.threads : omp_get_max_threads();
   std::printf("estimated cost: %.3g bubble-steps%s; about %.0f s on %d threads at 2e7 bubble-steps/s per thread\n", total,
-              sw.kind == "run" ? "" : " per probe or stage (unjam and ramp jobs run several)", total / (2e7 * t), t);
+              sw.job_kind() == JobKind::run ? "" : " per probe or stage (unjam and ramp jobs run several)", total / (2e7 * t), t);
   if (fire > 0)
     std::printf("not in the estimate: %ld of the jobs first minimise their packing (FIRE to prepare.tolerance, as many\n"
                 "iterations as the packing needs, at most prepare.max_iterations = %ld; one force evaluation each)\n",

@@ -373,12 +373,13 @@ class ImplicitEuler final : public Integrator {
 }  // namespace
 
 std::unique_ptr<Integrator> make_integrator(const Scene& s) {
-  const std::string& n = s.dynamics.integrator;
-  if (n == "crank_nicolson_pc") return std::make_unique<CrankNicolsonPC>(s.dynamics.dt, s.stability.v_max);
-  if (n == "euler") return std::make_unique<ExplicitEuler>(s.dynamics.dt, s.stability.v_max);
-  if (n == "implicit_euler")
-    return std::make_unique<ImplicitEuler>(s.dynamics.dt, s.stability.v_max, s.dynamics.cg_tolerance, s.dynamics.cg_max_iterations);
-  throw InputError("dynamics.integrator", "\"" + n + "\"", "expected \"crank_nicolson_pc\", \"euler\" or \"implicit_euler\"");
+  switch (s.dynamics.scheme()) {
+    case IntegratorChoice::crank_nicolson_pc: return std::make_unique<CrankNicolsonPC>(s.dynamics.dt, s.stability.v_max);
+    case IntegratorChoice::euler: return std::make_unique<ExplicitEuler>(s.dynamics.dt, s.stability.v_max);
+    case IntegratorChoice::implicit_euler: break;
+  }
+  return std::make_unique<ImplicitEuler>(s.dynamics.dt, s.stability.v_max, s.dynamics.cg_tolerance,
+                                         s.dynamics.cg_max_iterations);
 }
 
 }  // namespace foamjam

@@ -49,9 +49,12 @@ Particles from_list(const BubbleList& b) {
 }  // namespace
 
 DriveMode drive_mode_of(const Scene& s) {
-  if (s.drive.mode == "body") return DriveMode::body;
-  if (s.drive.mode == "plug") return DriveMode::plug;
-  return s.drive.N_d == "instantaneous" ? DriveMode::inlet_instantaneous : DriveMode::inlet;
+  switch (s.drive.mode_is()) {
+    case DriveModeChoice::body: return DriveMode::body;
+    case DriveModeChoice::plug: return DriveMode::plug;
+    case DriveModeChoice::inlet: break;
+  }
+  return s.drive.N_d.as<DriveCount>() == DriveCount::instantaneous ? DriveMode::inlet_instantaneous : DriveMode::inlet;
 }
 
 Domain domain_of(const Scene& s) {

@@ -150,14 +150,14 @@ void validate_scene(Scene& s) {
   });
   // What a field's own range cannot say.
   need(s.drive.H <= Lx, "forces.drive.H", s.drive.H, "expected 0 < H <= Lx = " + num(Lx));
-  if (s.drive.on && s.drive.mode != "inlet" && s.drive.N_d != "initial")
-    throw InputError("forces.drive.N_d", "\"" + s.drive.N_d + "\"",
-                     "only the \"inlet\" mode recounts N_d; mode \"" + s.drive.mode +
+  if (s.drive.on && s.drive.mode_is() != DriveModeChoice::inlet && s.drive.N_d.as<DriveCount>() != DriveCount::initial)
+    throw InputError("forces.drive.N_d", "\"" + s.drive.N_d.str() + "\"",
+                     "only the \"inlet\" mode recounts N_d; mode \"" + s.drive.mode.str() +
                          "\" holds its total by construction: drop N_d or use mode \"inlet\"");
   if (!s.dynamics.implicit() && s.dynamics.mass == 0)
     throw InputError("dynamics.mass", "0",
                      "the massless (overdamped) limit needs dynamics.integrator \"implicit_euler\"; expected mass > 0 with \"" +
-                         s.dynamics.integrator + "\"");
+                         s.dynamics.integrator.str() + "\"");
   const double steps = (s.run.transient + s.run.measure) / s.dynamics.dt;
   need(steps <= 1e12, "run", steps, "transient + measure give more than 1e12 steps");
   check_analyses(s);

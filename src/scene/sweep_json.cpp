@@ -49,6 +49,9 @@ void read_options(const ojson& o, const std::string& path, S& spec) {
           } else if constexpr (std::is_same_v<T, std::string>) {
             if (!it.value().is_string()) throw InputError(name, show(it.value()), allowed(*f));
             spec.*m = it.value().template get<std::string>();
+          } else if constexpr (std::is_same_v<T, Choice>) {
+            if (!it.value().is_string() || !(spec.*m).set(it.value().template get<std::string>()))
+              throw InputError(name, show(it.value()), allowed(*f));
           } else {
             throw InputError(name, show(it.value()), "not an option a sweep sets");
           }
@@ -254,7 +257,8 @@ void validate_jobs(const ojson& base, Sweep& sw) {
     const std::string where = "sweep job " + std::to_string(k);
     try {
       const Scene sc = expand(base, sw.overrides(k), where);
-      if (sw.kind != "run" && !sc.drive.on) throw InputError(where, "no drive", "a " + sw.kind + " sweep needs forces.drive");
+      if (sw.job_kind() != JobKind::run && !sc.drive.on)
+        throw InputError(where, "no drive", "a " + sw.kind.str() + " sweep needs forces.drive");
       Sweep::Info& in = sw.info[std::size_t(c)];
       in.bubbles = sc.bubbles ? double(sc.bubbles->x.size()) : double(sc.geometry.N);
       in.cost = in.bubbles * double(sc.total_steps());
@@ -291,9 +295,8 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   if (j.contains("schema") && !(j["schema"].is_number_integer() && j["schema"] == 1))
     throw InputError("sweep.schema", show(j["schema"]), "this foamjam reads sweep schema 1");
   if (j.contains("kind")) {
-    if (!j["kind"].is_string() || (j["kind"] != "run" && j["kind"] != "unjam" && j["kind"] != "ramp"))
-      throw InputError("sweep.kind", show(j["kind"]), "expected \"run\", \"unjam\" or \"ramp\"");
-    sw.kind = j["kind"];
+    if (!j["kind"].is_string() || !sw.kind.set(j["kind"].get<std::string>()))
+      throw InputError("sweep.kind", show(j["kind"]), expected_one_of(sw.kind.all()));
   }
   const ojson base = read_base(j, base_dir);
   if (j.contains("keep_job_files")) {

@@ -123,7 +123,7 @@ void print_run_header(const std::string& path, const Scene& s) {
   std::printf("  bubbles: %zu mobile, %zu fixed; box %.6g x %.6g; seed %llu\n", radius.size() - nf, nf, s.Lx(),
               s.Ly(), (unsigned long long)s.seed);
   std::printf("  terms: %s", terms_of(s).c_str());
-  std::printf("\n  %s, dt = %g, mass = %g", s.dynamics.integrator.c_str(), s.dynamics.dt, s.dynamics.mass);
+  std::printf("\n  %s, dt = %g, mass = %g", s.dynamics.integrator.name(), s.dynamics.dt, s.dynamics.mass);
   const std::string done = h5_read_attr(path, "/parameters", "steps_done");
   if (!done.empty()) std::printf("; steps done: %s of %ld", done.c_str(), s.total_steps());
   std::printf("\n");

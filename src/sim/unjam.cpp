@@ -91,7 +91,7 @@ LoopSpec loop_spec(const Scene& s, long to, const std::string& context, long fro
 // detector under the given criterion; the realised drive is averaged over
 // the measured window at the detector's cadence. A drive the pre-check
 // refuses is not run.
-Probe probe_at(const Scene& s, const Prepared& base, double F_d, const std::string& criterion) {
+Probe probe_at(const Scene& s, const Prepared& base, double F_d, const Choice& criterion) {
   Probe pr;
   pr.F_d = F_d;
   const StabilityCheck c = drive_check(base.sys, s, F_d);
@@ -218,7 +218,7 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   w.set_analysis_attr("unjamming", "F_top", r.F_top);
   if (!r.stopped.empty()) w.set_analysis_attr("unjamming", "stopped", r.stopped);
   std::ostringstream p;
-  p << "{\"rel_tol\": " << o.rel_tol << ", \"criterion\": \"" << o.criterion << "\", \"max_drive\": " << o.F_max
+  p << "{\"rel_tol\": " << o.rel_tol << ", \"criterion\": \"" << o.criterion.name() << "\", \"max_drive\": " << o.F_max
     << ", \"min_growth\": " << o.min_growth << ", \"F_start\": " << s.drive.F_d << ", \"estimate\": \"(lo + hi)/2\"}";
   w.set_analysis_attr("unjamming", "parameters", p.str());
   w.set_run_info("wall_seconds", seconds_since(t0));

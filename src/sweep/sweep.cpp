@@ -76,15 +76,16 @@ void run_job(const Sweep& sw, long k, const std::string& out) {
   fs::remove(tmp);
   fs::remove(checkpoint_path(tmp));  // a sweep restarts unfinished jobs from their start
   try {
-    if (sw.kind == "run") {
-      RunOptions o;
-      o.output = tmp;
-      o.overwrite = true;
-      run_scene(j.scene, o);
-    } else if (sw.kind == "unjam") {
-      run_unjam(j.scene, sw.unjam, tmp, true);
-    } else {
-      run_ramp(j.scene, sw.ramp, tmp, true);
+    switch (sw.job_kind()) {
+      case JobKind::run: {
+        RunOptions o;
+        o.output = tmp;
+        o.overwrite = true;
+        run_scene(j.scene, o);
+        break;
+      }
+      case JobKind::unjam: run_unjam(j.scene, sw.unjam, tmp, true); break;
+      case JobKind::ramp: run_ramp(j.scene, sw.ramp, tmp, true); break;
     }
   } catch (const Interrupted&) {
     fs::remove(tmp);  // unfinished: --resume runs it again

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -82,6 +83,16 @@ struct Choice {
   const char* name() const { return names[index]; }
   std::string str() const { return names[index]; }
   bool operator==(std::string_view n) const { return n == names[index]; }
+  // The choice as its enum E, whose enumerators are in the order of the
+  // names (each choice declares the two side by side).
+  template <class E>
+  E as() const { return E(index); }
+  // Sets the choice by name in code (tests, benchmarks); input goes
+  // through set() and the registry's message. An unknown name is a bug.
+  Choice& operator=(std::string_view n) {
+    if (!set(n)) throw std::invalid_argument("Choice: \"" + std::string(n) + "\" is not one of its names");
+    return *this;
+  }
   // Sets the choice by name; false (unchanged) when it is none of them.
   bool set(std::string_view n) {
     for (unsigned k = 0; k < count; ++k)
@@ -156,16 +167,19 @@ Fields<S> with_choices(Fields<S> f) {
 //    analysis, held as std::optional<Spec>).
 enum class SectionKind { always, term, toggle, optional };
 
+// "expected one of \"a\", \"b\"": the choices a value may take, for messages.
+inline std::string expected_one_of(const std::vector<std::string>& choices) {
+  std::string r = "expected one of ";
+  for (std::size_t k = 0; k < choices.size(); ++k) r += (k ? ", \"" : "\"") + choices[k] + "\"";
+  return r;
+}
+
 // "expected 0 < eps <= 1 (in <R>)": what a field allows, for messages and docs.
 template <class S>
 std::string allowed(const Field<S>& f) {
   const bool integer = std::holds_alternative<long S::*>(f.member);
+  if (!f.choices.empty()) return expected_one_of(f.choices);
   std::string r = "expected ";
-  if (!f.choices.empty()) {
-    r += "one of ";
-    for (std::size_t k = 0; k < f.choices.size(); ++k) r += (k ? ", \"" : "\"") + f.choices[k] + "\"";
-    return r;
-  }
   if (integer) r += f.range.bounded() ? "an integer " + f.range.text(f.key) : "an integer";
   else r += f.range.text(f.key);
   if (!f.unit.empty()) r += " (in " + f.unit + ")";

@@ -213,8 +213,8 @@ struct ViscousExtended {
   FOAMJAM_LANE double coefficient(double delta) const { return b_eta / (eta - std::min(delta, 0.0)); }
   FOAMJAM_FIELDS(ViscousExtended,
       {"b", &S::b, "", Range::positive(), {}, "its viscous constant"},
-      {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (Choice)"},
-      {"eps_v", &S::eps_v, "<R>", Range::of(0, 1, "[]"), {}, "its reach (Choice: = eps)"})
+      {"eta", &S::eta, "<R>", Range::of(0, 10, "(]"), {}, "the paper's \"small non-zero parameter\" (foamjam's choice; the paper gives none)"},
+      {"eps_v", &S::eps_v, "<R>", Range::of(0, 1, "[]"), {}, "its reach (foamjam's choice: = eps)"})
 };
 
 // The pair laws of a scene (Scene::forces) and of a force evaluation

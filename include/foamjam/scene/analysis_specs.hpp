@@ -79,6 +79,10 @@ struct NeighbourChangesSpec { // topological neighbour changes (T1s) of the radi
       {"every", &S::every, "steps", Range::at_least(1), {}, "steps between triangulations; the pairs that stopped or started being neighbours are counted between consecutive ones (a flip and its undoing within one interval are not seen)"})
 };
 
+// The jam criteria (JamSpec::criterion), in the order of their names.
+enum class JamCriterion : unsigned { first, persistent };
+inline constexpr const char* kJamCriteria[] = {"first", "persistent"};
+
 struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
   double window = 20.0;
   double threshold = 2.5e-3;
@@ -87,13 +91,13 @@ struct JamSpec {              // jam detection on the mean v_x of mobile bubbles
   // one to the end of the run stays stuck, so the stick phase of a
   // stick-slip flow that slips again is not a jam; it never stops a run
   // early. `foamjam unjam` probes use "persistent" unless told otherwise.
-  std::string criterion = "first";
+  Choice criterion{kJamCriteria};
   bool stop = true;
   long every = 10;
   FOAMJAM_FIELDS(JamSpec,
       {"window", &S::window, "tau", Range::of(0, 1e9, "()"), {}, "trailing window"},
       {"threshold", &S::threshold, "<R>/tau", Range::above(0), {}, "a window is stuck when its mean v_x is below this (default: the foam advances less than 0.05 <R> in 20 tau)"},
-      {"criterion", &S::criterion, "", {}, {"first", "persistent"}, "\"first\": jammed at the first stuck window; \"persistent\": only when every window from a stuck one to the end stays stuck"},
+      {"criterion", &S::criterion, "", {}, {}, "\"first\": jammed at the first stuck window; \"persistent\": only when every window from a stuck one to the end stays stuck"},
       {"stop", &S::stop, "", {}, {}, "end the run once jammed (\"first\" only)"},
       {"every", &S::every, "steps", Range::at_least(1), {}, "steps between samples of mean v_x"})
 };

@@ -243,7 +243,7 @@ struct CouetteDomain : DomainKindBase {
     if (s.dynamics.implicit())
       throw InputError("domain.kind", "\"couette\"",
                        "sheared walls need an explicit integrator (dynamics.integrator \"crank_nicolson_pc\" or \"euler\"), not \"" +
-                           s.dynamics.integrator + "\"");
+                           s.dynamics.integrator.str() + "\"");
   }
   template <class Sc>
   Domain build(Domain d, const Sc&) const {

@@ -85,31 +85,42 @@ struct WallsSpec {
       {"backstop_stiffness", &S::backstop_stiffness, "F0", Range::of(0, 1e4, "()"), {}, "kb: the push at the line is kb, its energy barrier kb R / 2"})
 };
 
+// The choices of the drive and the dynamics, each an enum beside its names
+// (in the same order: Choice::as).
+enum class DriveModeChoice : unsigned { inlet, body, plug };
+inline constexpr const char* kDriveModes[] = {"inlet", "body", "plug"};
+enum class DriveCount : unsigned { initial, instantaneous };
+inline constexpr const char* kDriveCounts[] = {"initial", "instantaneous"};
+enum class IntegratorChoice : unsigned { crank_nicolson_pc, euler, implicit_euler };
+inline constexpr const char* kIntegrators[] = {"crank_nicolson_pc", "euler", "implicit_euler"};
+
 struct DriveSpec {
   bool on = true;
   double F_d = 0.5;
   double H = -1;  // < 0: 0.1 Lx (validate_scene fills it in)
   // Which bubbles feel F^p (System's DriveMode).
-  std::string mode = "inlet";
-  std::string N_d = "initial";
+  Choice mode{kDriveModes};
+  Choice N_d{kDriveCounts};
+  DriveModeChoice mode_is() const { return mode.as<DriveModeChoice>(); }
   FOAMJAM_FIELDS(DriveSpec,
       {"F_d", &S::F_d, "", Range::of(0, 1e6, "[)"), {}, "dimensionless drive (F^p N_d / Ly)/(F0/<R>); the applied total is recorded (/drive)"},
-      {"H", &S::H, "<R>", Range::positive(), {}, "inlet length, at most Lx (Choice); the resolved value is written", "0.1 Lx"},
-      {"mode", &S::mode, "", {}, {"inlet", "body", "plug"}, "who is driven: \"inlet\" (the paper's: x mod Lx < H), \"body\" (every mobile bubble, F^p = F_d F0 Ly / N_mobile: a pressure gradient), \"plug\" (the N_d bubbles with the smallest x mod Lx: the total holds when the inlet thins); docs/model-choices.md"},
-      {"N_d", &S::N_d, "", {}, {"initial", "instantaneous"}, "mode \"inlet\" only. \"initial\": F^p = F_d F0 Ly / N_d with N_d counted once after preparation; \"instantaneous\": recomputed every evaluation"})
+      {"H", &S::H, "<R>", Range::positive(), {}, "inlet length, at most Lx (foamjam's choice; the paper gives none); the resolved value is written", "0.1 Lx"},
+      {"mode", &S::mode, "", {}, {}, "who is driven: \"inlet\" (the paper's: x mod Lx < H), \"body\" (every mobile bubble, F^p = F_d F0 Ly / N_mobile: a pressure gradient), \"plug\" (the N_d bubbles with the smallest x mod Lx: the total holds when the inlet thins); docs/model-choices.md"},
+      {"N_d", &S::N_d, "", {}, {}, "mode \"inlet\" only. \"initial\": F^p = F_d F0 Ly / N_d with N_d counted once after preparation; \"instantaneous\": recomputed every evaluation"})
 };
 
 struct DynamicsSpec {
-  std::string integrator = "crank_nicolson_pc";
+  Choice integrator{kIntegrators};
   double dt = 0.01;
   double mass = 0.1;
   double cg_tolerance = 1e-10;
   long cg_max_iterations = 1000;
-  bool implicit() const { return integrator == "implicit_euler"; }
+  IntegratorChoice scheme() const { return integrator.as<IntegratorChoice>(); }
+  bool implicit() const { return scheme() == IntegratorChoice::implicit_euler; }
   FOAMJAM_FIELDS(DynamicsSpec,
-      {"integrator", &S::integrator, "", {}, {"crank_nicolson_pc", "euler", "implicit_euler"}, "the paper's Crank-Nicolson predictor-corrector (two force evaluations a step, second order); \"euler\": explicit forward Euler (one evaluation, first order); \"implicit_euler\": viscous coupling implicit by conjugate gradient, conservative forces explicit (stable for any m/dt, allows mass 0). Which to pick: docs/accuracy.md"},
+      {"integrator", &S::integrator, "", {}, {}, "the paper's Crank-Nicolson predictor-corrector (two force evaluations a step, second order); \"euler\": explicit forward Euler (one evaluation, first order); \"implicit_euler\": viscous coupling implicit by conjugate gradient, conservative forces explicit (stable for any m/dt, allows mass 0). Which to pick: docs/accuracy.md"},
       {"dt", &S::dt, "tau", Range::of(0, 1, "(]"), {}, "time step"},
-      {"mass", &S::mass, "b tau", Range::of(0, 1e6, "[)"), {}, "uniform bubble mass (Choice; 0, Durian's massless model, only with \"implicit_euler\")"},
+      {"mass", &S::mass, "b tau", Range::of(0, 1e6, "[)"), {}, "uniform bubble mass (foamjam's choice; 0, Durian's massless model, only with \"implicit_euler\")"},
       {"cg_tolerance", &S::cg_tolerance, "", Range::of(0, 1, "()"), {}, "implicit_euler only: relative residual of the viscous solve", "", [](const S& d) { return d.implicit(); }},
       {"cg_max_iterations", &S::cg_max_iterations, "", Range::of(1, 1e8, "[]"), {}, "implicit_euler only: a solve that needs more stops the run with a message", "", [](const S& d) { return d.implicit(); }})
 };

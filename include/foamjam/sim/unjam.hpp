@@ -49,7 +49,8 @@ struct UnjamResult {
 // range everywhere.
 struct UnjamOptions {
   double rel_tol = 0.01;               // final bracket (hi - lo) <= rel_tol hi
-  std::string criterion = "persistent";  // the probes' jam criterion (JamSpec)
+  // The probes' jam criterion (JamSpec::criterion's choices).
+  Choice criterion{kJamCriteria, unsigned(JamCriterion::persistent)};
   double F_max = 10;                   // no probe above this nominal drive
   // Going up, doubling the nominal drive must raise the realised drive by
   // at least this fraction, else the search stops: the drive saturated.
@@ -57,7 +58,7 @@ struct UnjamOptions {
   int max_probes = 64;
   FOAMJAM_FIELDS(UnjamOptions,
       {"rel_tol", &S::rel_tol, "", Range::of(0, 0.5, "()"), {}, "relative width of the final bracket, (hi - lo) <= rel_tol hi"},
-      {"criterion", &S::criterion, "", {}, {"persistent", "first"}, "jam criterion of the probes: \"persistent\" (jammed only if it stays stuck to the end) or \"first\""},
+      {"criterion", &S::criterion, "", {}, {}, "jam criterion of the probes: \"persistent\" (jammed only if it stays stuck to the end) or \"first\""},
       {"max_drive", &S::F_max, "", Range::of(0, 1e6, "()"), {}, "no probe above this F_d"})
 };
 

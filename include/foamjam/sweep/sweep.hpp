@@ -35,9 +35,14 @@ struct SweepJob {
 // when it runs (Sweep::job). Jobs are numbered with the last axis varying
 // fastest and seeds fastest of all, so job k is the combination k / S of
 // the other axes (S seeds) with seed k % S.
+// The job kinds, in the order of their names (sweep.kind).
+enum class JobKind : unsigned { run, unjam, ramp };
+inline constexpr const char* kJobKinds[] = {"run", "unjam", "ramp"};
+
 struct Sweep {
   using Overrides = std::vector<std::pair<std::string, std::string>>;  // field -> JSON text
-  std::string kind = "run";   // run | unjam | ramp
+  Choice kind{kJobKinds};     // run | unjam | ramp
+  JobKind job_kind() const { return JobKind(kind.index); }
   std::string text;           // the sweep file as given (written into the output)
   UnjamOptions unjam;         // sweep.unjam: rel_tol, criterion, max_drive
   RampOptions ramp;           // sweep.ramp: step, duration, max_drive
