@@ -54,10 +54,10 @@ add_library(foamjam_core STATIC
   src/io/h5_read.cpp
   src/io/sweep_merge.cpp
   src/io/export.cpp
-  src/sim/driver.cpp
+  src/sim/time_loop.cpp
   src/sim/run.cpp
   src/sim/unjam.cpp
-  src/sim/summary.cpp
+  src/report/analyze.cpp
   src/scene/sweep_json.cpp
   src/sweep/sweep.cpp
   src/core/interrupt.cpp

@@ -17,7 +17,7 @@
 #include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/io/sweep_merge.hpp"
-#include "foamjam/sim/driver.hpp"
+#include "foamjam/sim/time_loop.hpp"
 #include "foamjam/sim/run.hpp"
 #include "foamjam/sim/unjam.hpp"
 #include "helpers.hpp"

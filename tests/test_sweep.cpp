@@ -6,7 +6,7 @@
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/scene/scene.hpp"
-#include "foamjam/sim/summary.hpp"
+#include "foamjam/report/analyze.hpp"
 #include "foamjam/sweep/sweep.hpp"
 
 using namespace foamjam;

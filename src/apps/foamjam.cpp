@@ -11,11 +11,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "foamjam/core/error.hpp"
 #include "foamjam/sim/run.hpp"
 #include "foamjam/sim/unjam.hpp"
-#include "foamjam/sim/summary.hpp"
+#include "foamjam/report/analyze.hpp"
 #include "foamjam/sweep/sweep.hpp"
 #include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/export.hpp"
@@ -264,17 +265,28 @@ void add_unjam(CLI::App* c, Options& o) {
                   "no summary");
   add_job_options(c, o.unj);
 }
-int exec_unjam(Options& o) {
-  const Scene s = o.scene_for_output(o.force);
-  install_interrupt_handlers();  // SIGINT/SIGTERM: the probes so far kept, status "interrupted", exit 130
-  UnjamResult r;
+// Runs a search job (unjam, ramp) of the scene into r: SIGINT/SIGTERM keep
+// what it finished (status "interrupted") and exit 130. The exit code to
+// return at once (130, or 0 with -q: nothing to print), none to go on and
+// print r.
+template <class R, class F>
+std::optional<int> run_search_job(const Options& o, const Scene& s, const char* what, F&& run, R& r) {
+  install_interrupt_handlers();
   try {
-    r = run_unjam(s, o.unj, o.output, o.force);
+    r = run(s);
   } catch (const Interrupted& e) {
-    std::cerr << "foamjam: unjam stopped: " << e.what() << "\n";
+    std::cerr << "foamjam: " << what << " stopped: " << e.what() << "\n";
     return 130;
   }
   if (o.quiet) return 0;
+  return std::nullopt;
+}
+
+int exec_unjam(Options& o) {
+  const Scene s = o.scene_for_output(o.force);
+  UnjamResult r;
+  if (const auto rc = run_search_job(o, s, "unjam", [&](const Scene& sc) { return run_unjam(sc, o.unj, o.output, o.force); }, r))
+    return *rc;
   std::printf("%s -> %s (jam criterion %s)\n", o.scene_path.c_str(), o.output.c_str(), o.unj.criterion.name());
   for (const auto& p : r.probes) {
     if (p.refused) { std::printf("  F_d = %-10.6g not run: %s\n", p.F_d, p.refusal.c_str()); continue; }
@@ -342,15 +354,9 @@ void add_ramp(CLI::App* c, Options& o) {
 }
 int exec_ramp(Options& o) {
   const Scene s = o.scene_for_output(o.force);
-  install_interrupt_handlers();  // SIGINT/SIGTERM: the stages so far kept, status "interrupted", exit 130
   RampResult r;
-  try {
-    r = run_ramp(s, o.ramp, o.output, o.force);
-  } catch (const Interrupted& e) {
-    std::cerr << "foamjam: ramp stopped: " << e.what() << "\n";
-    return 130;
-  }
-  if (o.quiet) return 0;
+  if (const auto rc = run_search_job(o, s, "ramp", [&](const Scene& sc) { return run_ramp(sc, o.ramp, o.output, o.force); }, r))
+    return *rc;
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
   if (!r.jammed_first) {
     std::printf("  did not jam at F_d = %g within the run; nothing to ramp (lower F_d)\n", s.drive.F_d);

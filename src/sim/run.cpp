@@ -16,7 +16,7 @@
 #include "foamjam/core/interrupt.hpp"
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/model/observables.hpp"
-#include "foamjam/sim/driver.hpp"
+#include "foamjam/sim/time_loop.hpp"
 
 namespace foamjam {
 namespace {

@@ -10,7 +10,7 @@
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5md.hpp"
-#include "foamjam/sim/driver.hpp"
+#include "foamjam/sim/time_loop.hpp"
 #include "foamjam/sim/run.hpp"
 
 namespace foamjam {

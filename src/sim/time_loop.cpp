@@ -1,4 +1,4 @@
-#include "foamjam/sim/driver.hpp"
+#include "foamjam/sim/time_loop.hpp"
 
 #include <algorithm>
 #include <limits>

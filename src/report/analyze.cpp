@@ -1,6 +1,6 @@
 // `foamjam analyze FILE`: status, what was simulated, observables over the
 // measured window, and each analysis's headline numbers.
-#include "foamjam/sim/summary.hpp"
+#include "foamjam/report/analyze.hpp"
 
 #include <cmath>
 #include <cstdint>
