@@ -51,18 +51,23 @@ struct WallBackstop {
   void react(const Domain& box, double, double y, double r, BackstopForce& s) const { s.wall_fy += fy(box, y, r); }
 };
 
-// The obstacle's: kb / R along the radius (Domain::obstacle_push); its
-// bound adds the tangential part |F|/d <= kb / R while the bubble's centre
-// is outside the circle (Gershgorin, as for a pair).
-struct ObstacleBackstop {
-  static constexpr unsigned kBit = 2;
-  static constexpr bool kPerChunk = false;
+// The obstacle's: kb / R along the radius (Domain::obstacle_push).
+// What a backstop about a curved boundary (a circle, a polyline) has of
+// its own beyond its shape: its stiffness and the bound kb / R along the
+// normal plus the tangential part |F|/d <= kb / R (Gershgorin, as for a
+// pair).
+struct CurvedBackstop {
   double kb = 0;
   bool on() const { return kb > 0; }
+  double stiffness(double r) const { return 2 * kb / r; }
+};
+
+struct ObstacleBackstop : CurvedBackstop {
+  static constexpr unsigned kBit = 2;
+  static constexpr bool kPerChunk = false;
   FOAMJAM_BOUNDARY_LANE void push(const Domain& box, double x, double y, double r, double& fx, double& fy) const {
     box.obstacle_push(x, y, r, kb, fx, fy);
   }
-  double stiffness(double r) const { return 2 * kb / r; }
   void react(const Domain& box, double x, double y, double r, BackstopForce& s) const {
     box.obstacle_push(x, y, r, kb, s.obstacle_fx, s.obstacle_fy);
   }
@@ -74,18 +79,15 @@ struct ObstacleBackstop {
 // it: elsewhere it is exactly +-0, and the start values it would be added
 // to are never -0 (they start from +0 or F_p, and x + y is -0 only when
 // both are), so skipping it changes no bit.
-struct ConstrictionBackstop {
+struct ConstrictionBackstop : CurvedBackstop {
   static constexpr unsigned kBit = 4;
   static constexpr bool kPerChunk = true;
-  double kb = 0;
-  bool on() const { return kb > 0; }
   FOAMJAM_BOUNDARY_LANE bool near(const Domain& box, double x, double y, double r) const {
     return box.near_constriction(x, y, r);
   }
   FOAMJAM_BOUNDARY_LANE void push(const Domain& box, double x, double y, double r, double& fx, double& fy) const {
     box.constriction_push(x, y, r, kb, fx, fy);
   }
-  double stiffness(double r) const { return 2 * kb / r; }
   void react(const Domain& box, double x, double y, double r, BackstopForce& s) const {
     box.constriction_push(x, y, r, kb, s.wall_fx, s.wall_fy);
   }

@@ -47,8 +47,11 @@ struct DomainKindBase {
   template <class Sc>
   Domain build(Domain d, const Sc&) const { return d; }
   template <class Sc>
-  void backstops(ForceParams& fp, const Sc& s) const {
-    fp.boundary.walls.kb = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+  void backstops(ForceParams& fp, const Sc& s) const { fp.boundary.walls.kb = walls_backstop(s); }
+  // The walls' backstop stiffness the scene asks for (walls.backstop), 0 when off.
+  template <class Sc>
+  static double walls_backstop(const Sc& s) {
+    return s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
   }
   template <class Sc>
   double packing_margin(const Sc&) const { return 0.0; }
@@ -222,7 +225,7 @@ struct ConstrictionDomain : DomainKindBase {
   template <class Sc>
   void backstops(ForceParams& fp, const Sc& s) const {
     fp.boundary.walls.kb = 0.0;
-    fp.boundary.constriction.kb = s.walls.on && s.walls.backstop.value_or(false) ? s.walls.backstop_stiffness : 0.0;
+    fp.boundary.constriction.kb = walls_backstop(s);
   }
   // The lattice sites inside its bumps or within walls.radius of them stay free.
   template <class Sc>
