@@ -15,7 +15,11 @@ if ! command -v clang++ >/dev/null || [ -z "$archer" ]; then
   archer=$(ls /usr/lib/llvm-*/lib/libarcher.so | head -1)
 fi
 mkdir -p build-tsan
-clang++ -std=c++20 -O1 -g -fopenmp -fsanitize=thread -Iinclude -Isrc -I/usr/include/eigen3 -DFOAMJAM_VERSION='"tsan"' \
+# -Wno-pass-failed: the instrumented -O1 build cannot honour the engine's
+# `omp simd` loops and clang says so for each; the release build's
+# vectorisation is what counts (BENCHMARKS.md), not this one's.
+# -Wno-unknown-attributes: the pair loop's GCC-only optimize attribute.
+clang++ -std=c++20 -O1 -g -fopenmp -fsanitize=thread -Wno-pass-failed -Wno-unknown-attributes -Iinclude -Isrc -I/usr/include/eigen3 -DFOAMJAM_VERSION='"tsan"' \
   tests/tsan/tsan_engine.cpp src/scene/scene.cpp src/scene/scene_json.cpp src/geometry/domain.cpp src/geometry/neighbours.cpp \
   src/forces/force_field.cpp src/model/system.cpp src/model/prepare.cpp src/integrators/integrators.cpp src/core/interrupt.cpp \
   -o build-tsan/tsan_engine
