@@ -40,7 +40,8 @@ add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_sweep.
 # Outputs: the summary table against the CSV, each domain's box labels,
 # units, the obstacle's force (tests/cli/test_outputs.sh).
 add_test(NAME outputs_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_outputs.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
-# Every file path, scene key and flag README.md and docs/ name exists.
+# Every file path, scene key, flag and subcommand README.md, REPRODUCTION.md,
+# BENCHMARKS.md and docs/ name exists, and nothing cites a file outside the repository.
 add_test(NAME doc_refs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_doc_refs.py $<TARGET_FILE:foamjam> ${PROJECT_SOURCE_DIR})
 add_test(NAME export_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_export.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME plots_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_plots.sh $<TARGET_FILE:foamjam> ${CMAKE_CURRENT_SOURCE_DIR})
