@@ -5,7 +5,7 @@ with the definition it measures in its caption.
     /usr/bin/python3 plots/claims.py RUN_DIR OUT_DIR [claim1b|claim2|claim3|claim5|claim6 ...]
 
 RUN_DIR holds the sweeps of sweeps/paper/ run under their own names:
-unjam_body.csv and unjam_size.csv (claim 1b, the seed spread of F_d^u
+unjam_body_softwalls.csv and unjam_size.csv (claim 1b, the seed spread of F_d^u
 against N), body_flow_near.{h5,csv} (claim 2), body_spectrum_welch.h5
 (claim 3), body_autocorrelation.h5 (claim 5), body_contacts.csv and
 body_t1.csv (claim 6). Writes OUT_DIR/fig_claim*.png. A figure whose data is missing
@@ -55,10 +55,10 @@ def mean_by(rs, keys, col):
 
 
 def spread_table(run):
-    """(N, alpha) -> (mean F_d^u, std/mean, seeds) from unjam_body.csv (N =
+    """(N, alpha) -> (mean F_d^u, std/mean, seeds) from unjam_body_softwalls.csv (N =
     1000, the paper's scene) and unjam_size.csv (larger N)."""
     out = {}
-    for name in ("unjam_body.csv", "unjam_size.csv"):
+    for name in ("unjam_body_softwalls.csv", "unjam_size.csv"):
         for r in rows(os.path.join(run, name), "F_u"):
             N = float(r.get("geometry.N") or 1000)
             out.setdefault((N, float(r[ALPHA])), []).append(float(r["F_u"]))
@@ -69,7 +69,7 @@ def claim1b(run, out):
     t = spread_table(run)
     alphas = sorted({k[1] for k in t if len({n for n, a in t if a == k[1]}) >= 2})
     if not alphas:
-        sys.exit("claims: unjam_body.csv and unjam_size.csv give no alpha at two sizes")
+        sys.exit("claims: unjam_body_softwalls.csv and unjam_size.csv give no alpha at two sizes")
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(8.4, 3.9))
     lines = []
     for c, a in zip(plt.cm.viridis(np.linspace(0, 0.9, len(alphas))), alphas):
@@ -103,7 +103,7 @@ def claim1b(run, out):
             "Claim 1b. F_d^u by bisection (rel_tol 1 %, persistent jam criterion, body-force drive) for k = 3-5 seeds at "
             "each N on the paper's aspect 3 and phi = 0.95; left: its spread std/mean over the seeds (bars: the scatter "
             "of a k-seed estimate, 1/sqrt(2 (k - 1)) of it), a power law fitted per alpha, and the paper's 2 % "
-            "(dashed); right: the mean. " + "; ".join(lines) + ". sweeps/paper/unjam_body.json (N = 1000), unjam_size.json.")
+            "(dashed); right: the mean. " + "; ".join(lines) + ". soft walls (walls.backstop off) at every size: sweeps/paper/unjam_body_softwalls.json (N = 1000), unjam_size.json.")
 
 
 def claim2(run, out):

@@ -63,3 +63,15 @@ add_test(NAME code_shape COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cl
 if(FOAMJAM_MPI)
   add_test(NAME sweep_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_mpi.sh $<TARGET_FILE:foamjam>)
 endif()
+
+# REPRODUCTION.md's claims table: every number against the committed CSV it
+# names, with planted faults (a wrong number, a changed CSV value, a missing
+# CSV, a typed number) that must each fail the check.
+add_test(NAME reproduction_table COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_reproduce.py table ${PROJECT_SOURCE_DIR})
+# plots/reproduce.sh --quick end to end (every sweep of the table reduced,
+# the CSVs, the figures, the table): about two minutes of 200-bubble runs.
+# Not in the sanitizer build: it runs no code path the other tests do not,
+# and ~560 instrumented runs would take most of CI's budget.
+if(NOT FOAMJAM_SANITIZE)
+  add_test(NAME reproduce_quick COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_reproduce.py quick $<TARGET_FILE:foamjam> ${PROJECT_SOURCE_DIR})
+endif()
