@@ -7,7 +7,7 @@
 #                                           # table in REPRODUCTION.md
 #   bash plots/reproduce.sh --without-size  # the same without unjam_size (N = 4000 and 16000,
 #                                           # most of the time): its committed CSV is kept
-#   bash plots/reproduce.sh --quick         # each sweep on a 200-bubble channel, 10 + 100 tau:
+#   bash plots/reproduce.sh --quick         # each sweep on a 200-bubble channel, 10 + 100 tau (~70 s):
 #                                           # the whole pipeline in minutes; writes only under
 #                                           # out/reproduce_quick/ (OUT=DIR to move it)
 # Options: --rerun runs the sweeps again from the start (otherwise a finished sweep file is

@@ -8,14 +8,15 @@
     reproduction.py quick-sweeps OUT_DIR           # the reduced sweeps of `reproduce.sh --quick`
 
 `extract` writes, for every sweep file RUN_DIR/<sweep>.h5, one CSV: the
-summary CSV foamjam's sweep wrote beside it, joined by job with the
-measures this script reads from the jobs' groups (MEASURES below: the
-scene's resolved alpha, F_d, drive mode, N and seed; the centreline and
-flux at each x'; the profile's plug-fit shear length; the largest broken
-count per sample; the autocorrelation's decay times; the spectrum's
-centroid; the energies' means over the measured window; the ramp's and the
-bisection's forces). It also writes collapse.csv (v_c at fixed
-F_d / F_d^u, interpolated) from body_flow/unjam_body and flow/unjam.
+summary CSV foamjam's sweep wrote beside it, joined by job with what
+measures() reads from the jobs' groups (the scene's resolved alpha, F_d,
+drive mode, N and seed; the centreline and flux at each x'; the profile's
+plug-fit shear length; the largest broken count per sample; the
+autocorrelation's decay times; the spectrum's centroid; the energies'
+means over the measured window; the walls' normal and shear stress; the
+ramp's force). It also derives collapse.csv (v_c at fixed F_d / F_d^u,
+interpolated) from body_flow/unjam_body and flow/unjam, and ramp_pairs.csv
+(each ramp beside the same seed's fresh-state F_d^u).
 
 Each numeric cell of the table is a template whose numbers are
 placeholders, `{SWEEP:COLUMN[key=value,...]|AGGREGATE:FORMAT}`: the rows of
@@ -106,8 +107,13 @@ def measures(job):
         f, p = g["frequency"][()], g["power"][()]
         out["peak_frequency"] = float(f[1:][np.argmax(p[1:])]) if len(f) > 1 else ""
         out["lowest_frequency"] = float(f[1]) if len(f) > 1 else ""
+    if "stress" in a and "wall_normal_top" in a["stress"].attrs:
+        g = a["stress"]  # the two walls' mean normal and shear stress
+        out["sigma_n"] = (float(_attr(g, "wall_normal_top")) + float(_attr(g, "wall_normal_bottom"))) / 2
+        out["tau_w"] = (float(_attr(g, "wall_shear_top")) + float(_attr(g, "wall_shear_bottom"))) / 2
     if "ramp" in a:
         out["F_ramp"] = _attr(a["ramp"], "F_ramp")
+        out["ramp_step"] = json.loads(_attr(a["ramp"], "parameters")).get("step", "")
     obs = job.get("observables")
     if obs is not None and "kinetic_energy" in obs:
         t = obs["kinetic_energy/time"][()]
@@ -168,6 +174,23 @@ def collapse(rows_flow, rows_unjam, targets=(5, 10, 15)):
     return out
 
 
+def ramp_pairs(rows_ramp, rows_unjam):
+    """Each ramp job beside the fresh-state F_d^u of the same alpha and seed:
+    excess = F_ramp - F_d^u, and whether it is above (beyond_step) or below
+    (below_step) by more than the ramp's step, the ramp's resolution
+    (F_ramp is the first stage that flows)."""
+    fresh = {(float(r["scene.alpha"]), int(r["scene.seed"])): float(r["F_u"]) for r in ok(rows_unjam)}
+    out = []
+    for r in ok(rows_ramp):
+        key = (float(r["scene.alpha"]), int(r["scene.seed"]))
+        if key in fresh and r.get("F_ramp", "") != "":
+            ex = float(r["F_ramp"]) - fresh[key]
+            out.append({"alpha": key[0], "seed": key[1], "F_ramp": float(r["F_ramp"]), "F_u": fresh[key],
+                        "excess": ex, "beyond_step": int(ex > float(r["ramp_step"])),
+                        "below_step": int(ex < -float(r["ramp_step"])), "status": "complete"})
+    return out
+
+
 def extract(run, dest):
     os.makedirs(dest, exist_ok=True)
     done = {}
@@ -183,6 +206,12 @@ def extract(run, dest):
             done.setdefault("collapse", []).extend(rows)
     if "collapse" in done:
         write_csv(os.path.join(dest, "collapse.csv"), done["collapse"])
+    pairs = []
+    for drive, ramp, unjam in (("body", "body_ramp_long", "unjam_body"), ("inlet", "ramp_long", "unjam")):
+        if ramp in done and unjam in done:
+            pairs += [dict(r, drive=drive) for r in ramp_pairs(done[ramp], done[unjam])]
+    if pairs:
+        write_csv(os.path.join(dest, "ramp_pairs.csv"), pairs)
 
 
 # ---------------------------------------------------------------- table
@@ -309,7 +338,12 @@ def evaluate(data, body):
         (p, sp, kp), (q, sq, kq) = evaluate(data, args[:cut]), evaluate(data, args[cut + 1:])
         return p / q, sp | sq, kp + kq
     ref, _, how = body.rpartition("|")
-    vals, xs, keys, sweep = values(data, ref)
+    try:
+        vals, xs, keys, sweep = values(data, ref)
+    except NoRows as e:
+        if how.strip() != "n":
+            raise
+        return 0, {ref.split(":")[0].strip()}, e.keys  # counting: no row is a count of 0
     return aggregate(vals, xs, how.strip(), body), {sweep}, keys
 
 
@@ -363,7 +397,7 @@ ROWS = [
      "{unjam_body_softwalls:F_u[N=1000,alpha=1]|cv:.1f} / {unjam_size:F_u[N=4000,alpha=1]|cv:.1f} / {unjam_size:F_u[N=16000,alpha=1]|cv:.1f} % at alpha = 1, for N = 1000 / 4000 / 16000; "
      "with the backstop at N = 1000: {unjam_body:F_u[N=1000,alpha=0]|cv:.1f} % (alpha = 0), {unjam_body:F_u[N=1000,alpha=1]|cv:.1f} % (alpha = 1)",
      "{unjam:F_u[N=1000,alpha=0]|cv:.1f} % (alpha = 0), {unjam:F_u[N=1000,alpha=1]|cv:.1f} % (alpha = 1)",
-     "**not reproduced**: without attraction the spread does not fall with size (a threshold set by the weakest region)",
+     "**not reproduced**: several times the paper's spread at every size measured, and without attraction it does not fall with size (a threshold set by the weakest region)",
      FIG + "fig_claim1b_seed_spread.png", "unjam_body_softwalls, unjam_size, unjam_body, unjam"),
     ("1c", "the scale: F_d^u ~ 0.5 at alpha = 1 (stick-slip at 0.5, steady at 0.9)",
      "as 1; wall stress ratio mu_wall = tau_w / sigma_n (`analysis.stress`)",
@@ -379,12 +413,12 @@ ROWS = [
      "{body_flow_near:fluctuation/noise_floor|min:.0f}-{body_flow_near:fluctuation/noise_floor|max:.0f}x the floor",
      "alpha = 1: {flow_near:fluctuation[alpha=1,F_d=0.03]|mean:.2f}, {flow_near:fluctuation[alpha=1,F_d=0.05]|mean:.2f}, {flow_near:fluctuation[alpha=1,F_d=0.08]|mean:.2f}, {flow_near:fluctuation[alpha=1,F_d=0.15]|mean:.2f}; "
      "alpha = 0: {flow_near:fluctuation[alpha=0,F_d=0.03]|mean:.2f}, {flow_near:fluctuation[alpha=0,F_d=0.05]|mean:.2f}, {flow_near:fluctuation[alpha=0,F_d=0.08]|mean:.2f}, {flow_near:fluctuation[alpha=0,F_d=0.15]|mean:.2f}",
-     "**partly**: large just above F_d^u and largest with the strongest attraction, but falling steadily, not abruptly, and without attraction too; real collective motion, far above the floor",
+     "**partly**: large just above F_d^u and larger with attraction, but falling steadily, not abruptly, and without attraction too; collective motion, far above the sampling floor",
      FIG + "fig_claim2_fluctuation.png", "body_flow_near, flow_near"),
     ("3", "elastic-energy spectrum peaked at low frequency in stick-slip (F_d = 0.5), broad at higher frequency when steady (0.9)",
      "Welch spectrum of the elastic energy, 50 tau Hann segments, 50 % overlap (`analysis.spectrum.method: welch`); its centroid; alpha = 1",
      "centroid {body_spectrum_welch:centroid[F_d=0.07]|mean:.4f}, {body_spectrum_welch:centroid[F_d=0.5]|mean:.4f}, {body_spectrum_welch:centroid[F_d=0.9]|mean:.4f} / tau at F_d = 0.07, 0.5, 0.9 "
-     "(error {body_spectrum_welch:centroid_err[F_d=0.9]|mean:.4f} at 0.9); peak / lowest resolved frequency: at most {body_spectrum_welch:peak_frequency/lowest_frequency|max:.0f}",
+     "(error {body_spectrum_welch:centroid_err[F_d=0.9]|mean:.4f} at 0.9); the peak is the lowest resolved bin at every drive (peak / lowest frequency {body_spectrum_welch:peak_frequency/lowest_frequency|min:.0f} to {body_spectrum_welch:peak_frequency/lowest_frequency|max:.0f})",
      "periodogram centroid {energy:centroid[F_d=0.5]|one:.4f} and {energy:centroid[F_d=0.9]|one:.4f} / tau at F_d = 0.5, 0.9",
      "**partly**: the weight moves to higher frequency with the drive, but the spectrum is red, with no low-frequency peak at any drive",
      FIG + "fig_claim3_welch.png", "body_spectrum_welch, energy"),
@@ -430,16 +464,20 @@ ROWS = [
      "**reproduced**: a plug whose sheared layers widen with the drive",
      FIG + "fig_profiles.png", "body_flow, flow"),
     ("9", "the unjamming force ramped from a jammed, driven state exceeds F_d^u",
-     "jam at F_d = 0.01, raise by 0.004 every 500 tau (a probe's length) until a stage flows (`kind: ramp`); 2 seeds",
-     "ramped {body_ramp_long:F_u[alpha=0]|mean:.3f} / {body_ramp_long:F_u[alpha=0.5]|mean:.3f} / {body_ramp_long:F_u[alpha=1]|mean:.3f} at alpha = 0 / 0.5 / 1, against F_d^u {unjam_body:F_u[alpha=0]|mean:.3f} / {unjam_body:F_u[alpha=0.5]|mean:.3f} / {unjam_body:F_u[alpha=1]|mean:.3f}",
-     "ramped {ramp_long:F_u[alpha=0]|mean:.3f} / {ramp_long:F_u[alpha=0.5]|mean:.3f} / {ramp_long:F_u[alpha=1]|mean:.3f}, against {unjam:F_u[alpha=0]|mean:.3f} / {unjam:F_u[alpha=0.5]|mean:.3f} / {unjam:F_u[alpha=1]|mean:.3f}",
-     "**not reproduced**: with stages as long as a probe the ramped force is not above the fresh-state F_d^u beyond the step",
-     FIG + "fig_ramp_long.png", "body_ramp_long, unjam_body, ramp_long, unjam"),
+     "jam at F_d = 0.01, raise by 0.004 every 500 tau (a probe's length) until a stage flows (`kind: ramp`); against the same seed's F_d^u; 2 seeds (ramp_pairs.csv)",
+     "ramped {ramp_pairs:F_ramp[drive=body,alpha=0]|mean:.3f} / {ramp_pairs:F_ramp[drive=body,alpha=0.5]|mean:.3f} / {ramp_pairs:F_ramp[drive=body,alpha=1]|mean:.3f} at alpha = 0 / 0.5 / 1, "
+     "against F_d^u {ramp_pairs:F_u[drive=body,alpha=0]|mean:.3f} / {ramp_pairs:F_u[drive=body,alpha=0.5]|mean:.3f} / {ramp_pairs:F_u[drive=body,alpha=1]|mean:.3f}; "
+     "above it by more than the step in {ramp_pairs:excess[drive=body,beyond_step=1]|n} of {ramp_pairs:excess[drive=body]|n} pairs, below by more in {ramp_pairs:excess[drive=body,below_step=1]|n}",
+     "ramped {ramp_pairs:F_ramp[drive=inlet,alpha=0]|mean:.3f} / {ramp_pairs:F_ramp[drive=inlet,alpha=0.5]|mean:.3f} / {ramp_pairs:F_ramp[drive=inlet,alpha=1]|mean:.3f}, "
+     "against {ramp_pairs:F_u[drive=inlet,alpha=0]|mean:.3f} / {ramp_pairs:F_u[drive=inlet,alpha=0.5]|mean:.3f} / {ramp_pairs:F_u[drive=inlet,alpha=1]|mean:.3f}; "
+     "above by more than the step in {ramp_pairs:excess[drive=inlet,beyond_step=1]|n} of {ramp_pairs:excess[drive=inlet]|n}, below by more in {ramp_pairs:excess[drive=inlet,below_step=1]|n}",
+     "**partly**: higher on average, but pair by pair the ramped force is above the same seed's F_d^u by more than the ramp's step in {ramp_pairs:excess[drive=body,beyond_step=1]|n} of {ramp_pairs:excess[drive=body]|n} and below it by more than the step in {ramp_pairs:excess[drive=body,below_step=1]|n}: history moves a packing's unjamming force, not always upwards",
+     FIG + "fig_ramp_long.png", "ramp_pairs, body_ramp_long, unjam_body, ramp_long, unjam"),
     ("10", "the mobility collapses against F_d / F_d^u at higher drives",
      "v_c at F_d = x F_d^u(alpha), interpolated between the flow sweep's drives (collapse.csv)",
      "at F_d / F_d^u = 10: v_c {collapse:v_c[drive=body,x=10,alpha=0]|one:.3f} (alpha = 0), {collapse:v_c[drive=body,x=10,alpha=0.5]|one:.3f} (0.5), {collapse:v_c[drive=body,x=10,alpha=1]|one:.3f} (1)",
      "at F_d / F_d^u = 10: {collapse:v_c[drive=inlet,x=10,alpha=0]|one:.3f}, {collapse:v_c[drive=inlet,x=10,alpha=0.5]|one:.3f}, {collapse:v_c[drive=inlet,x=10,alpha=1]|one:.3f}",
-     "**not reproduced**: at a given F_d / F_d^u attraction flows {ratio(collapse:v_c[drive=body,x=10,alpha=1]|one, collapse:v_c[drive=body,x=10,alpha=0]|one):.2f} times as fast as alpha = 0",
+     "**not reproduced**: at a given F_d / F_d^u, alpha = 1 flows {ratio(collapse:v_c[drive=body,x=10,alpha=1]|one, collapse:v_c[drive=body,x=10,alpha=0]|one):.2f} times as fast as alpha = 0",
      FIG + "fig_collapse.png", "collapse, body_flow, unjam_body"),
     ("11", "attraction lowers the flow at a given drive",
      "centreline v_x at x' = 0.5 (`analysis.centreline`), mean of 2 seeds",
@@ -458,7 +496,7 @@ def data_cell(names):
     return ", ".join(f"`{n}`" for n in names.split(", "))
 
 
-DERIVED = {"collapse"}  # CSVs this script derives from others (no sweep of their own)
+DERIVED = {"collapse", "ramp_pairs"}  # CSVs this script derives from others (no sweep of their own)
 SWEEP_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "sweeps", "paper")
 
 

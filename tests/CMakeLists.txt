@@ -69,7 +69,7 @@ endif()
 # CSV, a typed number) that must each fail the check.
 add_test(NAME reproduction_table COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_reproduce.py table ${PROJECT_SOURCE_DIR})
 # plots/reproduce.sh --quick end to end (every sweep of the table reduced,
-# the CSVs, the figures, the table): about two minutes of 200-bubble runs.
+# the CSVs, the figures, the table): about 70 s of 200-bubble runs.
 # Not in the sanitizer build: it runs no code path the other tests do not,
 # and ~560 instrumented runs would take most of CI's budget.
 if(NOT FOAMJAM_SANITIZE)
