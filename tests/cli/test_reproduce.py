@@ -7,7 +7,8 @@
 `table` runs plots/reproduction.py's check on the committed table and CSVs,
 then plants faults in copies and requires the check to fail on each, naming
 it: a wrong number in a cell, a changed value in a CSV, a CSV the table
-names that is missing, a number typed into a cell's text. `quick` runs the
+names that is missing, a wrong CSV name in a row, a number typed into a
+cell's text. `quick` runs the
 reduced pipeline into a temporary directory and requires every sweep's
 CSV, every figure the table names and a table whose numbers match its CSVs.
 """
@@ -79,7 +80,16 @@ def table(root):
         r = run(PY, tool, "check", cdir, md)
         if r.returncode == 0 or "body_t1.csv" not in r.stderr:
             fail("a missing body_t1.csv was not caught:\n" + r.stderr)
-        # 4. A number typed into a template's text is refused.
+        # 4. A wrong sweep / CSV name in a row's data column.
+        line = lines[2]
+        cells = rp.split_row(line)
+        cells[-1] = cells[-1].replace("`unjam_body`", "`unjam_bodyy`", 1)
+        p = os.path.join(tmp, "planted.md")
+        open(p, "w").write(text.replace(line, "| " + " | ".join(cells) + " |"))
+        r = run(PY, tool, "check", csvdir, p)
+        if r.returncode == 0 or "unjam_bodyy" not in r.stderr:
+            fail("a wrong CSV name in claim 1's data column was not caught:\n" + r.stderr)
+        # 5. A number typed into a template's text is refused.
         sys.modules.pop("reproduction")
         import reproduction as fresh
         fresh.ROWS[0] = fresh.ROWS[0][:3] + ("F_d^u 0.05 or " + fresh.ROWS[0][3],) + fresh.ROWS[0][4:]
@@ -90,7 +100,7 @@ def table(root):
                 fail(f"the typed number was refused with the wrong message: {e}")
         else:
             fail("a number typed into a cell's text was accepted")
-    print("test_reproduce: the table matches its CSVs, and four planted faults are caught")
+    print("test_reproduce: the table matches its CSVs, and five planted faults are caught")
 
 
 def quick(foamjam, root):
