@@ -1,6 +1,9 @@
 // Engine throughput: bubble-steps per second and bytes per bubble for the
-// paper's model (all terms, alpha = 1, F_d = 0.5, crank_nicolson_pc, two
-// force evaluations per step) at N = 1e3 .. 1e6 and 1, 2 threads; then the
+// paper's model (all terms, alpha = 1, crank_nicolson_pc, two force
+// evaluations per step) driven by the body force at F_d = 0.3 (a steadily
+// flowing foam) at N = 1e3 .. 1e6 and 1, 2 threads, and one row at
+// N = 1e4 with the paper's inlet drive at F_d = 0.5 (it saturates, and its
+// list is rebuilt every few steps: a drive artefact, labelled); then the
 // cost of each physics term in one force evaluation at N = 1e4. Prints tables with the final state
 // hash (equal across thread counts) and writes CSV and JSON.
 //
@@ -41,6 +44,7 @@
 
 using namespace foamjam;
 using foamjam::bench::kPaper;
+using foamjam::bench::kPaperBody;
 using foamjam::bench::scene_text;
 using Clock = std::chrono::steady_clock;
 
@@ -181,17 +185,25 @@ int main(int argc, char** argv) {
   std::FILE* csv = want("engine") ? std::fopen((out + "/engine.csv").c_str(), "w") : devnull;
   std::FILE* js = only.empty() ? std::fopen((out + "/engine.json").c_str(), "w") : devnull;
   if (!csv || !js || !devnull) { std::fprintf(stderr, "bench_engine: cannot write to %s (does it exist?)\n", out.c_str()); return 2; }
-  std::fprintf(csv, "N,threads,steps,seconds,bubble_steps_per_s,ns_per_bubble_step,speedup_vs_1,bytes_per_bubble,rss_bytes_per_bubble,rebuild_every,state_hash,line_transfer_ns\n");
+  std::fprintf(csv, "N,threads,steps,seconds,bubble_steps_per_s,ns_per_bubble_step,speedup_vs_1,bytes_per_bubble,rss_bytes_per_bubble,rebuild_every,state_hash,line_transfer_ns,drive\n");
   const double lt_ns = line_transfer_ns();
   std::printf("core-to-core cache-line transfer: %.0f ns (two threads handing one line back and forth)\n", lt_ns);
-  std::fprintf(js, "{\n  \"model\": \"paper (alpha=1, F_d=0.5, all terms), crank_nicolson_pc, dt=0.01, m=0.1, neighbours.skin=0.5 (default)\",\n  \"line_transfer_ns\": %.1f,\n  \"rows\": [\n", lt_ns);
-  std::printf("%9s %3s %8s %14s %10s %8s %9s %9s %8s  %-16s %s\n", "N", "thr", "steps", "bubble-steps/s", "ns/b-step",
-              "speedup", "B/bubble", "RSS B/b", "rebuild", "state hash", "xfer ns");
+  std::fprintf(js, "{\n  \"model\": \"paper (alpha=1, all terms), crank_nicolson_pc, dt=0.01, m=0.1, neighbours.skin=0.5 (default); drive per row\",\n  \"line_transfer_ns\": %.1f,\n  \"rows\": [\n", lt_ns);
+  std::printf("%9s %3s %8s %14s %10s %8s %9s %9s %8s  %-16s %7s %s\n", "N", "thr", "steps", "bubble-steps/s", "ns/b-step",
+              "speedup", "B/bubble", "RSS B/b", "rebuild", "state hash", "xfer ns", "drive");
   bool first_row = true;
   if (!want("engine")) sizes.clear();
-  for (long N : sizes) {
+  // The body-drive rows, then the labelled inlet row at N = 1e4 (when 1e4
+  // is among the sizes).
+  struct EngineRow { long N; const char* drive; const char* forces; };
+  std::vector<EngineRow> engine_rows;
+  for (long N : sizes) engine_rows.push_back({N, "body F_d=0.3", kPaperBody});
+  if (std::find(sizes.begin(), sizes.end(), 10000L) != sizes.end())
+    engine_rows.push_back({10000, "inlet F_d=0.5 (saturated)", kPaper});
+  for (const EngineRow& row : engine_rows) {
+    const long N = row.N;
     const long rss0 = rss_kib();
-    Scene s = parse_scene_text(scene_text(N, kPaper), "bench");
+    Scene s = parse_scene_text(scene_text(N, row.forces), "bench");
     omp_set_num_threads(2);
     Prepared pr = prepare_scene(s);
     const long warm = warm_arg >= 0 ? warm_arg : N >= 100000 ? 300 : 1000;
@@ -209,14 +221,14 @@ int main(int argc, char** argv) {
       const double bpb = double(t.bytes) / double(N);
       const double rss_bpb = double(rss - rss0) * 1024.0 / double(N);
       const double every = t.rebuilds > 0 ? double(steps) / double(t.rebuilds) : 0.0;
-      std::printf("%9ld %3d %8ld %14.4g %10.2f %8.2f %9.1f %9.1f %8.1f  %016llx %6.0f\n", N, threads, steps, rate,
-                  1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash, lt);
+      std::printf("%9ld %3d %8ld %14.4g %10.2f %8.2f %9.1f %9.1f %8.1f  %016llx %7.0f %s\n", N, threads, steps, rate,
+                  1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash, lt, row.drive);
       std::fflush(stdout);
-      std::fprintf(csv, "%ld,%d,%ld,%.6g,%.6g,%.4g,%.4g,%.1f,%.1f,%.2f,%016llx,%.1f\n", N, threads, steps, t.seconds,
-                   rate, 1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash, lt);
-      std::fprintf(js, "%s    {\"N\": %ld, \"threads\": %d, \"bubble_steps_per_s\": %.6g, \"speedup_vs_1\": %.4g, "
+      std::fprintf(csv, "%ld,%d,%ld,%.6g,%.6g,%.4g,%.4g,%.1f,%.1f,%.2f,%016llx,%.1f,%s\n", N, threads, steps, t.seconds,
+                   rate, 1e9 / rate, speedup, bpb, rss_bpb, every, (unsigned long long)t.hash, lt, row.drive);
+      std::fprintf(js, "%s    {\"N\": %ld, \"threads\": %d, \"drive\": \"%s\", \"bubble_steps_per_s\": %.6g, \"speedup_vs_1\": %.4g, "
                    "\"bytes_per_bubble\": %.1f, \"state_hash\": \"%016llx\", \"line_transfer_ns\": %.1f}", first_row ? "" : ",\n",
-                   N, threads, rate, speedup, bpb, (unsigned long long)t.hash, lt);
+                   N, threads, row.drive, rate, speedup, bpb, (unsigned long long)t.hash, lt);
       first_row = false;
     }
   }
@@ -369,7 +381,7 @@ int main(int argc, char** argv) {
   if (js != devnull) std::fclose(js);
   std::fclose(devnull);
   if (tcsv) std::fclose(tcsv);
-  std::printf("\nwrote the CSV files of the parts run (engine, terms, geometry, analysis)%s in %s\n",
-              only.empty() ? " and engine.json" : "", out.c_str());
+  if (only.empty()) std::printf("\nwrote engine.csv, terms.csv, geometry.csv, analysis.csv and engine.json in %s\n", out.c_str());
+  else std::printf("\nwrote %s.csv in %s\n", only.c_str(), out.c_str());
   return 0;
 }

@@ -22,9 +22,16 @@ inline std::string scene_text(long N, const std::string& forces) {
          R"(, "phi": 0.95, "aspect": 3, "w": 0.75}, "forces": )" + forces +
          R"(, "dynamics": {"dt": 0.01, "mass": 0.1}, "prepare": {"tolerance": 1e-4}})";
 }
-// The paper's model: every term, hard attraction alpha = 1, F_d = 0.5.
+// The paper's model: every term, hard attraction alpha = 1, the paper's
+// inlet drive at F_d = 0.5 (which saturates: the driven bubbles leave the
+// inlet and the list is rebuilt every few steps, REPRODUCTION.md).
 inline const char* kPaper =
     R"({"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.5}})";
+// The same model with the body-force drive at F_d = 0.3, which holds its
+// total: a foam flowing steadily at ~6 F_d^u (v_c ~ 0.25), the engine
+// benchmark's main rows.
+inline const char* kPaperBody =
+    R"({"repulsion": {}, "attraction": {"alpha": 1.0}, "viscous": {}, "viscous_extended": {}, "drive": {"F_d": 0.3, "mode": "body"}})";
 
 // `steps` steps from a copy of `prepared` at `threads` threads, in as few
 // parallel regions as the list allows (Integrator::advance), timed from
