@@ -1,4 +1,4 @@
-foreach(b bench_engine bench_balance bandwidth micro_forces accuracy lammps_packing long_run drive_cost)
+foreach(b bench_engine bench_balance bandwidth micro_forces cluster_pairs accuracy lammps_packing long_run drive_cost)
   add_executable(${b} ${b}.cpp)
   target_link_libraries(${b} PRIVATE foamjam_core)
   set_target_properties(${b} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
