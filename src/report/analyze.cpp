@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 #include "foamjam/analysis/fits.hpp"
 #include "foamjam/analysis/signal.hpp"
@@ -158,9 +159,10 @@ int analyze_file(const std::string& path) {
   if (!err.empty()) std::printf("  error: %s\n", err.c_str());
   print_run_header(path, s);
   // The groups beside /analysis (the drive's, the obstacle's) print their
-  // own heading; each analysis under its name.
-  for (const StoredForm* f : {&kDriveForm, &kObstacleForm})
-    if (h5_exists(path, f->group)) f->summary(StoredGroup(path, f->group), s);
+  // own heading, in the forms' order; each analysis under its name.
+  for (const StoredForm* f : stored_forms())
+    if (f->summary && std::string_view(f->group).rfind("/analysis/", 0) != 0 && h5_exists(path, f->group))
+      f->summary(StoredGroup(path, f->group), s);
   print_observables(path, s);
   for (const auto& a : h5_list(path, "/analysis")) {
     std::printf("  analysis %s\n", a.c_str());

@@ -267,7 +267,7 @@ class RunJob {
     write_analyses();
     sum_.drive = drive_balance(analyses_);
     sum_.shear = shear_balance(analyses_);
-    writer_->set_run_info("wall_seconds", sum_.wall_seconds);
+    writer_->set_run_info(kWallSecondsAttr, sum_.wall_seconds);
     writer_->set_run_info("step_seconds", sum_.step_seconds);
     close_out("complete", "");
     return sum_;
@@ -483,6 +483,6 @@ class RunJob {
 RunSummary run_scene(const Scene& s, const RunOptions& opt) { return RunJob(s, opt).run(); }
 
 // The run's cost, as the sweep summary reads it (unjam and ramp write it too).
-extern const StoredForm kRunInfoForm{"/run_info", nullptr, {{"runtime_s", "wall_seconds"}}};
+extern const StoredForm kRunInfoForm{"/run_info", nullptr, {{"runtime_s", kWallSecondsAttr}}};
 
 }  // namespace foamjam

@@ -201,7 +201,7 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
                           (n == 1 ? " probe" : " probes") +
                           " finished before it (status interrupted); an unjamming search does not resume: run it "
                           "again with --force to start over";
-    w.set_run_info("wall_seconds", seconds_since(t0));
+    w.set_run_info(kWallSecondsAttr, seconds_since(t0));
     w.finish("interrupted", m);
     throw Interrupted(m);
   } catch (const RunError& e) {
@@ -221,7 +221,7 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   p << "{\"rel_tol\": " << o.rel_tol << ", \"criterion\": \"" << o.criterion.name() << "\", \"max_drive\": " << o.F_max
     << ", \"min_growth\": " << o.min_growth << ", \"F_start\": " << s.drive.F_d << ", \"estimate\": \"(lo + hi)/2\"}";
   w.set_analysis_attr("unjamming", "parameters", p.str());
-  w.set_run_info("wall_seconds", seconds_since(t0));
+  w.set_run_info(kWallSecondsAttr, seconds_since(t0));
   w.finish("complete");
   return r;
 }
@@ -295,7 +295,7 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
   // The stages' table, and the jam phase's verdict once it is known.
   auto write_ramp = [&] {
     write_ramp_table(w, r, jam_phase_done, s.drive.F_d, o);
-    w.set_run_info("wall_seconds", seconds_since(t0));
+    w.set_run_info(kWallSecondsAttr, seconds_since(t0));
   };
   try {
     AnalysesObserver jam(an, first);

@@ -123,7 +123,7 @@ for f in ["paper_flow.json", "paper_energy.json", "paper_unjam.json"]:
     if "autocorrelation" in s.get("analysis", {}):
         s["analysis"]["autocorrelation"]["max_lag"] = 5
     json.dump(s, open(f"claims/scenes/{f}", "w"))
-for sw in ["body_flow_near", "body_spectrum_welch", "body_autocorrelation", "body_contacts", "body_t1", "unjam_body", "unjam_size"]:
+for sw in ["body_flow_near", "body_spectrum_welch", "body_autocorrelation", "body_contacts", "body_t1", "unjam_body_softwalls", "unjam_size"]:
     s = json.load(open(f"{src}/paper/{sw}.json"))
     ax = s["axes"]
     if s["kind"] == "unjam": s["seeds"] = 2; s["unjam"]["rel_tol"] = 0.2
@@ -133,7 +133,7 @@ for sw in ["body_flow_near", "body_spectrum_welch", "body_autocorrelation", "bod
     if "analysis.spectrum.segment" in ax: ax["analysis.spectrum.segment"] = [5]
     json.dump(s, open(f"claims/paper/{sw}.json", "w"))
 PY
-for sw in body_flow_near body_spectrum_welch body_autocorrelation body_contacts body_t1 unjam_body unjam_size; do
+for sw in body_flow_near body_spectrum_welch body_autocorrelation body_contacts body_t1 unjam_body_softwalls unjam_size; do
   "$FJ" sweep claims/paper/$sw.json -o runs/$sw.h5 -q >/dev/null 2>&1 || bad "tiny sweep $sw"
 done
 out=$(/usr/bin/python3 "$ROOT/plots/claims.py" runs figs 2>&1); rc=$?

@@ -46,6 +46,10 @@ struct StoredForm {
   std::vector<StoredColumn> columns;
 };
 
+// /run_info's wall time attribute: written by every job kind's runner, read
+// by kRunInfoForm's summary column.
+inline constexpr const char* kWallSecondsAttr = "wall_seconds";
+
 // Every form, in the order `analyze` prints them; the summary's columns
 // are theirs in this order, each name once (src/analysis/stored.cpp).
 const std::vector<const StoredForm*>& stored_forms();
