@@ -452,7 +452,7 @@ ROWS = [
      "**reproduced**: the tail extends with the drive",
      FIG + "fig_contact_change_distribution.png", "body_flow, flow"),
     ("7", "the centreline velocity rises downstream, more at higher F_d, at constant flux",
-     "mean v_x within 0.05 Lx of x' = 0.25, 0.5, 0.75 and half the band width from the centre (`analysis.centreline`); area flux (`analysis.flux`); alpha = 1",
+     "mean v_x of the bubbles with |x' - x'_k| <= 0.05 and |y - Ly/2| <= 0.1 Ly at x'_k = 0.25, 0.5, 0.75 (`analysis.centreline`); area flux through the same sections (`analysis.flux`); alpha = 1",
      "at F_d = 0.5: {body_flow:v_c_0.25[alpha=1,F_d=0.5]|mean:.3f} / {body_flow:v_c_0.5[alpha=1,F_d=0.5]|mean:.3f} / {body_flow:v_c_0.75[alpha=1,F_d=0.5]|mean:.3f}; at 1: {body_flow:v_c_0.25[alpha=1,F_d=1]|mean:.3f} / {body_flow:v_c_0.5[alpha=1,F_d=1]|mean:.3f} / {body_flow:v_c_0.75[alpha=1,F_d=1]|mean:.3f}",
      "at 0.5: {flow:v_c_0.25[alpha=1,F_d=0.5]|mean:.3f} / {flow:v_c_0.5[alpha=1,F_d=0.5]|mean:.3f} / {flow:v_c_0.75[alpha=1,F_d=0.5]|mean:.3f}; flux {flow:flux_0.25[alpha=1,F_d=0.5]|mean:.2f} / {flow:flux_0.5[alpha=1,F_d=0.5]|mean:.2f} / {flow:flux_0.75[alpha=1,F_d=0.5]|mean:.2f}",
      "**not with a uniform drive**: the rise belongs to the inlet drive (the flow speeds up away from where it is pushed)",
