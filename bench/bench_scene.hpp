@@ -7,6 +7,7 @@
 // parsing of an N,N,.. list.
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -53,6 +54,18 @@ inline Timed time_advance(const Scene& s, const System& prepared, long steps, in
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.integrator_bytes = integ->bytes();
   return r;
+}
+
+// The least time per call of f over `rounds` rounds of `reps` calls.
+template <class F>
+double best_of(F&& f, int reps, int rounds = 7) {
+  double b = 1e30;
+  for (int r = 0; r < rounds; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < reps; ++k) f();
+    b = std::min(b, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps);
+  }
+  return b;
 }
 
 // "A,B,.." into integers >= least; false (out unspecified) on anything else.

@@ -39,22 +39,12 @@
 #include "foamjam/sim/run.hpp"
 
 using namespace foamjam;
+using foamjam::bench::best_of;
 
 namespace {
 
 constexpr unsigned kFull = kRepulsion | kAttraction | kViscous | kViscousExtended;
 constexpr std::uint32_t kPad = 0xffffffffu;
-
-template <class F>
-double best_of(F&& f, int reps, int rounds = 7) {
-  double b = 1e30;
-  for (int r = 0; r < rounds; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < reps; ++k) f();
-    b = std::min(b, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps);
-  }
-  return b;
-}
 
 struct Clusters {
   int cs = 4;                                   // bubbles per cluster

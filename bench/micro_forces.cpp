@@ -35,19 +35,9 @@
 #include "foamjam/sim/run.hpp"
 
 using namespace foamjam;
+using foamjam::bench::best_of;
 
 namespace {
-
-template <class F>
-double best_of(F&& f, int reps, int rounds = 7) {
-  double b = 1e30;
-  for (int r = 0; r < rounds; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < reps; ++k) f();
-    b = std::min(b, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps);
-  }
-  return b;
-}
 
 // The pair formula over contiguous lanes: what the arithmetic costs when
 // the data arrive as a cluster kernel would hold them.
