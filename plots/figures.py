@@ -75,7 +75,7 @@ REQUIRED = {
                   "observables/kinetic_energy/value", "observables/attractive_energy/value",
                   "analysis/spectrum/frequency", "analysis/spectrum/power", "analysis/autocorrelation/lag",
                   "analysis/autocorrelation/C", "analysis/contact_network/segment",
-                  "analysis/contact_network/relative_delta", "particles/bubbles/box/edges"],
+                  "analysis/contact_network/relative_delta", "particles/bubbles/box/edges", "parameters/scene"],
     "unjam.h5": ["analysis/unjamming"],
     "ramp.h5": ["analysis/ramp"],
 }
@@ -260,6 +260,8 @@ def energy_figures(run, out, summary, fname="energy.h5", suffix=""):
         el = val(g, "observables/elastic_energy/value")
         ke = val(g, "observables/kinetic_energy/value")
         at = val(g, "observables/attractive_energy/value")
+        transient = json.loads(need(g, "parameters/scene")[()].decode())["run"]["transient"]
+        meas = t >= t[0] + transient
         ax.plot(t, el, lw=0.6, label="elastic")
         ax.plot(t, ke, lw=0.6, label="kinetic")
         ax.set_xlabel("t [tau]"); ax.set_ylabel("energy"); ax.set_title(f"F_d = {axes[FD]:g}", fontsize=9)
@@ -273,7 +275,9 @@ def energy_figures(run, out, summary, fname="energy.h5", suffix=""):
         bx.set_xlabel("kinetic energy"); bx.set_ylabel("attractive energy"); bx.set_title(f"F_d = {axes[FD]:g}", fontsize=9)
         w = ps[1:] / ps[1:].sum()
         summary["energy" + suffix][str(axes[FD])] = {
-            "mean_elastic": float(el.mean()), "mean_kinetic": float(ke.mean()), "mean_attractive": float(at.mean()),
+            # Means over the measured window (the series starts with the transient),
+            # as plots/reproduction.py takes them for REPRODUCTION.md.
+            "mean_elastic": float(el[meas].mean()), "mean_kinetic": float(ke[meas].mean()), "mean_attractive": float(at[meas].mean()),
             "spectral_centroid": float((fq[1:] * w).sum()), "peak_frequency": float(fq[1:][np.argmax(ps[1:])])}
     save(fig, out, f"fig_energy_series{suffix}.png")
     save(fig2, out, f"fig_attractive_vs_kinetic{suffix}.png")
