@@ -75,6 +75,7 @@ add_library(foamjam_core STATIC
   src/analysis/spectrum.cpp
   src/analysis/stored.cpp
   src/analysis/stress.cpp
+  src/analysis/frame_fields.cpp
   src/analysis/contact_number.cpp
   src/analysis/msd.cpp
 )

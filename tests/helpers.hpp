@@ -57,6 +57,17 @@ inline foamjam::Scene scene_of(double Lx, double Ly, const std::vector<B>& bs, c
   return foamjam::parse_scene_text(t, "test scene");
 }
 
+// nx x ny discs of radius 1 at spacing a on a triangular lattice filling a
+// periodic box of nx a x ny a sqrt(3)/2 (ny even), repulsion only.
+struct Lattice { foamjam::Scene s; double Lx, Ly; std::size_t n; };
+inline Lattice triangular_lattice(int nx, int ny, double a) {
+  const double Lx = nx * a, Ly = ny * a * std::sqrt(3.0) / 2;
+  std::vector<B> bs;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) bs.push_back({0.3 + a * (i + 0.5 * (j % 2)), 0.2 + j * a * std::sqrt(3.0) / 2, 1.0});
+  return {scene_of(Lx, Ly, bs, R"({"repulsion": {}})", R"("domain": {"kind": "periodic_box"})"), Lx, Ly, bs.size()};
+}
+
 // State hash after `steps` steps of scene s at `threads` OpenMP threads
 // (energies sampled every 10th step, as a run does).
 inline std::uint64_t hash_after_steps(const foamjam::Scene& s, int threads, long steps) {
@@ -104,11 +115,14 @@ inline Dense dense(const std::string& cutoff, bool minimize = true) {
 // Independent reference: every pair, minimum image (in y too in a periodic
 // box), terms from docs/model.md.
 struct Ref { std::vector<double> fx, fy; double elastic = 0, attractive = 0, well = 0; };
-inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys) {
+// f(i, j, dx, dy, fx, fy, energies) for every ordered pair but two fixed
+// bubbles: r = r_i - r_j = (dx, dy) at the minimum image, (fx, fy) the force
+// on i from j by every pair term, and the pair's energies added to `e`
+// when the pair is counted once (j fixed, or i < j).
+template <class F>
+inline void reference_pairs(const foamjam::Scene& s, const foamjam::System& sys, Ref& e, F&& f) {
   const auto& p = sys.p;
   const std::size_t n = p.size();
-  Ref r;
-  r.fx.assign(n, 0); r.fy.assign(n, 0);
   const double Lx = sys.domain.Lx;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j) {
@@ -123,26 +137,36 @@ inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys)
       const double kr = s.forces.repulsion.F0 / Rs;
       double fn = 0, g = 0;
       const bool count = p.is_fixed(j) || i < j;  // energy once per pair
-      if (s.forces.repulsion.on && delta > 0) { fn += kr * delta; if (count) r.elastic += 0.5 * kr * delta * delta; }
+      if (s.forces.repulsion.on && delta > 0) { fn += kr * delta; if (count) e.elastic += 0.5 * kr * delta * delta; }
       if (s.forces.attraction.on && delta <= 0 && delta >= -s.forces.attraction.eps) {
-        const double ka = s.forces.attraction.alpha * kr, e = s.forces.attraction.eps;
+        const double ka = s.forces.attraction.alpha * kr, ep = s.forces.attraction.eps;
         if (!s.forces.attraction.smooth()) {
           fn += ka * delta;
-          if (count) { r.attractive += 0.5 * ka * delta * delta; r.well += 0.5 * ka * e * e; }
+          if (count) { e.attractive += 0.5 * ka * delta * delta; e.well += 0.5 * ka * ep * ep; }
         } else {
-          fn += ka * delta * (1 - delta * delta / (e * e));
+          fn += ka * delta * (1 - delta * delta / (ep * ep));
           if (count) {
-            r.attractive += ka * (delta * delta / 2 - std::pow(delta, 4) / (4 * e * e));
-            r.well += 0.25 * ka * e * e;
+            e.attractive += ka * (delta * delta / 2 - std::pow(delta, 4) / (4 * ep * ep));
+            e.well += 0.25 * ka * ep * ep;
           }
         }
       }
       if (s.forces.viscous.on && delta > 0) g = s.forces.viscous.b;
       if (s.forces.viscous_extended.on && delta <= 0 && delta >= -s.forces.viscous_extended.eps_v)
         g = s.forces.viscous_extended.b * s.forces.viscous_extended.eta / (s.forces.viscous_extended.eta - delta);
-      r.fx[i] += fn * dx / d - g * (p.vx[i] - p.vx[j]);
-      r.fy[i] += fn * dy / d - g * (p.vy[i] - p.vy[j]);
+      f(i, j, dx, dy, fn * dx / d - g * (p.vx[i] - p.vx[j]), fn * dy / d - g * (p.vy[i] - p.vy[j]));
     }
+}
+inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys) {
+  const auto& p = sys.p;
+  const std::size_t n = p.size();
+  Ref r;
+  r.fx.assign(n, 0); r.fy.assign(n, 0);
+  const double Lx = sys.domain.Lx;
+  reference_pairs(s, sys, r, [&](std::size_t i, std::size_t, double, double, double fx, double fy) {
+    r.fx[i] += fx;
+    r.fy[i] += fy;
+  });
   if (s.drive.on)
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       const double xw = p.x[i] - Lx * std::floor(p.x[i] / Lx);

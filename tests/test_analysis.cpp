@@ -1014,13 +1014,10 @@ TEST_CASE("stress of a uniformly compressed triangular lattice: p = sqrt(3) f / 
   // Every horizontal plane between two rows is crossed by two bonds per
   // bubble of a row, y-force 2 n_x f sin 60: each y-bin's sigma_yy is the
   // same p (Irving-Kirkwood), whatever the bins.
-  const int nx = 8, ny = 6;
-  const double a = 1.8, Lx = nx * a, Ly = ny * a * std::sqrt(3.0) / 2;
-  std::vector<fjt::B> bs;
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) bs.push_back({0.3 + a * (i + 0.5 * (j % 2)), 0.2 + j * a * std::sqrt(3.0) / 2, 1.0});
-  Scene s = fjt::scene_of(Lx, Ly, bs, R"({"repulsion": {}})", R"("domain": {"kind": "periodic_box"})");
-  System sys = build_system(s);
+  const double a = 1.8;
+  const fjt::Lattice lat = fjt::triangular_lattice(8, 6, a);
+  const double Lx = lat.Lx, Ly = lat.Ly;
+  System sys = build_system(lat.s);
   AnalysisSpec spec;
   spec.stress = StressSpec{7, 4, 1};
   auto an = build_analyses(spec, AnalysisContext{Lx, Ly, 0, 0.01, 1});

@@ -15,6 +15,7 @@
 #include "foamjam/scene/scene.hpp"
 #include "analysis/common.hpp"
 #include "analysis/factories.hpp"
+#include "analysis/pair_forces.hpp"
 
 namespace foamjam {
 namespace {
@@ -25,8 +26,8 @@ using namespace analysis_detail;
 // j, r = r_i - r_j; compressive positive, so the pressure of repelling
 // bubbles is > 0) in four parts: contact (repulsion, and the wall
 // backstop), attraction, viscous, and kinetic (m v_a v_b per mobile
-// bubble, lab frame). Pair forces come from the evaluators the pair loop
-// calls (forces/terms.hpp). Across the channel each pair is split over
+// bubble, lab frame). Pair forces come from for_each_pair_force
+// (analysis/pair_forces.hpp), the evaluators the pair loop calls. Across the channel each pair is split over
 // the y-bins its segment crosses (Irving-Kirkwood), so sigma_xy of a bin is
 // the mean over its planes y = Y of the x-force the material below Y
 // exerts on the material above, per length Lx: the bins next to the walls
@@ -45,18 +46,10 @@ class Stress final : public Analysis {
   long next_sample(long step) const override { return next_multiple(step, s_.every); }
   void sample(long step, double, const System& sys, const Energies*) override {
     if (step % s_.every) return;
-    const auto& fp = sys.ff.params();
     const auto& p = sys.p;
-    const unsigned m = fp.mask;
     const double Ly = ch_.c.Ly;
     periodic_ = sys.domain.periodic_y;
-    sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double dx, double dy, double d, double delta, double Rs) {
-      if (!(d > 0) || delta < -fp.range) return;  // coincident centres carry no virial (r = 0)
-      const double inv_Rs = 1 / Rs, nx = dx / d, ny = dy / d;
-      double fn[2] = {0.0, 0.0};  // by part: contact, attraction
-      each_normal_force(fp, m, delta, inv_Rs, [&](StressPart part, double f) { fn[int(part)] += f; });
-      const double g = viscous_coefficient(fp, m, delta);
-      const double f[3][2] = {{fn[0] * nx, fn[0] * ny}, {fn[1] * nx, fn[1] * ny}, {-g * (p.vx[i] - p.vx[j]), -g * (p.vy[i] - p.vy[j])}};
+    for_each_pair_force(sys, [&](std::uint32_t, std::uint32_t j, double dx, double dy, const double (&f)[3][2]) {
       for (int q = 0; q < 3; ++q) {
         if (f[q][0] == 0 && f[q][1] == 0) continue;
         add(q, f[q][0], f[q][1], dx, dy, p.y[j], sys.domain.wrap_x(p.x[j] + 0.5 * dx));
@@ -64,15 +57,10 @@ class Stress final : public Analysis {
     });
     // The backstop pushes a bubble from the wall line (y = 0 or Ly) below
     // or above it: a contact segment from the line to the centre.
-    if (const WallBackstop& walls = fp.boundary.walls; walls.on()) {
-      for (std::size_t i = 0; i < p.n_mobile; ++i) {
-        const double fy = walls.fy(sys.domain, p.y[i], p.radius[i]);
-        if (fy == 0) continue;
-        const double line = fy > 0 ? sys.domain.wall_lo() : sys.domain.wall_hi();
-        add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.domain.wrap_x(p.x[i]));
-        wall_[fy > 0 ? 1 : 3] += fy > 0 ? fy : -fy;  // the reaction on that wall
-      }
-    }
+    for_each_backstop_force(sys, [&](std::size_t i, double fy, double line) {
+      add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.domain.wrap_x(p.x[i]));
+      wall_[fy > 0 ? 1 : 3] += fy > 0 ? fy : -fy;  // the reaction on that wall
+    });
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
       const double mv[4] = {sys.mass * p.vx[i] * p.vx[i], sys.mass * p.vx[i] * p.vy[i], sys.mass * p.vy[i] * p.vx[i],
                             sys.mass * p.vy[i] * p.vy[i]};

@@ -9,6 +9,36 @@
 
 namespace foamjam {
 
+namespace {
+
+// The frames' per-bubble fields, when the run wrote them (output.frame_contacts,
+// frame_stress): one more column each, so a viewer can colour by them.
+struct FrameColumns {
+  std::vector<double> contacts, stress, pressure;  // [frame][bubble] (stress: 3 each)
+  std::string properties() const {
+    return std::string(contacts.empty() ? "" : ":contacts:I:1") + (stress.empty() ? "" : ":stress:R:3") +
+           (pressure.empty() ? "" : ":pressure:R:1");
+  }
+  void write(std::FILE* f, std::size_t k) const {  // k = frame * n + bubble
+    if (!contacts.empty()) std::fprintf(f, " %.0f", contacts[k]);
+    if (!stress.empty()) std::fprintf(f, " %.17g %.17g %.17g", stress[3 * k], stress[3 * k + 1], stress[3 * k + 2]);
+    if (!pressure.empty()) std::fprintf(f, " %.17g", pressure[k]);
+  }
+};
+
+FrameColumns frame_columns(const std::string& run_file, const std::string& b, std::size_t frames, std::size_t n) {
+  auto field = [&](const char* name, std::size_t per) {
+    const std::string d = b + "/" + name + "/value";
+    std::vector<double> v = h5_exists(run_file, d) ? h5_read_doubles(run_file, d) : std::vector<double>{};
+    if (!v.empty() && v.size() != frames * n * per)
+      throw InputError("file", "\"" + run_file + "\"", std::string("has a ") + name + " dataset that does not match its frames");
+    return v;
+  };
+  return {field("contacts", 1), field("stress", 3), field("pressure", 1)};
+}
+
+}  // namespace
+
 ExportResult export_run(const std::string& run_file, const std::string& format, const std::string& out,
                         const std::string& job) {
   if (format != "extxyz") throw InputError("--format", "\"" + format + "\"", "expected extxyz");
@@ -42,6 +72,8 @@ ExportResult export_run(const std::string& run_file, const std::string& format, 
   const std::size_t n = radius.size(), frames = step.size();
   if (n == 0 || edges.size() != 2 || pos.size() != frames * n * 2 || vel.size() != pos.size() || fixed.size() != n)
     throw InputError("file", "\"" + run_file + "\"", "has inconsistent particle datasets (an incomplete or foreign file?)");
+  const FrameColumns extra = frame_columns(run_file, b, frames, n);
+  const std::string props = "species:S:1:pos:R:3:radius:R:1:velo:R:3:masses:R:1:momenta:R:3:fixed:I:1:id:I:1" + extra.properties();
   // The bubbles' mass, from the resolved scene (1 in the massless limit,
   // so that momenta / mass is still the velocity).
   double mass = 1;
@@ -62,14 +94,17 @@ ExportResult export_run(const std::string& run_file, const std::string& format, 
     std::fprintf(f, "%zu\n", n);
     std::fprintf(f,
                  "Lattice=\"%.17g 0 0 0 %.17g 0 0 0 1\" "
-                 "Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3:masses:R:1:momenta:R:3:fixed:I:1:id:I:1 "
+                 "Properties=%s "
                  "pbc=\"%s\" Time=%.17g Step=%.0f\n",
-                 edges[0], edges[1], pbc.c_str(), time[t], step[t]);
+                 edges[0], edges[1], props.c_str(), pbc.c_str(), time[t], step[t]);
     const double* p = pos.data() + t * n * 2;
     const double* v = vel.data() + t * n * 2;
-    for (std::size_t i = 0; i < n; ++i)
-      std::fprintf(f, "X %.17g %.17g 0 %.17g %.17g %.17g 0 %.17g %.17g %.17g 0 %d %zu\n", p[2 * i], p[2 * i + 1],
+    for (std::size_t i = 0; i < n; ++i) {
+      std::fprintf(f, "X %.17g %.17g 0 %.17g %.17g %.17g 0 %.17g %.17g %.17g 0 %d %zu", p[2 * i], p[2 * i + 1],
                    radius[i], v[2 * i], v[2 * i + 1], mass, mass * v[2 * i], mass * v[2 * i + 1], fixed[i] != 0 ? 1 : 0, i);
+      extra.write(f, t * n + i);
+      std::fputc('\n', f);
+    }
   }
   const bool ok = std::fflush(f) == 0 && !std::ferror(f);
   std::fclose(f);

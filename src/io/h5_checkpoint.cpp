@@ -19,6 +19,11 @@ H5mdWriter::H5mdWriter(const std::string& path, Reopen) : impl_(std::make_unique
   m.velocity.open(m.bubbles, "velocity");
   m.force.open(m.bubbles, "force");
   m.image.open(m.bubbles, "image", H5T_NATIVE_INT32);
+  if (H5Lexists(m.bubbles, "contacts", H5P_DEFAULT) > 0) m.contacts.open(m.bubbles, "contacts", H5T_NATIVE_INT32);
+  if (H5Lexists(m.bubbles, "stress", H5P_DEFAULT) > 0) {
+    m.stress.open(m.bubbles, "stress");
+    m.pressure.open(m.bubbles, "pressure");
+  }
   m.n = m.position.value.row[1];
   // Observables in the declared row order.
   if (H5Aexists(m.observables, "foamjam_order") > 0) {

@@ -13,6 +13,7 @@ struct H5mdWriter::Impl {
   hid_t file = -1, particles = -1, bubbles = -1, observables = -1, parameters = -1, run_info = -1;
   std::size_t n = 0;
   Element position, velocity, force, image;
+  Element contacts, stress, pressure;  // the frames' per-bubble fields, when the scene asks (g < 0: not written)
   std::vector<std::string> obs_names;
   std::vector<Element> obs;
   std::vector<long long> obs_step;

@@ -74,6 +74,7 @@ H5mdWriter::~H5mdWriter() {
   if (m.file < 0) return;
   try { m.flush_observables(); } catch (...) {}
   m.position.close(); m.velocity.close(); m.force.close(); m.image.close();
+  m.contacts.close(); m.stress.close(); m.pressure.close();
   for (auto& e : m.obs) e.close();
   for (hid_t g : {m.bubbles, m.particles, m.observables, m.parameters, m.run_info}) if (g >= 0) H5Gclose(g);
   H5Fclose(m.file);
@@ -98,6 +99,42 @@ void H5mdWriter::write_frame(long step, double time, const Particles& p) {
   m.image.step.append(&st, 1);
   m.image.time.append(&time, 1);
   m.image.value.append(m.ibuf.data(), 1);
+}
+
+void H5mdWriter::declare_frame_fields(bool contacts, bool stress) {
+  FOAMJAM_H5_LOCK;
+  auto& m = *impl_;
+  const hsize_t N = m.n;
+  const hsize_t one[2] = {1, N}, three[3] = {1, N, 3};
+  if (contacts) m.contacts.create(m.bubbles, "contacts", 2, one, 1, "1 (pairs with delta > 1e-9 (R_i + R_j))", H5T_NATIVE_INT32);
+  if (stress) {
+    m.stress.create(m.bubbles, "stress", 3, three, 1, "F0/<R> (xx, xy, yy over pi R^2; compressive positive)");
+    m.pressure.create(m.bubbles, "pressure", 2, one, 1, "F0/<R> ((xx + yy)/2)");
+  }
+}
+
+void H5mdWriter::write_frame_fields(long step, double time, const Particles& p, const FrameFields& f) {
+  FOAMJAM_H5_LOCK;
+  auto& m = *impl_;
+  const long long st = step;
+  auto stamp = [&](Element& e) { e.step.append(&st, 1); e.time.append(&time, 1); };
+  if (m.contacts.g >= 0 && f.contacts.size() == m.n) {
+    std::vector<std::int32_t> c(m.n);
+    for (std::size_t k = 0; k < m.n; ++k) c[p.id[k]] = f.contacts[k];
+    stamp(m.contacts);
+    m.contacts.value.append(c.data(), 1);
+  }
+  if (m.stress.g >= 0 && f.pressure.size() == m.n) {
+    std::vector<double> sg(3 * m.n), pr(m.n);
+    for (std::size_t k = 0; k < m.n; ++k) {
+      for (int c = 0; c < 3; ++c) sg[3 * p.id[k] + c] = f.stress[3 * k + c];
+      pr[p.id[k]] = f.pressure[k];
+    }
+    stamp(m.stress);
+    m.stress.value.append(sg.data(), 1);
+    stamp(m.pressure);
+    m.pressure.value.append(pr.data(), 1);
+  }
 }
 
 void H5mdWriter::declare_observables(const std::vector<std::string>& names, const std::vector<std::string>& units,

@@ -10,6 +10,7 @@
 #include <tuple>
 #include <utility>
 
+#include "foamjam/analysis/frame_fields.hpp"
 #include "foamjam/analysis/stored.hpp"
 #include "foamjam/core/error.hpp"
 #include "foamjam/core/format.hpp"
@@ -314,7 +315,7 @@ class RunJob {
     last_step_ = step0_;
     if (!resuming_) {
       const Energies e = sys.energies();  // forces on every bubble, energies at step 0
-      writer_->write_frame(0, 0.0, sys.p);
+      write_frame_of(*writer_, s_.output, 0, 0.0, sys);
       writer_->append_observables(0, 0.0, obs_->row(e));
       writer_->flush();
     }
@@ -339,6 +340,7 @@ class RunJob {
     for (std::size_t k = 0; k < pr_.checks.size(); ++k)
       w.set_parameter("stability_" + std::to_string(k), pr_.checks[k].value);
     w.declare_observables(obs_->names, obs_->units, std::size_t(total_ / s_.output.observables_every + 1));
+    w.declare_frame_fields(s_.output.frame_contacts, s_.output.frame_stress);
   }
 
   // The whole restart state: step, system, analyses (in build order).
@@ -371,7 +373,7 @@ class RunJob {
       w.append_observables(step, t, obs_->row(*e));
     }, true);
     AnalysesObserver measured(analyses_, std::lround(s_.run.transient / dt_) + 1);
-    FramesObserver frames(fe, total_, w, measured);
+    FramesObserver frames(fe, total_, w, s_.output, measured);
     EveryObserver checkpoints(ce, std::max(ce, 1L), [&](long step, double, const System&, const Energies*) {
       if (step < total_) {
         step0_ = step;
@@ -417,12 +419,14 @@ class RunJob {
   struct FramesObserver final : StepObserver {
     long fe, total;
     H5mdWriter& w;
+    const OutputSpec& o;
     const StepObserver& stopper;
-    FramesObserver(long f, long t, H5mdWriter& wr, const StepObserver& st) : fe(f), total(t), w(wr), stopper(st) {}
+    FramesObserver(long f, long t, H5mdWriter& wr, const OutputSpec& out, const StepObserver& st)
+        : fe(f), total(t), w(wr), o(out), stopper(st) {}
     long next_event(long step) const override { return fe > 0 ? std::min(next_multiple(step, fe), total) : total; }
     void observe(long step, double t, const System& sys, const Energies*) override {
       if ((fe > 0 && step % fe == 0) || step == total || stopper.stop_requested()) {
-        w.write_frame(step, t, sys.p);
+        write_frame_of(w, o, step, t, sys);
         w.flush();
       }
     }
@@ -483,6 +487,11 @@ class RunJob {
 RunSummary run_scene(const Scene& s, const RunOptions& opt) { return RunJob(s, opt).run(); }
 
 // The run's cost, as the sweep summary reads it (unjam and ramp write it too).
+void write_frame_of(H5mdWriter& w, const OutputSpec& o, long step, double t, const System& sys) {
+  w.write_frame(step, t, sys.p);
+  if (o.frame_contacts || o.frame_stress) w.write_frame_fields(step, t, sys.p, frame_fields(sys, o.frame_contacts, o.frame_stress));
+}
+
 extern const StoredForm kRunInfoForm{"/run_info", nullptr, {{"runtime_s", kWallSecondsAttr}}};
 
 }  // namespace foamjam

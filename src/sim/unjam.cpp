@@ -183,7 +183,8 @@ UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& 
   const auto t0 = std::chrono::steady_clock::now();
   const Prepared base = prepare_for_output(s, output);
   H5mdWriter w(output, overwrite, base.sys.domain.label(), base.sys.p, scene_to_json(s));
-  w.write_frame(0, 0.0, base.sys.p);
+  w.declare_frame_fields(s.output.frame_contacts, s.output.frame_stress);
+  write_frame_of(w, s.output, 0, 0.0, base.sys);
   w.set_parameter("prepare_iterations", double(base.prepare.iterations));
   w.set_parameter("driven_initial", double(base.sys.driven_initial));
   w.flush();
@@ -274,7 +275,8 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
   Prepared pr = prepare_for_output(s, output);
   System& sys = pr.sys;
   H5mdWriter w(output, overwrite, sys.domain.label(), sys.p, scene_to_json(s));
-  w.write_frame(0, 0.0, sys.p);
+  w.declare_frame_fields(s.output.frame_contacts, s.output.frame_stress);
+  write_frame_of(w, s.output, 0, 0.0, sys);
   w.flush();
   const double dt = s.dynamics.dt;
   auto set_stage_drive = [&](double F) {
@@ -324,7 +326,7 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
     w.finish("failed", e.what());
     throw;
   }
-  w.write_frame(step, double(step) * dt, sys.p);
+  write_frame_of(w, s.output, step, double(step) * dt, sys);
   write_ramp();
   w.set_analysis_attr("ramp", "F_ramp", r.F_ramp);
   w.finish("complete");

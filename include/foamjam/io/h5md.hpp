@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "foamjam/core/box_label.hpp"
+#include "foamjam/analysis/frame_fields.hpp"
 #include "foamjam/core/particles.hpp"
 #include "foamjam/core/state_io.hpp"
 #include "foamjam/io/h5_read.hpp"
@@ -49,6 +50,11 @@ class H5mdWriter {
   H5mdWriter& operator=(const H5mdWriter&) = delete;
 
   void write_frame(long step, double time, const Particles& p);
+  // The per-bubble fields of the frames (/particles/bubbles/contacts,
+  // stress, pressure): declared once before the first frame, then each
+  // frame's values right after its write_frame.
+  void declare_frame_fields(bool contacts, bool stress);
+  void write_frame_fields(long step, double time, const Particles& p, const FrameFields& f);
   // Observables: declare names and their units once, then append rows of
   // values. expected_rows: the samples the run will write (sizes the chunks).
   void declare_observables(const std::vector<std::string>& names, const std::vector<std::string>& units,

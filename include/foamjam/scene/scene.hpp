@@ -137,10 +137,14 @@ struct OutputSpec {
   long frames_every = 1000;
   long checkpoint_every = 0;
   long observables_every = 10;
+  bool frame_contacts = false;
+  bool frame_stress = false;
   FOAMJAM_FIELDS(OutputSpec,
       {"frames_every", &S::frames_every, "steps", Range::at_least(0), {}, "steps between position/velocity/force frames (0: first and last only); the last step always gets a frame"},
       {"checkpoint_every", &S::checkpoint_every, "steps", Range::at_least(0), {}, "steps between checkpoints (OUT.h5.ckpt, for foamjam run --resume; 0: none); docs/faults.md"},
-      {"observables_every", &S::observables_every, "steps", Range::at_least(1), {}, "steps between energy samples"})
+      {"observables_every", &S::observables_every, "steps", Range::at_least(1), {}, "steps between energy samples"},
+      {"frame_contacts", &S::frame_contacts, "", {}, {}, "each frame also holds every bubble's contact number (pairs with delta > 1e-9 (R_i + R_j), fixed bubbles counted): /particles/bubbles/contacts; foamjam export writes it as a column", "false"},
+      {"frame_stress", &S::frame_stress, "", {}, {}, "each frame also holds every bubble's virial stress (xx, xy, yy over its disc area pi R^2, compressive positive; every pair term and the walls' backstop) and pressure (xx + yy)/2: /particles/bubbles/stress, pressure; foamjam export writes them as columns", "false"})
 };
 
 struct PrepareSpec {

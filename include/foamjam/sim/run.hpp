@@ -62,6 +62,12 @@ Prepared prepare_scene(const Scene& s);
 // prepare_scene for a command that writes `output` once prepared: an
 // interrupt's message says that nothing was written.
 Prepared prepare_for_output(const Scene& s, const std::string& output);
+
+class H5mdWriter;
+// A frame of sys at (step, t) with the per-bubble fields the scene's output
+// asks for (output.frame_contacts, frame_stress; H5mdWriter::declare_frame_fields
+// declares them): the one way every job kind writes a frame.
+void write_frame_of(H5mdWriter& w, const OutputSpec& o, long step, double t, const System& sys);
 // The pre-check on the largest per-bubble drive a mode can apply at F_d.
 StabilityCheck drive_check(const System& sys, const Scene& s, double F_d);
 
