@@ -34,7 +34,7 @@
 #include <string>
 #include <vector>
 
-#include "../src/forces/pair_loop.hpp"  // the engine's pair formula (private to the engine)
+#include "pair_walk.hpp"
 #include "bench_scene.hpp"
 #include "foamjam/sim/run.hpp"
 
@@ -180,30 +180,11 @@ __attribute__((noinline)) long cluster_forces(const Clusters& c, const detail::P
 
 // The engine's walk of its own list (micro_forces's layout 0), pair forces only.
 template <unsigned M>
-__attribute__((noinline)) void list_forces(const detail::LoopCtx& c, const detail::PairConsts& k, std::size_t np,
-                                           std::size_t nb, double* fx, double* fy) {
+void list_forces(const detail::LoopCtx& c, const detail::PairConsts& k, std::size_t np, std::size_t nb, double* fx,
+                 double* fy) {
   std::fill(fx, fx + nb, 0.0);
   std::fill(fy, fy + nb, 0.0);
-  detail::Chunk ch;
-  std::uint32_t ci = np ? c.pi[0] : 0;
-  double sx = 0, sy = 0;
-  for (std::size_t a = 0; a < np; a += detail::Chunk::kSize) {
-    const std::size_t n = std::min(detail::Chunk::kSize, np - a);
-    for (std::size_t t = 0; t < n; ++t) {
-      const std::uint32_t i = c.pi[a + t], j = c.pj[a + t];
-      ch.dx[t] = c.x[i] - c.x[j]; ch.dy[t] = c.y[i] - c.y[j]; ch.Rs[t] = c.R[i] + c.R[j];
-      ch.dvx[t] = c.vx[i] - c.vx[j]; ch.dvy[t] = c.vy[i] - c.vy[j];
-    }
-    if (n == detail::Chunk::kSize) detail::eval_lanes<M, false>(k, ch, detail::Chunk::kSize);
-    else detail::eval_lanes<M, false>(k, ch, n);
-    for (std::size_t t = 0; t < n; ++t) {
-      const std::uint32_t i = c.pi[a + t], j = c.pj[a + t];
-      if (i != ci) { fx[ci] += sx; fy[ci] += sy; sx = sy = 0; ci = i; }
-      sx += ch.fx[t]; sy += ch.fy[t];
-      fx[j] -= ch.fx[t]; fy[j] -= ch.fy[t];
-    }
-  }
-  if (np) { fx[ci] += sx; fy[ci] += sy; }
+  bench::traverse<M, 0>(c, k, nullptr, nullptr, np, fx, fy);
 }
 
 }  // namespace
