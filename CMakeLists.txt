@@ -57,6 +57,7 @@ add_library(foamjam_core STATIC
   src/sim/time_loop.cpp
   src/sim/run.cpp
   src/sim/unjam.cpp
+  src/sim/compress.cpp
   src/report/analyze.cpp
   src/scene/sweep_json.cpp
   src/sweep/sweep.cpp

@@ -16,6 +16,7 @@ add_executable(foamjam_tests
   test_triangulation.cpp
   test_interrupts.cpp
   test_frame_fields.cpp
+  test_compress.cpp
 )
 target_link_libraries(foamjam_tests PRIVATE foamjam_core doctest::doctest)
 target_compile_definitions(foamjam_tests PRIVATE FOAMJAM_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

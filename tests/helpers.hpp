@@ -58,14 +58,15 @@ inline foamjam::Scene scene_of(double Lx, double Ly, const std::vector<B>& bs, c
 }
 
 // nx x ny discs of radius 1 at spacing a on a triangular lattice filling a
-// periodic box of nx a x ny a sqrt(3)/2 (ny even), repulsion only.
+// periodic box of nx a x ny a sqrt(3)/2 (ny even), repulsion only (its
+// forces section: `forces`).
 struct Lattice { foamjam::Scene s; double Lx, Ly; std::size_t n; };
-inline Lattice triangular_lattice(int nx, int ny, double a) {
+inline Lattice triangular_lattice(int nx, int ny, double a, const std::string& forces = R"({"repulsion": {}})") {
   const double Lx = nx * a, Ly = ny * a * std::sqrt(3.0) / 2;
   std::vector<B> bs;
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) bs.push_back({0.3 + a * (i + 0.5 * (j % 2)), 0.2 + j * a * std::sqrt(3.0) / 2, 1.0});
-  return {scene_of(Lx, Ly, bs, R"({"repulsion": {}})", R"("domain": {"kind": "periodic_box"})"), Lx, Ly, bs.size()};
+  return {scene_of(Lx, Ly, bs, forces, R"("domain": {"kind": "periodic_box"})"), Lx, Ly, bs.size()};
 }
 
 // State hash after `steps` steps of scene s at `threads` OpenMP threads

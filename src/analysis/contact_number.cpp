@@ -22,7 +22,7 @@ namespace foamjam {
 
 ContactCount count_contacts(const System& sys, double min_overlap) {
   const std::size_t nm = sys.p.n_mobile;
-  std::vector<std::uint32_t> deg(nm, 0);
+  std::vector<std::uint32_t> deg(nm, 0), fixed_deg(nm, 0);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> mm;  // mobile-mobile contacts
   ContactCount c;
   sys.for_each_listed_pair([&](std::uint32_t i, std::uint32_t j, double, double, double, double delta, double Rs) {
@@ -31,6 +31,8 @@ ContactCount count_contacts(const System& sys, double min_overlap) {
     ++c.contacts;
     if (i < nm) ++deg[i];
     if (j < nm) ++deg[j];
+    if (i >= nm) ++fixed_deg[j];
+    if (j >= nm) ++fixed_deg[i];
     if (i < nm && j < nm) mm.emplace_back(i, j);
   });
   double zsum = 0;
@@ -58,7 +60,16 @@ ContactCount count_contacts(const System& sys, double min_overlap) {
   c.non_rattlers = long(nm) - c.rattlers;
   // deg now counts each non-rattler's contacts with non-rattlers and fixed bubbles.
   double znr = 0;
-  for (std::size_t i = 0; i < nm; ++i) if (!gone[i]) znr += deg[i];
+  long nr_sum = 0, nr_fixed = 0;
+  for (std::size_t i = 0; i < nm; ++i) {
+    if (gone[i]) continue;
+    znr += deg[i];
+    nr_sum += long(deg[i]);
+    nr_fixed += long(fixed_deg[i]);
+  }
+  // A contact between two non-rattlers is in both their counts, one with a
+  // fixed bubble in one.
+  c.nonrattler_contacts = (nr_sum - nr_fixed) / 2 + nr_fixed;
   c.Z_nonrattler = c.non_rattlers > 0 ? znr / double(c.non_rattlers) : 0.0;
   return c;
 }

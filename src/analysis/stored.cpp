@@ -18,7 +18,7 @@ const std::vector<const StoredForm*>& stored_forms() {
   // order of the summary's columns.
   static const std::vector<const StoredForm*> forms = {
       &kDriveForm,          &kObstacleForm,       &kShearForm,          &kCentrelineForm,
-      &kJamForm,            &kUnjammingForm,      &kRampForm,           &kStressForm,
+      &kJamForm,            &kUnjammingForm,      &kRampForm,           &kCompressionForm,    &kStressForm,
       &kContactNumberForm,  &kContactChangesForm, &kNeighbourChangesForm, &kRunInfoForm,
       &kFluxForm,           &kVelocityProfileForm, &kSpectrumForm,      &kContactNetworkForm,
       &kAutocorrelationForm, &kFieldForm,          &kMsdForm,

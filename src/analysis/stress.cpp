@@ -179,6 +179,25 @@ class Stress final : public Analysis {
 
 std::unique_ptr<Analysis> make_stress(const StressSpec& s, const AnalysisContext& c) { return std::make_unique<Stress>(s, c); }
 
+StaticStress conservative_stress(const System& sys) {
+  StaticStress st;
+  auto add = [&](double fx, double fy, double rx, double ry) {
+    st.xx += fx * rx;
+    st.xy += fx * ry;
+    st.yy += fy * ry;
+  };
+  analysis_detail::for_each_pair_force(sys, [&](std::uint32_t, std::uint32_t, double dx, double dy, const double (&f)[3][2]) {
+    add(f[0][0] + f[1][0], f[0][1] + f[1][1], dx, dy);
+  });
+  const auto& p = sys.p;
+  analysis_detail::for_each_backstop_force(sys, [&](std::size_t i, double fy, double line) { add(0.0, fy, 0.0, p.y[i] - line); });
+  const double inv_A = 1.0 / (sys.domain.Lx * sys.domain.Ly);
+  st.xx *= inv_A;
+  st.xy *= inv_A;
+  st.yy *= inv_A;
+  return st;
+}
+
 extern const StoredForm kStressForm{"/analysis/stress", [](const StoredGroup& g, const Scene&) {
   auto at = [&](const char* k) { return g.attr(k); };
   std::printf("    pressure %s, sigma_xy %s F0/<R> (virial, %s samples)\n", at("pressure").c_str(), at("sigma_xy").c_str(),

@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "foamjam/core/error.hpp"
+#include "foamjam/sim/compress.hpp"
 #include "foamjam/sim/run.hpp"
 #include "foamjam/sim/unjam.hpp"
 #include "foamjam/report/analyze.hpp"
@@ -73,6 +74,7 @@ struct Options {
   bool spectrum_csv = false, per_seed = false;
   std::string export_path, export_format = "extxyz", export_job;
   RampOptions ramp;
+  CompressOptions compress;
   std::string sweep_path;
   bool dry_run = false;
   SweepOptions sweep;  // its flags bind here
@@ -247,6 +249,12 @@ void add_job_options(CLI::App* c, S& spec) {
             c->add_option(flag, spec.*m, doc)->check(CLI::Validator(
                 [range, expected](std::string& v) { return range.contains(std::strtod(v.c_str(), nullptr)) ? std::string() : expected; },
                 ""));
+          } else if constexpr (std::is_same_v<T, long>) {
+            const Range range = f.range;
+            const std::string expected = allowed(f);
+            c->add_option(flag, spec.*m, doc)->check(CLI::Validator(
+                [range, expected](std::string& v) { return range.contains(std::strtod(v.c_str(), nullptr)) ? std::string() : expected; },
+                ""));
           } else if constexpr (std::is_same_v<T, std::string>) {
             c->add_option(flag, spec.*m, doc)->check(CLI::IsMember(f.choices));
           } else if constexpr (std::is_same_v<T, Choice>) {
@@ -370,6 +378,36 @@ int exec_ramp(Options& o) {
   return 0;
 }
 
+// compress ------------------------------------------------------------------
+void add_compress(CLI::App* c, Options& o) {
+  o.add_scene_job(c, "scene JSON file (a periodic box without a drive)",
+                  "output H5MD file (states under /analysis/compression)", "no summary");
+  add_job_options(c, o.compress);
+}
+int exec_compress(Options& o) {
+  const Scene s = o.scene_for_output(o.force);
+  check_compress(s, o.compress);
+  CompressResult r;
+  if (const auto rc = run_search_job(o, s, "compress", [&](const Scene& sc) { return run_compress(sc, o.compress, o.output, o.force); }, r))
+    return *rc;
+  std::printf("%s -> %s (protocol %s)\n", o.scene_path.c_str(), o.output.c_str(), o.compress.protocol.name());
+  for (const auto& k : r.steps)
+    std::printf("  phi = %-10.8f p = %-11.4g Z_nr = %-7.4g rattlers %-5ld %ld FIRE iterations%s\n", k.phi, k.pressure,
+                k.Z_nonrattler, k.rattlers, k.iterations, k.converged ? "" : " (not converged)");
+  if (o.compress.bisects()) {
+    if (!r.bracketed) std::printf("  no jamming point: %s\n", r.stopped.c_str());
+    else
+      std::printf("  phi_c = %.8f, bracket [%.8f, %.8f]; at phi_hi: Z_c = %.5g, %ld non-rattlers, %ld contacts (%+ld beyond "
+                  "isostatic)\n",
+                  r.phi_c, r.phi_lo, r.phi_hi, r.jammed.Z_nonrattler, r.jammed.non_rattlers, r.jammed.nonrattler_contacts,
+                  r.excess_contacts);
+  }
+  if (r.unconverged > 0)
+    std::fprintf(stderr, "foamjam: warning: %ld minimisations hit prepare.max_iterations (their states are marked)\n",
+                 r.unconverged);
+  return 0;
+}
+
 // sweep ---------------------------------------------------------------------
 void add_sweep(CLI::App* c, Options& o) {
   c->add_option("sweep", o.sweep_path, "sweep JSON file")->required();
@@ -446,6 +484,8 @@ const Command kCommands[] = {
     {"analyze", "Summarise foamjam output files (several: also the across-run fit and collapse)", add_analyze,
      exec_analyze},
     {"ramp", "Jam the scene at its F_d, then raise F_d stage by stage until it flows", add_ramp, exec_ramp},
+    {"compress", "Compress, decompress or bisect a static packing to its jamming point (quasi-static, FIRE each step)",
+     add_compress, exec_compress},
     {"sweep", "Run a sweep (many realisations) into one HDF5 file and a CSV summary", add_sweep, exec_sweep},
 };
 

@@ -46,6 +46,9 @@ void read_options(const ojson& o, const std::string& path, S& spec) {
           if constexpr (std::is_same_v<T, double>) {
             if (!it.value().is_number()) throw InputError(name, show(it.value()), allowed(*f));
             spec.*m = it.value().template get<double>();
+          } else if constexpr (std::is_same_v<T, long>) {
+            if (!it.value().is_number_integer()) throw InputError(name, show(it.value()), allowed(*f));
+            spec.*m = it.value().template get<long>();
           } else if constexpr (std::is_same_v<T, std::string>) {
             if (!it.value().is_string()) throw InputError(name, show(it.value()), allowed(*f));
             spec.*m = it.value().template get<std::string>();
@@ -257,8 +260,15 @@ void validate_jobs(const ojson& base, Sweep& sw) {
     const std::string where = "sweep job " + std::to_string(k);
     try {
       const Scene sc = expand(base, sw.overrides(k), where);
-      if (sw.job_kind() != JobKind::run && !sc.drive.on)
+      if ((sw.job_kind() == JobKind::unjam || sw.job_kind() == JobKind::ramp) && !sc.drive.on)
         throw InputError(where, "no drive", "a " + sw.kind.str() + " sweep needs forces.drive");
+      if (sw.job_kind() == JobKind::compress) {
+        try {
+          check_compress(sc, sw.compress);
+        } catch (const InputError& e) {
+          throw InputError(where + ": " + e.what());
+        }
+      }
       Sweep::Info& in = sw.info[std::size_t(c)];
       in.bubbles = sc.bubbles ? double(sc.bubbles->x.size()) : double(sc.geometry.N);
       in.cost = in.bubbles * double(sc.total_steps());
@@ -283,12 +293,12 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   const ojson j = parse(text, origin);
   if (!j.is_object()) throw InputError("sweep", show(j), "expected a JSON object");
   static const std::vector<std::string> known = {"schema", "description", "kind", "base", "axes", "seeds", "jobs",
-                                                 "unjam", "ramp", "job_time_limit", "keep_job_files"};
+                                                 "unjam", "ramp", "compress", "job_time_limit", "keep_job_files"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const auto& k : known) ok |= k == it.key();
     if (!ok) throw InputError("sweep." + it.key(), show(it.value()),
-                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp, job_time_limit, keep_job_files");
+                              "unknown key; allowed: schema, description, kind, base, axes, seeds, jobs, unjam, ramp, compress, job_time_limit, keep_job_files");
   }
   Sweep sw;
   sw.text = text;
@@ -312,6 +322,7 @@ Sweep parse_sweep_text(const std::string& text, const std::string& origin, const
   }
   if (j.contains("unjam")) read_options(j["unjam"], "sweep.unjam", sw.unjam);
   if (j.contains("ramp")) read_options(j["ramp"], "sweep.ramp", sw.ramp);
+  if (j.contains("compress")) read_options(j["compress"], "sweep.compress", sw.compress);
   read_jobs(j, sw);
   if (double(sw.size()) > 1e6)
     throw InputError("sweep", std::to_string(sw.size()) + " jobs", "at most 1e6 jobs");

@@ -86,6 +86,7 @@ void run_job(const Sweep& sw, long k, const std::string& out) {
       }
       case JobKind::unjam: run_unjam(j.scene, sw.unjam, tmp, true); break;
       case JobKind::ramp: run_ramp(j.scene, sw.ramp, tmp, true); break;
+      case JobKind::compress: run_compress(j.scene, sw.compress, tmp, true); break;
     }
   } catch (const Interrupted&) {
     fs::remove(tmp);  // unfinished: --resume runs it again

@@ -139,12 +139,25 @@ DriveBalance drive_balance(const std::vector<std::unique_ptr<Analysis>>& analyse
 // fixed, with delta > min_overlap (R_i + R_j); Z = contacts per mobile
 // bubble (a contact with a fixed bubble counts once, for the mobile one);
 // rattlers (fewer than 3 contacts) removed until none is left, Z of the
-// rest (0 when none is left).
+// rest (0 when none is left); nonrattler_contacts, the contacts among the
+// non-rattlers and between them and fixed bubbles (isostatic in a
+// periodic box: 2 (non_rattlers - 1) + 1).
 struct ContactCount {
   double Z = 0, Z_nonrattler = 0;
-  long contacts = 0, rattlers = 0, non_rattlers = 0;
+  long contacts = 0, rattlers = 0, non_rattlers = 0, nonrattler_contacts = 0;
 };
 ContactCount count_contacts(const System& sys, double min_overlap);
+
+// The virial stress of the conservative forces at a state (the contact
+// and attraction parts of the stress analysis: the pair forces and the
+// walls' backstop), sigma_ab = (1/A) sum f_a r_b over the box area A,
+// compressive positive; at rest (no viscous or kinetic part) the whole of
+// it. src/analysis/stress.cpp.
+struct StaticStress {
+  double xx = 0, xy = 0, yy = 0;
+  double pressure() const { return 0.5 * (xx + yy); }
+};
+StaticStress conservative_stress(const System& sys);
 
 // The analyses a scene names (empty when none).
 std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, const AnalysisContext& ctx);

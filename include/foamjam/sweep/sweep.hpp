@@ -3,7 +3,7 @@
 //
 // A sweep is a base scene plus either axes (their Cartesian product, in
 // the order written, seeds last) or an explicit list of jobs (scene-field
-// overrides), and a job kind: "run", "unjam" or "ramp". Each job is a
+// overrides), and a job kind: "run", "unjam", "ramp" or "compress". Each job is a
 // self-contained scene (base + overrides, validated before anything runs)
 // and an id; its result depends only on the sweep file.
 //
@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "foamjam/scene/scene.hpp"
+#include "foamjam/sim/compress.hpp"
 #include "foamjam/sim/unjam.hpp"
 
 namespace foamjam {
@@ -36,16 +37,17 @@ struct SweepJob {
 // fastest and seeds fastest of all, so job k is the combination k / S of
 // the other axes (S seeds) with seed k % S.
 // The job kinds, in the order of their names (sweep.kind).
-enum class JobKind : unsigned { run, unjam, ramp };
-inline constexpr const char* kJobKinds[] = {"run", "unjam", "ramp"};
+enum class JobKind : unsigned { run, unjam, ramp, compress };
+inline constexpr const char* kJobKinds[] = {"run", "unjam", "ramp", "compress"};
 
 struct Sweep {
   using Overrides = std::vector<std::pair<std::string, std::string>>;  // field -> JSON text
-  Choice kind{kJobKinds};     // run | unjam | ramp
+  Choice kind{kJobKinds};     // run | unjam | ramp | compress
   JobKind job_kind() const { return JobKind(kind.index); }
   std::string text;           // the sweep file as given (written into the output)
   UnjamOptions unjam;         // sweep.unjam: rel_tol, criterion, max_drive
   RampOptions ramp;           // sweep.ramp: step, duration, max_drive
+  CompressOptions compress;   // sweep.compress: the protocol (sim/compress.hpp)
   double job_time_limit = 0;  // [s] wall time per job, 0: none; a job past it fails with "timeout"
   bool keep_job_files = true;  // false: remove OUT.h5.jobs/ once a complete merge is verified
 
