@@ -59,6 +59,7 @@ add_library(foamjam_core STATIC
   src/sim/unjam.cpp
   src/sim/compress.cpp
   src/report/analyze.cpp
+  src/report/jamming_across.cpp
   src/scene/sweep_json.cpp
   src/sweep/sweep.cpp
   src/core/interrupt.cpp

@@ -84,6 +84,32 @@ TEST_CASE("compress: a triangular lattice jams where its discs touch, its pressu
   }
 }
 
+TEST_CASE("compress: the pure-shear modulus of a compressed triangular lattice by hand") {
+  // A Bravais lattice deforms affinely (every site a centre of symmetry:
+  // no relaxation). For the strain diag(e, -e) a bond at angle theta
+  // stretches by a e cos 2 theta to first order, and its contribution
+  // f_n r_a r_b / r to A tau changes by k a^2 e cos^2 2 theta - f a e
+  // (2 - cos^2 2 theta) in the xx - yy component (f the compressive bond
+  // force, k = F0/Rs = 1/2 its stiffness). Over the three bonds of a site,
+  // with A = a^2 sqrt(3)/2 per site: tau_xx - tau_yy = sqrt 3 e (k - 3 f / a),
+  // so G = (sqrt 3 / 4)(k - 3 f / a) = (sqrt 3 / 4) k - (3/4) p.
+  const fjt::Lattice lat = fjt::triangular_lattice(8, 6, 1.95);  // phi = 0.954, delta = 0.05
+  CompressOptions o;
+  o.protocol.set("compress");
+  o.phi_end = 0.97;
+  o.points = 2;
+  o.shear_strain = 1e-5;
+  const CompressResult r = protocol_on(lat.s, o);
+  REQUIRE(r.steps.size() == 3);
+  CHECK(std::isnan(r.steps[0].G));  // the start: not measured
+  for (std::size_t k = 1; k < 3; ++k) {
+    const double a = std::sqrt(2 * M_PI / (std::sqrt(3.0) * r.steps[k].phi)), f = (2 - a) / 2;
+    CAPTURE(r.steps[k].phi);
+    CHECK(r.steps[k].G == doctest::Approx(std::sqrt(3.0) / 4 * (0.5 - 3 * f / a)).epsilon(1e-6));
+    CHECK(r.steps[k].G == doctest::Approx(std::sqrt(3.0) / 8 - 0.75 * r.steps[k].pressure).epsilon(1e-6));
+  }
+}
+
 TEST_CASE("compress: stepped compression and decompression of the lattice follow the same states") {
   // Below touching the lattice carries no force (p = 0); above, the
   // pressure by hand at each step; decompressing retraces it (a lattice

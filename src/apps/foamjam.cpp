@@ -428,11 +428,16 @@ int print_dry_run(const Options& o, const Sweep& sw) {
   for (long k = 0; k < sw.size(); ++k) {
     std::printf("  %s", sw.name(k).c_str());
     for (const auto& [f, v] : sw.overrides(k)) std::printf("  %s=%s", f.c_str(), v.c_str());
+    if (sw.job_kind() == JobKind::compress) { std::printf("  (%.0f bubbles)\n", sw.bubbles(k)); continue; }
     std::printf("  (%.3g bubble-steps)\n", sw.cost(k));
     total += sw.cost(k);
     if (sw.minimizes(k)) { ++fire; cap = std::max(cap, sw.max_iterations(k)); }
   }
   const int t = o.threads > 0 ? o.threads : omp_get_max_threads();
+  if (sw.job_kind() == JobKind::compress) {
+    std::printf("no estimate: a compress job runs as many FIRE minimisations as its protocol needs (docs/jamming.md)\n");
+    return 0;
+  }
   std::printf("estimated cost: %.3g bubble-steps%s; about %.0f s on %d threads at 2e7 bubble-steps/s per thread\n", total,
               sw.job_kind() == JobKind::run ? "" : " per probe or stage (unjam and ramp jobs run several)", total / (2e7 * t), t);
   if (fire > 0)

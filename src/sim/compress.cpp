@@ -42,26 +42,54 @@ double densest_phi(const System& sys) {
   return packing_fraction(sys) / (f * f);
 }
 
-// Scales the box and every position to packing fraction phi (an affine
-// map: the radii stay) and rebuilds the list.
-void set_packing_fraction(System& sys, double phi) {
-  const double f = std::sqrt(packing_fraction(sys) / phi);
+// Stretches the box by fx along x and fy along y, every centre with it
+// (an affine map: the radii stay), and rebuilds the list.
+void scale_box(System& sys, double fx, double fy) {
   Domain& d = sys.domain;
-  d.Lx *= f;
-  d.Ly *= f;
+  d.Lx *= fx;
+  d.Ly *= fy;
   d.inv_Lx = 1.0 / d.Lx;
   d.inv_Ly = 1.0 / d.Ly;
   for (std::size_t i = 0; i < sys.p.size(); ++i) {
-    sys.p.x[i] *= f;
-    sys.p.y[i] *= f;
+    sys.p.x[i] *= fx;
+    sys.p.y[i] *= fy;
   }
   sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
+}
+
+// To packing fraction phi, isotropically.
+void set_packing_fraction(System& sys, double phi) {
+  const double f = std::sqrt(packing_fraction(sys) / phi);
+  scale_box(sys, f, f);
+}
+
+// The pure-shear modulus of a relaxed state: the box stretched by (1 + e)
+// along x and shrunk by as much along y (its area kept), relaxed by FIRE,
+// at +e and at -e. For the strain diag(e, -e) an isotropic solid answers
+// tau_xx - tau_yy = 4 G e (tau = -sigma, tension positive), so
+// G = [D(+e) - D(-e)] / (8 e) with D = sigma_yy - sigma_xx; the two signs
+// cancel the second order. Adds its FIRE iterations to k.
+void measure_shear_modulus(const System& sys, const Scene& s, double e, CompressStep& k, long& unconverged) {
+  double D[2];
+  for (int sgn = 0; sgn < 2; ++sgn) {
+    System t = sys;
+    const double f = sgn == 0 ? 1 + e : 1 / (1 + e);
+    scale_box(t, f, 1 / f);
+    const MinimizeResult m = minimize_fire(t, s.prepare.tolerance, s.prepare.max_iterations);
+    k.iterations += m.iterations;
+    if (!m.converged) { k.converged = false; ++unconverged; }
+    const StaticStress st = conservative_stress(t);
+    D[sgn] = st.yy - st.xx;
+  }
+  // ln(1 + e) and ln(1 / (1 + e)) are the true strains: +-ln(1 + e).
+  k.G = (D[0] - D[1]) / (8 * std::log1p(e));
 }
 
 // Minimises the state and measures it.
 struct Relaxer {
   const Scene& s;
   double min_overlap;
+  double shear_strain;  // 0: G not measured
   CompressResult& r;
 
   CompressStep operator()(System& sys, CompressStage stage) const {
@@ -87,6 +115,8 @@ struct Relaxer {
     k.converged = m.converged;
     k.max_force = m.max_force;
     if (!m.converged) ++r.unconverged;
+    if (shear_strain > 0 && (stage == CompressStage::step || stage == CompressStage::above))
+      measure_shear_modulus(sys, s, shear_strain, k, r.unconverged);
     r.steps.push_back(k);
     return k;
   }
@@ -192,7 +222,7 @@ void check_compress(const Scene& s, const CompressOptions& o) {
 
 void run_protocol(System& sys, const Scene& s, const CompressOptions& o, CompressResult& r) {
   const double min_overlap = s.analysis.contact_number ? s.analysis.contact_number->min_overlap : ContactNumberSpec{}.min_overlap;
-  const Relaxer relax{s, min_overlap, r};
+  const Relaxer relax{s, min_overlap, o.shear_strain, r};
   const CompressStep first = relax(sys, CompressStage::start);
   if (o.stepped()) run_steps(sys, o, relax);
   else run_bisection(sys, first, o, relax);
@@ -223,6 +253,8 @@ void write_states(H5mdWriter& w, const std::vector<CompressStep>& st) {
   col("iterations", [](const CompressStep& k) { return k.iterations; }, "1 (FIRE iterations)");
   col("converged", [](const CompressStep& k) { return k.converged ? 1 : 0; }, "1 = FIRE converged");
   col("max_force", [](const CompressStep& k) { return k.max_force; }, "F0");
+  if (std::any_of(st.begin(), st.end(), [](const CompressStep& k) { return !std::isnan(k.G); }))
+    col("G", [](const CompressStep& k) { return k.G; }, "F0/<R> (pure-shear modulus; NaN: not measured)");
 }
 
 void write_verdict(H5mdWriter& w, const CompressResult& r, const CompressOptions& o, const System& sys) {
@@ -230,6 +262,7 @@ void write_verdict(H5mdWriter& w, const CompressResult& r, const CompressOptions
   w.set_analysis_attr("compression", "unconverged", double(r.unconverged));
   if (o.bisects()) {
     w.set_analysis_attr("compression", "bracketed", r.bracketed ? 1.0 : 0.0);
+    w.set_analysis_attr("compression", "p_threshold", o.p_threshold);
     if (!r.stopped.empty()) w.set_analysis_attr("compression", "stopped", r.stopped);
     if (r.bracketed) {
       w.set_analysis_attr("compression", "phi_c", r.phi_c);

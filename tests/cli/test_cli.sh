@@ -139,4 +139,42 @@ out=$("$FJ" analyze "$W/an.h5" --spectrum elastic_energy --csv 2>&1); rc=$?
 
 # validate prints what the scene is.
 "$FJ" validate "$T/scenes/small.json" | grep -q '300 mobile' && ok "validate" || bad "validate"
+
+# compress: bad protocols and scenes are one line, exit 2, nothing written;
+# a bisection writes its jamming point, the same file at 1 and 2 threads,
+# and analyze prints it.
+cat > "$W/box.json" <<'JSON'
+{"seed": 3, "domain": {"kind": "periodic_box"}, "geometry": {"N": 80, "phi": 0.8, "aspect": 1, "radii": "bidisperse"},
+ "forces": {"repulsion": {}}, "prepare": {"tolerance": 1e-12}, "analysis": {"contact_number": {"min_overlap": 1e-11}}}
+JSON
+expect_compress_error() {  # NAME PATTERN ARGS...
+  local name=$1 pat=$2; shift 2
+  rm -f "$W/cp.h5"
+  out=$("$FJ" compress "$@" -o "$W/cp.h5" 2>&1); rc=$?
+  if [ $rc -eq 2 ] && [ ! -e "$W/cp.h5" ] && grep -q -- "$pat" <<<"$out" && [ "$(wc -l <<<"$out")" -eq 1 ]; then ok "compress: $name"
+  else bad "compress $name: rc $rc: $out"; fi
+}
+expect_compress_error "a channel refused" 'domain.kind: got "channel"' "$T/scenes/small.json"
+expect_compress_error "phi_end below the packing" 'compress.phi_end: got 0.7' "$W/box.json" --protocol compress --phi-end 0.7
+expect_compress_error "unknown protocol" '--protocol' "$W/box.json" --protocol squeeze
+expect_compress_error "points out of range" '--points' "$W/box.json" --protocol compress --points 0
+"$FJ" compress "$W/box.json" -o "$W/cp1.h5" --above-points 4 --threads 1 -q || bad "compress t1"
+"$FJ" compress "$W/box.json" -o "$W/cp2.h5" --above-points 4 --threads 2 -q || bad "compress t2"
+if h5diff --exclude-path /run_info "$W/cp1.h5" "$W/cp2.h5" >/dev/null; then ok "compress: 1 vs 2 threads identical"
+else bad "compress: 1 vs 2 threads differ"; fi
+out=$("$FJ" analyze "$W/cp1.h5" 2>&1)
+if grep -q 'phi_c = 0.8[0-9]* (bracket' <<<"$out" && grep -q '0 beyond isostatic' <<<"$out" \
+   && h5dump -H -d /analysis/compression/packing_position "$W/cp1.h5" | grep -q '( 80, 2 )'; then ok "compress: analyze prints phi_c; the jammed packing is kept"
+else bad "compress analyze: $out"; fi
+"$FJ" sweep "$T/../sweeps/geometry/jamming_point_quick.json" -o "$W/jq.h5" -q || bad "compress sweep"
+rows=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "phi_c") c = i } NR > 1 && $c > 0.8 && $c < 0.87 { n++ } END { print n + 0 }' "$W/jq.csv")
+out=$("$FJ" analyze "$W/jq.h5" 2>&1)
+[ "$rows" -eq 4 ] && grep -q 'across runs: jamming points' <<<"$out" && ok "compress sweep: phi_c in the summary, the fits in analyze" \
+  || bad "compress sweep: $rows rows: $out"
+printf '%s' '{"kind": "compress", "base": {"domain": {"kind": "periodic_box"}, "geometry": {"N": 80, "aspect": 1}}, "compress": {"points": 0}}' > "$W/cs.json"
+out=$("$FJ" sweep "$W/cs.json" -o "$W/cs.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'sweep.compress.points: got 0' <<<"$out" && [ ! -e "$W/cs.h5" ] && ok "compress sweep: bad option refused" || bad "compress sweep option: $rc $out"
+printf '%s' '{"kind": "compress", "base": {"geometry": {"N": 80}}}' > "$W/cs.json"
+out=$("$FJ" sweep "$W/cs.json" -o "$W/cs.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q 'sweep job 0: domain.kind' <<<"$out" && [ ! -e "$W/cs.h5" ] && ok "compress sweep: a channel base refused" || bad "compress sweep channel: $rc $out"
 exit $fail

@@ -21,7 +21,11 @@
 //    jammed. With above_points, that packing is then compressed to
 //    phi_c + d, d geometric from above_min to above_max, each step from
 //    the last: the scaling laws p(phi - phi_c), Z(phi - phi_c) of one packing.
+// With shear_strain, each step (bisect: each step above phi_c) also gets
+// its pure-shear modulus G: the box stretched along x and shrunk along y
+// (area kept) by +-shear_strain, relaxed, G from the stress difference.
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -45,10 +49,11 @@ struct CompressOptions {
   double phi_ref = 0;          // spacing log: the reference (below both ends)
   double p_threshold = 1e-7;   // bisect: jammed when p > this [F0/<R>]
   double phi_tol = 1e-6;       // bisect: final bracket width
-  double phi_step = 0.01;      // bisect: the bracketing step
+  double phi_step = 0.01;      // bisect: the first move
   double phi_max = 0.99;       // bisect: no packing above this phi
   long above_points = 0;       // bisect: steps above phi_c afterwards (0: none)
   double above_min = 1e-5, above_max = 0.1;  // bisect: phi - phi_c of the first and last of them
+  double shear_strain = 0;     // > 0: the pure-shear modulus G of each step (and above phi_c) at this strain
   Protocol kind() const { return Protocol(protocol.index); }
   bool stepped() const { return kind() != Protocol::bisect; }
   bool bisects() const { return kind() == Protocol::bisect; }
@@ -59,12 +64,13 @@ struct CompressOptions {
       {"spacing", &S::spacing, "", {}, {}, "compress / decompress: \"linear\" in phi or \"log\" in phi - phi_ref", "", [](const S& o) { return o.stepped(); }},
       {"phi_ref", &S::phi_ref, "", Range::of(0, 1, "()"), {}, "spacing log: the reference phi, below both ends (a packing's phi_c)", "", [](const S& o) { return o.stepped() && o.spacing.index == 1; }},
       {"p_threshold", &S::p_threshold, "F0/<R>", Range::of(0, 1, "()"), {}, "bisect: a packing is jammed when its pressure exceeds this", "", [](const S& o) { return o.bisects(); }},
-      {"phi_tol", &S::phi_tol, "", Range::of(0, 0.1, "()"), {}, "bisect: the bracket [lo, hi] is halved until hi - lo <= phi_tol", "", [](const S& o) { return o.bisects(); }},
-      {"phi_step", &S::phi_step, "", Range::of(0, 0.2, "()"), {}, "bisect: the step of the bracketing compression (or decompression)", "", [](const S& o) { return o.bisects(); }},
-      {"phi_max", &S::phi_max, "", Range::of(0, 1, "()"), {}, "bisect: the bracketing stops, unjammed, above this phi", "", [](const S& o) { return o.bisects(); }},
+      {"phi_tol", &S::phi_tol, "", Range::of(0, 0.1, "()"), {}, "bisect: moves are halved until one of at most phi_tol crosses the threshold: the bracket [lo, hi] of phi_c", "", [](const S& o) { return o.bisects(); }},
+      {"phi_step", &S::phi_step, "", Range::of(0, 0.2, "()"), {}, "bisect: the first move (compressing while unjammed, decompressing while jammed), halved at each change of direction", "", [](const S& o) { return o.bisects(); }},
+      {"phi_max", &S::phi_max, "", Range::of(0, 1, "()"), {}, "bisect: the search stops, unjammed, above this phi", "", [](const S& o) { return o.bisects(); }},
       {"above_points", &S::above_points, "", Range::of(0, 1e6, "[]"), {}, "bisect: steps above phi_c after the bisection, each from the last (0: none)", "", [](const S& o) { return o.bisects(); }},
       {"above_min", &S::above_min, "", Range::of(0, 1, "()"), {}, "bisect: phi - phi_c of the first step above", "", [](const S& o) { return o.bisects(); }},
-      {"above_max", &S::above_max, "", Range::of(0, 1, "()"), {}, "bisect: phi - phi_c of the last step above", "", [](const S& o) { return o.bisects(); }})
+      {"above_max", &S::above_max, "", Range::of(0, 1, "()"), {}, "bisect: phi - phi_c of the last step above", "", [](const S& o) { return o.bisects(); }},
+      {"shear_strain", &S::shear_strain, "", Range::of(0, 0.1, "[)"), {}, "> 0: at each step (bisect: each step above phi_c) the pure-shear modulus G from the stress at strains +- shear_strain, each relaxed by FIRE (0: not measured)"})
 };
 
 // Where a recorded state comes from.
@@ -79,7 +85,8 @@ struct CompressStep {
   double energy = 0;             // conservative energy per mobile bubble [F0 <R>]
   double Z = 0, Z_nonrattler = 0;
   long contacts = 0, rattlers = 0, non_rattlers = 0, nonrattler_contacts = 0;
-  long iterations = 0;           // FIRE iterations
+  double G = std::numeric_limits<double>::quiet_NaN();              // pure-shear modulus [F0/<R>] (CompressOptions::shear_strain; NaN: not measured)
+  long iterations = 0;           // FIRE iterations (with G: its two relaxations too)
   bool converged = false;
   double max_force = 0;          // [F0], at the end of the minimisation
 };
