@@ -21,6 +21,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def text(v):
+    """An HDF5 string as str (h5py gives bytes for fixed-length strings)."""
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
 def packings(path):
     out = []
     with h5py.File(path, "r") as f:
@@ -29,10 +34,9 @@ def packings(path):
             if "analysis/compression" not in job:
                 continue
             g = job["analysis/compression"]
-            if g.attrs.get("protocol") != "bisect" or g.attrs.get("bracketed") != 1:
+            if text(g.attrs.get("protocol")) != "bisect" or g.attrs.get("bracketed") != 1:
                 continue
-            scene = json.loads(job["parameters/scene"][()].decode() if isinstance(job["parameters/scene"][()], bytes)
-                               else job["parameters/scene"][()])
+            scene = json.loads(text(job["parameters/scene"][()]))
             above = g["stage"][:] == 4
             out.append({
                 "N": scene["geometry"]["N"],

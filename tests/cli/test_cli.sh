@@ -169,8 +169,11 @@ else bad "compress analyze: $out"; fi
 "$FJ" sweep "$T/../sweeps/geometry/jamming_point_quick.json" -o "$W/jq.h5" -q || bad "compress sweep"
 rows=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "phi_c") c = i } NR > 1 && $c > 0.8 && $c < 0.87 { n++ } END { print n + 0 }' "$W/jq.csv")
 out=$("$FJ" analyze "$W/jq.h5" 2>&1)
-[ "$rows" -eq 4 ] && grep -q 'across runs: jamming points' <<<"$out" && ok "compress sweep: phi_c in the summary, the fits in analyze" \
-  || bad "compress sweep: $rows rows: $out"
+# beta of harmonic discs is 1 (p ~ phi - phi_c; O'Hern et al. 2003): the
+# four packings' mean within 0.1 of it.
+beta=$(awk '/bidisperse 1.4, alpha 0, harmonic +100 / { print $16 }' <<<"$out")
+[ "$rows" -eq 4 ] && grep -q 'across runs: jamming points' <<<"$out" && awk -v b="$beta" 'BEGIN { exit !(b > 0.9 && b < 1.1) }' \
+  && ok "compress sweep: phi_c in the summary, beta = $beta in analyze" || bad "compress sweep: $rows rows, beta '$beta': $out"
 printf '%s' '{"kind": "compress", "base": {"domain": {"kind": "periodic_box"}, "geometry": {"N": 80, "aspect": 1}}, "compress": {"points": 0}}' > "$W/cs.json"
 out=$("$FJ" sweep "$W/cs.json" -o "$W/cs.h5" 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q 'sweep.compress.points: got 0' <<<"$out" && [ ! -e "$W/cs.h5" ] && ok "compress sweep: bad option refused" || bad "compress sweep option: $rc $out"

@@ -11,6 +11,7 @@
 #    resumed run reports no preparation and the rate of its own steps;
 #  - an unjamming probe: the probes finished before it are kept;
 #  - a ramp stage: the jam phase and the finished stages are kept;
+#  - a compress bisection: the states minimised before it are kept;
 #  - a sweep whose second job is in FIRE: the merged file keeps the first.
 # (SIGINT during a sweep's merge: tests/cli/test_sweep.sh, on its 5000 jobs.)
 # Every command runs under `timeout -s KILL`, so a signal that is not
@@ -142,6 +143,20 @@ else kept=$(grep -q 'ramp: interrupted at step.*keeps the prepared packing (the 
 if [ $rc -eq 130 ] && [ $ms -lt $LIMIT ] && [ "$(status r.h5)" = interrupted ] && [ "$kept" = yes ]; then
   ok "SIGINT in a ramp: exit 130 after $ms ms, what finished kept: $(cat r.err)"
 else bad "SIGINT in a ramp: exit $rc after $ms ms, status $(status r.h5), jammed_first '$jf', $(length r.h5 /analysis/ramp/F_d) stages in the file: $(cat r.err)"; fi
+
+# --- a compress bisection of 4000 bubbles (~60 s of minimisations): the
+# states minimised before the signal are kept ---
+cat > cb.json <<'JSON'
+{"seed": 1, "domain": {"kind": "periodic_box"}, "geometry": {"N": 4000, "phi": 0.8, "aspect": 1, "radii": "bidisperse"},
+ "forces": {"repulsion": {}}, "prepare": {"tolerance": 1e-12}}
+JSON
+timeout -s KILL 60 "$FJ" compress cb.json -o cb.h5 $T1 2>cb.err & pid=$!
+wait_for cb.h5; sleep 2
+stop $pid
+n=$(grep -o 'keeps the [0-9]* states minimised before it' cb.err | grep -o '[0-9]*')
+if [ $rc -eq 130 ] && [ $ms -lt $LIMIT ] && [ "$(status cb.h5)" = interrupted ] && [ -n "$n" ] \
+   && [ "$(length cb.h5 /analysis/compression/phi)" = "$n" ]; then ok "SIGINT in a compress bisection: exit 130 after $ms ms, $n states kept"
+else bad "SIGINT in compress: exit $rc after $ms ms, status $(status cb.h5), $(length cb.h5 /analysis/compression/phi) states: $(cat cb.err)"; fi
 
 # --- a sweep: job 0 (150 bubbles) finishes, job 1 (30000) is in FIRE ---
 cat > sw.json <<'JSON'
