@@ -174,7 +174,7 @@ out=$("$FJ" analyze "$W/jq.h5" 2>&1)
 beta=$(awk '/bidisperse 1.4, alpha 0, harmonic +100 / { print $16 }' <<<"$out")
 [ "$rows" -eq 4 ] && grep -q 'across runs: jamming points' <<<"$out" && awk -v b="$beta" 'BEGIN { exit !(b > 0.9 && b < 1.1) }' \
   && ok "compress sweep: phi_c in the summary, beta = $beta in analyze" || bad "compress sweep: $rows rows, beta '$beta': $out"
-printf '%s' '{"kind": "compress", "base": {"domain": {"kind": "periodic_box"}, "geometry": {"N": 80, "aspect": 1}}, "compress": {"points": 0}}' > "$W/cs.json"
+printf '%s' '{"kind": "compress", "base": {"domain": {"kind": "periodic_box"}, "geometry": {"N": 80, "aspect": 1}, "forces": {"repulsion": {}}}, "compress": {"protocol": "compress", "points": 0}}' > "$W/cs.json"
 out=$("$FJ" sweep "$W/cs.json" -o "$W/cs.h5" 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q 'sweep.compress.points: got 0' <<<"$out" && [ ! -e "$W/cs.h5" ] && ok "compress sweep: bad option refused" || bad "compress sweep option: $rc $out"
 printf '%s' '{"kind": "compress", "base": {"geometry": {"N": 80}}}' > "$W/cs.json"
