@@ -258,3 +258,4 @@ TEST_CASE("compress: bad protocols are refused naming the field") {
     "forces": {"repulsion": {}, "drive": {"mode": "body", "F_d": 0.1}}})", "test");
   CHECK(message(driven).find("forces.drive") == 0);
 }
+

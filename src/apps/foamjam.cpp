@@ -448,7 +448,10 @@ int print_dry_run(const Options& o, const Sweep& sw) {
 }
 int exec_sweep(Options& o) {
   Sweep sw = load_sweep_file(o.sweep_path);
-  if (o.dry_run) return print_dry_run(o, sw);
+  if (o.dry_run) {
+    check_job_scenes(sw);
+    return print_dry_run(o, sw);
+  }
   if (o.output.empty()) throw InputError("-o/--output", "nothing", "a sweep needs an output file");
   const fs::path op(o.output);
   const fs::path dir = op.has_parent_path() ? op.parent_path() : fs::path(".");

@@ -80,6 +80,52 @@ Particles make_packing(const Scene& s, const Domain& dom) {
   return p;
 }
 
+void set_initial_velocities(System& sys, const Scene& s) {
+  auto& p = sys.p;
+  const std::size_t nm = p.n_mobile;
+  switch (s.prepare.initial_velocities()) {
+    case InitialVelocities::as_prepared: return;
+    case InitialVelocities::zero:
+      for (std::size_t i = 0; i < nm; ++i) p.vx[i] = p.vy[i] = 0;
+      return;
+    case InitialVelocities::affine_shear:
+      for (std::size_t i = 0; i < nm; ++i) {
+        p.vx[i] = s.prepare.shear_rate * (sys.domain.wrap_y(p.y[i]) - sys.domain.mid_y());
+        p.vy[i] = 0;
+      }
+      return;
+    case InitialVelocities::gaussian: break;
+  }
+  if (nm == 0) return;
+  // Drawn in id order, so the velocities do not depend on memory order.
+  std::vector<std::size_t> by_id(nm);
+  for (std::size_t i = 0; i < nm; ++i) by_id[i] = i;
+  std::sort(by_id.begin(), by_id.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  Rng rng(~s.seed);
+  double mx = 0, my = 0;
+  for (std::size_t k = 0; k < nm; ++k) {
+    const std::size_t i = by_id[k];
+    p.vx[i] = rng.normal();
+    p.vy[i] = rng.normal();
+    mx += p.vx[i];
+    my += p.vy[i];
+  }
+  mx /= double(nm);
+  my /= double(nm);
+  double v2 = 0;
+  for (std::size_t k = 0; k < nm; ++k) {
+    const std::size_t i = by_id[k];
+    p.vx[i] -= mx;
+    p.vy[i] -= my;
+    v2 += p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+  }
+  const double f = v2 > 0 ? std::sqrt(2 * double(nm) * s.prepare.kinetic_energy / (sys.mass * v2)) : 0.0;
+  for (std::size_t i = 0; i < nm; ++i) {
+    p.vx[i] *= f;
+    p.vy[i] *= f;
+  }
+}
+
 namespace {
 
 // An iteration is one force evaluation and at most one list build (well

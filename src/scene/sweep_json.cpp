@@ -262,13 +262,6 @@ void validate_jobs(const ojson& base, Sweep& sw) {
       const Scene sc = expand(base, sw.overrides(k), where);
       if ((sw.job_kind() == JobKind::unjam || sw.job_kind() == JobKind::ramp) && !sc.drive.on)
         throw InputError(where, "no drive", "a " + sw.kind.str() + " sweep needs forces.drive");
-      if (sw.job_kind() == JobKind::compress) {
-        try {
-          check_compress(sc, sw.compress);
-        } catch (const InputError& e) {
-          throw InputError(where + ": " + e.what());
-        }
-      }
       Sweep::Info& in = sw.info[std::size_t(c)];
       in.bubbles = sc.bubbles ? double(sc.bubbles->x.size()) : double(sc.geometry.N);
       in.cost = in.bubbles * double(sc.total_steps());

@@ -140,6 +140,7 @@ Prepared prepare_scene(const Scene& s) {
   // The run's images count from its start, not from the lattice FIRE relaxed.
   std::fill(sys.p.image_x.begin(), sys.p.image_x.end(), 0);
   std::fill(sys.p.image_y.begin(), sys.p.image_y.end(), 0);
+  set_initial_velocities(sys, s);
   std::string what;
   const long bad = sys.find_bad_bubble(s.stability.v_max, what);
   if (bad >= 0) throw RunError("prepare: bubble " + std::to_string(bad) + " is unusable after preparation: " + what);

@@ -367,7 +367,20 @@ long merge(const Sweep& sw, const std::string& out, SweepReport& rep) {
 
 }  // namespace
 
+void check_job_scenes(const Sweep& sw) {
+  if (sw.job_kind() != JobKind::compress) return;
+  const long S = std::max<long>(1, long(sw.seeds.size()));
+  for (long k = 0; k < sw.size(); k += S) {  // a seed changes no field the check reads
+    try {
+      check_compress(sw.job(k).scene, sw.compress);
+    } catch (const InputError& e) {
+      throw InputError("sweep job " + std::to_string(k) + ": " + e.what());
+    }
+  }
+}
+
 SweepReport run_sweep(const Sweep& sw, const SweepOptions& opt) {
+  check_job_scenes(sw);
   const auto t0 = Clock::now();
   SweepReport rep;
   rep.total = sw.size();

@@ -28,6 +28,15 @@ class Rng {
     if (u < 0.5) return mean * (1.0 - w + w * std::sqrt(2.0 * u));
     return mean * (1.0 + w - w * std::sqrt(2.0 * (1.0 - u)));
   }
+  // A standard normal sample by Marsaglia's polar method (two uniforms per
+  // try, the second sample discarded): std::log makes it the same bits for
+  // a given libm, not across every one.
+  double normal() {
+    for (;;) {
+      const double u = 2 * uniform() - 1, v = 2 * uniform() - 1, s = u * u + v * v;
+      if (s > 0 && s < 1) return u * std::sqrt(-2 * std::log(s) / s);
+    }
+  }
 
  private:
   static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

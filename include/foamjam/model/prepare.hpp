@@ -10,6 +10,15 @@ namespace foamjam {
 // seed only), ids 0..N-1; the domain's wall bubbles (walls.on) get ids N.. .
 Particles make_packing(const Scene& s, const Domain& dom);
 
+// Sets the mobile bubbles' velocities as prepare.velocities asks (nothing
+// for as_prepared): zero; gaussian, components drawn from the scene's seed
+// (a stream of its own, not the radii's), the mean velocity removed so the
+// total momentum is zero (equal masses), scaled so that sum m v^2 / 2 =
+// N kinetic_energy; or the affine shear v_x = shear_rate (y - Ly/2), v_y = 0,
+// y the wrapped centre. Serial, in memory order of ids: the same bits at
+// any thread count.
+void set_initial_velocities(System& sys, const Scene& s);
+
 struct MinimizeResult {
   long iterations = 0;
   bool converged = false;

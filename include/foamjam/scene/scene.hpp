@@ -147,14 +147,25 @@ struct OutputSpec {
       {"frame_stress", &S::frame_stress, "", {}, {}, "each frame also holds every bubble's virial stress (xx, xy, yy over its disc area pi R^2, compressive positive; every pair term and the walls' backstop) and pressure (xx + yy)/2: /particles/bubbles/stress, pressure; foamjam export writes them as columns", "false"})
 };
 
+// The mobile bubbles' velocities once prepared (prepare.velocities).
+enum class InitialVelocities : unsigned { as_prepared, zero, gaussian, affine_shear };
+inline constexpr const char* kInitialVelocities[] = {"as_prepared", "zero", "gaussian", "affine_shear"};
+
 struct PrepareSpec {
   std::optional<bool> minimize;  // default: true for generated packings, false for explicit bubbles
   double tolerance = 1e-10;
   long max_iterations = 2000000;
+  Choice velocities{kInitialVelocities};
+  double kinetic_energy = 1e-4;  // gaussian: per mobile bubble [F0 <R>]
+  double shear_rate = 0.01;      // affine_shear [1/tau]
+  InitialVelocities initial_velocities() const { return InitialVelocities(velocities.index); }
   FOAMJAM_FIELDS(PrepareSpec,
       {"minimize", &S::minimize, "", {}, {}, "FIRE minimisation of the conservative terms before the run", "true for geometry, false for bubbles"},
       {"tolerance", &S::tolerance, "<R>", Range::of(0, 1, "()"), {}, "converged when every displacement in an iteration is below this (and every force below tolerance/0.2)"},
-      {"max_iterations", &S::max_iterations, "", Range::at_least(0), {}, "the run fails (nothing written) if not converged by then"})
+      {"max_iterations", &S::max_iterations, "", Range::at_least(0), {}, "the run fails (nothing written) if not converged by then"},
+      {"velocities", &S::velocities, "", {}, {}, "the mobile bubbles' velocities once prepared: \"as_prepared\" (zero after FIRE, else the listed vx, vy), \"zero\", \"gaussian\" (normal components from the seed, total momentum removed, scaled to kinetic_energy) or \"affine_shear\" (v_x = shear_rate (y - Ly/2), v_y = 0)"},
+      {"kinetic_energy", &S::kinetic_energy, "F0 <R>", Range::above(0), {}, "velocities gaussian: the kinetic energy per mobile bubble, (1/N) sum m v^2 / 2", {}, [](const S& p) { return p.initial_velocities() == InitialVelocities::gaussian; }, "prepare.velocities is \"gaussian\""},
+      {"shear_rate", &S::shear_rate, "1/tau", Range::any(), {}, "velocities affine_shear: dv_x/dy of the affine profile about the box's mid-height", {}, [](const S& p) { return p.initial_velocities() == InitialVelocities::affine_shear; }, "prepare.velocities is \"affine_shear\""})
 };
 
 struct NeighbourSpec {

@@ -100,6 +100,13 @@ struct SweepReport {
   double seconds = 0;
 };
 
+// The checks of a job kind that need the engine, not only the parser
+// (compress: check_compress on each job's scene, which builds its
+// System), with "sweep job K: " before the message; run_sweep calls it
+// before it writes anything, `foamjam sweep --dry-run` too. Throws
+// InputError.
+void check_job_scenes(const Sweep& sw);
+
 // Under MPI (built with FOAMJAM_MPI, launched by mpirun with more than one
 // rank) rank 0 hands out jobs to the other ranks as they ask and merges at
 // the end; only rank 0's report counts.
