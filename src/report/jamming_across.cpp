@@ -7,6 +7,7 @@
 #include "foamjam/core/format.hpp"
 #include "foamjam/io/h5_read.hpp"
 #include "foamjam/scene/scene.hpp"
+#include "analysis/common.hpp"
 
 namespace foamjam::report_detail {
 namespace {
@@ -19,14 +20,7 @@ MeanErr mean_err(const std::vector<double>& v) {
   MeanErr r;
   r.n = v.size();
   if (v.empty()) return r;
-  double m = 0;
-  for (double x : v) m += x;
-  m /= double(v.size());
-  r.mean = m;
-  if (v.size() < 2) return r;
-  double q = 0;
-  for (double x : v) q += (x - m) * (x - m);
-  r.sd = std::sqrt(q / double(v.size() - 1));
+  analysis_detail::mean_std(v, r.mean, r.sd);
   r.se = r.sd / std::sqrt(double(v.size()));
   return r;
 }

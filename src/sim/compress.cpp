@@ -185,10 +185,6 @@ void run_bisection(System& start, const CompressStep& first, const CompressOptio
   }
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 }  // namespace
 
 void check_compress(const Scene& s, const CompressOptions& o) {

@@ -23,9 +23,6 @@ namespace foamjam {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Which observables a scene's terms give (nothing for a term it lacks).
 // The drive's columns: the driven count, the applied total and its F_d

@@ -171,10 +171,6 @@ void write_probes(H5mdWriter& w, const std::vector<Probe>& probes) {
   w.write_analysis("unjamming", "F_d_realised", real, {n}, "1 (mean applied drive over the measured window, as F_d)");
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 }  // namespace
 
 UnjamResult run_unjam(const Scene& s, const UnjamOptions& o, const std::string& output, bool overwrite) {

@@ -3,6 +3,7 @@
 // check stability, then integrate, writing frames and observables. All
 // input checks happen before the output file is created; a run that fails
 // midway marks its file "failed" and keeps what it wrote.
+#include <chrono>
 #include <functional>
 #include <optional>
 #include <string>
@@ -82,6 +83,10 @@ StabilityCheck drive_check(const System& sys, const Scene& s, double F_d);
 // message says what the file keeps and what --resume would do.
 RunSummary run_scene(const Scene& s, const RunOptions& opt);
 std::string part_path(const std::string& output);
+// Wall seconds since t0 (every job kind's /run_info wall time).
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 std::string checkpoint_path(const std::string& output);
 
 }  // namespace foamjam
