@@ -128,10 +128,15 @@ inline void reference_pairs(const foamjam::Scene& s, const foamjam::System& sys,
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j) {
       if (i == j || (p.is_fixed(i) && p.is_fixed(j))) continue;
-      double dx = p.x[i] - p.x[j];
+      // Lees-Edwards: j's nearest copy in y is k periods up, at x_j + k
+      // offset moving at v_x,j + k U (docs/geometries.md).
+      double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dvx = p.vx[i] - p.vx[j];
+      if (sys.domain.periodic_y) {
+        const double k = std::round(dy / sys.domain.Ly);
+        dy -= sys.domain.Ly * k;
+        if (sys.domain.lees_edwards) { dx -= k * sys.domain.le_offset; dvx -= k * sys.domain.le_rate * sys.domain.Ly; }
+      }
       dx -= Lx * std::round(dx / Lx);
-      double dy = p.y[i] - p.y[j];
-      if (sys.domain.periodic_y) dy -= sys.domain.Ly * std::round(dy / sys.domain.Ly);
       const double d = std::hypot(dx, dy);
       const double Rs = p.radius[i] + p.radius[j];
       const double delta = Rs - d;
@@ -155,7 +160,7 @@ inline void reference_pairs(const foamjam::Scene& s, const foamjam::System& sys,
       if (s.forces.viscous.on && delta > 0) g = s.forces.viscous.b;
       if (s.forces.viscous_extended.on && delta <= 0 && delta >= -s.forces.viscous_extended.eps_v)
         g = s.forces.viscous_extended.b * s.forces.viscous_extended.eta / (s.forces.viscous_extended.eta - delta);
-      f(i, j, dx, dy, fn * dx / d - g * (p.vx[i] - p.vx[j]), fn * dy / d - g * (p.vy[i] - p.vy[j]));
+      f(i, j, dx, dy, fn * dx / d - g * dvx, fn * dy / d - g * (p.vy[i] - p.vy[j]));
     }
 }
 inline Ref reference_forces(const foamjam::Scene& s, const foamjam::System& sys) {

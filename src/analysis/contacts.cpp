@@ -146,8 +146,10 @@ class ContactNetwork final : public Analysis {
       const bool flip = p.id[i] > p.id[j];
       const std::uint32_t a = flip ? j : i;
       const double sx = flip ? -dx : dx, sy = flip ? -dy : dy;
-      const double xa = sys.domain.wrap_x(p.x[a]);
-      rows.push_back(Row{p.id[a], p.id[flip ? i : j], delta, delta / Rs, {xa, p.y[a], xa - sx, p.y[a] - sy}});
+      // Under Lees-Edwards boundaries the end's copy in the box (x and y).
+      const double xa = sys.domain.box_x(p.x[a], p.y[a]);
+      const double ya = sys.domain.lees_edwards ? sys.domain.wrap_y(p.y[a]) : p.y[a];
+      rows.push_back(Row{p.id[a], p.id[flip ? i : j], delta, delta / Rs, {xa, ya, xa - sx, ya - sy}});
     });
     // Ordered by id pair: the file does not depend on memory order.
     std::sort(rows.begin(), rows.end(), [](const Row& u, const Row& v) { return u.a != v.a ? u.a < v.a : u.b < v.b; });

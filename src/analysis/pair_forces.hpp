@@ -25,7 +25,7 @@ void for_each_pair_force(const System& sys, Fn&& f) {
     double fn[2] = {0.0, 0.0};  // by part: contact, attraction
     each_normal_force(fp, m, delta, inv_Rs, [&](StressPart part, double v) { fn[int(part)] += v; });
     const double g = viscous_coefficient(fp, m, delta);
-    const double F[3][2] = {{fn[0] * nx, fn[0] * ny}, {fn[1] * nx, fn[1] * ny}, {-g * (p.vx[i] - p.vx[j]), -g * (p.vy[i] - p.vy[j])}};
+    const double F[3][2] = {{fn[0] * nx, fn[0] * ny}, {fn[1] * nx, fn[1] * ny}, {-g * ((p.vx[i] - p.vx[j]) - sys.domain.image_dvx(p.y[i] - p.y[j])), -g * (p.vy[i] - p.vy[j])}};
     f(i, j, dx, dy, F);
   });
 }

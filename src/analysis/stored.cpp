@@ -17,7 +17,7 @@ const std::vector<const StoredForm*>& stored_forms() {
   // unjamming verdicts, the stress and contact measures, the cost: the
   // order of the summary's columns.
   static const std::vector<const StoredForm*> forms = {
-      &kDriveForm,          &kObstacleForm,       &kShearForm,          &kCentrelineForm,
+      &kDriveForm,          &kObstacleForm,       &kShearForm,          &kBulkShearForm,      &kCentrelineForm,
       &kJamForm,            &kUnjammingForm,      &kRampForm,           &kCompressionForm,    &kStressForm,
       &kContactNumberForm,  &kContactChangesForm, &kNeighbourChangesForm, &kRunInfoForm,
       &kFluxForm,           &kVelocityProfileForm, &kSpectrumForm,      &kContactNetworkForm,

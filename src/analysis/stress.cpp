@@ -26,7 +26,8 @@ using namespace analysis_detail;
 // j, r = r_i - r_j; compressive positive, so the pressure of repelling
 // bubbles is > 0) in four parts: contact (repulsion, and the wall
 // backstop), attraction, viscous, and kinetic (m v_a v_b per mobile
-// bubble, lab frame). Pair forces come from for_each_pair_force
+// bubble, lab frame; under Lees-Edwards boundaries v relative to the
+// affine shear flow). Pair forces come from for_each_pair_force
 // (analysis/pair_forces.hpp), the evaluators the pair loop calls. Across the channel each pair is split over
 // the y-bins its segment crosses (Irving-Kirkwood), so sigma_xy of a bin is
 // the mean over its planes y = Y of the x-force the material below Y
@@ -52,7 +53,7 @@ class Stress final : public Analysis {
     for_each_pair_force(sys, [&](std::uint32_t, std::uint32_t j, double dx, double dy, const double (&f)[3][2]) {
       for (int q = 0; q < 3; ++q) {
         if (f[q][0] == 0 && f[q][1] == 0) continue;
-        add(q, f[q][0], f[q][1], dx, dy, p.y[j], sys.domain.wrap_x(p.x[j] + 0.5 * dx));
+        add(q, f[q][0], f[q][1], dx, dy, p.y[j], sys.domain.box_x(p.x[j] + 0.5 * dx, p.y[j] + 0.5 * dy));
       }
     });
     // The backstop pushes a bubble from the wall line (y = 0 or Ly) below
@@ -61,10 +62,14 @@ class Stress final : public Analysis {
       add(0, 0.0, fy, 0.0, p.y[i] - line, line, sys.domain.wrap_x(p.x[i]));
       wall_[fy > 0 ? 1 : 3] += fy > 0 ? fy : -fy;  // the reaction on that wall
     });
+    // Under Lees-Edwards boundaries the kinetic part is that of the
+    // velocity relative to the affine shear flow (the same in every image).
+    const Domain& dom = sys.domain;
     for (std::size_t i = 0; i < p.n_mobile; ++i) {
-      const double mv[4] = {sys.mass * p.vx[i] * p.vx[i], sys.mass * p.vx[i] * p.vy[i], sys.mass * p.vy[i] * p.vx[i],
+      const double ux = dom.lees_edwards ? p.vx[i] - dom.le_rate * (p.y[i] - dom.mid_y()) : p.vx[i];
+      const double mv[4] = {sys.mass * ux * ux, sys.mass * ux * p.vy[i], sys.mass * p.vy[i] * ux,
                             sys.mass * p.vy[i] * p.vy[i]};
-      const std::size_t by = bin_of(sys.domain.wrap_y(p.y[i]) / Ly, s_.bins), bx = bin_of(sys.domain.wrap_x(p.x[i]) / ch_.c.Lx, s_.x_bins);
+      const std::size_t by = bin_of(dom.wrap_y(p.y[i]) / Ly, s_.bins), bx = bin_of(dom.box_x(p.x[i], p.y[i]) / ch_.c.Lx, s_.x_bins);
       for (int c = 0; c < kComps; ++c) {
         total_[std::size_t(3 * kComps + c)] += mv[c];
         y_[idx(3, by, c, s_.bins)] += mv[c];

@@ -45,8 +45,9 @@ constexpr auto kWithEnergy = make_table<true>(std::make_index_sequence<kCanonica
 
 }  // namespace
 
+// One partial sum per strip, and one for the Lees-Edwards boundary pairs.
 void ForceField::prepare(const NeighbourList& nl, bool energy) const {
-  if (energy) partial_.assign(std::size_t(nl.strips()), PairSums{});
+  if (energy) partial_.assign(std::size_t(nl.strips()) + 1, PairSums{});
 }
 
 PairSums ForceField::energy_total() const {
@@ -71,6 +72,15 @@ void ForceField::evaluate_team(Particles& p, const Domain& box, const NeighbourL
   const int ns = nl.strips();
   PairSums* part = rq.energy ? partial_.data() : nullptr;
   auto strip = [&](int s) { fn(c, nl.strip_begin(s), nl.strip_begin(s + 1), part ? part + s : nullptr); };
+  // Lees-Edwards: the pairs across y join any two columns, so they come
+  // after every strip's (a barrier), on thread 0, in the list's order.
+  auto boundary = [&]() {
+    if (nl.boundary_pairs() == 0) return;
+    detail::LoopCtx cb = c;
+    cb.pi = nl.boundary_i();
+    cb.pj = nl.boundary_j();
+    fn(cb, 0, nl.boundary_pairs(), part ? part + ns : nullptr);
+  };
   // The order of the strips. Even strip 2u writes only strips 2u and
   // 2u+1, odd strip 2u+1 only 2u+1 and 2u+2 (mod the strip count). Every
   // bubble of an even strip 2u receives its own strip's pairs before those
@@ -101,6 +111,7 @@ void ForceField::evaluate_team(Particles& p, const Domain& box, const NeighbourL
     start_range(p, box, rq.drive, 0, nm);
     for (std::size_t i = nm; i < p.size(); ++i) { p.fx[i] = 0.0; p.fy[i] = 0.0; }
     strip(0);
+    boundary();
     return;
   }
   const NeighbourList::Owned own = nl.owned(tm.t, tm.n);
@@ -111,6 +122,10 @@ void ForceField::evaluate_team(Particles& p, const Domain& box, const NeighbourL
   pipeline(own.u0, own.u1);
   tm.sync();
   if (own.u1 > own.u0) strip(2 * own.u1 - 1);
+  if (nl.boundary_pairs() > 0) {
+    tm.sync();
+    if (tm.t == 0) boundary();
+  }
 }
 
 // Every force starts from the drive (or zero), then receives its pair

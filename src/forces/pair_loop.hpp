@@ -90,17 +90,28 @@ struct Chunk {
   alignas(64) double delta[kSize], inv_Rs[kSize], g[kSize], in[kSize];
 };
 
-// In a periodic box (kPy) the y-difference takes its minimum image here;
-// the x-difference always takes it in pair_force.
-template <bool kVel, bool kPy>
+// The y-boundary: kChannel (none), kPeriodic (the y-difference takes its
+// minimum image here) or kLeesEdwards (the image k periods up, shifted by
+// k le_offset in x and by k le_U in v_x: Domain::pair_delta and
+// image_dvx, the same operations). The x-difference takes its minimum
+// image in pair_force.
+enum YBoundary { kChannel, kPeriodic, kLeesEdwards };
+template <bool kVel, int kY>
 __attribute__((optimize("no-tree-vectorize"))) inline void load_chunk(const LoopCtx& c, std::size_t a, std::size_t n,
                                                                        Chunk& ch) {
   for (std::size_t t = 0; t < n; ++t) {
     const std::uint32_t i = c.pi[a + t], j = c.pj[a + t];
-    ch.dx[t] = c.x[i] - c.x[j];
-    ch.dy[t] = kPy ? Domain::min_image(c.y[i] - c.y[j], c.box.Ly, c.box.inv_Ly) : c.y[i] - c.y[j];
     ch.Rs[t] = c.R[i] + c.R[j];
-    ch.dvx[t] = kVel ? c.vx[i] - c.vx[j] : 0.0;
+    if constexpr (kY == kLeesEdwards) {
+      const double dy = c.y[i] - c.y[j], k = Domain::periods(dy, c.box.inv_Ly);
+      ch.dx[t] = (c.x[i] - c.x[j]) - c.box.le_offset * k;
+      ch.dy[t] = dy - c.box.Ly * k;
+      ch.dvx[t] = kVel ? (c.vx[i] - c.vx[j]) - c.box.le_U * k : 0.0;
+    } else {
+      ch.dx[t] = c.x[i] - c.x[j];
+      ch.dy[t] = kY == kPeriodic ? Domain::min_image(c.y[i] - c.y[j], c.box.Ly, c.box.inv_Ly) : c.y[i] - c.y[j];
+      ch.dvx[t] = kVel ? c.vx[i] - c.vx[j] : 0.0;
+    }
     ch.dvy[t] = kVel ? c.vy[i] - c.vy[j] : 0.0;
   }
 }
@@ -138,8 +149,9 @@ void pair_block(const LoopCtx& c, std::size_t q0, std::size_t q1, PairSums* acc)
   double sx = 0, sy = 0;
   for (std::size_t a = q0; a < q1; a += Chunk::kSize) {
     const std::size_t n = std::min(Chunk::kSize, q1 - a);
-    if (c.box.periodic_y) load_chunk<kVel, true>(c, a, n, ch);
-    else load_chunk<kVel, false>(c, a, n, ch);
+    if (c.box.lees_edwards) load_chunk<kVel, kLeesEdwards>(c, a, n, ch);
+    else if (c.box.periodic_y) load_chunk<kVel, kPeriodic>(c, a, n, ch);
+    else load_chunk<kVel, kChannel>(c, a, n, ch);
     // Full chunks with the trip count known at compile time (no epilogue).
     if (n == Chunk::kSize) eval_lanes<M, E>(k, ch, Chunk::kSize);
     else eval_lanes<M, E>(k, ch, n);

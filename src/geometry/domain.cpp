@@ -27,7 +27,12 @@ BoxLabel Domain::label() const {
   b.Lx = Lx;
   b.Ly = Ly;
   b.periodic_y = periodic_y;
-  if (periodic_y) {
+  if (periodic_y && lees_edwards) {
+    b.lees_edwards_rate = le_rate;
+    b.walls = "none: periodic in x and y, with Lees-Edwards boundaries across y (simple shear at rate " +
+              fmt_num(le_rate, 6) + " /tau: the copy of the box above is shifted along x by the offset le_rate Ly t mod Lx "
+              "and moves at le_rate Ly = " + fmt_num(le_U, 6) + " <R>/tau along x)";
+  } else if (periodic_y) {
     b.walls = "none: periodic in x and y";
   } else {
     b.walls = wall_rows ? "y = 0 and y = Ly are lined with rows of fixed bubbles (see fixed)"

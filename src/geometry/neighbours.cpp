@@ -151,7 +151,7 @@ void NeighbourList::build_grid(const Particles& p, const Domain& box, double cel
     const int ncx = ncx_, ncy = ncy_;
     const double cwx = cwx_, cwy = cwy_, y0 = y0_;
     for (std::size_t i = a; i < b; ++i) {
-      int cx = static_cast<int>(box.wrap_x(p.x[i]) / cwx);
+      int cx = static_cast<int>(box.box_x(p.x[i], p.y[i]) / cwx);
       int cy = static_cast<int>((box.wrap_y(p.y[i]) - y0) / cwy);
       cx = std::clamp(cx, 0, ncx - 1);
       cy = std::clamp(cy, 0, ncy - 1);
@@ -210,10 +210,7 @@ void NeighbourList::build_grid(const Particles& p, const Domain& box, double cel
 
 void NeighbourList::rebuild_sorted(Particles& p, const Domain& box, double range, double skin) {
   const std::size_t n = p.size();
-  parallel_for(p.n_mobile, [&](std::size_t i) {
-    box.wrap_x_counted(p.x[i], p.image_x[i]);
-    box.wrap_y_counted(p.y[i], p.image_y[i]);
-  });
+  parallel_for(p.n_mobile, [&](std::size_t i) { box.wrap_counted(p.x[i], p.y[i], p.vx[i], p.image_x[i], p.image_y[i]); });
   if (track_fixed_)
     for (std::size_t i = p.n_mobile; i < n; ++i) box.wrap_x_counted(p.x[i], p.image_x[i]);
   double rmax = 0;
@@ -260,6 +257,8 @@ void NeighbourList::rebuild(const Particles& p, const Domain& box, double range,
 
 void NeighbourList::finish_build(const Particles& p, const Domain& box, double range, double skin) {
   skin_ = skin;
+  shear_ref_ = box.le_offset;
+  shear_drift_ = 0;
   fill(p, box, range + skin);  // also records the reference positions
   if (track_fixed_ && p.size() > p.n_mobile) fixed_ref_x_ = p.x[p.n_mobile];
   built_ = true;
@@ -311,9 +310,15 @@ void NeighbourList::fill(const Particles& p, const Domain& box, double extra) {
     // it writes here stay in its cache for the steps that follow.
     const Owned own = owned(tm.t, tm.n);
     const std::uint32_t k0 = own.k0, k1 = own.k1;
+    // With Lees-Edwards boundaries the copies are of each bubble's copy in
+    // the box (Domain::box_x), so the strips' candidate tests are plain
+    // (periodic in x only) and the pairs across y are fill_boundary's.
+    const bool le = box.lees_edwards;
     for (std::uint32_t k = k0; k < k1; ++k) {
       const std::uint32_t i = items[k];
-      fx[k] = float(x[i]); fy[k] = float(y[i]); fr[k] = i < unm ? float(R[i]) : -float(R[i]);
+      fx[k] = float(le ? box.box_x(x[i], y[i]) : x[i]);
+      fy[k] = float(le ? box.wrap_y(y[i]) : y[i]);
+      fr[k] = i < unm ? float(R[i]) : -float(R[i]);
       if (i < unm) { xr[i] = x[i]; yr[i] = y[i]; }
     }
     // Cells of the owned strips (a strip is a range of whole columns).
@@ -373,7 +378,7 @@ void NeighbourList::fill(const Particles& p, const Domain& box, double extra) {
         }
       }
     };
-    if (box.periodic_y) cells(std::true_type{});
+    if (box.periodic_y && !box.lees_edwards) cells(std::true_type{});
     else cells(std::false_type{});
     totals_[std::size_t(tm.t) + 1] = std::uint32_t(out.size());
     out.swap(thread_pairs_[std::size_t(tm.t)]);
@@ -401,6 +406,47 @@ void NeighbourList::fill(const Particles& p, const Domain& box, double extra) {
   });
   const std::uint32_t total = std::uint32_t(pi_.size());
   for (int st = nstrips_; st >= 0 && strip_items_[std::size_t(st)] == n; --st) strip_pairs_[std::size_t(st)] = total;
+  bpi_.clear();
+  bpj_.clear();
+  if (box.lees_edwards) fill_boundary(box, fextra);
+}
+
+// The pairs across y = 0 under Lees-Edwards boundaries: every bubble of
+// the grid's top row of cells against every bubble of its bottom row, the
+// latter's image one period up (y + Ly, x + le_offset), by the strips'
+// single-precision test on the box copies (the same tolerance). Only these
+// rows can meet across y: a cell is at least one cutoff tall and a
+// periodic grid has at least 3 rows. Serial, in cell order, so the list
+// (and the force loop's order over it) does not depend on the threads.
+// Cost: (N / rows)^2 tests a build, against the strips' ~N times the
+// stencil's candidates.
+void NeighbourList::fill_boundary(const Domain& box, float fextra) {
+  const int ncx = ncx_, ncy = ncy_;
+  const std::uint32_t* items = cell_items_.data();
+  const std::uint32_t* start = cell_start_.data();
+  const float* fx = fx_.data(); const float* fy = fy_.data(); const float* fr = fr_.data();
+  const float Lx = float(box.Lx), inv_Lx = float(1.0 / box.Lx), Ly = float(box.Ly), off = float(box.le_offset);
+  // The bottom row's items, in cell order (cells (cx, 0) are not contiguous).
+  std::vector<std::uint32_t>& bottom = scratch_u32_;
+  bottom.clear();
+  for (int cx = 0; cx < ncx; ++cx)
+    for (std::uint32_t m = start[std::size_t(cx * ncy)]; m < start[std::size_t(cx * ncy) + 1]; ++m) bottom.push_back(m);
+  for (int cx = 0; cx < ncx; ++cx) {
+    const std::size_t c = std::size_t(cx * ncy + ncy - 1);
+    for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
+      const bool fi = fr[k] < 0.0f;
+      const float ri = std::fabs(fr[k]) + fextra;
+      for (std::uint32_t m : bottom) {
+        const float dx = Domain::min_image(fx[k] - (fx[m] + off), Lx, inv_Lx);
+        const float dy = fy[k] - (fy[m] + Ly);
+        const float cut = ri + std::fabs(fr[m]);
+        if ((dx * dx + dy * dy < cut * cut) && !(fi && fr[m] < 0.0f)) {
+          bpi_.push_back(items[k]);
+          bpj_.push_back(items[m]);
+        }
+      }
+    }
+  }
 }
 
 NeighbourList::Owned NeighbourList::owned(int t, int n) const {
@@ -513,6 +559,7 @@ void NeighbourList::state(StateIO& a) {
   a.io("nl.x_ref", x_ref_); a.io("nl.y_ref", y_ref_);
   a.io("nl.cell_start", cell_start_); a.io("nl.cell_items", cell_items_); a.io("nl.cell_of", cell_of_);
   a.io("nl.ncx", ncx_); a.io("nl.ncy", ncy_); a.io("nl.y0", y0_); a.io("nl.cwx", cwx_); a.io("nl.cwy", cwy_);
+  a.io("nl.bpi", bpi_); a.io("nl.bpj", bpj_); a.io("nl.shear_ref", shear_ref_); a.io("nl.shear_drift", shear_drift_);
   a.io("nl.skin", skin_); a.io("nl.built", built_); a.io("nl.builds", builds_); a.io("nl.sorted_at", sorted_at_);
   if (track_fixed_) a.io("nl.fixed_ref_x", fixed_ref_x_);  // track_fixed is set by the scene before a restore
   // cnt_, totals_, thread_pairs_ and the scratch vectors are rebuilt by the
@@ -522,7 +569,7 @@ void NeighbourList::state(StateIO& a) {
 std::size_t NeighbourList::bytes() const {
   std::size_t tp = 0;
   for (const auto& v : thread_pairs_) tp += v.capacity();
-  return 4 * (pi_.capacity() + pj_.capacity() + cnt_.capacity() + tp + totals_.capacity() + cell_start_.capacity() +
+  return 4 * (pi_.capacity() + pj_.capacity() + bpi_.capacity() + bpj_.capacity() + cnt_.capacity() + tp + totals_.capacity() + cell_start_.capacity() +
               cell_items_.capacity() + cell_of_.capacity() + scratch_u32_.capacity() + strip_pairs_.capacity() +
               strip_items_.capacity() + strip_mobile_.capacity() + hist_.capacity() + fx_.capacity() + fy_.capacity() + fr_.capacity()) +
          8 * (x_ref_.capacity() + y_ref_.capacity() + scratch_f64_.capacity());

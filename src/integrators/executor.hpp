@@ -177,7 +177,7 @@ class TeamStepper {
     static_assert(Scheme::kStages >= 1);
     sc.bind(sys);
     Context c{sys, sc, team_threads(), v_max * v_max, sys.domain, sys.force_start(), sys.nl.tracks_fixed(),
-              sys.p.n_mobile, sys.p.size() - sys.p.n_mobile, Top2{}, 0};
+              sys.domain.lees_edwards, sys.p.n_mobile, sys.p.size() - sys.p.n_mobile, Top2{}, 0};
     slots_.resize(std::size_t(Scheme::kStages) * std::size_t(c.nt));
     done = 0;
     int first = 0;
@@ -212,6 +212,7 @@ class TeamStepper {
     Domain dom;
     ForceStart st0;     // the force start values' constants
     bool moving;        // fixed bubbles move (sheared walls)
+    bool sheared;       // Lees-Edwards boundaries: the images' offset moves
     std::size_t nm, nfixed;
     // Written by thread 0 when a region stops, read after it.
     Top2 disp_end;      // with Stop::kEndStep: the step's displacements
@@ -294,6 +295,10 @@ class TeamStepper {
       const Top2 mine = integrate<S>(c, ts);
       c.sys.start_fixed_team(tm);
       if (c.moving && S == 0) move_walls(c, tm, ts.st);
+      // The images' offset, like the walls, at the time of the step's
+      // evaluations (t + dt); the evaluations' loops read it after the
+      // barrier below, the list's validity check too.
+      if (c.sheared && S == 0 && tm.t == 0) c.sys.advance_shear(c.sc.dt);
       slots_[std::size_t(S * c.nt + tm.t)].v = mine;
       tm.sync();
       if (!check_displacement<S>(c, tm, s)) return false;

@@ -31,6 +31,7 @@ H5mdWriter::H5mdWriter(const std::string& path, bool overwrite, const BoxLabel& 
   attr_strings(box, "boundary", {bl.periodic_x ? "periodic" : "none", bl.periodic_y ? "periodic" : "none"});
   attr_string(box, "walls", bl.walls);
   if (bl.wall_speed != 0) attr_double(box, "wall_speed", bl.wall_speed);
+  if (bl.lees_edwards_rate != 0) attr_double(box, "lees_edwards_shear_rate", bl.lees_edwards_rate);
   {
     hsize_t two = 2;
     Handle sp(H5Screate_simple(1, &two, nullptr), H5Sclose);

@@ -90,7 +90,9 @@ void set_initial_velocities(System& sys, const Scene& s) {
       return;
     case InitialVelocities::affine_shear:
       for (std::size_t i = 0; i < nm; ++i) {
-        p.vx[i] = s.prepare.shear_rate * (sys.domain.wrap_y(p.y[i]) - sys.domain.mid_y());
+        // Under Lees-Edwards boundaries the raw y: a bubble in the copy
+        // above the box then gets the profile's value there, le_U more.
+        p.vx[i] = s.prepare.shear_rate * ((sys.domain.lees_edwards ? p.y[i] : sys.domain.wrap_y(p.y[i])) - sys.domain.mid_y());
         p.vy[i] = 0;
       }
       return;
@@ -151,6 +153,16 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
   const int n_min = 5;
   auto& p = sys.p;
   const unsigned mask = sys.ff.params().mask & kConservativeTerms;
+  // Under Lees-Edwards boundaries a static packing's images are at rest
+  // relative to each other: FIRE's velocities are its own, so a bubble
+  // wrapped across y by a sorted build must not gain le_U. Restored on
+  // every way out (an interrupt throws).
+  struct KeepU {
+    Domain& d;
+    double U;
+    ~KeepU() { d.le_U = U; }
+  } keep_u{sys.domain, sys.domain.le_U};
+  sys.domain.le_U = 0;
   MinimizeResult res;
   for (std::size_t i = 0; i < p.n_mobile; ++i) p.vx[i] = p.vy[i] = 0;
   double dt = 0.05, alpha = alpha0;

@@ -239,6 +239,7 @@ void System::state(StateIO& a) {
   a.io("driven_initial", driven_initial);
   a.io("drive_total", drive_total);
   a.io("F_p", ff.params().F_p);
+  if (domain.lees_edwards) a.io("le_offset", domain.le_offset);  // the images' offset (the rate is the scene's)
 }
 
 double System::kinetic_energy() const {

@@ -296,6 +296,7 @@ class RunJob {
     if (s_.drive.on)
       analyses_.push_back(make_drive_balance(actx, s_.drive.F_d, sys.drive_unit(), sys.domain.has_obstacle));
     if (sys.domain.wall_speed != 0) analyses_.push_back(make_shear_balance(actx, sys.domain.wall_speed));
+    if (sys.domain.lees_edwards) analyses_.push_back(make_bulk_shear(actx, sys.domain.le_rate));
     if (resuming_) writer_->load_checkpoint([this](StateIO& a) { state(a); });
     else create_file();
     start_step_ = step0_;

@@ -124,6 +124,9 @@ std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double 
 // slope over the central half of the gap, the bulk shear rate (the
 // nominal one is U/Ly).
 std::unique_ptr<Analysis> make_shear_balance(const AnalysisContext& ctx, double wall_speed);
+// Bulk simple shear under Lees-Edwards boundaries (src/analysis/bulk_shear.cpp):
+// the virial shear stress, the box copies' velocity profile, the power balance.
+std::unique_ptr<Analysis> make_bulk_shear(const AnalysisContext& ctx, double shear_rate);
 struct ShearBalance {
   double U = 0, stress = 0, stress_top = 0, stress_bottom = 0, stress_err = 0, power_in = 0, dissipation = 0,
          shear_rate = 0, shear_rate_nominal = 0;

@@ -16,6 +16,8 @@ struct BoxLabel {
   // Plane Couette: the walls' relative speed U (rows at -U/2 and +U/2); 0
   // for fixed walls or none.
   double wall_speed = 0;
+  // Lees-Edwards boundaries: the shear rate (0: none).
+  double lees_edwards_rate = 0;
 };
 
 }  // namespace foamjam

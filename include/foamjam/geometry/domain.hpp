@@ -99,6 +99,17 @@ struct Domain {
   // A channel whose y-boundaries are lined with rows of fixed bubbles
   // (false: a scene that lists its bubbles without walls).
   bool wall_rows = true;
+  // Lees-Edwards (sliding-brick) boundaries of a periodic box in simple
+  // shear at rate le_rate (docs/geometries.md): the copy of the box k
+  // periods up (y + k Ly) is shifted along x by k le_offset and moves
+  // along x at k le_U faster (le_U = le_rate Ly). le_offset in [0, Lx)
+  // grows by le_U dt each step (advance_shear). A bubble's (x, y, v_x) is
+  // a point of that tiled plane: between sorted list builds a bubble may
+  // sit in a copy above or below the box, and every pair difference, pair
+  // velocity difference and binned position here takes the copy into
+  // account (pair_delta, image_dvx, box_x, wrap_counted).
+  bool lees_edwards = false;
+  double le_rate = 0, le_U = 0, le_offset = 0;
   Domain() = default;
   Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx), inv_Ly(1.0 / ly), y_hi(ly) {}
   // The same box periodic in y (no walls).
@@ -144,6 +155,54 @@ struct Domain {
   // given in a channel; a position into [0, Ly) in a periodic box.
   double wrap_dy(double dy) const { return periodic_y ? min_image(dy, Ly, inv_Ly) : dy; }
   double wrap_y(double y) const { return periodic_y ? y - Ly * floor_exact(y * inv_Ly) : y; }
+  // The minimum image r_i - r_j of the raw difference (dx, dy) = (x_i -
+  // x_j, y_i - y_j) of a pair: with Lees-Edwards boundaries, the image k
+  // periods up is the nearest in y and its x is shifted by k le_offset;
+  // then the nearest along x. For k = 0 (and outside Lees-Edwards) the
+  // bits of wrap_dx and wrap_dy. Odd-symmetric like them.
+  template <class T>
+  static T periods(T dy, T inv_L) { return std::nearbyint(dy * inv_L); }
+  void pair_delta(double& dx, double& dy) const {
+    if (lees_edwards) {
+      const double k = periods(dy, inv_Ly);
+      dy -= Ly * k;
+      dx -= le_offset * k;
+    } else {
+      dy = wrap_dy(dy);
+    }
+    dx = wrap_dx(dx);
+  }
+  // The velocity along x the partner's image carries relative to the
+  // partner, for a pair with raw y-difference dy: k le_U (0 outside
+  // Lees-Edwards). The pair's velocity difference is v_i - v_j minus it.
+  double image_dvx(double dy) const { return lees_edwards ? le_U * periods(dy, inv_Ly) : 0.0; }
+  // x of the bubble's copy inside the box, in [0, Lx): its x shifted back
+  // by the offset of the periods its y lies above the box.
+  double box_x(double x, double y) const {
+    return lees_edwards ? wrap_x(x - le_offset * floor_exact(y * inv_Ly)) : wrap_x(x);
+  }
+  // The state of a bubble into the box, the periods crossed counted: with
+  // Lees-Edwards boundaries a bubble k periods up moves to its copy in the
+  // box (y - k Ly, x - k le_offset, v_x - k le_U); then x into [0, Lx).
+  // Under Lees-Edwards image_x counts Lx-periods of that shifted x, so x +
+  // image_x Lx is not a continuous trajectory (the msd analysis is refused).
+  void wrap_counted(double& x, double& y, double& vx, std::int32_t& ix, std::int32_t& iy) const {
+    if (lees_edwards) {
+      const double k = floor_exact(y * inv_Ly);
+      y -= Ly * k;
+      x -= le_offset * k;
+      vx -= le_U * k;
+      iy += std::int32_t(k);
+    } else {
+      wrap_y_counted(y, iy);
+    }
+    wrap_x_counted(x, ix);
+  }
+  // One step of simple shear: the images' offset grows by le_U dt.
+  void advance_shear(double dt) {
+    le_offset += le_U * dt;
+    le_offset -= Lx * floor_exact(le_offset * inv_Lx);
+  }
   // The same wraps, counting the periods crossed into image_x / image_y
   // (the bits of x and y are those of wrap_x and wrap_y).
   void wrap_x_counted(double& x, std::int32_t& image) const {

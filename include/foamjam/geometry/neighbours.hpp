@@ -46,7 +46,10 @@ class NeighbourList {
   // Two bubbles that were not listed can come within their cutoff only if
   // their displacements since the build add up to more than the skin, so
   // the list is valid while the two largest displacements d1 + d2 <= skin.
-  bool valid_for(double d1, double d2) const { return built_ && d1 + d2 <= skin_; }
+  // With Lees-Edwards boundaries the images across y also slide past each
+  // other: a pair across them moves by the offset's change since the build
+  // on top of its bubbles' displacements (note_shear).
+  bool valid_for(double d1, double d2) const { return built_ && d1 + d2 + shear_drift_ <= skin_; }
   bool valid_for_squared(const Top2& t2) const { return valid_for(std::sqrt(t2.a), std::sqrt(t2.b)); }
   bool needs_rebuild(const Particles& p) const;
   bool built() const { return built_; }
@@ -61,6 +64,12 @@ class NeighbourList {
     if (!track_fixed_ || p.size() == p.n_mobile) return 0.0;
     const double d = p.x[p.n_mobile] - fixed_ref_x_;
     return d * d;
+  }
+  // Lees-Edwards: the offset's change since the build (the domain's
+  // le_offset now against the one the list was built with; less than Lx/2
+  // as long as the list is valid).
+  void note_shear(const Domain& box) {
+    shear_drift_ = std::fabs(Domain::min_image(box.le_offset - shear_ref_, box.Lx, box.inv_Lx));
   }
   // Positions at the last build and the squared displacement that triggers
   // a rebuild, for loops that track displacement themselves.
@@ -78,6 +87,14 @@ class NeighbourList {
   const std::uint32_t* pair_i() const { return pi_.data(); }
   const std::uint32_t* pair_j() const { return pj_.data(); }
   int strips() const { return nstrips_; }
+  // Lees-Edwards boundaries: the pairs across y = 0 (i in the grid's top
+  // row of cells, j in its bottom row), listed apart from the strips
+  // because they join any two columns; the force loop sums them after all
+  // strips, on one thread, in this order (grouped by i in cell order).
+  // Empty in every other domain.
+  std::size_t boundary_pairs() const { return bpj_.size(); }
+  const std::uint32_t* boundary_i() const { return bpi_.data(); }
+  const std::uint32_t* boundary_j() const { return bpj_.data(); }
   std::uint32_t strip_begin(int s) const { return strip_pairs_[std::size_t(s)]; }
   // Bubbles of strip s: items()[strip_items_begin(s) .. strip_items_begin(s+1)).
   std::uint32_t strip_items_begin(int s) const { return strip_items_[std::size_t(s)]; }
@@ -123,9 +140,12 @@ class NeighbourList {
  private:
   void build_grid(const Particles& p, const Domain& box, double cell);
   void fill(const Particles& p, const Domain& box, double cutoff_extra);
+  void fill_boundary(const Domain& box, float fextra);
   void finish_build(const Particles& p, const Domain& box, double range, double skin);
 
   std::vector<std::uint32_t> pi_, pj_, strip_pairs_;
+  std::vector<std::uint32_t> bpi_, bpj_;  // Lees-Edwards boundary pairs
+  double shear_ref_ = 0, shear_drift_ = 0;  // le_offset at the build; its change since
   // Build scratch: pairs per cell-item position, per-thread collected
   // pairs and their offsets, cell-ordered float copies of x, y and the
   // radius plus cutoff (the candidate test).

@@ -123,6 +123,12 @@ class System {
   void compute_forces_team(const Team& tm, bool energy, bool started = false);
   ForceStart force_start() const { return ff.start(domain, true); }
   void start_fixed_team(const Team& tm) { ff.start_fixed_team(p, nl, tm); }
+  // Lees-Edwards: the images' offset at the next evaluations' time (one
+  // thread, before the barrier that precedes them), and the list told.
+  void advance_shear(double dt) {
+    domain.advance_shear(dt);
+    nl.note_shear(domain);
+  }
   PairSums force_sums() const { return ff.energy_total(); }
   // Forces with a chosen term set and no drive (used by the minimiser).
   PairSums compute_forces_masked(unsigned mask, bool drive, bool energy);
@@ -149,15 +155,18 @@ class System {
   // measurements and estimates, not for the force loop.
   template <class F>
   void for_each_listed_pair(F&& f) const {
-    const auto* pi = nl.pair_i();
-    const auto* pj = nl.pair_j();
-    for (std::size_t q = 0; q < nl.pairs(); ++q) {
-      const std::uint32_t i = pi[q], j = pj[q];
-      const double dx = domain.wrap_dx(p.x[i] - p.x[j]), dy = domain.wrap_dy(p.y[i] - p.y[j]);
-      const double d = std::sqrt(dx * dx + dy * dy);
-      const double Rs = p.radius[i] + p.radius[j];
-      f(i, j, dx, dy, d, Rs - d, Rs);
-    }
+    auto walk = [&](const std::uint32_t* pi, const std::uint32_t* pj, std::size_t n) {
+      for (std::size_t q = 0; q < n; ++q) {
+        const std::uint32_t i = pi[q], j = pj[q];
+        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j];
+        domain.pair_delta(dx, dy);
+        const double d = std::sqrt(dx * dx + dy * dy);
+        const double Rs = p.radius[i] + p.radius[j];
+        f(i, j, dx, dy, d, Rs - d, Rs);
+      }
+    };
+    walk(nl.pair_i(), nl.pair_j(), nl.pairs());
+    walk(nl.boundary_i(), nl.boundary_j(), nl.boundary_pairs());  // Lees-Edwards only
   }
 
   // Mobile bubble with the lowest id that is non-finite, escaped or too

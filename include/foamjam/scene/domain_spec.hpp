@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "foamjam/scene/domain_kinds.hpp"
+#include "foamjam/scene/domains/lees_edwards.hpp"
 #include "foamjam/scene/domains/obstacle_array.hpp"
 
 namespace foamjam {
@@ -72,7 +73,8 @@ struct DomainKindList : K... {
 
 // The registered kinds, in the docs' order.
 using DomainKinds =
-    DomainKindList<ChannelDomain, PeriodicBoxDomain, ObstacleDomain, ConstrictionDomain, CouetteDomain, ObstacleArrayDomain>;
+    DomainKindList<ChannelDomain, PeriodicBoxDomain, ObstacleDomain, ConstrictionDomain, CouetteDomain, ObstacleArrayDomain,
+                   LeesEdwardsDomain>;
 
 struct DomainSpec : DomainKinds {
   Choice kind{kKinds};
@@ -104,7 +106,7 @@ struct DomainSpec : DomainKinds {
       Fields<DomainSpec> out = with_choices<DomainSpec>(
           {{"kind", &DomainSpec::kind, "", {}, {},
             "the domain (docs/geometries.md): \"channel\" (the paper's), \"periodic_box\" (bulk), \"obstacle\", "
-            "\"constriction\", \"couette\" (sheared walls), \"obstacle_array\" (a periodic lattice of obstacles); the chosen kind's fields below apply"}});
+            "\"constriction\", \"couette\" (sheared walls), \"obstacle_array\" (a periodic lattice of obstacles), \"lees_edwards\" (bulk simple shear); the chosen kind's fields below apply"}});
       const Fields<DomainSpec> kinds = lifted<DomainSpec>();
       out.insert(out.end(), kinds.begin(), kinds.end());
       return out;
