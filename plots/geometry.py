@@ -27,12 +27,15 @@
         centreline_vx; in a constriction sweep, its narrowest section)
         against the realised drive, one line per alpha (seed means, each
         seed a dot), on log axes.
-    /usr/bin/python3 plots/geometry.py flow SWEEP.csv OUT.png
-        the flow curve of a plane-Couette sweep: the wall shear stress (CSV
-        column shear_stress) against the bulk shear rate (shear_rate), each
-        run a dot, one colour per alpha, with the Herschel-Bulkley fit
-        sigma = sigma_y + K gamma_dot^n of that alpha's runs (the grid search
-        of `foamjam analyze`: n on 0.05 .. 2 by 1e-3, a line in gamma_dot^n).
+    /usr/bin/python3 plots/geometry.py flow SWEEP.csv [SWEEP.csv ...] OUT.png
+        flow curves: the shear stress (CSV column shear_stress: the wall
+        shear stress of a plane-Couette sweep, the virial one of a
+        Lees-Edwards sweep) against the shear rate (shear_rate: the bulk
+        rate between walls, the imposed one under Lees-Edwards), each run a
+        dot (each file its marker and line style, filled for walls, open for
+        Lees-Edwards), one colour per alpha, with the Herschel-Bulkley fit sigma = sigma_y + K
+        gamma_dot^n of that alpha's runs (the grid search of `foamjam
+        analyze`: n on 0.05 .. 2 by 1e-3, a line in gamma_dot^n).
 """
 import csv
 import sys
@@ -235,31 +238,46 @@ def fit_hb(g, s):
     return best[1:]
 
 
-def flow(src, dst):
-    rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("shear_stress")]
-    if not rows:
-        sys.exit(f"geometry.py: {src} has no complete run with a shear_stress (domain.kind couette)")
-    alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
-    fig, ax = plt.subplots(figsize=(5, 3.8))
+def flow(srcs, dst):
+    """One panel, every sweep CSV of srcs overlaid, each file its marker and
+    line style (filled for sheared walls, domain.speed; open for
+    Lees-Edwards, domain.shear_rate; a geometry.phi column names its phi);
+    one colour per alpha."""
+    fig, ax = plt.subplots(figsize=(6.2, 4.6))
     cmap = plt.get_cmap("viridis")
-    for k, al in enumerate(alphas):
-        c = cmap(k / max(1, len(alphas) - 1))
-        sel = [r for r in rows if float(r.get("forces.attraction.alpha") or 0) == al]
-        g = np.array([float(r["shear_rate"]) for r in sel])
-        s = np.array([float(r["shear_stress"]) for r in sel])
-        ok = g > 0
-        ax.plot(g[ok], s[ok], "o", color=c, ms=3)
-        if ok.sum() >= 3:
-            sy, K, n = fit_hb(g[ok], s[ok])
-            xs = np.geomspace(g[ok].min(), g[ok].max(), 60)
-            ax.plot(xs, sy + K * xs ** n, "-", color=c, lw=1,
-                    label=f"alpha = {al:g}: sigma_y = {sy:.3g}, n = {n:.2f}")
-            print(f"alpha {al:g}: sigma_y = {sy:.6g}, K = {K:.6g}, n = {n:.3f} ({int(ok.sum())} runs)")
+    any_rows = False
+    markers, lines = ["o", "s", "^", "D"], ["-", "--", ":", "-."]
+    for fi, src in enumerate(srcs):
+        rows = [r for r in csv.DictReader(open(src)) if r["status"] == "complete" and r.get("shear_stress")]
+        if not rows:
+            continue
+        any_rows = True
+        le = "domain.shear_rate" in rows[0]
+        kind = "Lees-Edwards" if le else "walls"
+        if rows[0].get("geometry.phi"):
+            kind += f" (phi {float(rows[0]['geometry.phi']):g})"
+        mk, ls = markers[fi % len(markers)], lines[fi % len(lines)]
+        alphas = sorted({float(r.get("forces.attraction.alpha") or 0) for r in rows})
+        for al in alphas:
+            c = cmap(al / max(1.0, max(alphas)))
+            sel = [r for r in rows if float(r.get("forces.attraction.alpha") or 0) == al]
+            g = np.array([float(r["shear_rate"]) for r in sel])
+            s_ = np.array([float(r["shear_stress"]) for r in sel])
+            ok = (g > 0) & np.isfinite(s_)
+            ax.plot(g[ok], s_[ok], mk, color=c, ms=3.5, mfc="none" if le else c)
+            if ok.sum() >= 3:
+                sy, K, n = fit_hb(g[ok], s_[ok])
+                xs = np.geomspace(g[ok].min(), g[ok].max(), 60)
+                ax.plot(xs, sy + K * xs ** n, ls, color=c, lw=1,
+                        label=f"{kind}, alpha = {al:g}: sigma_y = {sy:.3g}, n = {n:.2f}")
+                print(f"{kind} alpha {al:g}: sigma_y = {sy:.6g}, K = {K:.6g}, n = {n:.3f} ({int(ok.sum())} runs)")
+    if not any_rows:
+        sys.exit(f"geometry.py: {', '.join(srcs)} hold no complete run with a shear_stress (couette or lees_edwards)")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("bulk shear rate (1/tau)")
-    ax.set_ylabel("wall shear stress (F0/<R>)")
-    ax.legend(fontsize=7)
+    ax.set_xlabel("shear rate (1/tau): bulk (walls), imposed (Lees-Edwards)")
+    ax.set_ylabel("shear stress (F0/<R>)")
+    ax.legend(fontsize=6, loc="lower right")
     fig.tight_layout()
     fig.savefig(dst, dpi=110)
     print(f"wrote {dst}")
@@ -272,7 +290,7 @@ def main():
     if len(a) >= 3 and a[0] == "centre":
         return centre(a[1], a[2])
     if len(a) >= 3 and a[0] == "flow":
-        return flow(a[1], a[2])
+        return flow(a[1:-1], a[-1])
     if len(a) >= 3 and a[0] == "map":
         return field_map(a[1], a[2])
     if len(a) >= 3 and a[0] == "jamming":

@@ -110,6 +110,30 @@ TEST_CASE("compress: the pure-shear modulus of a compressed triangular lattice b
   }
 }
 
+TEST_CASE("compress: the simple-shear modulus of the lattice by hand equals the pure-shear one") {
+  // Simple shear x += g y of the same lattice (through Lees-Edwards images
+  // at rest): a bond at angle theta contributes f_n r_x r_y / r to A
+  // tau_xy; to first order in g its change is k a^2 g cos^2 sin^2 -
+  // f a g (sin^2 - cos^2 sin^2) (f compressive). Over the three bonds
+  // (sum cos^2 sin^2 = 3/8, sum sin^2 = 3/2) with A = a^2 sqrt(3)/2:
+  // G = (sqrt 3 / 4)(k - 3 f / a), the pure-shear value (a triangular
+  // lattice is isotropic).
+  const fjt::Lattice lat = fjt::triangular_lattice(8, 6, 1.95);
+  CompressOptions o;
+  o.protocol.set("compress");
+  o.phi_end = 0.97;
+  o.points = 2;
+  o.shear_strain = 1e-5;
+  o.shear.set("simple");
+  const CompressResult r = protocol_on(lat.s, o);
+  REQUIRE(r.steps.size() == 3);
+  for (std::size_t k = 1; k < 3; ++k) {
+    const double a = std::sqrt(2 * M_PI / (std::sqrt(3.0) * r.steps[k].phi)), f = (2 - a) / 2;
+    CAPTURE(r.steps[k].phi);
+    CHECK(r.steps[k].G == doctest::Approx(std::sqrt(3.0) / 4 * (0.5 - 3 * f / a)).epsilon(1e-6));
+  }
+}
+
 TEST_CASE("compress: stepped compression and decompression of the lattice follow the same states") {
   // Below touching the lattice carries no force (p = 0); above, the
   // pressure by hand at each step; decompressing retraces it (a lattice

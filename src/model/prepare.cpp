@@ -144,6 +144,19 @@ void poll_fire(long it, long max_iter) {
                    std::to_string(it));
 }
 
+// Under Lees-Edwards boundaries a static packing's images are at rest
+// relative to each other: FIRE's velocities are its own, so a bubble
+// wrapped across y by a sorted build must not gain le_U. le_U is restored
+// on every way out (an interrupt throws).
+struct ImagesAtRest {
+  Domain& d;
+  double U;
+  explicit ImagesAtRest(Domain& dom) : d(dom), U(dom.le_U) { d.le_U = 0; }
+  ~ImagesAtRest() { d.le_U = U; }
+  ImagesAtRest(const ImagesAtRest&) = delete;
+  ImagesAtRest& operator=(const ImagesAtRest&) = delete;
+};
+
 }  // namespace
 
 MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
@@ -153,16 +166,7 @@ MinimizeResult minimize_fire(System& sys, double tol, long max_iter) {
   const int n_min = 5;
   auto& p = sys.p;
   const unsigned mask = sys.ff.params().mask & kConservativeTerms;
-  // Under Lees-Edwards boundaries a static packing's images are at rest
-  // relative to each other: FIRE's velocities are its own, so a bubble
-  // wrapped across y by a sorted build must not gain le_U. Restored on
-  // every way out (an interrupt throws).
-  struct KeepU {
-    Domain& d;
-    double U;
-    ~KeepU() { d.le_U = U; }
-  } keep_u{sys.domain, sys.domain.le_U};
-  sys.domain.le_U = 0;
+  const ImagesAtRest at_rest(sys.domain);
   MinimizeResult res;
   for (std::size_t i = 0; i < p.n_mobile; ++i) p.vx[i] = p.vy[i] = 0;
   double dt = 0.05, alpha = alpha0;

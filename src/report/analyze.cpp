@@ -183,7 +183,7 @@ struct Across {
   struct Sh { double alpha, U, rate, stress, err; };
   std::vector<U> unj;
   std::vector<Rn> runs;
-  std::vector<Sh> shear;
+  std::vector<Sh> shear, bulk;  // sheared walls (U: wall speed), Lees-Edwards (U: the imposed rate)
   report_detail::JammingAcross jamming;
   // One run's results: the file's root (prefix "") or a sweep job's group.
   void collect(const std::string& path, const std::string& prefix) {
@@ -198,6 +198,10 @@ struct Across {
     if (h5_exists(path, prefix + "/analysis/shear")) {
       auto at = [&](const char* k) { const std::string v = h5_read_attr(path, prefix + "/analysis/shear", k); return v.empty() ? NAN : std::stod(v); };
       shear.push_back({alpha, at("wall_speed"), at("shear_rate"), at("shear_stress"), at("shear_stress_err")});
+    }
+    if (h5_exists(path, prefix + "/analysis/bulk_shear")) {
+      auto at = [&](const char* k) { const std::string v = h5_read_attr(path, prefix + "/analysis/bulk_shear", k); return v.empty() ? NAN : std::stod(v); };
+      bulk.push_back({alpha, at("shear_rate"), at("shear_rate"), at("shear_stress"), at("shear_stress_err")});
     }
     if (h5_exists(path, prefix + "/analysis/centreline/mean") && s.drive.on) {
       const auto m = h5_read_doubles(path, prefix + "/analysis/centreline/mean");
@@ -252,30 +256,54 @@ struct Across {
   }
 };
 
-// Plane Couette runs: the flow curve per alpha (the seed mean of the wall
-// shear stress against the bulk shear rate at each wall speed U) and its
-// Herschel-Bulkley fit over the runs (fit_herschel_bulkley).
-void Across::print_flow_curve() const {
-  if (shear.empty()) return;
-  std::map<double, std::map<double, std::vector<const Sh*>>> by;
-  for (const auto& r : shear) by[r.alpha][r.U].push_back(&r);
-  std::printf("across runs: flow curve of the sheared walls (sigma: wall shear stress, seed mean; gamma_dot: bulk "
-              "shear rate)\n  %8s %10s %6s %12s %12s %12s\n", "alpha", "U", "seeds", "gamma_dot", "sigma", "sigma_err");
+// The flow curves per alpha: the seed mean of the shear stress against
+// the shear rate at each wall speed U (sheared walls: the wall shear
+// stress against the bulk shear rate) or imposed rate (Lees-Edwards: the
+// virial shear stress), and the Herschel-Bulkley fit over the runs
+// (fit_herschel_bulkley) with bootstrap errors; with both, the fits side
+// by side.
+namespace {
+constexpr int kHBResamples = 400;
+std::map<double, HBFit> print_curve(const std::vector<Across::Sh>& runs, const char* title, const char* key) {
+  std::map<double, HBFit> fits;
+  if (runs.empty()) return fits;
+  std::map<double, std::map<double, std::vector<const Across::Sh*>>> by;
+  for (const auto& r : runs) by[r.alpha][r.U].push_back(&r);
+  std::printf("across runs: %s\n  %8s %10s %6s %12s %12s %12s\n", title, "alpha", key, "seeds", "gamma_dot", "sigma", "sigma_err");
   for (const auto& [a, byU] : by) {
     std::vector<double> g, sg;
     for (const auto& [speed, rs] : byU) {
       double mg = 0, ms = 0, e2 = 0;
-      for (const Sh* r : rs) { mg += r->rate / double(rs.size()); ms += r->stress / double(rs.size()); e2 += r->err * r->err; }
+      for (const auto* r : rs) { mg += r->rate / double(rs.size()); ms += r->stress / double(rs.size()); e2 += r->err * r->err; }
       const double err = std::sqrt(e2) / double(rs.size());
       std::printf("  %8g %10g %6zu %12.6g %12.6g %12.4g\n", a, speed, rs.size(), mg, ms, err);
-      for (const Sh* r : rs) { g.push_back(r->rate); sg.push_back(r->stress); }
+      for (const auto* r : rs) { g.push_back(r->rate); sg.push_back(r->stress); }
     }
-    const HBFit f = fit_herschel_bulkley(g, sg);
-    if (f.ok)
-      std::printf("  alpha %g: Herschel-Bulkley sigma = sigma_y + K gamma_dot^n: sigma_y = %.6g, K = %.6g, n = %.3f "
-                  "(R^2 = %.4f, %zu runs)\n", a, f.sigma_y, f.K, f.n, f.r2, g.size());
-    else
+    const HBFit f = fit_herschel_bulkley(g, sg, kHBResamples);
+    if (f.ok) {
+      std::printf("  alpha %g: Herschel-Bulkley sigma = sigma_y + K gamma_dot^n: sigma_y = %.4g +- %.2g, K = %.4g +- %.2g, "
+                  "n = %.3f +- %.3f (R^2 = %.4f, %zu runs; errors: sd of %d bootstrap fits over the runs)\n",
+                  a, f.sigma_y, f.sigma_y_err, f.K, f.K_err, f.n, f.n_err, f.r2, g.size(), f.resamples);
+      fits[a] = f;
+    } else {
       std::printf("  alpha %g: fewer than 3 runs with a positive shear rate: no Herschel-Bulkley fit\n", a);
+    }
+  }
+  return fits;
+}
+}  // namespace
+
+void Across::print_flow_curve() const {
+  const auto walls = print_curve(shear, "flow curve of the sheared walls (sigma: wall shear stress, seed mean; gamma_dot: bulk shear rate)", "U");
+  const auto bulk_fits = print_curve(bulk, "flow curve without walls, Lees-Edwards (sigma: virial shear stress, seed mean; gamma_dot: imposed)", "rate");
+  if (walls.empty() || bulk_fits.empty()) return;
+  std::printf("across runs: Herschel-Bulkley with and without walls (walls / Lees-Edwards)\n  %8s %22s %22s %18s\n", "alpha",
+              "sigma_y", "K", "n");
+  for (const auto& [a, w] : walls) {
+    const auto it = bulk_fits.find(a);
+    if (it == bulk_fits.end()) continue;
+    const HBFit& b = it->second;
+    std::printf("  %8g %10.4g / %-10.4g %10.4g / %-10.4g %8.3f / %-8.3f\n", a, w.sigma_y, b.sigma_y, w.K, b.K, w.n, b.n);
   }
 }
 

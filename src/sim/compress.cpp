@@ -69,20 +69,38 @@ void set_packing_fraction(System& sys, double phi) {
 // tau_xx - tau_yy = 4 G e (tau = -sigma, tension positive), so
 // G = [D(+e) - D(-e)] / (8 e) with D = sigma_yy - sigma_xx; the two signs
 // cancel the second order. Adds its FIRE iterations to k.
-void measure_shear_modulus(const System& sys, const Scene& s, double e, CompressStep& k, long& unconverged) {
+// The simple-shear modulus: every centre moved by x += g (y - Ly/2) and
+// the images across y shifted by g Ly (Lees-Edwards images at rest: the
+// periodic box sheared as a whole), relaxed, at g = +e and -e. An
+// isotropic solid answers tau_xy = G g (tau = -sigma), so G =
+// [sigma_xy(-e) - sigma_xy(+e)] / (2 e).
+void shear_box(System& sys, double g) {
+  Domain& d = sys.domain;
+  d.lees_edwards = true;
+  d.le_rate = d.le_U = 0;
+  d.le_offset = g * d.Ly - d.Lx * std::floor(g * d.Ly / d.Lx);
+  for (std::size_t i = 0; i < sys.p.size(); ++i) sys.p.x[i] += g * (sys.p.y[i] - d.mid_y());
+  sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
+}
+
+void measure_shear_modulus(const System& sys, const Scene& s, double e, bool simple, CompressStep& k, long& unconverged) {
   double D[2];
   for (int sgn = 0; sgn < 2; ++sgn) {
     System t = sys;
-    const double f = sgn == 0 ? 1 + e : 1 / (1 + e);
-    scale_box(t, f, 1 / f);
+    if (simple) {
+      shear_box(t, sgn == 0 ? e : -e);
+    } else {
+      const double f = sgn == 0 ? 1 + e : 1 / (1 + e);
+      scale_box(t, f, 1 / f);
+    }
     const MinimizeResult m = minimize_fire(t, s.prepare.tolerance, s.prepare.max_iterations);
     k.iterations += m.iterations;
     if (!m.converged) { k.converged = false; ++unconverged; }
     const StaticStress st = conservative_stress(t);
-    D[sgn] = st.yy - st.xx;
+    D[sgn] = simple ? -st.xy : st.yy - st.xx;
   }
-  // ln(1 + e) and ln(1 / (1 + e)) are the true strains: +-ln(1 + e).
-  k.G = (D[0] - D[1]) / (8 * std::log1p(e));
+  // Pure shear: ln(1 + e) and ln(1 / (1 + e)) are the true strains, +-ln(1 + e).
+  k.G = simple ? (D[0] - D[1]) / (2 * e) : (D[0] - D[1]) / (8 * std::log1p(e));
 }
 
 // Minimises the state and measures it.
@@ -90,6 +108,7 @@ struct Relaxer {
   const Scene& s;
   double min_overlap;
   double shear_strain;  // 0: G not measured
+  bool simple_shear;    // G in simple shear (else pure shear)
   CompressResult& r;
 
   CompressStep operator()(System& sys, CompressStage stage) const {
@@ -116,7 +135,7 @@ struct Relaxer {
     k.max_force = m.max_force;
     if (!m.converged) ++r.unconverged;
     if (shear_strain > 0 && (stage == CompressStage::step || stage == CompressStage::above))
-      measure_shear_modulus(sys, s, shear_strain, k, r.unconverged);
+      measure_shear_modulus(sys, s, shear_strain, simple_shear, k, r.unconverged);
     r.steps.push_back(k);
     return k;
   }
@@ -218,7 +237,7 @@ void check_compress(const Scene& s, const CompressOptions& o) {
 
 void run_protocol(System& sys, const Scene& s, const CompressOptions& o, CompressResult& r) {
   const double min_overlap = s.analysis.contact_number ? s.analysis.contact_number->min_overlap : ContactNumberSpec{}.min_overlap;
-  const Relaxer relax{s, min_overlap, o.shear_strain, r};
+  const Relaxer relax{s, min_overlap, o.shear_strain, o.simple_shear(), r};
   const CompressStep first = relax(sys, CompressStage::start);
   if (o.stepped()) run_steps(sys, o, relax);
   else run_bisection(sys, first, o, relax);
@@ -250,7 +269,7 @@ void write_states(H5mdWriter& w, const std::vector<CompressStep>& st) {
   col("converged", [](const CompressStep& k) { return k.converged ? 1 : 0; }, "1 = FIRE converged");
   col("max_force", [](const CompressStep& k) { return k.max_force; }, "F0");
   if (std::any_of(st.begin(), st.end(), [](const CompressStep& k) { return !std::isnan(k.G); }))
-    col("G", [](const CompressStep& k) { return k.G; }, "F0/<R> (pure-shear modulus; NaN: not measured)");
+    col("G", [](const CompressStep& k) { return k.G; }, "F0/<R> (shear modulus, in the shear of the parameters' \"shear\"; NaN: not measured)");
 }
 
 void write_verdict(H5mdWriter& w, const CompressResult& r, const CompressOptions& o, const System& sys) {

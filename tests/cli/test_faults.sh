@@ -156,6 +156,31 @@ else
   "$FJ" run cu.json -o cu.h5 -q --resume && h5diff -c --exclude-path /run_info cufull.h5 cu.h5 >/dev/null 2>&1 \
     && ok "sheared walls: killed after a checkpoint, --resume: identical" || bad "sheared walls: resume differs"
 fi
+# Lees-Edwards: the images' offset and the list's boundary pairs survive
+# a kill: the resumed run is identical.
+python3 - "$ROOT/sweeps/geometry/bulk_shear_base.json" le.json <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["geometry"]["N"] = 300
+s["domain"]["shear_rate"] = s["prepare"]["shear_rate"] = 0.02
+s["run"] = {"transient": 50, "measure": 250}
+s["output"]["checkpoint_every"] = 1000
+json.dump(s, open(sys.argv[2], "w"))
+PY
+"$FJ" run le.json -o lefull.h5 -q --force || bad "uninterrupted Lees-Edwards run"
+rm -f le.h5*
+"$FJ" run le.json -o le.h5 -q & pid=$!
+for _ in $(seq 2000); do
+  st=$(h5dump -d /checkpoint/step le.h5.ckpt 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')
+  if [ -n "$st" ] && [ "$st" -ge 2000 ]; then break; fi
+  sleep 0.005
+done
+kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+if [ -e le.h5 ]; then bad "Lees-Edwards kill came after the end of the run"
+else
+  "$FJ" run le.json -o le.h5 -q --resume && h5diff -c --exclude-path /run_info lefull.h5 le.h5 >/dev/null 2>&1 \
+    && ok "Lees-Edwards: killed after a checkpoint, --resume: identical" || bad "Lees-Edwards: resume differs"
+fi
 # A complete output is left alone; a checkpoint of another scene is refused.
 out=$("$FJ" run ck.json -o t.h5 --resume 2>&1); rc=$?
 [ $rc -eq 0 ] && grep -q 'complete already' <<<"$out" && ok "resume of a complete run: nothing to do" || bad "resume complete: $rc $out"

@@ -38,6 +38,10 @@ run_domain box "{\"domain\": {\"kind\": \"periodic_box\"}, \"geometry\": {\"N\":
 run_domain couette "{\"geometry\": {\"N\": 150, \"aspect\": 2}, \"domain\": {\"kind\": \"couette\", \"speed\": 0.1}, $TERMS}, $RUN}" &&
   { $CHK box "$W/couette.h5" none "moving along x: the bottom row at -0.05 and the top row at 0.05" 0.1 && $CHK pbc "$W/couette.xyz" F &&
     ok "plane Couette: walls move at -+U/2, stated" || bad "Couette labels"; }
+run_domain lees_edwards "{\"domain\": {\"kind\": \"lees_edwards\", \"shear_rate\": 0.01}, \"geometry\": {\"N\": 200, \"phi\": 0.9, \"aspect\": 1}, $TERMS}, $RUN}" &&
+  { $CHK box "$W/lees_edwards.h5" periodic "with Lees-Edwards boundaries across y (simple shear at rate 0.01" && $CHK pbc "$W/lees_edwards.xyz" T &&
+    h5dump -a /particles/bubbles/box/lees_edwards_shear_rate "$W/lees_edwards.h5" 2>/dev/null | grep -q "0.01" &&
+    ok "Lees-Edwards box: [periodic, periodic], the shear stated" || bad "Lees-Edwards labels"; }
 run_domain obstacle "{\"geometry\": {\"N\": 300, \"aspect\": 3}, \"domain\": {\"kind\": \"obstacle\", \"x\": 0.5, \"y\": 0.5, \"radius\": 3}, $TERMS, \"drive\": {\"F_d\": 0.1, \"mode\": \"body\"}}, $RUN}" &&
   { $CHK box "$W/obstacle.h5" none "an obstacle: a ring of fixed bubbles" && $CHK obstacle "$W/obstacle.h5" && $CHK units "$W/obstacle.h5" &&
     ok "obstacle: labelled, its force in F0 everywhere" || bad "obstacle"; }

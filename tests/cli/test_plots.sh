@@ -84,19 +84,29 @@ import json, sys
 d = sys.argv[1]
 for name, edit in [("jamming_quick", lambda s: s["axes"].update({"geometry.N": [200]})),
                    ("couette_quick", lambda s: s["axes"].update({"geometry.N": [200], "run.transient": [20], "run.measure": [60]})),
-                   ("constriction_quick", lambda s: s["axes"].update({"geometry.N": [300], "run.transient": [20], "run.measure": [40]}))]:
+                   ("constriction_quick", lambda s: s["axes"].update({"geometry.N": [300], "run.transient": [20], "run.measure": [40]})),
+                   ("bulk_shear_quick", lambda s: [j.update({"geometry.N": 200, "run.transient": 20, "run.measure": 60}) for j in s["jobs"]])]:
     s = json.load(open(f"{d}/{name}.json"))
     s["base"] = f"{d}/" + s["base"]
     edit(s)
     json.dump(s, open(f"{name}.json", "w"))
 PY
-for k in jamming couette constriction; do
+for k in jamming couette constriction bulk_shear; do
   "$FJ" sweep ${k}_quick.json -o runs/$k.h5 -q >/dev/null 2>&1 || bad "tiny $k sweep"
 done
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" jamming runs/jamming.csv figs/jamming.png 2>&1); rc=$?
 [ $rc -eq 0 ] && [ -s figs/jamming.png ] && grep -q 'phi_c = 0\.[78]' <<<"$out" && ok "geometry.py jamming: $(head -1 <<<"$out")" || bad "geometry.py jamming: exit $rc: $out"
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" flow runs/couette.csv figs/flow.png 2>&1); rc=$?
 [ $rc -eq 0 ] && [ -s figs/flow.png ] && grep -q 'sigma_y = ' <<<"$out" && ok "geometry.py flow: $(head -1 <<<"$out")" || bad "geometry.py flow: exit $rc: $out"
+# analyze of both sweeps: each flow curve's fit with its bootstrap errors,
+# then the two side by side.
+out=$("$FJ" analyze runs/couette.h5 runs/bulk_shear.h5 2>&1)
+grep -q 'flow curve without walls, Lees-Edwards' <<<"$out" && grep -q 'sigma_y = .* +- .*bootstrap' <<<"$out" \
+  && grep -A3 'with and without walls' <<<"$out" | grep -q '^  *0 ' && ok "analyze: both flow curves and their fits side by side" \
+  || bad "analyze flow curves: $out"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" flow runs/couette.csv runs/bulk_shear.csv figs/flows.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/flows.png ] && grep -q '^walls alpha' <<<"$out" && grep -q '^Lees-Edwards alpha' <<<"$out" \
+  && ok "geometry.py flow, walls and Lees-Edwards overlaid" || bad "geometry.py flow (two sweeps): exit $rc: $out"
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" centre runs/constriction.csv figs/centre.png 2>&1); rc=$?
 [ $rc -eq 0 ] && [ -s figs/centre.png ] && ok "geometry.py centre: $out" || bad "geometry.py centre: exit $rc: $out"
 "$FJ" run "$ROOT/sweeps/geometry/constriction_base.json" -o runs/map.h5 -q --set geometry.N=300 --set run.transient=5 \

@@ -11,10 +11,19 @@ LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y);
 
 // Herschel-Bulkley flow curve sigma = sigma_y + K gamma_dot^n by least
 // squares: for each exponent n on a grid (0.05 .. 2 in steps of 1e-3) the
-// linear fit of sigma against gamma_dot^n (fit_line), the n of the
+// linear fit of sigma against gamma_dot^n (least squares), the n of the
 // smallest residual kept. Needs 3 points with gamma_dot > 0 (else ok =
 // false).
-struct HBFit { double sigma_y = 0, K = 0, n = 0, r2 = 0; bool ok = false; };
-HBFit fit_herschel_bulkley(const std::vector<double>& gamma_dot, const std::vector<double>& sigma);
+// The errors: the standard deviations of sigma_y, K and n over
+// `resamples` bootstrap fits (the runs resampled with replacement, from a
+// fixed seed so the same runs give the same errors; a resample with fewer
+// than 3 distinct rates is drawn again); 0 resamples: none (NaN).
+struct HBFit {
+  double sigma_y = 0, K = 0, n = 0, r2 = 0;
+  bool ok = false;
+  double sigma_y_err = 0, K_err = 0, n_err = 0;
+  int resamples = 0;
+};
+HBFit fit_herschel_bulkley(const std::vector<double>& gamma_dot, const std::vector<double>& sigma, int resamples = 0);
 
 }  // namespace foamjam

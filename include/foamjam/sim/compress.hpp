@@ -22,8 +22,9 @@
 //    phi_c + d, d geometric from above_min to above_max, each step from
 //    the last: the scaling laws p(phi - phi_c), Z(phi - phi_c) of one packing.
 // With shear_strain, each step (bisect: each step above phi_c) also gets
-// its pure-shear modulus G: the box stretched along x and shrunk along y
-// (area kept) by +-shear_strain, relaxed, G from the stress difference.
+// its shear modulus G: in pure shear (the box stretched along x and shrunk
+// along y, area kept) or in simple shear (Lees-Edwards images) by
+// +-shear_strain, relaxed, G from the stress difference.
 #include <functional>
 #include <limits>
 #include <string>
@@ -37,6 +38,7 @@ namespace foamjam {
 enum class Protocol : unsigned { compress, decompress, bisect };
 inline constexpr const char* kProtocols[] = {"compress", "decompress", "bisect"};
 inline constexpr const char* kSpacings[] = {"linear", "log"};
+inline constexpr const char* kShears[] = {"pure", "simple"};
 
 // The protocol's options, declared once: `foamjam compress` makes its
 // flags from them (--phi-end for phi_end), a sweep's "compress" object is
@@ -53,7 +55,9 @@ struct CompressOptions {
   double phi_max = 0.99;       // bisect: no packing above this phi
   long above_points = 0;       // bisect: steps above phi_c afterwards (0: none)
   double above_min = 1e-5, above_max = 0.1;  // bisect: phi - phi_c of the first and last of them
-  double shear_strain = 0;     // > 0: the pure-shear modulus G of each step (and above phi_c) at this strain
+  double shear_strain = 0;     // > 0: the shear modulus G of each step (and above phi_c) at this strain
+  Choice shear{kShears};       // how G's strain is imposed: pure shear (the box stretched) or simple shear (Lees-Edwards images)
+  bool simple_shear() const { return shear.index == 1; }
   Protocol kind() const { return Protocol(protocol.index); }
   bool stepped() const { return kind() != Protocol::bisect; }
   bool bisects() const { return kind() == Protocol::bisect; }
@@ -70,7 +74,8 @@ struct CompressOptions {
       {"above_points", &S::above_points, "", Range::of(0, 1e6, "[]"), {}, "bisect: steps above phi_c after the bisection, each from the last (0: none)", "", [](const S& o) { return o.bisects(); }},
       {"above_min", &S::above_min, "", Range::of(0, 1, "()"), {}, "bisect: phi - phi_c of the first step above", "", [](const S& o) { return o.bisects(); }},
       {"above_max", &S::above_max, "", Range::of(0, 1, "()"), {}, "bisect: phi - phi_c of the last step above", "", [](const S& o) { return o.bisects(); }},
-      {"shear_strain", &S::shear_strain, "", Range::of(0, 0.1, "[)"), {}, "> 0: at each step (bisect: each step above phi_c) the pure-shear modulus G from the stress at strains +- shear_strain, each relaxed by FIRE (0: not measured)"})
+      {"shear_strain", &S::shear_strain, "", Range::of(0, 0.1, "[)"), {}, "> 0: at each step (bisect: each step above phi_c) the shear modulus G from the stress at strains +- shear_strain, each relaxed by FIRE (0: not measured)"},
+      {"shear", &S::shear, "", {}, {}, "shear_strain > 0: \"pure\" (the box stretched along x, shrunk along y, area kept) or \"simple\" (x += gamma (y - Ly/2), the images across y shifted by gamma Ly: Lees-Edwards)", "", [](const S& o) { return o.shear_strain > 0; }})
 };
 
 // Where a recorded state comes from.
