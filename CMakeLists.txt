@@ -58,6 +58,7 @@ add_library(foamjam_core STATIC
   src/sim/run.cpp
   src/sim/unjam.cpp
   src/sim/compress.cpp
+  src/sim/from_frame.cpp
   src/report/analyze.cpp
   src/report/jamming_across.cpp
   src/scene/sweep_json.cpp

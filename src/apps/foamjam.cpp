@@ -65,6 +65,7 @@ struct Options {
   long steps = -1;
   std::string scene_path, output;
   bool force = false, quiet = false, deep = false, resume = false;
+  std::string from;  // run --from FILE[:FRAME]
   // Scene overrides, as a sweep's axes: one scene file serves a study.
   std::vector<std::string> sets;
   std::optional<std::uint64_t> seed_override;
@@ -173,6 +174,28 @@ void add_run(CLI::App* c, Options& o) {
               "continue an interrupted or killed run from OUTPUT.ckpt (scene output.checkpoint_every); "
               "without a checkpoint start over (replacing an existing OUTPUT needs --force); a complete OUTPUT "
               "is left alone");
+  c->add_option("--from", o.from,
+                "FILE[:FRAME]: start from frame FRAME (from 0; negative from the last; default -1, the last) of another "
+                "run's output instead of preparing the scene's packing: its bubbles, box and images' offset; the scene "
+                "gives the rest. With output.frames_exact in both scenes, the run continues with the bits of the run "
+                "that wrote the frame");
+}
+// FILE[:FRAME] of --from: FRAME when the text after the last ':' is an
+// integer, else the whole text is the file (the last frame).
+void split_from(const std::string& a, std::string& file, long& frame) {
+  file = a;
+  frame = -1;
+  const std::size_t c = a.rfind(':');
+  if (c == std::string::npos || c + 1 == a.size()) return;
+  const std::string t = a.substr(c + 1);
+  std::size_t used = 0;
+  try {
+    const long v = std::stol(t, &used);
+    if (used != t.size()) return;
+    file = a.substr(0, c);
+    frame = v;
+  } catch (const std::exception&) {
+  }
 }
 void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   std::printf("%s -> %s\n", o.scene_path.c_str(), o.output.c_str());
@@ -183,6 +206,11 @@ void print_run_summary(const Options& o, const Scene& s, const RunSummary& r) {
   if (r.resumed_from >= 0)
     std::printf("  resumed from step %ld, no preparation: this process ran steps %ld to %ld\n", r.resumed_from,
                 r.resumed_from + 1, r.steps);
+  else if (!o.from.empty())
+    std::printf("  started from %s (no minimisation)%s\n", o.from.c_str(),
+                s.prepare.initial_velocities() == InitialVelocities::as_prepared
+                    ? ""
+                    : (std::string("; prepare.velocities \"") + s.prepare.velocities.name() + "\" replaced the frame's velocities").c_str());
   else if (s.prepare.minimize.value_or(false))
     std::printf("  prepared in %ld FIRE iterations\n", r.prepare.iterations);
   for (const auto& w : scene_warnings(s)) std::printf("  warning: %s\n", w.c_str());
@@ -203,6 +231,7 @@ int exec_run(Options& o) {
   ro.overwrite = o.force;
   ro.resume = o.resume;
   if (o.steps >= 0) ro.steps = o.steps;
+  if (!o.from.empty()) split_from(o.from, ro.from, ro.from_frame);
   ro.progress = !o.quiet && isatty(STDERR_FILENO);
   install_interrupt_handlers();  // SIGINT/SIGTERM: a clean stop, status "interrupted", exit 130
   RunSummary r;

@@ -216,6 +216,14 @@ void NeighbourList::rebuild_sorted(Particles& p, const Domain& box, double range
   double rmax = 0;
   for (double r : p.radius) rmax = std::max(rmax, r);
   build_grid(p, box, 2 * rmax + range + skin);
+  if (canonical_) {
+    const std::uint32_t* id = p.id.data();
+    const std::size_t ncell = cell_start_.size() - 1;
+    parallel_for(ncell, [&](std::size_t c) {
+      std::sort(cell_items_.begin() + cell_start_[c], cell_items_.begin() + cell_start_[c + 1],
+                [&](std::uint32_t a, std::uint32_t b) { return id[a] < id[b]; });
+    });
+  }
   // New order: mobile bubbles in cell order, then fixed ones in cell order.
   std::vector<std::uint32_t>& perm = scratch_u32_;
   perm.clear();

@@ -24,6 +24,7 @@ H5mdWriter::H5mdWriter(const std::string& path, Reopen) : impl_(std::make_unique
     m.stress.open(m.bubbles, "stress");
     m.pressure.open(m.bubbles, "pressure");
   }
+  if (H5Lexists(m.bubbles, "lees_edwards_offset", H5P_DEFAULT) > 0) m.le_offset.open(m.bubbles, "lees_edwards_offset");
   m.n = m.position.value.row[1];
   // Observables in the declared row order.
   if (H5Aexists(m.observables, "foamjam_order") > 0) {

@@ -14,6 +14,7 @@ struct H5mdWriter::Impl {
   std::size_t n = 0;
   Element position, velocity, force, image;
   Element contacts, stress, pressure;  // the frames' per-bubble fields, when the scene asks (g < 0: not written)
+  Element le_offset;                   // Lees-Edwards: the images' offset at each frame (g < 0: not written)
   std::vector<std::string> obs_names;
   std::vector<Element> obs;
   std::vector<long long> obs_step;

@@ -75,7 +75,7 @@ H5mdWriter::~H5mdWriter() {
   if (m.file < 0) return;
   try { m.flush_observables(); } catch (...) {}
   m.position.close(); m.velocity.close(); m.force.close(); m.image.close();
-  m.contacts.close(); m.stress.close(); m.pressure.close();
+  m.contacts.close(); m.stress.close(); m.pressure.close(); m.le_offset.close();
   for (auto& e : m.obs) e.close();
   for (hid_t g : {m.bubbles, m.particles, m.observables, m.parameters, m.run_info}) if (g >= 0) H5Gclose(g);
   H5Fclose(m.file);
@@ -112,6 +112,23 @@ void H5mdWriter::declare_frame_fields(bool contacts, bool stress) {
     m.stress.create(m.bubbles, "stress", 3, three, 1, "F0/<R> (xx, xy, yy over pi R^2; compressive positive)");
     m.pressure.create(m.bubbles, "pressure", 2, one, 1, "F0/<R> ((xx + yy)/2)");
   }
+}
+
+void H5mdWriter::declare_frame_offset() {
+  FOAMJAM_H5_LOCK;
+  auto& m = *impl_;
+  const hsize_t one[1] = {1};
+  m.le_offset.create(m.bubbles, "lees_edwards_offset", 1, one, 1, "<R> (the copy of the box above is shifted by it along x)");
+}
+
+void H5mdWriter::write_frame_offset(long step, double time, double offset) {
+  FOAMJAM_H5_LOCK;
+  auto& m = *impl_;
+  if (m.le_offset.g < 0) return;
+  const long long st = step;
+  m.le_offset.step.append(&st, 1);
+  m.le_offset.time.append(&time, 1);
+  m.le_offset.value.append(&offset, 1);
 }
 
 void H5mdWriter::write_frame_fields(long step, double time, const Particles& p, const FrameFields& f) {

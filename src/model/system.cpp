@@ -64,13 +64,19 @@ Domain domain_of(const Scene& s) {
 }
 
 System build_system(const Scene& s) {
-  System sys;
-  sys.domain = domain_of(s);
-  sys.p = s.bubbles ? from_list(*s.bubbles) : make_packing(s, sys.domain);
+  Domain d = domain_of(s);
+  Particles p = s.bubbles ? from_list(*s.bubbles) : make_packing(s, d);
   // Generating the packing of a huge scene takes seconds: a
   // signal that came meanwhile stops here, before the list is built.
   if (interrupted()) throw Interrupted("preparation: interrupted while generating the packing (SIGINT or SIGTERM)");
-  if (s.bubbles && s.walls.on) sys.domain.append_wall_bubbles(sys.p, s.walls.radius);  // asked for explicitly
+  if (s.bubbles && s.walls.on) d.append_wall_bubbles(p, s.walls.radius);  // asked for explicitly
+  return build_system_with(s, std::move(d), std::move(p), bool(s.bubbles));
+}
+
+System build_system_with(const Scene& s, Domain d, Particles bubbles, bool listed) {
+  System sys;
+  sys.domain = std::move(d);
+  sys.p = std::move(bubbles);
   sys.ff = ForceField(force_params(s));
   sys.mass = s.dynamics.mass;
   sys.skin = s.neighbours.skin;
@@ -85,7 +91,7 @@ System build_system(const Scene& s) {
       << " for the minimum image (R_max = " << rmax << "); enlarge the box or lower neighbours.skin";
     std::ostringstream v;
     v << sys.domain.Lx;
-    throw InputError(s.bubbles ? "box.Lx" : "geometry (Lx)", v.str(), a.str());
+    throw InputError(listed ? "box.Lx" : "geometry (Lx)", v.str(), a.str());
   }
   // Periodic in y, the neighbour grid needs 3 rows of cells at least (its
   // stencil must not meet a cell twice), which also gives the minimum image.
@@ -95,9 +101,10 @@ System build_system(const Scene& s) {
       << "); enlarge the box or lower neighbours.skin";
     std::ostringstream v;
     v << sys.domain.Ly;
-    throw InputError(s.bubbles ? "box.Ly" : "geometry (Ly)", v.str(), a.str());
+    throw InputError(listed ? "box.Ly" : "geometry (Ly)", v.str(), a.str());
   }
   sys.nl.track_fixed(sys.domain.wall_speed != 0);
+  sys.nl.canonical_order(s.output.frames_exact);
   sys.nl.rebuild_sorted(sys.p, sys.domain, sys.ff.params().range, sys.skin);
   return sys;
 }
@@ -204,6 +211,11 @@ bool System::refresh_neighbours(ListOrder order, ListRebuild when) {
 bool System::refresh_neighbours_known(const Top2& disp2) {
   if (keeps_list(disp2)) return false;
   return refresh_neighbours(ListOrder::sort_when_due, ListRebuild::now);
+}
+
+void System::canonicalise() {
+  nl.rebuild_sorted(p, domain, ff.params().range, skin);
+  compute_forces(false);
 }
 
 PairSums System::compute_forces(bool energy) {

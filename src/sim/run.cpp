@@ -137,11 +137,17 @@ Prepared prepare_scene(const Scene& s) {
   // The run's images count from its start, not from the lattice FIRE relaxed.
   std::fill(sys.p.image_x.begin(), sys.p.image_x.end(), 0);
   std::fill(sys.p.image_y.begin(), sys.p.image_y.end(), 0);
+  set_drive_from_count(sys, s);
+  finish_preparation(pr, s);
+  return pr;
+}
+
+void finish_preparation(Prepared& pr, const Scene& s) {
+  System& sys = pr.sys;
   set_initial_velocities(sys, s);
   std::string what;
   const long bad = sys.find_bad_bubble(s.stability.v_max, what);
   if (bad >= 0) throw RunError("prepare: bubble " + std::to_string(bad) + " is unusable after preparation: " + what);
-  set_drive_from_count(sys, s);
   sys.refresh_neighbours(System::ListOrder::sort_when_due, System::ListRebuild::now);
   sys.compute_forces(false);  // the integrator's precondition: forces at the state
   pr.checks = pr.integrator->stability(sys, s);
@@ -155,9 +161,11 @@ Prepared prepare_scene(const Scene& s) {
                          (c.field == StabilityCheck{}.field ? " for " + pr.integrator->name() : std::string()) + ": " +
                          c.advice);
   }
+  // The frames' canonical state (output.frames_exact) from the first one on:
+  // a run started from frame 0 continues with this run's bits.
+  if (s.output.frames_exact) sys.canonicalise();
   // A signal after FIRE's last poll stops the caller before it writes.
   if (interrupted()) throw Interrupted("preparation: interrupted (SIGINT or SIGTERM)");
-  return pr;
 }
 
 namespace {
@@ -283,6 +291,8 @@ class RunJob {
       fs::copy_file(ckpt_, part_, fs::copy_options::overwrite_existing, ec);
       if (ec) throw RunError("--resume: cannot copy " + ckpt_ + " to " + part_ + ": " + ec.message());
       writer_ = std::make_unique<H5mdWriter>(part_, H5mdWriter::Reopen{});
+    } else if (!opt_.from.empty()) {
+      pr_ = prepare_from_frame(s_, opt_.from, opt_.from_frame);
     } else {
       pr_ = prepare_for_output(s_, opt_.output);
     }
@@ -340,6 +350,7 @@ class RunJob {
       w.set_parameter("stability_" + std::to_string(k), pr_.checks[k].value);
     w.declare_observables(obs_->names, obs_->units, std::size_t(total_ / s_.output.observables_every + 1));
     w.declare_frame_fields(s_.output.frame_contacts, s_.output.frame_stress);
+    if (sys.domain.lees_edwards) w.declare_frame_offset();
   }
 
   // The whole restart state: step, system, analyses (in build order).
@@ -398,6 +409,7 @@ class RunJob {
     ls.dt = dt_;
     ls.v_max = s_.stability.v_max;
     ls.group_steps = opt_.group_steps;
+    ls.canonical_every = s_.output.frames_exact ? fe : 0;
     ls.kept = "; the run stopped and the file keeps everything written before it";
     try {
       return run_loop(sys, *pr_.integrator, observers, ls, &last_step_);
@@ -488,6 +500,7 @@ RunSummary run_scene(const Scene& s, const RunOptions& opt) { return RunJob(s, o
 // The run's cost, as the sweep summary reads it (unjam and ramp write it too).
 void write_frame_of(H5mdWriter& w, const OutputSpec& o, long step, double t, const System& sys) {
   w.write_frame(step, t, sys.p);
+  if (sys.domain.lees_edwards) w.write_frame_offset(step, t, sys.domain.le_offset);
   if (o.frame_contacts || o.frame_stress) w.write_frame_fields(step, t, sys.p, frame_fields(sys, o.frame_contacts, o.frame_stress));
 }
 

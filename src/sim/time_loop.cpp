@@ -71,6 +71,7 @@ LoopEnd run_loop(System& sys, Integrator& integ, const std::vector<StepObserver*
       // The steps before the next one that an observer or the polling
       // needs are quiet: they run together.
       long next = std::min(spec.to, next_multiple(step, poll));
+      if (spec.canonical_every > 0) next = std::min(next, next_multiple(step, spec.canonical_every));
       for (const auto* o : observers) next = std::min(next, o->next_event(step));
       const long quiet = std::max(next, step) - step;
       if (quiet > 0) {
@@ -86,6 +87,7 @@ LoopEnd run_loop(System& sys, Integrator& integ, const std::vector<StepObserver*
     if (r.bad) throw StepFailure(bad_step(sys, r, step, spec));
     Energies e;
     if (energies) e = sys.sampled_energies(r.pair);
+    if (spec.canonical_every > 0 && step % spec.canonical_every == 0) sys.canonicalise();
     bool stop = false;
     for (auto* o : observers) {
       o->observe(step, double(step) * spec.dt, sys, energies ? &e : nullptr);

@@ -34,6 +34,27 @@ out=$("$FJ" run "$T/scenes/small.json" -o "$W/nodir/o.h5" 2>&1); rc=$?
 out=$("$FJ" run "$T/scenes/small.json" -o "$W/o.h5" --threads 0 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q -- '--threads' <<<"$out" && ok "bad flag" || bad "bad flag: $rc $out"
 
+# --from: a run continued from another run's frame (output.frames_exact)
+# ends where the uninterrupted run ends, bit for bit; a missing source or
+# frame is one line, exit 2, nothing written.
+"$FJ" run "$T/scenes/small.json" -o "$W/fa.h5" -q --force --steps 600 --set output.frames_every=200 --set output.frames_exact=true \
+  || bad "--from: source run"
+"$FJ" run "$T/scenes/small.json" -o "$W/fb.h5" -q --force --steps 400 --set output.frames_every=200 --set output.frames_exact=true \
+  --from "$W/fa.h5:1" || bad "--from: continued run"
+/usr/bin/python3 - "$W/fa.h5" "$W/fb.h5" <<'PY' && ok "--from FILE:1: the continuation's last frame equals the uninterrupted run's" || bad "--from continuation differs"
+import sys, h5py, numpy as np
+a, b = (h5py.File(p, "r")["particles/bubbles"] for p in sys.argv[1:3])
+for k in ("position", "velocity"):
+    if not np.array_equal(a[k]["value"][-1], b[k]["value"][-1]):
+        sys.exit(f"{k} differs")
+PY
+out=$("$FJ" run "$T/scenes/small.json" -o "$W/fc.h5" --from "$W/nothing.h5" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q -- '^foamjam: error: --from: got ".*nothing.h5"; does not exist$' <<<"$out" && [ ! -e "$W/fc.h5" ] \
+  && ok "--from a missing file: exit 2, one line, nothing written" || bad "--from missing: $rc $out"
+out=$("$FJ" run "$T/scenes/small.json" -o "$W/fc.h5" --from "$W/fa.h5:7" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q -- 'the file has frames 0 .. 3' <<<"$out" && [ ! -e "$W/fc.h5" ] \
+  && ok "--from a frame out of range: exit 2, the frames named" || bad "--from frame: $rc $out"
+
 # unjam on a strong foam (alpha = 20) with the paper's inlet drive: the
 # realised drive saturates going up, so the search stops there with a
 # result (exit 0), not a runaway at F_d = 204.8.

@@ -59,6 +59,12 @@ class NeighbourList {
   // candidate for the two largest (fixed-fixed pairs are never listed).
   // Sorted builds wrap the fixed bubbles' x into [0, Lx) too.
   void track_fixed(bool on) { track_fixed_ = on; }
+  // Canonical sorts (output.frames_exact): within a cell, sorted builds
+  // order the bubbles by id instead of by their previous order, so the
+  // order after a sorted build depends on the positions and ids alone,
+  // not on the run's history (a run started from a frame then continues
+  // with the same summation order).
+  void canonical_order(bool on) { canonical_ = on; }
   bool tracks_fixed() const { return track_fixed_; }
   double fixed_displacement2(const Particles& p) const {
     if (!track_fixed_ || p.size() == p.n_mobile) return 0.0;
@@ -167,6 +173,7 @@ class NeighbourList {
   double y0_ = 0, cwx_ = 1, cwy_ = 1;
   double skin_ = 0;
   bool track_fixed_ = false;
+  bool canonical_ = false;
   double fixed_ref_x_ = 0;  // the first fixed bubble's x at the build (track_fixed)
   bool built_ = false;
   long builds_ = 0;

@@ -55,6 +55,12 @@ class H5mdWriter {
   // frame's values right after its write_frame.
   void declare_frame_fields(bool contacts, bool stress);
   void write_frame_fields(long step, double time, const Particles& p, const FrameFields& f);
+  // Lees-Edwards: the images' offset along x at each frame
+  // (/particles/bubbles/lees_edwards_offset, a time series beside the
+  // positions; a run continued from a frame takes it from there): declared
+  // once, then a value right after each write_frame.
+  void declare_frame_offset();
+  void write_frame_offset(long step, double time, double offset);
   // Observables: declare names and their units once, then append rows of
   // values. expected_rows: the samples the run will write (sizes the chunks).
   void declare_observables(const std::vector<std::string>& names, const std::vector<std::string>& units,

@@ -123,6 +123,10 @@ class System {
   void compute_forces_team(const Team& tm, bool energy, bool started = false);
   ForceStart force_start() const { return ff.start(domain, true); }
   void start_fixed_team(const Team& tm) { ff.start_fixed_team(p, nl, tm); }
+  // A sorted build in the canonical order (output.frames_exact) and the
+  // forces at the state: afterwards the system is what a run started from
+  // a frame of it builds (prepare_from_frame).
+  void canonicalise();
   // Lees-Edwards: the images' offset at the next evaluations' time (one
   // thread, before the barrier that precedes them), and the list told.
   void advance_shear(double dt) {
@@ -184,6 +188,10 @@ Domain domain_of(const Scene& s);
 // the force field, and a neighbour list; no minimisation. Throws InputError
 // when the box is too small for the interaction range.
 System build_system(const Scene& s);
+// The same with the domain and the bubbles given (a run started from a
+// frame: prepare_from_frame); `listed` names the box's fields box.Lx, Ly
+// in the messages (else geometry).
+System build_system_with(const Scene& s, Domain d, Particles bubbles, bool listed);
 
 // Count the drive's bubbles after preparation (N_d: the inlet's, or every
 // mobile bubble for the body force) and set the drive to the scene's F_d.

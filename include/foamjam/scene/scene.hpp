@@ -139,12 +139,14 @@ struct OutputSpec {
   long observables_every = 10;
   bool frame_contacts = false;
   bool frame_stress = false;
+  bool frames_exact = false;
   FOAMJAM_FIELDS(OutputSpec,
       {"frames_every", &S::frames_every, "steps", Range::at_least(0), {}, "steps between position/velocity/force frames (0: first and last only); the last step always gets a frame"},
       {"checkpoint_every", &S::checkpoint_every, "steps", Range::at_least(0), {}, "steps between checkpoints (OUT.h5.ckpt, for foamjam run --resume; 0: none); docs/faults.md"},
       {"observables_every", &S::observables_every, "steps", Range::at_least(1), {}, "steps between energy samples"},
       {"frame_contacts", &S::frame_contacts, "", {}, {}, "each frame also holds every bubble's contact number (pairs with delta > 1e-9 (R_i + R_j), fixed bubbles counted): /particles/bubbles/contacts; foamjam export writes it as a column", "false"},
-      {"frame_stress", &S::frame_stress, "", {}, {}, "each frame also holds every bubble's virial stress (xx, xy, yy over its disc area pi R^2, compressive positive; every pair term and the walls' backstop) and pressure (xx + yy)/2: /particles/bubbles/stress, pressure; foamjam export writes them as columns", "false"})
+      {"frame_stress", &S::frame_stress, "", {}, {}, "each frame also holds every bubble's virial stress (xx, xy, yy over its disc area pi R^2, compressive positive; every pair term and the walls' backstop) and pressure (xx + yy)/2: /particles/bubbles/stress, pressure; foamjam export writes them as columns", "false"},
+      {"frames_exact", &S::frames_exact, "", {}, {}, "every frame is a point a run can be continued from to the same bits (foamjam run --from FILE:FRAME): at each frame step the bubbles are re-sorted in an order of positions and ids alone and the forces re-evaluated (one sort and one evaluation per frame); the run's bits then differ from the same run without it (docs/determinism.md)", "false"})
 };
 
 // The mobile bubbles' velocities once prepared (prepare.velocities).

@@ -30,6 +30,10 @@ struct RunOptions {
   // Integrator::advance (the same bits); false: one step() call per step
   // (tests compare the two).
   bool group_steps = true;
+  // Start from frame from_frame of this file instead of preparing the
+  // scene's packing (prepare_from_frame; "": prepare as usual).
+  std::string from;
+  long from_frame = -1;
 };
 
 struct RunSummary {
@@ -60,6 +64,21 @@ struct Prepared {
   std::vector<StabilityCheck> checks;
 };
 Prepared prepare_scene(const Scene& s);
+// What every preparation ends with, once the bubbles are placed and the
+// drive counted: the initial velocities (prepare.velocities), the
+// bad-bubble check, the list and the forces at the state, the stability
+// checks (InputError naming the field), the canonical order when the
+// frames are exact.
+void finish_preparation(Prepared& pr, const Scene& s);
+// A run started from frame `frame` of another run's file (foamjam run
+// --from FILE[:FRAME]; FRAME counts from 0, negative from the last, -1 the
+// last): its bubbles (positions, velocities, radii, fixed flags, ids,
+// image counts), its box, the images' offset of a Lees-Edwards run, and
+// the drive's N_d when the file's run had a drive of the same mode; the
+// scene gives everything else. No minimisation. InputError (field
+// "--from") for a missing file, one without frames, a frame out of range,
+// or a box a domain's shape cannot take (docs/faults.md).
+Prepared prepare_from_frame(const Scene& s, const std::string& path, long frame);
 // prepare_scene for a command that writes `output` once prepared: an
 // interrupt's message says that nothing was written.
 Prepared prepare_for_output(const Scene& s, const std::string& output);

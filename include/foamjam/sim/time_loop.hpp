@@ -73,6 +73,7 @@ struct LoopSpec {
   double dt = 0.01;
   double v_max = 100;         // stability.v_max (the bad-bubble report)
   bool group_steps = true;    // false: one step() call per step (tests compare the two)
+  long canonical_every = 0;   // > 0: System::canonicalise() after every such step, before the observers (output.frames_exact)
   std::string context;        // names the loop at the start of its messages ("unjamming probe at F_d = 0.3: ")
   std::string kept;           // ends a failure's message ("; the file keeps everything written before it")
   std::string on_interrupt;   // ends the interrupt's message (what to do next)
