@@ -22,6 +22,13 @@
         P = a (phi - phi_c) fitted by least squares to its jammed packings
         (P > 1e-6) within 0.04 of its lowest jammed phi; prints phi_c per
         seed and their mean with its standard error.
+    /usr/bin/python3 plots/geometry.py layers RUN.h5 OUT.png [--from T] [--bin H]
+        layering at the walls, from the frames at t >= T: the number
+        density of mobile bubble centres in bins of H <R> (default 0.25)
+        across the gap, over its mean in the central half, drawn against
+        the distance from the nearer wall line (both walls folded); prints
+        its extremes and standard deviation in windows of 2 <R> from the
+        wall and in the central half (there: the measurement's noise).
     /usr/bin/python3 plots/geometry.py centre SWEEP.csv OUT.png
         the centreline velocity at the middle section (CSV column
         centreline_vx; in a constriction sweep, its narrowest section)
@@ -283,8 +290,43 @@ def flow(srcs, dst):
     print(f"wrote {dst}")
 
 
+def layers(run, dst, t_from, h):
+    import h5py
+    with h5py.File(run, "r") as f:
+        b = f["particles/bubbles"]
+        pos, t = b["position/value"][:], b["position/time"][:]
+        fixed, Ly = b["fixed"][:] == 1, float(b["box/edges"][1])
+    sel = t >= t_from
+    if sel.sum() == 0:
+        sys.exit(f"geometry.py: {run} has no frame at t >= {t_from}")
+    y = pos[sel][:, ~fixed, 1].ravel()
+    y = np.minimum(y, Ly - y)  # distance from the nearer wall line
+    bins = np.linspace(0, Ly / 2, int(Ly / (2 * h)) + 1)  # bins of about h, the last ending at the centre
+    n, _ = np.histogram(y, bins)
+    mid = 0.5 * (bins[:-1] + bins[1:])
+    n = n / (2 * h * sel.sum())
+    r = n / n[mid > Ly / 4].mean()
+    print(f"{run}: {int(sel.sum())} frames, bins of {h:g} <R>; centre density over the central half's")
+    for w in range(0, 12, 2):
+        m = (mid >= w) & (mid < w + 2)
+        print(f"  {w:2d}-{w + 2:2d} <R> from the wall: max {r[m].max():.2f}, min {r[m].min():.2f}, sd {r[m].std():.3f}")
+    print(f"  central half: sd {r[mid > Ly / 4].std():.3f} (the noise)")
+    fig, ax = plt.subplots(figsize=(5.4, 3.2))
+    ax.plot(mid, r, "-", lw=0.8)
+    ax.axhline(1, color="k", lw=0.5)
+    ax.set_xlabel("distance from the wall line (<R>)")
+    ax.set_ylabel("centre density / central half's")
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"wrote {dst}")
+
+
 def main():
     a = sys.argv[1:]
+    if len(a) >= 3 and a[0] == "layers":
+        t_from = float(a[a.index("--from") + 1]) if "--from" in a else 0.0
+        h = float(a[a.index("--bin") + 1]) if "--bin" in a else 0.25
+        return layers(a[1], a[2], t_from, h)
     if len(a) >= 3 and a[0] == "drag":
         return drag(a[1], a[2])
     if len(a) >= 3 and a[0] == "centre":

@@ -2,6 +2,7 @@
 """The jamming point of a compress sweep (docs/jamming.md).
 
 Usage: plots/jamming.py SWEEP.h5 OUT.png
+       plots/jamming.py --modulus SWEEP.h5 [SWEEP.h5 ...] OUT.png
 
 Reads every job's /analysis/compression (protocol bisect) and its scene,
 and draws, per size N: (a) the pressure against phi - phi_c of each
@@ -9,6 +10,12 @@ packing above its own phi_c, (b) Z - 4 of the non-rattlers against
 phi - phi_c, (c) the distribution of phi_c (one tick per packing, the mean
 and sd). The lines show slopes 1 and 1/2, the harmonic discs' expected
 beta and gamma.
+
+With --modulus: the shear modulus G (compress with shear_strain) against
+phi - phi_c, per sweep file and family (radii, alpha = 0 only), the mean
+over its packings at each step above phi_c with the standard error, the
+shear ("pure" or "simple") from each file's compress parameters; the
+line shows slope 1/2.
 """
 import json
 import sys
@@ -45,11 +52,47 @@ def packings(path):
                 "p": g["pressure"][:][above],
                 "z": g["Z_nonrattler"][:][above],
                 "thr": float(g.attrs["p_threshold"]),
+                "G": g["G"][:][above] if "G" in g else None,
+                "radii": scene["geometry"].get("radii", "triangular"),
+                "alpha": (scene.get("forces", {}).get("attraction") or {}).get("alpha", 0),
+                "shear": json.loads(text(g.attrs.get("parameters", "{}"))).get("shear", "pure"),
             })
     return out
 
 
+def modulus(srcs, dst):
+    fig, ax = plt.subplots(figsize=(5.6, 4.2))
+    drawn = 0
+    for fi, src in enumerate(srcs):
+        pk = [k for k in packings(src) if k["G"] is not None and k["alpha"] == 0]
+        for radii in sorted({k["radii"] for k in pk}):
+            sel = [k for k in pk if k["radii"] == radii and len(k["G"]) == len(pk[0]["G"])]
+            if not sel:
+                continue
+            G = np.array([k["G"] for k in sel])
+            d = np.median(np.array([k["d"] for k in sel]), axis=0)
+            m, e = G.mean(axis=0), G.std(axis=0, ddof=1) / np.sqrt(len(sel))
+            ok = m > 0
+            ax.errorbar(d[ok], m[ok], yerr=e[ok], fmt="os"[fi % 2] + ("-" if fi == 0 else "--"), ms=3.5, lw=0.8,
+                        capsize=2, mfc="none" if fi else None,
+                        label=f"{radii}, {sel[0]['shear']} shear ({len(sel)} packings)")
+            print(f"{src}: {radii}, {sel[0]['shear']} shear: G at phi - phi_c = {d[-1]:.3g}: {m[-1]:.4g} +- {e[-1]:.2g}")
+            drawn += 1
+    if not drawn:
+        sys.exit(f"jamming.py: {', '.join(srcs)} hold no bisect job with G (compress shear_strain > 0)")
+    x = np.logspace(-5, -1, 10)
+    ax.loglog(x, 0.2 * x ** 0.5, "k:", lw=1, label="slope 1/2")
+    ax.set_xlabel("phi - phi_c")
+    ax.set_ylabel("G [F0/<R>] (mean over packings, standard error)")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"wrote {dst}")
+
+
 def main():
+    if len(sys.argv) >= 4 and sys.argv[1] == "--modulus":
+        return modulus(sys.argv[2:-1], sys.argv[-1])
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     pk = packings(sys.argv[1])

@@ -109,6 +109,17 @@ out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" flow runs/couette.csv runs/bulk
   && ok "geometry.py flow, walls and Lees-Edwards overlaid" || bad "geometry.py flow (two sweeps): exit $rc: $out"
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" centre runs/constriction.csv figs/centre.png 2>&1); rc=$?
 [ $rc -eq 0 ] && [ -s figs/centre.png ] && ok "geometry.py centre: $out" || bad "geometry.py centre: exit $rc: $out"
+# Layering at sheared walls, from a short Couette run's frames.
+"$FJ" run "$ROOT/sweeps/geometry/couette_base.json" -o runs/layers.h5 -q --set geometry.N=200 --set run.transient=5 \
+  --set run.measure=20 --set output.frames_every=100 >/dev/null 2>&1 || bad "Couette run with frames"
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" layers runs/layers.h5 figs/layers.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/layers.png ] && grep -q ' 0- 2 <R> from the wall: max ' <<<"$out" && ok "geometry.py layers: $(sed -n 2p <<<"$out")" || bad "geometry.py layers: exit $rc: $out"
+# The shear modulus against phi - phi_c from a tiny compress sweep with
+# simple shear (Lees-Edwards images at rest).
+printf '%s' "{\"kind\": \"compress\", \"base\": \"$ROOT/sweeps/geometry/jamming_point_base.json\", \"compress\": {\"protocol\": \"bisect\", \"above_points\": 4, \"above_min\": 1e-4, \"above_max\": 0.1, \"shear_strain\": 1e-6, \"shear\": \"simple\"}, \"axes\": {\"geometry.N\": [64]}, \"seeds\": 2}" > gs.json
+"$FJ" sweep gs.json -o runs/gs.h5 -q >/dev/null 2>&1 || bad "tiny compress sweep with simple shear"
+out=$(/usr/bin/python3 "$ROOT/plots/jamming.py" --modulus runs/gs.h5 figs/G.png 2>&1); rc=$?
+[ $rc -eq 0 ] && [ -s figs/G.png ] && grep -q 'simple shear: G at phi - phi_c' <<<"$out" && ok "jamming.py --modulus: $(head -1 <<<"$out")" || bad "jamming.py --modulus: exit $rc: $out"
 "$FJ" run "$ROOT/sweeps/geometry/constriction_base.json" -o runs/map.h5 -q --set geometry.N=300 --set run.transient=5 \
   --set run.measure=10 --set 'analysis.field={"nx": 20, "sections": [0.5, 0, 0.5, 1]}' >/dev/null 2>&1 || bad "constriction run with a field"
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" map runs/map.h5 figs/map.png 2>&1); rc=$?
