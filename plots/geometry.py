@@ -309,6 +309,8 @@ def layers(run, dst, t_from, h):
     print(f"{run}: {int(sel.sum())} frames, bins of {h:g} <R>; centre density over the central half's")
     for w in range(0, 12, 2):
         m = (mid >= w) & (mid < w + 2)
+        if w + 2 > Ly / 4 or not m.any():  # windows within the outer halves only
+            break
         print(f"  {w:2d}-{w + 2:2d} <R> from the wall: max {r[m].max():.2f}, min {r[m].min():.2f}, sd {r[m].std():.3f}")
     print(f"  central half: sd {r[mid > Ly / 4].std():.3f} (the noise)")
     fig, ax = plt.subplots(figsize=(5.4, 3.2))
