@@ -278,7 +278,8 @@ int main(int argc, char** argv) {
   // What a domain costs per step: the channel with a centred obstacle
   // (radius 6, its ring and backstop) against the same channel without,
   // What a domain costs per mobile bubble-step against the straight
-  // channel: N = 1000, alpha = 0.5, one thread; the driven domains with the
+  // channel: N = 1000, alpha = 0.5, one thread; the driven domains (the
+  // hopper's drive is its gravity) with the
   // body drive at F_d = 0.3 (all flow), the periodic box, plane Couette
   // and the Lees-Edwards box (its rate gives Couette's U/Ly) undriven; prepared, warmed 1000 steps, then best of 5 x 5000 steps,
   // the rows alternating.
@@ -295,6 +296,7 @@ int main(int argc, char** argv) {
          with(plain_t, R"(, "domain": {"kind": "constriction", "x": 0.5, "width_ratio": 0.5, "length": 0.3, "taper": 0.1})")},
         {"periodic_box", "periodic box (no drive)", with(scene_text(1000, no_drive), R"(, "domain": {"kind": "periodic_box"})")},
         {"couette", "plane Couette (U = 0.2, no drive)", with(scene_text(1000, no_drive), R"(, "domain": {"kind": "couette", "speed": 0.2}, "walls": {"backstop": true})")},
+        {"hopper", "hopper (exit 10, angle 30)", with(plain_t, R"(, "domain": {"kind": "hopper", "x": 0.75, "exit_width": 10, "angle": 30})")},
         {"lees_edwards", "Lees-Edwards (rate 0.005, no drive)",
          with(scene_text(1000, no_drive), R"(, "domain": {"kind": "lees_edwards", "shear_rate": 0.005}, "prepare": {"velocities": "affine_shear", "shear_rate": 0.005})")},
     };

@@ -20,6 +20,7 @@ add_executable(foamjam_tests
   test_prepare.cpp
   test_lees_edwards.cpp
   test_from_frame.cpp
+  test_hopper.cpp
 )
 target_link_libraries(foamjam_tests PRIVATE foamjam_core doctest::doctest)
 target_compile_definitions(foamjam_tests PRIVATE FOAMJAM_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

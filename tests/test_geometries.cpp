@@ -518,7 +518,7 @@ TEST_CASE("constriction backstop: the hand-computed push at a ramp and a corner,
   // A 100 x 40 channel narrowed to half over x in [30, 70] with tapers of
   // 10: depth 10, the bottom ramp from (30, 0) to (40, 10), normal
   // (-10, 10)/sqrt(200) into the channel.
-  const Domain d = Domain(100, 40).with_constriction(30, 70, 10, 0.5);
+  const Domain d = Domain(100, 40).with_constriction(30, 70, 10, 10, 0.5);
   const double kb = 10, r = 0.8;
   // A bubble 0.3 from the ramp's middle (35, 5), on the open side: pushed
   // by kb (r - 0.3)/r = 6.25 along the normal.
@@ -579,7 +579,7 @@ TEST_CASE("constriction backstop: it is exactly 0 wherever near_constriction say
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   for (double taper : {0.0, 10.0}) {
     CAPTURE(taper);
-    const Domain d = Domain(100, 40).with_constriction(30, 70, taper, 0.5);
+    const Domain d = Domain(100, 40).with_constriction(30, 70, taper, taper, 0.5);
     const double kb = 10;
     long flagged = 0, pushed = 0, n = 0;
     auto probe = [&](double x, double y, double r) {
@@ -616,7 +616,7 @@ TEST_CASE("constriction backstop: it is exactly 0 wherever near_constriction say
   // A bubble a rounding error right of the sharp corner (30, 10), 0.3 above
   // the bump's top: the top is nearest (0.3 on the open side), so the push
   // is kb (r - 0.3)/r straight up, not the flank's (r + d)/r.
-  const Domain sharp = Domain(100, 40).with_constriction(30, 70, 0, 0.5);
+  const Domain sharp = Domain(100, 40).with_constriction(30, 70, 0, 0, 0.5);
   for (const double dx : {0.0, 1e-15, 1e-12, 1e-9}) {
     CAPTURE(dx);
     double fx = 0, fy = 0;

@@ -44,7 +44,13 @@ BoxLabel Domain::label() const {
     b.walls += ", moving along x: the bottom row at " + fmt_num(-0.5 * wall_speed, 6) + " and the top row at " +
                fmt_num(0.5 * wall_speed, 6) + " <R>/tau (plane Couette, U = " + fmt_num(wall_speed, 6) + ")";
   }
-  if (has_constriction) {
+  if (has_constriction && constriction.angle > 0) {
+    const Constriction& c = constriction;
+    b.walls += "; a hopper: both walls converge at " + fmt_num(c.angle, 6) + " degrees to the axis over x in [" +
+               fmt_num(c.xa, 6) + ", " + fmt_num(c.xa + c.taper, 6) + "] to an exit of width " + fmt_num(Ly - 2 * c.depth, 6) +
+               " <R> between the rows' centre lines, " + fmt_num(c.xb - c.xa - c.taper, 6) + " <R> long, and open again at x = " +
+               fmt_num(c.xb, 6) + "; the flow re-enters the hopper's top through the periodic boundary (recycling)";
+  } else if (has_constriction) {
     const Constriction& c = constriction;
     b.walls += "; both walls step in by " + fmt_num(c.depth, 6) + " <R> over x in [" + fmt_num(c.xa, 6) + ", " +
                fmt_num(c.xb, 6) + "] (tapers " + fmt_num(c.taper, 6) + " <R> long), leaving a gap of " +
@@ -56,16 +62,16 @@ BoxLabel Domain::label() const {
   return b;
 }
 
-Domain Domain::with_constriction(double xa, double xb, double taper, double width_ratio) const {
+Domain Domain::with_constriction(double xa, double xb, double taper, double taper_out, double width_ratio) const {
   Domain d = *this;
   d.has_constriction = true;
   Constriction& c = d.constriction;
-  c.xa = xa; c.xb = xb; c.taper = taper; c.depth = 0.5 * (1.0 - width_ratio) * Ly;
+  c.xa = xa; c.xb = xb; c.taper = taper; c.taper_out = taper_out; c.depth = 0.5 * (1.0 - width_ratio) * Ly;
   c.xm = 0.5 * (xa + xb);
   c.seg[0] = WallSeg::from(xb, 0.0, xa + Lx, 0.0);
   c.seg[1] = WallSeg::from(xa, 0.0, xa + taper, c.depth);
-  c.seg[2] = WallSeg::from(xa + taper, c.depth, xb - taper, c.depth);
-  c.seg[3] = WallSeg::from(xb - taper, c.depth, xb, 0.0);
+  c.seg[2] = WallSeg::from(xa + taper, c.depth, xb - taper_out, c.depth);
+  c.seg[3] = WallSeg::from(xb - taper_out, c.depth, xb, 0.0);
   return d;
 }
 
@@ -75,7 +81,7 @@ double Domain::wall_profile(double x) const {
   const double u = wrap_x(x);
   if (u <= c.xa || u >= c.xb) return 0.0;
   if (c.taper > 0 && u < c.xa + c.taper) return c.depth * (u - c.xa) / c.taper;
-  if (c.taper > 0 && u > c.xb - c.taper) return c.depth * (c.xb - u) / c.taper;
+  if (c.taper_out > 0 && u > c.xb - c.taper_out) return c.depth * (c.xb - u) / c.taper_out;
   return c.depth;
 }
 

@@ -69,9 +69,15 @@ void size_geometry(Scene& s) {
   check_fields("domain", s.domain);
   const auto [blocked, blocked_fraction] = s.domain.blocked(s);
   if (g.from_N()) {
-    const Domain d = Domain::sized_for(M_PI * double(g.N) * R2, g.phi, g.aspect, blocked, blocked_fraction);
-    g.Lx = d.Lx;
-    g.Ly = d.Ly;
+    const double gas = M_PI * double(g.N) * R2;
+    if (const auto box = s.domain.box_for(s, gas, g.phi, g.aspect)) {
+      g.Lx = box->first;
+      g.Ly = box->second;
+    } else {
+      const Domain d = Domain::sized_for(gas, g.phi, g.aspect, blocked, blocked_fraction);
+      g.Lx = d.Lx;
+      g.Ly = d.Ly;
+    }
   } else {
     const double n = std::round(g.phi * (g.Lx * g.Ly * (1 - blocked_fraction) - blocked) / (M_PI * R2));
     if (n < 1 || n > 1e8)

@@ -68,18 +68,21 @@ struct WallSeg {
   double length() const { return std::sqrt(ex * ex + ey * ey); }
 };
 
-// A symmetric constriction (docs/geometries.md): both walls' centre lines
-// step in by `depth` over x in [xa, xb], with linear tapers of length
-// `taper` at each end (0: sharp steps). The bottom wall is the polyline
+// A constriction (docs/geometries.md): both walls' centre lines step in
+// by `depth` over x in [xa, xb], with linear tapers of length `taper` at
+// the upstream end and `taper_out` at the downstream one (0: sharp steps;
+// equal: the symmetric constriction; taper_out 0 and `angle` > 0: the
+// hopper, whose walls converge at `angle` degrees to the axis). The bottom wall is the polyline
 // seg[0..3]: the flat part from xb round the periodic box to xa + Lx, the
 // ramp up, the plateau at y = depth, the ramp down; the top wall is its
 // mirror image about y = Ly/2.
 struct Constriction {
-  double xa = 0, xb = 0, taper = 0, depth = 0;
+  double xa = 0, xb = 0, taper = 0, taper_out = 0, depth = 0;
+  double angle = 0;  // the hopper's wall angle to the axis [degrees]; 0: a constriction
   double xm = 0;  // (xa + xb)/2
   WallSeg seg[4];
   // The area inside one wall's bump (below its polyline, above y = 0).
-  double bump_area() const { return depth * ((xb - xa) - taper); }
+  double bump_area() const { return depth * ((xb - xa) - 0.5 * (taper + taper_out)); }
 };
 
 struct Domain {
@@ -136,8 +139,9 @@ struct Domain {
   double gas_area(double phi) const { return phi * open_area(); }
   // The same channel with a constriction: the gap between the walls'
   // centre lines narrows to width_ratio Ly over [xa, xb] (0 <= xa < xb <
-  // Lx, no wrap), with tapers of length `taper` (2 taper <= xb - xa).
-  Domain with_constriction(double xa, double xb, double taper, double width_ratio) const;
+  // Lx, no wrap), with tapers of length `taper` upstream and `taper_out`
+  // downstream (taper + taper_out < xb - xa: a plateau of positive length).
+  Domain with_constriction(double xa, double xb, double taper, double taper_out, double width_ratio) const;
   Domain with_obstacle(const Obstacle& o) const {
     Domain d = *this;
     d.has_obstacle = true;

@@ -22,6 +22,7 @@
 // DomainSpec, never a kind. A new kind is its struct (here or in a header
 // of its own, scene/domains/) and its entry in DomainKinds.
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -42,6 +43,12 @@ struct DomainKindBase {
   static constexpr const char* kFixed = "walls";
   template <class Sc>
   std::pair<double, double> blocked(const Sc&) const { return {0.0, 0.0}; }
+  // The box (Lx, Ly) whose open area holds gas area `gas` at phi with
+  // Lx = aspect Ly, for a kind whose blocked area is not an absolute area
+  // plus a share of Lx Ly (a hopper's funnel); none: Domain::sized_for
+  // with blocked().
+  template <class Sc>
+  std::optional<std::pair<double, double>> box_for(const Sc&, double, double, double) const { return std::nullopt; }
   template <class Sc>
   void check(const Sc&) const {}
   template <class Sc>
@@ -218,7 +225,7 @@ struct ConstrictionDomain : DomainKindBase {
   template <class Sc>
   Domain build(Domain d, const Sc& s) const {
     const double Lx = s.Lx();
-    return d.with_constriction((x - 0.5 * length) * Lx, (x + 0.5 * length) * Lx, taper * Lx, width_ratio);
+    return d.with_constriction((x - 0.5 * length) * Lx, (x + 0.5 * length) * Lx, taper * Lx, taper * Lx, width_ratio);
   }
   // The walls' backstop acts about each wall's polyline, in place of the
   // straight walls'.

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "foamjam/scene/domain_kinds.hpp"
+#include "foamjam/scene/domains/hopper.hpp"
 #include "foamjam/scene/domains/lees_edwards.hpp"
 #include "foamjam/scene/domains/obstacle_array.hpp"
 
@@ -74,7 +75,7 @@ struct DomainKindList : K... {
 // The registered kinds, in the docs' order.
 using DomainKinds =
     DomainKindList<ChannelDomain, PeriodicBoxDomain, ObstacleDomain, ConstrictionDomain, CouetteDomain, ObstacleArrayDomain,
-                   LeesEdwardsDomain>;
+                   LeesEdwardsDomain, HopperDomain>;
 
 struct DomainSpec : DomainKinds {
   Choice kind{kKinds};
@@ -89,6 +90,10 @@ struct DomainSpec : DomainKinds {
   const char* fixed_bubbles() const { return visit([](const auto& k) { return std::decay_t<decltype(k)>::kFixed; }); }
   template <class Sc>
   std::pair<double, double> blocked(const Sc& s) const { return visit([&](const auto& k) { return k.blocked(s); }); }
+  template <class Sc>
+  std::optional<std::pair<double, double>> box_for(const Sc& s, double gas, double phi, double aspect) const {
+    return visit([&](const auto& k) { return k.box_for(s, gas, phi, aspect); });
+  }
   template <class Sc>
   void check(const Sc& s) const { visit([&](const auto& k) { k.check(s); }); }
   template <class Sc>
@@ -106,7 +111,7 @@ struct DomainSpec : DomainKinds {
       Fields<DomainSpec> out = with_choices<DomainSpec>(
           {{"kind", &DomainSpec::kind, "", {}, {},
             "the domain (docs/geometries.md): \"channel\" (the paper's), \"periodic_box\" (bulk), \"obstacle\", "
-            "\"constriction\", \"couette\" (sheared walls), \"obstacle_array\" (a periodic lattice of obstacles), \"lees_edwards\" (bulk simple shear); the chosen kind's fields below apply"}});
+            "\"constriction\", \"couette\" (sheared walls), \"obstacle_array\" (a periodic lattice of obstacles), \"lees_edwards\" (bulk simple shear), \"hopper\" (a funnel draining under the body force); the chosen kind's fields below apply"}});
       const Fields<DomainSpec> kinds = lifted<DomainSpec>();
       out.insert(out.end(), kinds.begin(), kinds.end());
       return out;

@@ -1,0 +1,153 @@
+// The hopper (domain.kind "hopper", docs/geometries.md): its walls by
+// hand, the packing over its open area, the flow through its exit with no
+// bubble through a wall, thread identity, bad geometry.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "foamjam/core/error.hpp"
+#include "foamjam/model/prepare.hpp"
+#include "foamjam/scene/scene.hpp"
+#include "foamjam/sim/run.hpp"
+#include "helpers.hpp"
+
+using namespace foamjam;
+
+namespace {
+
+std::string err(const std::string& t) {
+  try {
+    parse_scene_text(t, "t");
+  } catch (const InputError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
+
+std::string hopper_text(long N, double F_d, const std::string& hopper = R"("x": 0.75, "exit_width": 8, "angle": 30)",
+                        const std::string& extra = "", double phi = 0.9) {
+  return R"({"seed": 2, "geometry": {"N": )" + std::to_string(N) + R"(, "phi": )" + std::to_string(phi) + R"(, "aspect": 3, "w": 0.75},
+    "domain": {"kind": "hopper", )" + hopper + R"(},
+    "forces": {"repulsion": {}, "viscous": {}, "viscous_extended": {}, "plate_drag": {"b_p": 0.1}, "drive": {"F_d": )" + std::to_string(F_d) +
+         R"(, "mode": "body"}},
+    "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10})" + extra + "}";
+}
+
+// Signed distance of (x, y) to the nearer wall polyline (> 0: open side).
+double wall_distance(const Domain& d, double x, double y) {
+  double best = 1e300;
+  for (int w = 0; w < 2; ++w) {
+    const Domain::Nearest q = d.nearest_on_wall(x, w == 0 ? y : d.Ly - y);
+    best = std::min(best, q.side >= 0 ? std::sqrt(q.d2) : -std::sqrt(q.d2));
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST_CASE("hopper: walls at the angle to an exit of the width, rows without gaps, phi over the open area") {
+  const Scene s = parse_scene_text(hopper_text(600, 0.05), "hopper");
+  const System sys = build_system(s);
+  const Domain& d = sys.domain;
+  REQUIRE(d.has_constriction);
+  const Constriction& c = d.constriction;
+  // By hand: depth (Ly - w)/2, the funnel (Ly - w)/(2 tan 30) long, ending
+  // exit_length = 2 before x Lx, then a sharp step back to y = 0.
+  const double depth = 0.5 * (d.Ly - 8), L = depth / std::tan(M_PI / 6);
+  CHECK(c.depth == doctest::Approx(depth).epsilon(1e-12));
+  CHECK(c.xb == doctest::Approx(0.75 * d.Lx).epsilon(1e-12));
+  CHECK(c.xa == doctest::Approx(0.75 * d.Lx - 2 - L).epsilon(1e-12));
+  CHECK(d.Ly - 2 * d.wall_profile(c.xb - 1) == doctest::Approx(8).epsilon(1e-12));  // the exit's width
+  CHECK(d.wall_profile(c.xb + 1e-9) == 0.0);                                        // open again past it
+  CHECK(c.seg[1].ey / c.seg[1].ex == doctest::Approx(std::tan(M_PI / 6)).epsilon(1e-12));
+  CHECK(c.seg[3].ex == 0.0);  // the exit's downstream wall is a vertical step
+  // The box was sized (a quadratic in Ly) so that the open area, the box
+  // less the funnel's triangles and the exit's rectangles, holds the
+  // distribution's gas area N pi <R^2> at phi exactly; the drawn radii
+  // fill it at phi within their sampling spread (3 %).
+  CHECK(d.open_area() == doctest::Approx(d.Lx * d.Ly - 2 * (depth * 2 + 0.5 * depth * L)).epsilon(1e-12));
+  CHECK(d.open_area() == doctest::Approx(M_PI * 600 * s.geometry.mean_R2() / 0.9).epsilon(1e-12));
+  CHECK(d.Lx == doctest::Approx(3 * d.Ly).epsilon(1e-12));
+  double gas = 0;
+  for (std::size_t i = 0; i < sys.p.n_mobile; ++i) gas += M_PI * sys.p.radius[i] * sys.p.radius[i];
+  CHECK(gas / d.open_area() == doctest::Approx(0.9).epsilon(0.03));
+  // The rows follow the polylines, neighbours at most 2 r apart.
+  const std::size_t nm = sys.p.n_mobile, nf = sys.p.size() - nm;
+  REQUIRE(nf % 2 == 0);
+  std::vector<std::array<double, 3>> lo, hi;
+  for (std::size_t k = nm; k < sys.p.size(); ++k) {
+    (sys.p.id[k] < nm + nf / 2 ? lo : hi).push_back({double(sys.p.id[k]), sys.p.x[k], sys.p.y[k]});
+    CHECK(std::abs(wall_distance(d, sys.p.x[k], sys.p.y[k])) < 1e-9);
+  }
+  for (auto* row : {&lo, &hi}) {
+    std::sort(row->begin(), row->end());
+    for (std::size_t k = 0; k < row->size(); ++k) {
+      const auto& a = (*row)[k];
+      const auto& b = (*row)[(k + 1) % row->size()];
+      CHECK(std::hypot(d.wrap_dx(b[1] - a[1]), b[2] - a[2]) <= 2.0 + 1e-9);
+    }
+  }
+  for (std::size_t i = 0; i < nm; ++i) CHECK(wall_distance(d, sys.p.x[i], sys.p.y[i]) > 0);
+  CHECK(d.label().walls.find("a hopper: both walls converge at 30 degrees") != std::string::npos);
+}
+
+TEST_CASE("hopper: draining under gravity, bubbles pass the exit and recycle, none crosses a wall") {
+  const double F_d = 1.0;
+  // 600 bubbles at phi 0.7 (below jamming: gravity packs them into the
+  // funnel), the body drive at F_d = 1, an exit of 8 <R> between the
+  // rows' centre lines: over 200 tau, bubbles pass the exit (their wrapped
+  // x crosses x = xb forward) and, through the periodic boundary, re-enter
+  // the top; every mobile centre stays on the open side of both polylines
+  // throughout (the backstop: the channel's leak test on the hopper's walls).
+  const Scene s = parse_scene_text(hopper_text(600, F_d, R"("x": 0.75, "exit_width": 8, "angle": 30)", "", 0.7), "hopper");
+  Prepared pr = prepare_scene(s);
+  System& sys = pr.sys;
+  const double xb = sys.domain.constriction.xb;
+  std::vector<double> last(sys.p.size());
+  for (std::size_t i = 0; i < sys.p.size(); ++i) last[sys.p.id[i]] = sys.domain.wrap_x(sys.p.x[i]);
+  double closest = 1e300;
+  long through_exit = 0, recycled = 0;
+  for (long k = 1; k <= 20000; ++k) {
+    REQUIRE_FALSE(pr.integrator->step(sys, false).bad);
+    if (k % 10) continue;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) {
+      closest = std::min(closest, wall_distance(sys.domain, sys.p.x[i], sys.p.y[i]));
+      const double x = sys.domain.wrap_x(sys.p.x[i]), x0 = last[sys.p.id[i]];
+      through_exit += (x0 < xb) && (x >= xb) && (x - x0 < 0.5 * sys.domain.Lx);
+      recycled += x < x0 - 0.5 * sys.domain.Lx;  // wrapped from Lx to 0
+      last[sys.p.id[i]] = x;
+    }
+  }
+  CHECK(closest > 0);
+  CAPTURE(through_exit);
+  CHECK(through_exit > 100);
+  MESSAGE("through the exit: " << through_exit << ", recycled: " << recycled);
+  CHECK(recycled > 50);
+}
+
+TEST_CASE("hopper: 1 and 2 threads give the same bits") {
+  const Scene s = parse_scene_text(hopper_text(600, 0.1), "hopper");
+  CHECK(fjt::hash_after_steps(s, 1, 400) == fjt::hash_after_steps(s, 2, 400));
+}
+
+TEST_CASE("hopper: bad geometry is refused with the field named") {
+  CHECK(err(hopper_text(600, 0.05)) == "accepted");
+  CHECK(err(hopper_text(600, 0.05, R"("exit_width": 80)")).find("domain.exit_width: got 80; the exit must be narrower than the hopper") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("exit_width": 3)")).find("domain.exit_width: got 3; the exit must hold the walls' rows") != std::string::npos);
+  for (const char* a : {"0", "90", "95", "-10"})
+    CHECK(err(hopper_text(600, 0.05, std::string(R"("angle": )") + a)).find(std::string("domain.angle: got ") + a) != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("x": 0.2, "angle": 10)")).find("the funnel") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("x": 0.99)")).find("domain.x: got 0.99") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("width_ratio": 0.5)")).find("applies only when domain.kind is \"constriction\"") != std::string::npos);
+  std::string inlet = hopper_text(600, 0.05);
+  inlet.replace(inlet.find("\"mode\": \"body\""), 14, "\"mode\": \"inlet\"");
+  CHECK(err(inlet).find("forces.drive.mode: got \"inlet\"; a hopper drains under gravity") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("x": 0.75)", R"(, "walls": false)")).find("walls: got false") != std::string::npos);
+}
