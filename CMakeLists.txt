@@ -76,6 +76,7 @@ add_library(foamjam_core STATIC
   src/analysis/profiles.cpp
   src/analysis/shear.cpp
   src/analysis/bulk_shear.cpp
+  src/analysis/outflow.cpp
   src/analysis/spectrum.cpp
   src/analysis/stored.cpp
   src/analysis/stress.cpp

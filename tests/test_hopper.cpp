@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "foamjam/analysis/analysis.hpp"
 #include "foamjam/core/error.hpp"
+#include "foamjam/io/h5_read.hpp"
 #include "foamjam/model/prepare.hpp"
 #include "foamjam/scene/scene.hpp"
 #include "foamjam/sim/run.hpp"
@@ -128,7 +130,6 @@ TEST_CASE("hopper: draining under gravity, bubbles pass the exit and recycle, no
   CHECK(closest > 0);
   CAPTURE(through_exit);
   CHECK(through_exit > 100);
-  MESSAGE("through the exit: " << through_exit << ", recycled: " << recycled);
   CHECK(recycled > 50);
 }
 
@@ -150,4 +151,104 @@ TEST_CASE("hopper: bad geometry is refused with the field named") {
   inlet.replace(inlet.find("\"mode\": \"body\""), 14, "\"mode\": \"inlet\"");
   CHECK(err(inlet).find("forces.drive.mode: got \"inlet\"; a hopper drains under gravity") != std::string::npos);
   CHECK(err(hopper_text(600, 0.05, R"("x": 0.75)", R"(, "walls": false)")).find("walls: got false") != std::string::npos);
+}
+
+TEST_CASE("arch finder: a hand-built chain from wall to wall, and none when it is broken") {
+  // A channel box 20 x 7.7 with one fixed bubble on each wall line at x =
+  // 10 (y = 0 and 7.7) and three mobile ones between them: (10, 1.9),
+  // (10.3, 3.85), (10, 5.8), each touching the next (1.9, 1.97, 1.97 and
+  // 1.9 apart: overlaps of unit discs). An extra mobile bubble at (12.2,
+  // 3.85) touches the middle one only. The arch: the three, bottom first;
+  // the extra is not in it. Without the middle bubble nothing joins the walls.
+  const std::vector<fjt::B> bs = {{10, 0, 1, 0, 0, true}, {10, 7.7, 1, 0, 0, true}, {10, 1.9, 1}, {10.3, 3.85, 1},
+                                  {10, 5.8, 1}, {12.2, 3.85, 1}};
+  const Scene s = fjt::scene_of(20, 7.7, bs, R"({"repulsion": {}})");
+  System sys = build_system(s);
+  const auto arch = find_arch(sys, 0, 20, 0.0);
+  REQUIRE(arch.size() == 3);
+  CHECK(arch[0] == 2);
+  CHECK(arch[1] == 3);
+  CHECK(arch[2] == 4);
+  // A window that leaves the chain out finds none.
+  CHECK(find_arch(sys, 11.5, 20, 0.0).empty());
+  // Broken: the middle bubble moved away.
+  std::vector<fjt::B> broken = bs;
+  broken[3].x = 16;
+  System b = build_system(fjt::scene_of(20, 7.7, broken, R"({"repulsion": {}})"));
+  CHECK(find_arch(b, 0, 20, 0.0).empty());
+  // Gaps of 0.05 (no overlap) join a chain 2.05 apart only through the
+  // attraction band (eps = 0.1).
+  const std::vector<fjt::B> gap = {{10, 0, 1, 0, 0, true}, {10, 8.2, 1, 0, 0, true}, {10, 2.05, 1}, {10, 4.1, 1}, {10, 6.15, 1}};
+  System g = build_system(fjt::scene_of(20, 8.2, gap, R"({"repulsion": {}, "attraction": {"alpha": 1}})"));
+  CHECK(find_arch(g, 0, 20, 0.0).empty());
+  CHECK(find_arch(g, 0, 20, 0.1).size() == 3);
+}
+
+TEST_CASE("outflow: every passage through the exit recorded once; a long pause at a narrow exit is a clog with an arch") {
+  // The drain of the test above with the outflow analysis: the exits it
+  // records equal, bubble by bubble, the net forward crossings of the exit
+  // line x = xb + exit_distance (mod Lx) counted independently from the
+  // unwrapped positions at the start and the end (a bubble that steps back
+  // over the line and forward again crosses it net once, and is recorded
+  // once).
+  const std::string path = (std::filesystem::temp_directory_path() / ("foamjam_outflow_" + std::to_string(::getpid()) + ".h5")).string();
+  {
+    Scene s = parse_scene_text(hopper_text(600, 1.0, R"("x": 0.75, "exit_width": 8, "angle": 30)",
+                                           R"(, "analysis": {"outflow": {"every": 10}}, "output": {"frames_every": 100000, "observables_every": 10})", 0.7),
+                               "hopper");
+    s.run.measure = 200;
+    RunOptions o;
+    o.output = path;
+    o.overwrite = true;
+    run_scene(s, o);
+    const auto pos = h5_read_doubles(path, "/particles/bubbles/position/value");
+    const auto img = h5_read_doubles(path, "/particles/bubbles/image/value");
+    const auto fixed = h5_read_doubles(path, "/particles/bubbles/fixed");
+    const auto edges = h5_read_doubles(path, "/particles/bubbles/box/edges");
+    const std::size_t n = fixed.size(), last = pos.size() / (2 * n) - 1;
+    const System sys = build_system(s);
+    const double line = sys.domain.constriction.xb + 2.0, Lx = edges[0];
+    std::vector<double> per(n, 0.0);
+    long net = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (fixed[i] != 0) continue;
+      const double a = pos[2 * i] + Lx * img[2 * i], b = pos[2 * (last * n + i)] + Lx * img[2 * (last * n + i)];
+      net += long(std::floor((b - line) / Lx) - std::floor((a - line) / Lx));
+      per[i] = std::floor((b - line) / Lx) - std::floor((a - line) / Lx);
+    }
+    const auto ids = h5_read_doubles(path, "/analysis/outflow/exit_id");
+    std::vector<double> counted(n, 0.0);
+    for (double id : ids) counted[std::size_t(id)] += 1;
+    long differ = 0;
+    for (std::size_t i = 0; i < n; ++i) differ += fixed[i] == 0 && counted[i] != per[i];
+    CAPTURE(net);
+    CHECK(net > 100);
+    CHECK(long(ids.size()) == net);
+    CHECK(differ == 0);
+    CHECK(h5_read_attr(path, "/analysis/outflow", "clogged") == "0");
+  }
+  {
+    // Weak driving (F_d = 0.05) through an exit 2.2 <R> clear of the rows
+    // (1.1 mean diameters): the flow pauses for longer than clog_time (200
+    // tau; pauses of 700 tau were measured here before a bubble squeezed
+    // through), which ends the run as a clog; the arch found then joins the
+    // two walls' rows across the exit.
+    Scene s = parse_scene_text(hopper_text(600, 0.05, R"("x": 0.75, "exit_width": 4.2, "angle": 30)",
+                                           R"(, "analysis": {"outflow": {}}, "output": {"frames_every": 100000, "observables_every": 10})", 0.7),
+                               "hopper");
+    s.run.measure = 1500;
+    RunOptions o;
+    o.output = path;
+    o.overwrite = true;
+    const RunSummary r = run_scene(s, o);
+    CHECK(r.stopped_early);
+    CHECK(h5_read_attr(path, "/analysis/outflow", "clogged") == "1");
+    const double t_clog = std::stod(h5_read_attr(path, "/analysis/outflow", "t_clog"));
+    CHECK(double(r.steps) * s.dynamics.dt - t_clog >= 200 - 0.1);
+    const auto arch = h5_read_doubles(path, "/analysis/outflow/arch_id");
+    CHECK(arch.size() >= 2);
+  }
+  std::filesystem::remove(path);
+  // The outflow belongs to a hopper.
+  CHECK(err(R"({"analysis": {"outflow": {}}})").find("analysis.outflow: got given with domain.kind \"channel\"") != std::string::npos);
 }

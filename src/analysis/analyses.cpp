@@ -23,6 +23,7 @@ std::vector<std::unique_ptr<Analysis>> build_analyses(const AnalysisSpec& spec, 
   if (spec.field) out.push_back(make_field(*spec.field, ctx));
   if (spec.contact_number) out.push_back(make_contact_number(*spec.contact_number, ctx));
   if (spec.msd) out.push_back(make_msd(*spec.msd, ctx));
+  if (spec.outflow) out.push_back(make_outflow(*spec.outflow, ctx));
   return out;
 }
 

@@ -21,5 +21,6 @@ std::unique_ptr<Analysis> make_stress(const StressSpec& s, const AnalysisContext
 std::unique_ptr<Analysis> make_field(const FieldSpec& s, const AnalysisContext& c);
 std::unique_ptr<Analysis> make_contact_number(const ContactNumberSpec& s, const AnalysisContext& c);
 std::unique_ptr<Analysis> make_msd(const MsdSpec& s, const AnalysisContext& c);
+std::unique_ptr<Analysis> make_outflow(const OutflowSpec& s, const AnalysisContext& c);
 
 }  // namespace foamjam

@@ -21,7 +21,7 @@ const std::vector<const StoredForm*>& stored_forms() {
       &kJamForm,            &kUnjammingForm,      &kRampForm,           &kCompressionForm,    &kStressForm,
       &kContactNumberForm,  &kContactChangesForm, &kNeighbourChangesForm, &kRunInfoForm,
       &kFluxForm,           &kVelocityProfileForm, &kSpectrumForm,      &kContactNetworkForm,
-      &kAutocorrelationForm, &kFieldForm,          &kMsdForm,
+      &kAutocorrelationForm, &kFieldForm,          &kMsdForm,            &kOutflowForm,
   };
   return forms;
 }

@@ -92,6 +92,9 @@ void size_geometry(Scene& s) {
 // The analyses' checks that their fields' own ranges cannot say.
 void check_analyses(const Scene& s) {
   const auto& an = s.analysis;
+  if (an.outflow && !(s.domain.kind == "hopper"))
+    throw InputError("analysis.outflow", "given with domain.kind \"" + s.domain.kind.str() + "\"",
+                     "the outflow counts the bubbles leaving a hopper's exit: domain.kind \"hopper\" only");
   if ((an.velocity_profile || an.centreline || an.flux) && !s.drive.on)
     throw InputError("analysis", "a channel measurement", "x' = (x - H)/(Lx - H) needs the drive's inlet: add forces.drive");
   if (an.velocity_profile)

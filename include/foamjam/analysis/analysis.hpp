@@ -124,6 +124,15 @@ std::unique_ptr<Analysis> make_drive_balance(const AnalysisContext& ctx, double 
 // slope over the central half of the gap, the bulk shear rate (the
 // nominal one is U/Ly).
 std::unique_ptr<Analysis> make_shear_balance(const AnalysisContext& ctx, double wall_speed);
+// The clogging arch of a hopper (src/analysis/outflow.cpp): the shortest
+// chain of contacts (listed pairs with delta > -band; band 0: overlaps)
+// among the mobile bubbles whose box x lies in [x0, x1], from one touching
+// a fixed bubble below mid-height (the bottom wall's row) to one touching a
+// fixed bubble above it (the top's); the ids along it, bottom first, or
+// none. Breadth-first from the bottom's bubbles in id order: among chains
+// of equal length the first found, the same for any thread count.
+std::vector<std::uint32_t> find_arch(const System& sys, double x0, double x1, double band);
+
 // Bulk simple shear under Lees-Edwards boundaries (src/analysis/bulk_shear.cpp):
 // the virial shear stress, the box copies' velocity profile, the power balance.
 std::unique_ptr<Analysis> make_bulk_shear(const AnalysisContext& ctx, double shear_rate);

@@ -59,6 +59,6 @@ const StoredForm* stored_form(const std::string& group);
 // Each defined in the file that writes its group.
 extern const StoredForm kDriveForm, kObstacleForm, kShearForm, kCentrelineForm, kFluxForm, kVelocityProfileForm,
     kSpectrumForm, kContactChangesForm, kContactNetworkForm, kNeighbourChangesForm, kAutocorrelationForm,
-    kStressForm, kFieldForm, kContactNumberForm, kMsdForm, kJamForm, kRampForm, kUnjammingForm, kCompressionForm, kBulkShearForm, kRunInfoForm;
+    kStressForm, kFieldForm, kContactNumberForm, kMsdForm, kJamForm, kRampForm, kUnjammingForm, kCompressionForm, kBulkShearForm, kOutflowForm, kRunInfoForm;
 
 }  // namespace foamjam

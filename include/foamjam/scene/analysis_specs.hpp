@@ -162,6 +162,20 @@ struct MsdSpec {              // mean-square displacement of the mobile bubbles 
       {"drift", &S::drift, "", {}, {"removed", "kept"}, "\"removed\": the mean displacement of the mobile bubbles over each interval is taken off each (a driven flow's advection); \"kept\": raw displacements"})
 };
 
+struct OutflowSpec {          // a hopper's outflow: exits, flow rate, the clog and its arch
+  long every = 10;
+  double exit_distance = 2.0;
+  double clog_time = 200.0;
+  bool stop = true;
+  std::string contact = "overlap";
+  FOAMJAM_FIELDS(OutflowSpec,
+      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between checks of the bubbles' x (no bubble may move Lx/2 between two)"},
+      {"exit_distance", &S::exit_distance, "<R>", Range::at_least(0), {}, "a bubble leaves when its centre passes the exit's end by this; once per passage: it counts again only after re-entering the hopper's top (x below the funnel's start)"},
+      {"clog_time", &S::clog_time, "tau", Range::above(0), {}, "a clog: no bubble has left for this long (it must exceed the pauses of an intermittent flow: 60 tau at F_d = 0.2 and 700 at 0.05 were measured with sweeps/geometry/hopper_base.json; docs/geometries.md)"},
+      {"stop", &S::stop, "", {}, {}, "end the run at a clog (each trial of a study then costs only its flow)"},
+      {"contact", &S::contact, "", {}, {"overlap", "band"}, "what joins two bubbles of the clogging arch: an overlap (delta > 0), or the attraction band too (delta >= -eps)"})
+};
+
 struct AnalysisSpec {
   std::optional<VelocityProfileSpec> velocity_profile;
   std::optional<CentrelineSpec> centreline;
@@ -176,6 +190,7 @@ struct AnalysisSpec {
   std::optional<FieldSpec> field;
   std::optional<ContactNumberSpec> contact_number;
   std::optional<MsdSpec> msd;
+  std::optional<OutflowSpec> outflow;
   bool empty() const {
     bool none = true;
     visit(*this, [&](const char*, const auto& spec, const char*) { none = none && !spec; });
@@ -197,6 +212,7 @@ struct AnalysisSpec {
     v("field", a.field, "Eulerian velocity and density on a grid, its vorticity, and the area flux through sections");
     v("contact_number", a.contact_number, "contact number Z and Z of the non-rattlers (rattlers removed iteratively)");
     v("msd", a.msd, "mean-square displacement of the mobile bubbles against lag, from unwrapped positions");
+    v("outflow", a.outflow, "a hopper's outflow: every exit (time, id, radius), the flow rate, the clog and its arch");
   }
 };
 
