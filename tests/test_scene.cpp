@@ -192,6 +192,7 @@ TEST_CASE("a scene with every section on reads back as the same scene") {
   bool first = true;
   const AnalysisSpec none;
   AnalysisSpec::visit(none, [&](const char* key, const auto&, const char*) {
+    if (std::string(key) == "outflow") return;  // a hopper's only: read back below
     all += std::string(first ? "" : ", ") + "\"" + key + "\": {}";
     first = false;
   });
@@ -203,6 +204,10 @@ TEST_CASE("a scene with every section on reads back as the same scene") {
   const std::string j = scene_to_json(s);
   CHECK(has(j, "\"cg_tolerance\""));
   CHECK(scene_to_json(parse_scene_text(j, "resolved")) == j);
+  const std::string hopper = scene_to_json(parse_scene_text(
+      R"({"domain": {"kind": "hopper"}, "forces": {"repulsion": {}, "drive": {"mode": "body"}}, "analysis": {"outflow": {"clog_time": 30}}})", "t"));
+  CHECK(has(hopper, "\"clog_time\": 30"));
+  CHECK(scene_to_json(parse_scene_text(hopper, "resolved")) == hopper);
 }
 
 TEST_CASE("docs/scene.md's table is the registry's") {
