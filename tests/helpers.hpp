@@ -2,6 +2,7 @@
 // Test helpers: scenes from inline JSON, systems with explicit bubbles, and
 // an independent O(N^2) reference of the force field (written from
 // docs/model.md's table, not from the production kernel).
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -17,6 +18,7 @@
 #include "foamjam/model/system.hpp"
 #include "foamjam/sim/run.hpp"
 #include "foamjam/scene/scene.hpp"
+#include "foamjam/core/error.hpp"
 #include "state_hash.hpp"
 
 namespace fjt {
@@ -46,6 +48,27 @@ inline std::string bubbles_json(double Lx, double Ly, const std::vector<B>& bs) 
 inline double normal(foamjam::Rng& rng) {
   const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
   return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+}
+
+// The message a scene text is refused with, or "accepted".
+inline std::string input_error_of(const std::string& t) {
+  try {
+    foamjam::parse_scene_text(t, "t");
+  } catch (const foamjam::InputError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
+
+// Signed distance of (x, y) to the nearer wall polyline of a constriction
+// or hopper (> 0: the open side).
+inline double wall_distance(const foamjam::Domain& d, double x, double y) {
+  double best = 1e300;
+  for (int w = 0; w < 2; ++w) {
+    const foamjam::Domain::Nearest q = d.nearest_on_wall(x, w == 0 ? y : d.Ly - y);
+    best = std::min(best, q.side >= 0 ? std::sqrt(q.d2) : -std::sqrt(q.d2));
+  }
+  return best;
 }
 
 // A scene with explicit bubbles and the given "forces" object (JSON text).

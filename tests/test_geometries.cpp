@@ -22,15 +22,7 @@ using namespace foamjam;
 
 namespace {
 
-// The message a scene text is refused with, or "accepted".
-std::string err(const std::string& t) {
-  try {
-    parse_scene_text(t, "t");
-  } catch (const InputError& e) {
-    return std::string(e.what());
-  }
-  return std::string("accepted");
-}
+constexpr auto err = fjt::input_error_of;
 
 // A small channel (N mobile, the paper's terms at alpha) with a centred
 // obstacle of radius R, driven by the body force at F_d.
@@ -462,15 +454,7 @@ std::string constriction_text(long N, double F_d, double taper, const std::strin
 }
 
 // Signed distance of (x, y) to the nearest wall polyline (> 0: open side).
-double wall_distance(const Domain& d, double x, double y) {
-  double best = 1e300;
-  for (int w = 0; w < 2; ++w) {
-    const Domain::Nearest q = d.nearest_on_wall(x, w == 0 ? y : d.Ly - y);
-    const double s = q.side >= 0 ? std::sqrt(q.d2) : -std::sqrt(q.d2);
-    best = std::min(best, s);
-  }
-  return best;
-}
+using fjt::wall_distance;
 
 }  // namespace
 

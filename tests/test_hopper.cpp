@@ -24,14 +24,7 @@ using namespace foamjam;
 
 namespace {
 
-std::string err(const std::string& t) {
-  try {
-    parse_scene_text(t, "t");
-  } catch (const InputError& e) {
-    return std::string(e.what());
-  }
-  return std::string("accepted");
-}
+constexpr auto err = fjt::input_error_of;
 
 std::string hopper_text(long N, double F_d, const std::string& hopper = R"("x": 0.75, "exit_width": 8, "angle": 30)",
                         const std::string& extra = "", double phi = 0.9) {
@@ -42,15 +35,7 @@ std::string hopper_text(long N, double F_d, const std::string& hopper = R"("x": 
     "dynamics": {"dt": 0.01, "mass": 0.1}, "run": {"transient": 0, "measure": 10})" + extra + "}";
 }
 
-// Signed distance of (x, y) to the nearer wall polyline (> 0: open side).
-double wall_distance(const Domain& d, double x, double y) {
-  double best = 1e300;
-  for (int w = 0; w < 2; ++w) {
-    const Domain::Nearest q = d.nearest_on_wall(x, w == 0 ? y : d.Ly - y);
-    best = std::min(best, q.side >= 0 ? std::sqrt(q.d2) : -std::sqrt(q.d2));
-  }
-  return best;
-}
+using fjt::wall_distance;
 
 }  // namespace
 

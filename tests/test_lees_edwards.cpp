@@ -24,14 +24,7 @@ using namespace foamjam;
 
 namespace {
 
-std::string err(const std::string& t) {
-  try {
-    parse_scene_text(t, "t");
-  } catch (const InputError& e) {
-    return std::string(e.what());
-  }
-  return std::string("accepted");
-}
+constexpr auto err = fjt::input_error_of;
 
 std::string le_text(long N, double phi, double rate, const std::string& forces, const std::string& extra = "") {
   return R"({"seed": 5, "domain": {"kind": "lees_edwards", "shear_rate": )" + std::to_string(rate) +

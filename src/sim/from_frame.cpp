@@ -14,12 +14,12 @@ namespace {
 
 // The frame's bubbles in the engine's layout: mobile ones first, then the
 // fixed ones, each in id order (ids are the file's indices).
-Particles frame_bubbles(const std::string& path, long k, std::size_t n) {
+Particles frame_bubbles(const std::string& path, long k, const std::vector<double>& radius) {
   const std::string b = "/particles/bubbles";
+  const std::size_t n = radius.size();
   const std::vector<double> pos = h5_read_doubles(path, b + "/position/value");
   const std::vector<double> vel = h5_read_doubles(path, b + "/velocity/value");
   const std::vector<double> img = h5_read_doubles(path, b + "/image/value");
-  const std::vector<double> radius = h5_read_doubles(path, b + "/radius");
   const std::vector<double> fixed = h5_read_doubles(path, b + "/fixed");
   const std::size_t row = std::size_t(k) * n * 2;
   if (pos.size() < row + 2 * n || vel.size() < row + 2 * n || img.size() < row + 2 * n || fixed.size() != n)
@@ -59,7 +59,7 @@ Prepared prepare_from_frame(const Scene& s, const std::string& path, long frame)
   if (k < 0 || k >= frames)
     throw InputError("--from", path + ":" + std::to_string(frame),
                      "the file has frames 0 .. " + std::to_string(frames - 1) + " (negative counts from the last, -1 the last)");
-  const std::size_t n = h5_read_doubles(path, b + "/radius").size();
+  const std::vector<double> radius = h5_read_doubles(path, b + "/radius");
   // The frame's box replaces the scene's; a domain whose shape is laid out
   // in the scene's box (an obstacle, a constriction) must have that box.
   const std::vector<double> edges = h5_read_doubles(path, b + "/box/edges");
@@ -74,7 +74,7 @@ Prepared prepare_from_frame(const Scene& s, const std::string& path, long frame)
   Domain d(edges[0], edges[1]);
   d.wall_rows = s.walls.on;
   d = s.domain.build(d, s);
-  Prepared pr{build_system_with(s, d, frame_bubbles(path, k, n), true), make_integrator(s), {}, {}};
+  Prepared pr{build_system_with(s, d, frame_bubbles(path, k, radius), true), make_integrator(s), {}, {}};
   System& sys = pr.sys;
   // The images' offset at the frame (a Lees-Edwards run writes it with each).
   if (sys.domain.lees_edwards && h5_exists(path, b + "/lees_edwards_offset/value")) {

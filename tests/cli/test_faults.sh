@@ -142,20 +142,27 @@ s["run"] = {"transient": 50, "measure": 250}
 s["output"]["checkpoint_every"] = 1000
 json.dump(s, open(sys.argv[2], "w"))
 PY
-"$FJ" run cu.json -o cufull.h5 -q --force || bad "uninterrupted Couette run"
-rm -f cu.h5*
-"$FJ" run cu.json -o cu.h5 -q & pid=$!
-for _ in $(seq 2000); do
-  st=$(h5dump -d /checkpoint/step cu.h5.ckpt 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')
-  if [ -n "$st" ] && [ "$st" -ge 2000 ]; then break; fi
-  sleep 0.005
-done
-kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-if [ -e cu.h5 ]; then bad "Couette kill came after the end of the run"
-else
-  "$FJ" run cu.json -o cu.h5 -q --resume && h5diff -c --exclude-path /run_info cufull.h5 cu.h5 >/dev/null 2>&1 \
-    && ok "sheared walls: killed after a checkpoint, --resume: identical" || bad "sheared walls: resume differs"
-fi
+# killed_then_resumed TAG WHAT: TAG.json run whole into TAGfull.h5, then
+# killed with SIGKILL after its checkpoint at step 2000 and resumed: the
+# two files must be identical (run_info aside).
+killed_then_resumed() {
+  local t=$1 what=$2 st pid
+  "$FJ" run "$t.json" -o "${t}full.h5" -q --force || bad "uninterrupted $what run"
+  rm -f "$t.h5"*
+  "$FJ" run "$t.json" -o "$t.h5" -q & pid=$!
+  for _ in $(seq 2000); do
+    st=$(h5dump -d /checkpoint/step "$t.h5.ckpt" 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')
+    if [ -n "$st" ] && [ "$st" -ge 2000 ]; then break; fi
+    sleep 0.005
+  done
+  kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+  if [ -e "$t.h5" ]; then bad "$what kill came after the end of the run"
+  else
+    "$FJ" run "$t.json" -o "$t.h5" -q --resume && h5diff -c --exclude-path /run_info "${t}full.h5" "$t.h5" >/dev/null 2>&1 \
+      && ok "$what: killed after a checkpoint, --resume: identical" || bad "$what: resume differs"
+  fi
+}
+killed_then_resumed cu "sheared walls"
 # Lees-Edwards: the images' offset and the list's boundary pairs survive
 # a kill: the resumed run is identical.
 python3 - "$ROOT/sweeps/geometry/bulk_shear_base.json" le.json <<'PY'
@@ -167,20 +174,7 @@ s["run"] = {"transient": 50, "measure": 250}
 s["output"]["checkpoint_every"] = 1000
 json.dump(s, open(sys.argv[2], "w"))
 PY
-"$FJ" run le.json -o lefull.h5 -q --force || bad "uninterrupted Lees-Edwards run"
-rm -f le.h5*
-"$FJ" run le.json -o le.h5 -q & pid=$!
-for _ in $(seq 2000); do
-  st=$(h5dump -d /checkpoint/step le.h5.ckpt 2>/dev/null | grep -o '(0): [0-9]*' | grep -o '[0-9]*$')
-  if [ -n "$st" ] && [ "$st" -ge 2000 ]; then break; fi
-  sleep 0.005
-done
-kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-if [ -e le.h5 ]; then bad "Lees-Edwards kill came after the end of the run"
-else
-  "$FJ" run le.json -o le.h5 -q --resume && h5diff -c --exclude-path /run_info lefull.h5 le.h5 >/dev/null 2>&1 \
-    && ok "Lees-Edwards: killed after a checkpoint, --resume: identical" || bad "Lees-Edwards: resume differs"
-fi
+killed_then_resumed le "Lees-Edwards"
 # A complete output is left alone; a checkpoint of another scene is refused.
 out=$("$FJ" run ck.json -o t.h5 --resume 2>&1); rc=$?
 [ $rc -eq 0 ] && grep -q 'complete already' <<<"$out" && ok "resume of a complete run: nothing to do" || bad "resume complete: $rc $out"

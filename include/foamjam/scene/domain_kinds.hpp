@@ -64,6 +64,19 @@ struct DomainKindBase {
   double packing_margin(const Sc&) const { return 0.0; }
   template <class Sc>
   void append_fixed(const Domain&, const Sc&, Particles&) const {}
+  // The checks of a kind whose shape is its walls' (the constriction's and
+  // the hopper's polylines): generated geometry, walls on, and no stress
+  // analysis, whose wall parts and profiles assume straight walls.
+  template <class Sc>
+  static void shaped_walls_check(const Sc& s, const std::string& kind) {
+    if (s.bubbles)
+      throw InputError("domain.kind", "\"" + kind + "\" with box + bubbles",
+                       "a " + kind + " is generated with geometry; with explicit bubbles list its wall bubbles as fixed ones");
+    if (!s.walls.on) throw InputError("walls", "false", "a " + kind + " is a shape of the walls: turn walls on");
+    if (s.analysis.stress)
+      throw InputError("analysis.stress", "given with a " + kind,
+                       "the stress's wall parts and profiles assume straight walls; drop it or the " + kind);
+  }
 };
 
 // The paper's channel: periodic in x, rows of fixed bubbles at y = 0, Ly.
@@ -202,13 +215,7 @@ struct ConstrictionDomain : DomainKindBase {
   template <class Sc>
   void check(const Sc& s) const {
     using domain_detail::num;
-    if (s.bubbles)
-      throw InputError("domain.kind", "\"constriction\" with box + bubbles",
-                       "a constriction is generated with geometry; with explicit bubbles list its wall bubbles as fixed ones");
-    if (!s.walls.on) throw InputError("walls", "false", "a constriction is a shape of the walls: turn walls on");
-    if (s.analysis.stress)
-      throw InputError("analysis.stress", "given with a constriction",
-                       "the stress's wall parts and profiles assume straight walls; drop it or the constriction");
+    shaped_walls_check(s, "constriction");
     // The straight part must keep the two ends of the constriction apart
     // across the periodic boundary (Domain::wall_x: a bubble near one end
     // never sees the other's image within reach).

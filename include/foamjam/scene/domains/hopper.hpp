@@ -59,12 +59,7 @@ struct HopperDomain : DomainKindBase {
   template <class Sc>
   void check(const Sc& s) const {
     using domain_detail::num;
-    if (s.bubbles)
-      throw InputError("domain.kind", "\"hopper\" with box + bubbles",
-                       "a hopper is generated with geometry; with explicit bubbles list its wall bubbles as fixed ones");
-    if (!s.walls.on) throw InputError("walls", "false", "a hopper is a shape of the walls: turn walls on");
-    if (s.analysis.stress)
-      throw InputError("analysis.stress", "given with a hopper", "the stress's wall parts and profiles assume straight walls; drop it");
+    shaped_walls_check(s, "hopper");
     if (s.drive.on && !(s.drive.mode == "body"))
       throw InputError("forces.drive.mode", "\"" + s.drive.mode.str() + "\"",
                        "a hopper drains under gravity: the body drive, \"body\" (or no drive: a static hopper)");
