@@ -48,6 +48,7 @@ add_library(foamjam_core STATIC
   src/forces/force_field.cpp
   src/integrators/integrators.cpp
   src/model/system.cpp
+  src/model/outlet.cpp
   src/model/prepare.cpp
   src/io/h5md_writer.cpp
   src/io/h5_checkpoint.cpp

@@ -3,6 +3,7 @@
 // bubble through a wall, thread identity, bad geometry.
 #include <doctest/doctest.h>
 
+#include <omp.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -138,6 +139,202 @@ TEST_CASE("hopper: bad geometry is refused with the field named") {
   CHECK(err(hopper_text(600, 0.05, R"("x": 0.75)", R"(, "walls": false)")).find("walls: got false") != std::string::npos);
 }
 
+namespace {
+
+// A hopper run with frames every `every` steps (the outlet's checks too):
+// positions (NaN once removed), the exits, the file's fixed flags.
+struct OutletRun {
+  std::vector<double> pos, exit_t, exit_id, fixed, radius;
+  std::size_t n = 0, frames = 0;
+  double Lx = 0, dt = 0;
+  RunSummary r;
+  std::string attr(const std::string& path, const char* a) const { return h5_read_attr(path, "/analysis/outflow", a); }
+};
+
+OutletRun outlet_run(const std::string& path, const std::string& outlet, long N, double measure, int threads = 0,
+                     const std::string& extra = "") {
+  Scene s = parse_scene_text(hopper_text(N, 1.0, R"("x": 0.75, "exit_width": 8, "angle": 30, "outlet": ")" + outlet +
+                                                     R"(", "outlet_every": 20)",
+                                         R"(, "analysis": {"outflow": {}}, "output": {"frames_every": 20, "observables_every": 20})" + extra, 0.7),
+                             "hopper");
+  s.run.measure = measure;
+  RunOptions o;
+  o.output = path;
+  o.overwrite = true;
+  const int saved = omp_get_max_threads();
+  if (threads) omp_set_num_threads(threads);
+  OutletRun out;
+  out.r = run_scene(s, o);
+  omp_set_num_threads(saved);
+  out.pos = h5_read_doubles(path, "/particles/bubbles/position/value");
+  out.exit_t = h5_read_doubles(path, "/analysis/outflow/exit_time");
+  out.exit_id = h5_read_doubles(path, "/analysis/outflow/exit_id");
+  out.fixed = h5_read_doubles(path, "/particles/bubbles/fixed");
+  out.radius = h5_read_doubles(path, "/particles/bubbles/radius");
+  out.n = out.fixed.size();
+  out.frames = out.pos.size() / (2 * out.n);
+  out.Lx = h5_read_doubles(path, "/particles/bubbles/box/edges")[0];
+  out.dt = s.dynamics.dt;
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("sink: every exit recorded once, bubbles leave at the outlet only, the hopper drains; 1 and 2 threads the same bits") {
+  // 300 bubbles at F_d = 1 through an exit of 8 <R>, a sink at 2 <R> past
+  // the exit's end, checked (and framed) every 20 steps. Independently of
+  // the log: a bubble is in the simulation while its frame position is
+  // finite. Every recorded exit's bubble is gone from the next frame on and
+  // was last seen between the exit's end and the line (a bubble moves
+  // 0.2 <R> at most between checks: v < 1 <R>/tau here); every bubble gone
+  // is a recorded exit or one of those discarded at the start (downstream
+  // of the exit's end: never in the hopper); none comes back. The hopper
+  // drains: the run stops with no bubble left upstream of the exit.
+  const std::string path = (std::filesystem::temp_directory_path() / ("foamjam_sink_" + std::to_string(::getpid()) + ".h5")).string();
+  const OutletRun a = outlet_run(path, "sink", 300, 1500);
+  const System sys = build_system(parse_scene_text(hopper_text(300, 1.0, R"("x": 0.75, "exit_width": 8, "angle": 30, "outlet": "sink")",
+                                                               R"(, "analysis": {"outflow": {}})", 0.7), "hopper"));
+  const double xb = sys.domain.constriction.xb, line = xb + 2.0;
+  CHECK(a.r.stopped_early);
+  CHECK(a.attr(path, "drained") == "1");
+  CHECK(a.attr(path, "clogged") == "0");
+  std::vector<long> recorded(a.n, 0);
+  for (double id : a.exit_id) recorded[std::size_t(id)] += 1;
+  long mobile = 0, gone_unrecorded = 0, came_back = 0, bad_exit = 0, twice = 0;
+  for (std::size_t i = 0; i < a.n; ++i) {
+    if (a.fixed[i] != 0) continue;
+    ++mobile;
+    twice += recorded[i] > 1;
+    long last_seen = -1;
+    for (std::size_t f = 0; f < a.frames; ++f) {
+      const bool here = std::isfinite(a.pos[2 * (f * a.n + i)]);
+      if (here && last_seen < long(f) - 1) ++came_back;
+      if (here) last_seen = long(f);
+    }
+    const bool gone = last_seen < long(a.frames) - 1;
+    if (gone && !recorded[i]) {
+      ++gone_unrecorded;
+      continue;
+    }
+    if (recorded[i]) {
+      REQUIRE(last_seen >= 0);
+      const double x = a.pos[2 * (std::size_t(last_seen) * a.n + i)];
+      const double xw = x - a.Lx * std::floor(x / a.Lx);
+      bad_exit += !gone || !(xw > xb - 0.2 && xw < line);
+    }
+  }
+  const long exits = long(a.exit_id.size());
+  const long discarded = long(a.frames) > 1 ? [&] {
+    long k = 0;  // gone by the first frame after the start: downstream of the exit at the start
+    for (std::size_t i = 0; i < a.n; ++i) k += a.fixed[i] == 0 && !std::isfinite(a.pos[2 * (a.n + i)]) && !recorded[i];
+    return k;
+  }() : 0;
+  CAPTURE(exits);
+  CAPTURE(discarded);
+  CHECK(twice == 0);
+  CHECK(came_back == 0);
+  CHECK(bad_exit == 0);
+  CHECK(gone_unrecorded == discarded);
+  long falling = 0, upstream = 0;  // still in at the end: only past the exit's end (drained), not yet at the line
+  for (std::size_t i = 0; i < a.n; ++i) {
+    const double x = a.pos[2 * ((a.frames - 1) * a.n + i)];
+    if (a.fixed[i] != 0 || !std::isfinite(x)) continue;
+    ++falling;
+    upstream += !(x - a.Lx * std::floor(x / a.Lx) >= xb);
+  }
+  CHECK(upstream == 0);
+  CHECK(exits + discarded + falling == mobile);  // drained: all the others left
+  CHECK(exits > 200);
+  CHECK(a.attr(path, "n_left") == "0");
+  // Threads: the same run on 1 and 2 threads, position bits in every frame.
+  const OutletRun one = outlet_run(path, "sink", 300, 60, 1), two = outlet_run(path, "sink", 300, 60, 2);
+  REQUIRE(one.pos.size() == two.pos.size());
+  long differ = 0;
+  for (std::size_t k = 0; k < one.pos.size(); ++k)
+    differ += !(one.pos[k] == two.pos[k] || (std::isnan(one.pos[k]) && std::isnan(two.pos[k])));
+  CHECK(differ == 0);
+  CHECK(one.exit_id == two.exit_id);
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("reinsert: the count holds, bubbles go back to the hopper's top with no overlap, 1 and 2 threads the same bits") {
+  // 600 bubbles at F_d = 1 recycled by reinsertion, checked and framed
+  // every 20 steps (the outlet acts before the frame is written). A bubble
+  // past the line leaves into the queue and is placed back as soon as a
+  // spot of the top is free; those downstream of the exit at the start
+  // queue too. Independently of the log, a reinsertion is a bubble found at
+  // the top (upstream of the funnel) whose previous frame had it missing
+  // (queued) or downstream of the exit. Each one is at rest and overlaps no
+  // other bubble: d >= R_i + R_j for every other one, mobile or fixed, by
+  // the minimum image in x (the stated tolerance: none, to rounding). Every
+  // frame holds the mobile bubbles less the queue, and the queue empties.
+  const std::string path = (std::filesystem::temp_directory_path() / ("foamjam_reinsert_" + std::to_string(::getpid()) + ".h5")).string();
+  const OutletRun a = outlet_run(path, "reinsert", 600, 150);
+  const auto vel = h5_read_doubles(path, "/particles/bubbles/velocity/value");
+  const System sys = build_system(parse_scene_text(hopper_text(600, 1.0, R"("x": 0.75, "exit_width": 8, "angle": 30, "outlet": "reinsert")",
+                                                               R"(, "analysis": {"outflow": {}})", 0.7), "hopper"));
+  const double top = sys.domain.constriction.xa, xb = sys.domain.constriction.xb;
+  auto wrapped = [&](double x) { return x - a.Lx * std::floor(x / a.Lx); };
+  long mobile = 0;
+  for (double f : a.fixed) mobile += f == 0;
+  long reinsertions = 0, moving = 0, overlaps = 0;
+  double min_gap = 1e300;
+  for (std::size_t f = 1; f < a.frames; ++f) {
+    for (std::size_t i = 0; i < a.n; ++i) {
+      if (a.fixed[i] != 0) continue;
+      const double x = a.pos[2 * (f * a.n + i)], y = a.pos[2 * (f * a.n + i) + 1], x0 = a.pos[2 * ((f - 1) * a.n + i)];
+      if (!std::isfinite(x) || !(wrapped(x) < top) || (std::isfinite(x0) && !(wrapped(x0) > xb))) continue;
+      ++reinsertions;
+      moving += vel[2 * (f * a.n + i)] != 0 || vel[2 * (f * a.n + i) + 1] != 0;
+      for (std::size_t j = 0; j < a.n; ++j) {
+        if (j == i || !std::isfinite(a.pos[2 * (f * a.n + j)])) continue;
+        double dx = x - a.pos[2 * (f * a.n + j)];
+        dx -= a.Lx * std::nearbyint(dx / a.Lx);
+        const double dy = y - a.pos[2 * (f * a.n + j) + 1];
+        const double gap = std::sqrt(dx * dx + dy * dy) - a.radius[i] - a.radius[j];
+        min_gap = std::min(min_gap, gap);
+        overlaps += gap < -1e-12;
+      }
+    }
+  }
+  long last_count = 0, over = 0;
+  for (std::size_t f = 0; f < a.frames; ++f) {
+    long c = 0;
+    for (std::size_t i = 0; i < a.n; ++i) c += a.fixed[i] == 0 && std::isfinite(a.pos[2 * (f * a.n + i)]);
+    over += c > mobile;
+    last_count = c;
+  }
+  CAPTURE(a.exit_id.size());
+  CAPTURE(reinsertions);
+  CAPTURE(min_gap);
+  CHECK(a.attr(path, "clogged") == "0");
+  CHECK(a.exit_id.size() > 50);
+  CHECK(reinsertions >= long(a.exit_id.size()));  // every exit, and the bubbles queued at the start
+  CHECK(moving == 0);
+  CHECK(overlaps == 0);
+  CHECK(over == 0);
+  CHECK(a.attr(path, "queued") == "0");
+  CHECK(last_count == mobile);
+  // Threads.
+  const OutletRun one = outlet_run(path, "reinsert", 600, 40, 1), two = outlet_run(path, "reinsert", 600, 40, 2);
+  REQUIRE(one.pos.size() == two.pos.size());
+  long differ = 0;
+  for (std::size_t k = 0; k < one.pos.size(); ++k)
+    differ += !(one.pos[k] == two.pos[k] || (std::isnan(one.pos[k]) && std::isnan(two.pos[k])));
+  CHECK(differ == 0);
+  CHECK(one.exit_id == two.exit_id);
+  CHECK(one.exit_id.size() > 3);
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("outlet: a line past the box's end, and analyses that follow each bubble, are refused with a sink or reinsertion") {
+  CHECK(err(hopper_text(600, 0.05, R"("outlet": "sink", "outlet_distance": 40)")).find("domain.outlet_distance: got 40; a \"sink\" outlet's line must lie at least 4 <R> before the box's end") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("outlet": "reinsert")", R"(, "analysis": {"msd": {}})")).find("analysis.msd: got given with domain.outlet \"reinsert\"") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("outlet": "sink")", R"(, "analysis": {"autocorrelation": {}})")).find("analysis.autocorrelation: got given with domain.outlet \"sink\"") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("outlet": "drain")")).find("domain.outlet") != std::string::npos);
+  CHECK(err(hopper_text(600, 0.05, R"("outlet": "periodic")", R"(, "analysis": {"msd": {}})")) == "accepted");
+}
+
 TEST_CASE("arch finder: a hand-built chain from wall to wall, and none when it is broken") {
   // A channel box 20 x 7.7 with one fixed bubble on each wall line at x =
   // 10 (y = 0 and 7.7) and three mobile ones between them: (10, 1.9),
@@ -171,15 +368,15 @@ TEST_CASE("arch finder: a hand-built chain from wall to wall, and none when it i
 
 TEST_CASE("outflow: every passage through the exit recorded once; a long pause at a narrow exit is a clog with an arch") {
   // The drain of the test above with the outflow analysis: the exits it
-  // records equal, bubble by bubble, the net forward crossings of the exit
-  // line x = xb + exit_distance (mod Lx) counted independently from the
+  // records equal, bubble by bubble, the net forward crossings of the outlet
+  // line x = xb + outlet_distance (mod Lx) counted independently from the
   // unwrapped positions at the start and the end (a bubble that steps back
   // over the line and forward again crosses it net once, and is recorded
   // once).
   const std::string path = (std::filesystem::temp_directory_path() / ("foamjam_outflow_" + std::to_string(::getpid()) + ".h5")).string();
   {
     Scene s = parse_scene_text(hopper_text(600, 1.0, R"("x": 0.75, "exit_width": 8, "angle": 30)",
-                                           R"(, "analysis": {"outflow": {"every": 10}}, "output": {"frames_every": 100000, "observables_every": 10})", 0.7),
+                                           R"(, "analysis": {"outflow": {}}, "output": {"frames_every": 100000, "observables_every": 10})", 0.7),
                                "hopper");
     s.run.measure = 200;
     RunOptions o;

@@ -66,65 +66,56 @@ namespace {
 
 using namespace analysis_detail;
 
-// Each bubble is armed while it can leave: from the start if it is
-// upstream of the exit line (the exit's end plus exit_distance), again
-// once it re-enters the hopper's top (x below the funnel's start). An armed
-// bubble whose x crosses the exit line forward between two checks leaves
-// (recorded, disarmed). Checks every `every` steps of the measured window.
-// A clog: clog_time since the last exit (or the window's start); the arch
-// is found at the clog, in the window from one exit width upstream of the
-// exit's straight part to the exit line.
+// The exits are the outlet's (System::apply_outlet, Domain::outlet): read
+// at its checks from the measured window's start on. The bubbles left are
+// the mobile ones upstream of the exit's end. A clog: no exit for
+// clog_time (since the last one or the window's start) while bubbles are
+// left; its arch is found at the clog, in the window from one exit width
+// upstream of the exit's straight part to the outlet line. A hopper that a
+// sink has emptied (no bubble left) is drained, not clogged.
 class OutflowAnalysis final : public Analysis {
  public:
-  OutflowAnalysis(const OutflowSpec& s, const AnalysisContext& c) : s_(s), c_(c) {}
+  OutflowAnalysis(const OutflowSpec& s, const AnalysisContext& c) : s_(s), every_(std::max(1L, c.outlet_every)) {}
   std::string name() const override { return "outflow"; }
-  long next_sample(long step) const override { return next_multiple(step, s_.every); }
+  long next_sample(long step) const override { return next_multiple(step, every_); }
   void sample(long step, double t, const System& sys, const Energies*) override {
-    if (step % s_.every) return;
+    if (step % every_) return;
     const Domain& d = sys.domain;
     const Constriction& h = d.constriction;
-    const double line = h.xb + s_.exit_distance, half = 0.5 * d.Lx;
-    const auto& p = sys.p;
-    if (last_.empty()) {
-      t0_ = t_last_ = t;
-      last_.assign(p.size(), 0.0);
-      armed_.assign(p.size(), 0);
-      for (std::size_t i = 0; i < p.n_mobile; ++i) {
-        const double x = d.wrap_x(p.x[i]);
-        last_[p.id[i]] = x;
-        armed_[p.id[i]] = x < line;
-      }
+    const OutletLog& g = sys.outlet_log();
+    long left = 0;
+    for (std::size_t i = 0; i < sys.p.n_mobile; ++i) left += d.wrap_x(sys.p.x[i]) < h.xb;
+    if (!begun_) {
+      begun_ = true;
+      t0_ = t_last_ = t_end_ = t;
+      seen_ = g.time.size();
+      n_start_ = n_left_ = left;
       return;
     }
-    bool exited = false;
-    for (std::size_t i = 0; i < p.n_mobile; ++i) {
-      const std::uint32_t id = p.id[i];
-      const double x = d.wrap_x(p.x[i]), x0 = last_[id];
-      if (x < h.xa) armed_[id] = 1;
-      if (armed_[id] && x0 < line && x >= line && x - x0 < half) {
-        time_.push_back(t);
-        id_.push_back(double(id));
-        radius_.push_back(p.radius[i]);
-        armed_[id] = 0;
-        exited = true;
-      }
-      last_[id] = x;
+    const bool exited = g.time.size() > seen_;
+    for (; seen_ < g.time.size(); ++seen_) {
+      time_.push_back(g.time[seen_]);
+      id_.push_back(g.id[seen_]);
+      radius_.push_back(g.radius[seen_]);
     }
     t_end_ = t;
     if (exited) {
-      t_last_ = t;
+      t_last_ = time_.back();
       // A flow that resumes (with stop off) ends the clog: its arch broke.
       clogged_ = false;
       arch_.clear();
     }
-    if (!clogged_ && t - t_last_ >= s_.clog_time) {
+    if (!clogged_) n_left_ = left;
+    queued_ = long(g.queue_id.size());
+    drained_ = left == 0;
+    if (!clogged_ && !drained_ && t - t_last_ >= s_.clog_time) {
       clogged_ = true;
       const double w = d.Ly - 2 * h.depth;
-      const auto arch = find_arch(sys, h.xa + h.taper - w, line, s_.contact == "band" ? sys.ff.params().attraction.eps : 0.0);
+      const auto arch = find_arch(sys, h.xa + h.taper - w, d.outlet.line, s_.contact == "band" ? sys.ff.params().attraction.eps : 0.0);
       arch_.assign(arch.begin(), arch.end());
     }
   }
-  bool stop_requested() const override { return s_.stop && clogged_; }
+  bool stop_requested() const override { return s_.stop && (clogged_ || drained_); }
   void write(H5mdWriter& w) const override {
     const std::size_t n = time_.size();
     w.write_analysis(name(), "exit_time", time_, {n}, "tau");
@@ -137,28 +128,34 @@ class OutflowAnalysis final : public Analysis {
     w.set_analysis_attr(name(), "clogged", clogged_ ? 1.0 : 0.0);
     w.set_analysis_attr(name(), "t_clog", clogged_ ? t_last_ : -1.0);
     w.set_analysis_attr(name(), "arch_size", double(arch_.size()));
+    w.set_analysis_attr(name(), "drained", drained_ ? 1.0 : 0.0);
+    w.set_analysis_attr(name(), "n_start", double(n_start_));
+    w.set_analysis_attr(name(), "n_left", double(n_left_));
+    w.set_analysis_attr(name(), "queued", double(queued_));
     w.set_analysis_attr(name(), "parameters",
-                        "{\"every\": " + std::to_string(s_.every) + ", \"exit_distance\": " + fmt_num(s_.exit_distance, 17) +
-                            ", \"clog_time\": " + fmt_num(s_.clog_time, 17) + ", \"contact\": \"" + s_.contact + "\"}");
+                        "{\"clog_time\": " + fmt_num(s_.clog_time, 17) + ", \"stop\": " + (s_.stop ? "true" : "false") +
+                            ", \"contact\": \"" + s_.contact + "\"}");
   }
   void state(StateIO& a) override {
-    std::vector<double> scal = {t0_, t_last_, t_end_, clogged_ ? 1.0 : 0.0};
-    std::vector<double> armed(armed_.begin(), armed_.end());
-    a.io("scalars", scal); a.io("last", last_); a.io("armed", armed);
+    std::vector<double> scal = {t0_, t_last_, t_end_, clogged_ ? 1.0 : 0.0, drained_ ? 1.0 : 0.0, begun_ ? 1.0 : 0.0,
+                                double(seen_), double(n_start_), double(n_left_), double(queued_)};
+    a.io("scalars", scal);
     a.io("time", time_); a.io("id", id_); a.io("radius", radius_); a.io("arch", arch_);
     if (a.loading()) {
-      t0_ = scal[0]; t_last_ = scal[1]; t_end_ = scal[2]; clogged_ = scal[3] != 0;
-      armed_.assign(armed.begin(), armed.end());
+      t0_ = scal.at(0); t_last_ = scal.at(1); t_end_ = scal.at(2); clogged_ = scal.at(3) != 0; drained_ = scal.at(4) != 0;
+      begun_ = scal.at(5) != 0; seen_ = std::size_t(scal.at(6)); n_start_ = long(scal.at(7)); n_left_ = long(scal.at(8)); queued_ = long(scal.at(9));
     }
   }
 
  private:
   OutflowSpec s_;
-  AnalysisContext c_;
+  long every_;
+  bool begun_ = false, clogged_ = false, drained_ = false;
   double t0_ = 0, t_last_ = 0, t_end_ = 0;
-  bool clogged_ = false;
-  std::vector<double> last_;  // by id: x at the last check
-  std::vector<char> armed_;   // by id
+  std::size_t seen_ = 0;  // the outlet's exits read so far
+  long n_start_ = 0;      // bubbles upstream of the exit's end at the window's start
+  long n_left_ = 0;       // ... at the clog, else at the last check
+  long queued_ = 0;       // a reinsert outlet's bubbles waiting for a spot at the last check
   std::vector<double> time_, id_, radius_, arch_;
 };
 
@@ -169,10 +166,11 @@ std::unique_ptr<Analysis> make_outflow(const OutflowSpec& s, const AnalysisConte
 }
 
 extern const StoredForm kOutflowForm{"/analysis/outflow", [](const StoredGroup& g, const Scene&) {
-  const bool c = g.attr("clogged") == "1";
+  const bool c = g.attr("clogged") == "1", dr = g.attr("drained") == "1";
   std::printf("    %s exits, flow rate %s per tau; %s\n", g.attr("exits").c_str(), g.attr("flow_rate").c_str(),
-              c ? ("clogged after t = " + g.attr("t_clog") + ", arch of " + g.attr("arch_size") + " bubbles").c_str()
-                : "no clog");
-}, {{"clogged", "clogged"}, {"outflow", "exits"}, {"flow_rate", "flow_rate"}, {"arch_size", "arch_size"}}};
+              c ? ("clogged after t = " + g.attr("t_clog") + " with " + g.attr("n_left") + " bubbles left, arch of " + g.attr("arch_size") + " bubbles").c_str()
+                : dr ? "drained: no bubble left in the hopper" : "no clog");
+}, {{"clogged", "clogged"}, {"drained", "drained"}, {"outflow", "exits"}, {"flow_rate", "flow_rate"}, {"arch_size", "arch_size"},
+    {"n_left", "n_left"}}};
 
 }  // namespace foamjam

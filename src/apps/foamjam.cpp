@@ -241,7 +241,9 @@ int exec_run(Options& o) {
     std::cerr << "foamjam: run stopped: " << e.what() << "\n";
     return 130;
   }
-  if (r.drive.depleted())
+  // Only the inlet's total can thin (a hopper's sink lowering the body
+  // drive's total is bubbles leaving, not a drive artefact).
+  if (r.drive.depleted() && s.drive.mode == "inlet")
     std::fprintf(stderr,
                  "foamjam: warning: the realised drive fell to %.1f %% of the nominal F_d = %g over the measured window "
                  "(mean F_d %.4g, %.1f bubbles driven): the inlet thinned; forces.drive.mode \"plug\" or \"body\" "

@@ -1,6 +1,8 @@
 // The H5MD writer of one realisation (layout: include/foamjam/io/h5md.hpp).
 // Object modification times are not stored, so two runs of the same scene
 // produce the same data and metadata.
+#include <limits>
+
 #include "io/h5md_impl.hpp"
 
 namespace foamjam {
@@ -84,10 +86,13 @@ H5mdWriter::~H5mdWriter() {
 void H5mdWriter::write_frame(long step, double time, const Particles& p) {
   FOAMJAM_H5_LOCK;
   auto& m = *impl_;
-  m.buf.assign(2 * m.n, 0.0);
+  // A bubble a hopper's sink has removed (fewer bubbles than the file's
+  // rows) is written NaN, its image 0.
+  const std::size_t n = p.size();
   const long long st = step;
   auto put = [&](Element& e, const std::vector<double>& a, const std::vector<double>& b) {
-    for (std::size_t k = 0; k < m.n; ++k) { m.buf[2 * p.id[k]] = a[k]; m.buf[2 * p.id[k] + 1] = b[k]; }
+    m.buf.assign(2 * m.n, std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t k = 0; k < n; ++k) { m.buf[2 * p.id[k]] = a[k]; m.buf[2 * p.id[k] + 1] = b[k]; }
     e.step.append(&st, 1);
     e.time.append(&time, 1);
     e.value.append(m.buf.data(), 1);
@@ -96,7 +101,7 @@ void H5mdWriter::write_frame(long step, double time, const Particles& p) {
   put(m.velocity, p.vx, p.vy);
   put(m.force, p.fx, p.fy);
   m.ibuf.assign(2 * m.n, 0);
-  for (std::size_t k = 0; k < m.n; ++k) { m.ibuf[2 * p.id[k]] = p.image_x[k]; m.ibuf[2 * p.id[k] + 1] = p.image_y[k]; }
+  for (std::size_t k = 0; k < n; ++k) { m.ibuf[2 * p.id[k]] = p.image_x[k]; m.ibuf[2 * p.id[k] + 1] = p.image_y[k]; }
   m.image.step.append(&st, 1);
   m.image.time.append(&time, 1);
   m.image.value.append(m.ibuf.data(), 1);
@@ -136,15 +141,16 @@ void H5mdWriter::write_frame_fields(long step, double time, const Particles& p, 
   auto& m = *impl_;
   const long long st = step;
   auto stamp = [&](Element& e) { e.step.append(&st, 1); e.time.append(&time, 1); };
-  if (m.contacts.g >= 0 && f.contacts.size() == m.n) {
-    std::vector<std::int32_t> c(m.n);
-    for (std::size_t k = 0; k < m.n; ++k) c[p.id[k]] = f.contacts[k];
+  const std::size_t n = p.size();  // < m.n once a sink removed bubbles: theirs written -1 (contacts) or NaN
+  if (m.contacts.g >= 0 && f.contacts.size() == n) {
+    std::vector<std::int32_t> c(m.n, -1);
+    for (std::size_t k = 0; k < n; ++k) c[p.id[k]] = f.contacts[k];
     stamp(m.contacts);
     m.contacts.value.append(c.data(), 1);
   }
-  if (m.stress.g >= 0 && f.pressure.size() == m.n) {
-    std::vector<double> sg(3 * m.n), pr(m.n);
-    for (std::size_t k = 0; k < m.n; ++k) {
+  if (m.stress.g >= 0 && f.pressure.size() == n) {
+    std::vector<double> sg(3 * m.n, std::numeric_limits<double>::quiet_NaN()), pr(m.n, std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t k = 0; k < n; ++k) {
       for (int c = 0; c < 3; ++c) sg[3 * p.id[k] + c] = f.stress[3 * k + c];
       pr[p.id[k]] = f.pressure[k];
     }

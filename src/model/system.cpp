@@ -79,6 +79,7 @@ System build_system_with(const Scene& s, Domain d, Particles bubbles, bool liste
   sys.p = std::move(bubbles);
   sys.ff = ForceField(force_params(s));
   sys.mass = s.dynamics.mass;
+  sys.seed = s.seed;
   sys.skin = s.neighbours.skin;
   sys.sort_every = s.neighbours.sort_every;
   sys.drive_mode = drive_mode_of(s);
@@ -241,7 +242,7 @@ std::size_t System::bytes() const {
   std::size_t b = 0;
   Particles& q = const_cast<Particles&>(p);
   q.for_each_field([&](auto& f) { b += f.capacity() * sizeof(f[0]); });
-  return b + nl.bytes() + plug_x_.capacity() * sizeof(double);
+  return b + nl.bytes() + plug_x_.capacity() * sizeof(double) + outlet_.bytes();
 }
 
 void System::state(StateIO& a) {
@@ -252,6 +253,17 @@ void System::state(StateIO& a) {
   a.io("drive_total", drive_total);
   a.io("F_p", ff.params().F_p);
   if (domain.lees_edwards) a.io("le_offset", domain.le_offset);  // the images' offset (the rate is the scene's)
+  if (domain.outlet.mode != OutletMode::none) {
+    OutletLog& g = outlet_;
+    std::vector<double> armed(g.armed.begin(), g.armed.end());
+    a.io("outlet.time", g.time); a.io("outlet.id", g.id); a.io("outlet.radius", g.radius);
+    a.io("outlet.discarded", g.discarded); a.io("outlet.reinserted", g.reinserted); a.io("outlet.draws", g.draws);
+    a.io("outlet.started", g.started);
+    a.io("outlet.queue_id", g.queue_id); a.io("outlet.queue_radius", g.queue_radius);
+    a.io("outlet.queue_image", g.queue_image); a.io("outlet.queue_image_y", g.queue_image_y);
+    a.io("outlet.last", g.last); a.io("outlet.armed", armed);
+    if (a.loading()) g.armed.assign(armed.begin(), armed.end());
+  }
 }
 
 double System::kinetic_energy() const {

@@ -301,7 +301,7 @@ class RunJob {
     dt_ = s_.dynamics.dt;
     obs_ = std::make_unique<ObservableSet>(sys);
     const AnalysisContext actx{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt_, s_.output.observables_every,
-                               s_.run.transient, double(total_) * dt_};
+                               s_.run.transient, double(total_) * dt_, sys.domain.outlet.every};
     analyses_ = build_analyses(s_.analysis, actx);
     if (s_.drive.on)
       analyses_.push_back(make_drive_balance(actx, s_.drive.F_d, sys.drive_unit(), sys.domain.has_obstacle));

@@ -72,6 +72,7 @@ LoopEnd run_loop(System& sys, Integrator& integ, const std::vector<StepObserver*
       // needs are quiet: they run together.
       long next = std::min(spec.to, next_multiple(step, poll));
       if (spec.canonical_every > 0) next = std::min(next, next_multiple(step, spec.canonical_every));
+      if (sys.domain.outlet.mode != OutletMode::none) next = std::min(next, next_multiple(step, sys.domain.outlet.every));
       for (const auto* o : observers) next = std::min(next, o->next_event(step));
       const long quiet = std::max(next, step) - step;
       if (quiet > 0) {
@@ -85,8 +86,11 @@ LoopEnd run_loop(System& sys, Integrator& integ, const std::vector<StepObserver*
     if (!r.bad) r = integ.step(sys, energies);
     *at_step = step;
     if (r.bad) throw StepFailure(bad_step(sys, r, step, spec));
+    // A hopper's outlet acts before anything reads the step's state; when
+    // it changed the bubbles, the energies are those of the new state.
+    const bool moved = sys.outlet_due(step) && sys.apply_outlet(double(step) * spec.dt);
     Energies e;
-    if (energies) e = sys.sampled_energies(r.pair);
+    if (energies) e = moved ? sys.energies() : sys.sampled_energies(r.pair);
     if (spec.canonical_every > 0 && step % spec.canonical_every == 0) sys.canonicalise();
     bool stop = false;
     for (auto* o : observers) {

@@ -112,7 +112,8 @@ Probe probe_at(const Scene& s, const Prepared& base, double F_d, const Choice& c
   spec.jam->stop = true;
   const double dt = s.dynamics.dt;
   auto an = build_analyses(spec, AnalysisContext{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt,
-                                                 s.output.observables_every, s.run.transient});
+                                                 s.output.observables_every, s.run.transient, 0.0,
+                                                 sys.domain.outlet.every});
   const long total_steps = s.total_steps();
   const long first = std::lround(s.run.transient / dt) + 1;
   double applied = 0;
@@ -286,7 +287,8 @@ RampResult run_ramp(const Scene& s, const RampOptions& o, const std::string& out
   spec.jam = js;
   spec.jam->stop = true;
   auto an = build_analyses(spec, AnalysisContext{sys.domain.Lx, sys.domain.Ly, sys.ff.params().H, dt,
-                                                 s.output.observables_every, s.run.transient});
+                                                 s.output.observables_every, s.run.transient, 0.0,
+                                                 sys.domain.outlet.every});
   const long first = std::lround(s.run.transient / dt) + 1;
   long step = 0;
   bool jam_phase_done = false;

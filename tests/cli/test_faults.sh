@@ -175,6 +175,21 @@ s["output"]["checkpoint_every"] = 1000
 json.dump(s, open(sys.argv[2], "w"))
 PY
 killed_then_resumed le "Lees-Edwards"
+# A hopper's sink and reinsertion: the bubbles removed, the queue and the
+# outlet's log survive a kill: the resumed run is identical.
+for outlet in sink reinsert; do
+  python3 - "$ROOT/sweeps/geometry/hopper_base.json" "ho_$outlet.json" "$outlet" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["geometry"]["N"] = 300
+s["domain"]["outlet"] = sys.argv[3]
+s["run"] = {"transient": 0, "measure": 150}
+s["output"]["checkpoint_every"] = 1000
+s["output"]["frames_every"] = 2000
+json.dump(s, open(sys.argv[2], "w"))
+PY
+  killed_then_resumed "ho_$outlet" "hopper, $outlet outlet"
+done
 # A complete output is left alone; a checkpoint of another scene is refused.
 out=$("$FJ" run ck.json -o t.h5 --resume 2>&1); rc=$?
 [ $rc -eq 0 ] && grep -q 'complete already' <<<"$out" && ok "resume of a complete run: nothing to do" || bad "resume complete: $rc $out"

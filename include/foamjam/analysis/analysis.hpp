@@ -53,6 +53,7 @@ struct AnalysisContext {
   long observables_every;
   double transient = 0;  // [tau] start of the measured window
   double t_end = 0;      // [tau] planned end of the run
+  long outlet_every = 0;  // a hopper's outlet checks (Domain::outlet.every); 0 without one
 };
 
 // What the jam detector concluded (for the bisection and the summary).

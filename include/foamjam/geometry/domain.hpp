@@ -85,6 +85,23 @@ struct Constriction {
   double bump_area() const { return depth * ((xb - xa) - 0.5 * (taper + taper_out)); }
 };
 
+// A hopper's outlet (docs/geometries.md): what becomes of a bubble whose
+// centre passes the outlet line x = line (mod Lx), checked every `every`
+// steps by System::apply_outlet. count: it flows on through the periodic
+// boundary into the hopper's top (the recycling hopper), its exit only
+// recorded; sink: it leaves the simulation; reinsert: it is placed at rest
+// at a random spot of the hopper's top (x in [0, top]) where it overlaps
+// nothing. none: no outlet (every other domain, and a hopper nothing asks
+// the exits of).
+enum class OutletMode { none, count, sink, reinsert };
+struct Outlet {
+  OutletMode mode = OutletMode::none;
+  long every = 10;
+  double line = 0;  // the outlet line (the exit's end plus domain.outlet_distance) [<R>]
+  double exit = 0;  // the exit's end: in a sink or reinsert outlet, a bubble downstream of it at the start is not in the hopper
+  double top = 0;   // the hopper's top ends here (the funnel's start); a bubble counts again once it is upstream of it
+};
+
 struct Domain {
   double Lx = 1, Ly = 1;
   double inv_Lx = 1, inv_Ly = 1;
@@ -113,6 +130,7 @@ struct Domain {
   // account (pair_delta, image_dvx, box_x, wrap_counted).
   bool lees_edwards = false;
   double le_rate = 0, le_U = 0, le_offset = 0;
+  Outlet outlet;  // a hopper's; mode none elsewhere
   Domain() = default;
   Domain(double lx, double ly) : Lx(lx), Ly(ly), inv_Lx(1.0 / lx), inv_Ly(1.0 / ly), y_hi(ly) {}
   // The same box periodic in y (no walls).

@@ -54,6 +54,27 @@ struct Energies {
 enum class DriveMode { inlet, inlet_instantaneous, body, plug };
 DriveMode drive_mode_of(const Scene& s);
 
+// What a hopper's outlet (Domain::outlet) has done: every exit (the step's
+// time, id, radius, in id order within a check) and the bookkeeping of its
+// checks. System::apply_outlet writes it; the outflow analysis reads it.
+struct OutletLog {
+  std::vector<double> time, id, radius;  // every recorded exit
+  long discarded = 0;    // bubbles removed or moved without an exit: downstream of the exit's end at the start
+  long reinserted = 0;   // reinsertions so far
+  long draws = 0;        // searches for a free spot so far (each one's candidates are drawn from the scene's seed and this count)
+  // A reinsert outlet's bubbles waiting for a free spot at the top (in the
+  // order they left): id, radius, the image counts they will have.
+  std::vector<double> queue_id, queue_radius, queue_image, queue_image_y;
+  bool started = false;  // the first check has set last and armed
+  std::vector<double> last;  // by id: the unwrapped x at the last check (NaN: left the simulation)
+  std::vector<char> armed;   // by id: its next crossing of the line is an exit
+  std::size_t bytes() const {
+    return 8 * (time.capacity() + id.capacity() + radius.capacity() + last.capacity() + queue_id.capacity() +
+                queue_radius.capacity() + queue_image.capacity() + queue_image_y.capacity()) +
+           armed.capacity();
+  }
+};
+
 // Per-bubble sums over the listed pairs (System::local_rates): K_i, the
 // Gershgorin row bound of the conservative stiffness, and B_ii, the diagonal
 // of the viscous coupling.
@@ -173,12 +194,28 @@ class System {
     walk(nl.boundary_i(), nl.boundary_j(), nl.boundary_pairs());  // Lees-Edwards only
   }
 
+  // A hopper's outlet (Domain::outlet, mode not none): whether it acts
+  // after step `step`, and its check at time t. Exits crossed since the
+  // last check are logged; a sink removes its bubbles, a reinsert outlet
+  // removes them into a queue and puts the queue back at the hopper's top,
+  // at rest, as free spots are found (a bubble waits while the top is
+  // full). When the bubbles changed, the list is rebuilt and the forces
+  // evaluated at the new state; returns whether they did. Serial and in id
+  // order: the same bits at any thread count.
+  bool outlet_due(long step) const {
+    return domain.outlet.mode != OutletMode::none && step % domain.outlet.every == 0;
+  }
+  bool apply_outlet(double t);
+  const OutletLog& outlet_log() const { return outlet_; }
+  std::uint64_t seed = 0;  // the scene's seed (reinsertion spots)
+
   // Mobile bubble with the lowest id that is non-finite, escaped or too
   // fast; -1 if none. Fills `what`.
   long find_bad_bubble(double v_max, std::string& what) const;
 
  private:
   std::vector<double> plug_x_;  // plug drive only: scratch of wrapped x
+  OutletLog outlet_;            // a hopper's outlet only
 };
 
 // The scene's domain (its box, as resolved by validate_scene).

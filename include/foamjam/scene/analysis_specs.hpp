@@ -163,16 +163,12 @@ struct MsdSpec {              // mean-square displacement of the mobile bubbles 
 };
 
 struct OutflowSpec {          // a hopper's outflow: exits, flow rate, the clog and its arch
-  long every = 10;
-  double exit_distance = 2.0;
   double clog_time = 200.0;
   bool stop = true;
   std::string contact = "overlap";
   FOAMJAM_FIELDS(OutflowSpec,
-      {"every", &S::every, "steps", Range::at_least(1), {}, "steps between checks of the bubbles' x (no bubble may move Lx/2 between two)"},
-      {"exit_distance", &S::exit_distance, "<R>", Range::at_least(0), {}, "a bubble leaves when its centre passes the exit's end by this; once per passage: it counts again only after re-entering the hopper's top (x below the funnel's start)"},
-      {"clog_time", &S::clog_time, "tau", Range::above(0), {}, "a clog: no bubble has left for this long (it must exceed the pauses of an intermittent flow: 60 tau at F_d = 0.2 and 700 at 0.05 were measured with sweeps/geometry/hopper_base.json; docs/geometries.md)"},
-      {"stop", &S::stop, "", {}, {}, "end the run at a clog (each trial of a study then costs only its flow)"},
+      {"clog_time", &S::clog_time, "tau", Range::above(0), {}, "a clog: no bubble has passed the outlet line (domain.outlet_distance, checked every domain.outlet_every steps) for this long while bubbles are left upstream of the exit; it must exceed the pauses of an intermittent flow (docs/geometries.md)"},
+      {"stop", &S::stop, "", {}, {}, "end the run at a clog, or when a sink has drained the hopper (each trial of a study then costs only its flow)"},
       {"contact", &S::contact, "", {}, {"overlap", "band"}, "what joins two bubbles of the clogging arch: an overlap (delta > 0), or the attraction band too (delta >= -eps)"})
 };
 

@@ -5,13 +5,16 @@
 // straight for `exit_length` and ends at x Lx, where the walls step back
 // out to the full width. The body drive along +x is the gravity; the
 // flow leaves the exit into the wide part and, through the periodic
-// boundary in x, re-enters the hopper's top (the recycling hopper). The
+// boundary in x, re-enters the hopper's top (the recycling hopper), or
+// past the outlet line leaves (a sink) or is put back at the top
+// (reinsert): Domain::outlet, applied by System::apply_outlet. The
 // walls are the constriction's polylines (Constriction, taper_out 0), so
 // their rows of fixed bubbles and their backstop are the constriction's.
 // A domain kind (scene/domain_kinds.hpp), registered in DomainKinds
 // (scene/domain_spec.hpp).
 #include <cmath>
 #include <optional>
+#include <string>
 
 #include "foamjam/scene/domain_kinds.hpp"
 
@@ -26,11 +29,17 @@ struct HopperDomain : DomainKindBase {
   double exit_width = 6.0;   // w: the gap between the rows' centre lines at the exit [<R>]
   double angle = 30.0;       // each wall's angle to the axis [degrees]
   double exit_length = 2.0;  // the exit's straight part [<R>]
+  std::string outlet = "periodic";  // what becomes of a bubble past the outlet line (geometry/domain.hpp Outlet)
+  double outlet_distance = 2.0;     // the outlet line's distance past the exit's end [<R>]
+  long outlet_every = 10;           // steps between checks of the outlet line
   FOAMJAM_FIELDS(HopperDomain,
       {"x", &S::x, "Lx", Range::of(0, 1, "()"), {}, "where the exit ends and the walls open again, a fraction of Lx"},
       {"exit_width", &S::exit_width, "<R>", Range::of(0, 1e6, "()"), {}, "w: the gap between the wall rows' centre lines at the exit (w/d = exit_width/2 mean bubble diameters less the rows' radius)"},
       {"angle", &S::angle, "degrees", Range::of(0, 90, "()"), {}, "each wall's angle to the axis (the flow direction +x) in the funnel"},
-      {"exit_length", &S::exit_length, "<R>", Range::of(0, 1e6, "()"), {}, "length of the exit's straight part"})
+      {"exit_length", &S::exit_length, "<R>", Range::of(0, 1e6, "()"), {}, "length of the exit's straight part"},
+      {"outlet", &S::outlet, "", {}, {"periodic", "sink", "reinsert"}, "what becomes of a bubble whose centre passes the outlet line: \"periodic\": it flows on through the periodic boundary into the hopper's top (the recycling hopper); \"sink\": it leaves the simulation (the hopper drains; its exit time, id and radius recorded); \"reinsert\": it is placed at rest at a random spot of the hopper's top, upstream of the funnel, where it overlaps no bubble (d >= R_i + R_j)"},
+      {"outlet_distance", &S::outlet_distance, "<R>", Range::at_least(0), {}, "the outlet line lies this far past the exit's end; a bubble's exit is recorded when its centre passes it, once per passage (it counts again only after re-entering the hopper's top, upstream of the funnel)"},
+      {"outlet_every", &S::outlet_every, "steps", Range::at_least(1), {}, "steps between checks of the outlet line (a sink or reinsert outlet acts at these steps only)"})
   static constexpr double kDeg = M_PI / 180.0;
   // The funnel's length along x, for a gap Ly.
   double funnel(double Ly) const { return 0.5 * (Ly - exit_width) / std::tan(angle * kDeg); }
@@ -77,6 +86,23 @@ struct HopperDomain : DomainKindBase {
                            num(xb) + " (they start at x = " + num(xa) + "): raise x or angle, or lengthen the box");
     if (!((1 - x) * Lx >= 8.0))
       throw InputError("domain.x", num(x), "the open part past the exit, (1 - x) Lx = " + num((1 - x) * Lx) + ", must be at least 8 <R>");
+    if (outlet != "periodic") {
+      // Removed or moved before they reach the box's end, the bubbles past
+      // the line never wrap into the hopper's top.
+      if (!(xb + outlet_distance <= Lx - 4.0))
+        throw InputError("domain.outlet_distance", num(outlet_distance),
+                         "a \"" + outlet + "\" outlet's line must lie at least 4 <R> before the box's end: outlet_distance <= (1 - x) Lx - 4 = " +
+                             num((1 - x) * Lx - 4.0));
+      // What follows each bubble for the whole run cannot follow one that leaves or jumps.
+      auto refuse = [&](bool given, const char* field) {
+        if (given)
+          throw InputError(field, "given with domain.outlet \"" + outlet + "\"",
+                           "it follows every bubble for the whole run, and a " + outlet + " outlet removes or moves bubbles; use domain.outlet \"periodic\"");
+      };
+      refuse(bool(s.analysis.msd), "analysis.msd");
+      refuse(bool(s.analysis.autocorrelation), "analysis.autocorrelation");
+      refuse(bool(s.analysis.neighbour_changes), "analysis.neighbour_changes");
+    }
   }
   template <class Sc>
   Domain build(Domain d, const Sc& s) const {
@@ -84,6 +110,15 @@ struct HopperDomain : DomainKindBase {
     const double xb = x * Lx, L = funnel(Ly);
     d = d.with_constriction(xb - exit_length - L, xb, L, 0.0, exit_width / Ly);
     d.constriction.angle = angle;
+    // The exits are counted when something asks for them (the outflow) or
+    // the outlet acts on the bubbles.
+    d.outlet.mode = outlet == "sink" ? OutletMode::sink
+                    : outlet == "reinsert" ? OutletMode::reinsert
+                    : s.analysis.outflow ? OutletMode::count : OutletMode::none;
+    d.outlet.every = outlet_every;
+    d.outlet.line = xb + outlet_distance;
+    d.outlet.exit = xb;
+    d.outlet.top = d.constriction.xa;
     return d;
   }
   template <class Sc>
