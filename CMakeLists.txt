@@ -62,6 +62,7 @@ add_library(foamjam_core STATIC
   src/sim/from_frame.cpp
   src/report/analyze.cpp
   src/report/jamming_across.cpp
+  src/report/hopper_across.cpp
   src/scene/sweep_json.cpp
   src/sweep/sweep.cpp
   src/core/interrupt.cpp

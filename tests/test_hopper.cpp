@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "foamjam/analysis/analysis.hpp"
+#include "foamjam/analysis/fits.hpp"
 #include "foamjam/core/error.hpp"
 #include "foamjam/io/h5_read.hpp"
 #include "foamjam/model/prepare.hpp"
@@ -192,8 +193,9 @@ TEST_CASE("sink: every exit recorded once, bubbles leave at the outlet only, the
   // drains: the run stops with no bubble left upstream of the exit.
   const std::string path = (std::filesystem::temp_directory_path() / ("foamjam_sink_" + std::to_string(::getpid()) + ".h5")).string();
   const OutletRun a = outlet_run(path, "sink", 300, 1500);
-  const System sys = build_system(parse_scene_text(hopper_text(300, 1.0, R"("x": 0.75, "exit_width": 8, "angle": 30, "outlet": "sink")",
-                                                               R"(, "analysis": {"outflow": {}})", 0.7), "hopper"));
+  const Scene ss = parse_scene_text(hopper_text(300, 1.0, R"("x": 0.75, "exit_width": 8, "angle": 30, "outlet": "sink")",
+                                                R"(, "analysis": {"outflow": {}})", 0.7), "hopper");
+  const System sys = build_system(ss);
   const double xb = sys.domain.constriction.xb, line = xb + 2.0;
   CHECK(a.r.stopped_early);
   CHECK(a.attr(path, "drained") == "1");
@@ -246,6 +248,14 @@ TEST_CASE("sink: every exit recorded once, bubbles leave at the outlet only, the
   CHECK(exits + discarded + falling == mobile);  // drained: all the others left
   CHECK(exits > 200);
   CHECK(a.attr(path, "n_left") == "0");
+  // A frame with removed bubbles cannot start a run (--from).
+  std::string refused;
+  try {
+    prepare_from_frame(ss, path, long(a.frames) - 1);
+  } catch (const InputError& e) {
+    refused = e.what();
+  }
+  CHECK(refused.find("has left the simulation by then") != std::string::npos);
   // Threads: the same run on 1 and 2 threads, position bits in every frame.
   const OutletRun one = outlet_run(path, "sink", 300, 60, 1), two = outlet_run(path, "sink", 300, 60, 2);
   REQUIRE(one.pos.size() == two.pos.size());
@@ -429,8 +439,37 @@ TEST_CASE("outflow: every passage through the exit recorded once; a long pause a
     CHECK(double(r.steps) * s.dynamics.dt - t_clog >= 200 - 0.1);
     const auto arch = h5_read_doubles(path, "/analysis/outflow/arch_id");
     CHECK(arch.size() >= 2);
+    // The clog's record: one clog, at the last exit, that lasted (the run stopped).
+    const auto start = h5_read_doubles(path, "/analysis/outflow/clog_start");
+    REQUIRE(start.size() == 1);
+    CHECK(start[0] == t_clog);
+    CHECK(h5_read_doubles(path, "/analysis/outflow/clog_end")[0] == -1);
+    CHECK(h5_read_doubles(path, "/analysis/outflow/clog_exits")[0] == double(h5_read_doubles(path, "/analysis/outflow/exit_time").size()));
+    CHECK(h5_read_doubles(path, "/analysis/outflow/clog_arch")[0] == double(arch.size()));
   }
   std::filesystem::remove(path);
   // The outflow belongs to a hopper.
   CHECK(err(R"({"analysis": {"outflow": {}}})").find("analysis.outflow: got given with domain.kind \"channel\"") != std::string::npos);
+}
+
+TEST_CASE("Kaplan-Meier survival: by hand, with ties and censoring; without censoring the empirical survival") {
+  // 3, 5, 5+, 8, 10+, 12 (+: censored). At 3: 6 at risk, S = 5/6; at 5: 5
+  // at risk (the censored 5 counts), S = 5/6 * 4/5 = 2/3; at 8: 3 at risk
+  // (8, 10, 12), S = 2/3 * 2/3 = 4/9; at 12: 1 at risk, S = 0.
+  const auto S = kaplan_meier({8, 5, 3, 12, 5, 10}, {true, false, true, true, true, false});
+  REQUIRE(S.size() == 4);
+  CHECK(S[0].first == 3);
+  CHECK(S[0].second == doctest::Approx(5.0 / 6).epsilon(1e-15));
+  CHECK(S[1].first == 5);
+  CHECK(S[1].second == doctest::Approx(2.0 / 3).epsilon(1e-15));
+  CHECK(S[2].first == 8);
+  CHECK(S[2].second == doctest::Approx(4.0 / 9).epsilon(1e-15));
+  CHECK(S[3].first == 12);
+  CHECK(S[3].second == 0.0);
+  // No censoring: the fraction of values above n.
+  const auto E = kaplan_meier({2, 1, 4, 2}, {true, true, true, true});
+  REQUIRE(E.size() == 3);
+  CHECK(E[0].second == doctest::Approx(0.75).epsilon(1e-15));
+  CHECK(E[1].second == doctest::Approx(0.25).epsilon(1e-15));
+  CHECK(E[2].second == 0.0);
 }

@@ -3,8 +3,8 @@
 #include "foamjam/analysis/fits.hpp"
 
 #include <Eigen/Dense>
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <set>
 
@@ -98,6 +98,26 @@ HBFit fit_herschel_bulkley(const std::vector<double>& gamma_dot, const std::vect
   best.n_err = sd(vn);
   best.resamples = int(vs.size());
   return best;
+}
+
+std::vector<std::pair<double, double>> kaplan_meier(const std::vector<double>& value, const std::vector<bool>& observed) {
+  std::vector<std::size_t> order(value.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return value[a] < value[b]; });
+  std::vector<std::pair<double, double>> out;
+  double S = 1;
+  std::size_t at_risk = order.size();
+  for (std::size_t k = 0; k < order.size();) {
+    const double n = value[order[k]];
+    std::size_t events = 0, here = 0;
+    for (; k < order.size() && value[order[k]] == n; ++k, ++here) events += observed[order[k]];
+    if (events) {
+      S *= 1.0 - double(events) / double(at_risk);
+      out.push_back({n, S});
+    }
+    at_risk -= here;
+  }
+  return out;
 }
 
 }  // namespace foamjam

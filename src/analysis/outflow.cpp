@@ -102,6 +102,7 @@ class OutflowAnalysis final : public Analysis {
     if (exited) {
       t_last_ = time_.back();
       // A flow that resumes (with stop off) ends the clog: its arch broke.
+      if (clogged_) clog_end_.back() = time_[std::size_t(clog_exits_.back())];  // the first exit after it
       clogged_ = false;
       arch_.clear();
     }
@@ -113,6 +114,11 @@ class OutflowAnalysis final : public Analysis {
       const double w = d.Ly - 2 * h.depth;
       const auto arch = find_arch(sys, h.xa + h.taper - w, d.outlet.line, s_.contact == "band" ? sys.ff.params().attraction.eps : 0.0);
       arch_.assign(arch.begin(), arch.end());
+      clog_start_.push_back(t_last_);
+      clog_end_.push_back(-1.0);
+      clog_exits_.push_back(double(time_.size()));
+      clog_left_.push_back(double(left));
+      clog_arch_.push_back(double(arch.size()));
     }
   }
   bool stop_requested() const override { return s_.stop && (clogged_ || drained_); }
@@ -122,6 +128,17 @@ class OutflowAnalysis final : public Analysis {
     w.write_analysis(name(), "exit_id", id_, {n}, "1");
     w.write_analysis(name(), "exit_radius", radius_, {n}, "<R>");
     w.write_analysis(name(), "arch_id", arch_, {arch_.size()}, "1");
+    // Every clog of the window (more than one only with stop off): when
+    // the flow stopped (the last exit before it, or the window's start),
+    // when it resumed (the next exit; -1: it lasted to the end), the exits
+    // before it, the bubbles left and the arch's size.
+    const std::size_t nc = clog_start_.size();
+    w.write_analysis(name(), "clog_start", clog_start_, {nc}, "tau");
+    w.write_analysis(name(), "clog_end", clog_end_, {nc}, "tau");
+    w.write_analysis(name(), "clog_exits", clog_exits_, {nc}, "1");
+    w.write_analysis(name(), "clog_left", clog_left_, {nc}, "1");
+    w.write_analysis(name(), "clog_arch", clog_arch_, {nc}, "1");
+    w.set_analysis_attr(name(), "t_end", t_end_);
     const double span = (clogged_ ? t_last_ : t_end_) - t0_;
     w.set_analysis_attr(name(), "exits", double(n));
     w.set_analysis_attr(name(), "flow_rate", span > 0 ? double(n) / span : kNaN);
@@ -141,6 +158,8 @@ class OutflowAnalysis final : public Analysis {
                                 double(seen_), double(n_start_), double(n_left_), double(queued_)};
     a.io("scalars", scal);
     a.io("time", time_); a.io("id", id_); a.io("radius", radius_); a.io("arch", arch_);
+    a.io("clog_start", clog_start_); a.io("clog_end", clog_end_); a.io("clog_exits", clog_exits_);
+    a.io("clog_left", clog_left_); a.io("clog_arch", clog_arch_);
     if (a.loading()) {
       t0_ = scal.at(0); t_last_ = scal.at(1); t_end_ = scal.at(2); clogged_ = scal.at(3) != 0; drained_ = scal.at(4) != 0;
       begun_ = scal.at(5) != 0; seen_ = std::size_t(scal.at(6)); n_start_ = long(scal.at(7)); n_left_ = long(scal.at(8)); queued_ = long(scal.at(9));
@@ -157,6 +176,7 @@ class OutflowAnalysis final : public Analysis {
   long n_left_ = 0;       // ... at the clog, else at the last check
   long queued_ = 0;       // a reinsert outlet's bubbles waiting for a spot at the last check
   std::vector<double> time_, id_, radius_, arch_;
+  std::vector<double> clog_start_, clog_end_, clog_exits_, clog_left_, clog_arch_;  // every clog
 };
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include "foamjam/io/h5md.hpp"
 #include "foamjam/scene/scene.hpp"
 #include "foamjam/sim/unjam.hpp"
+#include "report/hopper_across.hpp"
 #include "report/jamming_across.hpp"
 
 namespace foamjam {
@@ -185,12 +186,14 @@ struct Across {
   std::vector<Rn> runs;
   std::vector<Sh> shear, bulk;  // sheared walls (U: wall speed), Lees-Edwards (U: the imposed rate)
   report_detail::JammingAcross jamming;
+  report_detail::HopperAcross hopper;
   // One run's results: the file's root (prefix "") or a sweep job's group.
   void collect(const std::string& path, const std::string& prefix) {
     if (!h5_exists(path, prefix + "/parameters/scene")) return;
     const Scene s = parse_stored_scene_text(h5_read_string(path, prefix + "/parameters/scene"), path);
     const double alpha = s.forces.attraction.on ? s.forces.attraction.alpha : 0.0;
     jamming.collect(path, prefix, s);
+    hopper.collect(path, prefix, s);
     if (h5_exists(path, prefix + "/analysis/unjamming")) {
       const std::string F = h5_read_attr(path, prefix + "/analysis/unjamming", "F_u");
       if (!F.empty() && std::stod(F) > 0) unj.push_back({alpha, std::stod(F), s.seed});
@@ -212,6 +215,7 @@ struct Across {
   void print() const {
     print_flow_curve();
     jamming.print();
+    hopper.print();
     std::map<double, std::vector<double>> by_alpha;
     for (const auto& u : unj) by_alpha[u.alpha].push_back(u.F_u);
     if (!by_alpha.empty()) {

@@ -25,6 +25,11 @@ Particles frame_bubbles(const std::string& path, long k, const std::vector<doubl
   if (pos.size() < row + 2 * n || vel.size() < row + 2 * n || img.size() < row + 2 * n || fixed.size() != n)
     throw InputError("--from", "\"" + path + "\"", "its frame " + std::to_string(k) + " is incomplete (positions, velocities, images and fixed flags of " +
                                                        std::to_string(n) + " bubbles expected)");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(pos[row + 2 * i]))
+      throw InputError("--from", path + ":" + std::to_string(k),
+                       "bubble " + std::to_string(i) + " has left the simulation by then (a hopper's sink or reinsert queue: "
+                       "NaN position); continue that run with --resume, or start from its frame 0");
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < n; ++i) if (fixed[i] == 0) order.push_back(i);
   Particles p;

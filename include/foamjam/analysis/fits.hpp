@@ -1,6 +1,7 @@
 #pragma once
 // Fits across runs (src/analysis/fits.cpp): a least-squares line, and the
 // Herschel-Bulkley flow curve.
+#include <utility>
 #include <vector>
 
 namespace foamjam {
@@ -25,5 +26,12 @@ struct HBFit {
   int resamples = 0;
 };
 HBFit fit_herschel_bulkley(const std::vector<double>& gamma_dot, const std::vector<double>& sigma, int resamples = 0);
+
+// The Kaplan-Meier estimate of a survival function S(n) = P(T > n) from
+// values T_k, each an event (observed) or a censoring (the event had not
+// come by T_k): at each distinct event value n, S after it, the product
+// of (1 - events / at risk) over the event values up to n, where at risk
+// counts the values >= n (at a tie, the censored values count as at risk).
+std::vector<std::pair<double, double>> kaplan_meier(const std::vector<double>& value, const std::vector<bool>& observed);
 
 }  // namespace foamjam
