@@ -43,8 +43,18 @@
         Lees-Edwards), one colour per alpha, with the Herschel-Bulkley fit sigma = sigma_y + K
         gamma_dot^n of that alpha's runs (the grid search of `foamjam
         analyze`: n on 0.05 .. 2 by 1e-3, a line in gamma_dot^n).
+    /usr/bin/python3 plots/geometry.py hopper SWEEP.h5 OUT.png
+        a hopper clogging study (sweeps/geometry/hopper.json): per (w/d,
+        g/F0, alpha) over its trials, the probability of a clog with its
+        binomial standard error and the mean arch size at the first clog
+        (standard error) against w/d, and the Kaplan-Meier survival of the
+        number flowed out before the first clog (trials without one
+        censored at their exits) at each gravity. Computed here from the
+        jobs' /analysis/outflow (clog_exits, clog_arch, exit_time), apart
+        from `foamjam analyze`'s table, which it should match.
 """
 import csv
+import json
 import sys
 
 import matplotlib
@@ -323,12 +333,107 @@ def layers(run, dst, t_from, h):
     print(f"wrote {dst}")
 
 
+def kaplan_meier(n, observed):
+    """S after each distinct event value: (values, S)."""
+    order = np.argsort(n, kind="stable")
+    n, observed = np.asarray(n, float)[order], np.asarray(observed, bool)[order]
+    xs, ss, S, k = [0.0], [1.0], 1.0, 0
+    while k < len(n):
+        m = n == n[k]
+        at_risk = np.sum(n >= n[k])
+        ev = np.sum(observed & m)
+        if ev:
+            S *= 1 - ev / at_risk
+            xs.append(n[k])
+            ss.append(S)
+        k += int(np.sum(m))
+    return np.array(xs), np.array(ss)
+
+
+def hopper(src, dst):
+    import h5py
+
+    groups, g_of = {}, {}
+    with h5py.File(src, "r") as f:
+        for j in f["jobs"]:
+            g = f["jobs"][j]
+            if "analysis/outflow/clog_start" not in g:
+                continue
+            sc = json.loads(g["parameters/scene"][()].decode() if isinstance(g["parameters/scene"][()], bytes) else g["parameters/scene"][()])
+            w_d = (sc["domain"]["exit_width"] - 2 * sc.get("walls", {}).get("radius", 1.0)) / 2
+            att = sc["forces"].get("attraction")
+            alpha = att.get("alpha", 0) if att else 0.0
+            g_F0 = float(g["parameters"].attrs["F_p"]) / sc["forces"]["repulsion"].get("F0", 1.0)
+            o = g["analysis/outflow"]
+            clogged = len(o["clog_start"]) > 0
+            flowed = o["clog_exits"][0] if clogged else len(o["exit_time"])
+            arch = o["clog_arch"][0] if clogged else np.nan
+            # One gravity group per drive setting (F_p differs by about 1 % with the box).
+            key = (round(w_d, 3), sc["forces"]["drive"]["F_d"], alpha)
+            groups.setdefault(key, []).append((clogged, flowed, arch))
+            g_of.setdefault(key[1], []).append(g_F0)
+    g_of = {F: float(f"{np.mean(v):.2g}") for F, v in g_of.items()}
+    groups = {(w, g_of[F], a): t for (w, F, a), t in groups.items()}
+    gravities = sorted({k[1] for k in groups})
+    alphas = sorted({k[2] for k in groups})
+    widths = sorted({k[0] for k in groups})
+    colours = {a: c for a, c in zip(alphas, ["tab:blue", "tab:orange", "tab:red", "tab:green", "tab:purple"])}
+    marks = {g: m for g, m in zip(gravities, ["o", "s", "^", "D"])}
+    styles = {w: s for w, s in zip(widths, ["-", "--", ":", "-."])}
+    fig, axs = plt.subplots(1, 2 + len(gravities), figsize=(4.2 * (2 + len(gravities)), 3.8))
+    print(f"{'w/d':>6} {'g/F0':>8} {'alpha':>6} {'trials':>6} {'P_clog':>14} {'arch':>14}")
+    for gF in gravities:
+        for a in alphas:
+            ws, ps, pe, am, ae = [], [], [], [], []
+            for w in widths:
+                t = groups.get((w, gF, a))
+                if not t:
+                    continue
+                c = np.array([x[0] for x in t])
+                p = c.mean()
+                ar = np.array([x[2] for x in t if x[0]])
+                ws.append(w)
+                ps.append(p)
+                pe.append(np.sqrt(p * (1 - p) / len(c)))
+                am.append(ar.mean() if len(ar) else np.nan)
+                ae.append(ar.std(ddof=1) / np.sqrt(len(ar)) if len(ar) > 1 else np.nan)
+                print(f"{w:6.3g} {gF:8.3g} {a:6.3g} {len(c):6d} {p:8.3f} +- {pe[-1]:.2f} {am[-1]:8.3g} +- {ae[-1]:.2g}")
+            lab = f"g/F0 {gF:g}, alpha {a:g}"
+            axs[0].errorbar(ws, ps, yerr=pe, color=colours[a], marker=marks[gF], capsize=3, label=lab)
+            axs[1].errorbar(ws, am, yerr=np.nan_to_num(ae), color=colours[a], marker=marks[gF], capsize=3, label=lab)
+        ax = axs[2 + gravities.index(gF)]
+        for a in alphas:
+            for w in widths:
+                t = groups.get((w, gF, a))
+                if not t:
+                    continue
+                x, S = kaplan_meier([u[1] for u in t], [u[0] for u in t])
+                ax.step(np.r_[x, max(u[1] for u in t)], np.r_[S, S[-1]], where="post", color=colours[a],
+                        ls=styles[w], label=f"alpha {a:g}, w/d {w:g}")
+        ax.set_xlabel("bubbles flowed out n")
+        ax.set_ylabel("S(n): no clog yet")
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_title(f"g/F0 = {gF:g}", fontsize=9)
+        ax.legend(fontsize=6)
+    axs[0].set_xlabel("w/d (exit's clear width / mean diameter)")
+    axs[0].set_ylabel("clog probability per trial")
+    axs[0].set_ylim(-0.05, 1.05)
+    axs[0].legend(fontsize=6)
+    axs[1].set_xlabel("w/d")
+    axs[1].set_ylabel("bubbles in the clogging arch")
+    fig.tight_layout()
+    fig.savefig(dst, dpi=110)
+    print(f"wrote {dst}")
+
+
 def main():
     a = sys.argv[1:]
     if len(a) >= 3 and a[0] == "layers":
         t_from = float(a[a.index("--from") + 1]) if "--from" in a else 0.0
         h = float(a[a.index("--bin") + 1]) if "--bin" in a else 0.25
         return layers(a[1], a[2], t_from, h)
+    if len(a) >= 3 and a[0] == "hopper":
+        return hopper(a[1], a[2])
     if len(a) >= 3 and a[0] == "drag":
         return drag(a[1], a[2])
     if len(a) >= 3 and a[0] == "centre":

@@ -13,14 +13,6 @@
 namespace foamjam::report_detail {
 namespace {
 
-// g/F0 to three significant digits: trials of one gravity group together
-// although the box, and with it F_p, differs slightly with the exit width.
-double round3(double v) {
-  if (!(v > 0)) return v;
-  const double e = std::pow(10.0, std::floor(std::log10(v)) - 2);
-  return std::round(v / e) * e;
-}
-
 std::string mean_se(const std::vector<double>& v, int digits) {
   if (v.empty()) return "-";
   double m = 0, sd = 0;
@@ -52,7 +44,8 @@ void HopperAcross::collect(const std::string& path, const std::string& prefix, c
   } else {
     t.flowed = std::stod(h5_read_attr(path, g, "exits"));
   }
-  groups_[{w_d, round3(g_F0), alpha}].push_back(t);
+  t.g_F0 = g_F0;
+  groups_[{w_d, s.drive.F_d, alpha}].push_back(t);
 }
 
 std::vector<std::pair<double, double>> HopperAcross::survival(const std::vector<Trial>& trials) {
@@ -70,7 +63,9 @@ void HopperAcross::print() const {
   std::printf("  %6s %9s %6s %6s %14s %8s %14s %14s %10s %8s %8s %8s\n", "w/d", "g/F0", "alpha", "trials", "P_clog", "resumed",
               "arch", "left", "median n", "S(25)", "S(50)", "S(100)");
   for (const auto& [key, trials] : groups_) {
-    const auto& [w_d, g_F0, alpha] = key;
+    const auto& [w_d, F_d, alpha] = key;
+    double g_F0 = 0;  // the group's mean: F_p differs by about 1 % with the box
+    for (const auto& t : trials) g_F0 += t.g_F0 / double(trials.size());
     std::size_t clogs = 0, resumed = 0;
     std::vector<double> arch, left;
     for (const auto& t : trials) {

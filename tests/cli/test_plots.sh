@@ -109,6 +109,15 @@ out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" flow runs/couette.csv runs/bulk
   && ok "geometry.py flow, walls and Lees-Edwards overlaid" || bad "geometry.py flow (two sweeps): exit $rc: $out"
 out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" centre runs/constriction.csv figs/centre.png 2>&1); rc=$?
 [ $rc -eq 0 ] && [ -s figs/centre.png ] && ok "geometry.py centre: $out" || bad "geometry.py centre: exit $rc: $out"
+# The hopper clogging study in small: analyze's table and the figure's
+# own computation from the jobs' records give the same clog probabilities.
+"$FJ" sweep "$ROOT/sweeps/geometry/hopper_clog_quick.json" -o runs/hopper.h5 -q >/dev/null 2>&1 || bad "hopper clogging quick sweep"
+an=$("$FJ" analyze runs/hopper.h5 2>&1 | sed -n '/hopper clogging per/,$p')
+out=$(/usr/bin/python3 "$ROOT/plots/geometry.py" hopper runs/hopper.h5 figs/hopper.png 2>&1); rc=$?
+pa=$(awk '$1 ~ /^[0-9.]+$/ && NF > 8 {print $3, $5}' <<<"$an")
+pp=$(awk '$1 ~ /^[0-9.]+$/ {printf "%g %g\n", $3, $5}' <<<"$out")
+[ $rc -eq 0 ] && [ -s figs/hopper.png ] && [ -n "$pa" ] && [ "$pa" = "$pp" ] && ok "analyze and geometry.py hopper: the same clog probabilities ($(tr '\n' ';' <<<"$pa"))" \
+  || bad "hopper study: exit $rc: analyze [$pa] plot [$pp]: $an $out"
 # Layering at sheared walls, from a short Couette run's frames.
 "$FJ" run "$ROOT/sweeps/geometry/couette_base.json" -o runs/layers.h5 -q --set geometry.N=200 --set run.transient=5 \
   --set run.measure=20 --set output.frames_every=100 >/dev/null 2>&1 || bad "Couette run with frames"
