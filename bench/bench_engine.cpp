@@ -297,6 +297,10 @@ int main(int argc, char** argv) {
         {"periodic_box", "periodic box (no drive)", with(scene_text(1000, no_drive), R"(, "domain": {"kind": "periodic_box"})")},
         {"couette", "plane Couette (U = 0.2, no drive)", with(scene_text(1000, no_drive), R"(, "domain": {"kind": "couette", "speed": 0.2}, "walls": {"backstop": true})")},
         {"hopper", "hopper (exit 10, angle 30)", with(plain_t, R"(, "domain": {"kind": "hopper", "x": 0.75, "exit_width": 10, "angle": 30})")},
+        {"hopper_reinsert", "hopper, reinsert outlet (every 10)",
+         with(plain_t, R"(, "domain": {"kind": "hopper", "x": 0.75, "exit_width": 10, "angle": 30, "outlet": "reinsert"})")},
+        {"hopper_sink", "hopper, sink (every 10)",
+         with(plain_t, R"(, "domain": {"kind": "hopper", "x": 0.75, "exit_width": 10, "angle": 30, "outlet": "sink"})")},
         {"lees_edwards", "Lees-Edwards (rate 0.005, no drive)",
          with(scene_text(1000, no_drive), R"(, "domain": {"kind": "lees_edwards", "shear_rate": 0.005}, "prepare": {"velocities": "affine_shear", "shear_rate": 0.005})")},
     };
@@ -306,20 +310,28 @@ int main(int argc, char** argv) {
     for (const Scene& s : sc) {
       omp_set_num_threads(2);
       Prepared pr = prepare_scene(s);
-      for (int k = 0; k < 1000; ++k) pr.integrator->step(pr.sys, false);
-      ready.push_back(pr.sys);
+      // Warmed as timed (a hopper's outlet acting), so a reinsert outlet's
+      // start (the bubbles below the exit queued) is behind it.
+      ready.push_back(bench::time_advance(s, pr.sys, 1000, 2, "bench_engine").sys);
     }
-    std::vector<double> best(rows.size(), 1e300);
+    std::vector<double> best(rows.size(), 1e300), mobile(rows.size(), 0);
     for (int r = 0; r < 5; ++r)
-      for (std::size_t k = 0; k < rows.size(); ++k)
-        best[k] = std::min(best[k], bench::time_advance(sc[k], ready[k], 5000, 1, "bench_engine").seconds);
+      for (std::size_t k = 0; k < rows.size(); ++k) {
+        const bench::Timed t = bench::time_advance(sc[k], ready[k], 5000, 1, "bench_engine");
+        if (t.seconds < best[k]) {
+          best[k] = t.seconds;
+          // The mean of the start's and the end's (an outlet may queue or place bubbles meanwhile).
+          mobile[k] = 0.5 * double(ready[k].p.n_mobile + t.sys.p.n_mobile);
+        }
+      }
     std::printf("\ndomain cost: N = 1000 mobile, alpha = 0.5, 1 thread (the channel, obstacle and constriction with the\n"
-                "body drive at F_d = 0.3; ratios to the channel; best of 5 x 5000 steps, the rows alternating)\n");
+                "body drive at F_d = 0.3; ratios to the channel per mobile bubble-step; best of 5 x 5000 steps, the rows alternating;\n"
+                "the reinsert outlet per its mean mobile count over the 5000 steps)\n");
     std::FILE* g = std::fopen((out + "/geometry.csv").c_str(), "w");
     if (g) std::fprintf(g, "domain,ns_per_bubble_step,ratio_to_channel\n");
     std::fprintf(js, "  \"domain_cost\": {");
     for (std::size_t k = 0; k < rows.size(); ++k) {
-      const double ns = best[k] / (5000.0 * double(ready[k].p.n_mobile)) * 1e9, ratio = best[k] / best[0];
+      const double ns = best[k] / (5000.0 * mobile[k]) * 1e9, ratio = ns / (best[0] / (5000.0 * mobile[0]) * 1e9);
       std::printf("  %-36s %8.2f ns per bubble-step (x%.3f)\n", rows[k].label, ns, ratio);
       if (g) std::fprintf(g, "%s,%.4g,%.4g\n", rows[k].key, ns, ratio);
       std::fprintf(js, "%s\"%s_ns\": %.4g", k ? ", " : "", rows[k].key, ns);

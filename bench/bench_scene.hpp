@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "foamjam/sim/run.hpp"
+#include "foamjam/sim/time_loop.hpp"
 
 namespace foamjam::bench {
 
@@ -50,7 +51,22 @@ inline Timed time_advance(const Scene& s, const System& prepared, long steps, in
   r.sys.compute_forces(false);
   const auto t0 = std::chrono::steady_clock::now();
   long done = 0;
-  if (integ->advance(r.sys, steps, done).bad) { std::fprintf(stderr, "%s: unstable\n", who); std::exit(3); }
+  if (r.sys.domain.outlet.mode != OutletMode::none) {
+    // A hopper's outlet acts between steps: the run's loop, no observers.
+    LoopSpec spec;
+    spec.to = steps;
+    spec.dt = s.dynamics.dt;
+    spec.v_max = s.stability.v_max;
+    try {
+      run_loop(r.sys, *integ, {}, spec);
+    } catch (const StepFailure& e) {
+      std::fprintf(stderr, "%s: %s\n", who, e.what());
+      std::exit(3);
+    }
+  } else if (integ->advance(r.sys, steps, done).bad) {
+    std::fprintf(stderr, "%s: unstable\n", who);
+    std::exit(3);
+  }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.integrator_bytes = integ->bytes();
   return r;

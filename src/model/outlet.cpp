@@ -20,12 +20,27 @@ namespace {
 // crossed one forward between two checks when its copy index grew.
 double copy_index(double X, const Domain& d) { return std::floor((X - d.outlet.line) * d.inv_Lx); }
 
+// The bubbles a spot of the top could overlap: wrapped x within R_max
+// of [0, top] (the spots' x lie in [r, top - r]).
+std::vector<std::uint32_t> near_top(const Particles& p, const Domain& d) {
+  double rmax = 0;
+  for (double r : p.radius) rmax = std::max(rmax, r);
+  std::vector<std::uint32_t> near;
+  for (std::size_t j = 0; j < p.size(); ++j) {
+    const double s = d.wrap_x(p.x[j]);
+    if (s < d.outlet.top + rmax || s > d.Lx - rmax) near.push_back(std::uint32_t(j));
+  }
+  return near;
+}
+
 // A spot of the hopper's top (x in [r, top - r], between the flat walls)
 // where a bubble of radius r overlaps no bubble of p: d >= r + R_j for
-// every one. Drawn from `seed` and the search's count; false after
-// kTries draws (the top is full: the bubble waits for the next check).
-bool free_spot(const Particles& p, const Domain& d, double r, std::uint64_t seed, long count, double& x, double& y) {
-  constexpr int kTries = 200;
+// every one (every one that could: `near`). Drawn from `seed` and the
+// search's count; false after kTries draws (the top is full: the bubble
+// waits for the next check).
+bool free_spot(const Particles& p, const std::vector<std::uint32_t>& near, const Domain& d, double r, std::uint64_t seed,
+               long count, double& x, double& y) {
+  constexpr int kTries = 20;
   const double x_lo = r, x_hi = d.outlet.top - r, y_lo = r, y_hi = d.Ly - r;
   if (!(x_hi > x_lo) || !(y_hi > y_lo)) return false;
   Rng rng(seed ^ (0x9e3779b97f4a7c15ULL * std::uint64_t(count + 1)));
@@ -33,7 +48,8 @@ bool free_spot(const Particles& p, const Domain& d, double r, std::uint64_t seed
     x = x_lo + (x_hi - x_lo) * rng.uniform();
     y = y_lo + (y_hi - y_lo) * rng.uniform();
     bool clear = !d.blocked(x, y, r);
-    for (std::size_t j = 0; clear && j < p.size(); ++j) {
+    for (std::size_t q = 0; clear && q < near.size(); ++q) {
+      const std::uint32_t j = near[q];
       double dx = x - p.x[j], dy = y - p.y[j];
       d.pair_delta(dx, dy);
       const double s = r + p.radius[j];
@@ -141,10 +157,11 @@ void insert_bubble(Particles& p, Particles& one, std::size_t at) {
 // until one finds none (the top is full: the rest wait). Returns how many.
 std::size_t place_queued(Particles& p, const Domain& d, OutletLog& g, std::uint64_t seed) {
   std::size_t placed = 0;
+  std::vector<std::uint32_t> near = near_top(p, d);
   for (; placed < g.queue_id.size(); ++placed) {
     Particles one;
     one.resize(1);
-    if (!free_spot(p, d, g.queue_radius[placed], seed, g.draws++, one.x[0], one.y[0])) break;
+    if (!free_spot(p, near, d, g.queue_radius[placed], seed, g.draws++, one.x[0], one.y[0])) break;
     const auto id = std::uint32_t(g.queue_id[placed]);
     one.vx[0] = one.vy[0] = one.fx[0] = one.fy[0] = 0;
     one.radius[0] = g.queue_radius[placed];
@@ -152,6 +169,9 @@ std::size_t place_queued(Particles& p, const Domain& d, OutletLog& g, std::uint6
     one.image_x[0] = std::int32_t(g.queue_image[placed]);
     one.image_y[0] = std::int32_t(g.queue_image_y[placed]);
     insert_bubble(p, one, p.n_mobile);  // a mobile bubble again: mobile ones come first
+    // The indices at and past it moved up by one; it is near the top itself.
+    for (auto& j : near) j += j >= p.n_mobile;
+    near.push_back(std::uint32_t(p.n_mobile));
     ++p.n_mobile;
     g.last[id] = one.x[0] + g.queue_image[placed] * d.Lx;
     g.armed[id] = 1;
