@@ -35,6 +35,7 @@ void HopperAcross::collect(const std::string& path, const std::string& prefix, c
   const auto start = h5_read_doubles(path, g + "/clog_start");
   t.n_start = std::stod(h5_read_attr(path, g, "n_start"));
   t.drained = h5_read_attr(path, g, "drained") == "1";
+  t.lasting = h5_read_attr(path, g, "clogged") == "1";
   if (!start.empty()) {
     t.clogged = true;
     t.flowed = h5_read_doubles(path, g + "/clog_exits")[0];
@@ -58,15 +59,16 @@ std::vector<std::pair<double, double>> HopperAcross::survival(const std::vector<
 void HopperAcross::print() const {
   if (groups_.empty()) return;
   std::printf("across runs: hopper clogging per (w/d, g/F0, alpha); a clog: the outflow's criterion (clog_time); "
-              "P_clog: trials with a clog, binomial se; resumed: clogs the flow broke later in the run; arch, left: at the first clog; "
+              "P_clog: trials with a clog, binomial se; resumed: first clogs the flow broke later in the run; P_persistent: trials clogged at their end; arch, left: at the first clog; "
               "S(n): Kaplan-Meier P(more than n flowed before a clog), drained or unclogged trials censored\n");
-  std::printf("  %6s %9s %6s %6s %14s %8s %14s %14s %10s %8s %8s %8s\n", "w/d", "g/F0", "alpha", "trials", "P_clog", "resumed",
+  std::printf("  %6s %9s %6s %6s %14s %8s %14s %14s %14s %10s %8s %8s %8s\n", "w/d", "g/F0", "alpha", "trials", "P_clog", "resumed", "P_persistent",
               "arch", "left", "median n", "S(25)", "S(50)", "S(100)");
   for (const auto& [key, trials] : groups_) {
     const auto& [w_d, F_d, alpha] = key;
     double g_F0 = 0;  // the group's mean: F_p differs by about 1 % with the box
     for (const auto& t : trials) g_F0 += t.g_F0 / double(trials.size());
-    std::size_t clogs = 0, resumed = 0;
+    std::size_t clogs = 0, resumed = 0, lasting = 0;
+    for (const auto& t : trials) lasting += t.lasting;
     std::vector<double> arch, left;
     for (const auto& t : trials) {
       if (!t.clogged) continue;
@@ -75,7 +77,7 @@ void HopperAcross::print() const {
       arch.push_back(t.arch);
       left.push_back(t.left);
     }
-    const double n = double(trials.size()), p = double(clogs) / n;
+    const double n = double(trials.size()), p = double(clogs) / n, pl = double(lasting) / n;
     const auto S = survival(trials);
     auto S_at = [&](double m) {
       double v = 1;
@@ -84,9 +86,10 @@ void HopperAcross::print() const {
     };
     std::string median = "-";
     for (const auto& [k, s] : S) if (s <= 0.5) { median = fmt_num(k, 4); break; }
-    std::printf("  %6.3g %9.3g %6.3g %6zu %14s %8s %14s %14s %10s %8.3f %8.3f %8.3f\n", w_d, g_F0, alpha, trials.size(),
-                (fmt_num(p, 3) + " +- " + fmt_num(std::sqrt(p * (1 - p) / n), 2)).c_str(),
-                clogs ? (std::to_string(resumed) + "/" + std::to_string(clogs)).c_str() : "-", mean_se(arch, 3).c_str(),
+    auto binomial = [&](double q) { return fmt_num(q, 3) + " +- " + fmt_num(std::sqrt(q * (1 - q) / n), 2); };
+    std::printf("  %6.3g %9.3g %6.3g %6zu %14s %8s %14s %14s %14s %10s %8.3f %8.3f %8.3f\n", w_d, g_F0, alpha, trials.size(),
+                binomial(p).c_str(), clogs ? (std::to_string(resumed) + "/" + std::to_string(clogs)).c_str() : "-",
+                binomial(pl).c_str(), mean_se(arch, 3).c_str(),
                 mean_se(left, 3).c_str(), median.c_str(), S_at(25), S_at(50), S_at(100));
   }
 }

@@ -9,7 +9,9 @@
 //  the clog probability per trial (a first clog by the outflow's
 //        criterion) with its binomial standard error, and the share of
 //        those clogs the flow broke within the run (with stop off: the
-//        criterion's check);
+//        criterion's check); the persistent clog probability: trials
+//        clogged at the end of their window, the jam detector's
+//        persistent criterion (a clog that broke is a slip);
 //  the first clog's arch size and bubbles left, mean and standard error;
 //  the survival function of the number flowed out before the first clog,
 //        S(n) = P(more than n flowed), Kaplan-Meier with the trials that
@@ -32,6 +34,7 @@ class HopperAcross {
 
   struct Trial {
     bool clogged = false, resumed = false, drained = false;
+    bool lasting = false;  // clogged at the window's end: a clog by the jam detector's persistent criterion
     double flowed = 0;  // exits before the first clog, or all of them (censored)
     double arch = 0, left = 0, n_start = 0;
     double g_F0 = 0;
