@@ -246,6 +246,14 @@ TEST_CASE("sink: every exit recorded once, bubbles leave at the outlet only, the
   }
   CHECK(upstream == 0);
   CHECK(exits + discarded + falling == mobile);  // drained: all the others left
+  // None through a wall: every mobile centre in every frame on the open side.
+  double closest = 1e300;
+  for (std::size_t f = 0; f < a.frames; ++f)
+    for (std::size_t i = 0; i < a.n; ++i) {
+      const double x = a.pos[2 * (f * a.n + i)];
+      if (a.fixed[i] == 0 && std::isfinite(x)) closest = std::min(closest, wall_distance(sys.domain, x, a.pos[2 * (f * a.n + i) + 1]));
+    }
+  CHECK(closest > 0);
   CHECK(exits > 200);
   CHECK(a.attr(path, "n_left") == "0");
   // A frame with removed bubbles cannot start a run (--from).
