@@ -43,8 +43,8 @@
         Lees-Edwards), one colour per alpha, with the Herschel-Bulkley fit sigma = sigma_y + K
         gamma_dot^n of that alpha's runs (the grid search of `foamjam
         analyze`: n on 0.05 .. 2 by 1e-3, a line in gamma_dot^n).
-    /usr/bin/python3 plots/geometry.py hopper SWEEP.h5 OUT.png
-        a hopper clogging study (sweeps/geometry/hopper.json): per (w/d,
+    /usr/bin/python3 plots/geometry.py hopper SWEEP.h5 [SWEEP.h5 ...] OUT.png
+        a hopper clogging study (its trials over every file given) (sweeps/geometry/hopper.json): per (w/d,
         g/F0, alpha) over its trials, the probability of a clog with its
         binomial standard error and the mean arch size at the first clog
         (standard error) against w/d, and the Kaplan-Meier survival of the
@@ -350,28 +350,29 @@ def kaplan_meier(n, observed):
     return np.array(xs), np.array(ss)
 
 
-def hopper(src, dst):
+def hopper(srcs, dst):
     import h5py
 
     groups, g_of = {}, {}
-    with h5py.File(src, "r") as f:
-        for j in f["jobs"]:
-            g = f["jobs"][j]
-            if "analysis/outflow/clog_start" not in g:
-                continue
-            sc = json.loads(g["parameters/scene"][()].decode() if isinstance(g["parameters/scene"][()], bytes) else g["parameters/scene"][()])
-            w_d = (sc["domain"]["exit_width"] - 2 * sc.get("walls", {}).get("radius", 1.0)) / 2
-            att = sc["forces"].get("attraction")
-            alpha = att.get("alpha", 0) if att else 0.0
-            g_F0 = float(g["parameters"].attrs["F_p"]) / sc["forces"]["repulsion"].get("F0", 1.0)
-            o = g["analysis/outflow"]
-            clogged = len(o["clog_start"]) > 0
-            flowed = o["clog_exits"][0] if clogged else len(o["exit_time"])
-            arch = o["clog_arch"][0] if clogged else np.nan
-            # One gravity group per drive setting (F_p differs by about 1 % with the box).
-            key = (round(w_d, 3), sc["forces"]["drive"]["F_d"], alpha)
-            groups.setdefault(key, []).append((clogged, flowed, arch))
-            g_of.setdefault(key[1], []).append(g_F0)
+    for src in srcs:
+        with h5py.File(src, "r") as f:
+            for j in f["jobs"]:
+                g = f["jobs"][j]
+                if "analysis/outflow/clog_start" not in g:
+                    continue
+                sc = json.loads(g["parameters/scene"][()].decode() if isinstance(g["parameters/scene"][()], bytes) else g["parameters/scene"][()])
+                w_d = (sc["domain"]["exit_width"] - 2 * sc.get("walls", {}).get("radius", 1.0)) / 2
+                att = sc["forces"].get("attraction")
+                alpha = att.get("alpha", 0) if att else 0.0
+                g_F0 = float(g["parameters"].attrs["F_p"]) / sc["forces"]["repulsion"].get("F0", 1.0)
+                o = g["analysis/outflow"]
+                clogged = len(o["clog_start"]) > 0
+                flowed = o["clog_exits"][0] if clogged else len(o["exit_time"])
+                arch = o["clog_arch"][0] if clogged else np.nan
+                # One gravity group per drive setting (F_p differs by about 1 % with the box).
+                key = (round(w_d, 3), sc["forces"]["drive"]["F_d"], alpha)
+                groups.setdefault(key, []).append((clogged, flowed, arch))
+                g_of.setdefault(key[1], []).append(g_F0)
     g_of = {F: float(f"{np.mean(v):.2g}") for F, v in g_of.items()}
     groups = {(w, g_of[F], a): t for (w, F, a), t in groups.items()}
     gravities = sorted({k[1] for k in groups})
@@ -433,7 +434,7 @@ def main():
         h = float(a[a.index("--bin") + 1]) if "--bin" in a else 0.25
         return layers(a[1], a[2], t_from, h)
     if len(a) >= 3 and a[0] == "hopper":
-        return hopper(a[1], a[2])
+        return hopper(a[1:-1], a[-1])
     if len(a) >= 3 and a[0] == "drag":
         return drag(a[1], a[2])
     if len(a) >= 3 and a[0] == "centre":
