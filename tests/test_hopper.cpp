@@ -179,6 +179,15 @@ OutletRun outlet_run(const std::string& path, const std::string& outlet, long N,
   return out;
 }
 
+// Two runs with the same bits: positions in every frame (a removed
+// bubble NaN in both) and the exits.
+bool same_run(const OutletRun& a, const OutletRun& b) {
+  if (a.pos.size() != b.pos.size() || a.exit_id != b.exit_id) return false;
+  for (std::size_t k = 0; k < a.pos.size(); ++k)
+    if (!(a.pos[k] == b.pos[k] || (std::isnan(a.pos[k]) && std::isnan(b.pos[k])))) return false;
+  return true;
+}
+
 }  // namespace
 
 TEST_CASE("sink: every exit recorded once, bubbles leave at the outlet only, the hopper drains; 1 and 2 threads the same bits") {
@@ -266,12 +275,7 @@ TEST_CASE("sink: every exit recorded once, bubbles leave at the outlet only, the
   CHECK(refused.find("has left the simulation by then") != std::string::npos);
   // Threads: the same run on 1 and 2 threads, position bits in every frame.
   const OutletRun one = outlet_run(path, "sink", 300, 60, 1), two = outlet_run(path, "sink", 300, 60, 2);
-  REQUIRE(one.pos.size() == two.pos.size());
-  long differ = 0;
-  for (std::size_t k = 0; k < one.pos.size(); ++k)
-    differ += !(one.pos[k] == two.pos[k] || (std::isnan(one.pos[k]) && std::isnan(two.pos[k])));
-  CHECK(differ == 0);
-  CHECK(one.exit_id == two.exit_id);
+  CHECK(same_run(one, two));
   std::filesystem::remove(path);
 }
 
@@ -335,12 +339,7 @@ TEST_CASE("reinsert: the count holds, bubbles go back to the hopper's top with n
   CHECK(last_count == mobile);
   // Threads.
   const OutletRun one = outlet_run(path, "reinsert", 600, 40, 1), two = outlet_run(path, "reinsert", 600, 40, 2);
-  REQUIRE(one.pos.size() == two.pos.size());
-  long differ = 0;
-  for (std::size_t k = 0; k < one.pos.size(); ++k)
-    differ += !(one.pos[k] == two.pos[k] || (std::isnan(one.pos[k]) && std::isnan(two.pos[k])));
-  CHECK(differ == 0);
-  CHECK(one.exit_id == two.exit_id);
+  CHECK(same_run(one, two));
   CHECK(one.exit_id.size() > 3);
   std::filesystem::remove(path);
 }
